@@ -1,0 +1,105 @@
+# gaitd build.  `make run` and `make test` are the whole quick start; both
+# install missing Debian build dependencies first (scripts/deps.sh).
+#
+# Out-of-tree builds: BUILD (objects, tests) and BIN (the daemon) may be set,
+# e.g. `make BUILD=/tmp/b BIN=/tmp/b/bin check`; SAN=1 adds ASan+UBSan.
+
+BUILD ?= build
+BIN   ?= bin
+SAN   ?= 0
+CC    ?= gcc
+
+PKG_MODULES := libmicrohttpd jansson sqlite3
+SUNDIALS_LIBS := -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense \
+                 -lsundials_sunlinsoldense -lsundials_sunnonlinsolfixedpoint
+
+PKG_CFLAGS := $(shell pkg-config --cflags $(PKG_MODULES) 2>/dev/null)
+PKG_LIBS   := $(shell pkg-config --libs $(PKG_MODULES) 2>/dev/null)
+TEST_LIBS  := $(shell pkg-config --libs cmocka libcurl 2>/dev/null)
+
+WARN    := -Wall -Wextra -Werror -Wno-unused-parameter
+CFLAGS  ?= -O2 -g
+CFLAGS  += -std=gnu11 -pthread $(WARN) -Icore -Iapi -Iserver -Itests/support $(PKG_CFLAGS) -MMD -MP
+LDLIBS  := $(PKG_LIBS) $(SUNDIALS_LIBS) -lm -pthread
+ifeq ($(SAN),1)
+CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+LDFLAGS += -fsanitize=address,undefined
+endif
+
+CORE_SRC    := $(wildcard core/*.c)
+API_SRC     := $(wildcard api/*.c)
+SERVER_SRC  := $(filter-out server/main.c,$(wildcard server/*.c))
+SUPPORT_SRC := $(wildcard tests/support/*.c)
+TEST_SRC    := $(wildcard tests/test_*.c)
+BENCH_SRC   := $(wildcard tests/bench/bench_*.c)
+
+obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
+CORE_LIB    := $(BUILD)/libgaitd_core.a
+API_LIB     := $(BUILD)/libgaitd_api.a
+SERVER_LIB  := $(BUILD)/libgaitd_server.a
+SUPPORT_LIB := $(BUILD)/libgaitd_testsupport.a
+GAITD       := $(BIN)/gaitd
+TESTS       := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+BENCHES     := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
+
+.PHONY: all deps run test check check-san bench clean
+all: $(GAITD)
+
+deps:
+	@sh scripts/deps.sh
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(CORE_LIB): $(call obj,$(CORE_SRC))
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+$(API_LIB): $(call obj,$(API_SRC))
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+$(SERVER_LIB): $(call obj,$(SERVER_SRC))
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+$(SUPPORT_LIB): $(call obj,$(SUPPORT_SRC))
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+
+LIBS_ALL := $(SERVER_LIB) $(API_LIB) $(CORE_LIB)
+
+$(GAITD): $(call obj,server/main.c) $(LIBS_ALL)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+
+$(BUILD)/tests/%: $(call obj,tests/%.c) $(SUPPORT_LIB) $(LIBS_ALL)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS) $(TEST_LIBS)
+
+$(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(SUPPORT_LIB) $(LIBS_ALL)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS) $(TEST_LIBS)
+
+# Build, then start the daemon in the foreground (cache under ./var/).
+run: deps
+	@$(MAKE) --no-print-directory all
+	@mkdir -p var
+	GAITD_CACHE=$${GAITD_CACHE:-var/gaitd-cache.sqlite} ./$(GAITD)
+
+# Every test, once normally and once under AddressSanitizer + UBSan.
+test: deps
+	@$(MAKE) --no-print-directory check
+	@$(MAKE) --no-print-directory check-san
+
+check: $(GAITD) $(TESTS)
+	@sh tests/run.sh $(BUILD) $(GAITD) $(TESTS)
+
+check-san:
+	@$(MAKE) --no-print-directory BUILD=build-san BIN=build-san/bin SAN=1 check
+
+bench: deps $(GAITD) $(BENCHES)
+	@sh tests/bench/run.sh $(BUILD) $(GAITD) $(BENCHES)
+
+clean:
+	rm -rf build build-san bin
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

@@ -1,0 +1,74 @@
+/* api: the contract between server/ (HTTP, pool, cache) and one file per
+ * endpoint.  An endpoint parses and validates JSON into a plain C request,
+ * runs core on it, and encodes the result; it never touches sockets or files.
+ *
+ * Flow (see ../shared/ARCHITECTURE.md): server reads the body, finds the
+ * endpoint by method+path, calls parse() on the HTTP thread (bad input ->
+ * problem+json right away), builds the cache key from the endpoint path, its
+ * version and the canonical JSON parse() returned, looks it up, and on a miss
+ * hands run() to a worker thread. */
+#ifndef API_H
+#define API_H
+
+#include <jansson.h>
+#include <stddef.h>
+
+#include "gd_error.h"
+
+#define API_FIELD_LEN 256
+
+/* Filled by the first failure, left alone by later ones (like json_error_t). */
+typedef struct {
+    int status;                  /* HTTP status: 400, 413, 422, 500, 503, 504 ... */
+    char type[64];               /* short slug; problem "type" is "urn:gaitd:problem:<slug>" */
+    char title[128];
+    char detail[512];
+    char field[API_FIELD_LEN];   /* JSON pointer of the offending field ("/model/links/1"), "" if none */
+} api_error_t;
+
+void api_error_init(api_error_t *err);
+/* Returns 0 so parsers can `return api_error_set(...)` where they return int. */
+int api_error_set(api_error_t *err, int status, const char *type, const char *field,
+                  const char *fmt, ...) __attribute__((format(printf, 5, 6)));
+/* Map a core failure to HTTP: invalid_argument -> 422, limit_exceeded -> 504 when
+ * the deadline passed (else 422), did_not_converge / singular -> 422, nomem -> 500.
+ * The core field is appended to `field_prefix` ("/model" + "/links/1"). */
+int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field_prefix);
+
+/* What a worker gives run(). */
+typedef struct api_ctx {
+    double deadline;             /* absolute, seconds on CLOCK_MONOTONIC; 0 = none */
+    /* Process-wide store for expensive intermediate products that several
+     * requests share (e.g. minimum-perturbation fields), memory first then
+     * SQLite.  Either function may be NULL (no store).  get returns 1 and a
+     * malloc'd copy on a hit (caller frees), 0 on a miss. */
+    void *store;
+    int (*blob_get)(void *store, const char *key, void **data, size_t *len);
+    void (*blob_put)(void *store, const char *key, const void *data, size_t len);
+} api_ctx_t;
+
+typedef struct api_endpoint {
+    const char *method;          /* "GET" or "POST" */
+    const char *path;            /* "/v1/connection" */
+    const char *name;            /* metrics label, e.g. "connection" */
+    const char *version;         /* algorithm version, part of the cache key */
+    int compute;                 /* 1: run() in the worker pool, result cached; 0: run() inline */
+    /* body is NULL for GET.  On success returns the request (non-NULL) and sets
+     * *canonical to a JSON object built from the validated request with every
+     * default filled in (sorted-key dump = cache key material; equivalent inputs
+     * must give identical canonical JSON).  On failure returns NULL and fills err. */
+    void *(*parse)(const json_t *body, json_t **canonical, api_error_t *err);
+    /* Returns the answer object (new reference) or NULL with err filled.  Must
+     * check ctx->deadline in long computations (core takes it as an argument). */
+    json_t *(*run)(const void *req, const api_ctx_t *ctx, api_error_t *err);
+    void (*free_req)(void *req);
+} api_endpoint_t;
+
+/* NULL-terminated list of every endpoint (api/registry.c). */
+extern const api_endpoint_t *const api_endpoints[];
+
+/* Find by method and path; returns NULL and sets *path_known when the path
+ * exists with another method (-> 405 with Allow). */
+const api_endpoint_t *api_find(const char *method, const char *path, int *path_known);
+
+#endif

@@ -1,0 +1,28 @@
+/* registry: the one list of endpoints the server routes to.  Each endpoint
+ * lives in its own file and exports one api_endpoint_t. */
+#include <string.h>
+
+#include "api.h"
+
+/* Each endpoint file defines one of these; add a line per endpoint. */
+/* ENDPOINT DECLARATIONS (one per line) */
+
+const api_endpoint_t *const api_endpoints[] = {
+    /* ENDPOINT LIST (one per line) */
+    NULL
+};
+
+const api_endpoint_t *api_find(const char *method, const char *path, int *path_known)
+{
+    if (path_known)
+        *path_known = 0;
+    for (size_t i = 0; api_endpoints[i]; i++) {
+        if (strcmp(api_endpoints[i]->path, path) != 0)
+            continue;
+        if (path_known)
+            *path_known = 1;
+        if (strcmp(api_endpoints[i]->method, method) == 0)
+            return api_endpoints[i];
+    }
+    return NULL;
+}
