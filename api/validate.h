@@ -1,0 +1,58 @@
+/* validate: shared JSON-reading helpers for the endpoint parsers.
+ *
+ * Every getter takes the enclosing object, the member name and the JSON
+ * pointer of the enclosing object ("" for the body, "/model", "/gait/points/3")
+ * and on failure fills api_error_t with status 422 and the member's full
+ * pointer ("/model/links/1").  They return 1 on success and 0 on failure, so
+ * parsers chain them with && and stop at the first failure (which is the one
+ * reported, as api_error_t keeps the first).  "Optional" getters leave *out
+ * untouched when the member is absent or null. */
+#ifndef API_VALIDATE_H
+#define API_VALIDATE_H
+
+#include <jansson.h>
+
+#include "api.h"
+#include "connection.h"
+
+/* Build "<base>/<name>" (or "<base>/<index>") into buf (JSON pointer, with
+ * '~' and '/' escaped in names). */
+void api_path(char *buf, size_t len, const char *base, const char *name);
+void api_path_index(char *buf, size_t len, const char *base, size_t index);
+
+/* The body must be a JSON object whose members are all in `allowed`
+ * (NULL-terminated); an unknown member is a 422 naming it (catches typos). */
+int api_check_members(const json_t *obj, const char *base, const char *const *allowed,
+                      api_error_t *err);
+
+/* Finite number (integer or real) within [lo, hi]. */
+int api_get_number(const json_t *obj, const char *name, const char *base, int required,
+                   double lo, double hi, double *out, api_error_t *err);
+/* Integer within [lo, hi] (a real with an integral value is accepted). */
+int api_get_int(const json_t *obj, const char *name, const char *base, int required,
+                long lo, long hi, long *out, api_error_t *err);
+int api_get_bool(const json_t *obj, const char *name, const char *base, int required,
+                 int *out, api_error_t *err);
+/* One of `choices` (NULL-terminated); *out is its index. */
+int api_get_enum(const json_t *obj, const char *name, const char *base, int required,
+                 const char *const *choices, int *out, api_error_t *err);
+/* Array of exactly n finite numbers. */
+int api_get_vec(const json_t *obj, const char *name, const char *base, int required,
+                size_t n, double *out, api_error_t *err);
+/* A JSON value that must be a finite number; `path` is its own pointer. */
+int api_number_value(const json_t *v, const char *path, double *out, api_error_t *err);
+
+/* The "model" member: {"preset": "..."} or {"type": "purcell"|"perfect_fluid", ...}.
+ * Fills every default, validates with gd_model_validate, and returns in
+ * *canonical (new reference) the full model object (type, every parameter,
+ * and "preset" when one was named) for the answer and the cache key. */
+int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
+                    json_t **canonical, api_error_t *err);
+/* The same model as JSON (every parameter). */
+json_t *api_model_to_json(const gd_model_t *model);
+
+/* Encode helpers that never emit NaN: a non-finite value makes them return
+ * NULL, and callers turn that into a 500/422 instead of a bad 200. */
+json_t *api_real(double v);
+json_t *api_real_array(const double *v, size_t n);
+#endif
