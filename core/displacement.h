@@ -1,0 +1,99 @@
+/* displacement: net SE(2) displacement of a closed gait, three ways.
+ *
+ * exact  - the reconstruction g' = g xi, xi = A(phi(s)) phi'(s) (paper eqs.
+ *          body_vel_connection, EOM3link, line_int), integrated from the
+ *          identity at s = 0 to s = 1 with CVODE (Adams), segment by segment.
+ * bvi    - the raw body velocity integral, the line integral of A dphi along
+ *          the gait, as a plain vector (no exponential).
+ * cbvi   - the corrected BVI of eq. (surfint): exp of the area integral of
+ *          DA = dA + [A1, A2] (our sign, see curvature.h) over the enclosed
+ *          region weighted by winding number.
+ * All three work in any frame: xi and DA are those of the frame (A' and
+ * DA' = Ad(beta^-1) DA), and the exact result in frame F is
+ * beta(phi0)^-1 g_middle beta(phi0).
+ * Poses and twists are double[3] = {x, y, theta}.  deadline is absolute
+ * seconds on CLOCK_MONOTONIC (0 = none); passing it returns GD_ELIMIT. */
+#ifndef GD_DISPLACEMENT_H
+#define GD_DISPLACEMENT_H
+
+#include <stddef.h>
+
+#include "connection.h"
+#include "gait.h"
+#include "gd_error.h"
+
+/* Defaults give an exact error below 1e-9 (1 + |g|) (convergence study in
+ * tests/test_displacement.c); requests below the floors are raised to them. */
+#define GD_DISP_RTOL_DEFAULT   1e-11
+#define GD_DISP_ATOL_DEFAULT   1e-12
+#define GD_DISP_RTOL_FLOOR     1e-13
+#define GD_DISP_ATOL_FLOOR     1e-15
+#define GD_DISP_RTOL_MAX       1e-3
+#define GD_DISP_ATOL_MAX       1e-3
+#define GD_DISP_MAX_STEPS      500000L  /* CVODE steps per computation */
+#define GD_DISP_MAX_SAMPLES    10000
+
+typedef struct {
+    double rtol;        /* relative, for CVODE and the quadratures */
+    double atol;        /* absolute */
+    long max_steps;     /* total CVODE step budget (<= 0: GD_DISP_MAX_STEPS) */
+} gd_disp_tol_t;
+
+/* Defaults as above. */
+void gd_disp_tol_default(gd_disp_tol_t *tol);
+/* Clamp to the floors/maxima (what a computation actually uses). */
+void gd_disp_tol_effective(const gd_disp_tol_t *in, gd_disp_tol_t *out);
+
+typedef struct {
+    long steps;         /* CVODE internal steps, all segments */
+    long rhs_evals;
+    long connection_evals;
+} gd_disp_stats_t;
+
+typedef struct {
+    double s;
+    double phi[2];
+    double g[3];
+} gd_disp_sample_t;
+
+/* Exact net displacement g(1).  tol NULL = defaults.  stats may be NULL.
+ * samples: NULL/0 for none, else nsamples >= 2 points at s = i/(nsamples-1)
+ * (the last is the end of the cycle, g(1)). */
+gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *frame,
+                                  const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                  double deadline, double g[3], gd_disp_stats_t *stats,
+                                  gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err);
+
+/* Exact g(1) and its derivative with respect to the amplitude (circle radius
+ * or square half-width, at fixed centre, phase and direction) by integrating
+ * the variational equation alongside; other gait kinds: GD_EINVAL. */
+gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *frame,
+                                     const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                     double deadline, double g[3], double dg_da[3],
+                                     gd_disp_stats_t *stats, gd_error_t *err);
+
+/* BVI = oint A dphi (adaptive Gauss-Kronrod per segment to rtol/atol). */
+gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame,
+                                const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                double deadline, double bvi[3], gd_error_t *err);
+
+/* Winding-number-weighted area integral of dA + bracket_sign [A1, A2]
+ * (bracket_sign +1: DA; 0: dA, which Stokes equates to the BVI), by Green's
+ * theorem on a potential, error below about atol + rtol |result| (see
+ * displacement.c). */
+gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
+                                          const gd_gait_t *gait, double bracket_sign,
+                                          const gd_disp_tol_t *tol, double deadline,
+                                          double integral[3], gd_error_t *err);
+
+/* cBVI: twist = iint DA (may be NULL), g = exp(twist) in SE(2). */
+gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,
+                                 const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                 double deadline, double twist[3], double g[3], gd_error_t *err);
+
+/* SE(2) helpers on {x, y, theta}. */
+void gd_disp_se2_exp(const double twist[3], double g[3]);
+void gd_disp_se2_compose(const double a[3], const double b[3], double out[3]);
+void gd_disp_se2_inverse(const double a[3], double out[3]);
+
+#endif
