@@ -1,0 +1,96 @@
+/* error: api_error_t, the endpoint-side error that the server turns into an
+ * RFC 9457 application/problem+json answer (see api.h).  First failure wins,
+ * like gd_error_t and jansson's json_error_t, so a client reads the root cause. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "api.h"
+
+static const char *status_title(int status)
+{
+    switch (status) {
+    case 400: return "Bad Request";
+    case 401: return "Unauthorized";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 413: return "Payload Too Large";
+    case 415: return "Unsupported Media Type";
+    case 422: return "Unprocessable Content";
+    case 500: return "Internal Server Error";
+    case 503: return "Service Unavailable";
+    case 504: return "Gateway Timeout";
+    }
+    return "Error";
+}
+
+void api_error_init(api_error_t *err)
+{
+    if (!err)
+        return;
+    err->status = 0;
+    err->type[0] = '\0';
+    err->title[0] = '\0';
+    err->detail[0] = '\0';
+    err->field[0] = '\0';
+}
+
+int api_error_set(api_error_t *err, int status, const char *type, const char *field,
+                  const char *fmt, ...)
+{
+    if (!err || err->status != 0)
+        return 0;
+    err->status = status;
+    snprintf(err->type, sizeof err->type, "%s", type && *type ? type : "error");
+    snprintf(err->title, sizeof err->title, "%s", status_title(status));
+    snprintf(err->field, sizeof err->field, "%s", field ? field : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->detail, sizeof err->detail, fmt, ap);
+    va_end(ap);
+    return 0;
+}
+
+int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field_prefix)
+{
+    if (!err || err->status != 0)
+        return 0;
+    if (!core || core->status == GD_OK)
+        return api_error_set(err, 500, "internal", NULL, "computation failed without a reason");
+
+    /* Core fields are relative ("links/1" or "/links/1"); join them to the
+     * endpoint's prefix with exactly one '/'. */
+    char field[API_FIELD_LEN] = "";
+    const char *prefix = field_prefix ? field_prefix : "";
+    const char *rel = core->field;
+    if (*rel || *prefix) {
+        size_t plen = strlen(prefix);
+        while (plen > 0 && prefix[plen - 1] == '/')
+            plen--;
+        while (*rel == '/')
+            rel++;
+        if (*rel)
+            snprintf(field, sizeof field, "%.*s/%s", (int)plen, prefix, rel);
+        else
+            snprintf(field, sizeof field, "%.*s", (int)plen, prefix);
+    }
+
+    const char *text = core->text[0] ? core->text : gd_status_name(core->status);
+    switch (core->status) {
+    case GD_EINVAL:
+        return api_error_set(err, 422, "invalid_argument", field, "%s", text);
+    case GD_ENOCONV:
+        return api_error_set(err, 422, "did_not_converge", field, "%s", text);
+    case GD_ESINGULAR:
+        return api_error_set(err, 422, "singular", field, "%s", text);
+    case GD_ELIMIT:
+        /* The worker knows the deadline, this function does not: it turns a
+         * limit_exceeded that happened after the deadline into 504. */
+        return api_error_set(err, 422, "limit_exceeded", field, "%s", text);
+    case GD_ENOMEM:
+        return api_error_set(err, 500, "out_of_memory", field, "%s", text);
+    case GD_OK:
+        break;
+    }
+    return api_error_set(err, 500, "internal", field, "%s", text);
+}
