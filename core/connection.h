@@ -84,4 +84,11 @@ gd_status_t gd_frame_beta(const gd_model_t *model, const gd_frame_t *frame,
                           const double phi[2], int order, gd_beta_t *out,
                           gd_error_t *err);
 
+/* The generic frame change (h = g beta, xi = +A phidot):
+ *   A' = Ad(beta^-1) A + (beta^-1 dbeta/dphi_k as a twist),
+ * with derivatives up to `order`; beta must carry order + 1 (the second term
+ * differentiates it once).  `a` is the middle-frame connection. */
+gd_status_t gd_frame_transform(const gd_conn_t *a, const gd_beta_t *beta, int order,
+                               gd_conn_t *out, gd_error_t *err);
+
 #endif

@@ -1,0 +1,151 @@
+/* connection: the local connection A(phi) of both models and its partial
+ * derivatives, in any body frame (paper eq. body_vel_connection: Purcell
+ * A = -C_q^-1 C_phi, perfect fluid A = -M_bb^-1 M_bs; both are
+ * A = -M_bb^-1 M_bs with M built in three_link.c from the model's link
+ * tensors).  Order 0 in the middle and com_mean frames runs on plain doubles
+ * (no jets); derivatives are exact, carried by Taylor jets through the solve
+ * and the frame change. */
+#include "connection.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "frame.h"
+#include "model.h"
+#include "three_link.h"
+
+/* Ranges also documented in GET /v1/models (api/models.c). */
+#define LINK_MIN 1e-6
+#define LINK_MAX 1e6
+#define LINK_RATIO_MAX 1e3
+
+gd_model_tensor_fn gd_model_tensor_fn_of(gd_model_kind_t kind)
+{
+    switch (kind) {
+    case GD_MODEL_PURCELL: return gd_model_purcell_tensors;
+    case GD_MODEL_PERFECT_FLUID: return gd_model_perfect_fluid_tensors;
+    }
+    return NULL;
+}
+
+static int in_range(double v, double lo, double hi)
+{
+    return isfinite(v) && v >= lo && v <= hi;
+}
+
+gd_status_t gd_model_validate(const gd_model_t *m, gd_error_t *err)
+{
+    if (!m)
+        return gd_error_set(err, GD_EINVAL, "", "no model");
+    if (!gd_model_tensor_fn_of(m->kind))
+        return gd_error_set(err, GD_EINVAL, "/type", "unknown model kind %d", (int)m->kind);
+    double lmin = INFINITY, lmax = 0;
+    for (int i = 0; i < 3; i++) {
+        if (!in_range(m->links[i], LINK_MIN, LINK_MAX)) {
+            char field[32];
+            snprintf(field, sizeof field, "/links/%d", i);
+            return gd_error_set(err, GD_EINVAL, field, "link length %.17g is outside [%g, %g]",
+                                m->links[i], LINK_MIN, LINK_MAX);
+        }
+        lmin = fmin(lmin, m->links[i]);
+        lmax = fmax(lmax, m->links[i]);
+    }
+    if (lmax > LINK_RATIO_MAX * lmin)
+        return gd_error_set(err, GD_EINVAL, "/links",
+                            "longest link is more than %g times the shortest", LINK_RATIO_MAX);
+    if (m->kind == GD_MODEL_PURCELL) {
+        if (!in_range(m->drag_coefficient, 1e-9, 1e9))
+            return gd_error_set(err, GD_EINVAL, "/drag_coefficient",
+                                "drag_coefficient %.17g is outside [1e-9, 1e9]", m->drag_coefficient);
+        if (!in_range(m->drag_ratio, 0.01, 100))
+            return gd_error_set(err, GD_EINVAL, "/drag_ratio",
+                                "drag_ratio %.17g is outside [0.01, 100]", m->drag_ratio);
+    } else {
+        if (!in_range(m->aspect_ratio, 1e-3, 1))
+            return gd_error_set(err, GD_EINVAL, "/aspect_ratio",
+                                "aspect_ratio %.17g is outside [0.001, 1]", m->aspect_ratio);
+        if (!in_range(m->fluid_density, 0, 1e6))
+            return gd_error_set(err, GD_EINVAL, "/fluid_density",
+                                "fluid_density %.17g is outside [0, 1e6]", m->fluid_density);
+        if (!in_range(m->body_density, 1e-6, 1e6))
+            return gd_error_set(err, GD_EINVAL, "/body_density",
+                                "body_density %.17g is outside [1e-6, 1e6]", m->body_density);
+    }
+    return GD_OK;
+}
+
+/* Middle-frame A at order 0: M_bb is symmetric positive definite for valid
+ * parameters, but the pivot test still guards against a degenerate input. */
+static gd_status_t middle_value(const gd_model_t *m, const double k[3][3], const double phi[2],
+                                double a[3][2], gd_error_t *err)
+{
+    double mbb[3][3], mbs[3][2];
+    gd_three_link_blocks(m->links, k, phi, mbb, mbs);
+    gd_lu3_t lu;
+    if (!gd_lu3_factor(mbb, &lu))
+        return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix at phi = (%g, %g)",
+                            phi[0], phi[1]);
+    for (int c = 0; c < 2; c++) {
+        double rhs[3] = {-mbs[0][c], -mbs[1][c], -mbs[2][c]}, x[3];
+        gd_lu3_solve(&lu, rhs, x);
+        for (int r = 0; r < 3; r++)
+            a[r][c] = x[r];
+    }
+    return GD_OK;
+}
+
+gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,
+                               const double phi[2], int order, gd_conn_t *out, gd_error_t *err)
+{
+    gd_status_t st = gd_model_validate(model, err);
+    if (st != GD_OK)
+        return st;
+    if (order < 0 || order > GD_MAX_ORDER)
+        return gd_error_set(err, GD_EINVAL, "order", "derivative order %d outside 0..%d", order,
+                            GD_MAX_ORDER);
+    if (!isfinite(phi[0]) || !isfinite(phi[1]))
+        return gd_error_set(err, GD_EINVAL, "phi", "shape is not finite");
+    gd_frame_kind_t kind = frame ? frame->kind : GD_FRAME_MIDDLE;
+    double k[3][3];
+    gd_model_tensor_fn_of(model->kind)(model, k);
+    out->order = order;
+
+    if (order == 0 && kind != GD_FRAME_CUSTOM) {
+        double a[3][2];
+        st = middle_value(model, k, phi, a, err);
+        if (st != GD_OK)
+            return st;
+        if (kind == GD_FRAME_COM_MEAN) {
+            double b[3], db[2][3];
+            gd_frame_com_mean(model->links, phi, b, db);
+            gd_frame_apply(a, b, db, out->A[0]);
+        } else if (kind == GD_FRAME_MIDDLE) {
+            memcpy(out->A[0], a, sizeof a);
+        } else {
+            return gd_error_set(err, GD_EINVAL, "frame", "unknown frame kind %d", (int)kind);
+        }
+        return GD_OK;
+    }
+
+    gd_jet_t mbb[3][3], mbs[3][2], rhs[3][2], a[3][2];
+    gd_three_link_blocks_jet(model->links, k, phi, order, mbb, mbs);
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 2; c++)
+            rhs[r][c] = gd_jet_scale(mbs[r][c], -1, order);
+    st = gd_jet_solve3(mbb, rhs, order, a, err);
+    if (st != GD_OK)
+        return st;
+    if (kind != GD_FRAME_MIDDLE) {
+        gd_jet_t b[3], db[2][3], t[3][2];
+        st = gd_frame_jets(model, frame, phi, order, b, db, err);
+        if (st != GD_OK)
+            return st;
+        gd_frame_apply_jets(a, b, db, order, t);
+        memcpy(a, t, sizeof t);
+    }
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 2; c++)
+            gd_jet_to_partials(a[r][c], order, &out->A[0][r][c], 6);
+    return GD_OK;
+}

@@ -1,0 +1,221 @@
+/* jet: truncated 2-variable Taylor arithmetic (see jet.h).  This is how the
+ * derivatives of A up to order 3 are exact: every step of the connection and
+ * frame computations is an algebraic or trigonometric operation, and each one
+ * is done here on Taylor coefficients, so no finite-difference error enters. */
+#include "jet.h"
+
+#include <math.h>
+#include <string.h>
+
+const int gd_jet_pow1[GD_NDERIV] = {0, 1, 0, 2, 1, 0, 3, 2, 1, 0};
+const int gd_jet_pow2[GD_NDERIV] = {0, 0, 1, 0, 1, 2, 0, 1, 2, 3};
+static const double factorial[4] = {1, 1, 2, 6};
+
+int gd_jet_index(int i, int j)
+{
+    int n = i + j;
+    return n * (n + 1) / 2 + j;
+}
+
+gd_jet_t gd_jet_const(double v)
+{
+    gd_jet_t r;
+    memset(&r, 0, sizeof r);
+    r.c[0] = v;
+    return r;
+}
+
+gd_jet_t gd_jet_var(double v, int k)
+{
+    gd_jet_t r = gd_jet_const(v);
+    r.c[k == 0 ? GD_D1 : GD_D2] = 1;
+    return r;
+}
+
+gd_jet_t gd_jet_add(gd_jet_t a, gd_jet_t b, int order)
+{
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int i = 0; i < n; i++)
+        a.c[i] += b.c[i];
+    return a;
+}
+
+gd_jet_t gd_jet_sub(gd_jet_t a, gd_jet_t b, int order)
+{
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int i = 0; i < n; i++)
+        a.c[i] -= b.c[i];
+    return a;
+}
+
+gd_jet_t gd_jet_scale(gd_jet_t a, double s, int order)
+{
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int i = 0; i < n; i++)
+        a.c[i] *= s;
+    return a;
+}
+
+gd_jet_t gd_jet_mul(gd_jet_t a, gd_jet_t b, int order)
+{
+    gd_jet_t r;
+    memset(&r, 0, sizeof r);
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int p = 0; p < n; p++) {
+        int pi = gd_jet_pow1[p], pj = gd_jet_pow2[p];
+        double s = 0;
+        for (int q = 0; q <= p; q++) {
+            int qi = gd_jet_pow1[q], qj = gd_jet_pow2[q];
+            if (qi > pi || qj > pj)
+                continue;
+            s += a.c[q] * b.c[gd_jet_index(pi - qi, pj - qj)];
+        }
+        r.c[p] = s;
+    }
+    return r;
+}
+
+/* cos(a0 + d) = cos a0 cos d - sin a0 sin d with d of order >= 1, so to total
+ * order 3: cos d = 1 - d^2/2 and sin d = d - d^3/6. */
+void gd_jet_cos_sin(gd_jet_t a, int order, gd_jet_t *c, gd_jet_t *s)
+{
+    double c0 = cos(a.c[0]), s0 = sin(a.c[0]);
+    gd_jet_t d = a;
+    d.c[0] = 0;
+    gd_jet_t cd = gd_jet_const(1), sd = d;
+    if (order >= 2) {
+        gd_jet_t d2 = gd_jet_mul(d, d, order);
+        cd = gd_jet_sub(cd, gd_jet_scale(d2, 0.5, order), order);
+        if (order >= 3)
+            sd = gd_jet_sub(sd, gd_jet_scale(gd_jet_mul(d2, d, order), 1.0 / 6, order), order);
+    }
+    *c = gd_jet_sub(gd_jet_scale(cd, c0, order), gd_jet_scale(sd, s0, order), order);
+    *s = gd_jet_add(gd_jet_scale(cd, s0, order), gd_jet_scale(sd, c0, order), order);
+}
+
+gd_jet_t gd_jet_diff(gd_jet_t a, int k, int order)
+{
+    gd_jet_t r;
+    memset(&r, 0, sizeof r);
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int p = 0; p < n; p++) {
+        int i = gd_jet_pow1[p], j = gd_jet_pow2[p];
+        if (k == 0)
+            r.c[p] = (i + 1) * a.c[gd_jet_index(i + 1, j)];
+        else
+            r.c[p] = (j + 1) * a.c[gd_jet_index(i, j + 1)];
+    }
+    return r;
+}
+
+gd_jet_t gd_jet_from_partials(const double *d, size_t stride, int order)
+{
+    gd_jet_t r;
+    memset(&r, 0, sizeof r);
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int p = 0; p < n; p++)
+        r.c[p] = d[p * stride] / (factorial[gd_jet_pow1[p]] * factorial[gd_jet_pow2[p]]);
+    return r;
+}
+
+void gd_jet_to_partials(gd_jet_t a, int order, double *d, size_t stride)
+{
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int p = 0; p < n; p++)
+        d[p * stride] = a.c[p] * factorial[gd_jet_pow1[p]] * factorial[gd_jet_pow2[p]];
+}
+
+int gd_lu3_factor(const double m[3][3], gd_lu3_t *lu)
+{
+    double scale = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            lu->lu[i][j] = m[i][j];
+            if (fabs(m[i][j]) > scale)
+                scale = fabs(m[i][j]);
+        }
+    if (!(scale > 0) || !isfinite(scale))
+        return 0;
+    for (int i = 0; i < 3; i++)
+        lu->perm[i] = i;
+    for (int k = 0; k < 3; k++) {
+        int piv = k;
+        for (int i = k + 1; i < 3; i++)
+            if (fabs(lu->lu[i][k]) > fabs(lu->lu[piv][k]))
+                piv = i;
+        if (!(fabs(lu->lu[piv][k]) > 1e-14 * scale))
+            return 0;
+        if (piv != k) {
+            for (int j = 0; j < 3; j++) {
+                double t = lu->lu[k][j];
+                lu->lu[k][j] = lu->lu[piv][j];
+                lu->lu[piv][j] = t;
+            }
+            int t = lu->perm[k];
+            lu->perm[k] = lu->perm[piv];
+            lu->perm[piv] = t;
+        }
+        for (int i = k + 1; i < 3; i++) {
+            double f = lu->lu[i][k] / lu->lu[k][k];
+            lu->lu[i][k] = f;
+            for (int j = k + 1; j < 3; j++)
+                lu->lu[i][j] -= f * lu->lu[k][j];
+        }
+    }
+    return 1;
+}
+
+void gd_lu3_solve(const gd_lu3_t *lu, const double b[3], double x[3])
+{
+    double y[3];
+    for (int i = 0; i < 3; i++) {
+        double s = b[lu->perm[i]];
+        for (int j = 0; j < i; j++)
+            s -= lu->lu[i][j] * y[j];
+        y[i] = s;
+    }
+    for (int i = 2; i >= 0; i--) {
+        double s = y[i];
+        for (int j = i + 1; j < 3; j++)
+            s -= lu->lu[i][j] * x[j];
+        x[i] = s / lu->lu[i][i];
+    }
+}
+
+gd_status_t gd_jet_solve3(const gd_jet_t M[3][3], const gd_jet_t B[3][2], int order,
+                          gd_jet_t X[3][2], gd_error_t *err)
+{
+    double m0[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            m0[i][j] = M[i][j].c[0];
+    gd_lu3_t lu;
+    if (!gd_lu3_factor(m0, &lu))
+        return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix in the connection solve");
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 2; k++)
+            memset(&X[i][k], 0, sizeof X[i][k]);
+    int n = GD_NDERIV_OF_ORDER(order);
+    for (int p = 0; p < n; p++) {
+        int pi = gd_jet_pow1[p], pj = gd_jet_pow2[p];
+        for (int k = 0; k < 2; k++) {
+            double rhs[3], x[3];
+            for (int i = 0; i < 3; i++) {
+                double s = B[i][k].c[p];
+                for (int q = 1; q <= p; q++) {
+                    int qi = gd_jet_pow1[q], qj = gd_jet_pow2[q];
+                    if (qi > pi || qj > pj)
+                        continue;
+                    int r = gd_jet_index(pi - qi, pj - qj);
+                    for (int j = 0; j < 3; j++)
+                        s -= M[i][j].c[q] * X[j][k].c[r];
+                }
+                rhs[i] = s;
+            }
+            gd_lu3_solve(&lu, rhs, x);
+            for (int i = 0; i < 3; i++)
+                X[i][k].c[p] = x[i];
+        }
+    }
+    return GD_OK;
+}

@@ -1,0 +1,35 @@
+/* three_link: kinematics shared by every three-link model (paper eq. jacobian).
+ *
+ * Link i's body twist v_i (velocity of its centre and angular velocity, in its
+ * own frame: centre, x along the link) is J_i (xi, phidot) with
+ * J_i = [Ad(h_i^-1) | B_i], h_i the link's pose in the middle-link frame.
+ * A model supplies a constant diagonal tensor K_i per link in that link frame
+ * (drag for Purcell, mass + added mass for the perfect fluid); the body and
+ * coupling blocks are M_bb = sum Ad_i^T K_i Ad_i and M_bs = sum Ad_i^T K_i B_i,
+ * and A = -M_bb^-1 M_bs for both models.  The rear link's terms depend only on
+ * phi1 and the front link's only on phi2. */
+#ifndef GD_THREE_LINK_H
+#define GD_THREE_LINK_H
+
+#include "jet.h"
+#include "se2.h"
+
+enum { GD_LINK_REAR = 0, GD_LINK_MIDDLE = 1, GD_LINK_FRONT = 2 };
+
+/* Pose of link `link` (centre, aligned with the link) in the middle frame:
+ * rear at angle -phi1, centre (-L_m/2 - (L_r/2) cos phi1, (L_r/2) sin phi1);
+ * front at angle +phi2, centre (L_m/2 + (L_f/2) cos phi2, (L_f/2) sin phi2). */
+gd_se2_t gd_three_link_pose(const double links[3], const double phi[2], int link);
+
+/* The Jacobian of link `link`: ad = Ad(h^-1) (3x3), b = h^-1 dh/dphi (3x2). */
+void gd_three_link_jacobian(const double links[3], const double phi[2], int link,
+                            double ad[3][3], double b[3][2]);
+
+/* M_bb (3x3) and M_bs (3x2) for diagonal link tensors k[link][0..2]. */
+void gd_three_link_blocks(const double links[3], const double k[3][3], const double phi[2],
+                          double mbb[3][3], double mbs[3][2]);
+/* The same as jets exact to `order`. */
+void gd_three_link_blocks_jet(const double links[3], const double k[3][3], const double phi[2],
+                              int order, gd_jet_t mbb[3][3], gd_jet_t mbs[3][2]);
+
+#endif
