@@ -57,8 +57,9 @@ gd_se2_t gd_se2_exp(const double xi[3])
         a = 1 - w2 / 6 + w2 * w2 / 120;
         b = w / 2 - w * w2 / 24 + w * w2 * w2 / 720;
     } else {
+        double sh = sin(w / 2);
         a = sin(w) / w;
-        b = (1 - cos(w)) / w;
+        b = 2 * sh * sh / w; /* 1 - cos w without cancellation */
     }
     gd_se2_t g = {a * xi[0] - b * xi[1], b * xi[0] + a * xi[1], w};
     return g;
