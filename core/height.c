@@ -1,0 +1,114 @@
+/* height: grids of the height functions H = DA (core/height.h; the paper's
+ * eq. (surfint) integrand), all components from one curvature evaluation per
+ * node so a three-component grid costs the same as one. */
+#include "height.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "curvature.h"
+#include "sparse.h"
+
+double gd_axis_node(const gd_axis_t *a, int i)
+{
+    if (i == a->count - 1)
+        return a->to;
+    return a->from + (a->to - a->from) * (double)i / (double)(a->count - 1);
+}
+
+static gd_status_t check_axis(const gd_axis_t *a, const char *field, gd_error_t *err)
+{
+    if (!isfinite(a->from) || !isfinite(a->to) || !(a->to > a->from))
+        return gd_error_set(err, GD_EINVAL, field, "axis must satisfy from < to (finite)");
+    if (a->count < GD_HEIGHT_MIN_COUNT || a->count > GD_HEIGHT_MAX_COUNT)
+        return gd_error_set(err, GD_EINVAL, field, "count must be %d..%d", GD_HEIGHT_MIN_COUNT,
+                            GD_HEIGHT_MAX_COUNT);
+    return GD_OK;
+}
+
+void gd_height_grid_free(gd_height_grid_t *g)
+{
+    if (!g)
+        return;
+    for (int c = 0; c < 3; c++) {
+        free(g->H[c]);
+        g->H[c] = NULL;
+    }
+}
+
+gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
+                           const gd_axis_t axis[2], unsigned components, double deadline,
+                           gd_height_grid_t *out, gd_error_t *err)
+{
+    memset(out, 0, sizeof *out);
+    gd_status_t st = check_axis(&axis[0], "grid/phi1", err);
+    if (st == GD_OK)
+        st = check_axis(&axis[1], "grid/phi2", err);
+    if (st == GD_OK && (components & 7u) == 0)
+        st = gd_error_set(err, GD_EINVAL, "components", "no height component requested");
+    if (st != GD_OK)
+        return st;
+    out->axis[0] = axis[0];
+    out->axis[1] = axis[1];
+    size_t nx = (size_t)axis[0].count, ny = (size_t)axis[1].count;
+    for (int c = 0; c < 3; c++)
+        if (components & (1u << c)) {
+            out->H[c] = malloc(nx * ny * sizeof(double));
+            if (!out->H[c]) {
+                gd_height_grid_free(out);
+                return gd_error_set(err, GD_ENOMEM, "grid", "out of memory for a %zu x %zu grid",
+                                    nx, ny);
+            }
+        }
+    for (size_t j = 0; j < ny && st == GD_OK; j++) {
+        if (deadline > 0 && gd_monotonic_now() > deadline) {
+            st = gd_error_set(err, GD_ELIMIT, "", "deadline passed computing height functions");
+            break;
+        }
+        double phi[2] = {0, gd_axis_node(&axis[1], (int)j)};
+        for (size_t i = 0; i < nx; i++) {
+            phi[0] = gd_axis_node(&axis[0], (int)i);
+            gd_curv_t cv;
+            st = gd_curvature_eval(model, frame, phi, 0, &cv, err);
+            if (st != GD_OK)
+                break;
+            for (int c = 0; c < 3; c++)
+                if (out->H[c]) {
+                    if (!isfinite(cv.H[c])) {
+                        st = gd_error_set(err, GD_ESINGULAR, "", "height function not finite at "
+                                          "(%.6g, %.6g)", phi[0], phi[1]);
+                        break;
+                    }
+                    out->H[c][j * nx + i] = cv.H[c];
+                }
+            if (st != GD_OK)
+                break;
+        }
+    }
+    if (st != GD_OK)
+        gd_height_grid_free(out);
+    return st;
+}
+
+gd_status_t gd_height_point(const void *data, const double phi[2], int order, double *value,
+                            double grad[2], double hess[3], gd_error_t *err)
+{
+    const gd_height_fn_t *h = data;
+    if (order < 0 || order > 2 || h->component < 0 || h->component > 2)
+        return gd_error_set(err, GD_EINVAL, "", "height point: bad order or component");
+    gd_curv_t cv;
+    gd_status_t st = gd_curvature_eval(h->model, h->frame, phi, order, &cv, err);
+    if (st != GD_OK)
+        return st;
+    int c = h->component;
+    *value = cv.H[c];
+    if (order >= 1 && grad) {
+        grad[0] = cv.grad[c][0];
+        grad[1] = cv.grad[c][1];
+    }
+    if (order >= 2 && hess)
+        for (int k = 0; k < 3; k++)
+            hess[k] = cv.hess[c][k];
+    return GD_OK;
+}
