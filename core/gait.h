@@ -83,6 +83,8 @@ gd_status_t gd_gait_fourier(gd_gait_t *gait, const gd_fourier_series_t *phi1,
  * (order 0..2).  `seg` selects the segment (its one-sided limits at the
  * knots); pass (size_t)-1 to choose the segment containing s. */
 void gd_gait_eval(const gd_gait_t *gait, size_t seg, double s, int order, double d[3][2]);
+/* Parameter range [s0, s1] of segment seg (0 <= seg < nseg). */
+void gd_gait_segment_range(const gd_gait_t *gait, size_t seg, double *s0, double *s1);
 /* Start point phi(0). */
 void gd_gait_start(const gd_gait_t *gait, double phi0[2]);
 /* Centroid of the vertices / centre, used as an interior reference point. */

@@ -1,0 +1,634 @@
+/* displacement: net displacement of a gait cycle, exact (CVODE), BVI and
+ * cBVI (paper eqs. EOM3link, line_int and surfint).
+ *
+ * exact: g' = g xi, xi = A(phi(s)) phi'(s) in SE(2) coordinates
+ *   x' = cos(th) xi_x - sin(th) xi_y,  y' = sin(th) xi_x + cos(th) xi_y,
+ *   th' = xi_th,
+ * from the identity at s = 0 to s = 1, Adams-Moulton with fixed-point
+ * iteration (the problem is smooth and not stiff), restarted at every
+ * segment boundary so corners are never integrated across.
+ *
+ * bvi: oint A dphi, globally adaptive Gauss-Kronrod (7/15) over the
+ *   segments with QUADPACK's error estimate; refinement stops when the sum
+ *   of the interval estimates is below max(atol, rtol |I|).
+ *
+ * cbvi: exp of I = iint w(phi) DA(phi) dphi1 dphi2, w the winding number,
+ *   by Green's theorem on the potential P(phi1, phi2) = int_{r1}^{phi1}
+ *   DA(t, phi2) dt (dP/dphi1 = DA):  I = oint P dphi2.  This holds for any
+ *   closed piecewise smooth curve, so winding numbers (clockwise loops,
+ *   figure eights) come out right with no inside test.  Both the outer line
+ *   integral and the inner P are adaptive Gauss-Kronrod; the outer is asked
+ *   for (atol/2, rtol/2) and the inner for atol / (4 (1 + V2)) and rtol/4,
+ *   V2 = oint |dphi2|, so the total error is below about atol + rtol |I|. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include "curvature.h"
+#include "displacement.h"
+#include "roots.h"
+#include "se2.h"
+
+void gd_disp_tol_default(gd_disp_tol_t *tol)
+{
+    tol->rtol = GD_DISP_RTOL_DEFAULT;
+    tol->atol = GD_DISP_ATOL_DEFAULT;
+    tol->max_steps = GD_DISP_MAX_STEPS;
+}
+
+void gd_disp_tol_effective(const gd_disp_tol_t *in, gd_disp_tol_t *out)
+{
+    gd_disp_tol_t t;
+    gd_disp_tol_default(&t);
+    if (in) {
+        if (isfinite(in->rtol) && in->rtol > 0) t.rtol = in->rtol;
+        if (isfinite(in->atol) && in->atol > 0) t.atol = in->atol;
+        if (in->max_steps > 0 && in->max_steps < GD_DISP_MAX_STEPS) t.max_steps = in->max_steps;
+    }
+    t.rtol = fmin(fmax(t.rtol, GD_DISP_RTOL_FLOOR), GD_DISP_RTOL_MAX);
+    t.atol = fmin(fmax(t.atol, GD_DISP_ATOL_FLOOR), GD_DISP_ATOL_MAX);
+    *out = t;
+}
+
+void gd_disp_se2_exp(const double twist[3], double g[3])
+{
+    gd_se2_t e = gd_se2_exp(twist);
+    g[0] = e.x;
+    g[1] = e.y;
+    g[2] = e.theta;
+}
+
+void gd_disp_se2_compose(const double a[3], const double b[3], double out[3])
+{
+    gd_se2_t r = gd_se2_compose((gd_se2_t){a[0], a[1], a[2]}, (gd_se2_t){b[0], b[1], b[2]});
+    out[0] = r.x;
+    out[1] = r.y;
+    out[2] = r.theta;
+}
+
+void gd_disp_se2_inverse(const double a[3], double out[3])
+{
+    gd_se2_t r = gd_se2_inverse((gd_se2_t){a[0], a[1], a[2]});
+    out[0] = r.x;
+    out[1] = r.y;
+    out[2] = r.theta;
+}
+
+/* ------------------------------------------------------------------ exact */
+
+typedef struct {
+    const gd_model_t *model;
+    const gd_frame_t *frame;
+    const gd_gait_t *gait;
+    size_t seg;
+    int with_da;
+    double deadline;
+    long conn_evals;
+    gd_error_t *err;
+    gd_status_t status;          /* first failure seen inside the RHS */
+} rhs_data_t;
+
+static void silent_handler(int code, const char *module, const char *function, char *msg,
+                           void *data)
+{
+    (void)code; (void)module; (void)function; (void)msg; (void)data;
+}
+
+static int reconstruction_rhs(double s, N_Vector yv, N_Vector ydotv, void *user)
+{
+    rhs_data_t *d = user;
+    const double *y = N_VGetArrayPointer(yv);
+    double *yd = N_VGetArrayPointer(ydotv);
+    if (gd_deadline_passed(d->deadline)) {
+        d->status = gd_error_set(d->err, GD_ELIMIT, NULL, "deadline passed during integration");
+        return -1;
+    }
+    double ph[3][2];
+    gd_gait_eval(d->gait, d->seg, s, 1, ph);
+    gd_conn_t c;
+    gd_status_t st = gd_connection_eval(d->model, d->frame, ph[0], d->with_da ? 1 : 0, &c, d->err);
+    d->conn_evals++;
+    if (st != GD_OK) {
+        d->status = st;
+        return -1;
+    }
+    double xi[3];
+    for (int r = 0; r < 3; r++)
+        xi[r] = c.A[GD_D0][r][0] * ph[1][0] + c.A[GD_D0][r][1] * ph[1][1];
+    double ct = cos(y[2]), st_ = sin(y[2]);
+    yd[0] = ct * xi[0] - st_ * xi[1];
+    yd[1] = st_ * xi[0] + ct * xi[1];
+    yd[2] = xi[2];
+    if (d->with_da) {
+        /* phi = c + a u(s): dphi/da = (phi - c)/a, dphi'/da = phi'/a */
+        double a = d->gait->kind == GD_GAIT_SQUARE ? d->gait->half_width : d->gait->amplitude;
+        double u[2] = {(ph[0][0] - d->gait->center[0]) / a, (ph[0][1] - d->gait->center[1]) / a};
+        double xa[3];
+        for (int r = 0; r < 3; r++) {
+            double dA0 = c.A[GD_D1][r][0] * u[0] + c.A[GD_D2][r][0] * u[1];
+            double dA1 = c.A[GD_D1][r][1] * u[0] + c.A[GD_D2][r][1] * u[1];
+            xa[r] = dA0 * ph[1][0] + dA1 * ph[1][1] + xi[r] / a;
+        }
+        double qth = y[5];
+        yd[3] = -st_ * qth * xi[0] + ct * xa[0] - ct * qth * xi[1] - st_ * xa[1];
+        yd[4] = ct * qth * xi[0] + st_ * xa[0] - st_ * qth * xi[1] + ct * xa[1];
+        yd[5] = xa[2];
+    }
+    for (int i = 0; i < (d->with_da ? 6 : 3); i++)
+        if (!isfinite(yd[i])) {
+            d->status = gd_error_set(d->err, GD_ESINGULAR, NULL,
+                                     "body velocity is not finite at phi = (%.6g, %.6g)",
+                                     ph[0][0], ph[0][1]);
+            return -1;
+        }
+    return 0;
+}
+
+static gd_status_t cvode_fail(rhs_data_t *d, gd_error_t *err, int flag, const char *what)
+{
+    if (d->status != GD_OK)
+        return d->status;
+    if (flag == CV_TOO_MUCH_WORK)
+        return gd_error_set(err, GD_ELIMIT, NULL, "integration step budget exhausted (%s)", what);
+    if (flag == CV_MEM_FAIL)
+        return gd_error_set(err, GD_ENOMEM, NULL, "CVODE out of memory (%s)", what);
+    return gd_error_set(err, GD_ENOCONV, NULL, "CVODE failed in %s (flag %d)", what, flag);
+}
+
+static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
+                             const gd_gait_t *gait, const gd_disp_tol_t *tol_in, double deadline,
+                             int with_da, double *yout, gd_disp_stats_t *stats,
+                             gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err)
+{
+    if (!gait || !gait->prepared)
+        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
+    if (samples && nsamples == 1)
+        return gd_error_set(err, GD_EINVAL, "samples", "need at least 2 samples");
+    if (nsamples > GD_DISP_MAX_SAMPLES)
+        return gd_error_set(err, GD_EINVAL, "samples", "at most %d samples", GD_DISP_MAX_SAMPLES);
+    gd_disp_tol_t tol;
+    gd_disp_tol_effective(tol_in, &tol);
+    int n = with_da ? 6 : 3;
+    rhs_data_t d = {model, frame, gait, 0, with_da, deadline, 0, err, GD_OK};
+    SUNContext ctx = NULL;
+    N_Vector y = NULL;
+    SUNNonlinearSolver nls = NULL;
+    void *mem = NULL;
+    gd_status_t st = GD_OK;
+    long steps_total = 0, rhs_total = 0;
+    size_t next_sample = 0;
+    int flag;
+
+    if (SUNContext_Create(NULL, &ctx) != 0 || !ctx)
+        return gd_error_set(err, GD_ENOMEM, NULL, "cannot create a SUNDIALS context");
+    y = N_VNew_Serial(n, ctx);
+    mem = y ? CVodeCreate(CV_ADAMS, ctx) : NULL;
+    nls = mem ? SUNNonlinSol_FixedPoint(y, 0, ctx) : NULL;
+    if (!nls) {
+        st = gd_error_set(err, GD_ENOMEM, NULL, "cannot allocate the integrator");
+        goto done;
+    }
+    double *yv = N_VGetArrayPointer(y);
+    memset(yv, 0, (size_t)n * sizeof *yv);
+    if ((flag = CVodeSetErrHandlerFn(mem, silent_handler, NULL)) != CV_SUCCESS ||
+        (flag = CVodeInit(mem, reconstruction_rhs, 0.0, y)) != CV_SUCCESS ||
+        (flag = CVodeSetNonlinearSolver(mem, nls)) != CV_SUCCESS ||
+        (flag = CVodeSStolerances(mem, tol.rtol, tol.atol)) != CV_SUCCESS ||
+        (flag = CVodeSetUserData(mem, &d)) != CV_SUCCESS) {
+        st = cvode_fail(&d, err, flag, "setup");
+        goto done;
+    }
+    if (samples && nsamples >= 2) {
+        double ph[3][2];
+        gd_gait_eval(gait, 0, 0.0, 0, ph);
+        samples[0] = (gd_disp_sample_t){0.0, {ph[0][0], ph[0][1]}, {0, 0, 0}};
+        next_sample = 1;
+    }
+    for (size_t seg = 0; seg < gait->nseg; seg++) {
+        double s0, s1, t;
+        gd_gait_segment_range(gait, seg, &s0, &s1);
+        if (gd_deadline_passed(deadline)) {
+            st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during integration");
+            goto done;
+        }
+        if (s1 <= s0)
+            continue;
+        d.seg = seg;
+        long budget = tol.max_steps - steps_total;
+        if (budget <= 0) {
+            st = gd_error_set(err, GD_ELIMIT, NULL, "integration step budget exhausted");
+            goto done;
+        }
+        if ((seg > 0 && (flag = CVodeReInit(mem, s0, y)) != CV_SUCCESS) ||
+            (flag = CVodeSetStopTime(mem, s1)) != CV_SUCCESS ||
+            (flag = CVodeSetMaxNumSteps(mem, budget)) != CV_SUCCESS) {
+            st = cvode_fail(&d, err, flag, "segment setup");
+            goto done;
+        }
+        while (samples && next_sample < nsamples) {
+            double ts = (double)next_sample / (double)(nsamples - 1);
+            if (ts > s1 || (ts == s1 && seg + 1 < gait->nseg))
+                break;
+            if (ts > s0) {
+                N_Vector yo = N_VClone(y);
+                if (!yo) {
+                    st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+                    goto done;
+                }
+                flag = CVode(mem, ts, yo, &t, CV_NORMAL);
+                if (flag < 0) {
+                    N_VDestroy(yo);
+                    st = cvode_fail(&d, err, flag, "sampling");
+                    goto done;
+                }
+                const double *p = N_VGetArrayPointer(yo);
+                double ph[3][2];
+                gd_gait_eval(gait, seg, ts, 0, ph);
+                samples[next_sample] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {p[0], p[1], p[2]}};
+                N_VDestroy(yo);
+                /* continue from where the integrator stopped, not from the sample */
+                if ((flag = CVodeGetDky(mem, t, 0, y)) != CV_SUCCESS) {
+                    st = cvode_fail(&d, err, flag, "sampling");
+                    goto done;
+                }
+            } else {
+                double ph[3][2];
+                gd_gait_eval(gait, seg, ts, 0, ph);
+                samples[next_sample] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {yv[0], yv[1], yv[2]}};
+            }
+            next_sample++;
+        }
+        flag = CVode(mem, s1, y, &t, CV_NORMAL);
+        long nst = 0, nfe = 0;
+        CVodeGetNumSteps(mem, &nst);
+        CVodeGetNumRhsEvals(mem, &nfe);
+        steps_total += nst;
+        rhs_total += nfe;
+        if (flag < 0) {
+            st = cvode_fail(&d, err, flag, "integration");
+            goto done;
+        }
+    }
+    if (samples && next_sample < nsamples) {
+        double ph[3][2];
+        gd_gait_start(gait, ph[0]);
+        for (; next_sample < nsamples; next_sample++)
+            samples[next_sample] = (gd_disp_sample_t){1.0, {ph[0][0], ph[0][1]}, {yv[0], yv[1], yv[2]}};
+    }
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(yv[i])) {
+            st = gd_error_set(err, GD_ENOCONV, NULL, "integration produced a non-finite value");
+            goto done;
+        }
+        yout[i] = yv[i];
+    }
+done:
+    if (stats) {
+        stats->steps = steps_total;
+        stats->rhs_evals = rhs_total;
+        stats->connection_evals = d.conn_evals;
+    }
+    if (nls) SUNNonlinSolFree(nls);
+    if (mem) CVodeFree(&mem);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+    return st;
+}
+
+gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *frame,
+                                  const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                  double deadline, double g[3], gd_disp_stats_t *stats,
+                                  gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err)
+{
+    double y[3];
+    gd_status_t st = integrate(model, frame, gait, tol, deadline, 0, y, stats, samples, nsamples, err);
+    if (st == GD_OK)
+        memcpy(g, y, sizeof y);
+    return st;
+}
+
+gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *frame,
+                                     const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                     double deadline, double g[3], double dg_da[3],
+                                     gd_disp_stats_t *stats, gd_error_t *err)
+{
+    if (!gait || (gait->kind != GD_GAIT_CIRCLE && gait->kind != GD_GAIT_SQUARE))
+        return gd_error_set(err, GD_EINVAL, "gait", "amplitude derivative needs a circle or square");
+    double y[6];
+    gd_status_t st = integrate(model, frame, gait, tol, deadline, 1, y, stats, NULL, 0, err);
+    if (st == GD_OK) {
+        memcpy(g, y, 3 * sizeof *y);
+        memcpy(dg_da, y + 3, 3 * sizeof *y);
+    }
+    return st;
+}
+
+/* ------------------------------------------------------- Gauss-Kronrod */
+
+static const double gk_x[8] = {
+    0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+    0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+    0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+    0.207784955007898467600689403773245, 0.0};
+static const double gk_wk[8] = {
+    0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+    0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+    0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+    0.204432940075298892414161999234649, 0.209482141084727828012999174891714};
+static const double gk_wg[4] = {   /* Gauss 7 on gk_x[1], [3], [5], [7] */
+    0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+    0.381830050505118944950369775488975, 0.417959183673469387755102040816327};
+
+typedef gd_status_t (*vec_fn)(void *data, size_t seg, double s, double out[3], gd_error_t *err);
+
+typedef struct {
+    double a, b;
+    size_t seg;
+    double val[3];
+    double errv;
+} gk_interval_t;
+
+#define GK_MAX_INTERVALS 4000
+
+static gd_status_t gk15(vec_fn f, void *data, size_t seg, double a, double b, double val[3],
+                        double *errv, gd_error_t *err)
+{
+    double c = 0.5 * (a + b), h = 0.5 * (b - a);
+    double k[3] = {0, 0, 0}, g[3] = {0, 0, 0}, fv[15][3];
+    gd_status_t st;
+    for (int i = 0; i < 8; i++) {
+        if ((st = f(data, seg, c - h * gk_x[i], fv[i], err)) != GD_OK)
+            return st;
+        if (i < 7 && (st = f(data, seg, c + h * gk_x[i], fv[14 - i], err)) != GD_OK)
+            return st;
+    }
+    for (int i = 0; i < 8; i++)
+        for (int r = 0; r < 3; r++) {
+            double sum = i < 7 ? fv[i][r] + fv[14 - i][r] : fv[7][r];
+            k[r] += gk_wk[i] * sum;
+            if (i % 2 == 1)
+                g[r] += gk_wg[i / 2] * sum;
+        }
+    *errv = 0;
+    for (int r = 0; r < 3; r++) {
+        val[r] = h * k[r];
+        /* QUADPACK's QK15 estimate: |K15 - G7| scaled by (200 |K15 - G7| / resasc)^1.5,
+         * resasc = int |f - mean| (Piessens et al. 1983, sec. 3.3) */
+        double mean = 0.5 * k[r], resasc = 0;
+        for (int i = 0; i < 8; i++)
+            resasc += gk_wk[i] * (fabs(fv[i][r] - mean) + (i < 7 ? fabs(fv[14 - i][r] - mean) : 0));
+        resasc *= fabs(h);
+        double e = fabs(h * (k[r] - g[r]));
+        if (resasc > 0 && e > 0)
+            e = resasc * fmin(1.0, pow(200 * e / resasc, 1.5));
+        if (e > *errv)
+            *errv = e;
+    }
+    return GD_OK;
+}
+
+/* Globally adaptive integration of f over the pieces [lo[i], hi[i]]
+ * (segment index i), each first split into `split` parts. */
+static gd_status_t gk_adaptive(vec_fn f, void *data, size_t npieces, const double *lo,
+                               const double *hi, int split, double atol, double rtol,
+                               double deadline, double out[3], double *err_out, gd_error_t *err)
+{
+    size_t cap = npieces * (size_t)split + 64;
+    if (cap < GK_MAX_INTERVALS)
+        cap = GK_MAX_INTERVALS;
+    gk_interval_t *iv = malloc(cap * sizeof *iv);
+    if (!iv)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for quadrature");
+    size_t n = 0;
+    gd_status_t st = GD_OK;
+    for (size_t p = 0; p < npieces; p++) {
+        if (hi[p] <= lo[p])
+            continue;
+        for (int k = 0; k < split; k++) {
+            gk_interval_t *it = &iv[n++];
+            it->a = lo[p] + (hi[p] - lo[p]) * k / split;
+            it->b = k + 1 == split ? hi[p] : lo[p] + (hi[p] - lo[p]) * (k + 1) / split;
+            it->seg = p;
+            if ((st = gk15(f, data, p, it->a, it->b, it->val, &it->errv, err)) != GD_OK)
+                goto done;
+        }
+    }
+    size_t limit = cap > n + GK_MAX_INTERVALS ? n + GK_MAX_INTERVALS : cap;
+    for (;;) {
+        double sum[3] = {0, 0, 0}, etot = 0, emax = -1;
+        size_t worst = 0;
+        for (size_t i = 0; i < n; i++) {
+            for (int r = 0; r < 3; r++)
+                sum[r] += iv[i].val[r];
+            etot += iv[i].errv;
+            if (iv[i].errv > emax) {
+                emax = iv[i].errv;
+                worst = i;
+            }
+        }
+        double mag = fmax(fabs(sum[0]), fmax(fabs(sum[1]), fabs(sum[2])));
+        if (etot <= fmax(atol, rtol * mag) || n == 0) {
+            memcpy(out, sum, sizeof sum);
+            if (err_out)
+                *err_out = etot;
+            break;
+        }
+        if (n + 1 > limit) {
+            st = gd_error_set(err, GD_ENOCONV, NULL,
+                              "quadrature did not reach the tolerance in %zu intervals "
+                              "(estimated error %.3g)", n, etot);
+            break;
+        }
+        if (gd_deadline_passed(deadline)) {
+            st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during quadrature");
+            break;
+        }
+        gk_interval_t w = iv[worst];
+        double mid = 0.5 * (w.a + w.b);
+        if (!(mid > w.a && mid < w.b)) {
+            st = gd_error_set(err, GD_ENOCONV, NULL, "quadrature interval cannot be split further");
+            break;
+        }
+        gk_interval_t l = w, r = w;
+        l.b = mid;
+        r.a = mid;
+        if ((st = gk15(f, data, w.seg, l.a, l.b, l.val, &l.errv, err)) != GD_OK ||
+            (st = gk15(f, data, w.seg, r.a, r.b, r.val, &r.errv, err)) != GD_OK)
+            break;
+        iv[worst] = l;
+        iv[n++] = r;
+    }
+done:
+    free(iv);
+    return st;
+}
+
+static gd_status_t gait_pieces(const gd_gait_t *gait, double **lo, double **hi, gd_error_t *err)
+{
+    *lo = malloc(gait->nseg * sizeof **lo);
+    *hi = malloc(gait->nseg * sizeof **hi);
+    if (!*lo || !*hi) {
+        free(*lo);
+        free(*hi);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
+    for (size_t i = 0; i < gait->nseg; i++)
+        gd_gait_segment_range(gait, i, &(*lo)[i], &(*hi)[i]);
+    return GD_OK;
+}
+
+/* ------------------------------------------------------------------ bvi */
+
+typedef struct {
+    const gd_model_t *model;
+    const gd_frame_t *frame;
+    const gd_gait_t *gait;
+    double deadline;
+    double bracket_sign;
+    double r1;                 /* reference line phi1 = r1 of the potential */
+    double inner_atol, inner_rtol;
+} quad_data_t;
+
+static gd_status_t bvi_integrand(void *data, size_t seg, double s, double out[3], gd_error_t *err)
+{
+    const quad_data_t *q = data;
+    double ph[3][2];
+    gd_gait_eval(q->gait, seg, s, 1, ph);
+    gd_conn_t c;
+    gd_status_t st = gd_connection_eval(q->model, q->frame, ph[0], 0, &c, err);
+    if (st != GD_OK)
+        return st;
+    for (int r = 0; r < 3; r++)
+        out[r] = c.A[GD_D0][r][0] * ph[1][0] + c.A[GD_D0][r][1] * ph[1][1];
+    return GD_OK;
+}
+
+static int pieces_split(const gd_gait_t *gait)
+{
+    /* a smooth full-period piece starts in halves; adaptivity does the rest */
+    return gait->nseg == 1 ? 2 : 1;
+}
+
+gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame,
+                                const gd_gait_t *gait, const gd_disp_tol_t *tol_in,
+                                double deadline, double bvi[3], gd_error_t *err)
+{
+    if (!gait || !gait->prepared)
+        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
+    gd_disp_tol_t tol;
+    gd_disp_tol_effective(tol_in, &tol);
+    quad_data_t q = {model, frame, gait, deadline, 0, 0, 0, 0};
+    double *lo, *hi;
+    gd_status_t st = gait_pieces(gait, &lo, &hi, err);
+    if (st != GD_OK)
+        return st;
+    st = gk_adaptive(bvi_integrand, &q, gait->nseg, lo, hi, pieces_split(gait), tol.atol,
+                     tol.rtol, deadline, bvi, NULL, err);
+    free(lo);
+    free(hi);
+    return st;
+}
+
+/* ------------------------------------------------------ area integral */
+
+typedef struct {
+    const quad_data_t *q;
+    double phi2;               /* the horizontal line of the inner integral */
+} inner_data_t;
+
+static gd_status_t inner_integrand(void *data, size_t seg, double t, double out[3], gd_error_t *err)
+{
+    const inner_data_t *in = data;
+    (void)seg;
+    double phi[2] = {t, in->phi2};
+    gd_curv_t cv;
+    gd_status_t st = gd_curvature_eval_signed(in->q->model, in->q->frame, phi, 0,
+                                              in->q->bracket_sign, &cv, err);
+    if (st != GD_OK)
+        return st;
+    memcpy(out, cv.H, sizeof cv.H);
+    return GD_OK;
+}
+
+/* P(phi(s)) phi2'(s), P = int_{r1}^{phi1} DA(t, phi2) dt */
+static gd_status_t green_integrand(void *data, size_t seg, double s, double out[3], gd_error_t *err)
+{
+    const quad_data_t *q = data;
+    double ph[3][2];
+    gd_gait_eval(q->gait, seg, s, 1, ph);
+    memset(out, 0, 3 * sizeof *out);
+    if (ph[1][1] == 0 || ph[0][0] == q->r1)
+        return GD_OK;
+    inner_data_t in = {q, ph[0][1]};
+    double a = fmin(q->r1, ph[0][0]), b = fmax(q->r1, ph[0][0]), P[3];
+    gd_status_t st = gk_adaptive(inner_integrand, &in, 1, &a, &b, 1, q->inner_atol,
+                                 q->inner_rtol, q->deadline, P, NULL, err);
+    if (st != GD_OK)
+        return st;
+    double sign = ph[0][0] >= q->r1 ? 1.0 : -1.0;
+    for (int r = 0; r < 3; r++)
+        out[r] = sign * P[r] * ph[1][1];
+    return GD_OK;
+}
+
+/* oint |dphi2|, for scaling the inner tolerance (a coarse sum is enough) */
+static double phi2_variation(const gd_gait_t *gait)
+{
+    double v = 0;
+    for (size_t seg = 0; seg < gait->nseg; seg++) {
+        double s0, s1, prev = 0;
+        gd_gait_segment_range(gait, seg, &s0, &s1);
+        for (int k = 0; k <= 64; k++) {
+            double ph[3][2];
+            gd_gait_eval(gait, seg, s0 + (s1 - s0) * k / 64.0, 0, ph);
+            if (k > 0)
+                v += fabs(ph[0][1] - prev);
+            prev = ph[0][1];
+        }
+    }
+    return v;
+}
+
+gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
+                                          const gd_gait_t *gait, double bracket_sign,
+                                          const gd_disp_tol_t *tol_in, double deadline,
+                                          double integral[3], gd_error_t *err)
+{
+    if (!gait || !gait->prepared)
+        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
+    gd_disp_tol_t tol;
+    gd_disp_tol_effective(tol_in, &tol);
+    double ref[2];
+    gd_gait_reference_point(gait, ref);
+    double v2 = phi2_variation(gait);
+    quad_data_t q = {model, frame, gait, deadline, bracket_sign, ref[0],
+                     tol.atol / (4 * (1 + v2)), tol.rtol / 4};
+    double *lo, *hi;
+    gd_status_t st = gait_pieces(gait, &lo, &hi, err);
+    if (st != GD_OK)
+        return st;
+    st = gk_adaptive(green_integrand, &q, gait->nseg, lo, hi, pieces_split(gait), tol.atol / 2,
+                     tol.rtol / 2, deadline, integral, NULL, err);
+    free(lo);
+    free(hi);
+    return st;
+}
+
+gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,
+                                 const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                 double deadline, double twist[3], double g[3], gd_error_t *err)
+{
+    double I[3];
+    gd_status_t st = gd_displacement_area_integral(model, frame, gait, 1.0, tol, deadline, I, err);
+    if (st != GD_OK)
+        return st;
+    if (twist)
+        memcpy(twist, I, sizeof I);
+    gd_disp_se2_exp(I, g);
+    return GD_OK;
+}
