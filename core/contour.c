@@ -51,7 +51,7 @@ static double node_y(const lattice_t *L, int j) { return L->y0 + j * L->hy; }
 
 /* The zero on edge e: linear interpolation, refined by Illinois on the exact
  * function (the grid values bracket it by construction). */
-static gd_status_t edge_point(const lattice_t *L, const double *F, size_t e, gd_scalar_fn fn,
+static gd_status_t edge_point(const lattice_t *L, const double *F, size_t e, gd_field_fn fn,
                               const void *data, double p[2], gd_error_t *err)
 {
     int a[2], b[2];
@@ -190,7 +190,7 @@ static gd_status_t curve_push(gd_curve_t *c, size_t *cap, const double p[2], gd_
 
 /* Stitch segments sharing an edge into maximal polylines. */
 static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *segs, size_t nseg,
-                          gd_scalar_fn fn, const void *data, gd_zero_set_t *z, gd_error_t *err)
+                          gd_field_fn fn, const void *data, gd_zero_set_t *z, gd_error_t *err)
 {
     size_t nedges = L->nh + (size_t)(L->ny - 1) * L->nx;
     size_t *adj = malloc(2 * nedges * sizeof *adj);
@@ -428,7 +428,7 @@ static const double tri_a[3] = {1.0 / 3, 0.059715871789770, 0.797426985353087};
 static const double tri_b[3] = {1.0 / 3, 0.470142064105115, 0.101286507323456};
 
 static gd_status_t tri_integral(const double *p0, const double *p1, const double *p2,
-                                gd_scalar_fn fn, const void *data, double *out, gd_error_t *err)
+                                gd_field_fn fn, const void *data, double *out, gd_error_t *err)
 {
     double area = 0.5 * ((p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]));
     *out = 0;
@@ -457,7 +457,7 @@ static const double gl3_x[3] = {0.11270166537925831148, 0.5, 0.88729833462074168
 static const double gl3_w[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
 
 gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t axis[2], int subdiv,
-                             gd_scalar_fn fn, const void *data, double deadline, double *integral,
+                             gd_field_fn fn, const void *data, double deadline, double *integral,
                              gd_error_t *err)
 {
     *integral = 0;

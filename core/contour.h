@@ -30,7 +30,7 @@
 #include "height.h"
 
 /* A scalar field with gradient and Hessian ({d11, d12, d22}), order 0..2. */
-typedef gd_status_t (*gd_scalar_fn)(const void *data, const double phi[2], int order,
+typedef gd_status_t (*gd_field_fn)(const void *data, const double phi[2], int order,
                                     double *value, double grad[2], double hess[3],
                                     gd_error_t *err);
 
@@ -57,7 +57,7 @@ typedef struct {
 } gd_zero_set_t;
 
 typedef struct {
-    gd_scalar_fn fn;        /* exact H; NULL: linear vertices, no junctions, no integrals */
+    gd_field_fn fn;        /* exact H; NULL: linear vertices, no junctions, no integrals */
     const void *data;
     double junction_tol;    /* absolute; < 0: GD_JUNCTION_TOL_REL * max |grid value| */
     double deadline;        /* absolute CLOCK_MONOTONIC seconds, 0 = none */
@@ -75,7 +75,7 @@ void gd_zero_set_free(gd_zero_set_t *z);
  * axis[0] x axis[1] each split into subdiv x subdiv (the polygon must lie
  * inside the axes' rectangle). */
 gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t axis[2],
-                             int subdiv, gd_scalar_fn fn, const void *data, double deadline,
+                             int subdiv, gd_field_fn fn, const void *data, double deadline,
                              double *integral, gd_error_t *err);
 
 /* Signed area of a closed polygon (counter-clockwise positive). */

@@ -8,6 +8,7 @@
 #include <stddef.h>
 
 #include "gd_error.h"
+#include "roots.h" /* gd_monotonic_now */
 
 typedef struct {
     size_t n;          /* rows = columns */
@@ -35,8 +36,5 @@ typedef struct {
  * max_iter passes, GD_ELIMIT at the deadline, GD_ESINGULAR on breakdown. */
 gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_cg_opts_t *opts,
                         size_t *iterations, double *rel_residual, gd_error_t *err);
-
-/* Seconds on CLOCK_MONOTONIC (for deadlines). */
-double gd_monotonic_now(void);
 
 #endif
