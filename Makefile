@@ -58,7 +58,24 @@ $(CORE_LIB): $(call obj,$(CORE_SRC))
 $(API_LIB): $(call obj,$(API_SRC))
 	@mkdir -p $(dir $@)
 	rm -f $@ && ar rcs $@ $^
-$(SERVER_LIB): $(call obj,$(SERVER_SRC))
+# openapi.yaml is embedded in the daemon (GET /openapi.yaml works from any
+# directory); od and sed are in coreutils/sed, so no extra package is needed.
+OPENAPI_C := $(BUILD)/gen/openapi_yaml.c
+OPENAPI_O := $(BUILD)/obj/gen/openapi_yaml.o
+$(OPENAPI_C): openapi.yaml
+	@mkdir -p $(dir $@)
+	@{ echo '/* generated from openapi.yaml by the Makefile; do not edit */'; \
+	  echo 'extern const unsigned char srv_openapi_yaml[];'; \
+	  echo 'extern const unsigned long srv_openapi_yaml_len;'; \
+	  echo 'const unsigned char srv_openapi_yaml[] = {'; \
+	  od -An -v -tx1 openapi.yaml | sed 's/\([0-9a-f][0-9a-f]\)/0x\1,/g'; \
+	  echo '0x00 };'; \
+	  echo "const unsigned long srv_openapi_yaml_len = $$(wc -c < openapi.yaml);"; } > $@.tmp && mv $@.tmp $@
+$(OPENAPI_O): $(OPENAPI_C)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(SERVER_LIB): $(call obj,$(SERVER_SRC)) $(OPENAPI_O)
 	@mkdir -p $(dir $@)
 	rm -f $@ && ar rcs $@ $^
 $(SUPPORT_LIB): $(call obj,$(SUPPORT_SRC))
@@ -83,7 +100,7 @@ $(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(SUPPORT_LIB) $(LIBS_ALL)
 run: deps
 	@$(MAKE) --no-print-directory all
 	@mkdir -p var
-	GAITD_CACHE=$${GAITD_CACHE:-var/gaitd-cache.sqlite} ./$(GAITD)
+	GAITD_CACHE=$${GAITD_CACHE:-var/gaitd-cache.sqlite} $(GAITD)
 
 # Every test, once normally and once under AddressSanitizer + UBSan.
 test: deps
@@ -96,7 +113,14 @@ check: $(GAITD) $(TESTS)
 check-san:
 	@$(MAKE) --no-print-directory BUILD=build-san BIN=build-san/bin SAN=1 check
 
-bench: deps $(GAITD) $(BENCHES)
+# The HTTP benchmark's reference: a minimal libmicrohttpd server answering a
+# constant JSON body (not a bench_*.c, so it is not run as a benchmark itself).
+CEILING := $(BUILD)/ceiling/ceiling
+$(CEILING): tests/bench/ceiling/ceiling.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -o $@ $< $(LDFLAGS) $(PKG_LIBS) -pthread
+
+bench: deps $(GAITD) $(BENCHES) $(CEILING)
 	@sh tests/bench/run.sh $(BUILD) $(GAITD) $(BENCHES)
 
 clean:

@@ -1,0 +1,37 @@
+/* cache: the answer cache (in-memory front, then SQLite) and the blob store
+ * for shared intermediate results (memory LRU, then a second SQLite table).
+ *
+ * SQLite is used with one connection per thread that touches it (HTTP
+ * threads look up, workers store), each keeping its prepared statements;
+ * WAL mode for files, busy_timeout, BEGIN IMMEDIATE for writes, a size cap
+ * with least-recently-used eviction.  A hit never writes: the keys it read
+ * are queued and a maintenance thread updates their access times in batches.
+ * Any SQLite failure degrades to "no cache" (logged once, counted in
+ * /metrics); the client never sees it. */
+#ifndef SRV_CACHE_H
+#define SRV_CACHE_H
+
+#include <stddef.h>
+
+#include "config.h"
+
+/* mode from cfg->cache: path, ":memory:" or "off".  Never fails the daemon:
+ * a cache that cannot be opened leaves it running without one. */
+void srv_cache_open(const srv_config_t *cfg);
+void srv_cache_close(void);
+
+/* 1 and a malloc'd NUL-terminated copy on a hit; 0 on a miss. */
+int srv_cache_get(const char *key, char **body, size_t *len);
+void srv_cache_put(const char *key, const char *body, size_t len);
+
+/* "file", "memory" or "off" */
+const char *srv_cache_mode(void);
+/* "ok", "degraded" or "off" */
+const char *srv_cache_state(void);
+
+/* api_ctx_t.blob_get / blob_put (store = the value of srv_blob_store()). */
+void *srv_blob_store(void);
+int srv_blob_get(void *store, const char *key, void **data, size_t *len);
+void srv_blob_put(void *store, const char *key, const void *data, size_t len);
+
+#endif

@@ -1,0 +1,859 @@
+/* http: request handling on libmicrohttpd threads (see http.h).
+ *
+ * The access handler is called once when the headers are in, then once per
+ * body chunk, then once with no data; a suspended connection is called again
+ * after its resume.  Per request state lives in req_t (MHD's con_cls). */
+#define _GNU_SOURCE
+#include "http.h"
+
+#include <arpa/inet.h>
+#include <microhttpd.h>
+#include <netdb.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "api.h"
+#include "cache.h"
+#include "log.h"
+#include "metrics.h"
+#include "pool.h"
+#include "sha256.h"
+
+typedef enum { PH_NEW = 0, PH_BODY, PH_WAIT, PH_ANSWERED } phase_t;
+
+typedef struct {
+    double t0;
+    char method[12];
+    char path[256];
+    int status;
+    const char *cache;        /* "HIT", "MISS" or "-" */
+    size_t route;
+    phase_t phase;
+    const api_endpoint_t *ep;
+    char *body;
+    size_t len, cap;
+    int too_large;
+    srv_job_t *job;           /* the connection's reference */
+} req_t;
+
+/* An inline GET endpoint's answer, computed once and then served from a
+ * persistent buffer by a shared response object (the hot path). */
+typedef struct {
+    pthread_mutex_t mu;
+    int ready;
+    char *body;
+    size_t len;
+    char etag[68];
+    struct MHD_Response *resp;
+} memo_t;
+
+static srv_config_t cfg;
+static struct MHD_Daemon *mhd;
+static int shutting_down;          /* atomic */
+static long n_suspended;           /* atomic */
+static long n_active;              /* atomic: requests between first call and completion */
+static memo_t *memos;
+static size_t n_endpoints;
+
+static const char *const cors_allow_headers = "Authorization, X-API-Key, Content-Type, If-None-Match";
+static const char *const cors_expose_headers = "ETag, X-Cache, Retry-After";
+
+/* ---- small helpers ---- */
+
+static const char *hdr(struct MHD_Connection *c, const char *name)
+{
+    return MHD_lookup_connection_value(c, MHD_HEADER_KIND, name);
+}
+
+static int ct_equal(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b);
+    size_t n = la > lb ? la : lb;
+    unsigned char diff = (unsigned char)(la != lb);
+    for (size_t i = 0; i < n; i++) {
+        unsigned char x = i < la ? (unsigned char)a[i] : 0;
+        unsigned char y = i < lb ? (unsigned char)b[i] : 0;
+        diff |= (unsigned char)(x ^ y);
+    }
+    return diff == 0;
+}
+
+static int authorized(struct MHD_Connection *c)
+{
+    if (!cfg.api_key[0])
+        return 1;
+    const char *auth = hdr(c, "Authorization");
+    int ok = 0;
+    if (auth && strncasecmp(auth, "Bearer ", 7) == 0) {
+        const char *k = auth + 7;
+        while (*k == ' ')
+            k++;
+        ok |= ct_equal(k, cfg.api_key);
+    }
+    const char *x = hdr(c, "X-API-Key");
+    if (x)
+        ok |= ct_equal(x, cfg.api_key);
+    return ok;
+}
+
+/* The Access-Control-Allow-Origin value for this request, or NULL. */
+static const char *cors_origin(struct MHD_Connection *c)
+{
+    const char *origin = hdr(c, "Origin");
+    if (!origin || !cfg.cors_origins[0])
+        return NULL;
+    if (strcmp(cfg.cors_origins, "*") == 0)
+        return "*";
+    size_t ol = strlen(origin);
+    const char *p = cfg.cors_origins;
+    while (*p) {
+        while (*p == ' ' || *p == ',')
+            p++;
+        const char *e = p;
+        while (*e && *e != ',')
+            e++;
+        const char *t = e;
+        while (t > p && t[-1] == ' ')
+            t--;
+        if ((size_t)(t - p) == ol && strncmp(p, origin, ol) == 0)
+            return origin;
+        p = e;
+    }
+    return NULL;
+}
+
+static int is_v1(const char *path)
+{
+    return strcmp(path, "/v1") == 0 || strncmp(path, "/v1/", 4) == 0;
+}
+
+typedef enum { INFRA_NONE = -1, INFRA_HEALTHZ = 0, INFRA_METRICS, INFRA_OPENAPI } infra_t;
+
+static infra_t infra_route(const char *path)
+{
+    if (strcmp(path, "/healthz") == 0)
+        return INFRA_HEALTHZ;
+    if (strcmp(path, "/metrics") == 0)
+        return INFRA_METRICS;
+    if (strcmp(path, "/openapi.yaml") == 0)
+        return INFRA_OPENAPI;
+    return INFRA_NONE;
+}
+
+/* "GET, HEAD, POST, OPTIONS" style list of the methods a known path has. */
+static void allow_list(const char *path, char *buf, size_t len)
+{
+    int get = infra_route(path) != INFRA_NONE, post = 0;
+    for (size_t i = 0; api_endpoints[i]; i++)
+        if (strcmp(api_endpoints[i]->path, path) == 0) {
+            if (strcmp(api_endpoints[i]->method, "GET") == 0)
+                get = 1;
+            else if (strcmp(api_endpoints[i]->method, "POST") == 0)
+                post = 1;
+        }
+    snprintf(buf, len, "%s%sOPTIONS", get ? "GET, HEAD, " : "", post ? "POST, " : "");
+}
+
+static size_t endpoint_index(const api_endpoint_t *ep)
+{
+    for (size_t i = 0; i < n_endpoints; i++)
+        if (api_endpoints[i] == ep)
+            return i;
+    return n_endpoints;
+}
+
+/* Queue `resp` with the per-request headers (CORS, Connection: close while
+ * shutting down); `resp` stays owned by the caller. */
+static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
+                             struct MHD_Response *resp)
+{
+    rq->status = status;
+    rq->phase = PH_ANSWERED;
+    enum MHD_Result r = MHD_queue_response(c, (unsigned)status, resp);
+    return r;
+}
+
+static void add_cors(struct MHD_Connection *c, struct MHD_Response *resp)
+{
+    const char *o = cors_origin(c);
+    if (!o)
+        return;
+    MHD_add_response_header(resp, "Access-Control-Allow-Origin", o);
+    if (strcmp(o, "*") != 0)
+        MHD_add_response_header(resp, "Vary", "Origin");
+    MHD_add_response_header(resp, "Access-Control-Expose-Headers", cors_expose_headers);
+}
+
+static void add_common(struct MHD_Connection *c, struct MHD_Response *resp)
+{
+    add_cors(c, resp);
+    if (__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONNECTION, "close");
+}
+
+/* Send a body (copied by MHD unless persistent) with a content type. */
+static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
+                                const char *body, size_t len, enum MHD_ResponseMemoryMode mm,
+                                const char *etag, const char *xcache)
+{
+    struct MHD_Response *resp = MHD_create_response_from_buffer(len, (void *)body, mm);
+    if (!resp) {
+        if (mm == MHD_RESPMEM_MUST_FREE)
+            free((void *)body);
+        return MHD_NO;
+    }
+    if (ctype)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
+    if (etag)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
+    if (xcache) {
+        MHD_add_response_header(resp, "X-Cache", xcache);
+        rq->cache = xcache;
+    }
+    add_common(c, resp);
+    enum MHD_Result r = queue(c, rq, status, resp);
+    MHD_destroy_response(resp);
+    return r;
+}
+
+/* The problem+json answer for err (RFC 9457), with optional extra headers. */
+static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const api_error_t *err,
+                                    const char *h1, const char *v1)
+{
+    int status = err->status ? err->status : 500;
+    json_t *j = json_object();
+    char type[128];
+    snprintf(type, sizeof type, "urn:gaitd:problem:%s", err->type[0] ? err->type : "error");
+    json_object_set_new(j, "type", json_string(type));
+    json_object_set_new(j, "title", json_string(err->title[0] ? err->title : "Error"));
+    json_object_set_new(j, "status", json_integer(status));
+    json_object_set_new(j, "detail", json_string(err->detail));
+    if (err->field[0])
+        json_object_set_new(j, "field", json_string(err->field));
+    json_object_set_new(j, "instance", json_string(rq->path));
+    char *body = json_dumps(j, JSON_COMPACT);
+    json_decref(j);
+    if (!body)
+        return MHD_NO;
+    struct MHD_Response *resp = MHD_create_response_from_buffer(strlen(body), body, MHD_RESPMEM_MUST_FREE);
+    if (!resp) {
+        free(body);
+        return MHD_NO;
+    }
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "application/problem+json");
+    if (h1 && v1)
+        MHD_add_response_header(resp, h1, v1);
+    add_common(c, resp);
+    enum MHD_Result r = queue(c, rq, status, resp);
+    MHD_destroy_response(resp);
+    return r;
+}
+
+static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, int status, const char *type,
+                               const char *h1, const char *v1, const char *fmt, ...)
+    __attribute__((format(printf, 7, 8)));
+static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, int status, const char *type,
+                               const char *h1, const char *v1, const char *fmt, ...)
+{
+    api_error_t err;
+    api_error_init(&err);
+    char detail[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(detail, sizeof detail, fmt, ap);
+    va_end(ap);
+    api_error_set(&err, status, type, NULL, "%s", detail);
+    return send_problem(c, rq, &err, h1, v1);
+}
+
+/* If-None-Match matches the ETag (RFC 9110 13.1.2, weak comparison). */
+static int etag_matches(struct MHD_Connection *c, const char *etag)
+{
+    const char *inm = hdr(c, MHD_HTTP_HEADER_IF_NONE_MATCH);
+    if (!inm)
+        return 0;
+    size_t el = strlen(etag);
+    const char *p = inm;
+    while (*p) {
+        while (*p == ' ' || *p == ',' || *p == '\t')
+            p++;
+        if (*p == '*')
+            return 1;
+        if (strncmp(p, "W/", 2) == 0)
+            p += 2;
+        const char *e = p;
+        while (*e && *e != ',')
+            e++;
+        const char *t = e;
+        while (t > p && (t[-1] == ' ' || t[-1] == '\t'))
+            t--;
+        if ((size_t)(t - p) == el && strncmp(p, etag, el) == 0)
+            return 1;
+        p = e;
+    }
+    return 0;
+}
+
+static enum MHD_Result send_not_modified(struct MHD_Connection *c, req_t *rq, const char *etag,
+                                         const char *xcache)
+{
+    return send_buf(c, rq, 304, NULL, "", 0, MHD_RESPMEM_PERSISTENT, etag, xcache);
+}
+
+/* ---- infrastructure routes ---- */
+
+static enum MHD_Result serve_healthz(struct MHD_Connection *c, req_t *rq)
+{
+    int down = __atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE);
+    json_t *j = json_object();
+    json_object_set_new(j, "status", json_string(down ? "shutting_down" : "ok"));
+    json_object_set_new(j, "live", json_true());
+    json_object_set_new(j, "ready", json_boolean(!down));
+    json_object_set_new(j, "version", json_string(SRV_VERSION));
+    json_t *q = json_object();
+    json_object_set_new(q, "depth", json_integer((json_int_t)srv_pool_depth()));
+    json_object_set_new(q, "capacity", json_integer((json_int_t)srv_pool_capacity()));
+    json_object_set_new(q, "workers", json_integer(cfg.workers));
+    json_object_set_new(q, "running", json_integer(srv_metrics_gauge(SRV_GAUGE_JOBS_RUNNING)));
+    json_object_set_new(j, "queue", q);
+    json_t *ca = json_object();
+    json_object_set_new(ca, "mode", json_string(srv_cache_mode()));
+    json_object_set_new(ca, "state", json_string(srv_cache_state()));
+    json_object_set_new(j, "cache", ca);
+    char *body = json_dumps(j, JSON_COMPACT);
+    json_decref(j);
+    if (!body)
+        return MHD_NO;
+    return send_buf(c, rq, down ? 503 : 200, "application/json", body, strlen(body),
+                    MHD_RESPMEM_MUST_FREE, NULL, NULL);
+}
+
+static enum MHD_Result serve_metrics(struct MHD_Connection *c, req_t *rq)
+{
+    size_t len = 0;
+    char *text = srv_metrics_render(&len);
+    if (!text)
+        return MHD_NO;
+    return send_buf(c, rq, 200, "text/plain; version=0.0.4; charset=utf-8", text, len,
+                    MHD_RESPMEM_MUST_FREE, NULL, NULL);
+}
+
+static enum MHD_Result serve_openapi(struct MHD_Connection *c, req_t *rq)
+{
+    return send_buf(c, rq, 200, "application/yaml", (const char *)srv_openapi_yaml,
+                    (size_t)srv_openapi_yaml_len, MHD_RESPMEM_PERSISTENT, NULL, NULL);
+}
+
+/* ---- endpoints ---- */
+
+static void cache_key(const api_endpoint_t *ep, const json_t *canonical, char key[65])
+{
+    key[0] = '\0';
+    if (!canonical)
+        return;
+    char *dump = json_dumps(canonical, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17) |
+                                           JSON_ENCODE_ANY);
+    if (!dump)
+        return;
+    srv_sha256_t s;
+    unsigned char d[32];
+    srv_sha256_init(&s);
+    srv_sha256_update(&s, ep->path, strlen(ep->path));
+    srv_sha256_update(&s, "\n", 1);
+    srv_sha256_update(&s, ep->version ? ep->version : "", strlen(ep->version ? ep->version : ""));
+    srv_sha256_update(&s, "\n", 1);
+    srv_sha256_update(&s, dump, strlen(dump));
+    srv_sha256_final(&s, d);
+    free(dump);
+    static const char hex[] = "0123456789abcdef";
+    for (int i = 0; i < 32; i++) {
+        key[2 * i] = hex[d[i] >> 4];
+        key[2 * i + 1] = hex[d[i] & 15];
+    }
+    key[64] = '\0';
+}
+
+static void quote_etag(const char *key, char out[68])
+{
+    snprintf(out, 68, "\"%s\"", key);
+}
+
+static void on_before_enqueue(srv_job_t *job)
+{
+    __atomic_fetch_add(&n_suspended, 1, __ATOMIC_ACQ_REL);
+    srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, 1);
+    MHD_suspend_connection(job->conn);
+}
+
+static void on_finish(srv_job_t *job)
+{
+    MHD_resume_connection(job->conn);
+}
+
+/* The answer of a finished (or expired/cancelled) job, after the resume. */
+static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
+{
+    __atomic_fetch_sub(&n_suspended, 1, __ATOMIC_ACQ_REL);
+    srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, -1);
+    srv_job_t *j = rq->job;
+    srv_job_state_t st = srv_job_state(j);
+    rq->cache = "MISS";
+    if (st == SRV_JOB_EXPIRED)
+        return problem(c, rq, 504, "deadline_exceeded", NULL, NULL,
+                       "the computation did not finish within %ld ms", cfg.deadline_ms);
+    if (st == SRV_JOB_CANCELLED)
+        return problem(c, rq, 503, "shutting_down", "Retry-After", "5",
+                       "the daemon is shutting down; the computation was cancelled");
+    if (st != SRV_JOB_DONE)
+        return problem(c, rq, 500, "internal", NULL, NULL, "job resumed in state %d", (int)st);
+    if (!j->body)
+        return send_problem(c, rq, &j->err, NULL, NULL);
+    char etag[68];
+    quote_etag(j->key, etag);
+    /* The job keeps its body until the connection drops its reference. */
+    return send_buf(c, rq, 200, "application/json", j->body, j->body_len, MHD_RESPMEM_PERSISTENT,
+                    j->key[0] ? etag : NULL, "MISS");
+}
+
+static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api_endpoint_t *ep,
+                                  void *req, const char *key, int is_get)
+{
+    api_ctx_t ctx = { srv_mono_time() + cfg.deadline_ms / 1000.0, srv_blob_store(), srv_blob_get,
+                      srv_blob_put };
+    api_error_t err;
+    api_error_init(&err);
+    json_t *answer = ep->run(req, &ctx, &err);
+    if (ep->free_req)
+        ep->free_req(req);
+    if (!answer) {
+        if (!err.status)
+            api_error_set(&err, 500, "internal", NULL, "the endpoint returned no answer");
+        return send_problem(c, rq, &err, NULL, NULL);
+    }
+    char *body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    json_decref(answer);
+    if (!body)
+        return problem(c, rq, 500, "internal", NULL, NULL, "could not encode the answer");
+    char etag[68];
+    quote_etag(key, etag);
+    size_t len = strlen(body);
+    size_t idx = endpoint_index(ep);
+    if (is_get && key[0] && idx < n_endpoints) {
+        memo_t *m = &memos[idx];
+        pthread_mutex_lock(&m->mu);
+        if (!m->ready) {
+            struct MHD_Response *r = MHD_create_response_from_buffer(len, body, MHD_RESPMEM_PERSISTENT);
+            if (r) {
+                MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
+                MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, etag);
+                MHD_add_response_header(r, "X-Cache", "HIT");
+                m->resp = r;
+                m->body = body;
+                m->len = len;
+                snprintf(m->etag, sizeof m->etag, "%s", etag);
+                __atomic_store_n(&m->ready, 1, __ATOMIC_RELEASE);
+                pthread_mutex_unlock(&m->mu);
+                return send_buf(c, rq, 200, "application/json", body, len, MHD_RESPMEM_PERSISTENT,
+                                etag, "MISS");
+            }
+        }
+        pthread_mutex_unlock(&m->mu);
+    }
+    return send_buf(c, rq, 200, "application/json", body, len, MHD_RESPMEM_MUST_FREE,
+                    key[0] ? etag : NULL, "MISS");
+}
+
+/* Parse, key, look up, then answer, run inline, or hand to the pool. */
+static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
+{
+    const api_endpoint_t *ep = rq->ep;
+    int is_get = strcmp(ep->method, "GET") == 0;
+
+    /* Hot path: an inline GET answer already computed. */
+    if (is_get && !ep->compute) {
+        size_t idx = endpoint_index(ep);
+        if (idx < n_endpoints && __atomic_load_n(&memos[idx].ready, __ATOMIC_ACQUIRE)) {
+            memo_t *m = &memos[idx];
+            if (etag_matches(c, m->etag))
+                return send_not_modified(c, rq, m->etag, "HIT");
+            rq->cache = "HIT";
+            if (!hdr(c, "Origin") && !__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
+                return queue(c, rq, 200, m->resp);
+            return send_buf(c, rq, 200, "application/json", m->body, m->len, MHD_RESPMEM_PERSISTENT,
+                            m->etag, "HIT");
+        }
+    }
+
+    json_t *body = NULL;
+    if (!is_get) {
+        json_error_t jerr;
+        body = json_loadb(rq->body ? rq->body : "", rq->len, JSON_REJECT_DUPLICATES, &jerr);
+        if (!body)
+            return problem(c, rq, 400, "malformed_json", NULL, NULL,
+                           "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
+                           jerr.line, jerr.column);
+    }
+    json_t *canonical = NULL;
+    api_error_t err;
+    api_error_init(&err);
+    void *req = ep->parse(body, &canonical, &err);
+    json_decref(body);
+    if (!req) {
+        json_decref(canonical);
+        if (!err.status)
+            api_error_set(&err, 422, "invalid_request", NULL, "the request was rejected");
+        return send_problem(c, rq, &err, NULL, NULL);
+    }
+    char key[65];
+    cache_key(ep, canonical, key);
+    json_decref(canonical);
+
+    if (!ep->compute)
+        return run_inline(c, rq, ep, req, key, is_get);
+
+    char etag[68];
+    quote_etag(key, etag);
+    int conditional = (is_get || strcmp(rq->method, "HEAD") == 0) && key[0];
+    if (conditional && etag_matches(c, etag)) {
+        if (ep->free_req)
+            ep->free_req(req);
+        return send_not_modified(c, rq, etag, "HIT");
+    }
+    char *cached = NULL;
+    size_t clen = 0;
+    if (key[0] && srv_cache_get(key, &cached, &clen)) {
+        if (ep->free_req)
+            ep->free_req(req);
+        return send_buf(c, rq, 200, "application/json", cached, clen, MHD_RESPMEM_MUST_FREE, etag, "HIT");
+    }
+    rq->cache = "MISS";
+    double deadline = srv_mono_time() + cfg.deadline_ms / 1000.0;
+    srv_job_t *job = srv_job_new(ep, req, key, deadline, on_finish, c);
+    if (!job) {
+        if (ep->free_req)
+            ep->free_req(req);
+        return problem(c, rq, 500, "internal", NULL, NULL, "out of memory");
+    }
+    if (srv_pool_submit(job, on_before_enqueue) != 0) {
+        srv_job_unref(job);
+        if (__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
+            return problem(c, rq, 503, "shutting_down", "Retry-After", "5",
+                           "the daemon is shutting down");
+        return problem(c, rq, 503, "queue_full", "Retry-After", "1",
+                       "all %d workers are busy and the queue of %d is full; retry later",
+                       cfg.workers, cfg.queue);
+    }
+    rq->job = job;
+    rq->phase = PH_WAIT;
+    return MHD_YES;
+}
+
+static int json_content_type(const char *ct)
+{
+    if (!ct)
+        return 0;
+    while (*ct == ' ')
+        ct++;
+    if (strncasecmp(ct, "application/json", 16) != 0)
+        return 0;
+    const char *p = ct + 16;
+    while (*p == ' ' || *p == '\t')
+        p++;
+    return *p == '\0' || *p == ';';
+}
+
+/* First call: headers are in.  Route, authorise, check the body's type and
+ * announced size; GET requests are answered right away. */
+static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
+{
+    const char *path = rq->path;
+    const char *method = rq->method;
+    infra_t infra = infra_route(path);
+    int known = 0;
+    const char *lookup = strcmp(method, "HEAD") == 0 ? "GET" : method;
+    const api_endpoint_t *ep = NULL;
+    if (infra == INFRA_NONE)
+        ep = api_find(lookup, path, &known);
+    else
+        known = 1;
+    if (ep)
+        rq->route = srv_metrics_route_api(ep);
+    else if (infra != INFRA_NONE)
+        rq->route = srv_metrics_route_extra(infra == INFRA_HEALTHZ ? SRV_ROUTE_HEALTHZ
+                                            : infra == INFRA_METRICS ? SRV_ROUTE_METRICS
+                                                                     : SRV_ROUTE_OPENAPI);
+    else {
+        int k2 = 0;
+        for (size_t i = 0; api_endpoints[i]; i++)
+            if (strcmp(api_endpoints[i]->path, path) == 0) {
+                rq->route = srv_metrics_route_api(api_endpoints[i]);
+                k2 = 1;
+                break;
+            }
+        if (!k2)
+            rq->route = srv_metrics_route_extra(SRV_ROUTE_OTHER);
+    }
+
+    if (strcmp(method, "OPTIONS") == 0) {
+        if (!known)
+            return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", path);
+        char allow[64];
+        allow_list(path, allow, sizeof allow);
+        struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
+        if (!resp)
+            return MHD_NO;
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, allow);
+        if (cors_origin(c)) {
+            MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
+            MHD_add_response_header(resp, "Access-Control-Allow-Headers", cors_allow_headers);
+            MHD_add_response_header(resp, "Access-Control-Max-Age", "600");
+        }
+        add_common(c, resp);
+        enum MHD_Result r = queue(c, rq, 204, resp);
+        MHD_destroy_response(resp);
+        return r;
+    }
+    if (is_v1(path) && !authorized(c))
+        return problem(c, rq, 401, "unauthorized", "WWW-Authenticate", "Bearer realm=\"gaitd\"",
+                       "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>");
+    if (!known)
+        return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", path);
+    if (infra != INFRA_NONE && strcmp(lookup, "GET") != 0) {
+        char allow[64];
+        allow_list(path, allow, sizeof allow);
+        return problem(c, rq, 405, "method_not_allowed", "Allow", allow,
+                       "%s does not accept %s (allowed: %s)", path, method, allow);
+    }
+    if (infra == INFRA_HEALTHZ)
+        return serve_healthz(c, rq);
+    if (infra == INFRA_METRICS)
+        return serve_metrics(c, rq);
+    if (infra == INFRA_OPENAPI)
+        return serve_openapi(c, rq);
+    if (!ep) {
+        char allow[64];
+        allow_list(path, allow, sizeof allow);
+        return problem(c, rq, 405, "method_not_allowed", "Allow", allow,
+                       "%s does not accept %s (allowed: %s)", path, method, allow);
+    }
+    rq->ep = ep;
+
+    const char *cl = hdr(c, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    if (cl) {
+        char *end = NULL;
+        unsigned long long n = strtoull(cl, &end, 10);
+        if (end != cl && n > (unsigned long long)cfg.max_body)
+            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+                           "the body has %llu bytes; the limit is %ld", n, cfg.max_body);
+    }
+    if (strcmp(ep->method, "POST") == 0) {
+        if (!json_content_type(hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)))
+            return problem(c, rq, 415, "unsupported_media_type", "Accept-Post", "application/json",
+                           "the body must be application/json (got %s)",
+                           hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE) ? hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)
+                                                                : "no Content-Type");
+        rq->phase = PH_BODY;
+        return MHD_YES;
+    }
+    /* A GET: any body is read and ignored, but still size-limited. */
+    if (cl && strtoull(cl, NULL, 10) > 0) {
+        rq->phase = PH_BODY;
+        return MHD_YES;
+    }
+    return serve_endpoint(c, rq);
+}
+
+static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *url,
+                               const char *method, const char *version, const char *upload_data,
+                               size_t *upload_data_size, void **con_cls)
+{
+    (void)cls;
+    (void)version;
+    req_t *rq = *con_cls;
+    if (!rq) {
+        rq = calloc(1, sizeof *rq);
+        if (!rq)
+            return MHD_NO;
+        *con_cls = rq;
+        __atomic_fetch_add(&n_active, 1, __ATOMIC_ACQ_REL);
+        rq->t0 = srv_mono_time();
+        rq->cache = "-";
+        snprintf(rq->method, sizeof rq->method, "%s", method);
+        snprintf(rq->path, sizeof rq->path, "%s", url);
+        return first_call(c, rq);
+    }
+    switch (rq->phase) {
+    case PH_BODY:
+        if (*upload_data_size) {
+            size_t n = *upload_data_size;
+            *upload_data_size = 0;
+            if (rq->too_large)
+                return MHD_YES;
+            if (rq->len + n > (size_t)cfg.max_body) {
+                rq->too_large = 1;
+                free(rq->body);
+                rq->body = NULL;
+                rq->len = rq->cap = 0;
+                return MHD_YES;
+            }
+            if (rq->len + n + 1 > rq->cap) {
+                size_t cap = rq->cap ? rq->cap : 4096;
+                while (cap < rq->len + n + 1)
+                    cap *= 2;
+                char *nb = realloc(rq->body, cap);
+                if (!nb)
+                    return MHD_NO;
+                rq->body = nb;
+                rq->cap = cap;
+            }
+            memcpy(rq->body + rq->len, upload_data, n);
+            rq->len += n;
+            rq->body[rq->len] = '\0';
+            return MHD_YES;
+        }
+        if (rq->too_large)
+            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+                           "the body is larger than the limit of %ld bytes", cfg.max_body);
+        return serve_endpoint(c, rq);
+    case PH_WAIT:
+        return answer_job(c, rq);
+    case PH_NEW:
+    case PH_ANSWERED:
+        break;
+    }
+    if (*upload_data_size)
+        *upload_data_size = 0;
+    return MHD_YES;
+}
+
+static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
+                      enum MHD_RequestTerminationCode toe)
+{
+    (void)cls;
+    (void)c;
+    req_t *rq = *con_cls;
+    if (!rq)
+        return;
+    *con_cls = NULL;
+    double dt = srv_mono_time() - rq->t0;
+    if (rq->status)
+        srv_metrics_request(rq->route, rq->status, dt);
+    if (cfg.log_requests)
+        srv_log("info", "method=%s path=\"%s\" status=%d dur_ms=%.3f cache=%s%s", rq->method,
+                rq->path, rq->status, dt * 1e3, rq->cache,
+                toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
+    if (rq->job)
+        srv_job_unref(rq->job);
+    free(rq->body);
+    free(rq);
+    __atomic_fetch_sub(&n_active, 1, __ATOMIC_ACQ_REL);
+}
+
+static void mhd_log(void *cls, const char *fmt, va_list ap)
+{
+    (void)cls;
+    char msg[512];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    size_t n = strlen(msg);
+    while (n && (msg[n - 1] == '\n' || msg[n - 1] == '\r'))
+        msg[--n] = '\0';
+    for (char *p = msg; *p; p++)
+        if (*p == '"')
+            *p = '\'';
+    srv_log("warn", "msg=\"libmicrohttpd: %s\"", msg);
+}
+
+int srv_http_start(const srv_config_t *c)
+{
+    cfg = *c;
+    n_endpoints = 0;
+    while (api_endpoints[n_endpoints])
+        n_endpoints++;
+    memos = calloc(n_endpoints + 1, sizeof *memos);
+    if (!memos)
+        return -1;
+    for (size_t i = 0; i < n_endpoints; i++)
+        pthread_mutex_init(&memos[i].mu, NULL);
+
+    struct addrinfo hints, *ai = NULL;
+    memset(&hints, 0, sizeof hints);
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+    char port[16];
+    snprintf(port, sizeof port, "%d", cfg.port);
+    int gai = getaddrinfo(cfg.host, port, &hints, &ai);
+    if (gai != 0 || !ai) {
+        srv_log("error", "msg=\"cannot resolve --host\" host=\"%s\" error=\"%s\"", cfg.host,
+                gai_strerror(gai));
+        return -1;
+    }
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
+                     MHD_USE_ITC | MHD_USE_ERROR_LOG | MHD_USE_TURBO;
+    if (ai->ai_family == AF_INET6)
+        flags |= MHD_USE_IPv6;
+    mhd = MHD_start_daemon(flags, (uint16_t)cfg.port, NULL, NULL, handler, NULL,
+                           MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
+                           MHD_OPTION_SOCK_ADDR, ai->ai_addr,
+                           MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg.http_threads,
+                           MHD_OPTION_NOTIFY_COMPLETED, completed, NULL,
+                           MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
+                           MHD_OPTION_CONNECTION_LIMIT, (unsigned)4096,
+                           MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned)1024,
+                           MHD_OPTION_END);
+    freeaddrinfo(ai);
+    if (!mhd) {
+        srv_log("error", "msg=\"cannot start the HTTP server\" host=\"%s\" port=%d", cfg.host, cfg.port);
+        return -1;
+    }
+    return 0;
+}
+
+int srv_http_port(void)
+{
+    const union MHD_DaemonInfo *i = mhd ? MHD_get_daemon_info(mhd, MHD_DAEMON_INFO_BIND_PORT) : NULL;
+    return i ? (int)i->port : cfg.port;
+}
+
+void srv_http_quiesce(void)
+{
+    __atomic_store_n(&shutting_down, 1, __ATOMIC_RELEASE);
+    if (!mhd)
+        return;
+    MHD_socket s = MHD_quiesce_daemon(mhd);
+    if (s != MHD_INVALID_SOCKET)
+        close(s);
+}
+
+int srv_http_wait_idle(double timeout_s)
+{
+    double until = srv_mono_time() + timeout_s;
+    while (__atomic_load_n(&n_suspended, __ATOMIC_ACQUIRE) > 0 ||
+           __atomic_load_n(&n_active, __ATOMIC_ACQUIRE) > 0) {
+        if (srv_mono_time() > until)
+            return 0;
+        usleep(5000);
+    }
+    return 1;
+}
+
+void srv_http_stop(void)
+{
+    if (mhd)
+        MHD_stop_daemon(mhd);
+    mhd = NULL;
+    for (size_t i = 0; memos && i < n_endpoints; i++) {
+        if (memos[i].resp)
+            MHD_destroy_response(memos[i].resp);
+        free(memos[i].body);
+        pthread_mutex_destroy(&memos[i].mu);
+    }
+    free(memos);
+    memos = NULL;
+}

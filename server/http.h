@@ -1,0 +1,23 @@
+/* http: the libmicrohttpd side: reading requests (size-limited), routing by
+ * method and path, the API key, CORS, problem+json errors, cache lookups,
+ * suspending connections while a worker computes, and answering. */
+#ifndef SRV_HTTP_H
+#define SRV_HTTP_H
+
+#include "config.h"
+
+/* The embedded openapi.yaml (generated at build time from the top-level file). */
+extern const unsigned char srv_openapi_yaml[];
+extern const unsigned long srv_openapi_yaml_len;
+
+int srv_http_start(const srv_config_t *cfg);
+int srv_http_port(void);
+/* Stop accepting new connections (MHD_quiesce_daemon); existing ones go on. */
+void srv_http_quiesce(void);
+/* Wait until no connection is suspended and no request is being answered,
+ * up to timeout_s; returns 1 when idle. */
+int srv_http_wait_idle(double timeout_s);
+/* MHD_stop_daemon, after which no handler runs; frees the memoised answers. */
+void srv_http_stop(void);
+
+#endif

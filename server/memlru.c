@@ -1,0 +1,214 @@
+/* memlru: chained hash table plus a doubly linked recency list, one mutex. */
+#include "memlru.h"
+
+#include <pthread.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct entry {
+    struct entry *hnext;          /* hash chain */
+    struct entry *prev, *next;    /* recency: head = most recent */
+    uint64_t hash;
+    size_t len;
+    char *key;
+    unsigned char *data;
+} entry_t;
+
+struct srv_memlru {
+    pthread_mutex_t mu;
+    entry_t **buckets;
+    size_t n_buckets, count, bytes, cap;
+    entry_t *head, *tail;
+};
+
+static uint64_t fnv1a(const char *s)
+{
+    uint64_t h = 1469598103934665603ULL;
+    for (; *s; s++) {
+        h ^= (unsigned char)*s;
+        h *= 1099511628211ULL;
+    }
+    return h;
+}
+
+static size_t cost(const entry_t *e) { return e->len + strlen(e->key) + 1 + sizeof *e; }
+
+srv_memlru_t *srv_memlru_new(size_t cap_bytes)
+{
+    srv_memlru_t *m = calloc(1, sizeof *m);
+    if (!m)
+        return NULL;
+    m->n_buckets = 1024;
+    m->buckets = calloc(m->n_buckets, sizeof *m->buckets);
+    if (!m->buckets) {
+        free(m);
+        return NULL;
+    }
+    m->cap = cap_bytes;
+    pthread_mutex_init(&m->mu, NULL);
+    return m;
+}
+
+static void free_entry(entry_t *e)
+{
+    free(e->key);
+    free(e->data);
+    free(e);
+}
+
+void srv_memlru_free(srv_memlru_t *m)
+{
+    if (!m)
+        return;
+    for (entry_t *e = m->head, *n; e; e = n) {
+        n = e->next;
+        free_entry(e);
+    }
+    free(m->buckets);
+    pthread_mutex_destroy(&m->mu);
+    free(m);
+}
+
+static void unlink_lru(srv_memlru_t *m, entry_t *e)
+{
+    if (e->prev)
+        e->prev->next = e->next;
+    else
+        m->head = e->next;
+    if (e->next)
+        e->next->prev = e->prev;
+    else
+        m->tail = e->prev;
+    e->prev = e->next = NULL;
+}
+
+static void push_front(srv_memlru_t *m, entry_t *e)
+{
+    e->prev = NULL;
+    e->next = m->head;
+    if (m->head)
+        m->head->prev = e;
+    m->head = e;
+    if (!m->tail)
+        m->tail = e;
+}
+
+static entry_t **find_slot(srv_memlru_t *m, const char *key, uint64_t h)
+{
+    entry_t **p = &m->buckets[h % m->n_buckets];
+    while (*p && ((*p)->hash != h || strcmp((*p)->key, key) != 0))
+        p = &(*p)->hnext;
+    return p;
+}
+
+static void remove_entry(srv_memlru_t *m, entry_t *e)
+{
+    entry_t **p = find_slot(m, e->key, e->hash);
+    if (*p == e)
+        *p = e->hnext;
+    unlink_lru(m, e);
+    m->count--;
+    m->bytes -= cost(e);
+    free_entry(e);
+}
+
+static void grow(srv_memlru_t *m)
+{
+    size_t nb = m->n_buckets * 2;
+    entry_t **b = calloc(nb, sizeof *b);
+    if (!b)
+        return;
+    for (size_t i = 0; i < m->n_buckets; i++)
+        for (entry_t *e = m->buckets[i], *n; e; e = n) {
+            n = e->hnext;
+            e->hnext = b[e->hash % nb];
+            b[e->hash % nb] = e;
+        }
+    free(m->buckets);
+    m->buckets = b;
+    m->n_buckets = nb;
+}
+
+int srv_memlru_get(srv_memlru_t *m, const char *key, void **data, size_t *len)
+{
+    if (!m || m->cap == 0)
+        return 0;
+    uint64_t h = fnv1a(key);
+    pthread_mutex_lock(&m->mu);
+    entry_t *e = *find_slot(m, key, h);
+    if (!e) {
+        pthread_mutex_unlock(&m->mu);
+        return 0;
+    }
+    unsigned char *copy = malloc(e->len + 1);
+    if (!copy) {
+        pthread_mutex_unlock(&m->mu);
+        return 0;
+    }
+    memcpy(copy, e->data, e->len);
+    copy[e->len] = '\0';
+    *len = e->len;
+    unlink_lru(m, e);
+    push_front(m, e);
+    pthread_mutex_unlock(&m->mu);
+    *data = copy;
+    return 1;
+}
+
+void srv_memlru_put(srv_memlru_t *m, const char *key, const void *data, size_t len)
+{
+    if (!m || m->cap == 0)
+        return;
+    entry_t *e = calloc(1, sizeof *e);
+    if (!e)
+        return;
+    e->key = strdup(key);
+    e->data = malloc(len ? len : 1);
+    if (!e->key || !e->data) {
+        free_entry(e);
+        return;
+    }
+    memcpy(e->data, data, len);
+    e->len = len;
+    e->hash = fnv1a(key);
+    if (cost(e) > m->cap) {
+        free_entry(e);
+        return;
+    }
+    pthread_mutex_lock(&m->mu);
+    entry_t *old = *find_slot(m, key, e->hash);
+    if (old)
+        remove_entry(m, old);
+    while (m->tail && m->bytes + cost(e) > m->cap)
+        remove_entry(m, m->tail);
+    entry_t **slot = find_slot(m, key, e->hash);
+    e->hnext = NULL;
+    *slot = e;
+    push_front(m, e);
+    m->count++;
+    m->bytes += cost(e);
+    if (m->count > m->n_buckets)
+        grow(m);
+    pthread_mutex_unlock(&m->mu);
+}
+
+size_t srv_memlru_bytes(srv_memlru_t *m)
+{
+    if (!m)
+        return 0;
+    pthread_mutex_lock(&m->mu);
+    size_t b = m->bytes;
+    pthread_mutex_unlock(&m->mu);
+    return b;
+}
+
+size_t srv_memlru_count(srv_memlru_t *m)
+{
+    if (!m)
+        return 0;
+    pthread_mutex_lock(&m->mu);
+    size_t c = m->count;
+    pthread_mutex_unlock(&m->mu);
+    return c;
+}

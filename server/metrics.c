@@ -1,0 +1,183 @@
+/* metrics: fixed-size tables of atomic counters; rendering walks them.  The
+ * hot path is a few relaxed atomic adds, no lock. */
+#include "metrics.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_ROUTES 64
+static const int status_codes[] = { 200, 204, 304, 400, 401, 404, 405, 413, 415, 422,
+                                    431, 500, 503, 504, 0 /* other */ };
+#define N_STATUS (sizeof status_codes / sizeof status_codes[0])
+static const double buckets[] = { 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                  0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30 };
+#define N_BUCKETS (sizeof buckets / sizeof buckets[0])
+
+static size_t n_api;
+static unsigned long req_count[MAX_ROUTES][N_STATUS];
+static unsigned long hist[MAX_ROUTES][N_BUCKETS + 1];
+static unsigned long hist_sum_us[MAX_ROUTES];
+static unsigned long counters[SRV_CTR_N];
+static long gauges[SRV_GAUGE_N];
+
+static const char *const counter_names[SRV_CTR_N][2] = {
+    { "gaitd_cache_hits_total", "answers served from the cache (memory front or SQLite)" },
+    { "gaitd_cache_misses_total", "cache lookups that found nothing (or cache off/degraded)" },
+    { "gaitd_cache_stores_total", "answers written to the cache" },
+    { "gaitd_cache_evictions_total", "answers evicted from the SQLite cache by the size cap" },
+    { "gaitd_cache_errors_total", "SQLite cache failures survived by computing without cache" },
+    { "gaitd_cache_front_hits_total", "cache hits answered from the in-memory front" },
+    { "gaitd_jobs_submitted_total", "jobs handed to the worker pool" },
+    { "gaitd_jobs_rejected_total", "jobs refused because the queue was full (503)" },
+    { "gaitd_jobs_expired_total", "jobs answered 504 because their deadline passed" },
+    { "gaitd_jobs_cancelled_total", "jobs cancelled at shutdown (503)" },
+    { "gaitd_jobs_late_results_dropped_total", "results that arrived after their job's 504" },
+    { "gaitd_blob_hits_total", "shared intermediate results found in the blob store" },
+    { "gaitd_blob_misses_total", "shared intermediate results not found in the blob store" },
+};
+static const char *const gauge_names[SRV_GAUGE_N][2] = {
+    { "gaitd_queue_depth", "jobs waiting in the queue" },
+    { "gaitd_jobs_running", "jobs a worker is computing" },
+    { "gaitd_connections_suspended", "connections waiting for a worker" },
+    { "gaitd_cache_bytes", "bytes of answers in the SQLite cache (last known)" },
+    { "gaitd_cache_degraded", "1 when the SQLite cache failed and the daemon runs without it" },
+};
+
+void srv_metrics_init(void)
+{
+    n_api = 0;
+    while (api_endpoints[n_api])
+        n_api++;
+    if (n_api + SRV_ROUTE_N_EXTRA > MAX_ROUTES)
+        n_api = MAX_ROUTES - SRV_ROUTE_N_EXTRA;
+}
+
+size_t srv_metrics_route_api(const api_endpoint_t *ep)
+{
+    for (size_t i = 0; i < n_api; i++)
+        if (api_endpoints[i] == ep)
+            return i;
+    return n_api + SRV_ROUTE_OTHER;
+}
+
+size_t srv_metrics_route_extra(int which) { return n_api + (size_t)which; }
+
+static const char *route_name(size_t r)
+{
+    static const char *const extra[SRV_ROUTE_N_EXTRA] = { "healthz", "metrics", "openapi", "other" };
+    if (r < n_api)
+        return api_endpoints[r]->name;
+    return extra[r - n_api];
+}
+
+void srv_metrics_request(size_t route, int status, double seconds)
+{
+    if (route >= n_api + SRV_ROUTE_N_EXTRA)
+        route = n_api + SRV_ROUTE_OTHER;
+    size_t s = N_STATUS - 1;
+    for (size_t i = 0; i + 1 < N_STATUS; i++)
+        if (status_codes[i] == status)
+            s = i;
+    __atomic_fetch_add(&req_count[route][s], 1, __ATOMIC_RELAXED);
+    size_t b = 0;
+    while (b < N_BUCKETS && seconds > buckets[b])
+        b++;
+    __atomic_fetch_add(&hist[route][b], 1, __ATOMIC_RELAXED);
+    __atomic_fetch_add(&hist_sum_us[route], (unsigned long)(seconds * 1e6 + 0.5), __ATOMIC_RELAXED);
+}
+
+void srv_metrics_inc(srv_counter_t c) { __atomic_fetch_add(&counters[c], 1, __ATOMIC_RELAXED); }
+void srv_metrics_add_gauge(srv_gauge_t g, long d) { __atomic_fetch_add(&gauges[g], d, __ATOMIC_RELAXED); }
+void srv_metrics_set_gauge(srv_gauge_t g, long v) { __atomic_store_n(&gauges[g], v, __ATOMIC_RELAXED); }
+long srv_metrics_gauge(srv_gauge_t g) { return __atomic_load_n(&gauges[g], __ATOMIC_RELAXED); }
+unsigned long srv_metrics_counter(srv_counter_t c) { return __atomic_load_n(&counters[c], __ATOMIC_RELAXED); }
+
+typedef struct {
+    char *p;
+    size_t len, cap;
+    int oom;
+} sbuf_t;
+
+static void sb_printf(sbuf_t *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void sb_printf(sbuf_t *b, const char *fmt, ...)
+{
+    if (b->oom)
+        return;
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int n = vsnprintf(b->p + b->len, b->cap - b->len, fmt, ap);
+        va_end(ap);
+        if (n >= 0 && (size_t)n < b->cap - b->len) {
+            b->len += (size_t)n;
+            return;
+        }
+        size_t cap = b->cap * 2 + (size_t)(n > 0 ? n : 0);
+        char *np = realloc(b->p, cap);
+        if (!np) {
+            b->oom = 1;
+            return;
+        }
+        b->p = np;
+        b->cap = cap;
+    }
+}
+
+char *srv_metrics_render(size_t *len)
+{
+    sbuf_t b = { malloc(8192), 0, 8192, 0 };
+    if (!b.p)
+        return NULL;
+    b.p[0] = '\0';
+    size_t nr = n_api + SRV_ROUTE_N_EXTRA;
+    sb_printf(&b, "# HELP gaitd_requests_total HTTP requests answered, by endpoint and status.\n"
+                  "# TYPE gaitd_requests_total counter\n");
+    for (size_t r = 0; r < nr; r++)
+        for (size_t s = 0; s < N_STATUS; s++) {
+            unsigned long v = __atomic_load_n(&req_count[r][s], __ATOMIC_RELAXED);
+            if (!v)
+                continue;
+            if (status_codes[s])
+                sb_printf(&b, "gaitd_requests_total{endpoint=\"%s\",status=\"%d\"} %lu\n",
+                          route_name(r), status_codes[s], v);
+            else
+                sb_printf(&b, "gaitd_requests_total{endpoint=\"%s\",status=\"other\"} %lu\n",
+                          route_name(r), v);
+        }
+    sb_printf(&b, "# HELP gaitd_request_duration_seconds Time from request headers to answer queued.\n"
+                  "# TYPE gaitd_request_duration_seconds histogram\n");
+    for (size_t r = 0; r < nr; r++) {
+        unsigned long cum = 0;
+        for (size_t k = 0; k <= N_BUCKETS; k++)
+            cum += __atomic_load_n(&hist[r][k], __ATOMIC_RELAXED);
+        if (!cum)
+            continue;
+        unsigned long run = 0;
+        for (size_t k = 0; k < N_BUCKETS; k++) {
+            run += __atomic_load_n(&hist[r][k], __ATOMIC_RELAXED);
+            sb_printf(&b, "gaitd_request_duration_seconds_bucket{endpoint=\"%s\",le=\"%g\"} %lu\n",
+                      route_name(r), buckets[k], run);
+        }
+        sb_printf(&b, "gaitd_request_duration_seconds_bucket{endpoint=\"%s\",le=\"+Inf\"} %lu\n",
+                  route_name(r), cum);
+        sb_printf(&b, "gaitd_request_duration_seconds_sum{endpoint=\"%s\"} %.6f\n", route_name(r),
+                  __atomic_load_n(&hist_sum_us[r], __ATOMIC_RELAXED) * 1e-6);
+        sb_printf(&b, "gaitd_request_duration_seconds_count{endpoint=\"%s\"} %lu\n", route_name(r), cum);
+    }
+    for (int c = 0; c < SRV_CTR_N; c++)
+        sb_printf(&b, "# HELP %s %s.\n# TYPE %s counter\n%s %lu\n", counter_names[c][0],
+                  counter_names[c][1], counter_names[c][0], counter_names[c][0],
+                  srv_metrics_counter((srv_counter_t)c));
+    for (int g = 0; g < SRV_GAUGE_N; g++)
+        sb_printf(&b, "# HELP %s %s.\n# TYPE %s gauge\n%s %ld\n", gauge_names[g][0],
+                  gauge_names[g][1], gauge_names[g][0], gauge_names[g][0],
+                  srv_metrics_gauge((srv_gauge_t)g));
+    if (b.oom) {
+        free(b.p);
+        return NULL;
+    }
+    *len = b.len;
+    return b.p;
+}

@@ -1,0 +1,47 @@
+/* metrics: lock-free counters for /metrics (Prometheus text format 0.0.4):
+ * requests by endpoint and status, a latency histogram per endpoint, queue
+ * depth, cache hits/misses/evictions/errors. */
+#ifndef SRV_METRICS_H
+#define SRV_METRICS_H
+
+#include <stddef.h>
+
+#include "api.h"
+
+/* Route labels beyond the api endpoints (indexes after api_endpoints[]). */
+enum { SRV_ROUTE_HEALTHZ = 0, SRV_ROUTE_METRICS, SRV_ROUTE_OPENAPI, SRV_ROUTE_OTHER, SRV_ROUTE_N_EXTRA };
+
+typedef enum {
+    SRV_CTR_CACHE_HITS = 0,      /* answers served from the cache (memory or SQLite) */
+    SRV_CTR_CACHE_MISSES,
+    SRV_CTR_CACHE_STORES,
+    SRV_CTR_CACHE_EVICTIONS,
+    SRV_CTR_CACHE_ERRORS,        /* SQLite failures survived (degraded to no cache) */
+    SRV_CTR_FRONT_HITS,          /* of the hits, those from the in-memory front */
+    SRV_CTR_JOBS_SUBMITTED,
+    SRV_CTR_JOBS_REJECTED,       /* queue full (503) */
+    SRV_CTR_JOBS_EXPIRED,        /* answered 504 by the deadline timer */
+    SRV_CTR_JOBS_CANCELLED,      /* cancelled at shutdown */
+    SRV_CTR_JOBS_LATE_DROPPED,   /* results that arrived after their 504 */
+    SRV_CTR_BLOB_HITS,
+    SRV_CTR_BLOB_MISSES,
+    SRV_CTR_N
+} srv_counter_t;
+
+typedef enum { SRV_GAUGE_QUEUE_DEPTH = 0, SRV_GAUGE_JOBS_RUNNING, SRV_GAUGE_SUSPENDED,
+               SRV_GAUGE_CACHE_BYTES, SRV_GAUGE_CACHE_DEGRADED, SRV_GAUGE_N } srv_gauge_t;
+
+void srv_metrics_init(void);
+/* Route index: 0..n-1 for api_endpoints[i], n + SRV_ROUTE_* for the others. */
+size_t srv_metrics_route_api(const api_endpoint_t *ep);
+size_t srv_metrics_route_extra(int which);
+void srv_metrics_request(size_t route, int status, double seconds);
+void srv_metrics_inc(srv_counter_t c);
+void srv_metrics_add_gauge(srv_gauge_t g, long delta);
+void srv_metrics_set_gauge(srv_gauge_t g, long value);
+long srv_metrics_gauge(srv_gauge_t g);
+unsigned long srv_metrics_counter(srv_counter_t c);
+/* The whole text exposition (malloc'd, NUL-terminated). */
+char *srv_metrics_render(size_t *len);
+
+#endif

@@ -1,0 +1,356 @@
+/* pool: bounded job queue, worker threads, deadline timer (see pool.h). */
+#include "pool.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "log.h"
+#include "metrics.h"
+
+static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t work_cv;     /* queue not empty, or stopping */
+static pthread_cond_t timer_cv;    /* in-flight list changed, or stopping */
+static pthread_cond_t idle_cv;     /* an in-flight job finished */
+static srv_job_t *q_head, *q_tail;
+static size_t q_len, q_cap;
+static srv_job_t *inflight;        /* jobs whose finish has not been called */
+static size_t n_inflight;
+static int stopping, accepting;
+static pthread_t *threads;
+static int n_threads;
+static pthread_t timer_thread;
+static int timer_started;
+static srv_pool_hooks_t hooks;
+
+static void cond_init_mono(pthread_cond_t *cv)
+{
+    pthread_condattr_t a;
+    pthread_condattr_init(&a);
+    pthread_condattr_setclock(&a, CLOCK_MONOTONIC);
+    pthread_cond_init(cv, &a);
+    pthread_condattr_destroy(&a);
+}
+
+static struct timespec mono_ts(double t)
+{
+    struct timespec ts;
+    ts.tv_sec = (time_t)t;
+    ts.tv_nsec = (long)((t - (double)ts.tv_sec) * 1e9);
+    if (ts.tv_nsec >= 1000000000L) {
+        ts.tv_sec++;
+        ts.tv_nsec -= 1000000000L;
+    }
+    return ts;
+}
+
+srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, double deadline,
+                       void (*finish)(srv_job_t *), void *conn)
+{
+    srv_job_t *j = calloc(1, sizeof *j);
+    if (!j)
+        return NULL;
+    j->refs = 1;
+    j->state = SRV_JOB_QUEUED;
+    j->ep = ep;
+    j->req = req;
+    if (key)
+        snprintf(j->key, sizeof j->key, "%s", key);
+    j->deadline = deadline;
+    j->finish = finish;
+    j->conn = conn;
+    api_error_init(&j->err);
+    return j;
+}
+
+void srv_job_ref(srv_job_t *job)
+{
+    pthread_mutex_lock(&mu);
+    job->refs++;
+    pthread_mutex_unlock(&mu);
+}
+
+void srv_job_unref(srv_job_t *job)
+{
+    if (!job)
+        return;
+    pthread_mutex_lock(&mu);
+    int left = --job->refs;
+    pthread_mutex_unlock(&mu);
+    if (left > 0)
+        return;
+    if (job->req && job->ep && job->ep->free_req)
+        job->ep->free_req(job->req);
+    free(job->body);
+    free(job);
+}
+
+srv_job_state_t srv_job_state(srv_job_t *job)
+{
+    pthread_mutex_lock(&mu);
+    srv_job_state_t s = job->state;
+    pthread_mutex_unlock(&mu);
+    return s;
+}
+
+/* Under mu. */
+static void inflight_remove(srv_job_t *j)
+{
+    if (j->iprev)
+        j->iprev->inext = j->inext;
+    else if (inflight == j)
+        inflight = j->inext;
+    if (j->inext)
+        j->inext->iprev = j->iprev;
+    j->iprev = j->inext = NULL;
+    n_inflight--;
+    pthread_cond_broadcast(&idle_cv);
+}
+
+/* Under mu: move a live job to a final state; returns 1 when this call won. */
+static int settle(srv_job_t *j, srv_job_state_t final)
+{
+    if (j->state != SRV_JOB_QUEUED && j->state != SRV_JOB_RUNNING)
+        return 0;
+    if (j->state == SRV_JOB_RUNNING)
+        srv_metrics_add_gauge(SRV_GAUGE_JOBS_RUNNING, -1);
+    j->state = final;
+    inflight_remove(j);
+    return 1;
+}
+
+static void run_job(srv_job_t *j)
+{
+    api_ctx_t ctx = { j->deadline, hooks.store, hooks.blob_get, hooks.blob_put };
+    api_error_t err;
+    api_error_init(&err);
+    json_t *answer = j->ep->run(j->req, &ctx, &err);
+    char *body = NULL;
+    if (answer) {
+        body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
+        json_decref(answer);
+        if (!body)
+            api_error_set(&err, 500, "internal", NULL, "could not encode the answer");
+    } else if (err.status == 0) {
+        api_error_set(&err, 500, "internal", NULL, "the endpoint returned no answer and no error");
+    }
+    /* Core reports a passed deadline as limit_exceeded; api_error_from_core
+     * cannot see the clock's relation to the deadline, the worker can. */
+    if (!body && strcmp(err.type, "limit_exceeded") == 0 && j->deadline > 0 &&
+        srv_mono_time() >= j->deadline) {
+        char detail[sizeof err.detail];
+        snprintf(detail, sizeof detail, "%s", err.detail);
+        api_error_init(&err);
+        api_error_set(&err, 504, "deadline_exceeded", NULL,
+                      "the computation passed its deadline: %s", detail);
+    }
+
+    pthread_mutex_lock(&mu);
+    int won = settle(j, SRV_JOB_DONE);
+    if (won) {
+        j->body = body;
+        j->body_len = body ? strlen(body) : 0;
+        j->err = err;
+    }
+    pthread_mutex_unlock(&mu);
+    if (won) {
+        if (body && j->key[0] && hooks.cache_put)
+            hooks.cache_put(j->key, body, j->body_len);
+        j->finish(j);
+    } else {
+        srv_metrics_inc(SRV_CTR_JOBS_LATE_DROPPED);
+        free(body);
+    }
+}
+
+static void *worker_main(void *arg)
+{
+    (void)arg;
+    for (;;) {
+        pthread_mutex_lock(&mu);
+        while (!q_head && !stopping)
+            pthread_cond_wait(&work_cv, &mu);
+        if (!q_head) {
+            pthread_mutex_unlock(&mu);
+            return NULL;
+        }
+        srv_job_t *j = q_head;
+        q_head = j->qnext;
+        if (!q_head)
+            q_tail = NULL;
+        j->qnext = NULL;
+        q_len--;
+        srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
+        int live = j->state == SRV_JOB_QUEUED;
+        if (live) {
+            j->state = SRV_JOB_RUNNING;
+            srv_metrics_add_gauge(SRV_GAUGE_JOBS_RUNNING, 1);
+        }
+        pthread_mutex_unlock(&mu);
+        if (live)
+            run_job(j);
+        srv_job_unref(j);
+    }
+}
+
+/* Answers overdue jobs with 504: waits until the earliest deadline among the
+ * in-flight jobs (or a change to the list), then settles what is overdue. */
+static void *timer_main(void *arg)
+{
+    (void)arg;
+    pthread_mutex_lock(&mu);
+    while (!stopping || n_inflight > 0) {
+        double now = srv_mono_time(), next = now + 1.0;
+        srv_job_t *due = NULL;
+        for (srv_job_t *j = inflight, *nx; j; j = nx) {
+            nx = j->inext;
+            if (j->deadline > 0 && j->deadline <= now) {
+                settle(j, SRV_JOB_EXPIRED);
+                j->refs++;
+                j->qnext = NULL;
+                /* Reuse iprev as the due-list link: the job left the list. */
+                j->iprev = due;
+                due = j;
+            } else if (j->deadline > 0 && j->deadline < next) {
+                next = j->deadline;
+            }
+        }
+        if (due) {
+            pthread_mutex_unlock(&mu);
+            while (due) {
+                srv_job_t *j = due;
+                due = j->iprev;
+                j->iprev = NULL;
+                srv_metrics_inc(SRV_CTR_JOBS_EXPIRED);
+                j->finish(j);
+                srv_job_unref(j);
+            }
+            pthread_mutex_lock(&mu);
+            continue;
+        }
+        if (stopping && n_inflight == 0)
+            break;
+        struct timespec ts = mono_ts(next);
+        pthread_cond_timedwait(&timer_cv, &mu, &ts);
+    }
+    pthread_mutex_unlock(&mu);
+    return NULL;
+}
+
+int srv_pool_start(int workers, int queue_cap, const srv_pool_hooks_t *h)
+{
+    cond_init_mono(&work_cv);
+    cond_init_mono(&timer_cv);
+    cond_init_mono(&idle_cv);
+    hooks = *h;
+    q_cap = (size_t)queue_cap;
+    stopping = 0;
+    accepting = 1;
+    threads = calloc((size_t)workers, sizeof *threads);
+    if (!threads)
+        return -1;
+    for (int i = 0; i < workers; i++) {
+        if (pthread_create(&threads[i], NULL, worker_main, NULL) != 0) {
+            srv_log("error", "msg=\"cannot start worker thread\"");
+            break;
+        }
+        n_threads++;
+    }
+    if (pthread_create(&timer_thread, NULL, timer_main, NULL) == 0)
+        timer_started = 1;
+    return n_threads == workers && timer_started ? 0 : -1;
+}
+
+int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
+{
+    pthread_mutex_lock(&mu);
+    if (!accepting || q_len >= q_cap) {
+        pthread_mutex_unlock(&mu);
+        srv_metrics_inc(SRV_CTR_JOBS_REJECTED);
+        return -1;
+    }
+    if (before_enqueue)
+        before_enqueue(job);
+    job->refs++;
+    job->qnext = NULL;
+    if (q_tail)
+        q_tail->qnext = job;
+    else
+        q_head = job;
+    q_tail = job;
+    q_len++;
+    job->iprev = NULL;
+    job->inext = inflight;
+    if (inflight)
+        inflight->iprev = job;
+    inflight = job;
+    n_inflight++;
+    srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
+    srv_metrics_inc(SRV_CTR_JOBS_SUBMITTED);
+    pthread_cond_signal(&work_cv);
+    pthread_cond_signal(&timer_cv);
+    pthread_mutex_unlock(&mu);
+    return 0;
+}
+
+size_t srv_pool_depth(void)
+{
+    pthread_mutex_lock(&mu);
+    size_t n = q_len;
+    pthread_mutex_unlock(&mu);
+    return n;
+}
+
+size_t srv_pool_capacity(void) { return q_cap; }
+
+size_t srv_pool_inflight(void)
+{
+    pthread_mutex_lock(&mu);
+    size_t n = n_inflight;
+    pthread_mutex_unlock(&mu);
+    return n;
+}
+
+void srv_pool_stop(double grace_s)
+{
+    pthread_mutex_lock(&mu);
+    accepting = 0;
+    struct timespec until = mono_ts(srv_mono_time() + grace_s);
+    while (n_inflight > 0) {
+        if (pthread_cond_timedwait(&idle_cv, &mu, &until) == ETIMEDOUT)
+            break;
+    }
+    /* Cancel what is left: its connections are answered 503 now; a worker
+     * still computing one finishes and its result is dropped. */
+    srv_job_t *cancelled = NULL;
+    while (inflight) {
+        srv_job_t *j = inflight;
+        settle(j, SRV_JOB_CANCELLED);
+        j->refs++;
+        j->iprev = cancelled;
+        cancelled = j;
+    }
+    stopping = 1;
+    pthread_cond_broadcast(&work_cv);
+    pthread_cond_broadcast(&timer_cv);
+    pthread_mutex_unlock(&mu);
+    while (cancelled) {
+        srv_job_t *j = cancelled;
+        cancelled = j->iprev;
+        j->iprev = NULL;
+        srv_metrics_inc(SRV_CTR_JOBS_CANCELLED);
+        j->finish(j);
+        srv_job_unref(j);
+    }
+    for (int i = 0; i < n_threads; i++)
+        pthread_join(threads[i], NULL);
+    if (timer_started)
+        pthread_join(timer_thread, NULL);
+    free(threads);
+    threads = NULL;
+    n_threads = 0;
+    timer_started = 0;
+}

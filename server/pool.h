@@ -1,0 +1,78 @@
+/* pool: worker threads fed by a bounded queue, plus the deadline timer.
+ *
+ * A job is shared by the HTTP side (its suspended connection) and the pool
+ * (queue, worker, timer), so it is reference-counted.  Exactly one of
+ * "worker finished", "deadline passed" or "shutdown cancelled it" wins (the
+ * state moves out of QUEUED/RUNNING once, under the pool lock) and calls
+ * job->finish, which resumes the connection; a result that loses the race is
+ * dropped. */
+#ifndef SRV_POOL_H
+#define SRV_POOL_H
+
+#include <stddef.h>
+
+#include "api.h"
+
+typedef enum {
+    SRV_JOB_QUEUED = 0,
+    SRV_JOB_RUNNING,
+    SRV_JOB_DONE,        /* body or err set by the worker */
+    SRV_JOB_EXPIRED,     /* the deadline passed first: 504 */
+    SRV_JOB_CANCELLED    /* shutdown: 503 */
+} srv_job_state_t;
+
+typedef struct srv_job srv_job_t;
+struct srv_job {
+    int refs;                       /* under the pool lock */
+    srv_job_state_t state;          /* under the pool lock */
+    const api_endpoint_t *ep;
+    void *req;                      /* freed with ep->free_req when the job is */
+    char key[65];                   /* cache key ("" = do not store) */
+    double deadline;                /* CLOCK_MONOTONIC seconds */
+    /* Result, valid once state is DONE. */
+    char *body;
+    size_t body_len;
+    api_error_t err;
+    /* Called once, outside the pool lock, when the state leaves QUEUED/RUNNING. */
+    void (*finish)(srv_job_t *job);
+    void *conn;                     /* the suspended MHD connection */
+    srv_job_t *qnext;               /* queue link */
+    srv_job_t *iprev, *inext;       /* in-flight list (deadline timer) */
+};
+
+/* The work a worker does with a job besides run(): cache lookups/stores and
+ * the blob store.  `store` is what run() gets as ctx->store. */
+typedef struct {
+    void *store;
+    int (*blob_get)(void *store, const char *key, void **data, size_t *len);
+    void (*blob_put)(void *store, const char *key, const void *data, size_t len);
+    void (*cache_put)(const char *key, const char *body, size_t len);
+} srv_pool_hooks_t;
+
+int srv_pool_start(int workers, int queue_cap, const srv_pool_hooks_t *hooks);
+/* New job with refs = 1 (the caller's). */
+srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, double deadline,
+                       void (*finish)(srv_job_t *), void *conn);
+void srv_job_ref(srv_job_t *job);
+void srv_job_unref(srv_job_t *job);
+/* Reads the job's state under the pool lock. */
+srv_job_state_t srv_job_state(srv_job_t *job);
+
+/* Enqueue (the pool takes its own reference).  `before_enqueue` runs under
+ * the queue lock once there is room, before a worker can see the job (the
+ * HTTP side suspends the connection there, so the resume can never come
+ * first).  Returns 0, or -1 when the queue is full or the pool is stopping
+ * (then before_enqueue was not called). */
+int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *));
+size_t srv_pool_depth(void);
+size_t srv_pool_capacity(void);
+/* Jobs submitted and not yet finished (queued or running, not yet answered). */
+size_t srv_pool_inflight(void);
+
+/* Shutdown: wait up to grace_s for in-flight jobs to be answered, then cancel
+ * the rest (their connections get 503), then stop and join the workers (a
+ * worker in run() finishes its computation first, bounded by the job's
+ * deadline) and the timer. */
+void srv_pool_stop(double grace_s);
+
+#endif
