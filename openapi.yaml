@@ -14,6 +14,51 @@ servers:
   - url: http://127.0.0.1:8080
 paths:
   # PATHS: daemon
+  /healthz:
+    get:
+      tags: [daemon]
+      summary: Liveness and readiness
+      description: Never needs the API key.  503 with "ready":false while shutting down.
+      responses:
+        "200":
+          description: The daemon is up and accepting work.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Health"}
+        "503":
+          description: Shutting down (live, not ready).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Health"}
+  /metrics:
+    get:
+      tags: [daemon]
+      summary: Prometheus metrics (text format 0.0.4)
+      description: |
+        Never needs the API key.  gaitd_requests_total{endpoint,status},
+        gaitd_request_duration_seconds (histogram by endpoint), gaitd_queue_depth,
+        gaitd_jobs_running, gaitd_connections_suspended, gaitd_cache_hits_total,
+        gaitd_cache_misses_total, gaitd_cache_front_hits_total, gaitd_cache_stores_total,
+        gaitd_cache_evictions_total, gaitd_cache_errors_total, gaitd_cache_bytes,
+        gaitd_cache_degraded, gaitd_jobs_submitted_total, gaitd_jobs_rejected_total,
+        gaitd_jobs_expired_total, gaitd_jobs_cancelled_total,
+        gaitd_jobs_late_results_dropped_total, gaitd_blob_hits_total, gaitd_blob_misses_total.
+      responses:
+        "200":
+          description: Metrics.
+          content:
+            text/plain:
+              schema: {type: string}
+  /openapi.yaml:
+    get:
+      tags: [daemon]
+      summary: This document, as built into the daemon
+      responses:
+        "200":
+          description: The OpenAPI document.
+          content:
+            application/yaml:
+              schema: {type: string}
   # PATHS: connection and models
   # PATHS: displacement and sweep
   # PATHS: height functions
@@ -21,9 +66,99 @@ paths:
 components:
   schemas:
     # SCHEMAS: daemon
+    Problem:
+      description: |
+        Every error answer (RFC 9457, Content-Type application/problem+json).
+        "type" is "urn:gaitd:problem:<slug>" with a stable slug (malformed_json,
+        invalid_argument, unauthorized, not_found, method_not_allowed,
+        payload_too_large, unsupported_media_type, queue_full, shutting_down,
+        deadline_exceeded, limit_exceeded, did_not_converge, singular, internal, ...).
+        "field" is the JSON pointer of the offending input member when there is one.
+      type: object
+      required: [type, title, status, detail]
+      properties:
+        type: {type: string, example: "urn:gaitd:problem:invalid_argument"}
+        title: {type: string, example: "Unprocessable Content"}
+        status: {type: integer, example: 422}
+        detail: {type: string, example: "must be a number in [1e-06, 1000000]"}
+        field: {type: string, description: JSON pointer of the offending member, example: "/model/links/1"}
+        instance: {type: string, description: The request path, example: "/v1/connection"}
+    Health:
+      type: object
+      required: [status, live, ready, version]
+      properties:
+        status: {type: string, enum: [ok, shutting_down]}
+        live: {type: boolean}
+        ready: {type: boolean}
+        version: {type: string}
+        queue:
+          type: object
+          properties:
+            depth: {type: integer}
+            capacity: {type: integer}
+            workers: {type: integer}
+            running: {type: integer}
+        cache:
+          type: object
+          properties:
+            mode: {type: string, enum: [file, memory, "off"]}
+            state: {type: string, enum: [ok, degraded, "off"]}
     # SCHEMAS: connection and models
     # SCHEMAS: displacement and sweep
     # SCHEMAS: height functions
     # SCHEMAS: optimal gait
   responses:
     # RESPONSES: daemon
+    NotModified:
+      description: If-None-Match named this answer's ETag (GET and HEAD only).
+    BadRequest:
+      description: The body is not valid JSON (detail gives line and column).
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Unauthorized:
+      description: An API key is configured and the request has none or a wrong one.
+      headers:
+        WWW-Authenticate: {schema: {type: string}}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    NotFound:
+      description: No resource at this path.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    MethodNotAllowed:
+      description: The path exists but not with this method; Allow lists its methods.
+      headers:
+        Allow: {schema: {type: string}}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    PayloadTooLarge:
+      description: The body is larger than --max-body.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    UnsupportedMediaType:
+      description: A POST body that is not application/json.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    UnprocessableEntity:
+      description: Valid JSON but a wrong, missing or out-of-range member ("field" names it), or a computation that cannot succeed for this input.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    ServiceUnavailable:
+      description: Every worker is busy and the queue is full, or the daemon is shutting down.
+      headers:
+        Retry-After: {schema: {type: integer}, description: seconds}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    GatewayTimeout:
+      description: The computation did not finish within --deadline-ms.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
