@@ -6,9 +6,11 @@
 
 /* Each endpoint file defines one of these; add a line per endpoint. */
 /* ENDPOINT DECLARATIONS (one per line) */
+extern const api_endpoint_t api_height_functions;
 
 const api_endpoint_t *const api_endpoints[] = {
     /* ENDPOINT LIST (one per line) */
+    &api_height_functions,
     NULL
 };
 
