@@ -1,0 +1,283 @@
+/* POST /v1/displacement: net displacement of one gait cycle, exact / BVI /
+ * cBVI in a chosen body frame (core/displacement.h), with each
+ * approximation's difference from the exact result and, on request, the
+ * trajectory for plotting.
+ *
+ * {"model", "frame", "frame_options", "gait", "methods": ["exact","bvi","cbvi"],
+ *  "tolerance": {"rtol", "atol"}, "samples": n}
+ * -> {"exact": {"x","y","theta"}, "bvi": {...}, "cbvi": {...},
+ *     "error": {"bvi": {...}, "cbvi": {...}}, "samples": [...],
+ *     "model", "frame", "gait", "methods", "tolerance", "stats", "version"} */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api.h"
+#include "displacement.h"
+#include "frame.h"
+#include "gait_json.h"
+#include "validate.h"
+
+#define DISPLACEMENT_VERSION "displacement-1"
+#define UNPROCESSABLE 422
+
+static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
+                                      "tolerance", "samples", NULL};
+static const char *const tolerance_members[] = {"rtol", "atol", NULL};
+static const char *const method_names[] = {"exact", "bvi", "cbvi", NULL};
+
+typedef struct {
+    gd_model_t model;
+    json_t *model_json;
+    api_frame_req_t frame;
+    gd_gait_t gait;
+    json_t *gait_json;
+    unsigned methods;            /* bit i = method_names[i] */
+    gd_disp_tol_t tol;
+    long samples;
+} disp_req_t;
+
+static void free_req(void *p)
+{
+    disp_req_t *r = p;
+    if (!r)
+        return;
+    json_decref(r->model_json);
+    json_decref(r->gait_json);
+    gd_gait_free(&r->gait);
+    free(r);
+}
+
+int api_displacement_parse_methods(const json_t *body, unsigned dflt, unsigned *out,
+                                   api_error_t *err)
+{
+    const json_t *m = json_object_get(body, "methods");
+    *out = dflt;
+    if (!m || json_is_null(m))
+        return 1;
+    if (!json_is_array(m) || json_array_size(m) == 0)
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/methods",
+                             "/methods must be a non-empty array of \"exact\", \"bvi\", \"cbvi\"");
+    *out = 0;
+    for (size_t i = 0; i < json_array_size(m); i++) {
+        const json_t *v = json_array_get(m, i);
+        char path[API_FIELD_LEN];
+        api_path_index(path, sizeof path, "/methods", i);
+        int found = -1;
+        for (int k = 0; method_names[k]; k++)
+            if (json_is_string(v) && strcmp(json_string_value(v), method_names[k]) == 0)
+                found = k;
+        if (found < 0)
+            return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+                                 "%s must be one of \"exact\", \"bvi\", \"cbvi\"", path);
+        *out |= 1u << found;
+    }
+    return 1;
+}
+
+int api_displacement_parse_tolerance(const json_t *body, gd_disp_tol_t *tol, api_error_t *err)
+{
+    gd_disp_tol_t t;
+    gd_disp_tol_default(&t);
+    const json_t *o = json_object_get(body, "tolerance");
+    if (o && !json_is_null(o)) {
+        if (!api_check_members(o, "/tolerance", tolerance_members, err) ||
+            !api_get_number(o, "rtol", "/tolerance", 0, 0, GD_DISP_RTOL_MAX, &t.rtol, err) ||
+            !api_get_number(o, "atol", "/tolerance", 0, 0, GD_DISP_ATOL_MAX, &t.atol, err))
+            return 0;
+        if (!(t.rtol > 0))
+            return api_error_set(err, UNPROCESSABLE, "out_of_range", "/tolerance/rtol",
+                                 "/tolerance/rtol must be positive");
+        if (!(t.atol > 0))
+            return api_error_set(err, UNPROCESSABLE, "out_of_range", "/tolerance/atol",
+                                 "/tolerance/atol must be positive");
+    }
+    gd_disp_tol_effective(&t, tol);
+    return 1;
+}
+
+json_t *api_displacement_tolerance_json(const gd_disp_tol_t *tol)
+{
+    return json_pack("{s:f, s:f, s:I, s:f, s:f}", "rtol", tol->rtol, "atol", tol->atol,
+                     "max_steps", (json_int_t)tol->max_steps, "rtol_floor", GD_DISP_RTOL_FLOOR,
+                     "atol_floor", GD_DISP_ATOL_FLOOR);
+}
+
+static json_t *methods_json(unsigned methods)
+{
+    json_t *a = json_array();
+    for (int k = 0; a && method_names[k]; k++)
+        if ((methods & (1u << k)) && json_array_append_new(a, json_string(method_names[k])) != 0) {
+            json_decref(a);
+            return NULL;
+        }
+    return a;
+}
+
+static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
+{
+    *canonical = NULL;
+    if (!api_check_members(body, "", members, err))
+        return NULL;
+    disp_req_t *r = calloc(1, sizeof *r);
+    json_t *c = json_object();
+    if (!r || !c) {
+        free(r);
+        json_decref(c);
+        api_error_set(err, 500, "internal", "", "out of memory");
+        return NULL;
+    }
+    if (!api_model_parse(body, "model", &r->model, &r->model_json, err) ||
+        !api_frame_parse(body, &r->model, API_FRAME_MIDDLE, &r->frame, c, err) ||
+        !api_gait_parse(body, "gait", &r->gait, &r->gait_json, err) ||
+        !api_displacement_parse_methods(body, 7u, &r->methods, err) ||
+        !api_displacement_parse_tolerance(body, &r->tol, err) ||
+        !api_get_int(body, "samples", "", 0, 0, GD_DISP_MAX_SAMPLES, &r->samples, err))
+        goto fail;
+    if (r->samples == 1) {
+        api_error_set(err, UNPROCESSABLE, "out_of_range", "/samples",
+                      "/samples must be 0 (none) or at least 2");
+        goto fail;
+    }
+    if (json_object_set(c, "model", r->model_json) != 0 ||
+        json_object_set(c, "gait", r->gait_json) != 0 ||
+        json_object_set_new(c, "methods", methods_json(r->methods)) != 0 ||
+        json_object_set_new(c, "tolerance", api_displacement_tolerance_json(&r->tol)) != 0 ||
+        json_object_set_new(c, "samples", json_integer(r->samples)) != 0) {
+        api_error_set(err, 500, "internal", "", "out of memory");
+        goto fail;
+    }
+    *canonical = c;
+    return r;
+fail:
+    json_decref(c);
+    free_req(r);
+    return NULL;
+}
+
+static json_t *pose_json(const double g[3])
+{
+    json_t *x = api_real(g[0]), *y = api_real(g[1]), *t = api_real(g[2]);
+    if (!x || !y || !t) {
+        json_decref(x);
+        json_decref(y);
+        json_decref(t);
+        return NULL;
+    }
+    return json_pack("{s:o, s:o, s:o}", "x", x, "y", y, "theta", t);
+}
+
+static int put(json_t *o, const char *key, json_t *v, api_error_t *err)
+{
+    if (!v || json_object_set_new(o, key, v) != 0)
+        return api_error_set(err, 500, "internal", "", "cannot encode \"%s\" (non-finite value?)", key);
+    return 1;
+}
+
+static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+{
+    const disp_req_t *r = req;
+    api_frame_t fr;
+    if (!api_frame_resolve(&r->frame, &r->model, ctx, &fr, err))
+        return NULL;
+    gd_error_t ce;
+    gd_error_init(&ce);
+    double deadline = ctx ? ctx->deadline : 0;
+    double ex[3] = {0}, bvi[3] = {0}, cb[3] = {0}, twist[3] = {0};
+    gd_disp_stats_t stats = {0, 0, 0};
+    gd_disp_sample_t *samples = NULL;
+    json_t *out = NULL;
+    gd_status_t st = GD_OK;
+    int want_exact = (r->methods & 1u) || r->samples > 0;
+    if (r->samples > 0 && !(samples = calloc((size_t)r->samples, sizeof *samples))) {
+        api_error_set(err, 500, "internal", "", "out of memory");
+        goto done;
+    }
+    if (want_exact)
+        st = gd_displacement_exact(&r->model, &fr.frame, &r->gait, &r->tol, deadline, ex, &stats,
+                                   samples, (size_t)r->samples, &ce);
+    if (st == GD_OK && (r->methods & 2u))
+        st = gd_displacement_bvi(&r->model, &fr.frame, &r->gait, &r->tol, deadline, bvi, &ce);
+    if (st == GD_OK && (r->methods & 4u))
+        st = gd_displacement_cbvi(&r->model, &fr.frame, &r->gait, &r->tol, deadline, twist, cb, &ce);
+    if (st != GD_OK) {
+        api_error_from_core(err, &ce, "");
+        goto done;
+    }
+    out = json_object();
+    if (!out || !put(out, "model", json_incref(r->model_json), err) ||
+        !put(out, "frame", json_string(api_frame_name(r->frame.name)), err) ||
+        !put(out, "gait", json_incref(r->gait_json), err) ||
+        !put(out, "methods", methods_json(r->methods), err) ||
+        !put(out, "tolerance", api_displacement_tolerance_json(&r->tol), err) ||
+        !put(out, "version", json_string(DISPLACEMENT_VERSION), err))
+        goto fail;
+    if (r->methods & 1u) {
+        if (!put(out, "exact", pose_json(ex), err) ||
+            !put(out, "stats", json_pack("{s:I, s:I}", "steps", (json_int_t)stats.steps,
+                                         "rhs_evals", (json_int_t)stats.rhs_evals), err))
+            goto fail;
+    }
+    if ((r->methods & 2u) && !put(out, "bvi", pose_json(bvi), err))
+        goto fail;
+    if ((r->methods & 4u) && (!put(out, "cbvi", pose_json(cb), err) ||
+                              !put(out, "cbvi_twist", pose_json(twist), err)))
+        goto fail;
+    if ((r->methods & 1u) && (r->methods & 6u)) {
+        json_t *e = json_object();
+        if (!put(out, "error", e, err))
+            goto fail;
+        for (int k = 1; k <= 2; k++) {
+            if (!(r->methods & (1u << k)))
+                continue;
+            const double *a = k == 1 ? bvi : cb;
+            double d[3] = {a[0] - ex[0], a[1] - ex[1], a[2] - ex[2]};
+            if (!put(e, method_names[k], pose_json(d), err))
+                goto fail;
+        }
+    }
+    if (r->samples > 0) {
+        json_t *a = json_array();
+        if (!put(out, "samples", a, err))
+            goto fail;
+        for (long i = 0; i < r->samples; i++) {
+            const gd_disp_sample_t *s = &samples[i];
+            json_t *v[6] = {api_real(s->s), api_real(s->phi[0]), api_real(s->phi[1]),
+                            api_real(s->g[0]), api_real(s->g[1]), api_real(s->g[2])};
+            int finite = 1;
+            for (int k = 0; k < 6; k++)
+                finite &= v[k] != NULL;
+            if (!finite) {
+                for (int k = 0; k < 6; k++)
+                    json_decref(v[k]);
+                api_error_set(err, 500, "internal", "", "non-finite sample");
+                goto fail;
+            }
+            if (json_array_append_new(a, json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "s", v[0],
+                                                   "phi1", v[1], "phi2", v[2], "x", v[3],
+                                                   "y", v[4], "theta", v[5])) != 0) {
+                api_error_set(err, 500, "internal", "", "out of memory");
+                goto fail;
+            }
+        }
+    }
+    goto done;
+fail:
+    json_decref(out);
+    out = NULL;
+done:
+    free(samples);
+    api_frame_release(&fr);
+    return out;
+}
+
+const api_endpoint_t api_endpoint_displacement = {
+    .method = "POST",
+    .path = "/v1/displacement",
+    .name = "displacement",
+    .version = DISPLACEMENT_VERSION,
+    .compute = 1,
+    .parse = parse,
+    .run = run,
+    .free_req = free_req,
+};
