@@ -25,7 +25,10 @@
 #include "pool.h"
 #include "sha256.h"
 
-typedef enum { PH_NEW = 0, PH_BODY, PH_WAIT, PH_ANSWERED } phase_t;
+/* PH_DEFER: a request without a declared JSON body is answered on the
+ * second call: libmicrohttpd 0.9.75 closes the connection after a response
+ * queued on the first call, which would defeat keep-alive. */
+typedef enum { PH_NEW = 0, PH_DEFER, PH_BODY, PH_WAIT, PH_ANSWERED } phase_t;
 
 typedef struct {
     double t0;
@@ -661,11 +664,6 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
         rq->phase = PH_BODY;
         return MHD_YES;
     }
-    /* A GET: any body is read and ignored, but still size-limited. */
-    if (cl && strtoull(cl, NULL, 10) > 0) {
-        rq->phase = PH_BODY;
-        return MHD_YES;
-    }
     return serve_endpoint(c, rq);
 }
 
@@ -686,9 +684,26 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         rq->cache = "-";
         snprintf(rq->method, sizeof rq->method, "%s", method);
         snprintf(rq->path, sizeof rq->path, "%s", url);
-        return first_call(c, rq);
+        if (strcmp(method, "POST") == 0)
+            return first_call(c, rq);
+        rq->phase = PH_DEFER;
+        return MHD_YES;
     }
     switch (rq->phase) {
+    case PH_DEFER:
+        /* A body on a GET is read and ignored, but still size-limited. */
+        if (*upload_data_size) {
+            rq->len += *upload_data_size;
+            *upload_data_size = 0;
+            if (rq->len > (size_t)cfg.max_body)
+                rq->too_large = 1;
+            return MHD_YES;
+        }
+        if (rq->too_large)
+            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+                           "the body is larger than the limit of %ld bytes", cfg.max_body);
+        rq->len = 0;
+        return first_call(c, rq);
     case PH_BODY:
         if (*upload_data_size) {
             size_t n = *upload_data_size;
