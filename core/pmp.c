@@ -1,0 +1,707 @@
+/* pmp: the singular-arc equations of the paper's section "Optimal control
+ * using PMP" (eqs. z_dot, dot_lambda, Hu, Hu_dot, Hudd and the bounded case)
+ * and the CVODE integration of one quarter gait.  The search over phi1(0)
+ * and the full gait are in pmp_solve.c.
+ *
+ * Derivation (middle-link frame, xi = +A(phi) u, u = phidot; rows x, y,
+ * theta of A, columns phi1, phi2; subscripts k = d/dphi_k):
+ *
+ *   State z = (phi1, phi2, theta); world velocity R(theta) xi gives
+ *     xdot = g.u,  g_i = cos(th) A_xi - sin(th) A_yi       (g_1 = g, g_2 = h)
+ *     ydot = s.u,  s_i = sin(th) A_xi + cos(th) A_yi       (= -dg_i/dtheta)
+ *     thdot = pq.u, pq_i = A_thi                           (p, q)
+ *   J = x(t_f) = int g.u dt.  H = (g + lambda_phi + lambda3 pq).u,
+ *     lambda_k dot = -(g_k + lambda3 pq_k).u  (k = 1, 2),
+ *     lambda3 dot  = -dH/dtheta = s.u = ydot.
+ *   So lambda3 = y(t) - y(t_f): the sensitivity of x(t_f) to a rotation at
+ *   time t is minus the y-displacement still to come (a rotation about the
+ *   current position swings the rest of the path).  The code integrates
+ *   lambda3 and y separately and reports max |lambda3 - lambda3(0) - y|.
+ *   H_u = g + lambda_phi + lambda3 pq.  Differentiating along the motion, the
+ *   u1 terms of d/dt H_u1 cancel and
+ *     d/dt H_u = (u2, -u1) Psi,
+ *     Psi = g_2,1 - g_1,2 + g_1,th q - g_2,th p + lambda3 (p_2 - q_1)
+ *   (g_i,k = dg_i/dphi_k).  The paper prints lambda3 (p_phi1 - q_phi1); the
+ *   derivation gives the curl p_phi2 - q_phi1 = -(dA_th), like the other
+ *   terms.  In terms of the curvature D = dA + [A1, A2] (dA_r = d1 A_r2 -
+ *   d2 A_r1; [A1,A2]_x = A_y1 A_th2 - A_y2 A_th1, [A1,A2]_y = A_x2 A_th1 -
+ *   A_x1 A_th2 — the curvature for xi = +A u, whose small counter-clockwise
+ *   loop of area S moves the body by D S):
+ *     Psi = -(cos th D_x - sin th D_y) - lambda3 D_th,
+ *   minus the first-order gain in x(t_f) from a small counter-clockwise loop
+ *   inserted at time t (the world displacement R(th) D S of the loop, plus
+ *   its rotation D_th S swinging the rest of the path: -lambda3 D_th S).
+ *   Singular arc: Psi = 0 and
+ *     dPsi/dt = A u1 + B u2 = 0,
+ *     A = Psi_1 + Psi_th p - D_th s_1,  B = Psi_2 + Psi_th q - D_th s_2,
+ *     Psi_k = -cos th D_x,k + sin th D_y,k - lambda3 D_th,k,
+ *     Psi_th = sin th D_x + cos th D_y,
+ *   which needs second derivatives of A; u = sigma (B, -A) / sqrt(A^2 + B^2)
+ *   (|u| = 1, so time is path length), sigma fixing the direction.
+ *
+ *   Start (a, a), theta = 0: Psi = 0 gives lambda3(0) = Psi(lambda3=0)/D_th.
+ *   With equal outer links (mirror phi -> (phi2, phi1): A_x, A_th odd, A_y
+ *   even), on the diagonal A = B, so the arc leaves the diagonal at right
+ *   angles, and lambda1(0) = -lambda2(0) from H_u = 0 holds by itself.  The
+ *   end is the anti-diagonal phi1 = -phi2; theta(t_f) free gives
+ *   lambda3(t_f) = 0, the shooting residual.  On the anti-diagonal (mirror
+ *   phi -> (-phi2, -phi1)) A_x1 = A_x2, A_y1 = A_y2, A_th1 = -A_th2, so on a
+ *   singular arc lambda1 - lambda2 = -2 lambda3 p there: the paper's end
+ *   condition lambda1(t_f) = lambda2(t_f) is the same as lambda3(t_f) = 0.
+ *   Both are reported as checks.
+ *
+ *   Bound |phi_j| <= b (side s = sign phi_j): L = H + nu (b - s phi_j),
+ *   nu >= 0 (a maximum under b - s phi_j >= 0).  On the bound u_j = 0 and
+ *   the other joint moves with u_i = eps = +-1 (its direction at entry).
+ *   Stationarity of L in u keeps H_u = 0 (both components), so lambda_phi
+ *   stays the algebraic -g - lambda3 pq and is continuous at entry and exit;
+ *   lambda_j dot gains + s nu, and d/dt H_uj = 0 gives
+ *     j = 2: nu = s u1 Psi,    j = 1: nu = -s u2 Psi.
+ *   Psi is continuous (it depends on z and lambda3 only) and zero on the
+ *   singular arc before entry, so the exit back onto a singular arc is the
+ *   next zero of Psi on the bound (no shooting on the exit time); nu >= 0
+ *   fixes the sign Psi must take on the bound, checked along every on-bound
+ *   arc.  A quarter may end on a bound only at a corner (b, -b).
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include "pmp.h"
+#include "roots.h"
+
+#define NZ 8
+enum { Z_PHI1 = 0, Z_PHI2, Z_TH, Z_L1, Z_L2, Z_L3, Z_X, Z_Y };
+
+static const int d1_index[2] = {GD_D1, GD_D2};
+static const int d2_index[2][2] = {{GD_D11, GD_D12}, {GD_D12, GD_D22}};
+
+const char *gd_pmp_outcome_name(gd_pmp_outcome_t o)
+{
+    static const char *const names[GD_PMP_NOUTCOMES] = {
+        "ok", "tangent_undefined", "left_region", "returned_to_diagonal", "length_limit",
+        "integrator_failure", "start_singular", "nu_negative", "exit_outward",
+        "too_many_arcs", "bad_corner", "no_sign_change", "residual_discontinuity"};
+    return (o >= 0 && o < GD_PMP_NOUTCOMES) ? names[o] : "unknown";
+}
+
+gd_status_t gd_pmp_local(const gd_model_t *model, const double phi[2], double theta,
+                         double lambda3, gd_pmp_local_t *out, gd_error_t *err)
+{
+    gd_conn_t c;
+    gd_status_t st = gd_connection_eval(model, NULL, phi, 2, &c, err);
+    if (st != GD_OK)
+        return st;
+    double (*a0)[2] = c.A[GD_D0];
+    double dcurv[2][3];
+    double curl[3];
+    for (int r = 0; r < 3; r++)
+        curl[r] = c.A[GD_D1][r][1] - c.A[GD_D2][r][0];
+    /* bracket terms and their derivatives */
+    double bx = a0[1][0] * a0[2][1] - a0[1][1] * a0[2][0];
+    double by = a0[0][1] * a0[2][0] - a0[0][0] * a0[2][1];
+    for (int k = 0; k < 2; k++) {
+        double (*dk)[2] = c.A[d1_index[k]];
+        for (int r = 0; r < 3; r++)
+            dcurv[k][r] = c.A[d2_index[k][0]][r][1] - c.A[d2_index[k][1]][r][0];
+        dcurv[k][0] += dk[1][0] * a0[2][1] + a0[1][0] * dk[2][1] - dk[1][1] * a0[2][0] -
+                       a0[1][1] * dk[2][0];
+        dcurv[k][1] += dk[0][1] * a0[2][0] + a0[0][1] * dk[2][0] - dk[0][0] * a0[2][1] -
+                       a0[0][0] * dk[2][1];
+    }
+    out->curv[0] = curl[0] + bx;
+    out->curv[1] = curl[1] + by;
+    out->curv[2] = curl[2];
+    double ct = cos(theta), stt = sin(theta);
+    const double *D = out->curv;
+    out->psi = -ct * D[0] + stt * D[1] - lambda3 * D[2];
+    double psi_th = stt * D[0] + ct * D[1];
+    for (int i = 0; i < 2; i++) {
+        out->g[i] = ct * a0[0][i] - stt * a0[1][i];
+        out->s[i] = stt * a0[0][i] + ct * a0[1][i];
+        out->pq[i] = a0[2][i];
+    }
+    double psi_k[2];
+    for (int k = 0; k < 2; k++) {
+        psi_k[k] = -ct * dcurv[k][0] + stt * dcurv[k][1] - lambda3 * dcurv[k][2];
+        double (*dk)[2] = c.A[d1_index[k]];
+        for (int i = 0; i < 2; i++) {
+            out->dg[k][i] = ct * dk[0][i] - stt * dk[1][i];
+            out->dpq[k][i] = dk[2][i];
+        }
+    }
+    out->a = psi_k[0] + psi_th * out->pq[0] - D[2] * out->s[0];
+    out->b = psi_k[1] + psi_th * out->pq[1] - D[2] * out->s[1];
+    if (!isfinite(out->psi) || !isfinite(out->a) || !isfinite(out->b))
+        return gd_error_set(err, GD_ESINGULAR, "phi", "singular-arc terms not finite at (%g, %g)",
+                            phi[0], phi[1]);
+    return GD_OK;
+}
+
+/* ---- integrator ---- */
+
+enum { MODE_SINGULAR = 0, MODE_BOUND = 1 };
+
+struct gd_pmp_integrator {
+    SUNContext ctx;
+    void *mem;
+    N_Vector y;
+    SUNNonlinearSolver nls;
+    int initialised;
+    char cvode_msg[160];
+    /* the current arc, read by rhs() and roots() */
+    const gd_model_t *model;
+    int mode;
+    double sigma;          /* singular: direction */
+    int joint;             /* bound: 1 or 2 */
+    double side;           /* bound: +-1 */
+    double eps;            /* bound: u of the moving joint */
+    double n0;             /* singular: sqrt(A^2+B^2) at the arc's start */
+    double lim;            /* singular: |phi_i| event level (bound or region) */
+    double bound;
+    double goal;           /* +1: maximise x of the clockwise quarter, -1: minimise */
+    int rhs_failed;
+    gd_error_t rhs_err;
+};
+
+static void cvode_silent(int code, const char *module, const char *function, char *msg,
+                         void *data)
+{
+    gd_pmp_integrator_t *it = data;
+    snprintf(it->cvode_msg, sizeof it->cvode_msg, "%s: %s", function ? function : "cvode",
+             msg ? msg : "");
+    (void)code;
+    (void)module;
+}
+
+/* Control of the current arc at a state; also nu on a bound. */
+static void arc_control(const gd_pmp_integrator_t *it, const gd_pmp_local_t *l, double u[2],
+                        double *nu)
+{
+    *nu = 0;
+    if (it->mode == MODE_SINGULAR) {
+        double n = hypot(l->a, l->b);
+        u[0] = it->sigma * l->b / n;
+        u[1] = -it->sigma * l->a / n;
+        return;
+    }
+    int j = it->joint - 1, i = 1 - j;
+    u[j] = 0;
+    u[i] = it->eps;
+    *nu = (it->joint == 2) ? it->side * u[0] * l->psi : -it->side * u[1] * l->psi;
+}
+
+/* nu in the convention of the goal: >= 0 is what the extremum requires. */
+static double goal_nu(const gd_pmp_integrator_t *it, double nu)
+{
+    return it->goal * nu;
+}
+
+static void state_rates(const gd_pmp_integrator_t *it, const double *z, const gd_pmp_local_t *l,
+                        const double u[2], double nu, double *dz)
+{
+    dz[Z_PHI1] = u[0];
+    dz[Z_PHI2] = u[1];
+    dz[Z_TH] = l->pq[0] * u[0] + l->pq[1] * u[1];
+    for (int k = 0; k < 2; k++)
+        dz[Z_L1 + k] = -((l->dg[k][0] + z[Z_L3] * l->dpq[k][0]) * u[0] +
+                         (l->dg[k][1] + z[Z_L3] * l->dpq[k][1]) * u[1]);
+    if (it->mode == MODE_BOUND)
+        dz[Z_L1 + it->joint - 1] += it->side * nu;
+    dz[Z_L3] = l->s[0] * u[0] + l->s[1] * u[1];
+    dz[Z_X] = l->g[0] * u[0] + l->g[1] * u[1];
+    dz[Z_Y] = dz[Z_L3];
+}
+
+static int rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void *data)
+{
+    gd_pmp_integrator_t *it = data;
+    const double *z = N_VGetArrayPointer(yv);
+    double *dz = N_VGetArrayPointer(ydot);
+    gd_pmp_local_t l;
+    gd_error_t e;
+    gd_error_init(&e);
+    if (gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], &l, &e) != GD_OK) {
+        if (!it->rhs_failed)
+            it->rhs_err = e;
+        it->rhs_failed = 1;
+        return -1;
+    }
+    if (it->mode == MODE_SINGULAR && hypot(l.a, l.b) == 0)
+        return 1;
+    double u[2], nu;
+    arc_control(it, &l, u, &nu);
+    state_rates(it, z, &l, u, nu, dz);
+    (void)t;
+    return 0;
+}
+
+#define NROOT_SINGULAR 7
+#define NROOT_BOUND 4
+
+static int roots(sunrealtype t, N_Vector yv, sunrealtype *gout, void *data)
+{
+    gd_pmp_integrator_t *it = data;
+    const double *z = N_VGetArrayPointer(yv);
+    gd_pmp_local_t l;
+    gd_error_t e;
+    gd_error_init(&e);
+    if (gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], &l, &e) != GD_OK) {
+        if (!it->rhs_failed)
+            it->rhs_err = e;
+        it->rhs_failed = 1;
+        return -1;
+    }
+    gout[0] = z[Z_PHI1] + z[Z_PHI2];
+    if (it->mode == MODE_SINGULAR) {
+        gout[1] = z[Z_PHI1] - z[Z_PHI2];
+        gout[2] = hypot(l.a, l.b) - GD_PMP_TANGENT_RATIO * it->n0;
+        gout[3] = z[Z_PHI1] - it->lim;
+        gout[4] = z[Z_PHI1] + it->lim;
+        gout[5] = z[Z_PHI2] - it->lim;
+        gout[6] = z[Z_PHI2] + it->lim;
+    } else {
+        int i = 2 - it->joint; /* index of the moving joint */
+        gout[1] = l.psi;
+        gout[2] = z[i] - it->eps * it->bound;
+        gout[3] = z[Z_PHI1] - z[Z_PHI2];
+    }
+    (void)t;
+    return 0;
+}
+
+gd_status_t gd_pmp_integrator_new(gd_pmp_integrator_t **out, gd_error_t *err)
+{
+    gd_pmp_integrator_t *it = calloc(1, sizeof *it);
+    *out = NULL;
+    if (!it)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    if (SUNContext_Create(NULL, &it->ctx) != 0) {
+        free(it);
+        return gd_error_set(err, GD_ENOMEM, NULL, "SUNContext_Create failed");
+    }
+    it->y = N_VNew_Serial(NZ, it->ctx);
+    it->mem = it->y ? CVodeCreate(CV_ADAMS, it->ctx) : NULL;
+    if (!it->mem) {
+        gd_pmp_integrator_free(it);
+        return gd_error_set(err, GD_ENOMEM, NULL, "CVodeCreate failed");
+    }
+    if (CVodeSetErrHandlerFn(it->mem, cvode_silent, it) != CV_SUCCESS ||
+        CVodeSetUserData(it->mem, it) != CV_SUCCESS) {
+        gd_pmp_integrator_free(it);
+        return gd_error_set(err, GD_ENOMEM, NULL, "CVODE setup failed");
+    }
+    *out = it;
+    return GD_OK;
+}
+
+void gd_pmp_integrator_free(gd_pmp_integrator_t *it)
+{
+    if (!it)
+        return;
+    if (it->mem)
+        CVodeFree(&it->mem);
+    if (it->nls)
+        SUNNonlinSolFree(it->nls);
+    if (it->y)
+        N_VDestroy(it->y);
+    if (it->ctx)
+        SUNContext_Free(&it->ctx);
+    free(it);
+}
+
+void gd_pmp_quarter_free(gd_pmp_quarter_t *q)
+{
+    if (!q)
+        return;
+    free(q->samples);
+    q->samples = NULL;
+    q->nsamples = q->cap = 0;
+}
+
+static gd_status_t push_sample(gd_pmp_quarter_t *q, double t, const double *z, const double u[2],
+                               gd_error_t *err)
+{
+    if (q->nsamples == q->cap) {
+        size_t cap = q->cap ? 2 * q->cap : 256;
+        gd_pmp_sample_t *s = realloc(q->samples, cap * sizeof *s);
+        if (!s)
+            return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+        q->samples = s;
+        q->cap = cap;
+    }
+    gd_pmp_sample_t *s = &q->samples[q->nsamples++];
+    s->t = t;
+    memcpy(s->z, z, sizeof s->z);
+    s->u[0] = u[0];
+    s->u[1] = u[1];
+    return GD_OK;
+}
+
+/* (Re)start CVODE at (t, z) for the current arc. */
+static int restart(gd_pmp_integrator_t *it, double t, const double *z, const gd_pmp_opts_t *o)
+{
+    memcpy(N_VGetArrayPointer(it->y), z, NZ * sizeof *z);
+    int nroot = it->mode == MODE_SINGULAR ? NROOT_SINGULAR : NROOT_BOUND;
+    int dir_s[NROOT_SINGULAR] = {-1, -1, -1, 1, -1, 1, -1};
+    int dir_b[NROOT_BOUND];
+    int ret;
+    if (!it->initialised) {
+        if ((ret = CVodeInit(it->mem, rhs, t, it->y)) != CV_SUCCESS)
+            return ret;
+        it->nls = SUNNonlinSol_FixedPoint(it->y, 0, it->ctx);
+        if (!it->nls)
+            return CV_MEM_FAIL;
+        if ((ret = CVodeSetNonlinearSolver(it->mem, it->nls)) != CV_SUCCESS)
+            return ret;
+        it->initialised = 1;
+    } else if ((ret = CVodeReInit(it->mem, t, it->y)) != CV_SUCCESS) {
+        return ret;
+    }
+    if ((ret = CVodeSStolerances(it->mem, o->rtol, o->atol)) != CV_SUCCESS ||
+        (ret = CVodeSetMaxNumSteps(it->mem, 100000)) != CV_SUCCESS ||
+        (ret = CVodeSetMaxStep(it->mem, 0.25)) != CV_SUCCESS ||
+        (ret = CVodeSetStopTime(it->mem, o->max_length)) != CV_SUCCESS ||
+        (ret = CVodeRootInit(it->mem, nroot, roots)) != CV_SUCCESS)
+        return ret;
+    if (it->mode == MODE_SINGULAR)
+        return CVodeSetRootDirection(it->mem, dir_s);
+    /* nu >= 0 needs Psi of sign kappa on the bound, so the exit is a crossing
+     * from kappa toward 0 (direction -kappa); a crossing the other way right
+     * after entry is rounding noise of Psi = 0 at entry. */
+    double kappa = it->goal * ((it->joint == 2) ? it->side * it->eps : -it->side * it->eps);
+    dir_b[0] = -1;
+    dir_b[1] = kappa > 0 ? -1 : 1;
+    dir_b[2] = it->eps > 0 ? 1 : -1;
+    dir_b[3] = -1;
+    return CVodeSetRootDirection(it->mem, dir_b);
+}
+
+static void set_fail(gd_pmp_quarter_t *q, gd_pmp_outcome_t o, const double *z, const char *fmt,
+                     ...) __attribute__((format(printf, 4, 5)));
+static void set_fail(gd_pmp_quarter_t *q, gd_pmp_outcome_t o, const double *z, const char *fmt,
+                     ...)
+{
+    va_list ap;
+    q->outcome = o;
+    q->where[0] = z[Z_PHI1];
+    q->where[1] = z[Z_PHI2];
+    va_start(ap, fmt);
+    vsnprintf(q->message, sizeof q->message, fmt, ap);
+    va_end(ap);
+}
+
+static void arc_open(gd_pmp_quarter_t *q, gd_pmp_arc_kind_t kind, double t, const double *z,
+                     const gd_pmp_integrator_t *it)
+{
+    gd_pmp_arc_t *a = &q->arcs[q->narcs++];
+    memset(a, 0, sizeof *a);
+    a->kind = kind;
+    a->t_entry = a->t_exit = t;
+    a->entry[0] = a->exit[0] = z[Z_PHI1];
+    a->entry[1] = a->exit[1] = z[Z_PHI2];
+    a->tangent_min = 1;
+    a->psi_max = 0;
+    if (kind == GD_PMP_ARC_ON_BOUND) {
+        a->joint = it->joint;
+        a->side = it->side;
+        a->nu_min = INFINITY;
+        a->nu_max = -INFINITY;
+    } else {
+        a->nu_min = a->nu_max = NAN;
+    }
+}
+
+/* Statistics and checks at an accepted state. */
+static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double t,
+                           const double *z, int keep, double lambda3_0, double u_out[2],
+                           gd_pmp_local_t *l_out, double *nu_out, gd_error_t *err)
+{
+    gd_pmp_local_t l;
+    gd_status_t st = gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], &l, err);
+    if (st != GD_OK)
+        return st;
+    double u[2], nu;
+    arc_control(it, &l, u, &nu);
+    gd_pmp_arc_t *a = &q->arcs[q->narcs - 1];
+    a->t_exit = t;
+    a->exit[0] = z[Z_PHI1];
+    a->exit[1] = z[Z_PHI2];
+    if (it->mode == MODE_SINGULAR) {
+        double r = hypot(l.a, l.b) / it->n0;
+        if (r < a->tangent_min)
+            a->tangent_min = r;
+        if (r < q->tangent_min) {
+            q->tangent_min = r;
+            q->tangent_min_at[0] = z[Z_PHI1];
+            q->tangent_min_at[1] = z[Z_PHI2];
+        }
+        if (fabs(l.psi) > a->psi_max)
+            a->psi_max = fabs(l.psi);
+    } else {
+        nu = goal_nu(it, nu);
+        if (nu < a->nu_min)
+            a->nu_min = nu;
+        if (nu > a->nu_max)
+            a->nu_max = nu;
+    }
+    double dev = fabs(z[Z_L3] - lambda3_0 - z[Z_Y]);
+    if (dev > q->lambda3_y_dev)
+        q->lambda3_y_dev = dev;
+    for (int k = 0; k < 2; k++) {
+        double alg = -l.g[k] - z[Z_L3] * l.pq[k];
+        double d = fabs(z[Z_L1 + k] - alg);
+        if (d > q->costate_dev)
+            q->costate_dev = d;
+    }
+    if (keep && (st = push_sample(q, t, z, u, err)) != GD_OK)
+        return st;
+    if (u_out) {
+        u_out[0] = u[0];
+        u_out[1] = u[1];
+    }
+    if (l_out)
+        *l_out = l;
+    if (nu_out)
+        *nu_out = nu;
+    return GD_OK;
+}
+
+gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
+                           const gd_pmp_opts_t *opts, double a, int keep_samples,
+                           double deadline, gd_pmp_quarter_t *q, gd_error_t *err)
+{
+    gd_pmp_sample_t *keep_buf = q->samples;
+    size_t keep_cap = q->cap;
+    memset(q, 0, sizeof *q);
+    q->samples = keep_buf;
+    q->cap = keep_cap;
+    q->residual = NAN;
+    q->where[0] = q->where[1] = NAN;
+    q->crossing_angle_f = NAN;
+    q->tangent_min = 1;
+    q->tangent_min_at[0] = q->tangent_min_at[1] = a;
+    q->phi1_0 = a;
+    if (!isfinite(a) || !(a > 0))
+        return gd_error_set(err, GD_EINVAL, "search/phi1_0", "start %g must be positive", a);
+    if (opts->bound > 0 && !(a < opts->bound))
+        return gd_error_set(err, GD_EINVAL, "search/phi1_0",
+                            "start %g is not inside the bound %g", a, opts->bound);
+    it->model = model;
+    it->bound = opts->bound;
+    it->goal = opts->goal < 0 ? -1 : 1;
+    it->lim = opts->bound > 0 ? opts->bound : opts->max_angle;
+    it->rhs_failed = 0;
+    gd_error_init(&it->rhs_err);
+
+    double z[NZ] = {a, a, 0, 0, 0, 0, 0, 0};
+    gd_pmp_local_t l;
+    gd_status_t st = gd_pmp_local(model, z, 0, 0, &l, err);
+    if (st != GD_OK)
+        return st;
+    double dth = l.curv[2];
+    double scale = fabs(l.curv[0]) + fabs(l.curv[1]) + fabs(dth);
+    if (!(fabs(dth) > 1e-12 * scale) || scale == 0) {
+        set_fail(q, GD_PMP_START_SINGULAR, z, "D_theta = 0 at the start: lambda3(0) undefined");
+        return GD_OK;
+    }
+    /* Psi is affine in lambda3 with slope -D_theta */
+    double lambda3_0 = l.psi / dth;
+    q->lambda3_0 = lambda3_0;
+    z[Z_L3] = lambda3_0;
+    if ((st = gd_pmp_local(model, z, 0, lambda3_0, &l, err)) != GD_OK)
+        return st;
+    double n = hypot(l.a, l.b);
+    if (!(fabs(l.a + l.b) > 1e-9 * n) || n == 0) {
+        set_fail(q, GD_PMP_START_SINGULAR, z, "A = B = 0 at the start: tangent undefined");
+        return GD_OK;
+    }
+    z[Z_L1] = -l.g[0] - lambda3_0 * l.pq[0];
+    z[Z_L2] = -l.g[1] - lambda3_0 * l.pq[1];
+    q->lambda_sum_0 = z[Z_L1] + z[Z_L2];
+
+    it->mode = MODE_SINGULAR;
+    it->sigma = (l.a + l.b) > 0 ? 1 : -1; /* u1 - u2 = sigma (A + B)/n > 0: clockwise */
+    it->n0 = n;
+    double t = 0;
+    int ret = restart(it, t, z, opts);
+    if (ret != CV_SUCCESS)
+        return gd_error_set(err, GD_ENOCONV, NULL, "CVODE setup failed (%d)", ret);
+    arc_open(q, GD_PMP_ARC_SINGULAR, t, z, it);
+    double u[2], nu_now = 0;
+    if ((st = observe(q, it, t, z, keep_samples, lambda3_0, u, NULL, NULL, err)) != GD_OK)
+        return st;
+
+    double *y = N_VGetArrayPointer(it->y);
+    for (;;) {
+        if (gd_deadline_passed(deadline))
+            return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the PMP shooting");
+        ret = CVode(it->mem, opts->max_length, it->y, &t, CV_ONE_STEP);
+        q->steps++;
+        if (it->rhs_failed) {
+            set_fail(q, GD_PMP_INTEGRATOR, y, "connection failed: %s", it->rhs_err.text);
+            break;
+        }
+        if (ret < 0) {
+            double lr;
+            gd_pmp_local(model, y, y[Z_TH], y[Z_L3], &l, err);
+            lr = hypot(l.a, l.b) / it->n0;
+            set_fail(q, GD_PMP_INTEGRATOR, y,
+                     "CVODE failed (%d) at sqrt(A^2+B^2) = %.3g of its start value: %s", ret, lr,
+                     it->cvode_msg);
+            if (lr < q->tangent_min) {
+                q->tangent_min = lr;
+                q->tangent_min_at[0] = y[0];
+                q->tangent_min_at[1] = y[1];
+            }
+            break;
+        }
+        if ((st = observe(q, it, t, y, keep_samples, lambda3_0, u, &l, &nu_now, err)) != GD_OK)
+            return st;
+        if (ret == CV_TSTOP_RETURN) {
+            set_fail(q, GD_PMP_LENGTH_LIMIT, y, "path length %g reached before the anti-diagonal",
+                     opts->max_length);
+            break;
+        }
+        if (it->mode == MODE_BOUND && nu_now < 0 &&
+            fabs(l.psi) > 1e-7 * (1 + fabs(l.curv[0]) + fabs(l.curv[1]))) {
+            set_fail(q, GD_PMP_NU_NEGATIVE, y,
+                     "on the bound phi%d = %+g the multiplier nu = %.3g < 0", it->joint,
+                     it->side * it->bound, nu_now);
+            break;
+        }
+        if (ret != CV_ROOT_RETURN)
+            continue;
+        int found[NROOT_SINGULAR] = {0};
+        if (CVodeGetRootInfo(it->mem, found) != CV_SUCCESS)
+            return gd_error_set(err, GD_ENOCONV, NULL, "CVodeGetRootInfo failed");
+        if (found[0]) { /* anti-diagonal */
+            if (it->mode == MODE_BOUND)
+                q->corner_end = 1;
+            break;
+        }
+        if (it->mode == MODE_SINGULAR) {
+            if (found[2]) {
+                set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
+                         "A^2 + B^2 -> 0 (below %.0e of its start value) at (%.6f, %.6f): the "
+                         "singular direction is undefined",
+                         GD_PMP_TANGENT_RATIO, y[0], y[1]);
+                q->tangent_min = GD_PMP_TANGENT_RATIO;
+                q->tangent_min_at[0] = y[0];
+                q->tangent_min_at[1] = y[1];
+                break;
+            }
+            if (found[1]) {
+                set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
+                         "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
+                break;
+            }
+            int j = 0;
+            double side = 0;
+            if (found[3] || found[4]) {
+                j = 1;
+                side = found[3] ? 1 : -1;
+            } else if (found[5] || found[6]) {
+                j = 2;
+                side = found[5] ? 1 : -1;
+            }
+            if (!j)
+                continue;
+            if (!(opts->bound > 0)) {
+                set_fail(q, GD_PMP_LEFT_REGION, y,
+                         "the arc left the allowed region |phi| < %g at (%.6f, %.6f)",
+                         opts->max_angle, y[0], y[1]);
+                break;
+            }
+            if (q->narcs >= GD_PMP_MAX_ARCS) {
+                set_fail(q, GD_PMP_TOO_MANY_ARCS, y, "more than %d arcs", GD_PMP_MAX_ARCS);
+                break;
+            }
+            /* enter the bound */
+            y[j - 1] = side * opts->bound;
+            int i = 2 - j;
+            it->mode = MODE_BOUND;
+            it->joint = j;
+            it->side = side;
+            it->eps = u[i] >= 0 ? 1 : -1;
+            arc_open(q, GD_PMP_ARC_ON_BOUND, t, y, it);
+        } else {
+            if (found[2]) {
+                set_fail(q, GD_PMP_BAD_CORNER, y,
+                         "on the bound phi%d = %+g the other joint reached its bound at (%.6f, "
+                         "%.6f), off the anti-diagonal",
+                         it->joint, it->side * it->bound, y[0], y[1]);
+                break;
+            }
+            if (found[3]) {
+                set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
+                         "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
+                break;
+            }
+            if (!found[1])
+                continue;
+            gd_pmp_arc_t *arc = &q->arcs[q->narcs - 1];
+            if (t - arc->t_entry < 1e-6) {
+                set_fail(q, GD_PMP_NU_NEGATIVE, y,
+                         "at the entry to phi%d = %+g the multiplier nu would be negative: the "
+                         "singular arc crosses the bound",
+                         it->joint, it->side * it->bound);
+                break;
+            }
+            if (q->narcs >= GD_PMP_MAX_ARCS) {
+                set_fail(q, GD_PMP_TOO_MANY_ARCS, y, "more than %d arcs", GD_PMP_MAX_ARCS);
+                break;
+            }
+            /* exit onto a singular arc, leaving the bound inward */
+            int j = it->joint - 1, i = 1 - j;
+            double n_exit = hypot(l.a, l.b);
+            if (n_exit == 0) {
+                set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
+                         "A = B = 0 at the exit from the bound at (%.6f, %.6f)", y[0], y[1]);
+                break;
+            }
+            double us[2] = {l.b / n_exit, -l.a / n_exit};
+            double sig = (it->side * us[j] < 0) ? 1 : -1;
+            if (fabs(us[j]) < 1e-12)
+                sig = (us[i] * it->eps > 0) ? 1 : -1;
+            if (sig * us[i] * it->eps < 0) {
+                set_fail(q, GD_PMP_EXIT_OUTWARD, y,
+                         "leaving the bound phi%d = %+g at (%.6f, %.6f) the singular direction "
+                         "reverses the motion of phi%d",
+                         it->joint, it->side * it->bound, y[0], y[1], i + 1);
+                break;
+            }
+            it->mode = MODE_SINGULAR;
+            it->sigma = sig;
+            it->n0 = n_exit;
+            arc_open(q, GD_PMP_ARC_SINGULAR, t, y, it);
+        }
+        if ((ret = restart(it, t, y, opts)) != CV_SUCCESS)
+            return gd_error_set(err, GD_ENOCONV, NULL, "CVODE restart failed (%d)", ret);
+        if ((st = observe(q, it, t, y, 0, lambda3_0, u, &l, &nu_now, err)) != GD_OK)
+            return st;
+        if (keep_samples && q->nsamples) {
+            /* the event point again, with the new arc's control (a kink) */
+            if ((st = push_sample(q, t, y, u, err)) != GD_OK)
+                return st;
+        }
+    }
+    q->t_f = t;
+    memcpy(q->z_f, y, sizeof q->z_f);
+    if (q->outcome == GD_PMP_OK) {
+        q->residual = y[Z_L3];
+        q->lambda_diff_f = y[Z_L1] - y[Z_L2];
+        /* clockwise crossing of the anti-diagonal is along -(1, 1)/sqrt 2 */
+        q->crossing_angle_f = atan2(fabs(u[0] - u[1]), -(u[0] + u[1]));
+    } else {
+        q->t_f = t;
+    }
+    return GD_OK;
+}

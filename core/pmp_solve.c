@@ -1,0 +1,630 @@
+/* pmp_solve: the shooting search of the paper's section "Maximum-
+ * displacement gaits for three-link swimmers" (phi1(0) such that
+ * lambda3(t_f) = 0), the symmetric assembly of the full gait from its
+ * quarter, its exact re-integration, and the checks.
+ *
+ * Assembly (equal outer links).  The swimmer's mirror images act on shape
+ * and motion as: anti-diagonal mirror S1 phi = (-phi2, -phi1) (front-back
+ * relabelling; the body frame turns by pi: A(S1 phi) S1 = diag(-1,-1,1) A),
+ * diagonal mirror P phi = (phi2, phi1) (A(P phi) P = diag(-1,1,-1) A) and
+ * their product phi -> -phi (A(-phi) = diag(-1,1,1) A).  The clockwise loop
+ * Q1 (quarter, (a,a) -> (c,-c)), Q2 = S1 Q1 backwards (-> (-a,-a)), then
+ * -Q1, -Q2: with g1 = (x1, y1, th1) the quarter's displacement, Q2 gives
+ * c g1^-1 c^-1 (c = rotation by pi), so the half is g1 c g1^-1 c^-1 =
+ * (2 x1, 2 y1, 0); the second half is its image under (x,y,th) ->
+ * (x,-y,-th), so the loop gives exactly (4 x1, 0, 0).  Every symmetric loop
+ * is such an assembly, so maximising x over symmetric loops is maximising
+ * x1 over quarters, the paper's quarter problem.  (It is not stationarity
+ * over all loops: lambda3 of the full problem differs by y1, and an
+ * asymmetric bump gains y1 D_theta S at first order while also rotating
+ * the swimmer.)  The quarter's number is displacement_quarter; the loop is
+ * always re-integrated by core/displacement (displacement). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pmp.h"
+#include "roots.h"
+
+void gd_pmp_req_default(gd_pmp_req_t *req)
+{
+    memset(req, 0, sizeof *req);
+    req->bound = 0;
+    req->phi1_0[0] = 0.1;
+    req->phi1_0[1] = 3.5;
+    req->samples = GD_PMP_DEFAULT_SAMPLES;
+    req->points = GD_PMP_DEFAULT_POINTS;
+    req->rtol = GD_PMP_RTOL_DEFAULT;
+    req->atol = GD_PMP_ATOL_DEFAULT;
+    req->phi_tol = GD_PMP_PHI_TOL_DEFAULT;
+    gd_disp_tol_default(&req->disp_tol);
+    req->local_check = 1;
+    req->best_gaits = 1;
+}
+
+void gd_pmp_result_free(gd_pmp_result_t *res)
+{
+    if (!res)
+        return;
+    for (size_t i = 0; i < res->nsolutions; i++) {
+        gd_pmp_quarter_free(&res->solutions[i].quarter);
+        free(res->solutions[i].points);
+    }
+    free(res->scan_phi);
+    free(res->scan_residual);
+    free(res->scan_outcome);
+    memset(res, 0, sizeof *res);
+}
+
+typedef struct {
+    gd_pmp_integrator_t *it;
+    const gd_model_t *model;
+    gd_pmp_opts_t opts;
+    double deadline;
+    gd_pmp_quarter_t q;
+    long *count;
+    int failed;                /* the last evaluation's arc failed */
+} shoot_t;
+
+static gd_status_t residual_fn(void *data, double a, double *r, gd_error_t *err)
+{
+    shoot_t *s = data;
+    gd_status_t st = gd_pmp_quarter(s->it, s->model, &s->opts, a, 0, s->deadline, &s->q, err);
+    (*s->count)++;
+    if (st != GD_OK)
+        return st;
+    if (s->q.outcome != GD_PMP_OK) {
+        s->failed = 1;
+        return gd_error_set(err, GD_ENOCONV, NULL, "%s", s->q.message);
+    }
+    *r = s->q.residual;
+    return GD_OK;
+}
+
+static gd_pmp_failure_t *add_failure(gd_pmp_result_t *res, gd_pmp_outcome_t kind, int goal,
+                                     double lo, double hi, const double where[2], double value)
+{
+    if (res->nfailures >= GD_PMP_MAX_FAILURES)
+        return NULL;
+    gd_pmp_failure_t *f = &res->failures[res->nfailures++];
+    memset(f, 0, sizeof *f);
+    f->kind = kind;
+    f->goal = goal;
+    f->phi1_0[0] = lo;
+    f->phi1_0[1] = hi;
+    f->where[0] = where ? where[0] : NAN;
+    f->where[1] = where ? where[1] : NAN;
+    f->value = value;
+    return f;
+}
+
+static const char *goal_text(int goal)
+{
+    return goal > 0 ? "maximising x clockwise: " : goal < 0 ? "maximising x counter-clockwise: "
+                                                            : "";
+}
+
+/* Cubic Hermite point of the quarter at path length t (samples sorted by t,
+ * duplicates at kinks: the segment is chosen from the right). */
+static void quarter_point(const gd_pmp_quarter_t *q, double t, double out[2])
+{
+    size_t lo = 0, hi = q->nsamples - 1;
+    if (t <= q->samples[0].t) {
+        out[0] = q->samples[0].z[0];
+        out[1] = q->samples[0].z[1];
+        return;
+    }
+    if (t >= q->samples[hi].t) {
+        out[0] = q->samples[hi].z[0];
+        out[1] = q->samples[hi].z[1];
+        return;
+    }
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (q->samples[mid].t <= t)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const gd_pmp_sample_t *a = &q->samples[lo], *b = &q->samples[hi];
+    double h = b->t - a->t;
+    if (!(h > 0)) {
+        out[0] = b->z[0];
+        out[1] = b->z[1];
+        return;
+    }
+    double s = (t - a->t) / h, s2 = s * s, s3 = s2 * s;
+    double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+           h11 = s3 - s2;
+    for (int k = 0; k < 2; k++)
+        out[k] = h00 * a->z[k] + h10 * h * a->u[k] + h01 * b->z[k] + h11 * h * b->u[k];
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The full clockwise loop from the quarter; *n points, malloc'd. */
+static gd_status_t assemble(const gd_pmp_quarter_t *q, int points, double (**out)[2], size_t *n,
+                            gd_error_t *err)
+{
+    size_t m = (size_t)(points + 3) / 4;
+    size_t cap = m + 1 + q->narcs + 1;
+    double *ts = malloc(cap * sizeof *ts);
+    if (!ts)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    size_t nt = 0;
+    for (size_t k = 0; k <= m; k++)
+        ts[nt++] = q->t_f * (double)k / (double)m;
+    for (size_t i = 1; i < q->narcs; i++)
+        ts[nt++] = q->arcs[i].t_entry; /* kinks are vertices */
+    qsort(ts, nt, sizeof *ts, cmp_double);
+    size_t u = 0;
+    double tol = 1e-9 * (1 + q->t_f);
+    for (size_t k = 0; k < nt; k++)
+        if (u == 0 || ts[k] - ts[u - 1] > tol)
+            ts[u++] = ts[k];
+    if (fabs(ts[u - 1] - q->t_f) > tol)
+        ts[u++] = q->t_f;
+    else
+        ts[u - 1] = q->t_f;
+    size_t M = u - 1; /* quarter points 0..M */
+    double (*p)[2] = malloc(4 * M * sizeof *p);
+    double (*q1)[2] = malloc((M + 1) * sizeof *q1);
+    if (!p || !q1) {
+        free(ts);
+        free(p);
+        free(q1);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
+    for (size_t k = 0; k <= M; k++)
+        quarter_point(q, ts[k], q1[k]);
+    /* exact symmetry points */
+    q1[0][0] = q1[0][1] = q->phi1_0;
+    double c = 0.5 * (q1[M][0] - q1[M][1]);
+    q1[M][0] = c;
+    q1[M][1] = -c;
+    size_t w = 0;
+    for (size_t k = 0; k <= M; k++) {
+        p[w][0] = q1[k][0];
+        p[w++][1] = q1[k][1];
+    }
+    for (size_t k = M; k-- > 0;) {
+        p[w][0] = -q1[k][1];
+        p[w++][1] = -q1[k][0];
+    }
+    for (size_t k = 1; k <= M; k++) {
+        p[w][0] = -q1[k][0];
+        p[w++][1] = -q1[k][1];
+    }
+    for (size_t k = M; k-- > 1;) {
+        p[w][0] = q1[k][1];
+        p[w++][1] = q1[k][0];
+    }
+    free(ts);
+    free(q1);
+    *out = p;
+    *n = w;
+    return GD_OK;
+}
+
+static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[2], size_t n,
+                                   gd_interp_t interp, const gd_disp_tol_t *tol, double deadline,
+                                   double g[3], gd_error_t *err)
+{
+    gd_gait_t gait;
+    memset(&gait, 0, sizeof gait);
+    gd_status_t st = gd_gait_polyline(&gait, pts, n, interp, err);
+    if (st == GD_OK)
+        st = gd_displacement_exact(model, NULL, &gait, tol, deadline, g, NULL, NULL, 0, err);
+    gd_gait_free(&gait);
+    return st;
+}
+
+/* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
+ * bound: they keep the loop's symmetry and its start on the diagonal. */
+static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
+                               gd_pmp_solution_t *sol, double deadline, gd_error_t *err)
+{
+    gd_pmp_local_check_t *lc = &sol->local;
+    double (*pp)[2] = malloc(sol->npoints * sizeof *pp);
+    if (!pp)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    const double eps = 0.01;
+    /* exact error below ~1e-9 (1 + |g|) per integration (displacement.h) */
+    lc->tolerance = 4e-9 * (1 + fabs(sol->displacement[0]));
+    lc->max_dx = -INFINITY;
+    lc->passed = 1;
+    int n = 0;
+    gd_status_t st = GD_OK;
+    for (int mode = 0; mode < GD_PMP_NPERTURB / 2 && st == GD_OK; mode++) {
+        for (int sg = -1; sg <= 1 && st == GD_OK; sg += 2) {
+            double e = sg * eps;
+            for (size_t i = 0; i < sol->npoints; i++) {
+                double psi = atan2(sol->points[i][1], sol->points[i][0]);
+                double f = 1 + e * cos(2 * mode * (psi - M_PI / 4));
+                for (int k = 0; k < 2; k++) {
+                    double v = sol->points[i][k] * f;
+                    if (req->bound > 0)
+                        v = fmax(-req->bound, fmin(req->bound, v));
+                    pp[i][k] = v;
+                }
+            }
+            double g[3];
+            st = exact_of_points(model, (const double (*)[2])pp, sol->npoints,
+                                 sol->interpolation, &req->disp_tol, deadline, g, err);
+            if (st != GD_OK)
+                break;
+            double dx = g[0] - sol->displacement[0];
+            lc->p[n].mode = mode;
+            lc->p[n].eps = e;
+            lc->p[n].dx = dx;
+            n++;
+            if (dx > lc->max_dx)
+                lc->max_dx = dx;
+            if (dx > lc->tolerance)
+                lc->passed = 0;
+        }
+    }
+    free(pp);
+    if (st != GD_OK)
+        return st;
+    lc->done = 1;
+    return GD_OK;
+}
+
+static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *req,
+                                  gd_pmp_integrator_t *it, const gd_pmp_opts_t *opts, double a,
+                                  double deadline, gd_pmp_solution_t *sol, long *count,
+                                  gd_error_t *err)
+{
+    memset(sol, 0, sizeof *sol);
+    sol->best_index = -1;
+    gd_status_t st = gd_pmp_quarter(it, model, opts, a, 1, deadline, &sol->quarter, err);
+    (*count)++;
+    if (st != GD_OK)
+        return st;
+    gd_pmp_quarter_t *q = &sol->quarter;
+    if (q->outcome != GD_PMP_OK || q->nsamples < 2)
+        return gd_error_set(err, GD_ENOCONV, NULL, "the refined quarter failed: %s", q->message);
+    sol->phi1_0 = a;
+    sol->goal = opts->goal < 0 ? -1 : 1;
+    double x1 = q->z_f[6];
+    sol->direction = x1 >= 0 ? GD_DIR_CW : GD_DIR_CCW;
+    sol->displacement_quarter[0] = 4 * fabs(x1);
+    sol->displacement_quarter[1] = 0;
+    sol->displacement_quarter[2] = 0;
+    sol->path_length = 4 * q->t_f;
+    int on_bound = 0;
+    for (size_t i = 0; i < q->narcs; i++)
+        on_bound |= q->arcs[i].kind == GD_PMP_ARC_ON_BOUND;
+    /* kinks at bound entry/exit: a spline would ring there */
+    sol->interpolation = on_bound ? GD_INTERP_LINEAR : GD_INTERP_SPLINE;
+    if ((st = assemble(q, req->points, &sol->points, &sol->npoints, err)) != GD_OK)
+        return st;
+    if (sol->direction == GD_DIR_CCW) {
+        for (size_t i = 1, j = sol->npoints - 1; i < j; i++, j--) {
+            double t0 = sol->points[i][0], t1 = sol->points[i][1];
+            sol->points[i][0] = sol->points[j][0];
+            sol->points[i][1] = sol->points[j][1];
+            sol->points[j][0] = t0;
+            sol->points[j][1] = t1;
+        }
+    }
+    st = exact_of_points(model, (const double (*)[2])sol->points, sol->npoints,
+                         sol->interpolation, &req->disp_tol, deadline, sol->displacement, err);
+    if (st != GD_OK)
+        return st;
+    if (req->local_check && (st = local_check(model, req, sol, deadline, err)) != GD_OK)
+        return st;
+    return GD_OK;
+}
+
+/* Best circle and square of a direction, centred, started on the diagonal. */
+static gd_status_t best_family(const gd_model_t *model, gd_family_t fam, gd_direction_t dir,
+                               double amp_max, const gd_disp_tol_t *tol, double deadline,
+                               gd_best_gait_t *out, int *have, gd_error_t *err)
+{
+    gd_sweep_req_t sr;
+    memset(&sr, 0, sizeof sr);
+    sr.family = fam;
+    sr.direction = dir;
+    sr.phase = M_PI / 4;
+    sr.from = amp_max / 40;
+    sr.to = amp_max;
+    sr.count = 40;
+    sr.methods = GD_METHOD_EXACT;
+    sr.tol = *tol;
+    gd_sweep_result_t r;
+    memset(&r, 0, sizeof r);
+    gd_status_t st = gd_sweep_run(model, NULL, &sr, deadline, &r, err);
+    if (st != GD_OK)
+        return st;
+    double best_amp = NAN, best_x = -INFINITY;
+    int at_bound = 0;
+    for (size_t i = 0; i < r.nextrema; i++)
+        if (r.extrema[i].kind > 0 && r.extrema[i].x > best_x) {
+            best_x = r.extrema[i].x;
+            best_amp = r.extrema[i].amplitude;
+        }
+    for (size_t i = 0; i < r.count; i++)
+        if (r.exact[0][i] > best_x) { /* the grid end beats every interior maximum */
+            best_x = r.exact[0][i];
+            best_amp = r.amplitude[i];
+            at_bound = (i == r.count - 1);
+        }
+    gd_sweep_result_free(&r);
+    *have = 0;
+    if (!(best_x > 0))
+        return GD_OK;
+    gd_gait_t g;
+    memset(&g, 0, sizeof g);
+    const double center[2] = {0, 0};
+    st = gd_family_gait(fam, best_amp, center, M_PI / 4, dir, &g, err);
+    if (st == GD_OK)
+        st = gd_displacement_exact(model, NULL, &g, tol, deadline, out->g, NULL, NULL, 0, err);
+    gd_gait_free(&g);
+    if (st != GD_OK)
+        return st;
+    out->amplitude = best_amp;
+    out->direction = dir;
+    out->at_bound = at_bound;
+    *have = 1;
+    return GD_OK;
+}
+
+/* Contiguous scan samples with the same failure -> one failure record. */
+static void scan_failures(gd_pmp_result_t *res, int goal, const double *phi, const int *outc,
+                          const gd_pmp_quarter_t *qs, int n)
+{
+    for (int i = 0; i < n;) {
+        if (outc[i] == GD_PMP_OK) {
+            i++;
+            continue;
+        }
+        int j = i, best = i;
+        while (j + 1 < n && outc[j + 1] == outc[i])
+            j++;
+        for (int k = i; k <= j; k++)
+            if (qs[k].tangent_min < qs[best].tangent_min)
+                best = k;
+        const gd_pmp_quarter_t *q = &qs[best];
+        int tangent = outc[i] == GD_PMP_TANGENT_UNDEFINED || outc[i] == GD_PMP_INTEGRATOR;
+        gd_pmp_failure_t *f = add_failure(res, outc[i], goal, phi[i], phi[j],
+                                          tangent ? q->tangent_min_at : q->where, q->tangent_min);
+        if (f)
+            snprintf(f->message, sizeof f->message,
+                     "%sfor phi1(0) in [%.4f, %.4f] (%d of the scanned starts) no extremal: %.150s; "
+                     "closest approach to A = B = 0: sqrt(A^2+B^2) = %.2g of its start value "
+                     "at (%.4f, %.4f)",
+                     goal_text(goal), phi[i], phi[j], j - i + 1, q->message, q->tangent_min,
+                     q->tangent_min_at[0], q->tangent_min_at[1]);
+        i = j + 1;
+    }
+}
+
+typedef struct {
+    double a;
+    int goal;
+} root_t;
+
+gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, double deadline,
+                         gd_pmp_result_t *res, gd_error_t *err)
+{
+    memset(res, 0, sizeof *res);
+    gd_status_t st = gd_model_validate(model, err);
+    if (st != GD_OK)
+        return st;
+    double l0 = model->links[0], l2 = model->links[2];
+    if (fabs(l0 - l2) > 1e-12 * (l0 + l2))
+        return gd_error_set(err, GD_EINVAL, "model/links",
+                            "the quarter-gait construction needs equal outer links (%g != %g)",
+                            l0, l2);
+    double lo = req->phi1_0[0], hi = req->phi1_0[1];
+    if (!(lo > 0) || !(hi > lo) || !isfinite(hi))
+        return gd_error_set(err, GD_EINVAL, "search/phi1_0",
+                            "search range must satisfy 0 < lo < hi");
+    if (req->bound > 0 && !(hi < req->bound))
+        return gd_error_set(err, GD_EINVAL, "search/phi1_0",
+                            "search range must lie inside the bound (hi %g >= bound %g)", hi,
+                            req->bound);
+    if (req->samples < GD_PMP_MIN_SAMPLES || req->samples > GD_PMP_MAX_SAMPLES)
+        return gd_error_set(err, GD_EINVAL, "search/samples", "samples must be in %d..%d",
+                            GD_PMP_MIN_SAMPLES, GD_PMP_MAX_SAMPLES);
+    if (req->points < GD_PMP_MIN_POINTS || req->points > GD_PMP_MAX_POINTS)
+        return gd_error_set(err, GD_EINVAL, "points", "points must be in %d..%d",
+                            GD_PMP_MIN_POINTS, GD_PMP_MAX_POINTS);
+    int n = req->samples;
+    res->nscan = n;
+    int ngoals = req->bound > 0 ? 2 : 1;
+    res->scan_phi = malloc((size_t)n * sizeof(double));
+    res->scan_residual = malloc((size_t)(n * ngoals) * sizeof(double));
+    res->scan_outcome = malloc((size_t)(n * ngoals) * sizeof(int));
+    gd_pmp_quarter_t *qs = calloc((size_t)n, sizeof *qs);
+    gd_pmp_integrator_t *it = NULL;
+    if (!res->scan_phi || !res->scan_residual || !res->scan_outcome || !qs) {
+        free(qs);
+        gd_pmp_result_free(res);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
+    if ((st = gd_pmp_integrator_new(&it, err)) != GD_OK) {
+        free(qs);
+        gd_pmp_result_free(res);
+        return st;
+    }
+    root_t roots[GD_PMP_MAX_SOLUTIONS];
+    int nroots = 0;
+    shoot_t sh;
+    memset(&sh, 0, sizeof sh);
+    sh.it = it;
+    sh.model = model;
+    sh.deadline = deadline;
+    sh.count = &res->quarters;
+    sh.opts.bound = req->bound > 0 ? req->bound : 0;
+    sh.opts.rtol = req->rtol;
+    sh.opts.atol = req->atol;
+    sh.opts.max_angle = GD_PMP_MAX_ANGLE;
+    sh.opts.max_length = GD_PMP_MAX_LENGTH;
+
+    for (int gi = 0; gi < ngoals && st == GD_OK; gi++) {
+        int goal = gi == 0 ? 1 : -1;
+        int fgoal = ngoals == 1 ? 0 : goal;
+        sh.opts.goal = goal;
+        double *r = res->scan_residual + gi * n;
+        int *oc = res->scan_outcome + gi * n;
+        for (int i = 0; i < n && st == GD_OK; i++) {
+            double a = lo + (hi - lo) * i / (n - 1);
+            res->scan_phi[i] = a;
+            st = gd_pmp_quarter(it, model, &sh.opts, a, 0, deadline, &qs[i], err);
+            res->quarters++;
+            oc[i] = qs[i].outcome;
+            r[i] = qs[i].outcome == GD_PMP_OK ? qs[i].residual : NAN;
+        }
+        if (st != GD_OK)
+            break;
+        scan_failures(res, fgoal, res->scan_phi, oc, qs, n);
+        int found = 0, any_ok = 0;
+        double rmin = INFINITY, rmin_at = NAN;
+        for (int i = 0; i < n; i++)
+            if (oc[i] == GD_PMP_OK) {
+                any_ok = 1;
+                if (fabs(r[i]) < rmin) {
+                    rmin = fabs(r[i]);
+                    rmin_at = res->scan_phi[i];
+                }
+            }
+        for (int i = 0; i + 1 < n && st == GD_OK; i++) {
+            if (oc[i] != GD_PMP_OK || oc[i + 1] != GD_PMP_OK)
+                continue;
+            if (r[i] == 0 && i > 0)
+                continue; /* taken as the right end of the previous bracket */
+            if ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0)
+                continue;
+            gd_error_t e;
+            gd_error_init(&e);
+            double root = NAN, froot = NAN;
+            sh.failed = 0;
+            gd_status_t rs = gd_root_brent(residual_fn, &sh, res->scan_phi[i],
+                                           res->scan_phi[i + 1], r[i], r[i + 1], req->phi_tol,
+                                           200, deadline, &root, &froot, &e);
+            if (rs == GD_ELIMIT && gd_deadline_passed(deadline)) {
+                st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the shooting");
+                break;
+            }
+            if (rs != GD_OK) {
+                gd_pmp_failure_t *f =
+                    add_failure(res, sh.failed ? sh.q.outcome : GD_PMP_INTEGRATOR, fgoal,
+                                res->scan_phi[i], res->scan_phi[i + 1],
+                                sh.failed ? sh.q.where : NULL, NAN);
+                if (f)
+                    snprintf(f->message, sizeof f->message,
+                             "%sthe residual changes sign on [%.4f, %.4f] but the refinement "
+                             "met a failing start: %.150s",
+                             goal_text(fgoal), res->scan_phi[i], res->scan_phi[i + 1], e.text);
+                continue;
+            }
+            double scale = fmax(fabs(r[i]), fabs(r[i + 1]));
+            if (fabs(froot) > 1e-5 * scale) {
+                double w[2] = {root, root};
+                gd_pmp_failure_t *f = add_failure(res, GD_PMP_DISCONTINUITY, fgoal, root, root,
+                                                  w, froot);
+                if (f)
+                    snprintf(f->message, sizeof f->message,
+                             "%sthe residual lambda3(t_f) jumps across zero at phi1(0) = %.10f "
+                             "(|lambda3(t_f)| = %.3g there): not an extremal",
+                             goal_text(fgoal), root, fabs(froot));
+                continue;
+            }
+            found++;
+            if (nroots < GD_PMP_MAX_SOLUTIONS) {
+                roots[nroots].a = root;
+                roots[nroots].goal = goal;
+                nroots++;
+            }
+        }
+        if (st == GD_OK && !found) {
+            gd_pmp_failure_t *f = add_failure(res, GD_PMP_NO_SIGN_CHANGE, fgoal, lo, hi, NULL,
+                                              any_ok ? rmin : NAN);
+            if (f) {
+                if (any_ok)
+                    snprintf(f->message, sizeof f->message,
+                             "%sthe shooting residual lambda3(t_f) does not change sign between "
+                             "scanned starts that reach the anti-diagonal (smallest |lambda3(t_f)| "
+                             "= %.3g at phi1(0) = %.4f)",
+                             goal_text(fgoal), rmin, rmin_at);
+                else
+                    snprintf(f->message, sizeof f->message,
+                             "%sno scanned start reaches the anti-diagonal as an extremal",
+                             goal_text(fgoal));
+            }
+        }
+    }
+    for (int i = 0; i < n; i++)
+        gd_pmp_quarter_free(&qs[i]);
+    free(qs);
+    gd_pmp_quarter_free(&sh.q);
+
+    /* a root without bound arcs is one extremal whatever the goal */
+    for (int i = 0; i < nroots && st == GD_OK; i++) {
+        int dup = 0;
+        for (size_t k = 0; k < res->nsolutions; k++)
+            if (fabs(res->solutions[k].phi1_0 - roots[i].a) < 1e-7 &&
+                res->solutions[k].quarter.narcs == 1)
+                dup = 1;
+        if (dup)
+            continue;
+        sh.opts.goal = roots[i].goal;
+        gd_pmp_solution_t *sol = &res->solutions[res->nsolutions];
+        st = build_solution(model, req, it, &sh.opts, roots[i].a, deadline, sol, &res->quarters,
+                            err);
+        res->nsolutions++;
+        if (st == GD_OK && sol->quarter.narcs == 1) {
+            for (size_t k = 0; k + 1 < res->nsolutions; k++)
+                if (fabs(res->solutions[k].phi1_0 - sol->phi1_0) < 1e-7) {
+                    gd_pmp_quarter_free(&sol->quarter);
+                    free(sol->points);
+                    res->nsolutions--;
+                    break;
+                }
+        }
+    }
+    gd_pmp_integrator_free(it);
+    if (st != GD_OK) {
+        gd_pmp_result_free(res);
+        return st;
+    }
+    /* rank by displacement, largest first */
+    for (size_t i = 1; i < res->nsolutions; i++)
+        for (size_t k = i; k > 0 && res->solutions[k].displacement[0] >
+                                        res->solutions[k - 1].displacement[0];
+             k--) {
+            gd_pmp_solution_t t = res->solutions[k];
+            res->solutions[k] = res->solutions[k - 1];
+            res->solutions[k - 1] = t;
+        }
+    if (req->best_gaits) {
+        double amp_max = req->bound > 0 ? req->bound : fmax(3.5, hi);
+        for (size_t i = 0; i < res->nsolutions && st == GD_OK; i++) {
+            gd_direction_t d = res->solutions[i].direction;
+            gd_pmp_best_t *b = &res->best[d];
+            if (!b->valid) {
+                b->direction = d;
+                st = best_family(model, GD_FAMILY_CIRCLE, d, amp_max, &req->disp_tol, deadline,
+                                 &b->circle, &b->have_circle, err);
+                if (st == GD_OK)
+                    st = best_family(model, GD_FAMILY_SQUARE, d, amp_max, &req->disp_tol,
+                                     deadline, &b->square, &b->have_square, err);
+                b->valid = st == GD_OK;
+            }
+            res->solutions[i].best_index = (int)d;
+        }
+        if (st != GD_OK) {
+            gd_pmp_result_free(res);
+            return st;
+        }
+    }
+    return GD_OK;
+}
