@@ -6,12 +6,16 @@
 
 /* Each endpoint file defines one of these; add a line per endpoint. */
 /* ENDPOINT DECLARATIONS (one per line) */
+extern const api_endpoint_t api_models_endpoint;
+extern const api_endpoint_t api_connection_endpoint;
 extern const api_endpoint_t api_endpoint_displacement;
 extern const api_endpoint_t api_endpoint_sweep;
 extern const api_endpoint_t api_height_functions;
 
 const api_endpoint_t *const api_endpoints[] = {
     /* ENDPOINT LIST (one per line) */
+    &api_models_endpoint,
+    &api_connection_endpoint,
     &api_endpoint_displacement,
     &api_endpoint_sweep,
     &api_height_functions,

@@ -219,11 +219,6 @@ json_t *api_real_array(const double *v, size_t n)
 
 /* ---- models ------------------------------------------------------------- */
 
-/* Ranges shared with GET /v1/models (api/models.c reads them through the
- * same numbers via gd_model_validate, which enforces them in core). */
-#define LINK_MIN 1e-6
-#define LINK_MAX 1e6
-
 typedef struct {
     const char *name;
     gd_model_t model;
@@ -257,6 +252,20 @@ static gd_model_t model_defaults(gd_model_kind_t kind)
         m.body_density = 1;
     }
     return m;
+}
+
+int api_model_preset(size_t i, const char **name, gd_model_t *model)
+{
+    if (i >= sizeof presets / sizeof presets[0])
+        return 0;
+    *name = presets[i].name;
+    *model = presets[i].model;
+    return 1;
+}
+
+gd_model_t api_model_defaults(gd_model_kind_t kind)
+{
+    return model_defaults(kind);
 }
 
 json_t *api_model_to_json(const gd_model_t *m)
@@ -348,28 +357,33 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
         for (int i = 0; i < 3; i++) {
             char ip[API_FIELD_LEN];
             api_path_index(ip, sizeof ip, lpath, (size_t)i);
-            if (!(links[i] >= LINK_MIN && links[i] <= LINK_MAX))
+            if (!(links[i] >= GD_LINK_MIN && links[i] <= GD_LINK_MAX))
                 return api_error_set(err, UNPROCESSABLE, "out_of_range", ip,
                                      "link length %s = %.17g is outside [%g, %g]", ip, links[i],
-                                     LINK_MIN, LINK_MAX);
+                                     GD_LINK_MIN, GD_LINK_MAX);
             m.links[i] = links[i];
         }
     }
     int ok;
     if (m.kind == GD_MODEL_PURCELL) {
-        ok = api_get_number(obj, "drag_coefficient", base, 0, 1e-9, 1e9, &m.drag_coefficient, err) &&
-             api_get_number(obj, "drag_ratio", base, 0, 0.01, 100, &m.drag_ratio, err);
+        ok = api_get_number(obj, "drag_coefficient", base, 0, GD_DRAG_COEFFICIENT_MIN,
+                            GD_DRAG_COEFFICIENT_MAX, &m.drag_coefficient, err) &&
+             api_get_number(obj, "drag_ratio", base, 0, GD_DRAG_RATIO_MIN, GD_DRAG_RATIO_MAX,
+                            &m.drag_ratio, err);
     } else {
         int body_given = json_object_get(obj, "body_density") &&
                          !json_is_null(json_object_get(obj, "body_density"));
-        ok = api_get_number(obj, "aspect_ratio", base, 0, 1e-3, 1, &m.aspect_ratio, err) &&
-             api_get_number(obj, "fluid_density", base, 0, 0, 1e6, &m.fluid_density, err);
+        ok = api_get_number(obj, "aspect_ratio", base, 0, GD_ASPECT_RATIO_MIN, GD_ASPECT_RATIO_MAX,
+                            &m.aspect_ratio, err) &&
+             api_get_number(obj, "fluid_density", base, 0, GD_FLUID_DENSITY_MIN,
+                            GD_FLUID_DENSITY_MAX, &m.fluid_density, err);
         /* The body density defaults to the fluid's (a neutrally buoyant swimmer),
          * also when only the fluid density is overridden. */
         if (ok && !body_given)
             m.body_density = m.fluid_density;
-        ok = ok && api_get_number(obj, "body_density", base, 0, 1e-6, 1e6, &m.body_density, err);
-        if (ok && !(m.body_density >= 1e-6)) {
+        ok = ok && api_get_number(obj, "body_density", base, 0, GD_BODY_DENSITY_MIN,
+                                  GD_BODY_DENSITY_MAX, &m.body_density, err);
+        if (ok && !(m.body_density >= GD_BODY_DENSITY_MIN)) {
             char bpath[API_FIELD_LEN];
             api_path(bpath, sizeof bpath, base, "body_density");
             return api_error_set(err, UNPROCESSABLE, "out_of_range", bpath,

@@ -48,6 +48,12 @@ int api_number_value(const json_t *v, const char *path, double *out, api_error_t
  * and "preset" when one was named) for the answer and the cache key. */
 int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
                     json_t **canonical, api_error_t *err);
+/* The presets, in order (`purcell`, `perfect_fluid_eta_1_3`,
+ * `perfect_fluid_eta_1_2`); returns 0 past the last.  A preset in a request
+ * may be combined with explicit parameters, which override the preset's. */
+int api_model_preset(size_t i, const char **name, gd_model_t *model);
+/* The defaults a {"type": ...} model starts from. */
+gd_model_t api_model_defaults(gd_model_kind_t kind);
 /* The same model as JSON (every parameter). */
 json_t *api_model_to_json(const gd_model_t *model);
 

@@ -15,10 +15,6 @@
 #include "model.h"
 #include "three_link.h"
 
-/* Ranges also documented in GET /v1/models (api/models.c). */
-#define LINK_MIN 1e-6
-#define LINK_MAX 1e6
-#define LINK_RATIO_MAX 1e3
 
 gd_model_tensor_fn gd_model_tensor_fn_of(gd_model_kind_t kind)
 {
@@ -42,35 +38,39 @@ gd_status_t gd_model_validate(const gd_model_t *m, gd_error_t *err)
         return gd_error_set(err, GD_EINVAL, "/type", "unknown model kind %d", (int)m->kind);
     double lmin = INFINITY, lmax = 0;
     for (int i = 0; i < 3; i++) {
-        if (!in_range(m->links[i], LINK_MIN, LINK_MAX)) {
+        if (!in_range(m->links[i], GD_LINK_MIN, GD_LINK_MAX)) {
             char field[32];
             snprintf(field, sizeof field, "/links/%d", i);
             return gd_error_set(err, GD_EINVAL, field, "link length %.17g is outside [%g, %g]",
-                                m->links[i], LINK_MIN, LINK_MAX);
+                                m->links[i], GD_LINK_MIN, GD_LINK_MAX);
         }
         lmin = fmin(lmin, m->links[i]);
         lmax = fmax(lmax, m->links[i]);
     }
-    if (lmax > LINK_RATIO_MAX * lmin)
+    if (lmax > GD_LINK_RATIO_MAX * lmin)
         return gd_error_set(err, GD_EINVAL, "/links",
-                            "longest link is more than %g times the shortest", LINK_RATIO_MAX);
+                            "longest link is more than %g times the shortest", GD_LINK_RATIO_MAX);
     if (m->kind == GD_MODEL_PURCELL) {
-        if (!in_range(m->drag_coefficient, 1e-9, 1e9))
+        if (!in_range(m->drag_coefficient, GD_DRAG_COEFFICIENT_MIN, GD_DRAG_COEFFICIENT_MAX))
             return gd_error_set(err, GD_EINVAL, "/drag_coefficient",
-                                "drag_coefficient %.17g is outside [1e-9, 1e9]", m->drag_coefficient);
-        if (!in_range(m->drag_ratio, 0.01, 100))
-            return gd_error_set(err, GD_EINVAL, "/drag_ratio",
-                                "drag_ratio %.17g is outside [0.01, 100]", m->drag_ratio);
+                                "drag_coefficient %.17g is outside [%g, %g]", m->drag_coefficient,
+                                GD_DRAG_COEFFICIENT_MIN, GD_DRAG_COEFFICIENT_MAX);
+        if (!in_range(m->drag_ratio, GD_DRAG_RATIO_MIN, GD_DRAG_RATIO_MAX))
+            return gd_error_set(err, GD_EINVAL, "/drag_ratio", "drag_ratio %.17g is outside [%g, %g]",
+                                m->drag_ratio, GD_DRAG_RATIO_MIN, GD_DRAG_RATIO_MAX);
     } else {
-        if (!in_range(m->aspect_ratio, 1e-3, 1))
+        if (!in_range(m->aspect_ratio, GD_ASPECT_RATIO_MIN, GD_ASPECT_RATIO_MAX))
             return gd_error_set(err, GD_EINVAL, "/aspect_ratio",
-                                "aspect_ratio %.17g is outside [0.001, 1]", m->aspect_ratio);
-        if (!in_range(m->fluid_density, 0, 1e6))
+                                "aspect_ratio %.17g is outside [%g, %g]", m->aspect_ratio,
+                                GD_ASPECT_RATIO_MIN, GD_ASPECT_RATIO_MAX);
+        if (!in_range(m->fluid_density, GD_FLUID_DENSITY_MIN, GD_FLUID_DENSITY_MAX))
             return gd_error_set(err, GD_EINVAL, "/fluid_density",
-                                "fluid_density %.17g is outside [0, 1e6]", m->fluid_density);
-        if (!in_range(m->body_density, 1e-6, 1e6))
+                                "fluid_density %.17g is outside [%g, %g]", m->fluid_density,
+                                GD_FLUID_DENSITY_MIN, GD_FLUID_DENSITY_MAX);
+        if (!in_range(m->body_density, GD_BODY_DENSITY_MIN, GD_BODY_DENSITY_MAX))
             return gd_error_set(err, GD_EINVAL, "/body_density",
-                                "body_density %.17g is outside [1e-6, 1e6]", m->body_density);
+                                "body_density %.17g is outside [%g, %g]", m->body_density,
+                                GD_BODY_DENSITY_MIN, GD_BODY_DENSITY_MAX);
     }
     return GD_OK;
 }

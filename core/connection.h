@@ -69,6 +69,23 @@ typedef struct {
     double A[GD_NDERIV][3][2];  /* [derivative index][row x,y,theta][col phi1,phi2] */
 } gd_conn_t;
 
+/* Valid parameter ranges (closed intervals), enforced by gd_model_validate
+ * and listed by GET /v1/models.  Lengths are in the caller's unit; the ratio
+ * bound keeps M_bb well conditioned. */
+#define GD_LINK_MIN 1e-6
+#define GD_LINK_MAX 1e6
+#define GD_LINK_RATIO_MAX 1e3         /* longest / shortest link */
+#define GD_DRAG_COEFFICIENT_MIN 1e-9
+#define GD_DRAG_COEFFICIENT_MAX 1e9
+#define GD_DRAG_RATIO_MIN 0.01
+#define GD_DRAG_RATIO_MAX 100.0
+#define GD_ASPECT_RATIO_MIN 1e-3
+#define GD_ASPECT_RATIO_MAX 1.0
+#define GD_FLUID_DENSITY_MIN 0.0
+#define GD_FLUID_DENSITY_MAX 1e6
+#define GD_BODY_DENSITY_MIN 1e-6
+#define GD_BODY_DENSITY_MAX 1e6
+
 /* Check the parameters (positive finite lengths, ratios in range); the error
  * names the offending field ("links/1", "aspect_ratio", ...). */
 gd_status_t gd_model_validate(const gd_model_t *model, gd_error_t *err);

@@ -1,0 +1,265 @@
+/* POST /v1/connection: the local connection A(phi) (paper eq.
+ * body_vel_connection, xi = +A phidot) at a list of shapes, in a chosen body
+ * frame, optionally with its first partial derivatives.
+ *
+ * {"model", "frame", "frame_options", "shapes": [[phi1, phi2], ...], "derivatives": false}
+ * -> {"model", "frame", ["frame_options"], "A": [[[Ax1, Ax2], [Ay1, Ay2], [Ath1, Ath2]], ...],
+ *     ["dA_dphi1", "dA_dphi2"], "tolerances", "version"}
+ *
+ * Up to API_CONNECTION_MAX_SHAPES shapes (a documented limit).  The shapes
+ * enter the cache key as the hex bit patterns of their doubles: exact, and
+ * much cheaper on the HTTP thread than 200,000 formatted reals. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "api.h"
+#include "connection.h"
+#include "frame.h"
+#include "validate.h"
+
+#define CONNECTION_VERSION "connection-1"
+#define API_CONNECTION_MAX_SHAPES 100000
+#define UNPROCESSABLE 422
+
+static const char *const members[] = {"model", "frame", "frame_options", "shapes", "derivatives",
+                                      NULL};
+
+typedef struct {
+    gd_model_t model;
+    char preset[64];          /* "" when none was named */
+    api_frame_req_t frame;
+    size_t n;
+    double (*shapes)[2];
+    int derivatives;
+} conn_req_t;
+
+static void free_req(void *p)
+{
+    conn_req_t *r = p;
+    if (!r)
+        return;
+    free(r->shapes);
+    free(r);
+}
+
+static void hex_double(double v, char out[17])
+{
+    static const char digits[] = "0123456789abcdef";
+    if (v == 0)
+        v = 0; /* -0 and 0 are the same shape */
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    for (int i = 15; i >= 0; i--) {
+        out[i] = digits[bits & 15];
+        bits >>= 4;
+    }
+    out[16] = '\0';
+}
+
+static int parse_shapes(const json_t *body, conn_req_t *r, json_t *canonical, api_error_t *err)
+{
+    const json_t *s = json_object_get(body, "shapes");
+    if (!s || json_is_null(s))
+        return api_error_set(err, UNPROCESSABLE, "missing_field", "/shapes",
+                             "\"shapes\" is required: an array of [phi1, phi2] pairs");
+    if (!json_is_array(s))
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/shapes",
+                             "/shapes must be an array of [phi1, phi2] pairs");
+    size_t n = json_array_size(s);
+    if (n == 0)
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/shapes",
+                             "/shapes must contain at least one shape");
+    if (n > API_CONNECTION_MAX_SHAPES)
+        return api_error_set(err, UNPROCESSABLE, "too_many_shapes", "/shapes",
+                             "%zu shapes given; at most %d per request", n,
+                             API_CONNECTION_MAX_SHAPES);
+    r->shapes = malloc(n * sizeof *r->shapes);
+    char *hex = malloc(n * 34 + 1);
+    if (!r->shapes || !hex) {
+        free(hex);
+        return api_error_set(err, 500, "out_of_memory", "/shapes", "out of memory");
+    }
+    r->n = n;
+    for (size_t i = 0; i < n; i++) {
+        const json_t *p = json_array_get(s, i);
+        char path[API_FIELD_LEN];
+        api_path_index(path, sizeof path, "/shapes", i);
+        if (!json_is_array(p) || json_array_size(p) != 2) {
+            free(hex);
+            return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+                                 "%s must be a pair [phi1, phi2] of numbers", path);
+        }
+        for (size_t k = 0; k < 2; k++) {
+            char ip[API_FIELD_LEN];
+            api_path_index(ip, sizeof ip, path, k);
+            if (!api_number_value(json_array_get(p, k), ip, &r->shapes[i][k], err)) {
+                free(hex);
+                return 0;
+            }
+            hex_double(r->shapes[i][k], hex + i * 34 + k * 17);
+            hex[i * 34 + k * 17 + 16] = k ? ';' : ',';
+        }
+    }
+    hex[n * 34] = '\0';
+    int ok = json_object_set_new(canonical, "shapes", json_string(hex)) == 0;
+    free(hex);
+    if (!ok)
+        return api_error_set(err, 500, "out_of_memory", "/shapes", "out of memory");
+    return 1;
+}
+
+static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
+{
+    *canonical = NULL;
+    if (!api_check_members(body, "", members, err))
+        return NULL;
+    conn_req_t *r = calloc(1, sizeof *r);
+    json_t *c = json_object();
+    json_t *model = NULL;
+    if (!r || !c) {
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        goto fail;
+    }
+    if (!api_model_parse(body, "model", &r->model, &model, err))
+        goto fail;
+    const char *preset = json_string_value(json_object_get(model, "preset"));
+    snprintf(r->preset, sizeof r->preset, "%s", preset ? preset : "");
+    if (json_object_set_new(c, "model", model) != 0) {
+        model = NULL;
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        goto fail;
+    }
+    model = NULL;
+    if (!api_frame_parse(body, &r->model, API_FRAME_MIDDLE, &r->frame, c, err))
+        goto fail;
+    if (!api_get_bool(body, "derivatives", "", 0, &r->derivatives, err))
+        goto fail;
+    if (json_object_set_new(c, "derivatives", json_boolean(r->derivatives)) != 0) {
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        goto fail;
+    }
+    if (!parse_shapes(body, r, c, err))
+        goto fail;
+    *canonical = c;
+    return r;
+fail:
+    json_decref(model);
+    json_decref(c);
+    free_req(r);
+    return NULL;
+}
+
+static double now_monotonic(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* [[a_x1, a_x2], [a_y1, a_y2], [a_t1, a_t2]] of one derivative index. */
+static json_t *matrix_json(const double a[3][2])
+{
+    json_t *m = json_array();
+    for (int r = 0; m && r < 3; r++) {
+        json_t *row = api_real_array(a[r], 2);
+        if (!row || json_array_append_new(m, row) != 0) {
+            json_decref(m);
+            return NULL;
+        }
+    }
+    return m;
+}
+
+static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
+{
+    const conn_req_t *r = vreq;
+    api_frame_t frame;
+    if (!api_frame_resolve(&r->frame, &r->model, ctx, &frame, err)) {
+        api_frame_release(&frame);
+        return NULL;
+    }
+    int order = r->derivatives ? 1 : 0;
+    json_t *out = json_object();
+    json_t *lists[3] = {json_array(), r->derivatives ? json_array() : NULL,
+                        r->derivatives ? json_array() : NULL};
+    int ok = out && lists[0] && (!r->derivatives || (lists[1] && lists[2]));
+    if (!ok)
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+    for (size_t i = 0; ok && i < r->n; i++) {
+        if ((i & 1023) == 0 && ctx && ctx->deadline > 0 && now_monotonic() > ctx->deadline) {
+            api_error_set(err, UNPROCESSABLE, "limit_exceeded", "/shapes",
+                          "deadline passed after %zu of %zu shapes", i, r->n);
+            ok = 0;
+            break;
+        }
+        gd_conn_t c;
+        gd_error_t ce;
+        gd_error_init(&ce);
+        if (gd_connection_eval(&r->model, &frame.frame, r->shapes[i], order, &c, &ce) != GD_OK) {
+            char prefix[API_FIELD_LEN];
+            api_path_index(prefix, sizeof prefix, "/shapes", i);
+            /* a shape-level failure names the shape; a model one the model */
+            api_error_from_core(err, &ce, strcmp(ce.field, "phi") == 0 ? prefix : "/model");
+            ok = 0;
+            break;
+        }
+        for (int d = 0; ok && d <= 2 * order; d++) {
+            json_t *m = matrix_json(c.A[d]);
+            if (!m || json_array_append_new(lists[d], m) != 0) {
+                char path[API_FIELD_LEN];
+                api_path_index(path, sizeof path, "/shapes", i);
+                api_error_set(err, 500, "internal", path, "non-finite connection at %s", path);
+                ok = 0;
+            }
+        }
+    }
+    if (ok) {
+        json_t *model = api_model_to_json(&r->model);
+        if (model && r->preset[0])
+            json_object_set_new(model, "preset", json_string(r->preset));
+        json_t *tol = json_pack("{s:s,s:s}", "method", "exact",
+                                "note", "direct 3x3 solve; derivatives by truncated Taylor "
+                                        "arithmetic; exact up to double-precision rounding");
+        ok = model && tol && json_object_set_new(out, "model", model) == 0 &&
+             json_object_set_new(out, "frame", json_string(api_frame_name(r->frame.name))) == 0 &&
+             json_object_set_new(out, "tolerances", tol) == 0 &&
+             json_object_set_new(out, "version", json_string(CONNECTION_VERSION)) == 0;
+        if (ok && r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
+            json_t *fo = json_pack("{s:{s:[f,f],s:[f,f]},s:I}", "region", "phi1",
+                                   r->frame.region[0][0], r->frame.region[0][1], "phi2",
+                                   r->frame.region[1][0], r->frame.region[1][1], "grid",
+                                   (json_int_t)r->frame.grid);
+            ok = fo && json_object_set_new(out, "frame_options", fo) == 0;
+        }
+        static const char *const names[3] = {"A", "dA_dphi1", "dA_dphi2"};
+        for (int d = 0; ok && d <= 2 * order; d++) {
+            ok = json_object_set_new(out, names[d], lists[d]) == 0;
+            lists[d] = NULL;
+        }
+        if (!ok)
+            api_error_set(err, 500, "out_of_memory", "", "out of memory");
+    }
+    for (int d = 0; d < 3; d++)
+        json_decref(lists[d]);
+    api_frame_release(&frame);
+    if (!ok) {
+        json_decref(out);
+        return NULL;
+    }
+    return out;
+}
+
+const api_endpoint_t api_connection_endpoint = {
+    .method = "POST",
+    .path = "/v1/connection",
+    .name = "connection",
+    .version = CONNECTION_VERSION,
+    .compute = 1,
+    .parse = parse,
+    .run = run,
+    .free_req = free_req,
+};
