@@ -39,7 +39,7 @@ static const opt_t opts[] = {
       "answer cache: a SQLite file path, :memory: (one shared in-memory db) or off" },
     { "cache-max-mb", "GAITD_CACHE_MAX_MB", "256", OPT_DBL, OFF(cache_max_mb), 0, 0.01, 1e7,
       "size cap of the SQLite cache; least recently used answers are evicted" },
-    { "max-body", "GAITD_MAX_BODY", "4194304", OPT_LONG, OFF(max_body), 0, 16, 1073741824.0,
+    { "max-body", "GAITD_MAX_BODY", "16777216", OPT_LONG, OFF(max_body), 0, 16, 1073741824.0,
       "largest accepted request body in bytes (413 above)" },
     { "deadline-ms", "GAITD_DEADLINE_MS", "30000", OPT_LONG, OFF(deadline_ms), 0, 1, 86400000.0,
       "per-job deadline from submission; an overdue job answers 504" },

@@ -507,3 +507,62 @@ json_t *td_assert_problem(const td_response_t *r, long status, const char *field
     }
     return j;
 }
+
+double td_metric(const td_daemon_t *d, const char *series)
+{
+    td_response_t r;
+    double v = -1;
+    if (td_get(d, "/metrics", &r) == 0 && r.status == 200) {
+        size_t n = strlen(series);
+        for (const char *line = r.body; line && *line;) {
+            const char *eol = strchr(line, '\n');
+            if (strncmp(line, series, n) == 0 && line[n] == ' ') {
+                v = strtod(line + n + 1, NULL);
+                break;
+            }
+            line = eol ? eol + 1 : NULL;
+        }
+    }
+    td_response_free(&r);
+    return v;
+}
+
+typedef struct {
+    int i;
+    void (*fn)(int, void *);
+    void *arg;
+} par_t;
+
+static void *par_main(void *p)
+{
+    par_t *a = p;
+    a->fn(a->i, a->arg);
+    return NULL;
+}
+
+void td_parallel(int n, void (*fn)(int i, void *arg), void *arg)
+{
+    pthread_t *t = calloc((size_t)n, sizeof *t);
+    par_t *a = calloc((size_t)n, sizeof *a);
+    if (!t || !a) {
+        free(t);
+        free(a);
+        for (int i = 0; i < n; i++)
+            fn(i, arg);
+        return;
+    }
+    for (int i = 0; i < n; i++) {
+        a[i].i = i;
+        a[i].fn = fn;
+        a[i].arg = arg;
+        if (pthread_create(&t[i], NULL, par_main, &a[i]) != 0) {
+            t[i] = 0;
+            fn(i, arg);
+        }
+    }
+    for (int i = 0; i < n; i++)
+        if (t[i])
+            pthread_join(t[i], NULL);
+    free(t);
+    free(a);
+}

@@ -98,4 +98,13 @@ json_t *td_json(const td_response_t *r);
  * it.  Returns the parsed body (new reference) for further checks. */
 json_t *td_assert_problem(const td_response_t *r, long status, const char *field);
 
+/* The value of one Prometheus series from GET /metrics, e.g.
+ * "gaitd_cache_hits_total" or
+ * "gaitd_requests_total{endpoint=\"models\",status=\"200\"}" (exact text
+ * before the value); -1 when the series is absent or /metrics fails. */
+double td_metric(const td_daemon_t *d, const char *series);
+
+/* Run n copies of fn(i, arg) on n threads at once and join them. */
+void td_parallel(int n, void (*fn)(int i, void *arg), void *arg);
+
 #endif
