@@ -63,7 +63,7 @@ typedef struct {
     double deadline;        /* absolute CLOCK_MONOTONIC seconds, 0 = none */
 } gd_contour_opts_t;
 
-#define GD_JUNCTION_TOL_REL 0.02
+#define GD_JUNCTION_TOL_REL 0.05
 
 /* Zero set of F (grid values on axis[0] x axis[1], F[j * nx + i]). */
 gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_contour_opts_t *opts,
