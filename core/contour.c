@@ -337,8 +337,8 @@ static gd_status_t junctions(const lattice_t *L, const double *F, const gd_conto
                 double dy = -(-h[1] * g[0] + h[0] * g[1]) / det;
                 p[0] += dx;
                 p[1] += dy;
-                if (p[0] < L->x0 - L->hx || p[0] > xmax + L->hx || p[1] < L->y0 - L->hy ||
-                    p[1] > ymax + L->hy)
+                /* never evaluate outside the grid: a frame may not exist there */
+                if (p[0] < L->x0 || p[0] > xmax || p[1] < L->y0 || p[1] > ymax)
                     break;
                 if (hypot(dx / L->hx, dy / L->hy) < 1e-11) {
                     converged = 1;
