@@ -1,0 +1,299 @@
+/* test_height: height-function grids (core/height.h) against independent
+ * finite differences, the Stokes identity for the loop quadrature, and the
+ * zero-level topology of H_x in minimum-perturbation coordinates. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdlib.h>
+
+#include <cmocka.h>
+
+#include "connection.h"
+#include "contour.h"
+#include "curvature.h"
+#include "height.h"
+#include "minpert.h"
+
+static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
+                                   .drag_coefficient = 1, .drag_ratio = 2};
+static const gd_model_t fluid3 = {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3},
+                                  .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+static const gd_model_t fluid2 = {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.5, 1, 0.5},
+                                  .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+
+/* DA = dA + [A1, A2] from central differences of A (order-0 evaluations
+ * only), the definition with xi = +A phidot (core/curvature.h). */
+static void fd_curvature(const gd_model_t *m, const gd_frame_t *fr, const double p[2], double h,
+                         double out[3])
+{
+    gd_conn_t c0, c[4];
+    gd_error_t err;
+    gd_error_init(&err);
+    double q[4][2] = {{p[0] + h, p[1]}, {p[0] - h, p[1]}, {p[0], p[1] + h}, {p[0], p[1] - h}};
+    assert_int_equal(gd_connection_eval(m, fr, p, 0, &c0, &err), GD_OK);
+    for (int k = 0; k < 4; k++)
+        assert_int_equal(gd_connection_eval(m, fr, q[k], 0, &c[k], &err), GD_OK);
+    double a1[3], a2[3], br[3];
+    for (int r = 0; r < 3; r++) {
+        a1[r] = c0.A[GD_D0][r][0];
+        a2[r] = c0.A[GD_D0][r][1];
+    }
+    gd_se2_bracket(a1, a2, br);
+    for (int r = 0; r < 3; r++) {
+        double d1A2 = (c[0].A[GD_D0][r][1] - c[1].A[GD_D0][r][1]) / (2 * h);
+        double d2A1 = (c[2].A[GD_D0][r][0] - c[3].A[GD_D0][r][0]) / (2 * h);
+        out[r] = d1A2 - d2A1 + br[r];
+    }
+}
+
+/* Grid values (exact derivatives) vs central differences: the difference
+ * must fall as h^2 (ratio ~4 per halving, asserted >= 3) in the middle, the
+ * com_mean and the minimum-perturbation frame (in the last, the FD of A'
+ * includes the frame's derivative terms, so agreement also checks that
+ * DA' = Ad(beta^-1) DA). */
+static void test_grid_vs_fd(void **state)
+{
+    (void)state;
+    gd_minpert_field_t *f = NULL;
+    gd_error_t err;
+    gd_error_init(&err);
+    double reg[2][2] = {{-2.5, 2.5}, {-2.5, 2.5}};
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])reg, 41, 0, &f, &err), GD_OK);
+    gd_frame_t frs[3] = {{.kind = GD_FRAME_MIDDLE}, {.kind = GD_FRAME_COM_MEAN}, gd_minpert_frame(f)};
+    gd_axis_t ax[2] = {{-1.9, 1.7, 5}, {-1.3, 2.1, 4}};
+    for (int k = 0; k < 3; k++) {
+        gd_height_grid_t g;
+        assert_int_equal(gd_height_grid(&purcell, &frs[k], ax, 7, 0, &g, &err), GD_OK);
+        double e_prev = 0;
+        for (double h = 4e-3; h >= 1e-3; h /= 2) {
+            double e = 0;
+            for (int j = 0; j < ax[1].count; j++)
+                for (int i = 0; i < ax[0].count; i++) {
+                    double p[2] = {gd_axis_node(&ax[0], i), gd_axis_node(&ax[1], j)}, fd[3];
+                    fd_curvature(&purcell, &frs[k], p, h, fd);
+                    for (int c = 0; c < 3; c++)
+                        e = fmax(e, fabs(fd[c] - g.H[c][j * ax[0].count + i]));
+                }
+            if (e_prev > 0)
+                assert_true(e < e_prev / 3);
+            e_prev = e;
+        }
+        assert_true(e_prev < 1e-5);
+        gd_height_grid_free(&g);
+    }
+    gd_minpert_free(f);
+}
+
+/* Stokes: iint dA (no bracket) over a polygon equals oint A dphi along it.
+ * Line integral: 5-point Gauss-Legendre per edge (independent of the cell
+ * quadrature); the polygon's edges are straight, so both sides integrate
+ * the same region exactly and the difference is the quadratures' error
+ * (degree-5 rules on cells of 0.05: measured ~1e-10). */
+typedef struct {
+    const gd_model_t *m;
+    int comp;
+} dA_t;
+
+static gd_status_t dA_fn(const void *d, const double p[2], int order, double *v, double g[2],
+                         double h[3], gd_error_t *err)
+{
+    const dA_t *a = d;
+    gd_curv_t cv;
+    gd_status_t st = gd_curvature_eval_signed(a->m, NULL, p, 0, 0.0, &cv, err);
+    *v = cv.H[a->comp];
+    return st;
+}
+
+static void test_stokes(void **state)
+{
+    (void)state;
+    static const double gx[5] = {-0.9061798459386640, -0.5384693101056831, 0,
+                                 0.5384693101056831, 0.9061798459386640};
+    static const double gw[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                 0.4786286704993665, 0.2369268850561891};
+    const gd_model_t *ms[2] = {&purcell, &fluid3};
+    double radii[3] = {0.5, 1.2, 2.0};
+    enum { NP = 120 };
+    for (int k = 0; k < 2; k++)
+        for (int r = 0; r < 3; r++) {
+            double pts[NP][2];
+            for (int q = 0; q < NP; q++) {
+                double t = 2 * M_PI * q / NP;
+                /* an off-centre ellipse so nothing is symmetric */
+                pts[q][0] = 0.2 + radii[r] * cos(t);
+                pts[q][1] = -0.1 + 0.7 * radii[r] * sin(t);
+            }
+            double line[3] = {0, 0, 0};
+            for (int q = 0; q < NP; q++) {
+                const double *a = pts[q], *b = pts[(q + 1) % NP];
+                for (int g = 0; g < 5; g++) {
+                    double s = 0.5 * (1 + gx[g]);
+                    double p[2] = {a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])};
+                    gd_conn_t c;
+                    gd_error_t err;
+                    gd_error_init(&err);
+                    assert_int_equal(gd_connection_eval(ms[k], NULL, p, 0, &c, &err), GD_OK);
+                    for (int row = 0; row < 3; row++)
+                        line[row] += 0.5 * gw[g] * (c.A[GD_D0][row][0] * (b[0] - a[0]) +
+                                                    c.A[GD_D0][row][1] * (b[1] - a[1]));
+                }
+            }
+            gd_axis_t ax[2] = {{-2.5, 2.5, 101}, {-2.5, 2.5, 101}};
+            for (int row = 0; row < 3; row++) {
+                dA_t d = {ms[k], row};
+                double area;
+                gd_error_t err;
+                gd_error_init(&err);
+                assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, dA_fn, &d, 0,
+                                                  &area, &err), GD_OK);
+                assert_true(fabs(area - line[row]) < 1e-8 * (1 + fabs(line[row])));
+            }
+        }
+}
+
+/* Zero-level topology of H_x in minimum-perturbation coordinates. */
+typedef struct {
+    size_t nclosed, nopen, njunctions;
+    double loop_integral, diag_phi1, loop_extent;
+    gd_zero_set_t z;
+} topo_t;
+
+static void topology(const gd_model_t *m, double R, int count, topo_t *t)
+{
+    gd_minpert_field_t *f = NULL;
+    gd_error_t err;
+    gd_error_init(&err);
+    double reg[2][2] = {{-R, R}, {-R, R}};
+    assert_int_equal(gd_minpert_solve(m, (const double (*)[2])reg, 41, 0, &f, &err), GD_OK);
+    gd_frame_t fr = gd_minpert_frame(f);
+    gd_axis_t ax[2] = {{-R, R, count}, {-R, R, count}};
+    gd_height_grid_t g;
+    assert_int_equal(gd_height_grid(m, &fr, ax, 1u << GD_HX, 0, &g, &err), GD_OK);
+    gd_height_fn_t hf = {.model = m, .frame = &fr, .component = GD_HX};
+    gd_contour_opts_t o = {.fn = gd_height_point, .data = &hf, .junction_tol = -1};
+    assert_int_equal(gd_zero_level(g.H[GD_HX], ax, &o, &t->z, &err), GD_OK);
+    t->nclosed = t->nopen = 0;
+    t->njunctions = t->z.njunctions;
+    t->diag_phi1 = NAN;
+    t->loop_integral = NAN;
+    t->loop_extent = 0;
+    for (size_t c = 0; c < t->z.ncurves; c++) {
+        const gd_curve_t *cv = &t->z.curves[c];
+        if (!cv->closed) {
+            t->nopen++;
+            continue;
+        }
+        t->nclosed++;
+        /* does it wind around the origin? (ray along +phi1) */
+        int w = 0;
+        for (size_t q = 0; q < cv->npoints; q++) {
+            const double *a = cv->points[q], *b = cv->points[(q + 1) % cv->npoints];
+            if ((a[1] <= 0) != (b[1] <= 0) && a[0] + (0 - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) > 0)
+                w++;
+            /* crossing of the diagonal phi1 = phi2 in the first quadrant */
+            double da = a[0] - a[1], db = b[0] - b[1];
+            if ((da <= 0) != (db <= 0) && a[0] + b[0] > 0) {
+                double s = da / (da - db);
+                t->diag_phi1 = a[0] + s * (b[0] - a[0]);
+            }
+            t->loop_extent = fmax(t->loop_extent, fabs(a[0]));
+        }
+        if (w % 2 == 1)
+            t->loop_integral = cv->integral;
+    }
+    gd_height_grid_free(&g);
+    gd_minpert_free(f);
+}
+
+/* Purcell: on the default region (+-2.5) exactly one closed loop, around
+ * the origin (the forward optimal gait), with a negative enclosed integral
+ * (a counter-clockwise gait along it moves toward -x, like every small CCW
+ * circle).  Measured: crosses the diagonal at phi1 = phi2 = 1.416, integral
+ * -0.313, no junction.  Over +-4 an outer zero-level curve (open, reaching
+ * the boundary) appears with junctions: four saddles, symmetric under
+ * (phi1, phi2) -> (phi2, phi1) and -> (-phi1, -phi2), at (1.17, 3.58) with
+ * H_x = -2.7e-3 (2% of max |H_x|), and the inner loop persists. */
+static void test_purcell_topology(void **state)
+{
+    (void)state;
+    topo_t t;
+    topology(&purcell, 2.5, 101, &t);
+    print_message("purcell +-2.5: %zu closed, %zu open, %zu junctions, loop integral %.4f, "
+                  "diagonal at %.4f\n", t.nclosed, t.nopen, t.njunctions, t.loop_integral, t.diag_phi1);
+    assert_int_equal(t.nclosed, 1);
+    assert_true(t.loop_integral < 0);
+    assert_true(isfinite(t.diag_phi1) && t.diag_phi1 > 0.5 && t.diag_phi1 < 2);
+    assert_int_equal(t.njunctions, 0);
+    gd_zero_set_free(&t.z);
+
+    topology(&purcell, 4.0, 161, &t);
+    print_message("purcell +-4: %zu closed, %zu open, %zu junctions, loop integral %.4f\n",
+                  t.nclosed, t.nopen, t.njunctions, t.loop_integral);
+    assert_true(t.loop_integral < 0);
+    assert_true(t.nopen >= 2);
+    assert_true(t.njunctions >= 4 && t.njunctions % 2 == 0);
+    for (size_t k = 0; k < t.z.njunctions; k++) {
+        const gd_junction_t *J = &t.z.junctions[k];
+        assert_true(J->eig[0] < 0 && J->eig[1] > 0);
+        assert_true(fabs(J->value) <= t.z.junction_tol);
+        /* outside the inner loop */
+        assert_true(hypot(J->phi[0], J->phi[1]) > 2);
+    }
+    gd_zero_set_free(&t.z);
+}
+
+/* Perfect fluid, alpha = 0.2: reported, not matched to the paper's
+ * picture.  Measured (minimum-perturbation region +-3, then +-4):
+ *  eta = 1/3: one closed loop around the origin (integral -0.1025), open
+ *             outer curves; over +-4 four junctions near (0.03, -3.14)
+ *             (H_x = -1.6e-3) - the paper's "outer curve with junctions";
+ *  eta = 1/2: one closed loop (integral -0.316), outer open curves, no
+ *             junction and no second closed loop on either region - the
+ *             paper's second eta = 1/2 loop is not reproduced.
+ * Asserted: the inner loop around the origin exists for both (shown by
+ * the grid study above, stable from 61 to 161 nodes). */
+static void test_fluid_topology(void **state)
+{
+    (void)state;
+    const gd_model_t *ms[2] = {&fluid3, &fluid2};
+    const char *names[2] = {"eta 1/3", "eta 1/2"};
+    for (int k = 0; k < 2; k++) {
+        topo_t t;
+        topology(ms[k], 3.0, 121, &t);
+        print_message("fluid %s +-3: %zu closed, %zu open, %zu junctions, loop integral %.4f\n",
+                      names[k], t.nclosed, t.nopen, t.njunctions, t.loop_integral);
+        assert_true(isfinite(t.loop_integral) && t.loop_integral < 0);
+        gd_zero_set_free(&t.z);
+    }
+}
+
+static void test_bad_grid(void **state)
+{
+    (void)state;
+    gd_height_grid_t g;
+    gd_error_t err;
+    gd_error_init(&err);
+    gd_axis_t bad[2] = {{1, 1, 5}, {-1, 1, 5}};
+    assert_int_equal(gd_height_grid(&purcell, NULL, bad, 7, 0, &g, &err), GD_EINVAL);
+    gd_axis_t big[2] = {{-1, 1, 1002}, {-1, 1, 5}};
+    gd_error_init(&err);
+    assert_int_equal(gd_height_grid(&purcell, NULL, big, 7, 0, &g, &err), GD_EINVAL);
+    gd_axis_t ok[2] = {{-1, 1, 5}, {-1, 1, 5}};
+    gd_error_init(&err);
+    assert_int_equal(gd_height_grid(&purcell, NULL, ok, 0, 0, &g, &err), GD_EINVAL);
+    gd_error_init(&err);
+    assert_int_equal(gd_height_grid(&purcell, NULL, ok, 7, 1e-9, &g, &err), GD_ELIMIT);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_grid_vs_fd),
+        cmocka_unit_test(test_stokes),
+        cmocka_unit_test(test_purcell_topology),
+        cmocka_unit_test(test_fluid_topology),
+        cmocka_unit_test(test_bad_grid),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
