@@ -1,0 +1,462 @@
+/* test_displacement: the exact net displacement (CVODE reconstruction,
+ * core/displacement.h).
+ *
+ * References for the asserted numbers:
+ * - an independent fixed-step classical RK4 of the same ODE written here,
+ *   with its own Richardson error estimate (|y_N - y_2N| / 15);
+ * - group identities: reversal gives the inverse, a back-and-forth path
+ *   gives the identity, the frame change conjugates by beta(phi0)
+ *   (h = g beta, so h(0)^-1 h(1) = beta0^-1 g(1) beta0 on a closed gait);
+ * - theta' = xi_theta commutes, so exact theta equals the BVI theta;
+ * - rate independence: the same curve at a +-30% varying speed;
+ * - the tolerance study: default (1e-11, 1e-12) against (1e-13, 1e-15)
+ *   differed by at most 1.4e-10 for Purcell circles up to amplitude 2,
+ *   below the promised 1e-9 (1 + |g|). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "displacement.h"
+#include "roots.h"
+
+#define TWO_PI 6.283185307179586
+
+static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
+                                   .drag_coefficient = 1, .drag_ratio = 2};
+static const gd_model_t fluid = {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3},
+                                 .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+static const gd_frame_t com = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
+static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
+
+static double gnorm(const double g[3])
+{
+    return fabs(g[0]) + fabs(g[1]) + fabs(g[2]);
+}
+
+static void assert_pose_near(const double a[3], const double b[3], double tol)
+{
+    for (int i = 0; i < 3; i++)
+        if (!(fabs(a[i] - b[i]) <= tol)) {
+            print_error("component %d: %.17g vs %.17g (tol %.3g)\n", i, a[i], b[i], tol);
+            fail();
+        }
+}
+
+static void exact(const gd_model_t *m, const gd_frame_t *f, const gd_gait_t *g,
+                  const gd_disp_tol_t *tol, double out[3])
+{
+    gd_error_t e;
+    gd_error_init(&e);
+    gd_status_t st = gd_displacement_exact(m, f, g, tol, 0, out, NULL, NULL, 0, &e);
+    if (st != GD_OK)
+        print_error("exact failed: %s\n", e.text);
+    assert_int_equal(st, GD_OK);
+}
+
+/* ---------------------------------------------- independent RK4 reference */
+
+static void rk4_rhs(const gd_model_t *m, const gd_gait_t *g, size_t seg, double s, const double y[3],
+                    double dy[3])
+{
+    double ph[3][2];
+    gd_gait_eval(g, seg, s, 1, ph);
+    gd_conn_t c;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_connection_eval(m, NULL, ph[0], 0, &c, &e), GD_OK);
+    double xi[3];
+    for (int r = 0; r < 3; r++)
+        xi[r] = c.A[GD_D0][r][0] * ph[1][0] + c.A[GD_D0][r][1] * ph[1][1];
+    dy[0] = cos(y[2]) * xi[0] - sin(y[2]) * xi[1];
+    dy[1] = sin(y[2]) * xi[0] + cos(y[2]) * xi[1];
+    dy[2] = xi[2];
+}
+
+static void rk4(const gd_model_t *m, const gd_gait_t *g, int steps_per_seg, double y[3])
+{
+    y[0] = y[1] = y[2] = 0;
+    for (size_t seg = 0; seg < g->nseg; seg++) {
+        double s0, s1;
+        gd_gait_segment_range(g, seg, &s0, &s1);
+        double h = (s1 - s0) / steps_per_seg;
+        for (int k = 0; k < steps_per_seg; k++) {
+            double s = s0 + k * h, k1[3], k2[3], k3[3], k4[3], t[3];
+            rk4_rhs(m, g, seg, s, y, k1);
+            for (int i = 0; i < 3; i++) t[i] = y[i] + 0.5 * h * k1[i];
+            rk4_rhs(m, g, seg, s + 0.5 * h, t, k2);
+            for (int i = 0; i < 3; i++) t[i] = y[i] + 0.5 * h * k2[i];
+            rk4_rhs(m, g, seg, s + 0.5 * h, t, k3);
+            for (int i = 0; i < 3; i++) t[i] = y[i] + h * k3[i];
+            rk4_rhs(m, g, seg, s + h, t, k4);
+            for (int i = 0; i < 3; i++)
+                y[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        }
+    }
+}
+
+static void check_against_rk4(const gd_model_t *m, const gd_gait_t *g, int n)
+{
+    double a[3], b[3], cv[3];
+    rk4(m, g, n, a);
+    rk4(m, g, 2 * n, b);
+    double rk_err = 0;
+    for (int i = 0; i < 3; i++)
+        rk_err = fmax(rk_err, fabs(a[i] - b[i]) / 15);
+    assert_true(rk_err < 1e-11);              /* the reference is good enough */
+    exact(m, NULL, g, NULL, cv);              /* default tolerances */
+    assert_pose_near(cv, b, 1e-9 * (1 + gnorm(b)));
+    assert_true(gnorm(b) > 1e-3);             /* and it is not trivially zero */
+}
+
+static void test_against_rk4(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c0[2] = {0, 0}, c1[2] = {0.4, -0.3}, r[2] = {0.9, 0.4};
+    assert_int_equal(gd_gait_circle(&g, 1.0, c0, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+    check_against_rk4(&purcell, &g, 2000);
+    check_against_rk4(&fluid, &g, 2000);
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_ellipse(&g, r, 0.6, c1, 0.3, GD_DIR_CW, &e), GD_OK);
+    check_against_rk4(&purcell, &g, 2000);
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_square(&g, 0.8, c1, GD_DIR_CCW, &e), GD_OK);
+    check_against_rk4(&fluid, &g, 500);
+    gd_gait_free(&g);
+}
+
+static void test_tolerance_convergence(void **state)
+{
+    (void)state;
+    const double amps[] = {0.25, 1.0, 2.5};
+    for (int k = 0; k < 3; k++) {
+        gd_gait_t g;
+        gd_error_t e;
+        gd_error_init(&e);
+        double c[2] = {0.2, 0.1};
+        for (int fam = 0; fam < 2; fam++) {
+            if (fam == 0)
+                assert_int_equal(gd_gait_circle(&g, amps[k], c, 1.0, GD_DIR_CCW, &e), GD_OK);
+            else
+                assert_int_equal(gd_gait_square(&g, amps[k], c, GD_DIR_CCW, &e), GD_OK);
+            for (int mi = 0; mi < 2; mi++) {
+                const gd_model_t *m = mi ? &fluid : &purcell;
+                double d[3], t[3];
+                exact(m, NULL, &g, NULL, d);
+                exact(m, NULL, &g, &tight, t);
+                assert_pose_near(d, t, 1e-9 * (1 + gnorm(t)));
+            }
+            gd_gait_free(&g);
+        }
+    }
+}
+
+/* Fourier coefficients (by a 64-point DFT) of the circle traversed with
+ * s -> sigma(s) = s + eps sin(2 pi s) / (2 pi): the components are
+ * sums of Bessel functions J_k(eps), below 1e-16 beyond k = 12 for
+ * eps = 0.3, so 24 harmonics reproduce the curve to rounding. */
+static void reparametrised_circle(double r, const double c[2], double phase, double eps,
+                                  gd_fourier_series_t out[2])
+{
+    enum { M = 64, K = 24 };
+    memset(out, 0, 2 * sizeof *out);
+    for (int d = 0; d < 2; d++) {
+        out[d].n = K;
+        for (int j = 0; j < M; j++) {
+            double s = (double)j / M, sig = s + eps * sin(TWO_PI * s) / TWO_PI;
+            double t = TWO_PI * sig + phase;
+            double v = c[d] + r * (d == 0 ? cos(t) : sin(t));
+            out[d].a0 += v / M;
+            for (int k = 1; k <= K; k++) {
+                out[d].cos_k[k - 1] += 2 * v * cos(TWO_PI * k * s) / M;
+                out[d].sin_k[k - 1] += 2 * v * sin(TWO_PI * k * s) / M;
+            }
+        }
+    }
+}
+
+static void test_reparametrisation_invariance(void **state)
+{
+    (void)state;
+    double c[2] = {0.3, -0.2};
+    gd_fourier_series_t fs[2];
+    reparametrised_circle(0.9, c, 0.5, 0.3, fs);
+    gd_gait_t circ, slow;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_gait_circle(&circ, 0.9, c, 0.5, GD_DIR_CCW, &e), GD_OK);
+    assert_int_equal(gd_gait_fourier(&slow, &fs[0], &fs[1], &e), GD_OK);
+    /* the speeds really differ: |phi'| at s = 0 is (1 + eps) 2 pi r */
+    double a[3][2], b[3][2];
+    gd_gait_eval(&circ, 0, 0, 1, a);
+    gd_gait_eval(&slow, 0, 0, 1, b);
+    assert_true(fabs(hypot(b[1][0], b[1][1]) / hypot(a[1][0], a[1][1]) - 1.3) < 1e-9);
+    assert_true(fabs(b[0][0] - a[0][0]) < 1e-14 && fabs(b[0][1] - a[0][1]) < 1e-14);
+    for (int mi = 0; mi < 2; mi++) {
+        const gd_model_t *m = mi ? &fluid : &purcell;
+        double x[3], y[3];
+        exact(m, NULL, &circ, &tight, x);
+        exact(m, NULL, &slow, &tight, y);
+        assert_pose_near(x, y, 1e-10);
+        assert_true(gnorm(x) > 1e-3);
+    }
+    gd_gait_free(&circ);
+    gd_gait_free(&slow);
+}
+
+static void test_reversal_is_inverse(void **state)
+{
+    (void)state;
+    gd_gait_t f, r;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0.5, 0.2};
+    for (int mi = 0; mi < 2; mi++) {
+        const gd_model_t *m = mi ? &fluid : &purcell;
+        double gf[3], gr[3], inv[3];
+        assert_int_equal(gd_gait_circle(&f, 0.8, c, 0.3, GD_DIR_CCW, &e), GD_OK);
+        assert_int_equal(gd_gait_circle(&r, 0.8, c, 0.3, GD_DIR_CW, &e), GD_OK);
+        exact(m, NULL, &f, NULL, gf);
+        exact(m, NULL, &r, NULL, gr);
+        gd_disp_se2_inverse(gf, inv);
+        assert_pose_near(gr, inv, 1e-9 * (1 + gnorm(gf)));
+        assert_true(fabs(gf[1]) > 1e-4);     /* off-centre: a real SE(2) inverse */
+        gd_gait_free(&f);
+        gd_gait_free(&r);
+    }
+    /* a spline polyline and its vertices in reverse order from the same start */
+    const double pts[5][2] = {{0.2, 0.1}, {1.0, 0.4}, {0.6, 1.1}, {-0.5, 0.7}, {-0.3, -0.4}};
+    const double rev[5][2] = {{0.2, 0.1}, {-0.3, -0.4}, {-0.5, 0.7}, {0.6, 1.1}, {1.0, 0.4}};
+    assert_int_equal(gd_gait_polyline(&f, pts, 5, GD_INTERP_SPLINE, &e), GD_OK);
+    assert_int_equal(gd_gait_polyline(&r, rev, 5, GD_INTERP_SPLINE, &e), GD_OK);
+    double gf[3], gr[3], inv[3];
+    exact(&purcell, NULL, &f, NULL, gf);
+    exact(&purcell, NULL, &r, NULL, gr);
+    gd_disp_se2_inverse(gf, inv);
+    assert_pose_near(gr, inv, 1e-9 * (1 + gnorm(gf)));
+    gd_gait_free(&f);
+    gd_gait_free(&r);
+}
+
+static void test_degenerate_back_and_forth(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    /* out along a segment and straight back: encloses no area */
+    const double pts[3][2] = {{-0.4, -0.2}, {0.3, 0.5}, {0.9, 1.1}};
+    assert_int_equal(gd_gait_polyline(&g, pts, 3, GD_INTERP_LINEAR, &e), GD_OK);
+    double x[3], b[3], cb[3];
+    exact(&purcell, NULL, &g, NULL, x);
+    assert_true(gnorm(x) < 1e-10);
+    assert_int_equal(gd_displacement_bvi(&purcell, NULL, &g, NULL, 0, b, &e), GD_OK);
+    assert_true(gnorm(b) < 1e-12);
+    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, 0, NULL, cb, &e), GD_OK);
+    assert_true(gnorm(cb) < 1e-12);
+    gd_gait_free(&g);
+    /* a smooth version: phi = (0.5, 0.3) sin(2 pi s) + offset */
+    gd_fourier_series_t f1 = {.a0 = 0.2, .n = 1, .sin_k = {0.5}}, f2 = {.a0 = -0.1, .n = 1, .sin_k = {0.3}};
+    assert_int_equal(gd_gait_fourier(&g, &f1, &f2, &e), GD_OK);
+    exact(&fluid, &com, &g, NULL, x);
+    assert_true(gnorm(x) < 1e-10);
+    gd_gait_free(&g);
+}
+
+static void check_conjugation(const gd_model_t *m, const gd_gait_t *g)
+{
+    double gm[3], gc[3], phi0[2], conj[3], tmp[3], binv[3];
+    gd_error_t e;
+    gd_error_init(&e);
+    exact(m, NULL, g, NULL, gm);
+    exact(m, &com, g, NULL, gc);
+    gd_gait_start(g, phi0);
+    gd_beta_t beta;
+    assert_int_equal(gd_frame_beta(m, &com, phi0, 0, &beta, &e), GD_OK);
+    gd_disp_se2_inverse(beta.b[GD_D0], binv);
+    gd_disp_se2_compose(binv, gm, tmp);
+    gd_disp_se2_compose(tmp, beta.b[GD_D0], conj);
+    assert_pose_near(gc, conj, 1e-9 * (1 + gnorm(gm)));
+    /* the frames genuinely disagree here */
+    assert_true(fabs(gc[0] - gm[0]) + fabs(gc[1] - gm[1]) > 1e-5);
+}
+
+static void test_frame_conjugation(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0.6, -0.4};
+    const double pts[4][2] = {{0.9, 0.1}, {0.2, 1.0}, {-0.7, 0.3}, {0.1, -0.8}};
+    for (int mi = 0; mi < 2; mi++) {
+        const gd_model_t *m = mi ? &fluid : &purcell;
+        assert_int_equal(gd_gait_circle(&g, 0.7, c, 2.0, GD_DIR_CCW, &e), GD_OK);
+        check_conjugation(m, &g);
+        gd_gait_free(&g);
+        assert_int_equal(gd_gait_square(&g, 0.6, c, GD_DIR_CW, &e), GD_OK);
+        check_conjugation(m, &g);
+        gd_gait_free(&g);
+        assert_int_equal(gd_gait_polyline(&g, pts, 4, GD_INTERP_SPLINE, &e), GD_OK);
+        check_conjugation(m, &g);
+        gd_gait_free(&g);
+    }
+}
+
+static void test_square_is_its_polyline(void **state)
+{
+    (void)state;
+    gd_gait_t sq, pl;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0.1, 0.3};
+    const double pts[4][2] = {{0.9, 1.1}, {-0.7, 1.1}, {-0.7, -0.5}, {0.9, -0.5}};
+    assert_int_equal(gd_gait_square(&sq, 0.8, c, GD_DIR_CCW, &e), GD_OK);
+    assert_int_equal(gd_gait_polyline(&pl, pts, 4, GD_INTERP_LINEAR, &e), GD_OK);
+    double a[3], b[3];
+    exact(&purcell, NULL, &sq, NULL, a);
+    exact(&purcell, NULL, &pl, NULL, b);
+    assert_pose_near(a, b, 1e-11);
+    gd_gait_free(&sq);
+    gd_gait_free(&pl);
+}
+
+static void test_theta_is_bvi_theta(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double r[2] = {1.2, 0.5}, c[2] = {0.4, 0.6};
+    assert_int_equal(gd_gait_ellipse(&g, r, 0.4, c, 0, GD_DIR_CCW, &e), GD_OK);
+    for (int fi = 0; fi < 2; fi++) {
+        double x[3], b[3];
+        exact(&fluid, fi ? &com : NULL, &g, NULL, x);
+        assert_int_equal(gd_displacement_bvi(&fluid, fi ? &com : NULL, &g, NULL, 0, b, &e), GD_OK);
+        assert_true(fabs(x[2] - b[2]) < 1e-9 * (1 + fabs(x[2])));
+        assert_true(fabs(x[2]) > 1e-3);
+    }
+    gd_gait_free(&g);
+}
+
+static void test_samples(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0, 0};
+    assert_int_equal(gd_gait_square(&g, 0.7, c, GD_DIR_CCW, &e), GD_OK);
+    gd_disp_sample_t smp[9];
+    double x[3], y[3];
+    gd_disp_stats_t st;
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, &st, smp, 9, &e), GD_OK);
+    exact(&purcell, NULL, &g, NULL, y);
+    assert_pose_near(x, y, 1e-12);           /* sampling does not change the answer */
+    assert_true(st.steps > 0 && st.rhs_evals >= st.steps);
+    assert_true(gnorm(smp[0].g) == 0 && smp[0].s == 0);
+    assert_pose_near(smp[8].g, x, 1e-12);
+    for (int i = 0; i < 9; i++) {
+        double d[3][2];
+        assert_true(fabs(smp[i].s - i / 8.0) < 1e-15);
+        gd_gait_eval(&g, (size_t)-1, smp[i].s, 0, d);
+        assert_true(fabs(d[0][0] - smp[i].phi[0]) < 1e-14 && fabs(d[0][1] - smp[i].phi[1]) < 1e-14);
+    }
+    assert_true(gnorm(smp[4].g) > 1e-4);      /* mid-cycle pose is a real motion */
+    gd_gait_free(&g);
+}
+
+static void test_limits(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0, 0}, x[3];
+    assert_int_equal(gd_gait_circle(&g, 1, c, 0, GD_DIR_CCW, &e), GD_OK);
+    double past = gd_monotonic_now() - 1;
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, past, x, NULL, NULL, 0, &e), GD_ELIMIT);
+    gd_error_init(&e);
+    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, past, NULL, x, &e), GD_ELIMIT);
+    gd_error_init(&e);
+    gd_disp_tol_t few = {1e-11, 1e-12, 5};
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, &few, 0, x, NULL, NULL, 0, &e), GD_ELIMIT);
+    gd_error_init(&e);
+    gd_disp_sample_t one[1];
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, NULL, one, 1, &e), GD_EINVAL);
+    gd_gait_free(&g);
+    gd_gait_t raw;
+    memset(&raw, 0, sizeof raw);
+    gd_error_init(&e);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &raw, NULL, 0, x, NULL, NULL, 0, &e), GD_EINVAL);
+    /* tolerances below the floors are raised to them */
+    gd_disp_tol_t in = {1e-20, 0, 0}, out;
+    gd_disp_tol_effective(&in, &out);
+    assert_true(out.rtol == GD_DISP_RTOL_FLOOR && out.atol == GD_DISP_ATOL_DEFAULT);
+}
+
+static void test_amplitude_derivative(void **state)
+{
+    (void)state;
+    /* dg/da by the variational equation against a central difference of the
+     * exact result (h = 1e-4: truncation h^2 |g'''| / 6 ~ 1e-9, noise from
+     * the 1e-13 tolerance 1e-13 / h = 1e-9) */
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0.2, -0.1};
+    for (int fam = 0; fam < 2; fam++) {
+        gd_gait_t g, gp, gm;
+        double a = 1.3, h = 1e-4;
+        if (fam == 0) {
+            assert_int_equal(gd_gait_circle(&g, a, c, 0.7, GD_DIR_CCW, &e), GD_OK);
+            assert_int_equal(gd_gait_circle(&gp, a + h, c, 0.7, GD_DIR_CCW, &e), GD_OK);
+            assert_int_equal(gd_gait_circle(&gm, a - h, c, 0.7, GD_DIR_CCW, &e), GD_OK);
+        } else {
+            assert_int_equal(gd_gait_square(&g, a, c, GD_DIR_CW, &e), GD_OK);
+            assert_int_equal(gd_gait_square(&gp, a + h, c, GD_DIR_CW, &e), GD_OK);
+            assert_int_equal(gd_gait_square(&gm, a - h, c, GD_DIR_CW, &e), GD_OK);
+        }
+        double x[3], dx[3], xp[3], xm[3], x0[3];
+        assert_int_equal(gd_displacement_exact_da(&purcell, &com, &g, &tight, 0, x, dx, NULL, &e), GD_OK);
+        exact(&purcell, &com, &g, &tight, x0);
+        exact(&purcell, &com, &gp, &tight, xp);
+        exact(&purcell, &com, &gm, &tight, xm);
+        assert_pose_near(x, x0, 1e-11);
+        for (int i = 0; i < 3; i++)
+            assert_true(fabs((xp[i] - xm[i]) / (2 * h) - dx[i]) < 1e-7 * (1 + fabs(dx[i])));
+        assert_true(gnorm(dx) > 1e-2);
+        gd_gait_free(&g);
+        gd_gait_free(&gp);
+        gd_gait_free(&gm);
+    }
+    gd_gait_t el;
+    double r[2] = {1, 0.5}, x[3], dx[3];
+    assert_int_equal(gd_gait_ellipse(&el, r, 0, c, 0, GD_DIR_CCW, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact_da(&purcell, NULL, &el, NULL, 0, x, dx, NULL, &e), GD_EINVAL);
+    gd_gait_free(&el);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_against_rk4),
+        cmocka_unit_test(test_tolerance_convergence),
+        cmocka_unit_test(test_reparametrisation_invariance),
+        cmocka_unit_test(test_reversal_is_inverse),
+        cmocka_unit_test(test_degenerate_back_and_forth),
+        cmocka_unit_test(test_frame_conjugation),
+        cmocka_unit_test(test_square_is_its_polyline),
+        cmocka_unit_test(test_theta_is_bvi_theta),
+        cmocka_unit_test(test_samples),
+        cmocka_unit_test(test_limits),
+        cmocka_unit_test(test_amplitude_derivative),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
