@@ -1,0 +1,163 @@
+/* test_api_height: POST /v1/height-functions through the real daemon
+ * (tests/support/daemon.h): answer shape, row-major layout, agreement with
+ * core, the minimum-perturbation frame (and its reuse from the store), and
+ * bad inputs naming their field. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "curvature.h"
+#include "daemon.h"
+
+static td_daemon_t daemon_;
+
+static int setup(void **state)
+{
+    (void)state;
+    return td_daemon_start(&daemon_, "--workers 2");
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return td_daemon_stop(&daemon_) == 0 ? 0 : -1;
+}
+
+static json_t *post_ok(const char *body)
+{
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/height-functions", body, &r), 0);
+    if (r.status != 200)
+        print_message("unexpected %ld: %s\n", r.status, r.body);
+    assert_int_equal(r.status, 200);
+    json_t *j = td_json(&r);
+    assert_non_null(j);
+    td_response_free(&r);
+    return j;
+}
+
+/* height.x[j][i] is H_x at (phi1[i], phi2[j]): checked against core at an
+ * off-diagonal node on a non-square grid, so a transposed layout fails. */
+static void test_layout_and_values(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":2,"
+                        "\"count\":7},\"phi2\":{\"from\":-0.5,\"to\":1.5,\"count\":5}},"
+                        "\"components\":[\"theta\",\"x\"],\"zero_level\":false}");
+    assert_string_equal(json_string_value(json_object_get(j, "frame")), "middle");
+    assert_non_null(json_object_get(j, "version"));
+    assert_non_null(json_object_get(j, "tolerances"));
+    assert_non_null(json_object_get(json_object_get(j, "model"), "drag_ratio"));
+    json_t *p1 = json_object_get(j, "phi1"), *p2 = json_object_get(j, "phi2");
+    assert_int_equal(json_array_size(p1), 7);
+    assert_int_equal(json_array_size(p2), 5);
+    json_t *h = json_object_get(j, "height");
+    assert_null(json_object_get(h, "y"));
+    assert_null(json_object_get(j, "zero_level"));
+    json_t *hx = json_object_get(h, "x"), *ht = json_object_get(h, "theta");
+    assert_int_equal(json_array_size(hx), 5);
+    assert_int_equal(json_array_size(json_array_get(hx, 0)), 7);
+    gd_model_t m = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1, .drag_ratio = 2};
+    int i = 5, jj = 1;
+    double phi[2] = {json_real_value(json_array_get(p1, i)), json_real_value(json_array_get(p2, jj))};
+    assert_true(fabs(phi[0] - 1.5) < 1e-15 && fabs(phi[1]) < 1e-15);
+    gd_curv_t cv;
+    gd_error_t err;
+    gd_error_init(&err);
+    assert_int_equal(gd_curvature_eval(&m, NULL, phi, 0, &cv, &err), GD_OK);
+    assert_true(fabs(json_real_value(json_array_get(json_array_get(hx, jj), i)) - cv.H[0]) < 1e-13);
+    assert_true(fabs(json_real_value(json_array_get(json_array_get(ht, jj), i)) - cv.H[2]) < 1e-13);
+    json_decref(j);
+}
+
+/* Minimum-perturbation frame on the default region: the closed loop of
+ * H_x around the origin with its integral (-0.313, test_height.c), the
+ * frame_options echoed with defaults; the second request for another grid
+ * reuses the stored field (same numbers at a shared node). */
+static void test_minpert_zero_level(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                        "\"components\":[\"x\"]}");
+    json_t *fo = json_object_get(j, "frame_options");
+    assert_int_equal(json_integer_value(json_object_get(fo, "grid")), 41);
+    assert_true(fabs(json_real_value(json_array_get(json_object_get(json_object_get(fo, "region"),
+                                                                    "phi1"), 1)) - 2.5) < 1e-15);
+    json_t *zx = json_object_get(json_object_get(j, "zero_level"), "x");
+    json_t *curves = json_object_get(zx, "curves");
+    int closed = 0;
+    for (size_t k = 0; k < json_array_size(curves); k++) {
+        json_t *c = json_array_get(curves, k);
+        if (json_is_true(json_object_get(c, "closed"))) {
+            closed++;
+            double v = json_real_value(json_object_get(c, "integral"));
+            assert_true(v < -0.25 && v > -0.35);
+        } else {
+            assert_true(json_is_null(json_object_get(c, "integral")));
+        }
+    }
+    assert_int_equal(closed, 1);
+    assert_int_equal(json_array_size(json_object_get(zx, "junctions")), 0);
+    double a = json_real_value(json_array_get(json_array_get(json_object_get(json_object_get(j, "height"), "x"), 50), 50));
+    json_decref(j);
+    j = post_ok("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                "\"grid\":{\"phi1\":{\"from\":0,\"to\":1,\"count\":3},\"phi2\":{\"from\":0,\"to\":1,\"count\":3}},"
+                "\"components\":[\"x\"]}");
+    double b = json_real_value(json_array_get(json_array_get(json_object_get(json_object_get(j, "height"), "x"), 0), 0));
+    assert_true(fabs(a - b) < 1e-15);
+    json_decref(j);
+}
+
+static void expect_problem(const char *body, long status, const char *field)
+{
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/height-functions", body, &r), 0);
+    json_t *p = td_assert_problem(&r, status, field);
+    json_decref(p);
+    td_response_free(&r);
+}
+
+static void test_bad_inputs(void **state)
+{
+    (void)state;
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":1002}}}",
+                   413, "/grid/phi1/count");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":2}}}",
+                   422, "/grid/phi1/count");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":1,\"to\":-1}}}",
+                   422, "/grid/phi1/to");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":1,\"to\":2,\"cnt\":3}}}",
+                   422, "/grid/phi1/cnt");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"components\":[\"x\",\"z\"]}", 422, "/components/1");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"components\":[\"x\",\"x\"]}", 422, "/components/1");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"components\":[]}", 422, "/components");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"zero_level\":1}", 422, "/zero_level");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"rear\"}", 422, "/frame");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"middle\",\"frame_options\":{\"grid\":21}}",
+                   422, "/frame_options");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                   "\"frame_options\":{\"grid\":4}}", 422, "/frame_options/grid");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                   "\"frame_options\":{\"region\":{\"phi1\":[1,1]}}}", 422, "/frame_options/region/phi1");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                   "\"grid\":{\"phi1\":{\"from\":-3,\"to\":3}}}", 422, "/grid/phi1");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":1001},"
+                   "\"phi2\":{\"from\":-1,\"to\":1,\"count\":1001}}}", 413, "/grid");
+    expect_problem("{\"grid\":{}}", 422, "/model");
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"extra\":1}", 422, "/extra");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_layout_and_values),
+        cmocka_unit_test(test_minpert_zero_level),
+        cmocka_unit_test(test_bad_inputs),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
