@@ -11,6 +11,7 @@ extern const api_endpoint_t api_connection_endpoint;
 extern const api_endpoint_t api_endpoint_displacement;
 extern const api_endpoint_t api_endpoint_sweep;
 extern const api_endpoint_t api_height_functions;
+extern const api_endpoint_t api_endpoint_optimal_gait;
 
 const api_endpoint_t *const api_endpoints[] = {
     /* ENDPOINT LIST (one per line) */
@@ -19,6 +20,7 @@ const api_endpoint_t *const api_endpoints[] = {
     &api_endpoint_displacement,
     &api_endpoint_sweep,
     &api_height_functions,
+    &api_endpoint_optimal_gait,
     NULL
 };
 

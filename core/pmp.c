@@ -169,7 +169,30 @@ struct gd_pmp_integrator {
     double goal;           /* +1: maximise x of the clockwise quarter, -1: minimise */
     int rhs_failed;
     gd_error_t rhs_err;
+    /* the root function and the step observer see the same state */
+    int cache_valid;
+    double cache_key[4];
+    gd_pmp_local_t cache;
+    long evals;
 };
+
+static gd_status_t local_cached(gd_pmp_integrator_t *it, const double *z, gd_pmp_local_t *l,
+                                gd_error_t *err)
+{
+    double key[4] = {z[Z_PHI1], z[Z_PHI2], z[Z_TH], z[Z_L3]};
+    if (it->cache_valid && memcmp(key, it->cache_key, sizeof key) == 0) {
+        *l = it->cache;
+        return GD_OK;
+    }
+    it->evals++;
+    gd_status_t st = gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], l, err);
+    if (st != GD_OK)
+        return st;
+    memcpy(it->cache_key, key, sizeof key);
+    it->cache = *l;
+    it->cache_valid = 1;
+    return GD_OK;
+}
 
 static void cvode_silent(int code, const char *module, const char *function, char *msg,
                          void *data)
@@ -228,7 +251,7 @@ static int rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void *data)
     gd_pmp_local_t l;
     gd_error_t e;
     gd_error_init(&e);
-    if (gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], &l, &e) != GD_OK) {
+    if (local_cached(it, z, &l, &e) != GD_OK) {
         if (!it->rhs_failed)
             it->rhs_err = e;
         it->rhs_failed = 1;
@@ -253,7 +276,7 @@ static int roots(sunrealtype t, N_Vector yv, sunrealtype *gout, void *data)
     gd_pmp_local_t l;
     gd_error_t e;
     gd_error_init(&e);
-    if (gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], &l, &e) != GD_OK) {
+    if (local_cached(it, z, &l, &e) != GD_OK) {
         if (!it->rhs_failed)
             it->rhs_err = e;
         it->rhs_failed = 1;
@@ -425,7 +448,7 @@ static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double 
                            gd_pmp_local_t *l_out, double *nu_out, gd_error_t *err)
 {
     gd_pmp_local_t l;
-    gd_status_t st = gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], &l, err);
+    gd_status_t st = local_cached(it, z, &l, err);
     if (st != GD_OK)
         return st;
     double u[2], nu;
@@ -499,6 +522,7 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     it->goal = opts->goal < 0 ? -1 : 1;
     it->lim = opts->bound > 0 ? opts->bound : opts->max_angle;
     it->rhs_failed = 0;
+    it->cache_valid = 0;
     gd_error_init(&it->rhs_err);
 
     double z[NZ] = {a, a, 0, 0, 0, 0, 0, 0};

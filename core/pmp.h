@@ -34,6 +34,7 @@
 #define GD_PMP_RTOL_FLOOR       1e-13
 #define GD_PMP_ATOL_FLOOR       1e-15
 #define GD_PMP_TOL_MAX          1e-4
+#define GD_PMP_SCAN_RTOL        1e-7    /* the scan's CVODE rtol (signs only) */
 #define GD_PMP_PHI_TOL_DEFAULT  1e-10   /* Brent on phi1(0), rad */
 #define GD_PMP_PHI_TOL_FLOOR    1e-13
 #define GD_PMP_MAX_ANGLE        6.5     /* allowed region |phi_i| < this when unbounded */

@@ -475,10 +475,15 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
         sh.opts.goal = goal;
         double *r = res->scan_residual + gi * n;
         int *oc = res->scan_outcome + gi * n;
+        /* the scan only needs signs: a looser tolerance, the refinement
+         * re-evaluates its bracket at the requested one */
+        gd_pmp_opts_t scan_opts = sh.opts;
+        scan_opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
+        scan_opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
         for (int i = 0; i < n && st == GD_OK; i++) {
             double a = lo + (hi - lo) * i / (n - 1);
             res->scan_phi[i] = a;
-            st = gd_pmp_quarter(it, model, &sh.opts, a, 0, deadline, &qs[i], err);
+            st = gd_pmp_quarter(it, model, &scan_opts, a, 0, deadline, &qs[i], err);
             res->quarters++;
             oc[i] = qs[i].outcome;
             r[i] = qs[i].outcome == GD_PMP_OK ? qs[i].residual : NAN;
@@ -507,9 +512,15 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             gd_error_init(&e);
             double root = NAN, froot = NAN;
             sh.failed = 0;
-            gd_status_t rs = gd_root_brent(residual_fn, &sh, res->scan_phi[i],
-                                           res->scan_phi[i + 1], r[i], r[i + 1], req->phi_tol,
-                                           200, deadline, &root, &froot, &e);
+            double fa = NAN, fb = NAN;
+            gd_status_t rs = residual_fn(&sh, res->scan_phi[i], &fa, &e);
+            if (rs == GD_OK)
+                rs = residual_fn(&sh, res->scan_phi[i + 1], &fb, &e);
+            if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
+                continue; /* the sign change was below the scan's accuracy */
+            if (rs == GD_OK)
+                rs = gd_root_brent(residual_fn, &sh, res->scan_phi[i], res->scan_phi[i + 1], fa,
+                                   fb, req->phi_tol, 200, deadline, &root, &froot, &e);
             if (rs == GD_ELIMIT && gd_deadline_passed(deadline)) {
                 st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the shooting");
                 break;
@@ -526,7 +537,7 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                              goal_text(fgoal), res->scan_phi[i], res->scan_phi[i + 1], e.text);
                 continue;
             }
-            double scale = fmax(fabs(r[i]), fabs(r[i + 1]));
+            double scale = fmax(fabs(fa), fabs(fb));
             if (fabs(froot) > 1e-5 * scale) {
                 double w[2] = {root, root};
                 gd_pmp_failure_t *f = add_failure(res, GD_PMP_DISCONTINUITY, fgoal, root, root,

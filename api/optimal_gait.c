@@ -1,0 +1,567 @@
+/* POST /v1/optimal-gait: displacement-optimal symmetric gaits by the PMP
+ * shooting of core/pmp.h (the paper's section "Optimal control using PMP"),
+ * with their exact re-integration, the best circle and square of the same
+ * direction, a local optimality check and, on request, the distance to the
+ * nearest zero-level loop of H_x in `frame` (the paper's central comparison,
+ * section "Explaining changes in optimal gaits using geometric analysis").
+ *
+ * {"model", "bound": null | b, "search": {"phi1_0": [lo, hi], "samples": n},
+ *  "tolerance": {"rtol", "atol", "phi1_0", "displacement_rtol",
+ *  "displacement_atol"}, "points": n, "compare_zero_level": false,
+ *  "frame": "minimum_perturbation", "frame_options": {...}}
+ * -> {"solutions": [...], "failures": [...], "scan": [...], "model", "frame",
+ *     "displacement_frame": "middle", "bound", "search", "tolerance",
+ *     "points", "compare_zero_level", "version"} */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api.h"
+#include "contour.h"
+#include "frame.h"
+#include "gait_json.h"
+#include "height.h"
+#include "pmp.h"
+#include "validate.h"
+
+#define OPTIMAL_GAIT_VERSION "optimal-gait-1"
+#define UNPROCESSABLE 422
+#define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
+
+static const char *const members[] = {"model", "bound", "search", "tolerance", "points",
+                                      "compare_zero_level", "frame", "frame_options", NULL};
+static const char *const search_members[] = {"phi1_0", "samples", NULL};
+static const char *const tolerance_members[] = {"rtol", "atol", "phi1_0", "displacement_rtol",
+                                                "displacement_atol", NULL};
+
+typedef struct {
+    gd_model_t model;
+    json_t *model_json;
+    gd_pmp_req_t pmp;
+    int compare;
+    api_frame_req_t frame;
+} og_req_t;
+
+static void free_req(void *p)
+{
+    og_req_t *r = p;
+    if (!r)
+        return;
+    json_decref(r->model_json);
+    free(r);
+}
+
+static int parse_tolerance(const json_t *body, gd_pmp_req_t *q, api_error_t *err)
+{
+    const json_t *o = json_object_get(body, "tolerance");
+    if (o && !json_is_null(o)) {
+        if (!api_check_members(o, "/tolerance", tolerance_members, err) ||
+            !api_get_number(o, "rtol", "/tolerance", 0, GD_PMP_RTOL_FLOOR, GD_PMP_TOL_MAX,
+                            &q->rtol, err) ||
+            !api_get_number(o, "atol", "/tolerance", 0, GD_PMP_ATOL_FLOOR, GD_PMP_TOL_MAX,
+                            &q->atol, err) ||
+            !api_get_number(o, "phi1_0", "/tolerance", 0, GD_PMP_PHI_TOL_FLOOR, 1e-3,
+                            &q->phi_tol, err) ||
+            !api_get_number(o, "displacement_rtol", "/tolerance", 0, GD_DISP_RTOL_FLOOR,
+                            GD_DISP_RTOL_MAX, &q->disp_tol.rtol, err) ||
+            !api_get_number(o, "displacement_atol", "/tolerance", 0, GD_DISP_ATOL_FLOOR,
+                            GD_DISP_ATOL_MAX, &q->disp_tol.atol, err))
+            return 0;
+    }
+    gd_disp_tol_t eff;
+    gd_disp_tol_effective(&q->disp_tol, &eff);
+    q->disp_tol = eff;
+    return 1;
+}
+
+static json_t *tolerance_json(const gd_pmp_req_t *q)
+{
+    return json_pack("{s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f}", "rtol", q->rtol, "atol", q->atol,
+                     "phi1_0", q->phi_tol, "displacement_rtol", q->disp_tol.rtol,
+                     "displacement_atol", q->disp_tol.atol, "scan_rtol",
+                     fmax(q->rtol, GD_PMP_SCAN_RTOL), "tangent_ratio", GD_PMP_TANGENT_RATIO,
+                     "max_angle", GD_PMP_MAX_ANGLE);
+}
+
+static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
+{
+    *canonical = NULL;
+    if (!api_check_members(body, "", members, err))
+        return NULL;
+    og_req_t *r = calloc(1, sizeof *r);
+    json_t *c = json_object();
+    if (!r || !c) {
+        free(r);
+        json_decref(c);
+        api_error_set(err, 500, "internal", "", "out of memory");
+        return NULL;
+    }
+    gd_pmp_req_default(&r->pmp);
+    if (!api_model_parse(body, "model", &r->model, &r->model_json, err))
+        goto fail;
+    double l0 = r->model.links[0], l2 = r->model.links[2];
+    if (fabs(l0 - l2) > 1e-12 * (l0 + l2)) {
+        api_error_set(err, UNPROCESSABLE, "invalid_field", "/model/links",
+                      "the symmetric quarter-gait construction needs equal outer links "
+                      "(links[0] = links[2]); got %g and %g", l0, l2);
+        goto fail;
+    }
+    const json_t *b = json_object_get(body, "bound");
+    if (b && !json_is_null(b)) {
+        if (!api_get_number(body, "bound", "", 0, 1e-3, GD_PMP_MAX_ANGLE, &r->pmp.bound, err))
+            goto fail;
+        r->pmp.phi1_0[1] = fmin(r->pmp.phi1_0[1], r->pmp.bound - 0.01);
+        if (!(r->pmp.phi1_0[1] > r->pmp.phi1_0[0]))
+            r->pmp.phi1_0[0] = 0.5 * r->pmp.phi1_0[1];
+    }
+    const json_t *s = json_object_get(body, "search");
+    if (s && !json_is_null(s)) {
+        long samples = r->pmp.samples;
+        if (!api_check_members(s, "/search", search_members, err) ||
+            !api_get_vec(s, "phi1_0", "/search", 0, 2, r->pmp.phi1_0, err) ||
+            !api_get_int(s, "samples", "/search", 0, GD_PMP_MIN_SAMPLES, GD_PMP_MAX_SAMPLES,
+                         &samples, err))
+            goto fail;
+        r->pmp.samples = (int)samples;
+    }
+    if (!(r->pmp.phi1_0[0] > 0) || !(r->pmp.phi1_0[1] > r->pmp.phi1_0[0]) ||
+        r->pmp.phi1_0[1] > GD_PMP_MAX_ANGLE) {
+        api_error_set(err, UNPROCESSABLE, "out_of_range", "/search/phi1_0",
+                      "/search/phi1_0 must be [lo, hi] with 0 < lo < hi <= %g", GD_PMP_MAX_ANGLE);
+        goto fail;
+    }
+    if (r->pmp.bound > 0 && !(r->pmp.phi1_0[1] < r->pmp.bound)) {
+        api_error_set(err, UNPROCESSABLE, "out_of_range", "/search/phi1_0",
+                      "/search/phi1_0 must lie inside the bound: hi %g >= bound %g",
+                      r->pmp.phi1_0[1], r->pmp.bound);
+        goto fail;
+    }
+    long points = r->pmp.points;
+    if (!parse_tolerance(body, &r->pmp, err) ||
+        !api_get_int(body, "points", "", 0, GD_PMP_MIN_POINTS, GD_PMP_MAX_POINTS, &points, err) ||
+        !api_get_bool(body, "compare_zero_level", "", 0, &r->compare, err) ||
+        !api_frame_parse(body, &r->model, API_FRAME_MINIMUM_PERTURBATION, &r->frame, c, err))
+        goto fail;
+    r->pmp.points = (int)points;
+    json_t *bj = r->pmp.bound > 0 ? json_real(r->pmp.bound) : json_null();
+    if (json_object_set(c, "model", r->model_json) != 0 ||
+        json_object_set_new(c, "bound", bj) != 0 ||
+        json_object_set_new(c, "search",
+                            json_pack("{s:[f,f], s:i}", "phi1_0", r->pmp.phi1_0[0],
+                                      r->pmp.phi1_0[1], "samples", r->pmp.samples)) != 0 ||
+        json_object_set_new(c, "tolerance", tolerance_json(&r->pmp)) != 0 ||
+        json_object_set_new(c, "points", json_integer(r->pmp.points)) != 0 ||
+        json_object_set_new(c, "compare_zero_level", json_boolean(r->compare)) != 0) {
+        api_error_set(err, 500, "internal", "", "out of memory");
+        goto fail;
+    }
+    *canonical = c;
+    return r;
+fail:
+    json_decref(c);
+    free_req(r);
+    return NULL;
+}
+
+/* ---- encoding helpers: never a NaN, null where a value does not exist ---- */
+
+static json_t *num(double v)
+{
+    return isfinite(v) ? json_real(v) : json_null();
+}
+
+static json_t *pair(const double v[2])
+{
+    if (!isfinite(v[0]) || !isfinite(v[1]))
+        return json_null();
+    return json_pack("[f,f]", v[0], v[1]);
+}
+
+static json_t *pose(const double g[3])
+{
+    return json_pack("{s:o, s:o, s:o}", "x", num(g[0]), "y", num(g[1]), "theta", num(g[2]));
+}
+
+static int set(json_t *o, const char *key, json_t *v)
+{
+    return v && json_object_set_new(o, key, v) == 0;
+}
+
+static const char *dir_name(gd_direction_t d)
+{
+    return d == GD_DIR_CW ? "cw" : "ccw";
+}
+
+static json_t *arcs_json(const gd_pmp_quarter_t *q, double bound)
+{
+    json_t *a = json_array();
+    for (size_t i = 0; a && i < q->narcs; i++) {
+        const gd_pmp_arc_t *arc = &q->arcs[i];
+        json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o}", "kind",
+                              arc->kind == GD_PMP_ARC_SINGULAR ? "singular" : "on_bound",
+                              "t_entry", num(arc->t_entry), "t_exit", num(arc->t_exit), "entry",
+                              pair(arc->entry), "exit", pair(arc->exit));
+        int ok = o != NULL;
+        if (ok && arc->kind == GD_PMP_ARC_ON_BOUND)
+            ok = set(o, "joint", json_integer(arc->joint)) &&
+                 set(o, "bound_value", num(arc->side * bound)) &&
+                 set(o, "nu_min", num(arc->nu_min)) && set(o, "nu_max", num(arc->nu_max)) &&
+                 set(o, "nu_nonnegative", json_boolean(arc->nu_min >= -1e-9));
+        else if (ok)
+            ok = set(o, "tangent_min", num(arc->tangent_min)) &&
+                 set(o, "psi_max", num(arc->psi_max));
+        if (!ok || json_array_append_new(a, o) != 0) {
+            json_decref(o);
+            json_decref(a);
+            return NULL;
+        }
+    }
+    return a;
+}
+
+static json_t *points_json(const double (*p)[2], size_t n)
+{
+    json_t *a = json_array();
+    for (size_t i = 0; a && i < n; i++)
+        if (!isfinite(p[i][0]) || !isfinite(p[i][1]) ||
+            json_array_append_new(a, json_pack("[f,f]", p[i][0], p[i][1])) != 0) {
+            json_decref(a);
+            return NULL;
+        }
+    return a;
+}
+
+static json_t *gait_json(const gd_pmp_solution_t *s)
+{
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    memset(&g, 0, sizeof g);
+    if (gd_gait_polyline(&g, (const double (*)[2])s->points, s->npoints, s->interpolation, &e) !=
+        GD_OK)
+        return NULL;
+    json_t *j = api_gait_to_json(&g);
+    gd_gait_free(&g);
+    return j;
+}
+
+static json_t *best_json(const gd_best_gait_t *b, int have, double x)
+{
+    if (!have)
+        return json_null();
+    json_t *o = json_pack("{s:o, s:s, s:o, s:b, s:o}", "amplitude", num(b->amplitude),
+                          "direction", dir_name(b->direction), "displacement", pose(b->g),
+                          "at_amplitude_limit", b->at_bound, "pmp_margin", num(x - b->g[0]));
+    return o;
+}
+
+static json_t *checks_json(const gd_pmp_solution_t *s)
+{
+    const gd_pmp_quarter_t *q = &s->quarter;
+    double nu_min = INFINITY;
+    for (size_t i = 0; i < q->narcs; i++)
+        if (q->arcs[i].kind == GD_PMP_ARC_ON_BOUND && q->arcs[i].nu_min < nu_min)
+            nu_min = q->arcs[i].nu_min;
+    json_t *o = json_object();
+    int ok = o && set(o, "residual_lambda3_tf", num(q->residual)) &&
+             set(o, "lambda3_0", num(q->lambda3_0)) &&
+             set(o, "lambda1_plus_lambda2_at_start", num(q->lambda_sum_0)) &&
+             set(o, "lambda1_minus_lambda2_at_end", num(q->lambda_diff_f)) &&
+             set(o, "end_at_corner", json_boolean(q->corner_end)) &&
+             set(o, "lambda3_minus_y_deviation", num(q->lambda3_y_dev)) &&
+             set(o, "costate_consistency", num(q->costate_dev)) &&
+             set(o, "end_crossing_angle", num(q->crossing_angle_f)) &&
+             set(o, "nu_min", num(nu_min)) &&
+             set(o, "displacement_agreement",
+                 num(fabs(s->displacement[0] - s->displacement_quarter[0])));
+    if (!ok) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
+static json_t *local_json(const gd_pmp_local_check_t *lc)
+{
+    json_t *p = json_array();
+    for (int i = 0; p && lc->done && i < GD_PMP_NPERTURB; i++)
+        if (json_array_append_new(p, json_pack("{s:i, s:o, s:o}", "mode", lc->p[i].mode, "eps",
+                                               num(lc->p[i].eps), "dx", num(lc->p[i].dx))) != 0) {
+            json_decref(p);
+            return NULL;
+        }
+    if (!p)
+        return NULL;
+    return json_pack("{s:b, s:b, s:o, s:o, s:o, s:s}", "checked", lc->done, "passed",
+                     lc->done && lc->passed, "max_dx", num(lc->max_dx), "tolerance",
+                     num(lc->tolerance), "perturbations", p, "method",
+                     "symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to "
+                     "the bound, exact re-integration; passed when no dx exceeds tolerance");
+}
+
+/* ---- zero-level comparison ---- */
+
+static double seg_dist(const double p[2], const double a[2], const double b[2])
+{
+    double dx = b[0] - a[0], dy = b[1] - a[1];
+    double l2 = dx * dx + dy * dy;
+    double t = l2 > 0 ? ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2 : 0;
+    t = fmax(0, fmin(1, t));
+    return hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
+}
+
+static double one_way(const double (*p)[2], size_t np, const double (*q)[2], size_t nq, int qclosed)
+{
+    double worst = 0;
+    for (size_t i = 0; i < np; i++) {
+        double best = INFINITY;
+        size_t nseg = qclosed ? nq : nq - 1;
+        for (size_t k = 0; k < nseg; k++) {
+            double d = seg_dist(p[i], q[k], q[(k + 1) % nq]);
+            if (d < best)
+                best = d;
+        }
+        if (nq == 1)
+            best = hypot(p[i][0] - q[0][0], p[i][1] - q[0][1]);
+        if (best > worst)
+            worst = best;
+    }
+    return worst;
+}
+
+static double hausdorff(const double (*p)[2], size_t np, const double (*q)[2], size_t nq,
+                        int qclosed)
+{
+    return fmax(one_way(p, np, q, nq, qclosed), one_way(q, nq, p, np, 1));
+}
+
+typedef struct {
+    gd_zero_set_t z;
+    int have;
+    gd_axis_t axis[2];
+} zl_t;
+
+static int zero_level(const og_req_t *r, const api_frame_t *fr, const gd_pmp_result_t *res,
+                      double deadline, zl_t *zl, api_error_t *err)
+{
+    double hw = 0;
+    if (r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
+        for (int k = 0; k < 2; k++) {
+            zl->axis[k].from = r->frame.region[k][0];
+            zl->axis[k].to = r->frame.region[k][1];
+        }
+    } else {
+        for (size_t i = 0; i < res->nsolutions; i++)
+            for (size_t k = 0; k < res->solutions[i].npoints; k++)
+                hw = fmax(hw, fmax(fabs(res->solutions[i].points[k][0]),
+                                   fabs(res->solutions[i].points[k][1])));
+        hw = fmax(1.2 * hw, 1.2 * r->pmp.phi1_0[1]);
+        for (int k = 0; k < 2; k++) {
+            zl->axis[k].from = -hw;
+            zl->axis[k].to = hw;
+        }
+    }
+    zl->axis[0].count = zl->axis[1].count = ZERO_LEVEL_GRID;
+    gd_height_grid_t grid;
+    gd_error_t ge;
+    gd_error_init(&ge);
+    gd_status_t st = gd_height_grid(&r->model, &fr->frame, zl->axis, 1u << GD_HX, deadline, &grid,
+                                    &ge);
+    if (st != GD_OK)
+        return api_error_from_core(err, &ge, "");
+    gd_height_fn_t hfn = {.model = &r->model, .frame = &fr->frame, .component = GD_HX};
+    gd_contour_opts_t o = {.fn = gd_height_point, .data = &hfn, .junction_tol = -1,
+                           .deadline = deadline};
+    st = gd_zero_level(grid.H[GD_HX], zl->axis, &o, &zl->z, &ge);
+    gd_height_grid_free(&grid);
+    if (st != GD_OK)
+        return api_error_from_core(err, &ge, "");
+    zl->have = 1;
+    return 1;
+}
+
+static json_t *solution_zero_level(const gd_pmp_solution_t *s, const zl_t *zl)
+{
+    double best = INFINITY;
+    long best_i = -1;
+    int best_closed = 0;
+    /* closed loops first: the paper compares with a loop of the zero set */
+    for (int pass = 0; pass < 2 && best_i < 0; pass++)
+        for (size_t i = 0; i < zl->z.ncurves; i++) {
+            const gd_curve_t *c = &zl->z.curves[i];
+            if (c->npoints < 2 || c->closed != (pass == 0))
+                continue;
+            double d = hausdorff((const double (*)[2])s->points, s->npoints,
+                                 (const double (*)[2])c->points, c->npoints, c->closed);
+            if (d < best) {
+                best = d;
+                best_i = (long)i;
+                best_closed = c->closed;
+            }
+        }
+    if (best_i < 0)
+        return json_pack("{s:n, s:n, s:n, s:s}", "hausdorff", "curve_index", "closed", "note",
+                         "no zero-level curve of H_x in the region");
+    const gd_curve_t *c = &zl->z.curves[best_i];
+    return json_pack("{s:o, s:I, s:b, s:o}", "hausdorff", num(best), "curve_index",
+                     (json_int_t)best_i, "closed", best_closed, "loop_integral",
+                     c->has_integral ? num(c->integral) : json_null());
+}
+
+static json_t *nearest_junction(const double where[2], const zl_t *zl)
+{
+    if (!isfinite(where[0]) || !isfinite(where[1]) || zl->z.njunctions == 0)
+        return json_null();
+    size_t bi = 0;
+    double bd = INFINITY;
+    for (size_t i = 0; i < zl->z.njunctions; i++) {
+        double d = hypot(zl->z.junctions[i].phi[0] - where[0], zl->z.junctions[i].phi[1] - where[1]);
+        if (d < bd) {
+            bd = d;
+            bi = i;
+        }
+    }
+    const gd_junction_t *j = &zl->z.junctions[bi];
+    return json_pack("{s:o, s:o, s:o}", "phi", pair(j->phi), "value", num(j->value), "distance",
+                     num(bd));
+}
+
+static json_t *zero_set_summary(const zl_t *zl, const api_frame_req_t *fr)
+{
+    json_t *j = json_array(), *c = json_array();
+    for (size_t i = 0; j && i < zl->z.njunctions; i++)
+        json_array_append_new(j, json_pack("{s:o, s:o}", "phi", pair(zl->z.junctions[i].phi),
+                                           "value", num(zl->z.junctions[i].value)));
+    for (size_t i = 0; c && i < zl->z.ncurves; i++)
+        json_array_append_new(c, json_pack("{s:I, s:b, s:o}", "points",
+                                           (json_int_t)zl->z.curves[i].npoints, "closed",
+                                           zl->z.curves[i].closed, "integral",
+                                           zl->z.curves[i].has_integral
+                                               ? num(zl->z.curves[i].integral)
+                                               : json_null()));
+    return json_pack("{s:s, s:s, s:{s:[f,f], s:[f,f]}, s:i, s:o, s:o}", "component", "x", "frame",
+                     api_frame_name(fr->name), "region", "phi1", zl->axis[0].from,
+                     zl->axis[0].to, "phi2", zl->axis[1].from, zl->axis[1].to, "grid",
+                     ZERO_LEVEL_GRID, "curves", c, "junctions", j);
+}
+
+static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+{
+    const og_req_t *r = req;
+    double deadline = ctx ? ctx->deadline : 0;
+    gd_pmp_result_t res;
+    gd_error_t ce;
+    gd_error_init(&ce);
+    gd_status_t st = gd_pmp_solve(&r->model, &r->pmp, deadline, &res, &ce);
+    if (st != GD_OK) {
+        api_error_from_core(err, &ce, "");
+        return NULL;
+    }
+    api_frame_t fr;
+    memset(&fr, 0, sizeof fr);
+    zl_t zl;
+    memset(&zl, 0, sizeof zl);
+    json_t *out = NULL;
+    if (r->compare) {
+        if (!api_frame_resolve(&r->frame, &r->model, ctx, &fr, err) ||
+            !zero_level(r, &fr, &res, deadline, &zl, err))
+            goto done;
+    }
+    json_t *sols = json_array(), *fails = json_array(), *scan = json_array();
+    out = json_object();
+    int ok = sols && fails && scan && out;
+    for (size_t i = 0; ok && i < res.nsolutions; i++) {
+        const gd_pmp_solution_t *s = &res.solutions[i];
+        const gd_pmp_best_t *b = s->best_index >= 0 ? &res.best[s->best_index] : NULL;
+        json_t *o = json_object();
+        ok = o && set(o, "phi1_0", num(s->phi1_0)) &&
+             set(o, "direction", json_string(dir_name(s->direction))) &&
+             set(o, "displacement", pose(s->displacement)) &&
+             set(o, "displacement_quarter", pose(s->displacement_quarter)) &&
+             set(o, "quarter", json_pack("{s:o, s:o, s:o, s:o, s:o}", "path_length",
+                                         num(s->quarter.t_f), "end",
+                                         pair(s->quarter.z_f), "x", num(s->quarter.z_f[6]),
+                                         "y", num(s->quarter.z_f[7]), "theta",
+                                         num(s->quarter.z_f[2]))) &&
+             set(o, "arcs", arcs_json(&s->quarter, r->pmp.bound)) &&
+             set(o, "points", points_json((const double (*)[2])s->points, s->npoints)) &&
+             set(o, "gait", gait_json(s)) && set(o, "path_length", num(s->path_length)) &&
+             set(o, "best_circle", b ? best_json(&b->circle, b->have_circle, s->displacement[0])
+                                     : json_null()) &&
+             set(o, "best_square", b ? best_json(&b->square, b->have_square, s->displacement[0])
+                                     : json_null()) &&
+             set(o, "checks", checks_json(s)) && set(o, "local_optimality", local_json(&s->local));
+        if (ok && r->compare)
+            ok = set(o, "zero_level", solution_zero_level(s, &zl));
+        ok = ok && json_array_append_new(sols, o) == 0;
+        if (!ok)
+            json_decref(o);
+    }
+    for (size_t i = 0; ok && i < res.nfailures; i++) {
+        const gd_pmp_failure_t *f = &res.failures[i];
+        json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o, s:s}", "kind",
+                              gd_pmp_outcome_name(f->kind), "direction",
+                              f->goal == 0 ? json_null()
+                                           : json_string(f->goal > 0 ? "cw" : "ccw"),
+                              "phi1_0", pair(f->phi1_0), "location", pair(f->where), "value",
+                              num(f->value), "message", f->message);
+        ok = o != NULL;
+        if (ok && r->compare)
+            ok = set(o, "nearest_junction", nearest_junction(f->where, &zl));
+        ok = ok && json_array_append_new(fails, o) == 0;
+        if (!ok)
+            json_decref(o);
+    }
+    int ngoals = r->pmp.bound > 0 ? 2 : 1;
+    for (int g = 0; ok && g < ngoals; g++)
+        for (int i = 0; ok && i < res.nscan; i++) {
+            int oc = res.scan_outcome[g * res.nscan + i];
+            json_t *o = json_pack("{s:o, s:o, s:s, s:o}", "phi1_0", num(res.scan_phi[i]),
+                                  "residual", num(res.scan_residual[g * res.nscan + i]),
+                                  "outcome", gd_pmp_outcome_name(oc), "direction",
+                                  ngoals == 1 ? json_null() : json_string(g == 0 ? "cw" : "ccw"));
+            ok = o && json_array_append_new(scan, o) == 0;
+        }
+    if (ok) {
+        ok = set(out, "solutions", sols) && set(out, "failures", fails) && set(out, "scan", scan);
+        sols = fails = scan = NULL;
+    }
+    json_t *bj = r->pmp.bound > 0 ? json_real(r->pmp.bound) : json_null();
+    ok = ok && set(out, "model", json_incref(r->model_json)) &&
+         set(out, "frame", json_string(api_frame_name(r->frame.name))) &&
+         set(out, "displacement_frame", json_string("middle")) && set(out, "bound", bj) &&
+         set(out, "search", json_pack("{s:[f,f], s:i}", "phi1_0", r->pmp.phi1_0[0],
+                                      r->pmp.phi1_0[1], "samples", r->pmp.samples)) &&
+         set(out, "tolerance", tolerance_json(&r->pmp)) &&
+         set(out, "points", json_integer(r->pmp.points)) &&
+         set(out, "compare_zero_level", json_boolean(r->compare)) &&
+         set(out, "quarters_integrated", json_integer(res.quarters)) &&
+         set(out, "version", json_string(OPTIMAL_GAIT_VERSION));
+    if (ok && r->compare)
+        ok = set(out, "zero_level", zero_set_summary(&zl, &r->frame));
+    if (!ok) {
+        json_decref(sols);
+        json_decref(fails);
+        json_decref(scan);
+        json_decref(out);
+        out = NULL;
+        api_error_set(err, 500, "internal", "", "could not encode the answer");
+    }
+done:
+    if (zl.have)
+        gd_zero_set_free(&zl.z);
+    api_frame_release(&fr);
+    gd_pmp_result_free(&res);
+    return out;
+}
+
+const api_endpoint_t api_endpoint_optimal_gait = {
+    .method = "POST",
+    .path = "/v1/optimal-gait",
+    .name = "optimal_gait",
+    .version = OPTIMAL_GAIT_VERSION,
+    .compute = 1,
+    .parse = parse,
+    .run = run,
+    .free_req = free_req,
+};
