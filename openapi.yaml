@@ -62,6 +62,39 @@ paths:
   # PATHS: connection and models
   # PATHS: displacement and sweep
   # PATHS: height functions
+  /v1/height-functions:
+    post:
+      tags: [height functions]
+      summary: Height functions H_x, H_y, H_theta on a grid, with zero-level curves and junctions
+      description: |
+        H = DA = dA + [A1, A2] (xi = +A phidot; the theta component has no bracket), the
+        integrand of the cBVI, from the exact derivatives of the connection, in any frame
+        (DA' = Ad(beta^-1) DA).  height.<c>[j][i] is H_c at (phi1[i], phi2[j]): one inner
+        array per phi2 row.  zero_level.<c> lists the zero-level curves (marching squares,
+        asymptotic decider, vertices refined to the exact zero on their grid edge; closed
+        curves do not repeat their first point), with each closed curve's enclosed integral
+        of H (degree-5 cell quadrature, polygon-clipped cells), and the junctions: saddles
+        of H (Newton on grad H = 0) with |H| <= junction_tolerance (default 5% of max |H_c|
+        on the grid; the value used is in tolerances.junction_abs).  At most 1001 nodes per
+        axis and 1001 x 1001 values per answer (counts x components), 413 beyond.  In frame
+        minimum_perturbation the grid must lie inside frame_options.region (422 otherwise).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/HeightFunctionsRequest"}
+      responses:
+        "200":
+          description: The height functions.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/UnprocessableEntity"}
+        "503": {$ref: "#/components/responses/ServiceUnavailable"}
+        "504": {$ref: "#/components/responses/GatewayTimeout"}
   # PATHS: optimal gait
 components:
   schemas:
@@ -106,6 +139,84 @@ components:
     # SCHEMAS: connection and models
     # SCHEMAS: displacement and sweep
     # SCHEMAS: height functions
+    FrameOptions:
+      type: object
+      description: |
+        Options of frame "minimum_perturbation" only (422 with any other frame).  The frame
+        is defined on the region only; shapes outside it are a 422.  Defaults: region
+        +-2.5 rad for Purcell's swimmer, +-3 rad for the perfect fluid; grid 41.
+      additionalProperties: false
+      properties:
+        region:
+          type: object
+          additionalProperties: false
+          properties:
+            phi1: {type: array, items: {type: number, minimum: -12.6, maximum: 12.6}, minItems: 2, maxItems: 2, description: "[lo, hi], lo < hi"}
+            phi2: {type: array, items: {type: number, minimum: -12.6, maximum: 12.6}, minItems: 2, maxItems: 2}
+        grid: {type: integer, minimum: 5, maximum: 201, default: 41, description: nodes per side}
+    GridAxis:
+      type: object
+      additionalProperties: false
+      properties:
+        from: {type: number, minimum: -100, maximum: 100}
+        to: {type: number, minimum: -100, maximum: 100, description: greater than from}
+        count: {type: integer, minimum: 3, maximum: 1001, default: 101}
+    HeightFunctionsRequest:
+      type: object
+      additionalProperties: false
+      required: [model]
+      properties:
+        model: {type: object, description: 'a model: {"preset": ...} or {"type": ..., parameters}'}
+        frame: {type: string, enum: [middle, com_mean, minimum_perturbation], default: middle}
+        frame_options: {$ref: "#/components/schemas/FrameOptions"}
+        grid:
+          type: object
+          description: Default per axis is the frame region (minimum_perturbation) or +-2.5 (Purcell) / +-3 (perfect fluid), 101 nodes.
+          additionalProperties: false
+          properties:
+            phi1: {$ref: "#/components/schemas/GridAxis"}
+            phi2: {$ref: "#/components/schemas/GridAxis"}
+        components:
+          type: array
+          items: {type: string, enum: [x, y, theta]}
+          minItems: 1
+          uniqueItems: true
+          default: [x, y, theta]
+        zero_level: {type: boolean, default: true}
+        junction_tolerance: {type: number, minimum: 0, description: "absolute |H| of a saddle to count as a junction; default 5% of max |H|"}
+    ZeroLevelCurve:
+      type: object
+      properties:
+        points: {type: array, items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}}
+        closed: {type: boolean}
+        integral: {type: number, nullable: true, description: iint H over the enclosed region (closed curves), else null}
+    Junction:
+      type: object
+      properties:
+        phi: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        value: {type: number}
+        hessian_eigenvalues: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: ascending, opposite signs}
+    HeightFunctionsAnswer:
+      type: object
+      properties:
+        model: {type: object}
+        frame: {type: string}
+        frame_options: {$ref: "#/components/schemas/FrameOptions"}
+        phi1: {type: array, items: {type: number}}
+        phi2: {type: array, items: {type: number}}
+        height:
+          type: object
+          description: per component, height.<c>[j][i] at (phi1[i], phi2[j])
+          additionalProperties: {type: array, items: {type: array, items: {type: number}}}
+        zero_level:
+          type: object
+          additionalProperties:
+            type: object
+            properties:
+              curves: {type: array, items: {$ref: "#/components/schemas/ZeroLevelCurve"}}
+              junctions: {type: array, items: {$ref: "#/components/schemas/Junction"}}
+        tolerances: {type: object}
+        version: {type: string}
     # SCHEMAS: optimal gait
   responses:
     # RESPONSES: daemon
