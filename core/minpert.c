@@ -425,7 +425,7 @@ static gd_status_t solve_translation(const mesh_t *m, const double *b, double *u
     return st;
 }
 
-gd_status_t gd_minpert_solve(const gd_model_t *model, const double region[2][2], int n,
+gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2], int n,
                              double deadline, gd_minpert_field_t **out, gd_error_t *err)
 {
     *out = NULL;

@@ -46,7 +46,7 @@ typedef struct {
 /* Solve on `region` with n x n nodes.  deadline: absolute CLOCK_MONOTONIC
  * seconds, 0 = none (GD_ELIMIT when it passes).  *out is malloc'd; release
  * with gd_minpert_free. */
-gd_status_t gd_minpert_solve(const gd_model_t *model, const double region[2][2], int n,
+gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2], int n,
                              double deadline, gd_minpert_field_t **out, gd_error_t *err);
 void gd_minpert_free(gd_minpert_field_t *field);
 
