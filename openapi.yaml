@@ -60,6 +60,52 @@ paths:
             application/yaml:
               schema: {type: string}
   # PATHS: connection and models
+  /v1/models:
+    get:
+      tags: [models]
+      summary: Model types, their parameters and presets, and the conventions
+      description: |
+        Every model type with its parameters (name, unit, default, valid range,
+        description), the presets with all their parameters and eta =
+        l_outer / l_middle, and the sign and angle conventions of every answer.
+      responses:
+        "200":
+          description: The model catalogue.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/ModelCatalogue"}
+        "304": {$ref: "#/components/responses/NotModified"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /v1/connection:
+    post:
+      tags: [models]
+      summary: Local connection A(phi) at a list of shapes
+      description: |
+        xi = (v_x, v_y, omega) = +A(phi) phidot (no minus sign; GeometricSystemPlotter's
+        A is minus ours); rows x, y, theta; columns phi1, phi2.  Exact values and,
+        with "derivatives": true, exact first partial derivatives.  At most 100000
+        shapes per request (422 on /shapes beyond).  A shape that is not a pair of
+        finite numbers is a 422 naming it ("/shapes/3" or "/shapes/3/1").  Computed
+        in the worker pool and cached like every compute endpoint.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/ConnectionRequest"}
+            example: {"model": {"preset": "purcell"}, "shapes": [[0, 0], [0.5, -0.5]]}
+      responses:
+        "200":
+          description: A (and its derivatives) for every shape, in order.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/ConnectionResponse"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/UnprocessableEntity"}
+        "503": {$ref: "#/components/responses/ServiceUnavailable"}
+        "504": {$ref: "#/components/responses/GatewayTimeout"}
   # PATHS: displacement and sweep
   # PATHS: height functions
   /v1/height-functions:
@@ -137,6 +183,103 @@ components:
             mode: {type: string, enum: [file, memory, "off"]}
             state: {type: string, enum: [ok, degraded, "off"]}
     # SCHEMAS: connection and models
+    Model:
+      description: |
+        A swimmer model: {"preset": name} alone, {"type": ..., parameters...}, or a
+        preset with explicit parameters that override it ("type", if given, must
+        agree with the preset).  Members of the other model type, or unknown ones,
+        are a 422 naming them.  Answers echo the model with every parameter filled
+        in (and "preset" when one was named).
+      type: object
+      additionalProperties: false
+      properties:
+        preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
+        type: {type: string, enum: [purcell, perfect_fluid]}
+        links:
+          description: "[rear, middle, front] lengths in the caller's unit, each in [1e-6, 1e6], longest at most 1000 x shortest; default [1, 1, 1]."
+          type: array
+          minItems: 3
+          maxItems: 3
+          items: {type: number, minimum: 1.0e-6, maximum: 1.0e6}
+        drag_coefficient: {type: number, minimum: 1.0e-9, maximum: 1.0e9, default: 1, description: "purcell: c_t, longitudinal drag per unit length"}
+        drag_ratio: {type: number, minimum: 0.01, maximum: 100, default: 2, description: "purcell: c_n / c_t"}
+        aspect_ratio: {type: number, minimum: 0.001, maximum: 1, default: 0.2, description: "perfect_fluid: alpha = b/a of the elliptical links"}
+        fluid_density: {type: number, minimum: 0, maximum: 1.0e6, default: 1, description: "perfect_fluid: rho_fluid"}
+        body_density: {type: number, minimum: 1.0e-6, maximum: 1.0e6, description: "perfect_fluid: rho_body; defaults to fluid_density"}
+    Frame:
+      description: |
+        Body frame beta(phi), the new frame's pose in the middle-link frame (h = g beta):
+        A' = Ad(beta^-1) A + beta^-1 dbeta/dphi.  middle: the middle link's centre and
+        direction; com_mean: length-weighted centroid of the link centres and
+        length-weighted mean link angle (not exactly the centre of mass for unequal
+        perfect-fluid links); minimum_perturbation: grid-based, see frame_options.
+      type: string
+      enum: [middle, com_mean, minimum_perturbation]
+      default: middle
+    Connection3x2:
+      description: "[[A_x1, A_x2], [A_y1, A_y2], [A_theta1, A_theta2]]"
+      type: array
+      minItems: 3
+      maxItems: 3
+      items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
+    ConnectionRequest:
+      type: object
+      required: [model, shapes]
+      additionalProperties: false
+      properties:
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        frame_options: {type: object, description: "minimum_perturbation only (region, grid); see the height-functions section"}
+        shapes:
+          type: array
+          minItems: 1
+          maxItems: 100000
+          items: {type: array, minItems: 2, maxItems: 2, items: {type: number}, description: "[phi1, phi2] in radians"}
+        derivatives: {type: boolean, default: false, description: "also answer dA_dphi1 and dA_dphi2"}
+    ConnectionResponse:
+      type: object
+      required: [model, frame, A, tolerances, version]
+      properties:
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        frame_options: {type: object}
+        A: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
+        dA_dphi1: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
+        dA_dphi2: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
+        tolerances: {type: object, description: "method: exact (values and derivatives exact up to rounding)"}
+        version: {type: string, example: connection-1}
+    ModelParameter:
+      type: object
+      properties:
+        name: {type: string}
+        unit: {type: string}
+        default: {description: "number, or [rear, middle, front] for links"}
+        range: {type: object, properties: {min: {type: number}, max: {type: number}}}
+        max_length_ratio: {type: number}
+        description: {type: string}
+    ModelCatalogue:
+      type: object
+      required: [models, presets, conventions, version]
+      properties:
+        models:
+          type: array
+          items:
+            type: object
+            properties:
+              type: {type: string}
+              description: {type: string}
+              parameters: {type: array, items: {$ref: "#/components/schemas/ModelParameter"}}
+        presets:
+          type: array
+          items:
+            allOf:
+              - {$ref: "#/components/schemas/Model"}
+              - type: object
+                properties:
+                  eta: {type: number, description: "l_outer / l_middle"}
+        conventions: {type: object, additionalProperties: {type: string}}
+        tolerances: {type: object}
+        version: {type: string}
     # SCHEMAS: displacement and sweep
     # SCHEMAS: height functions
     FrameOptions:
