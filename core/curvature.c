@@ -127,10 +127,14 @@ gd_status_t gd_curvature_eval_signed(const gd_model_t *model, const gd_frame_t *
     if (order < 0 || order > GD_CURV_MAX_ORDER)
         return gd_error_set(err, GD_EINVAL, NULL, "curvature order must be 0..%d",
                             GD_CURV_MAX_ORDER);
+    int middle = !frame || frame->kind == GD_FRAME_MIDDLE;
+    /* The full curvature (bracket_sign +1) is covariant, so it is built in the
+     * middle frame and moved by Ad(beta^-1); dA alone (or any other bracket
+     * weight) is not, so it is taken from the frame's own connection A'. */
+    int covariant = !middle && bracket_sign == 1.0;
     gd_conn_t conn;
     memset(&conn, 0, sizeof conn);
-    /* DA is built in the middle frame and moved by Ad(beta^-1) afterwards */
-    gd_status_t st = gd_connection_eval(model, NULL, phi, order + 1, &conn, err);
+    gd_status_t st = gd_connection_eval(model, covariant ? NULL : frame, phi, order + 1, &conn, err);
     if (st != GD_OK)
         return st;
     pj_t a1[3], a2[3], br[3], da[3];
@@ -145,8 +149,7 @@ gd_status_t gd_curvature_eval_signed(const gd_model_t *model, const gd_frame_t *
         da[r] = pj_add(curl, br[r], bracket_sign);
     }
     pj_t H[3];
-    int middle = !frame || frame->kind == GD_FRAME_MIDDLE;
-    if (middle) {
+    if (!covariant) {
         memcpy(H, da, sizeof H);
     } else {
         gd_beta_t beta;

@@ -33,9 +33,10 @@ gd_status_t gd_curvature_eval(const gd_model_t *model, const gd_frame_t *frame,
                               const double phi[2], int order, gd_curv_t *out, gd_error_t *err);
 
 /* The same with the bracket scaled by bracket_sign: +1 is DA (above), 0 is
- * the exterior derivative dA alone, -1 the paper's printed form applied to
+ * the exterior derivative dA' alone, -1 the paper's printed form applied to
  * our A (wrong for xi = +A phidot; offered so tests can measure the
- * difference).  gd_curvature_eval(...) == gd_curvature_eval_signed(..., +1, ...). */
+ * difference).  Only +1 is covariant; other weights are computed from the
+ * frame's own connection A' (needs A' to order+1 <= 3).  gd_curvature_eval(...) == gd_curvature_eval_signed(..., +1, ...). */
 gd_status_t gd_curvature_eval_signed(const gd_model_t *model, const gd_frame_t *frame,
                                      const double phi[2], int order, double bracket_sign,
                                      gd_curv_t *out, gd_error_t *err);
