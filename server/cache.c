@@ -128,6 +128,8 @@ static void fail(sqlite3 *db, int rc, const char *what)
         degrade(db, rc, what);
 }
 
+static int exec_schema(sqlite3 *db);
+
 static void conn_close(dbconn_t *c)
 {
     for (int i = 0; i < ST_N; i++)
@@ -148,6 +150,14 @@ static int conn_open(dbconn_t *c)
     }
     sqlite3_extended_result_codes(c->db, 1);
     sqlite3_busy_timeout(c->db, 2000);
+    /* Every new connection makes sure of the schema: a file deleted while
+     * running is recreated empty by whichever thread opens it first. */
+    rc = exec_schema(c->db);
+    if (rc != SQLITE_OK) {
+        fail(c->db, rc, "schema");
+        conn_close(c);
+        return -1;
+    }
     for (int i = 0; i < ST_N; i++) {
         rc = sqlite3_prepare_v3(c->db, sql_text[i], -1, SQLITE_PREPARE_PERSISTENT, &c->st[i], NULL);
         if (rc != SQLITE_OK) {
@@ -312,9 +322,12 @@ static void check_file(void)
         return;
     srv_metrics_inc(SRV_CTR_CACHE_ERRORS);
     srv_log("warn", "msg=\"cache file vanished or was replaced; reopening it\" path=\"%s\"", file_path);
-    __atomic_fetch_add(&sql_gen, 1, __ATOMIC_ACQ_REL);
+    /* Schema first, then the generation bump: a thread that reopened
+     * in between would find a file without tables. */
     if (setup_db() != 0)
         return;
+    __atomic_fetch_add(&sql_gen, 1, __ATOMIC_ACQ_REL);
+    srv_log("info", "msg=\"cache reopened\" path=\"%s\"", file_path);
 }
 
 static void update_bytes_gauge(void)

@@ -26,7 +26,50 @@
 #include <unistd.h>
 
 static pthread_once_t curl_once = PTHREAD_ONCE_INIT;
-static void curl_init_once(void) { curl_global_init(CURL_GLOBAL_DEFAULT); }
+
+/* Daemons still running when the test process exits (a failed cmocka
+ * assertion jumps past td_daemon_stop) are killed, never left behind. */
+#define MAX_LIVE 64
+static pid_t live[MAX_LIVE];
+static pthread_mutex_t live_mu = PTHREAD_MUTEX_INITIALIZER;
+
+static void kill_leftovers(void)
+{
+    pthread_mutex_lock(&live_mu);
+    for (int i = 0; i < MAX_LIVE; i++)
+        if (live[i] > 0) {
+            kill(live[i], SIGKILL);
+            waitpid(live[i], NULL, 0);
+            live[i] = 0;
+        }
+    pthread_mutex_unlock(&live_mu);
+}
+
+static void live_add(pid_t pid)
+{
+    pthread_mutex_lock(&live_mu);
+    for (int i = 0; i < MAX_LIVE; i++)
+        if (live[i] == 0) {
+            live[i] = pid;
+            break;
+        }
+    pthread_mutex_unlock(&live_mu);
+}
+
+static void live_remove(pid_t pid)
+{
+    pthread_mutex_lock(&live_mu);
+    for (int i = 0; i < MAX_LIVE; i++)
+        if (live[i] == pid)
+            live[i] = 0;
+    pthread_mutex_unlock(&live_mu);
+}
+
+static void curl_init_once(void)
+{
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    atexit(kill_leftovers);
+}
 
 static double now_s(void)
 {
@@ -150,6 +193,7 @@ static int start_once(td_daemon_t *d, const char *const *args, const char *const
         close(logfd);
     d->pid = pid;
     d->exit_status = -1;
+    live_add(pid);
 
     /* Sanitizer builds start slowly; give them time. */
     double until = now_s() + 30.0;
@@ -157,6 +201,7 @@ static int start_once(td_daemon_t *d, const char *const *args, const char *const
         int ws;
         pid_t w = waitpid(pid, &ws, WNOHANG);
         if (w == pid) {
+            live_remove(pid);
             d->pid = 0;
             d->exit_status = status_of(ws);
             return 1; /* exited: maybe the port was taken; caller may retry */
@@ -171,6 +216,7 @@ static int start_once(td_daemon_t *d, const char *const *args, const char *const
     }
     kill(pid, SIGKILL);
     waitpid(pid, NULL, 0);
+    live_remove(pid);
     d->pid = 0;
     return -1;
 }
@@ -254,6 +300,7 @@ int td_daemon_wait(td_daemon_t *d, double timeout_s)
         }
         sleep_s(0.01);
     }
+    live_remove(d->pid);
     d->pid = 0;
     if (d->exit_status != 0 || getenv("GAITD_TEST_KEEP_LOG")) {
         char *log = td_daemon_log(d);
