@@ -168,8 +168,8 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
     gd_status_t st = GD_OK;
     for (size_t i = 0; i < n && st == GD_OK; i++) {
         double a = n == 1 ? req->from : req->from + (req->to - req->from) * (double)i / (double)(n - 1);
-        if (i == n - 1)
-            a = req->to;
+        if (n > 1 && i == n - 1)
+            a = req->to;            /* exactly, not by accumulated rounding */
         res->amplitude[i] = a;
         gd_gait_t gait;
         if ((st = gd_family_gait(req->family, a, req->center, req->phase, req->direction, &gait, err)) != GD_OK)
