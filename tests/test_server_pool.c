@@ -1,0 +1,277 @@
+/* test_server_pool: the worker pool through the real daemon: 32 concurrent
+ * clients all get the answer a lone client gets, a full queue answers 503
+ * with Retry-After, an overdue job answers 504 (and its late result is
+ * dropped, not cached), and SIGTERM with requests in flight loses none of
+ * the answered ones and exits 0 (in the sanitizer build, exit 0 also means
+ * LeakSanitizer found no leak).  The slow job is POST /v1/connection with
+ * many shapes (issue 3); answers are compared with each other only. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "api.h"
+#include "daemon.h"
+
+static int have_connection(void)
+{
+    int known = 0;
+    return api_find("POST", "/v1/connection", &known) != NULL;
+}
+
+/* Exact decimal text for v in [-1, 1] with 3 decimals (no "-0.xxx" pitfalls). */
+static char *shapes_body(int n, unsigned seed)
+{
+    size_t cap = (size_t)n * 24 + 128;
+    char *b = malloc(cap);
+    size_t len = (size_t)snprintf(b, cap, "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[");
+    for (int i = 0; i < n; i++) {
+        seed = seed * 1103515245u + 12345u;
+        double a = ((seed >> 8) % 2001) / 1000.0 - 1.0;
+        seed = seed * 1103515245u + 12345u;
+        double c = ((seed >> 8) % 2001) / 1000.0 - 1.0;
+        len += (size_t)snprintf(b + len, cap - len, "%s[%.3f,%.3f]", i ? "," : "", a, c);
+    }
+    snprintf(b + len, cap - len, "]}");
+    return b;
+}
+
+/* ---- 32 concurrent clients ---- */
+
+#define N_CLIENTS 32
+typedef struct {
+    td_daemon_t *d;
+    char *bodies[N_CLIENTS];
+    td_response_t reference[N_CLIENTS];
+    td_response_t got[N_CLIENTS];
+    td_response_t models[N_CLIENTS];
+} conc_t;
+
+static void conc_client(int i, void *arg)
+{
+    conc_t *c = arg;
+    td_post_json(c->d, "/v1/connection", c->bodies[i], &c->got[i]);
+    td_get(c->d, "/v1/models", &c->models[i]);
+}
+
+static void test_concurrent_clients(void **state)
+{
+    (void)state;
+    if (!have_connection()) {
+        skip();
+        return;
+    }
+    conc_t c;
+    memset(&c, 0, sizeof c);
+    td_daemon_t d;
+    /* No cache, so every request goes through the pool. */
+    assert_int_equal(td_daemon_start(&d, "--cache off --workers 2 --http-threads 2 --queue 64"), 0);
+    c.d = &d;
+    /* The reference: each request alone, one after the other.  Two
+     * clients share each body, so equal requests run concurrently too. */
+    for (int i = 0; i < N_CLIENTS; i++) {
+        c.bodies[i] = shapes_body(200 + 10 * (i / 2), 1000u + (unsigned)(i / 2));
+        if (i % 2 == 0) {
+            assert_int_equal(td_post_json(&d, "/v1/connection", c.bodies[i], &c.reference[i]), 0);
+            assert_int_equal(c.reference[i].status, 200);
+        }
+    }
+    td_response_t models;
+    assert_int_equal(td_get(&d, "/v1/models", &models), 0);
+    td_parallel(N_CLIENTS, conc_client, &c);
+    for (int i = 0; i < N_CLIENTS; i++) {
+        const td_response_t *ref = &c.reference[i - i % 2];
+        if (c.got[i].status != 200)
+            fprintf(stderr, "client %d: %ld %s %.200s\n", i, c.got[i].status, c.got[i].error, c.got[i].body);
+        assert_int_equal(c.got[i].status, 200);
+        assert_int_equal(c.got[i].body_len, ref->body_len);
+        assert_memory_equal(c.got[i].body, ref->body, ref->body_len);
+        assert_int_equal(c.models[i].status, 200);
+        assert_int_equal(c.models[i].body_len, models.body_len);
+        assert_memory_equal(c.models[i].body, models.body, models.body_len);
+    }
+    for (int i = 0; i < N_CLIENTS; i++) {
+        free(c.bodies[i]);
+        td_response_free(&c.reference[i]);
+        td_response_free(&c.got[i]);
+        td_response_free(&c.models[i]);
+    }
+    td_response_free(&models);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+/* ---- queue full ---- */
+
+#define N_SLOW 6
+typedef struct {
+    td_daemon_t *d;
+    char *bodies[N_SLOW];
+    td_response_t r[N_SLOW];
+} slow_t;
+
+static void slow_client(int i, void *arg)
+{
+    slow_t *s = arg;
+    td_post_json(s->d, "/v1/connection", s->bodies[i], &s->r[i]);
+}
+
+static void test_queue_full(void **state)
+{
+    (void)state;
+    if (!have_connection()) {
+        skip();
+        return;
+    }
+    td_daemon_t d;
+    /* One worker, a queue of one: with six slow jobs at once at most two
+     * can be accepted while the first computes; the others must get 503. */
+    assert_int_equal(td_daemon_start(&d, "--cache off --workers 1 --queue 1 --http-threads 4"), 0);
+    slow_t s;
+    memset(&s, 0, sizeof s);
+    s.d = &d;
+    for (int i = 0; i < N_SLOW; i++)
+        s.bodies[i] = shapes_body(40000, 77u + (unsigned)i);
+    td_parallel(N_SLOW, slow_client, &s);
+    int ok = 0, busy = 0;
+    for (int i = 0; i < N_SLOW; i++) {
+        if (s.r[i].status == 200) {
+            json_t *j = td_json(&s.r[i]);
+            assert_non_null(j);
+            assert_int_equal(json_array_size(json_object_get(j, "A")), 40000);
+            json_decref(j);
+            ok++;
+        } else {
+            json_decref(td_assert_problem(&s.r[i], 503, NULL));
+            assert_non_null(td_header(&s.r[i], "Retry-After"));
+            assert_true(atoi(td_header(&s.r[i], "Retry-After")) >= 1);
+            busy++;
+        }
+    }
+    assert_true(ok >= 1);
+    assert_true(busy >= 1);
+    assert_true(td_metric(&d, "gaitd_jobs_rejected_total") == busy);
+    for (int i = 0; i < N_SLOW; i++) {
+        free(s.bodies[i]);
+        td_response_free(&s.r[i]);
+    }
+    /* Once idle it accepts work again. */
+    char *small = shapes_body(5, 1);
+    td_response_t r;
+    assert_int_equal(td_post_json(&d, "/v1/connection", small, &r), 0);
+    assert_int_equal(r.status, 200);
+    td_response_free(&r);
+    free(small);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+/* ---- deadline ---- */
+
+static void test_deadline(void **state)
+{
+    (void)state;
+    if (!have_connection()) {
+        skip();
+        return;
+    }
+    td_daemon_t d;
+    /* 1 ms cannot fit 50,000 evaluations plus encoding 300,000 numbers. */
+    assert_int_equal(td_daemon_start(&d, "--deadline-ms 1 --workers 1"), 0);
+    char *body = shapes_body(50000, 4242);
+    td_response_t r;
+    assert_int_equal(td_post_json(&d, "/v1/connection", body, &r), 0);
+    json_decref(td_assert_problem(&r, 504, NULL));
+    td_response_free(&r);
+    /* The late result is not cached: the same request is 504 again, not a HIT. */
+    assert_int_equal(td_post_json(&d, "/v1/connection", body, &r), 0);
+    json_decref(td_assert_problem(&r, 504, NULL));
+    td_response_free(&r);
+    assert_true(td_metric(&d, "gaitd_jobs_expired_total") == 2);
+    /* The daemon still serves. */
+    assert_int_equal(td_get(&d, "/healthz", &r), 0);
+    assert_int_equal(r.status, 200);
+    td_response_free(&r);
+    free(body);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+/* ---- shutdown with requests in flight ---- */
+
+#define N_FLIGHT 4
+static void *run_clients(void *arg)
+{
+    td_parallel(N_FLIGHT, slow_client, arg);
+    return NULL;
+}
+
+/* SIGTERM once every client's job is in the pool; then every answer that
+ * arrived is whole: a 200 with all shapes, or (cancelled) a 503 problem. */
+static void shutdown_with(const char *flags, int expect_all_ok)
+{
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, flags), 0);
+    slow_t s;
+    memset(&s, 0, sizeof s);
+    s.d = &d;
+    for (int i = 0; i < N_FLIGHT; i++)
+        s.bodies[i] = shapes_body(20000, 500u + (unsigned)i);
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, run_clients, &s), 0);
+    int submitted = 0;
+    for (int i = 0; i < 2000 && !submitted; i++) {
+        submitted = td_metric(&d, "gaitd_jobs_submitted_total") >= N_FLIGHT;
+        if (!submitted)
+            usleep(5000);
+    }
+    assert_true(submitted);
+    assert_int_equal(td_daemon_kill(&d, SIGTERM), 0);
+    pthread_join(t, NULL);
+    assert_int_equal(td_daemon_wait(&d, 120.0), 0);
+    int ok = 0;
+    for (int i = 0; i < N_FLIGHT; i++) {
+        if (s.r[i].status == 200) {
+            json_t *j = td_json(&s.r[i]);
+            assert_non_null(j);
+            assert_int_equal(json_array_size(json_object_get(j, "A")), 20000);
+            json_decref(j);
+            ok++;
+        } else {
+            json_decref(td_assert_problem(&s.r[i], 503, NULL));
+        }
+        free(s.bodies[i]);
+        td_response_free(&s.r[i]);
+    }
+    if (expect_all_ok)
+        assert_int_equal(ok, N_FLIGHT);
+}
+
+static void test_shutdown_in_flight(void **state)
+{
+    (void)state;
+    if (!have_connection()) {
+        skip();
+        return;
+    }
+    /* A grace period long enough for all four: every one is answered 200. */
+    shutdown_with("--cache off --workers 1 --queue 8 --grace-ms 60000", 1);
+    /* No grace: the running job may finish, queued ones are cancelled (503). */
+    shutdown_with("--cache off --workers 1 --queue 8 --grace-ms 0", 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_concurrent_clients),
+        cmocka_unit_test(test_queue_full),
+        cmocka_unit_test(test_deadline),
+        cmocka_unit_test(test_shutdown_in_flight),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
