@@ -105,11 +105,17 @@ static void test_minpert_zero_level(void **state)
     assert_int_equal(json_array_size(json_object_get(zx, "junctions")), 0);
     double a = json_real_value(json_array_get(json_array_get(json_object_get(json_object_get(j, "height"), "x"), 50), 50));
     json_decref(j);
+    /* the field went into the store (one miss) ... */
+    double hits0 = td_metric(&daemon_, "gaitd_blob_hits_total");
+    assert_true(hits0 >= 0);
+    assert_true(td_metric(&daemon_, "gaitd_blob_misses_total") >= 1);
     j = post_ok("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
                 "\"grid\":{\"phi1\":{\"from\":0,\"to\":1,\"count\":3},\"phi2\":{\"from\":0,\"to\":1,\"count\":3}},"
                 "\"components\":[\"x\"]}");
     double b = json_real_value(json_array_get(json_array_get(json_object_get(json_object_get(j, "height"), "x"), 0), 0));
     assert_true(fabs(a - b) < 1e-15);
+    /* ... and a different answer for the same model and frame reused it */
+    assert_true(td_metric(&daemon_, "gaitd_blob_hits_total") >= hits0 + 1);
     json_decref(j);
 }
 

@@ -236,10 +236,15 @@ static void test_bad_inputs(void **state)
  *   fluid (1/3)  amp 1.0: middle 6.28e-3, minpert 3.89e-4
  *                amp 1.5: middle 9.56e-3, minpert 3.21e-4
  *                amp 2.0: middle 6.18e-3, minpert 3.57e-4
- * At amplitude 0.5 both are small (Purcell 6.0e-3 vs 1.0e-3, fluid 1.2e-3
- * vs 1.5e-4, both on +-2.5 with 31 nodes); the ratio there depends on the region (a region
- * much larger than the gait optimises A where the gait never goes), so it
- * is recorded, not asserted.  Exact: CVODE at rtol 1e-9. */
+ * At amplitude 0.5 both are small and the comparison depends on the
+ * region (a region much larger than the gait optimises A where the gait
+ * never goes).  Measured with 41 nodes, middle vs minpert on +-R:
+ *   Purcell  middle 5.97e-3; minpert 6.6e-5 (R 1), 2.8e-4 (1.5), 1.05e-3
+ *            (2.5), 2.3e-3 (4)
+ *   fluid    middle 1.16e-3; minpert 2.3e-5 (R 1), 8.1e-5 (1.5), 1.6e-4
+ *            (2.5), 1.5e-4 (4)
+ * so the minpert error grows with the region; that trend is recorded, not
+ * asserted.  Exact: CVODE at rtol 1e-9. */
 static void test_cbvi_better(void **state)
 {
     (void)state;
