@@ -223,7 +223,13 @@ static void test_purcell_topology(void **state)
                   "diagonal at %.4f\n", t.nclosed, t.nopen, t.njunctions, t.loop_integral, t.diag_phi1);
     assert_int_equal(t.nclosed, 1);
     assert_true(t.loop_integral < 0);
-    assert_true(isfinite(t.diag_phi1) && t.diag_phi1 > 0.5 && t.diag_phi1 < 2);
+    /* Independent method: the PMP forward optimal gait (POST /v1/optimal-gait,
+     * core/pmp, exact re-integration) starts on the diagonal at phi1(0) =
+     * 1.4117 with |x| = 0.3106 per cycle.  The loop crosses at 1.4161 and
+     * its cBVI integral is -0.3127 (0.7% from the exact value along the PMP
+     * gait, the size of the minpert cBVI errors in test_minpert.c). */
+    assert_true(fabs(t.diag_phi1 - 1.4117) < 0.02);
+    assert_true(fabs(fabs(t.loop_integral) - 0.3106) < 0.02 * 0.3106);
     assert_int_equal(t.njunctions, 0);
     gd_zero_set_free(&t.z);
 
