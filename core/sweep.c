@@ -78,19 +78,20 @@ static gd_status_t fn_dx(void *data, double a, double *fx, gd_error_t *err)
 static gd_status_t refine_extremum(family_ctx_t *fc, int kind, double lo, double mid, double hi,
                                    double *a_out, double *x_out, gd_error_t *err)
 {
-    double d[3], pts[3] = {lo, mid, hi};
+    double dmid, dside;
     fc->sign = kind;            /* a maximum of kind * x: dx/da goes from + to - */
     gd_status_t st;
-    for (int i = 0; i < 3; i++)
-        if ((st = fn_dx(fc, pts[i], &d[i], err)) != GD_OK)
+    if ((st = fn_dx(fc, mid, &dmid, err)) != GD_OK)
+        return st;
+    double a = mid;
+    if (dmid != 0) {
+        /* the sign change lies left of mid when kind * dx/da < 0 there */
+        int left = dmid < 0;
+        double side = left ? lo : hi;
+        if ((st = fn_dx(fc, side, &dside, err)) != GD_OK)
             return st;
-    double a;
-    if (d[1] == 0) {
-        a = mid;
-    } else {
-        int left = d[1] < 0;    /* the derivative's sign change lies left of mid */
         double l = left ? lo : mid, r = left ? mid : hi;
-        double fl = left ? d[0] : d[1], fr = left ? d[1] : d[2];
+        double fl = left ? dside : dmid, fr = left ? dmid : dside;
         if (fl > 0 && fr < 0) {
             st = gd_root_brent(fn_dx, fc, l, r, fl, fr, GD_SWEEP_AMPLITUDE_XTOL, MAX_BRENT_ITER,
                                fc->deadline, &a, NULL, err);

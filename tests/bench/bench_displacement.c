@@ -1,0 +1,84 @@
+/* bench_displacement: wall time of the displacement methods (numbers only).
+ *
+ * exact circle (Purcell, amplitude 1, centred, phase pi/4, default
+ * tolerances): median of 200 runs and CVODE steps; cBVI of the same gait:
+ * median of 20; a 200-amplitude circle sweep (0.05 ... 5, exact only, with
+ * extrema and zero-crossing refinement): median of 5.  Goals: exact under
+ * 1 ms, sweep under 100 ms on one core. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "displacement.h"
+#include "roots.h"
+#include "sweep.h"
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int main(void)
+{
+    const gd_model_t m = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
+                          .drag_coefficient = 1, .drag_ratio = 2};
+    gd_error_t e;
+    gd_error_init(&e);
+    gd_gait_t g;
+    double c[2] = {0, 0}, x[3], tw[3], t[200];
+    if (gd_gait_circle(&g, 1.0, c, M_PI / 4, GD_DIR_CCW, &e) != GD_OK)
+        return 1;
+    gd_disp_stats_t st = {0, 0, 0};
+    for (int i = 0; i < 200; i++) {
+        double t0 = gd_monotonic_now();
+        if (gd_displacement_exact(&m, NULL, &g, NULL, 0, x, &st, NULL, 0, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+    }
+    printf("exact_circle_a1_median_ms %.4f\n", 1e3 * median(t, 200));
+    printf("exact_circle_a1_cvode_steps %ld\n", st.steps);
+    printf("exact_circle_a1_rhs_evals %ld\n", st.rhs_evals);
+    printf("exact_circle_a1_x %.12f\n", x[0]);
+    for (int i = 0; i < 20; i++) {
+        double t0 = gd_monotonic_now();
+        if (gd_displacement_cbvi(&m, NULL, &g, NULL, 0, tw, x, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+    }
+    printf("cbvi_circle_a1_median_ms %.4f\n", 1e3 * median(t, 20));
+    printf("cbvi_circle_a1_x %.12f\n", x[0]);
+    for (int i = 0; i < 20; i++) {
+        double t0 = gd_monotonic_now();
+        if (gd_displacement_bvi(&m, NULL, &g, NULL, 0, x, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+    }
+    printf("bvi_circle_a1_median_ms %.4f\n", 1e3 * median(t, 20));
+    gd_gait_free(&g);
+    gd_sweep_req_t r = {.family = GD_FAMILY_CIRCLE, .direction = GD_DIR_CCW, .center = {0, 0},
+                        .phase = M_PI / 4, .from = 0.05, .to = 5.0, .count = 200,
+                        .methods = GD_METHOD_EXACT};
+    gd_disp_tol_default(&r.tol);
+    size_t nex = 0, nz = 0;
+    for (int i = 0; i < 5; i++) {
+        gd_sweep_result_t res;
+        double t0 = gd_monotonic_now();
+        if (gd_sweep_run(&m, NULL, &r, 0, &res, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+        nex = res.nextrema;
+        nz = res.nzeros;
+        gd_sweep_result_free(&res);
+    }
+    printf("sweep_circle_200_median_ms %.3f\n", 1e3 * median(t, 5));
+    printf("sweep_circle_200_extrema %zu\n", nex);
+    printf("sweep_circle_200_zero_crossings %zu\n", nz);
+    return 0;
+}
