@@ -183,7 +183,8 @@ static gd_status_t locate(const gd_minpert_field_t *f, const double phi[2], int 
         double lo = f->region[d][0], hi = f->region[d][1];
         double slack = 1e-9 * (hi - lo);
         if (!isfinite(phi[d]) || phi[d] < lo - slack || phi[d] > hi + slack)
-            return gd_error_set(err, GD_EINVAL, d == 0 ? "phi/0" : "phi/1",
+            return gd_error_set(err, GD_EINVAL, d == 0 ? "frame_options/region/phi1"
+                                                       : "frame_options/region/phi2",
                                 "shape (%.6g, %.6g) is outside the minimum-perturbation region "
                                 "[%.6g, %.6g] x [%.6g, %.6g]; widen frame_options.region",
                                 phi[0], phi[1], f->region[0][0], f->region[0][1],
