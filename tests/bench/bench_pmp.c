@@ -1,0 +1,76 @@
+/* bench_pmp: median wall time of the PMP solves (numbers only, no assertion).
+ *
+ *  - unbounded Purcell, default request (search [0.1, 3.5], 24 samples),
+ *    shooting only and with the answer's extras (exact re-integration,
+ *    local check, best circle/square);
+ *  - unbounded Purcell on a bracket around the forward root ([1, 2], 3
+ *    samples): the cost of the shooting itself;
+ *  - bounded (b = 3.2) Purcell, both directions, shooting only and full. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pmp.h"
+#include "roots.h"
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void run(const char *name, const gd_pmp_req_t *req, int reps)
+{
+    gd_model_t m;
+    memset(&m, 0, sizeof m);
+    m.kind = GD_MODEL_PURCELL;
+    m.links[0] = m.links[1] = m.links[2] = 1;
+    m.drag_coefficient = 1;
+    m.drag_ratio = 2;
+    m.aspect_ratio = 0.2;
+    m.fluid_density = m.body_density = 1;
+    double t[64];
+    long quarters = 0;
+    size_t nsol = 0;
+    for (int i = 0; i < reps; i++) {
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        double t0 = gd_monotonic_now();
+        if (gd_pmp_solve(&m, req, 0, &res, &e) != GD_OK) {
+            printf("%s: error %s\n", name, e.text);
+            return;
+        }
+        t[i] = gd_monotonic_now() - t0;
+        quarters = res.quarters;
+        nsol = res.nsolutions;
+        gd_pmp_result_free(&res);
+    }
+    qsort(t, (size_t)reps, sizeof t[0], cmp);
+    printf("pmp %-40s median %8.2f ms  (min %.2f, %d runs, %ld quarters, %zu solutions)\n", name,
+           1e3 * t[reps / 2], 1e3 * t[0], reps, quarters, nsol);
+}
+
+int main(void)
+{
+    gd_pmp_req_t r;
+    gd_pmp_req_default(&r);
+    r.local_check = r.best_gaits = 0;
+    run("unbounded default, shooting only", &r, 9);
+    r.local_check = r.best_gaits = 1;
+    run("unbounded default, full answer", &r, 5);
+    gd_pmp_req_default(&r);
+    r.phi1_0[0] = 1;
+    r.phi1_0[1] = 2;
+    r.samples = 3;
+    r.local_check = r.best_gaits = 0;
+    run("unbounded [1, 2] x 3, shooting only", &r, 15);
+    gd_pmp_req_default(&r);
+    r.bound = 3.2;
+    r.phi1_0[1] = 3.19;
+    r.local_check = r.best_gaits = 0;
+    run("bounded b=3.2 default, shooting only", &r, 5);
+    r.local_check = r.best_gaits = 1;
+    run("bounded b=3.2 default, full answer", &r, 3);
+    return 0;
+}

@@ -1,0 +1,206 @@
+/* test_api_optimal_gait: POST /v1/optimal-gait through the real daemon.
+ *
+ * The numbers asserted are relations the endpoint must satisfy by
+ * construction or by derivation (x > 0 in the reported direction, the gait
+ * object is accepted unchanged by POST /v1/displacement and gives the same
+ * exact x to that endpoint's accuracy ~1e-9, the quarter construction agrees
+ * with the exact re-integration, the forward gait beats the best circle and
+ * square (margins from tests/test_pmp.c's convergence study)); the
+ * zero-level distance bound comes from a measured 0.022 rad (minimum-
+ * perturbation frame, default region and grid) with a factor ~2 margin for
+ * the grid of the contour; bad inputs must be 422 naming the field. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "daemon.h"
+
+static td_daemon_t daemon_;
+
+static int setup(void **state)
+{
+    (void)state;
+    return td_daemon_start(&daemon_, "--workers 2");
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return td_daemon_stop(&daemon_);
+}
+
+static json_t *post_ok(const char *body)
+{
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait", body, &r), 0);
+    if (r.status != 200)
+        fprintf(stderr, "%s\n", r.body);
+    assert_int_equal(r.status, 200);
+    json_t *j = td_json(&r);
+    assert_non_null(j);
+    td_response_free(&r);
+    return j;
+}
+
+static double num(const json_t *o, const char *key)
+{
+    const json_t *v = json_object_get(o, key);
+    assert_true(json_is_number(v));
+    return json_number_value(v);
+}
+
+static void test_purcell_forward(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\": {\"preset\": \"purcell\"}, \"compare_zero_level\": true}");
+    assert_string_equal(json_string_value(json_object_get(j, "frame")), "minimum_perturbation");
+    assert_string_equal(json_string_value(json_object_get(j, "displacement_frame")), "middle");
+    assert_non_null(json_object_get(j, "version"));
+    assert_non_null(json_object_get(j, "tolerance"));
+    assert_true(json_is_object(json_object_get(j, "model")));
+    json_t *sols = json_object_get(j, "solutions");
+    assert_int_equal(json_array_size(sols), 1);
+    json_t *s = json_array_get(sols, 0);
+    assert_string_equal(json_string_value(json_object_get(s, "direction")), "cw");
+    double x = num(json_object_get(s, "displacement"), "x");
+    double xq = num(json_object_get(s, "displacement_quarter"), "x");
+    assert_true(x > 0);
+    assert_true(fabs(x - xq) < 1e-8);
+    assert_true(x - num(json_object_get(json_object_get(s, "best_circle"), "displacement"), "x") >
+                0.05);
+    assert_true(x - num(json_object_get(json_object_get(s, "best_square"), "displacement"), "x") >
+                0.06);
+    assert_true(json_is_true(json_object_get(json_object_get(s, "local_optimality"), "passed")));
+    json_t *arcs = json_object_get(s, "arcs");
+    assert_int_equal(json_array_size(arcs), 1);
+    assert_string_equal(json_string_value(json_object_get(json_array_get(arcs, 0), "kind")),
+                        "singular");
+    /* the zero-level loop of H_x in minimum-perturbation coordinates is the
+     * paper's predictor of this gait */
+    json_t *zl = json_object_get(s, "zero_level");
+    assert_true(json_is_true(json_object_get(zl, "closed")));
+    assert_true(num(zl, "hausdorff") < 0.05);
+    /* the reversed gait is missing and failures say why */
+    json_t *fails = json_object_get(j, "failures");
+    assert_true(json_array_size(fails) >= 1);
+    for (size_t i = 0; i < json_array_size(fails); i++) {
+        json_t *f = json_array_get(fails, i);
+        assert_true(json_is_string(json_object_get(f, "kind")));
+        assert_true(strlen(json_string_value(json_object_get(f, "message"))) > 10);
+    }
+    assert_true(json_array_size(json_object_get(j, "scan")) == 24);
+
+    /* the gait object goes back into POST /v1/displacement unchanged */
+    json_t *body = json_pack("{s:{s:s}, s:O}", "model", "preset", "purcell", "gait",
+                             json_object_get(s, "gait"));
+    char *text = json_dumps(body, JSON_COMPACT);
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/displacement", text, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *d = td_json(&r);
+    double xd = num(json_object_get(d, "exact"), "x");
+    assert_true(fabs(xd - x) < 1e-8);
+    json_decref(d);
+    td_response_free(&r);
+    free(text);
+    json_decref(body);
+    json_decref(j);
+}
+
+static void test_purcell_bounded(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\": {\"preset\": \"purcell\"}, \"bound\": 3.2, "
+                        "\"frame\": \"middle\"}");
+    json_t *sols = json_object_get(j, "solutions");
+    assert_int_equal(json_array_size(sols), 2);
+    json_t *rev = json_array_get(sols, 0), *fwd = json_array_get(sols, 1);
+    assert_string_equal(json_string_value(json_object_get(rev, "direction")), "ccw");
+    assert_string_equal(json_string_value(json_object_get(fwd, "direction")), "cw");
+    double xr = num(json_object_get(rev, "displacement"), "x");
+    double xf = num(json_object_get(fwd, "displacement"), "x");
+    assert_true(xr > 2 * xf && xf > 0);
+    int on_bound = 0;
+    json_t *arcs = json_object_get(rev, "arcs");
+    for (size_t i = 0; i < json_array_size(arcs); i++) {
+        json_t *a = json_array_get(arcs, i);
+        if (strcmp(json_string_value(json_object_get(a, "kind")), "on_bound") == 0) {
+            on_bound++;
+            assert_true(json_is_true(json_object_get(a, "nu_nonnegative")));
+            assert_true(fabs(fabs(num(a, "bound_value")) - 3.2) < 1e-12);
+        }
+    }
+    assert_true(on_bound >= 1);
+    assert_true(json_is_null(json_object_get(j, "bound")) == 0);
+    json_decref(j);
+}
+
+static void expect_422(const char *body, const char *field)
+{
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait", body, &r), 0);
+    json_t *p = td_assert_problem(&r, 422, field);
+    json_decref(p);
+    td_response_free(&r);
+}
+
+static void test_bad_inputs(void **state)
+{
+    (void)state;
+    expect_422("{}", "/model");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"bogus\": 1}", "/bogus");
+    expect_422("{\"model\": {\"type\": \"purcell\", \"links\": [1, 1, 0.5]}}", "/model/links");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"bound\": -1}", "/bound");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"bound\": \"big\"}", "/bound");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"phi1_0\": [2, 1]}}",
+               "/search/phi1_0");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"phi1_0\": [0.1]}}",
+               "/search/phi1_0");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"bound\": 2, "
+               "\"search\": {\"phi1_0\": [0.5, 2.5]}}",
+               "/search/phi1_0");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"samples\": 1}}",
+               "/search/samples");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"samples\": 100000}}",
+               "/search/samples");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"step\": 1}}",
+               "/search/step");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"points\": 3}", "/points");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"tolerance\": {\"rtol\": 1}}",
+               "/tolerance/rtol");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"compare_zero_level\": 3}",
+               "/compare_zero_level");
+    expect_422("{\"model\": {\"preset\": \"purcell\"}, \"frame\": \"nowhere\"}", "/frame");
+}
+
+static void test_no_solution_is_200(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\": {\"preset\": \"purcell\"}, "
+                        "\"search\": {\"phi1_0\": [2.0, 3.5], \"samples\": 8}}");
+    assert_int_equal(json_array_size(json_object_get(j, "solutions")), 0);
+    json_t *fails = json_object_get(j, "failures");
+    int no_sign = 0;
+    for (size_t i = 0; i < json_array_size(fails); i++)
+        no_sign += strcmp(json_string_value(json_object_get(json_array_get(fails, i), "kind")),
+                          "no_sign_change") == 0;
+    assert_int_equal(no_sign, 1);
+    json_decref(j);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_purcell_forward),
+        cmocka_unit_test(test_purcell_bounded),
+        cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_no_solution_is_200),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
