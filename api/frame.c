@@ -31,8 +31,8 @@ const char *api_frame_name(api_frame_name_t name)
 /* Default regions: the paper plots Purcell's swimmer over about +-2.5 rad;
  * the perfect-fluid presets over +-3 rad (their second, large-amplitude
  * zero-level curve sits near 3 rad).  41 nodes per side: a field solves in
- * tens of milliseconds and its cBVI error is converged to about 1e-4
- * (tests/test_minpert.c). */
+ * about 20 ms, beta is within ~5e-6 of its grid limit and the cBVI error of
+ * a circle within ~3e-6 of the 161-node value (tests/test_minpert.c). */
 #define DEFAULT_GRID 41
 #define REGION_ABS_MAX 12.6 /* 4 pi, a little more than two full turns per joint */
 

@@ -280,6 +280,35 @@ static void test_cbvi_better(void **state)
     }
 }
 
+/* Grid convergence of the Q1 solve: the nodal frame is O(h^2) accurate, so
+ * the change of beta at a fixed shape between successive doublings must
+ * shrink by about 4 (asserted >= 3).  Measured for Purcell at (1, 0.5):
+ * beta_y 0.226005 (21), 0.225834 (41), 0.225791 (81), 0.225781 (161); the
+ * cBVI error of the amplitude-1.5 circle is 6.0852e-3 at 41 nodes and
+ * 6.0825e-3 at 161, which is why 41 is the default. */
+static void test_grid_convergence(void **state)
+{
+    (void)state;
+    int ns[3] = {21, 41, 81};
+    double v[3][3];
+    for (int k = 0; k < 3; k++) {
+        gd_minpert_field_t *f = solve(&purcell, 2.5, ns[k]);
+        gd_beta_t b;
+        gd_error_t err;
+        gd_error_init(&err);
+        double p[2] = {1, 0.5};
+        assert_int_equal(gd_minpert_beta(f, p, 0, &b, &err), GD_OK);
+        for (int c = 0; c < 3; c++)
+            v[k][c] = b.b[GD_D0][c];
+        gd_minpert_free(f);
+    }
+    for (int c = 0; c < 3; c++) {
+        double d1 = fabs(v[1][c] - v[0][c]), d2 = fabs(v[2][c] - v[1][c]);
+        assert_true(d2 < d1 / 3);
+        assert_true(d2 < 1e-4);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -289,6 +318,7 @@ int main(void)
         cmocka_unit_test(test_beta_derivatives),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_cbvi_better),
+        cmocka_unit_test(test_grid_convergence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
