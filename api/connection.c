@@ -18,6 +18,7 @@
 
 #include "api.h"
 #include "connection.h"
+#include "connection_text.h"
 #include "frame.h"
 #include "validate.h"
 
@@ -160,35 +161,18 @@ static double now_monotonic(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* [[a_x1, a_x2], [a_y1, a_y2], [a_t1, a_t2]] of one derivative index. */
-static json_t *matrix_json(const double a[3][2])
+/* Evaluate every shape into vals (derivative d of shape i at
+ * vals[(d n + i) 6 + row 2 + col], d = 0 only or 0..2 with derivatives) and
+ * return the answer's other members (model, frame, tolerances, version). */
+static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, api_error_t *err)
 {
-    json_t *m = json_array();
-    for (int r = 0; m && r < 3; r++) {
-        json_t *row = api_real_array(a[r], 2);
-        if (!row || json_array_append_new(m, row) != 0) {
-            json_decref(m);
-            return NULL;
-        }
-    }
-    return m;
-}
-
-static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
-{
-    const conn_req_t *r = vreq;
     api_frame_t frame;
     if (!api_frame_resolve(&r->frame, &r->model, ctx, &frame, err)) {
         api_frame_release(&frame);
         return NULL;
     }
     int order = r->derivatives ? 1 : 0;
-    json_t *out = json_object();
-    json_t *lists[3] = {json_array(), r->derivatives ? json_array() : NULL,
-                        r->derivatives ? json_array() : NULL};
-    int ok = out && lists[0] && (!r->derivatives || (lists[1] && lists[2]));
-    if (!ok)
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+    int ok = 1;
     for (size_t i = 0; ok && i < r->n; i++) {
         if ((i & 1023) == 0 && ctx && ctx->deadline > 0 && now_monotonic() > ctx->deadline) {
             api_error_set(err, UNPROCESSABLE, "limit_exceeded", "/shapes",
@@ -207,50 +191,283 @@ static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
             ok = 0;
             break;
         }
-        for (int d = 0; ok && d <= 2 * order; d++) {
-            json_t *m = matrix_json(c.A[d]);
-            if (!m || json_array_append_new(lists[d], m) != 0) {
-                char path[API_FIELD_LEN];
-                api_path_index(path, sizeof path, "/shapes", i);
-                api_error_set(err, 500, "internal", path, "non-finite connection at %s", path);
-                ok = 0;
-            }
-        }
+        for (int d = 0; d <= 2 * order; d++)
+            memcpy(vals + ((size_t)d * r->n + i) * 6, c.A[d], 6 * sizeof(double));
     }
-    if (ok) {
-        json_t *model = api_model_to_json(&r->model);
-        if (model && r->preset[0])
-            json_object_set_new(model, "preset", json_string(r->preset));
-        json_t *tol = json_pack("{s:s,s:s}", "method", "exact",
-                                "note", "direct 3x3 solve; derivatives by truncated Taylor "
-                                        "arithmetic; exact up to double-precision rounding");
-        ok = model && tol && json_object_set_new(out, "model", model) == 0 &&
-             json_object_set_new(out, "frame", json_string(api_frame_name(r->frame.name))) == 0 &&
-             json_object_set_new(out, "tolerances", tol) == 0 &&
-             json_object_set_new(out, "version", json_string(CONNECTION_VERSION)) == 0;
-        if (ok && r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
-            json_t *fo = json_pack("{s:{s:[f,f],s:[f,f]},s:I}", "region", "phi1",
-                                   r->frame.region[0][0], r->frame.region[0][1], "phi2",
-                                   r->frame.region[1][0], r->frame.region[1][1], "grid",
-                                   (json_int_t)r->frame.grid);
-            ok = fo && json_object_set_new(out, "frame_options", fo) == 0;
-        }
-        static const char *const names[3] = {"A", "dA_dphi1", "dA_dphi2"};
-        for (int d = 0; ok && d <= 2 * order; d++) {
-            ok = json_object_set_new(out, names[d], lists[d]) == 0;
-            lists[d] = NULL;
-        }
-        if (!ok)
-            api_error_set(err, 500, "out_of_memory", "", "out of memory");
-    }
-    for (int d = 0; d < 3; d++)
-        json_decref(lists[d]);
     api_frame_release(&frame);
+    if (!ok)
+        return NULL;
+    json_t *out = json_object();
+    json_t *model = api_model_to_json(&r->model);
+    if (model && r->preset[0])
+        json_object_set_new(model, "preset", json_string(r->preset));
+    json_t *tol = json_pack("{s:s,s:s}", "method", "exact",
+                            "note", "direct 3x3 solve; derivatives by truncated Taylor "
+                                    "arithmetic; exact up to double-precision rounding");
+    ok = out && model && tol && json_object_set_new(out, "model", model) == 0 &&
+         json_object_set_new(out, "frame", json_string(api_frame_name(r->frame.name))) == 0 &&
+         json_object_set_new(out, "tolerances", tol) == 0 &&
+         json_object_set_new(out, "version", json_string(CONNECTION_VERSION)) == 0;
+    model = tol = NULL;
+    if (ok && r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
+        json_t *fo = json_pack("{s:{s:[f,f],s:[f,f]},s:I}", "region", "phi1",
+                               r->frame.region[0][0], r->frame.region[0][1], "phi2",
+                               r->frame.region[1][0], r->frame.region[1][1], "grid",
+                               (json_int_t)r->frame.grid);
+        ok = fo && json_object_set_new(out, "frame_options", fo) == 0;
+    }
     if (!ok) {
+        json_decref(model);
+        json_decref(tol);
         json_decref(out);
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
         return NULL;
     }
     return out;
+}
+
+static json_t *matrices_json(const double *a, size_t n)
+{
+    json_t *list = json_array();
+    for (size_t i = 0; list && i < n; i++) {
+        json_t *m = json_array();
+        for (int r = 0; m && r < 3; r++) {
+            json_t *row = api_real_array(a + i * 6 + (size_t)r * 2, 2);
+            if (!row || json_array_append_new(m, row) != 0) {
+                json_decref(m);
+                m = NULL;
+            }
+        }
+        if (!m || json_array_append_new(list, m) != 0) {
+            json_decref(list);
+            return NULL;
+        }
+    }
+    return list;
+}
+
+static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
+{
+    const conn_req_t *r = vreq;
+    int nd = r->derivatives ? 3 : 1;
+    double *vals = malloc(r->n * (size_t)nd * 6 * sizeof *vals);
+    if (!vals) {
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        return NULL;
+    }
+    json_t *out = compute(r, ctx, vals, err);
+    static const char *const names[3] = {"A", "dA_dphi1", "dA_dphi2"};
+    for (int d = 0; out && d < nd; d++) {
+        json_t *list = matrices_json(vals + (size_t)d * 6 * r->n, r->n);
+        if (!list || json_object_set_new(out, names[d], list) != 0) {
+            /* api_real refuses non-finite numbers: never a NaN in a 200 */
+            api_error_set(err, 500, "internal", "", "non-finite or unencodable connection");
+            json_decref(out);
+            out = NULL;
+        }
+    }
+    free(vals);
+    return out;
+}
+
+/* ---- fast text encoding -------------------------------------------------
+ * json_t for 60,000 reals and jansson's "%.17g" dump cost ~10x the
+ * computation (tests/bench/bench_connection.c).  This writes the same answer
+ * as text directly, with an exact formatter: 17 significant digits,
+ * correctly rounded (so the text parses back to the same double), computed
+ * with integer arithmetic for the common magnitudes. */
+
+/* v > 0 normal, 1e-11 <= v < 1e17: N = round-half-even(v 10^k), k = 16 - d,
+ * from v = m 2^e exactly: v 10^k = m 5^k 2^(e+k), m 5^k < 2^53 * 5^27 < 2^116. */
+static int digits17(double v, int d, uint64_t *n_out)
+{
+    int k = 16 - d;
+    if (k < 0 || k > 27)
+        return 0;
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    int be = (int)((bits >> 52) & 0x7ff);
+    if (be == 0 || be == 0x7ff)
+        return 0;
+    uint64_t m = (bits & ((1ULL << 52) - 1)) | (1ULL << 52);
+    int e = be - 1075;
+    static const uint64_t pow5[28] = {
+        1ULL, 5ULL, 25ULL, 125ULL, 625ULL, 3125ULL, 15625ULL, 78125ULL, 390625ULL, 1953125ULL,
+        9765625ULL, 48828125ULL, 244140625ULL, 1220703125ULL, 6103515625ULL, 30517578125ULL,
+        152587890625ULL, 762939453125ULL, 3814697265625ULL, 19073486328125ULL,
+        95367431640625ULL, 476837158203125ULL, 2384185791015625ULL, 11920928955078125ULL,
+        59604644775390625ULL, 298023223876953125ULL, 1490116119384765625ULL,
+        7450580596923828125ULL};
+    unsigned __int128 p = (unsigned __int128)m * pow5[k];
+    int s = e + k;
+    unsigned __int128 n;
+    if (s >= 0) {
+        if (s > 10)
+            return 0;
+        n = p << s;
+    } else {
+        int sh = -s;
+        if (sh >= 120)
+            return 0;
+        n = p >> sh;
+        unsigned __int128 rem = p - (n << sh), half = (unsigned __int128)1 << (sh - 1);
+        if (rem > half || (rem == half && (n & 1)))
+            n++;
+    }
+    if (n >> 64)
+        return 0;
+    *n_out = (uint64_t)n;
+    return 1;
+}
+
+size_t api_connection_format_double(double v, char *out)
+{
+    char *o = out;
+    if (v == 0) {
+        const char *z = signbit(v) ? "-0.0" : "0.0";
+        size_t zl = strlen(z);
+        memcpy(o, z, zl + 1);
+        return zl;
+    }
+    double a = fabs(v);
+    int d = (int)floor(log10(a));
+    uint64_t n = 0;
+    int ok = a >= 1e-11 && a < 1e17 && digits17(a, d, &n);
+    if (ok && n >= 100000000000000000ULL)
+        ok = digits17(a, ++d, &n);
+    else if (ok && n < 10000000000000000ULL)
+        ok = digits17(a, --d, &n);
+    if (!ok || n < 10000000000000000ULL || n >= 100000000000000000ULL) {
+        int len = snprintf(out, 32, "%.17g", v);
+        if (!strpbrk(out, ".en"))
+            memcpy(out + len, ".0", 3), len += 2;
+        return (size_t)len;
+    }
+    char dig[17];
+    for (int i = 16; i >= 0; i--) {
+        dig[i] = (char)('0' + n % 10);
+        n /= 10;
+    }
+    int last = 16;
+    while (last > 0 && dig[last] == '0')
+        last--;
+    if (v < 0)
+        *o++ = '-';
+    if (d >= 0) {
+        for (int i = 0; i <= d; i++)
+            *o++ = dig[i];
+        *o++ = '.';
+        if (last <= d)
+            *o++ = '0';
+        for (int i = d + 1; i <= last; i++)
+            *o++ = dig[i];
+    } else {
+        *o++ = '0';
+        *o++ = '.';
+        for (int i = 0; i < -d - 1; i++)
+            *o++ = '0';
+        for (int i = 0; i <= last; i++)
+            *o++ = dig[i];
+    }
+    *o = '\0';
+    return (size_t)(o - out);
+}
+
+typedef struct {
+    char *buf;
+    size_t len, cap;
+} text_t;
+
+static int text_reserve(text_t *t, size_t more)
+{
+    if (t->len + more + 1 <= t->cap)
+        return 1;
+    size_t cap = t->cap ? t->cap : 4096;
+    while (cap < t->len + more + 1)
+        cap *= 2;
+    char *b = realloc(t->buf, cap);
+    if (!b)
+        return 0;
+    t->buf = b;
+    t->cap = cap;
+    return 1;
+}
+
+static int text_put(text_t *t, const char *s, size_t n)
+{
+    if (!text_reserve(t, n))
+        return 0;
+    memcpy(t->buf + t->len, s, n);
+    t->len += n;
+    t->buf[t->len] = '\0';
+    return 1;
+}
+
+/* "[[a,b],[c,d],[e,f]]" of every shape; fails on a non-finite entry. */
+static int text_matrices(text_t *t, const double *a, size_t n)
+{
+    if (!text_reserve(t, n * 6 * 26 + 2))
+        return 0;
+    char *o = t->buf + t->len;
+    *o++ = '[';
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            *o++ = ',';
+        *o++ = '[';
+        for (int r = 0; r < 3; r++) {
+            if (r)
+                *o++ = ',';
+            *o++ = '[';
+            for (int c = 0; c < 2; c++) {
+                double v = a[i * 6 + (size_t)r * 2 + (size_t)c];
+                if (!isfinite(v))
+                    return 0;
+                if (c)
+                    *o++ = ',';
+                o += api_connection_format_double(v, o);
+            }
+            *o++ = ']';
+        }
+        *o++ = ']';
+    }
+    *o++ = ']';
+    *o = '\0';
+    t->len = (size_t)(o - t->buf);
+    return 1;
+}
+
+char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *len, api_error_t *err)
+{
+    const conn_req_t *r = vreq;
+    int nd = r->derivatives ? 3 : 1;
+    double *vals = malloc(r->n * (size_t)nd * 6 * sizeof *vals);
+    if (!vals) {
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        return NULL;
+    }
+    json_t *head = compute(r, ctx, vals, err);
+    text_t t = {0};
+    int ok = head != NULL;
+    char *h = ok ? json_dumps(head, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    json_decref(head);
+    ok = ok && h && text_put(&t, h, strlen(h) - 1); /* without the closing brace */
+    free(h);
+    static const char *const names[3] = {",\"A\":", ",\"dA_dphi1\":", ",\"dA_dphi2\":"};
+    for (int d = 0; ok && d < nd; d++) {
+        ok = text_put(&t, names[d], strlen(names[d]));
+        /* matrices of derivative d are vals[d * 6 n ...] */
+        ok = ok && text_matrices(&t, vals + (size_t)d * 6 * r->n, r->n);
+    }
+    ok = ok && text_put(&t, "}", 1);
+    free(vals);
+    if (!ok) {
+        if (err->status == 0)
+            api_error_set(err, 500, "internal", "", "could not encode the answer");
+        free(t.buf);
+        return NULL;
+    }
+    *len = t.len;
+    return t.buf;
 }
 
 const api_endpoint_t api_connection_endpoint = {

@@ -11,7 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "frame.h"
+#include "frame_jets.h"
 #include "model.h"
 #include "three_link.h"
 

@@ -1,9 +1,9 @@
-/* frame (core internals): body-frame changes as jets, shared by
+/* frame_jets (core internals of core/frame.c): body-frame changes as jets, shared by
  * connection.c and anyone who needs beta and its first derivatives to the
  * same order (the public API is gd_frame_beta / gd_frame_transform in
  * connection.h). */
-#ifndef GD_FRAME_H
-#define GD_FRAME_H
+#ifndef GD_FRAME_JETS_H
+#define GD_FRAME_JETS_H
 
 #include "connection.h"
 #include "jet.h"

@@ -11,68 +11,18 @@ const int gd_jet_pow1[GD_NDERIV] = {0, 1, 0, 2, 1, 0, 3, 2, 1, 0};
 const int gd_jet_pow2[GD_NDERIV] = {0, 0, 1, 0, 1, 2, 0, 1, 2, 3};
 static const double factorial[4] = {1, 1, 2, 6};
 
+const unsigned char gd_jet_triples[35][3] = {
+    {0, 0, 0}, {1, 0, 1}, {1, 1, 0}, {2, 0, 2}, {2, 2, 0}, {3, 0, 3}, {3, 1, 1}, {3, 3, 0},
+    {4, 0, 4}, {4, 1, 2}, {4, 2, 1}, {4, 4, 0}, {5, 0, 5}, {5, 2, 2}, {5, 5, 0}, {6, 0, 6},
+    {6, 1, 3}, {6, 3, 1}, {6, 6, 0}, {7, 0, 7}, {7, 1, 4}, {7, 2, 3}, {7, 3, 2}, {7, 4, 1},
+    {7, 7, 0}, {8, 0, 8}, {8, 1, 5}, {8, 2, 4}, {8, 4, 2}, {8, 5, 1}, {8, 8, 0}, {9, 0, 9},
+    {9, 2, 5}, {9, 5, 2}, {9, 9, 0}};
+const int gd_jet_ntriples[GD_MAX_ORDER + 1] = {1, 5, 15, 35};
+
 int gd_jet_index(int i, int j)
 {
     int n = i + j;
     return n * (n + 1) / 2 + j;
-}
-
-gd_jet_t gd_jet_const(double v)
-{
-    gd_jet_t r;
-    memset(&r, 0, sizeof r);
-    r.c[0] = v;
-    return r;
-}
-
-gd_jet_t gd_jet_var(double v, int k)
-{
-    gd_jet_t r = gd_jet_const(v);
-    r.c[k == 0 ? GD_D1 : GD_D2] = 1;
-    return r;
-}
-
-gd_jet_t gd_jet_add(gd_jet_t a, gd_jet_t b, int order)
-{
-    int n = GD_NDERIV_OF_ORDER(order);
-    for (int i = 0; i < n; i++)
-        a.c[i] += b.c[i];
-    return a;
-}
-
-gd_jet_t gd_jet_sub(gd_jet_t a, gd_jet_t b, int order)
-{
-    int n = GD_NDERIV_OF_ORDER(order);
-    for (int i = 0; i < n; i++)
-        a.c[i] -= b.c[i];
-    return a;
-}
-
-gd_jet_t gd_jet_scale(gd_jet_t a, double s, int order)
-{
-    int n = GD_NDERIV_OF_ORDER(order);
-    for (int i = 0; i < n; i++)
-        a.c[i] *= s;
-    return a;
-}
-
-gd_jet_t gd_jet_mul(gd_jet_t a, gd_jet_t b, int order)
-{
-    gd_jet_t r;
-    memset(&r, 0, sizeof r);
-    int n = GD_NDERIV_OF_ORDER(order);
-    for (int p = 0; p < n; p++) {
-        int pi = gd_jet_pow1[p], pj = gd_jet_pow2[p];
-        double s = 0;
-        for (int q = 0; q <= p; q++) {
-            int qi = gd_jet_pow1[q], qj = gd_jet_pow2[q];
-            if (qi > pi || qj > pj)
-                continue;
-            s += a.c[q] * b.c[gd_jet_index(pi - qi, pj - qj)];
-        }
-        r.c[p] = s;
-    }
-    return r;
 }
 
 /* cos(a0 + d) = cos a0 cos d - sin a0 sin d with d of order >= 1, so to total
@@ -195,18 +145,21 @@ gd_status_t gd_jet_solve3(const gd_jet_t M[3][3], const gd_jet_t B[3][2], int or
     for (int i = 0; i < 3; i++)
         for (int k = 0; k < 2; k++)
             memset(&X[i][k], 0, sizeof X[i][k]);
-    int n = GD_NDERIV_OF_ORDER(order);
-    for (int p = 0; p < n; p++) {
-        int pi = gd_jet_pow1[p], pj = gd_jet_pow2[p];
+    /* the triples come sorted by p: walk them once, solving coefficient p
+     * after all products that feed it (q != 0, so X_r with r < p is known) */
+    int nt = gd_jet_ntriples[order], t = 0;
+    for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
+        int t0 = t;
+        while (t < nt && gd_jet_triples[t][0] == p)
+            t++;
         for (int k = 0; k < 2; k++) {
             double rhs[3], x[3];
             for (int i = 0; i < 3; i++) {
                 double s = B[i][k].c[p];
-                for (int q = 1; q <= p; q++) {
-                    int qi = gd_jet_pow1[q], qj = gd_jet_pow2[q];
-                    if (qi > pi || qj > pj)
+                for (int u = t0; u < t; u++) {
+                    int q = gd_jet_triples[u][1], r = gd_jet_triples[u][2];
+                    if (q == 0)
                         continue;
-                    int r = gd_jet_index(pi - qi, pj - qj);
                     for (int j = 0; j < 3; j++)
                         s -= M[i][j].c[q] * X[j][k].c[r];
                 }

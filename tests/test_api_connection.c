@@ -18,6 +18,7 @@
 #include <cmocka.h>
 
 #include "connection.h"
+#include "connection_text.h"
 #include "daemon.h"
 
 static td_daemon_t daemon_;
@@ -324,6 +325,89 @@ static void test_shape_limit(void **state)
     }
 }
 
+/* The fast text encoder (api/connection_text.h) must give text that parses
+ * back to exactly the same doubles: random bit patterns over the whole range
+ * and random magnitudes where the integer path is used (1e-11 .. 1e17). */
+static void test_format_double_roundtrip(void **state)
+{
+    (void)state;
+    uint64_t x = 0x9e3779b97f4a7c15ULL;
+    char buf[40];
+    for (long i = 0; i < 400000; i++) {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        double v;
+        if (i % 2) {
+            memcpy(&v, &x, sizeof v);
+            if (!isfinite(v))
+                continue;
+        } else {
+            v = ((double)(x >> 11) / 9007199254740992.0 - 0.5) * pow(10, (double)(x % 29) - 12);
+        }
+        size_t n = api_connection_format_double(v, buf);
+        assert_int_equal(n, strlen(buf));
+        char *end;
+        double back = strtod(buf, &end);
+        assert_true(*end == '\0');
+        if (back != v)
+            fail_msg("%.17g formatted as %s", v, buf);
+    }
+    /* the boundaries of the integer path and exact small cases */
+    const double cases[] = {0.0, -0.0, 1.0, 0.5, 0.1, 1e-11, 1e16, 1e17, 9.999999999999998e16,
+                            7.0 / 27, -1.0 / 6, 5e-324, 1.7976931348623157e308};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        api_connection_format_double(cases[i], buf);
+        assert_true(strtod(buf, NULL) == cases[i]);
+        assert_true(signbit(strtod(buf, NULL)) == signbit(cases[i]));
+        /* a JSON number, as jansson reads it */
+        json_error_t je;
+        json_t *j = json_loads(buf, JSON_DECODE_ANY, &je);
+        assert_non_null(j);
+        assert_true(json_number_value(j) == cases[i]);
+        json_decref(j);
+    }
+}
+
+/* run_text and run (the json_t path the server uses) answer the same JSON. */
+static void test_text_path_equals_json_path(void **state)
+{
+    (void)state;
+    const char *bodies[] = {
+        "{\"model\": {\"preset\": \"purcell\"}, \"shapes\": [[0, 0], [0.3, -2.2], [1e-9, 3]]}",
+        "{\"model\": {\"preset\": \"perfect_fluid_eta_1_3\"}, \"frame\": \"com_mean\", "
+        "\"derivatives\": true, \"shapes\": [[0.1, 0.2], [-1.5, 0.7]]}",
+        "{\"model\": {\"type\": \"purcell\", \"links\": [1e5, 2e5, 3e4]}, \"derivatives\": true, "
+        "\"shapes\": [[0.5, 0.5], [2, -2]]}"};
+    for (size_t b = 0; b < sizeof bodies / sizeof bodies[0]; b++) {
+        json_error_t je;
+        json_t *body = json_loads(bodies[b], 0, &je);
+        assert_non_null(body);
+        json_t *canon = NULL;
+        api_error_t e;
+        api_error_init(&e);
+        void *req = api_connection_endpoint.parse(body, &canon, &e);
+        assert_non_null(req);
+        api_ctx_t ctx = {0};
+        json_t *a = api_connection_endpoint.run(req, &ctx, &e);
+        assert_non_null(a);
+        size_t len = 0;
+        char *text = api_connection_run_text(req, &ctx, &len, &e);
+        assert_non_null(text);
+        assert_int_equal(len, strlen(text));
+        json_t *t = json_loads(text, 0, &je);
+        if (!t)
+            fail_msg("run_text gave invalid JSON: %s", je.text);
+        assert_true(json_equal(a, t));
+        json_decref(t);
+        free(text);
+        json_decref(a);
+        json_decref(canon);
+        json_decref(body);
+        api_connection_endpoint.free_req(req);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -335,6 +419,8 @@ int main(void)
         cmocka_unit_test(test_bad_models),
         cmocka_unit_test(test_bad_requests),
         cmocka_unit_test(test_shape_limit),
+        cmocka_unit_test(test_format_double_roundtrip),
+        cmocka_unit_test(test_text_path_equals_json_path),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -11,9 +11,8 @@
 
 #include "api.h"
 #include "connection.h"
+#include "connection_text.h"
 #include "daemon.h"
-
-extern const api_endpoint_t api_connection_endpoint;
 
 static double now(void)
 {
@@ -69,7 +68,7 @@ static char *shapes_body(int n, int derivatives, unsigned seed)
 static void bench_in_process(int derivatives)
 {
     char *text = shapes_body(10000, derivatives, 7);
-    double best[5] = {1e9, 1e9, 1e9, 1e9, 1e9};
+    double best[6] = {1e9, 1e9, 1e9, 1e9, 1e9, 1e9};
     size_t out_len = 0;
     for (int rep = 0; rep < 5; rep++) {
         double t0 = now();
@@ -88,9 +87,13 @@ static void bench_in_process(int derivatives)
         double t4 = now();
         char *out = json_dumps(ans, JSON_COMPACT | JSON_REAL_PRECISION(17));
         double t5 = now();
+        size_t text_len = 0;
+        char *text_out = api_connection_run_text(req, &ctx, &text_len, &e);
+        double t6 = now();
+        free(text_out);
         out_len = out ? strlen(out) : 0;
-        double d[5] = {t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4};
-        for (int i = 0; i < 5; i++)
+        double d[6] = {t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5};
+        for (int i = 0; i < 6; i++)
             best[i] = d[i] < best[i] ? d[i] : best[i];
         free(out);
         free(key);
@@ -100,8 +103,9 @@ static void bench_in_process(int derivatives)
         api_connection_endpoint.free_req(req);
     }
     printf("in_process_10000_shapes derivatives=%d ms: json_load %.2f parse %.2f key_dump %.2f "
-           "run %.2f answer_dump %.2f answer_bytes %zu\n", derivatives, best[0] * 1e3,
-           best[1] * 1e3, best[2] * 1e3, best[3] * 1e3, best[4] * 1e3, out_len);
+           "run %.2f answer_dump %.2f answer_bytes %zu run_text_total %.2f\n", derivatives,
+           best[0] * 1e3, best[1] * 1e3, best[2] * 1e3, best[3] * 1e3, best[4] * 1e3, out_len,
+           best[5] * 1e3);
     free(text);
 }
 

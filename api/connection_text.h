@@ -1,0 +1,26 @@
+/* connection_text: the fast text encoder of POST /v1/connection (api/connection.c).
+ *
+ * The endpoint contract (api/api.h) has run() return json_t; for 10,000
+ * shapes building and dumping 60,000 json reals costs several times the
+ * computation.  These produce the same answer as text directly; the server
+ * does not call them yet (a proposed optional api_endpoint_t hook), the
+ * bench and tests/test_api_connection.c do. */
+#ifndef API_CONNECTION_TEXT_H
+#define API_CONNECTION_TEXT_H
+
+#include <stddef.h>
+
+#include "api.h"
+
+/* Exact JSON text of a finite double: 17 significant digits, correctly
+ * rounded, so it parses back to the same double.  out needs 32 bytes;
+ * returns the length (NUL-terminated). */
+size_t api_connection_format_double(double v, char *out);
+
+/* Same contract as api_connection_endpoint.run, but returns the JSON text
+ * (malloc'd, NUL-terminated, *len set) instead of a json_t. */
+char *api_connection_run_text(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err);
+
+extern const api_endpoint_t api_connection_endpoint;
+
+#endif
