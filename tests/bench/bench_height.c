@@ -1,13 +1,49 @@
 /* bench_height: numbers only (make bench).  A 101 x 101 grid of all three
  * height functions in the middle frame; the minimum-perturbation field on
  * its default grid (41 x 41 on +-2.5) from cold; a cached repeat (the
- * field restored from its store blob, as api/frame.c does on a hit). */
+ * field restored from its store blob, as api/frame.c does on a hit), and
+ * api_frame_resolve itself, cold and cached, over a one-slot store. */
 #include <stdio.h>
 #include <stdlib.h>
 
+#include <string.h>
+
+#include "frame.h"
 #include "height.h"
 #include "minpert.h"
 #include "roots.h"
+
+/* A one-slot in-process store standing in for the daemon's (memory first). */
+typedef struct {
+    char key[4096];
+    void *data;
+    size_t len;
+} slot_t;
+
+static int slot_get(void *store, const char *key, void **data, size_t *len)
+{
+    slot_t *s = store;
+    if (!s->data || strcmp(s->key, key) != 0)
+        return 0;
+    *data = malloc(s->len);
+    if (!*data)
+        return 0;
+    memcpy(*data, s->data, s->len);
+    *len = s->len;
+    return 1;
+}
+
+static void slot_put(void *store, const char *key, const void *data, size_t len)
+{
+    slot_t *s = store;
+    free(s->data);
+    s->data = malloc(len);
+    if (!s->data)
+        return;
+    memcpy(s->data, data, len);
+    s->len = len;
+    snprintf(s->key, sizeof s->key, "%s", key);
+}
 
 static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
                                    .drag_coefficient = 1, .drag_ratio = 2};
@@ -52,6 +88,24 @@ int main(void)
     }
     printf("minpert_field_41_cached_ms %.3f\n", 1e3 * best);
     printf("minpert_blob_bytes %zu\n", len);
+
+    /* the api path: api_frame_resolve from cold (solve + store) and warm */
+    slot_t slot = {{0}, NULL, 0};
+    api_ctx_t ctx = {.deadline = 0, .store = &slot, .blob_get = slot_get, .blob_put = slot_put};
+    api_frame_req_t req = {.name = API_FRAME_MINIMUM_PERTURBATION,
+                           .region = {{-2.5, 2.5}, {-2.5, 2.5}}, .grid = 41};
+    api_error_t aerr;
+    api_error_init(&aerr);
+    for (int r = 0; r < 2; r++) {
+        api_frame_t fr;
+        t0 = gd_monotonic_now();
+        if (!api_frame_resolve(&req, &purcell, &ctx, &fr, &aerr))
+            return 1;
+        printf("api_frame_resolve_minpert_%s_ms %.3f\n", r == 0 ? "cold" : "cached",
+               1e3 * (gd_monotonic_now() - t0));
+        api_frame_release(&fr);
+    }
+    free(slot.data);
     free(blob);
     gd_minpert_free(f);
     return 0;
