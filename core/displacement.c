@@ -230,36 +230,44 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             st = cvode_fail(&d, err, flag, "segment setup");
             goto done;
         }
+        /* Samples come from the dense output between steps (one-step mode
+         * with the same tout = s1, so the step sequence, and therefore the
+         * answer, is exactly that of the unsampled run). */
         while (samples && next_sample < nsamples) {
             double ts = (double)next_sample / (double)(nsamples - 1);
             if (ts > s1 || (ts == s1 && seg + 1 < gait->nseg))
                 break;
-            if (ts > s0) {
-                N_Vector yo = N_VClone(y);
-                if (!yo) {
-                    st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-                    goto done;
-                }
-                flag = CVode(mem, ts, yo, &t, CV_NORMAL);
+            double ph[3][2];
+            gd_gait_eval(gait, seg, ts, 0, ph);
+            if (ts <= s0) {
+                samples[next_sample++] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {yv[0], yv[1], yv[2]}};
+                continue;
+            }
+            double tcur = 0;
+            if ((flag = CVodeGetCurrentTime(mem, &tcur)) != CV_SUCCESS) {
+                st = cvode_fail(&d, err, flag, "sampling");
+                goto done;
+            }
+            if (tcur < ts) {
+                flag = CVode(mem, s1, y, &t, CV_ONE_STEP);
                 if (flag < 0) {
-                    N_VDestroy(yo);
-                    st = cvode_fail(&d, err, flag, "sampling");
+                    st = cvode_fail(&d, err, flag, "integration");
                     goto done;
                 }
-                const double *p = N_VGetArrayPointer(yo);
-                double ph[3][2];
-                gd_gait_eval(gait, seg, ts, 0, ph);
-                samples[next_sample] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {p[0], p[1], p[2]}};
-                N_VDestroy(yo);
-                /* continue from where the integrator stopped, not from the sample */
-                if ((flag = CVodeGetDky(mem, t, 0, y)) != CV_SUCCESS) {
-                    st = cvode_fail(&d, err, flag, "sampling");
-                    goto done;
-                }
-            } else {
-                double ph[3][2];
-                gd_gait_eval(gait, seg, ts, 0, ph);
-                samples[next_sample] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {yv[0], yv[1], yv[2]}};
+                continue;
+            }
+            N_Vector yo = N_VClone(y);
+            if (!yo) {
+                st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+                goto done;
+            }
+            flag = CVodeGetDky(mem, ts, 0, yo);
+            const double *p = N_VGetArrayPointer(yo);
+            samples[next_sample] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {p[0], p[1], p[2]}};
+            N_VDestroy(yo);
+            if (flag != CV_SUCCESS) {
+                st = cvode_fail(&d, err, flag, "sampling");
+                goto done;
             }
             next_sample++;
         }

@@ -77,12 +77,17 @@ static void rk4_rhs(const gd_model_t *m, const gd_gait_t *g, size_t seg, double 
     dy[2] = xi[2];
 }
 
-static void rk4(const gd_model_t *m, const gd_gait_t *g, int steps_per_seg, double y[3])
+/* RK4 from s = 0 to s_end (segment by segment) */
+static void rk4_to(const gd_model_t *m, const gd_gait_t *g, int steps_per_seg, double s_end,
+                   double y[3])
 {
     y[0] = y[1] = y[2] = 0;
     for (size_t seg = 0; seg < g->nseg; seg++) {
         double s0, s1;
         gd_gait_segment_range(g, seg, &s0, &s1);
+        if (s0 >= s_end)
+            break;
+        s1 = fmin(s1, s_end);
         double h = (s1 - s0) / steps_per_seg;
         for (int k = 0; k < steps_per_seg; k++) {
             double s = s0 + k * h, k1[3], k2[3], k3[3], k4[3], t[3];
@@ -97,6 +102,11 @@ static void rk4(const gd_model_t *m, const gd_gait_t *g, int steps_per_seg, doub
                 y[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
         }
     }
+}
+
+static void rk4(const gd_model_t *m, const gd_gait_t *g, int steps_per_seg, double y[3])
+{
+    rk4_to(m, g, steps_per_seg, 1.0, y);
 }
 
 static void check_against_rk4(const gd_model_t *m, const gd_gait_t *g, int n)
@@ -359,10 +369,19 @@ static void test_samples(void **state)
     gd_disp_stats_t st;
     assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, &st, smp, 9, &e), GD_OK);
     exact(&purcell, NULL, &g, NULL, y);
-    assert_pose_near(x, y, 1e-12);           /* sampling does not change the answer */
+    /* sampling does not change the answer (same step sequence) */
+    assert_true(x[0] == y[0] && x[1] == y[1] && x[2] == y[2]);
     assert_true(st.steps > 0 && st.rhs_evals >= st.steps);
     assert_true(gnorm(smp[0].g) == 0 && smp[0].s == 0);
     assert_pose_near(smp[8].g, x, 1e-12);
+    /* the interpolated samples agree with RK4 run to the same s
+     * (0.25: the end of the first side, a restart point; 0.375: mid side);
+     * RK4 with 1000 steps per side has error ~1e-13 here */
+    double ref[3];
+    rk4_to(&purcell, &g, 1000, 0.25, ref);
+    assert_pose_near(smp[2].g, ref, 1e-9);
+    rk4_to(&purcell, &g, 1000, 0.375, ref);
+    assert_pose_near(smp[3].g, ref, 1e-9);
     for (int i = 0; i < 9; i++) {
         double d[3][2];
         assert_true(fabs(smp[i].s - i / 8.0) < 1e-15);
