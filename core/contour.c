@@ -456,9 +456,12 @@ static gd_status_t tri_integral(const double *p0, const double *p1, const double
 static const double gl3_x[3] = {0.11270166537925831148, 0.5, 0.88729833462074168852};
 static const double gl3_w[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
 
+/* Weights of int_0^1 of the cubic through nodes -1, 0, 1, 2. */
+static const double cubic_cell_w[4] = {-1.0 / 24, 13.0 / 24, 13.0 / 24, -1.0 / 24};
+
 gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t axis[2], int subdiv,
-                             gd_field_fn fn, const void *data, double deadline, double *integral,
-                             gd_error_t *err)
+                             const double *F, gd_field_fn fn, const void *data, double deadline,
+                             double *integral, gd_error_t *err)
 {
     *integral = 0;
     if (n < 3)
@@ -554,6 +557,15 @@ gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t a
             if (w == 0)
                 continue;
             double s = 0;
+            if (F && subdiv == 1 && i >= 1 && i + 2 < axis[0].count && j >= 1 &&
+                j + 2 < axis[1].count) {
+                for (int b = 0; b < 4; b++)
+                    for (int a = 0; a < 4; a++)
+                        s += cubic_cell_w[a] * cubic_cell_w[b] *
+                             F[(size_t)(j - 1 + b) * axis[0].count + (size_t)(i - 1 + a)];
+                total += w * s * hx * hy;
+                continue;
+            }
             for (int b = 0; b < 3 && st == GD_OK; b++)
                 for (int a = 0; a < 3; a++) {
                     double q[2] = {cx0 + gl3_x[a] * hx, cy0 + gl3_x[b] * hy}, f;
@@ -619,8 +631,8 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
         if (!cv->closed || cv->npoints < 3)
             continue;
         double v;
-        st = gd_loop_integral((const double (*)[2])cv->points, cv->npoints, axis, 1, o->fn, o->data,
-                              o->deadline, &v, err);
+        st = gd_loop_integral((const double (*)[2])cv->points, cv->npoints, axis, 1, F, o->fn,
+                              o->data, o->deadline, &v, err);
         if (st == GD_OK) {
             cv->has_integral = 1;
             cv->integral = gd_polygon_area((const double (*)[2])cv->points, cv->npoints) < 0 ? -v : v;

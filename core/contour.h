@@ -20,7 +20,9 @@
  *    crosses are clipped to the polygon (Sutherland-Hodgman against the
  *    cell) and fan-triangulated with the 7-point degree-5 rule.  Error
  *    O(h^6) per unit area for smooth H with an exact polygon; a zero-level
- *    polygon adds O(h^4) because H vanishes on the true curve. */
+ *    polygon adds O(h^4) because H vanishes on the true curve.  With the
+ *    grid values at hand (zero-level loops) interior cells use a 4-point
+ *    rule on them instead: O(h^4), no extra evaluations. */
 #ifndef GD_CONTOUR_H
 #define GD_CONTOUR_H
 
@@ -73,10 +75,14 @@ void gd_zero_set_free(gd_zero_set_t *z);
 /* iint w(phi) f(phi) over the plane, w the winding number of the closed
  * polygon pts[0..n-1] (counter-clockwise +1), using the cells of
  * axis[0] x axis[1] each split into subdiv x subdiv (the polygon must lie
- * inside the axes' rectangle). */
+ * inside the axes' rectangle).  F: optional exact values of f at the nodes
+ * (F[j * nx + i], subdiv 1 only); cells the polygon does not cross and that
+ * have a full 4 x 4 node neighbourhood then use the tensor 4-point rule
+ * (-1, 13, 13, -1)/24 on those values (exact for bicubics, O(h^4)) instead
+ * of 9 evaluations of f. */
 gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t axis[2],
-                             int subdiv, gd_field_fn fn, const void *data, double deadline,
-                             double *integral, gd_error_t *err);
+                             int subdiv, const double *F, gd_field_fn fn, const void *data,
+                             double deadline, double *integral, gd_error_t *err);
 
 /* Signed area of a closed polygon (counter-clockwise positive). */
 double gd_polygon_area(const double (*pts)[2], size_t n);

@@ -296,22 +296,28 @@ static void test_loop_integral_polynomial(void **state)
     double v;
     gd_error_t err;
     gd_error_init(&err);
-    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, quad_fn, NULL, 0, &v, &err),
                      GD_OK);
     assert_true(fabs(v - exact) < 1e-12);
     assert_true(fabs(A - gd_polygon_area((const double (*)[2])pts, NP)) < 1e-15);
+    /* the same with node values for interior cells (exact for bicubics) */
+    double *F = sample(quad_fn, NULL, ax);
+    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, F, quad_fn, NULL, 0, &v, &err),
+                     GD_OK);
+    assert_true(fabs(v - exact) < 1e-12);
+    free(F);
     /* clockwise traversal flips the sign (winding -1) */
     double rev[NP][2];
     for (int k = 0; k < NP; k++) {
         rev[k][0] = pts[NP - 1 - k][0];
         rev[k][1] = pts[NP - 1 - k][1];
     }
-    assert_int_equal(gd_loop_integral((const double (*)[2])rev, NP, ax, 2, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])rev, NP, ax, 2, NULL, quad_fn, NULL, 0, &v, &err),
                      GD_OK);
     assert_true(fabs(v + exact) < 1e-12);
     /* a polygon leaving the grid is refused */
     pts[3][0] = 1.5;
-    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, quad_fn, NULL, 0, &v, &err),
                      GD_EINVAL);
 }
 

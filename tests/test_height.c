@@ -145,7 +145,7 @@ static void test_stokes(void **state)
                 double area;
                 gd_error_t err;
                 gd_error_init(&err);
-                assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, dA_fn, &d, 0,
+                assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, dA_fn, &d, 0,
                                                   &area, &err), GD_OK);
                 assert_true(fabs(area - line[row]) < 1e-8 * (1 + fabs(line[row])));
             }
