@@ -119,7 +119,8 @@ paths:
         array per phi2 row.  zero_level.<c> lists the zero-level curves (marching squares,
         asymptotic decider, vertices refined to the exact zero on their grid edge; closed
         curves do not repeat their first point), with each closed curve's enclosed integral
-        of H (degree-5 cell quadrature, polygon-clipped cells), and the junctions: saddles
+        of H (O(h^4) cell quadrature: cubic rule on grid values inside, degree-5 rule on
+        polygon-clipped cells), and the junctions: saddles
         of H (Newton on grad H = 0) with |H| <= junction_tolerance (default 5% of max |H_c|
         on the grid; the value used is in tolerances.junction_abs).  At most 1001 nodes per
         axis and 1001 x 1001 values per answer (counts x components), 413 beyond.  In frame

@@ -315,7 +315,7 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         json_t *tol = json_pack("{s:o,s:f,s:f,s:s}", "junction_abs", tol_abs,
                                 "junction_rel_default", GD_JUNCTION_TOL_REL,
                                 "vertex_edge_tol", 1e-13, "integral_rule",
-                                "degree-5 cell quadrature on the grid, polygon-clipped cells");
+                                "O(h^4): cubic rule on grid values inside, degree-5 rule on polygon-clipped cells");
         tol_abs = NULL;
         ans = tol ? json_pack("{s:O,s:s,s:o,s:o,s:o,s:o,s:s}", "model", r->model_json, "frame",
                               api_frame_name(r->frame.name), "phi1", axis_json(&r->axis[0]),
