@@ -682,8 +682,9 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         __atomic_fetch_add(&n_active, 1, __ATOMIC_ACQ_REL);
         rq->t0 = srv_mono_time();
         rq->cache = "-";
-        snprintf(rq->method, sizeof rq->method, "%s", method);
-        snprintf(rq->path, sizeof rq->path, "%s", url);
+        size_t ml = strnlen(method, sizeof rq->method - 1), ul = strnlen(url, sizeof rq->path - 1);
+        memcpy(rq->method, method, ml);
+        memcpy(rq->path, url, ul);
         if (strcmp(method, "POST") == 0)
             return first_call(c, rq);
         rq->phase = PH_DEFER;
@@ -759,10 +760,12 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     double dt = srv_mono_time() - rq->t0;
     if (rq->status)
         srv_metrics_request(rq->route, rq->status, dt);
-    if (cfg.log_requests)
-        srv_log("info", "method=%s path=\"%s\" status=%d dur_ms=%.3f cache=%s%s", rq->method,
-                rq->path, rq->status, dt * 1e3, rq->cache,
+    if (cfg.log_requests) {
+        long us = (long)(dt * 1e6 + 0.5);
+        srv_log_request("method=%s path=\"%s\" status=%d dur_ms=%ld.%03ld cache=%s%s", rq->method,
+                rq->path, rq->status, us / 1000, us % 1000, rq->cache,
                 toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
+    }
     if (rq->job)
         srv_job_unref(rq->job);
     free(rq->body);

@@ -1,9 +1,17 @@
-/* log: one line per event on stderr, logfmt style (key=value), written with a
- * single write() so lines from threads and processes never interleave. */
+/* log: one line per event on stderr, logfmt style (key=value).
+ *
+ * Events (srv_log) are written at once.  Per-request lines
+ * (srv_log_request) go through a buffer that a background thread flushes
+ * every 100 ms (and when it fills), so the hot path costs a memcpy under a
+ * lock instead of a write() system call; lines stay whole and in order. */
 #ifndef SRV_LOG_H
 #define SRV_LOG_H
 
 void srv_log(const char *level, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void srv_log_request(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* Start / stop the flushing thread (stop flushes what is left). */
+void srv_log_start(void);
+void srv_log_stop(void);
 /* Wall-clock seconds (for log timestamps and cache access times). */
 double srv_wall_time(void);
 /* CLOCK_MONOTONIC seconds (deadlines, durations). */

@@ -38,6 +38,7 @@ int main(int argc, char **argv)
     pthread_sigmask(SIG_BLOCK, &sigs, NULL);
     signal(SIGPIPE, SIG_IGN);
 
+    srv_log_start();
     srv_metrics_init();
     srv_cache_open(&cfg);
     srv_pool_hooks_t hooks = { srv_blob_store(), srv_blob_get, srv_blob_put, srv_cache_put };
@@ -45,12 +46,14 @@ int main(int argc, char **argv)
         srv_log("error", "msg=\"cannot start the worker pool\"");
         srv_pool_stop(0);
         srv_cache_close();
+        srv_log_stop();
         return 1;
     }
     if (srv_http_start(&cfg) != 0) {
         srv_pool_stop(0);
         srv_http_stop();
         srv_cache_close();
+        srv_log_stop();
         return 1;
     }
     size_t n_ep = 0;
@@ -75,5 +78,6 @@ int main(int argc, char **argv)
     srv_http_stop();
     srv_cache_close();
     srv_log("info", "msg=\"stopped\"");
+    srv_log_stop();
     return 0;
 }

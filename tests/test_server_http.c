@@ -363,25 +363,28 @@ static void test_openapi(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 
     /* Every route the daemon serves is documented with its method. */
-    assert_true(openapi_has(file, "/healthz", "get"));
-    assert_true(openapi_has(file, "/metrics", "get"));
-    assert_true(openapi_has(file, "/openapi.yaml", "get"));
+    int missing = 0;
+    missing += !openapi_has(file, "/healthz", "get");
+    missing += !openapi_has(file, "/metrics", "get");
+    missing += !openapi_has(file, "/openapi.yaml", "get");
     for (size_t i = 0; api_endpoints[i]; i++) {
         char m[8];
         snprintf(m, sizeof m, "%s", api_endpoints[i]->method);
         for (char *c = m; *c; c++)
             *c = (char)(*c - 'A' + 'a');
-        if (!openapi_has(file, api_endpoints[i]->path, m))
+        if (!openapi_has(file, api_endpoints[i]->path, m)) {
             fprintf(stderr, "openapi.yaml lacks %s %s\n", api_endpoints[i]->method, api_endpoints[i]->path);
-        assert_true(openapi_has(file, api_endpoints[i]->path, m));
+            missing++;
+        }
     }
     /* The shared error components other sections $ref. */
     const char *names[] = { "Problem:", "BadRequest:", "Unauthorized:", "NotFound:",
                             "MethodNotAllowed:", "PayloadTooLarge:", "UnsupportedMediaType:",
                             "UnprocessableEntity:", "ServiceUnavailable:", "GatewayTimeout:", NULL };
     for (int i = 0; names[i]; i++)
-        assert_non_null(strstr(file, names[i]));
+        missing += strstr(file, names[i]) == NULL;
     free(file);
+    assert_int_equal(missing, 0);
 }
 
 static void test_metrics(void **state)

@@ -3,7 +3,7 @@
  * queued for every request, with the same threading model as gaitd (epoll
  * thread pool).  `make bench` runs wrk against it and against gaitd's cached
  * GET /v1/models in the same run and prints the ratio.
- * Usage: ceiling PORT [THREADS] [BODY_FILE] */
+ * Usage: ceiling PORT [THREADS] [BODY_FILE]   (PORT 0: any; prints port=N) */
 #include <microhttpd.h>
 #include <pthread.h>
 #include <signal.h>
@@ -63,6 +63,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "ceiling: cannot listen on port %d\n", port);
         return 1;
     }
+    const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
+    printf("port=%d\n", info ? (int)info->port : port);
+    fflush(stdout);
     int sig;
     sigwait(&s, &sig);
     MHD_stop_daemon(d);
