@@ -155,11 +155,11 @@ static void test_stokes(void **state)
 /* Zero-level topology of H_x in minimum-perturbation coordinates. */
 typedef struct {
     size_t nclosed, nopen, njunctions;
-    double loop_integral, diag_phi1, loop_extent;
+    double loop_integral, diag_phi1, loop_extent, hmax;
     gd_zero_set_t z;
 } topo_t;
 
-static void topology(const gd_model_t *m, double R, int count, topo_t *t)
+static void topology_tol(const gd_model_t *m, double R, int count, double tol, topo_t *t)
 {
     gd_minpert_field_t *f = NULL;
     gd_error_t err;
@@ -171,8 +171,11 @@ static void topology(const gd_model_t *m, double R, int count, topo_t *t)
     gd_height_grid_t g;
     assert_int_equal(gd_height_grid(m, &fr, ax, 1u << GD_HX, 0, &g, &err), GD_OK);
     gd_height_fn_t hf = {.model = m, .frame = &fr, .component = GD_HX};
-    gd_contour_opts_t o = {.fn = gd_height_point, .data = &hf, .junction_tol = -1};
+    gd_contour_opts_t o = {.fn = gd_height_point, .data = &hf, .junction_tol = tol};
     assert_int_equal(gd_zero_level(g.H[GD_HX], ax, &o, &t->z, &err), GD_OK);
+    t->hmax = 0;
+    for (int k = 0; k < count * count; k++)
+        t->hmax = fmax(t->hmax, fabs(g.H[GD_HX][k]));
     t->nclosed = t->nopen = 0;
     t->njunctions = t->z.njunctions;
     t->diag_phi1 = NAN;
@@ -204,6 +207,11 @@ static void topology(const gd_model_t *m, double R, int count, topo_t *t)
     }
     gd_height_grid_free(&g);
     gd_minpert_free(f);
+}
+
+static void topology(const gd_model_t *m, double R, int count, topo_t *t)
+{
+    topology_tol(m, R, count, -1, t);
 }
 
 /* Purcell: on the default region (+-2.5) exactly one closed loop, around
@@ -257,8 +265,13 @@ static void test_purcell_topology(void **state)
  *  eta = 1/2: one closed loop (integral -0.316), outer open curves, no
  *             junction and no second closed loop on either region - the
  *             paper's second eta = 1/2 loop is not reproduced.
- * Asserted: the inner loop around the origin exists for both (shown by
- * the grid study above, stable from 61 to 161 nodes). */
+ * Listing every saddle over +-4 (tolerance infinite) shows why: both have
+ * saddles of H_x near (0, -pi) and its images, with |H_x| = 4.6% of
+ * max |H_x| for eta = 1/3 (below the 5% default, hence junctions) and 7.8%
+ * for eta = 1/2.  Asserted: the inner loop around the origin for both;
+ * the four eta = 1/3 junctions at the default tolerance; and that the
+ * near-(0, -pi) saddle is relatively closer to zero for eta = 1/3 (all
+ * stable from 81 to 161 grid nodes and from 21 to 81 frame nodes). */
 static void test_fluid_topology(void **state)
 {
     (void)state;
@@ -272,6 +285,27 @@ static void test_fluid_topology(void **state)
         assert_true(isfinite(t.loop_integral) && t.loop_integral < 0);
         gd_zero_set_free(&t.z);
     }
+    topo_t t;
+    topology(&fluid3, 4.0, 121, &t);
+    assert_int_equal(t.njunctions, 4);
+    for (size_t k = 0; k < t.z.njunctions; k++)
+        assert_true(fabs(hypot(t.z.junctions[k].phi[0], t.z.junctions[k].phi[1]) - M_PI) < 0.1);
+    gd_zero_set_free(&t.z);
+    double rel[2];
+    for (int k = 0; k < 2; k++) {
+        topology_tol(ms[k], 4.0, 121, 1e300, &t);
+        double hmax = t.hmax, best = INFINITY;
+        for (size_t q = 0; q < t.z.njunctions; q++) {
+            const gd_junction_t *J = &t.z.junctions[q];
+            if (hypot(J->phi[0], J->phi[1] + M_PI) < 0.3)
+                best = fabs(J->value) / hmax;
+        }
+        assert_true(isfinite(best));
+        rel[k] = best;
+        gd_zero_set_free(&t.z);
+    }
+    print_message("saddle near (0, -pi): |H|/max %.3f (eta 1/3), %.3f (eta 1/2)\n", rel[0], rel[1]);
+    assert_true(rel[0] < rel[1]);
 }
 
 static void test_bad_grid(void **state)
