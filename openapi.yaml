@@ -107,6 +107,69 @@ paths:
         "503": {$ref: "#/components/responses/ServiceUnavailable"}
         "504": {$ref: "#/components/responses/GatewayTimeout"}
   # PATHS: displacement and sweep
+  /v1/displacement:
+    post:
+      tags: [displacement]
+      summary: Net displacement of one gait cycle (exact, BVI, cBVI)
+      description: |
+        exact: the reconstruction g' = g xi, xi = A(phi(s)) phi'(s), integrated on SE(2)
+        with CVODE (Adams) from the identity at the gait's start, side by side for
+        squares and polylines; error below 1e-9 (1 + |g|) at the default tolerances.
+        bvi: the raw line integral of A dphi (no exponential).  cbvi: exp of the
+        winding-number-weighted area integral of DA = dA + [A1, A2] (the bracket sign
+        for xi = +A phidot; the paper's dA - [A1, A2] is for xi = -A phidot).  Every
+        method works in every frame; "error" is each approximation minus exact.
+        Computed in the worker pool and cached.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/DisplacementRequest"}
+            example: {"model": {"preset": "purcell"}, "gait": {"type": "circle", "amplitude": 1, "phase": 0.7853981633974483}}
+      responses:
+        "200":
+          description: The methods asked for, their errors against exact, and the request echo.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/DisplacementResponse"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/UnprocessableEntity"}
+        "503": {$ref: "#/components/responses/ServiceUnavailable"}
+        "504": {$ref: "#/components/responses/GatewayTimeout"}
+  /v1/sweep:
+    post:
+      tags: [displacement]
+      summary: Net displacement against amplitude for circle or square gaits (the paper's Fig. 2)
+      description: |
+        Centred at "center"; circles start at "phase" (default pi/4, on the diagonal, where
+        a centred gait moves purely along x), squares at their first corner.  The extrema
+        of the exact x are refined beyond the grid as roots of dx/da (variational
+        equation, Brent, 1e-9 in amplitude) and the zero crossings by Brent on x (1e-9 in
+        amplitude).  For Purcell's swimmer and counter-clockwise circles the first
+        extremum is a minimum of x, then the reversal, then a maximum (the paper's Fig. 2
+        mirrored by our sign conventions).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/SweepRequest"}
+            example: {"model": {"preset": "purcell"}, "family": "circle", "amplitudes": {"from": 0.1, "to": 5, "count": 50}}
+      responses:
+        "200":
+          description: Per-amplitude results for each method, extrema and zero crossings.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SweepResponse"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/UnprocessableEntity"}
+        "503": {$ref: "#/components/responses/ServiceUnavailable"}
+        "504": {$ref: "#/components/responses/GatewayTimeout"}
   # PATHS: height functions
   /v1/height-functions:
     post:
@@ -143,6 +206,50 @@ paths:
         "503": {$ref: "#/components/responses/ServiceUnavailable"}
         "504": {$ref: "#/components/responses/GatewayTimeout"}
   # PATHS: optimal gait
+  /v1/optimal-gait:
+    post:
+      tags: [optimal gait]
+      summary: Displacement-optimal symmetric gaits by Pontryagin's maximum principle
+      description: |
+        Singular-arc PMP shooting (the paper's section "Optimal control using
+        PMP", with the corrected Psi) in the middle-link frame: a quarter gait
+        from the diagonal phi1 = phi2 to the anti-diagonal phi1 = -phi2, shot
+        on lambda3(t_f) = 0 over phi1(0); with "bound" b, arcs along |phi_j| = b
+        entered at a CVODE root and left where Psi = 0, the multiplier nu >= 0
+        checked on each.  The residual is scanned at `search.samples` starts in
+        `search.phi1_0` (2..400, default 24 over [0.1, 3.5], or up to b - 0.01
+        with a bound) and every sign change is refined by Brent: each root is a
+        solution, ranked by displacement x (largest first).  The full gait is
+        assembled from the quarter by the equal-outer-link symmetries (so it
+        needs links[0] = links[2]) and re-integrated exactly; x > 0 in the
+        reported direction (cw: the forward gait; ccw: the reversed gait).
+        A range without a solution is a 200 whose `failures` say why (arc
+        returned to the diagonal, left the region |phi| < 6.5, A^2 + B^2 -> 0,
+        multiplier negative, residual without sign change or jumping).
+        `points` (16..8000, default 512) is the number of gait points (plus
+        arc junctions).  With "compare_zero_level": true each solution carries
+        the Hausdorff distance to the nearest zero-level curve of H_x in
+        `frame` (default minimum_perturbation) and each failure the nearest
+        junction.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/OptimalGaitRequest"}
+            example: {"model": {"preset": "purcell"}, "bound": 3.2}
+      responses:
+        "200":
+          description: Every extremal found and every failure met.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/OptimalGaitResponse"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/UnprocessableEntity"}
+        "503": {$ref: "#/components/responses/ServiceUnavailable"}
+        "504": {$ref: "#/components/responses/GatewayTimeout"}
 components:
   schemas:
     # SCHEMAS: daemon
@@ -282,6 +389,200 @@ components:
         tolerances: {type: object}
         version: {type: string}
     # SCHEMAS: displacement and sweep
+    Point2:
+      type: array
+      minItems: 2
+      maxItems: 2
+      items: {type: number, minimum: -100, maximum: 100}
+    Direction:
+      type: string
+      enum: [ccw, cw]
+      default: ccw
+      description: counter-clockwise in the (phi1, phi2) plane is positive; cw runs the same curve backwards from the same start
+    CircleGait:
+      type: object
+      required: [type, amplitude]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [circle]}
+        amplitude: {type: number, exclusiveMinimum: 0, maximum: 100, description: "radius r: phi = c + r (cos(2 pi s + phase), sin(2 pi s + phase)) for ccw"}
+        center: {$ref: "#/components/schemas/Point2"}
+        direction: {$ref: "#/components/schemas/Direction"}
+        phase: {type: number, default: 0, minimum: -1000, maximum: 1000}
+    EllipseGait:
+      type: object
+      required: [type, radii]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [ellipse]}
+        radii: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0, maximum: 100}}
+        rotation: {type: number, default: 0, description: "angle of the first axis from phi1"}
+        center: {$ref: "#/components/schemas/Point2"}
+        direction: {$ref: "#/components/schemas/Direction"}
+        phase: {type: number, default: 0}
+    SquareGait:
+      type: object
+      required: [type, half_width]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [square]}
+        half_width: {type: number, exclusiveMinimum: 0, maximum: 100, description: "ccw through (c1+a, c2+a), (c1-a, c2+a), (c1-a, c2-a), (c1+a, c2-a), starting at the first corner; corners are never integrated across"}
+        center: {$ref: "#/components/schemas/Point2"}
+        direction: {$ref: "#/components/schemas/Direction"}
+    FourierSeries:
+      type: object
+      additionalProperties: false
+      properties:
+        a0: {type: number, default: 0}
+        cos: {type: array, maxItems: 64, items: {type: number}, description: "cos[k-1] multiplies cos(2 pi k s)"}
+        sin: {type: array, maxItems: 64, items: {type: number}}
+    FourierGait:
+      type: object
+      required: [type, phi1, phi2]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [fourier]}
+        phi1: {$ref: "#/components/schemas/FourierSeries"}
+        phi2: {$ref: "#/components/schemas/FourierSeries"}
+    PolylineGait:
+      type: object
+      required: [type, points]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [polyline]}
+        points:
+          type: array
+          minItems: 3
+          maxItems: 10001
+          description: "closed automatically (a last point equal to the first is dropped); at least 3 distinct, at most 10000; consecutive points must differ; s proportional to chord length"
+          items: {$ref: "#/components/schemas/Point2"}
+        interpolation: {type: string, enum: [linear, spline], default: linear, description: "spline: periodic cubic spline through the points"}
+    Gait:
+      description: A closed curve phi(s), s in [0, 1), in the (phi1, phi2) shape plane (radians).
+      oneOf:
+        - {$ref: "#/components/schemas/CircleGait"}
+        - {$ref: "#/components/schemas/EllipseGait"}
+        - {$ref: "#/components/schemas/SquareGait"}
+        - {$ref: "#/components/schemas/FourierGait"}
+        - {$ref: "#/components/schemas/PolylineGait"}
+      discriminator: {propertyName: type}
+    DisplacementMethods:
+      type: array
+      minItems: 1
+      items: {type: string, enum: [exact, bvi, cbvi]}
+    DisplacementTolerance:
+      type: object
+      additionalProperties: false
+      description: "rtol/atol of CVODE and of the quadratures, each in (0, 1e-3]; raised to the floors rtol 1e-13, atol 1e-15"
+      properties:
+        rtol: {type: number, default: 1.0e-11}
+        atol: {type: number, default: 1.0e-12}
+    Pose:
+      type: object
+      required: [x, y, theta]
+      properties:
+        x: {type: number}
+        y: {type: number}
+        theta: {type: number}
+    DisplacementRequest:
+      type: object
+      required: [model, gait]
+      additionalProperties: false
+      properties:
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        frame_options: {type: object, description: "minimum_perturbation only"}
+        gait: {$ref: "#/components/schemas/Gait"}
+        methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact, bvi, cbvi]}
+        tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
+        samples: {type: integer, minimum: 0, maximum: 10000, default: 0, description: "0, or n >= 2 trajectory points at s = i/(n-1)"}
+    DisplacementResponse:
+      type: object
+      required: [model, frame, gait, methods, tolerance, version]
+      properties:
+        exact: {$ref: "#/components/schemas/Pose"}
+        bvi: {$ref: "#/components/schemas/Pose"}
+        cbvi: {$ref: "#/components/schemas/Pose"}
+        cbvi_twist: {allOf: [{$ref: "#/components/schemas/Pose"}], description: "the area integral itself (cbvi = exp of it)"}
+        error:
+          type: object
+          description: approximation minus exact, when exact was asked
+          properties:
+            bvi: {$ref: "#/components/schemas/Pose"}
+            cbvi: {$ref: "#/components/schemas/Pose"}
+        samples:
+          type: array
+          items:
+            type: object
+            properties:
+              s: {type: number}
+              phi1: {type: number}
+              phi2: {type: number}
+              x: {type: number}
+              y: {type: number}
+              theta: {type: number}
+        stats: {type: object, properties: {steps: {type: integer}, rhs_evals: {type: integer}}}
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        gait: {$ref: "#/components/schemas/Gait"}
+        methods: {$ref: "#/components/schemas/DisplacementMethods"}
+        tolerance: {type: object, properties: {rtol: {type: number}, atol: {type: number}, max_steps: {type: integer}, rtol_floor: {type: number}, atol_floor: {type: number}}}
+        version: {type: string, example: displacement-1}
+    SweepRequest:
+      type: object
+      required: [model, family, amplitudes]
+      additionalProperties: false
+      properties:
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        frame_options: {type: object}
+        family: {type: string, enum: [circle, square]}
+        direction: {$ref: "#/components/schemas/Direction"}
+        center: {$ref: "#/components/schemas/Point2"}
+        phase: {type: number, default: 0.7853981633974483, description: circles only (a 422 for squares)}
+        amplitudes:
+          type: object
+          required: [from, to, count]
+          additionalProperties: false
+          properties:
+            from: {type: number, exclusiveMinimum: 0, maximum: 100}
+            to: {type: number, exclusiveMinimum: 0, maximum: 100}
+            count: {type: integer, minimum: 1, maximum: 2000, description: "evenly spaced, both ends included; from != to unless count is 1"}
+        methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact]}
+        tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
+    PoseSeries:
+      type: object
+      properties:
+        x: {type: array, items: {type: number}}
+        y: {type: array, items: {type: number}}
+        theta: {type: array, items: {type: number}}
+    SweepResponse:
+      type: object
+      required: [amplitude, exact, extrema, zero_crossings, model, frame, family, version]
+      properties:
+        amplitude: {type: array, items: {type: number}}
+        exact: {$ref: "#/components/schemas/PoseSeries"}
+        bvi: {$ref: "#/components/schemas/PoseSeries"}
+        cbvi: {$ref: "#/components/schemas/PoseSeries"}
+        extrema:
+          type: array
+          items:
+            type: object
+            properties:
+              amplitude: {type: number}
+              x: {type: number}
+              kind: {type: string, enum: [min, max]}
+        zero_crossings: {type: array, items: {type: number}, description: amplitudes where the exact x changes sign}
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        family: {type: string}
+        direction: {type: string}
+        center: {type: array, items: {type: number}}
+        phase: {type: number}
+        amplitudes: {type: object}
+        methods: {type: array, items: {type: string}}
+        tolerance: {type: object}
+        version: {type: string, example: sweep-1}
     # SCHEMAS: height functions
     FrameOptions:
       type: object
@@ -362,6 +663,91 @@ components:
         tolerances: {type: object}
         version: {type: string}
     # SCHEMAS: optimal gait
+    OptimalGaitRequest:
+      type: object
+      required: [model]
+      additionalProperties: false
+      properties:
+        model: {type: object, description: "{\"preset\": ...} or {\"type\": ..., parameters}; equal outer links"}
+        bound: {type: number, nullable: true, minimum: 0.001, maximum: 6.5, description: "joint bound b (|phi_i| <= b), null for none"}
+        search:
+          type: object
+          additionalProperties: false
+          properties:
+            phi1_0: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "[lo, hi], 0 < lo < hi (< bound)"}
+            samples: {type: integer, minimum: 2, maximum: 400, default: 24}
+        tolerance:
+          type: object
+          additionalProperties: false
+          properties:
+            rtol: {type: number, default: 1.0e-10, description: "CVODE, shooting"}
+            atol: {type: number, default: 1.0e-12}
+            phi1_0: {type: number, default: 1.0e-10, description: "Brent tolerance on phi1(0) (rad)"}
+            displacement_rtol: {type: number, description: "exact re-integration (displacement defaults)"}
+            displacement_atol: {type: number}
+        points: {type: integer, minimum: 16, maximum: 8000, default: 512}
+        compare_zero_level: {type: boolean, default: false}
+        frame: {type: string, enum: [middle, com_mean, minimum_perturbation], default: minimum_perturbation, description: "frame of the zero-level comparison only"}
+        frame_options: {type: object}
+    OptimalGaitArc:
+      type: object
+      properties:
+        kind: {type: string, enum: [singular, on_bound]}
+        t_entry: {type: number, description: "path length along the quarter (|u| = 1)"}
+        t_exit: {type: number}
+        entry: {type: array, items: {type: number}}
+        exit: {type: array, items: {type: number}}
+        joint: {type: integer, description: "on_bound: the joint held at the bound"}
+        bound_value: {type: number}
+        nu_min: {type: number, description: "on_bound: multiplier of the bound (>= 0 at a maximum)"}
+        nu_max: {type: number}
+        nu_nonnegative: {type: boolean}
+        tangent_min: {type: number, description: "singular: min sqrt(A^2+B^2) relative to its start"}
+        psi_max: {type: number}
+    OptimalGaitSolution:
+      type: object
+      properties:
+        phi1_0: {type: number}
+        direction: {type: string, enum: [cw, ccw], description: "traversal with x > 0"}
+        displacement: {type: object, description: "exact re-integration of `gait` {x, y, theta}, middle frame, from (phi1_0, phi1_0)"}
+        displacement_quarter: {type: object, description: "(4 x_quarter, 0, 0) from the symmetry"}
+        quarter: {type: object}
+        arcs: {type: array, items: {$ref: "#/components/schemas/OptimalGaitArc"}}
+        points: {type: array, items: {type: array, items: {type: number}}}
+        gait: {type: object, description: "polyline gait object accepted unchanged by POST /v1/displacement"}
+        path_length: {type: number}
+        best_circle: {type: object, nullable: true, description: "best centred circle of the same direction (amplitude, displacement, pmp_margin)"}
+        best_square: {type: object, nullable: true}
+        checks: {type: object, description: "residual, lambda1(0)+lambda2(0), lambda1(t_f)-lambda2(t_f), lambda3 - y deviation, costate consistency, end crossing angle, nu_min, displacement agreement"}
+        local_optimality: {type: object, description: "symmetric radial bumps, exact dx for each; passed when none increases x"}
+        zero_level: {type: object, description: "compare_zero_level only: hausdorff (rad), curve_index, closed, loop_integral"}
+    OptimalGaitFailure:
+      type: object
+      properties:
+        kind: {type: string, enum: [tangent_undefined, left_region, returned_to_diagonal, length_limit, integrator_failure, start_singular, nu_negative, exit_outward, too_many_arcs, bad_corner, no_sign_change, residual_discontinuity]}
+        direction: {type: string, nullable: true, enum: [cw, ccw], description: "bounded searches: the direction being maximised"}
+        phi1_0: {type: array, items: {type: number}, description: "[lo, hi] of the starts concerned"}
+        location: {type: array, nullable: true, items: {type: number}}
+        value: {type: number, nullable: true}
+        message: {type: string}
+        nearest_junction: {type: object, nullable: true}
+    OptimalGaitResponse:
+      type: object
+      properties:
+        solutions: {type: array, items: {$ref: "#/components/schemas/OptimalGaitSolution"}}
+        failures: {type: array, items: {$ref: "#/components/schemas/OptimalGaitFailure"}}
+        scan: {type: array, items: {type: object}, description: "phi1_0, residual (null when the quarter failed), outcome, direction"}
+        model: {type: object}
+        frame: {type: string}
+        displacement_frame: {type: string, enum: [middle]}
+        bound: {type: number, nullable: true}
+        search: {type: object}
+        tolerance: {type: object}
+        points: {type: integer}
+        compare_zero_level: {type: boolean}
+        zero_level: {type: object, description: "compare_zero_level only: the H_x zero set used"}
+        quarters_integrated: {type: integer}
+        version: {type: string}
   responses:
     # RESPONSES: daemon
     NotModified:
