@@ -178,8 +178,10 @@ static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
 {
     rq->status = status;
     rq->phase = PH_ANSWERED;
-    enum MHD_Result r = MHD_queue_response(c, (unsigned)status, resp);
-    return r;
+    /* Counted before the answer can reach the client, so a client that
+     * reads /metrics right after its answer sees it counted. */
+    srv_metrics_request(rq->route, status, srv_mono_time() - rq->t0);
+    return MHD_queue_response(c, (unsigned)status, resp);
 }
 
 static void add_cors(struct MHD_Connection *c, struct MHD_Response *resp)
@@ -758,8 +760,6 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
         return;
     *con_cls = NULL;
     double dt = srv_mono_time() - rq->t0;
-    if (rq->status)
-        srv_metrics_request(rq->route, rq->status, dt);
     if (cfg.log_requests) {
         long us = (long)(dt * 1e6 + 0.5);
         srv_log_request("method=%s path=\"%s\" status=%d dur_ms=%ld.%03ld cache=%s%s", rq->method,

@@ -193,7 +193,10 @@ static void test_deadline(void **state)
     assert_int_equal(td_post_json(&d, "/v1/connection", body, &r), 0);
     json_decref(td_assert_problem(&r, 504, NULL));
     td_response_free(&r);
-    assert_true(td_metric(&d, "gaitd_jobs_expired_total") == 2);
+    /* Either the timer answered (jobs_expired) or core noticed the
+     * deadline first and the worker turned limit_exceeded into 504. */
+    assert_true(td_metric(&d, "gaitd_requests_total{endpoint=\"connection\",status=\"504\"}") == 2);
+    assert_true(td_metric(&d, "gaitd_cache_stores_total") == 0);
     /* The daemon still serves. */
     assert_int_equal(td_get(&d, "/healthz", &r), 0);
     assert_int_equal(r.status, 200);
