@@ -10,8 +10,9 @@
  * - theta' = xi_theta commutes, so exact theta equals the BVI theta;
  * - rate independence: the same curve at a +-30% varying speed;
  * - the tolerance study: default (1e-11, 1e-12) against (1e-13, 1e-15)
- *   differed by at most 1.4e-10 for Purcell circles up to amplitude 2,
- *   below the promised 1e-9 (1 + |g|). */
+ *   differed by at most 2.2e-10 (1 + |g|) over centre (0.2, -0.1) circles
+ *   and squares of amplitude 0.05 ... 5, Purcell and perfect fluid, below
+ *   the promised 1e-9 (1 + |g|); (1e-10, 1e-11) gave 1.9e-9, too loose. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
