@@ -312,7 +312,7 @@ components:
         drag_coefficient: {type: number, minimum: 1.0e-9, maximum: 1.0e9, default: 1, description: "purcell: c_t, longitudinal drag per unit length"}
         drag_ratio: {type: number, minimum: 0.01, maximum: 100, default: 2, description: "purcell: c_n / c_t"}
         aspect_ratio: {type: number, minimum: 0.001, maximum: 1, default: 0.2, description: "perfect_fluid: alpha = b/a of the elliptical links"}
-        fluid_density: {type: number, minimum: 0, maximum: 1.0e6, default: 1, description: "perfect_fluid: rho_fluid"}
+        fluid_density: {type: number, minimum: 1.0e-6, maximum: 1.0e6, default: 1, description: "perfect_fluid: rho_fluid"}
         body_density: {type: number, minimum: 1.0e-6, maximum: 1.0e6, description: "perfect_fluid: rho_body; defaults to fluid_density"}
     Frame:
       description: |
@@ -730,7 +730,8 @@ components:
         location: {type: array, nullable: true, items: {type: number}}
         value: {type: number, nullable: true}
         message: {type: string}
-        nearest_junction: {type: object, nullable: true}
+        closest_approach: {type: object, nullable: true, description: "phi and tangent_ratio: where sqrt(A^2+B^2) was smallest (relative to its start) on the failing arcs"}
+        nearest_junction: {type: object, nullable: true, description: "compare_zero_level only: the H_x junction nearest the closest approach (phi, value, distance)"}
     OptimalGaitResponse:
       type: object
       properties:

@@ -506,8 +506,17 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
                               "phi1_0", pair(f->phi1_0), "location", pair(f->where), "value",
                               num(f->value), "message", f->message);
         ok = o != NULL;
+        if (ok)
+            ok = set(o, "closest_approach",
+                     isfinite(f->near[0]) ? json_pack("{s:o, s:o}", "phi", pair(f->near),
+                                                      "tangent_ratio", num(f->near_ratio))
+                                          : json_null());
+        /* the paper's explanation: junctions of the zero-level curve sit where
+         * the singular direction is undefined, so match the arcs' closest
+         * approach to A = B = 0 (else where they stopped) */
         if (ok && r->compare)
-            ok = set(o, "nearest_junction", nearest_junction(f->where, &zl));
+            ok = set(o, "nearest_junction",
+                     nearest_junction(isfinite(f->near[0]) ? f->near : f->where, &zl));
         ok = ok && json_array_append_new(fails, o) == 0;
         if (!ok)
             json_decref(o);

@@ -200,6 +200,8 @@ typedef struct {
     double phi1_0[2];           /* range of start values it applies to */
     double where[2];            /* location in (phi1, phi2), NAN when none */
     double value;               /* e.g. min sqrt(A^2+B^2) ratio, residual jump */
+    double near[2];             /* closest approach to A = B = 0 on the arcs (NAN: none) */
+    double near_ratio;          /* sqrt(A^2+B^2) there / its value at the arc's start */
     char message[512];
 } gd_pmp_failure_t;
 

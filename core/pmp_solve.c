@@ -96,6 +96,7 @@ static gd_pmp_failure_t *add_failure(gd_pmp_result_t *res, gd_pmp_outcome_t kind
     f->where[0] = where ? where[0] : NAN;
     f->where[1] = where ? where[1] : NAN;
     f->value = value;
+    f->near[0] = f->near[1] = f->near_ratio = NAN;
     return f;
 }
 
@@ -395,6 +396,11 @@ static void scan_failures(gd_pmp_result_t *res, int goal, const double *phi, con
         int tangent = outc[i] == GD_PMP_TANGENT_UNDEFINED || outc[i] == GD_PMP_INTEGRATOR;
         gd_pmp_failure_t *f = add_failure(res, outc[i], goal, phi[i], phi[j],
                                           tangent ? q->tangent_min_at : q->where, q->tangent_min);
+        if (f) {
+            f->near[0] = q->tangent_min_at[0];
+            f->near[1] = q->tangent_min_at[1];
+            f->near_ratio = q->tangent_min;
+        }
         if (f)
             snprintf(f->message, sizeof f->message,
                      "%sfor phi1(0) in [%.4f, %.4f] (%d of the scanned starts) no extremal: %.150s; "
