@@ -1,0 +1,206 @@
+/* test_server_units: the server's pure parts without a daemon: SHA-256
+ * against the FIPS 180-4 / NIST example digests, the in-memory LRU's
+ * eviction order and byte cap, api_error_* (first failure wins, core
+ * statuses mapped to HTTP as api/api.h specifies, field paths joined), and
+ * configuration precedence (flag over environment over default). */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api.h"
+#include "config.h"
+#include "memlru.h"
+#include "sha256.h"
+
+static void test_sha256_vectors(void **state)
+{
+    (void)state;
+    char hex[65];
+    /* FIPS 180-4 examples (NIST CSRC "SHA256.pdf") and the empty message. */
+    srv_sha256_hex("abc", 3, hex);
+    assert_string_equal(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    srv_sha256_hex("", 0, hex);
+    assert_string_equal(hex, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+    const char *m448 = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+    srv_sha256_hex(m448, strlen(m448), hex);
+    assert_string_equal(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+    /* One million 'a', fed in uneven pieces to exercise the block buffer. */
+    srv_sha256_t s;
+    srv_sha256_init(&s);
+    char chunk[997];
+    memset(chunk, 'a', sizeof chunk);
+    size_t left = 1000000;
+    while (left) {
+        size_t n = left < sizeof chunk ? left : sizeof chunk;
+        srv_sha256_update(&s, chunk, n);
+        left -= n;
+    }
+    unsigned char d[32];
+    srv_sha256_final(&s, d);
+    static const char expect[] = "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0";
+    for (int i = 0; i < 32; i++) {
+        char b[3];
+        snprintf(b, sizeof b, "%02x", d[i]);
+        assert_memory_equal(b, expect + 2 * i, 2);
+    }
+}
+
+static void test_memlru(void **state)
+{
+    (void)state;
+    /* Each entry costs its key, value and bookkeeping; a cap of 3 entries'
+     * worth keeps the 3 most recently used. */
+    srv_memlru_t *probe = srv_memlru_new(1 << 20);
+    srv_memlru_put(probe, "k0", "0123456789", 10);
+    size_t one = srv_memlru_bytes(probe);
+    srv_memlru_free(probe);
+    assert_true(one > 10);
+
+    srv_memlru_t *m = srv_memlru_new(3 * one + one / 2);
+    assert_non_null(m);
+    srv_memlru_put(m, "k1", "1111111111", 10);
+    srv_memlru_put(m, "k2", "2222222222", 10);
+    srv_memlru_put(m, "k3", "3333333333", 10);
+    void *v;
+    size_t n;
+    assert_int_equal(srv_memlru_get(m, "k1", &v, &n), 1); /* k1 now most recent */
+    assert_int_equal(n, 10);
+    assert_memory_equal(v, "1111111111", 10);
+    assert_int_equal(((char *)v)[10], '\0');
+    free(v);
+    srv_memlru_put(m, "k4", "4444444444", 10); /* evicts k2, the least recent */
+    assert_int_equal(srv_memlru_count(m), 3);
+    assert_int_equal(srv_memlru_get(m, "k2", &v, &n), 0);
+    assert_int_equal(srv_memlru_get(m, "k1", &v, &n), 1);
+    free(v);
+    assert_int_equal(srv_memlru_get(m, "k3", &v, &n), 1);
+    free(v);
+    /* Replacing a key keeps one entry; a value over the cap is not stored. */
+    srv_memlru_put(m, "k3", "xx", 2);
+    assert_int_equal(srv_memlru_get(m, "k3", &v, &n), 1);
+    assert_int_equal(n, 2);
+    free(v);
+    char *huge = calloc(1, 4 * one);
+    srv_memlru_put(m, "huge", huge, 4 * one);
+    assert_int_equal(srv_memlru_get(m, "huge", &v, &n), 0);
+    free(huge);
+    assert_true(srv_memlru_bytes(m) <= 3 * one + one / 2);
+    /* Many keys: the table grows and every survivor is still found. */
+    for (int i = 0; i < 5000; i++) {
+        char k[16];
+        snprintf(k, sizeof k, "n%d", i);
+        srv_memlru_put(m, k, k, strlen(k));
+    }
+    assert_true(srv_memlru_bytes(m) <= 3 * one + one / 2);
+    assert_int_equal(srv_memlru_get(m, "n4999", &v, &n), 1);
+    assert_memory_equal(v, "n4999", 5);
+    free(v);
+    srv_memlru_free(m);
+    /* A zero cap stores nothing. */
+    srv_memlru_t *z = srv_memlru_new(0);
+    srv_memlru_put(z, "a", "b", 1);
+    assert_int_equal(srv_memlru_get(z, "a", &v, &n), 0);
+    srv_memlru_free(z);
+}
+
+static void test_api_error(void **state)
+{
+    (void)state;
+    api_error_t e;
+    api_error_init(&e);
+    assert_int_equal(e.status, 0);
+    assert_int_equal(api_error_set(&e, 422, "invalid_field", "/model/links/1", "bad %d", 7), 0);
+    assert_int_equal(api_error_set(&e, 400, "later", "/x", "ignored"), 0);
+    assert_int_equal(e.status, 422);
+    assert_string_equal(e.type, "invalid_field");
+    assert_string_equal(e.field, "/model/links/1");
+    assert_string_equal(e.detail, "bad 7");
+    assert_string_equal(e.title, "Unprocessable Content");
+
+    /* api/api.h: invalid_argument, did_not_converge, singular -> 422;
+     * nomem -> 500; limit_exceeded -> 422 here (the worker, which knows
+     * the deadline, turns it into 504). */
+    const struct { gd_status_t s; int http; const char *type; } map[] = {
+        { GD_EINVAL, 422, "invalid_argument" }, { GD_ENOCONV, 422, "did_not_converge" },
+        { GD_ESINGULAR, 422, "singular" }, { GD_ELIMIT, 422, "limit_exceeded" },
+        { GD_ENOMEM, 500, "out_of_memory" },
+    };
+    for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
+        gd_error_t g;
+        gd_error_init(&g);
+        gd_error_set(&g, map[i].s, "links/1", "reason %zu", i);
+        api_error_init(&e);
+        api_error_from_core(&e, &g, "/model");
+        assert_int_equal(e.status, map[i].http);
+        assert_string_equal(e.type, map[i].type);
+        assert_string_equal(e.field, "/model/links/1");
+        char want[32];
+        snprintf(want, sizeof want, "reason %zu", i);
+        assert_string_equal(e.detail, want);
+    }
+    gd_error_t g;
+    gd_error_init(&g);
+    gd_error_set(&g, GD_EINVAL, "/gait/points/3", "x");
+    api_error_init(&e);
+    api_error_from_core(&e, &g, "");
+    assert_string_equal(e.field, "/gait/points/3");
+    gd_error_init(&g);
+    gd_error_set(&g, GD_EINVAL, NULL, "x");
+    api_error_init(&e);
+    api_error_from_core(&e, &g, "/model/");
+    assert_string_equal(e.field, "/model");
+    api_error_init(&e);
+    api_error_from_core(&e, &g, NULL);
+    assert_string_equal(e.field, "");
+}
+
+static void test_config(void **state)
+{
+    (void)state;
+    srv_config_t c;
+    char err[256];
+    char *argv0[] = { "gaitd", NULL };
+    unsetenv("GAITD_PORT");
+    unsetenv("GAITD_CACHE");
+    assert_int_equal(srv_config_load(&c, 1, argv0, err, sizeof err), 0);
+    assert_string_equal(c.host, "127.0.0.1");
+    assert_int_equal(c.port, 8080);
+    assert_string_equal(c.api_key, "");
+    assert_string_equal(c.cors_origins, "");
+
+    setenv("GAITD_PORT", "9000", 1);
+    setenv("GAITD_CACHE", "off", 1);
+    assert_int_equal(srv_config_load(&c, 1, argv0, err, sizeof err), 0);
+    assert_int_equal(c.port, 9000);
+    assert_string_equal(c.cache, "off");
+    char *argv1[] = { "gaitd", "--port", "9100", "--cache=:memory:", NULL };
+    assert_int_equal(srv_config_load(&c, 4, argv1, err, sizeof err), 0);
+    assert_int_equal(c.port, 9100);
+    assert_string_equal(c.cache, ":memory:");
+    char *argv2[] = { "gaitd", "--port", "70000", NULL };
+    assert_int_equal(srv_config_load(&c, 3, argv2, err, sizeof err), -1);
+    assert_non_null(strstr(err, "--port"));
+    char *argv3[] = { "gaitd", "--workers", NULL };
+    assert_int_equal(srv_config_load(&c, 2, argv3, err, sizeof err), -1);
+    char *argv4[] = { "gaitd", "--deadline-ms", "2.5", NULL };
+    assert_int_equal(srv_config_load(&c, 3, argv4, err, sizeof err), -1);
+    unsetenv("GAITD_PORT");
+    unsetenv("GAITD_CACHE");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sha256_vectors),
+        cmocka_unit_test(test_memlru),
+        cmocka_unit_test(test_api_error),
+        cmocka_unit_test(test_config),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
