@@ -309,6 +309,76 @@ static void test_grid_convergence(void **state)
     }
 }
 
+/* Optimality in the right direction (checks the sign pattern of the two
+ * linearised steps for xi = +A phidot): scaling the solved rotation by
+ * 1 +- 0.2 must raise iint |A'_theta|^2 (exact in beta_theta), and scaling
+ * the solved translation by 1 +- 0.2 must raise the exact translational
+ * energy iint |A'_x|^2 + |A'_y|^2.  With a flipped coupling sign the
+ * translation would not sit at a minimum of the true energy. */
+typedef struct {
+    const gd_minpert_field_t *f;
+    double s_trans, s_rot;
+} scaled_t;
+
+static gd_status_t scaled_beta(const void *d, const double phi[2], int order, gd_beta_t *out,
+                               gd_error_t *err)
+{
+    const scaled_t *sc = d;
+    gd_status_t st = gd_minpert_beta(sc->f, phi, order, out, err);
+    for (int k = 0; k < GD_NDERIV; k++) {
+        out->b[k][0] *= sc->s_trans;
+        out->b[k][1] *= sc->s_trans;
+        out->b[k][2] *= sc->s_rot;
+    }
+    return st;
+}
+
+/* Trapezoidal sums (without the constant cell area) of the two energies. */
+static void energies(const gd_model_t *m, const gd_frame_t *fr, double R, double *et, double *er)
+{
+    int n = 41;
+    double h = 2 * R / (n - 1);
+    *et = *er = 0;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            double p[2] = {-R + i * h, -R + j * h}, w = (i == 0 || i == n - 1 ? 0.5 : 1) *
+                                                         (j == 0 || j == n - 1 ? 0.5 : 1);
+            gd_conn_t c;
+            gd_error_t err;
+            gd_error_init(&err);
+            assert_int_equal(gd_connection_eval(m, fr, p, 0, &c, &err), GD_OK);
+            for (int k = 0; k < 2; k++) {
+                *et += w * (c.A[GD_D0][0][k] * c.A[GD_D0][0][k] + c.A[GD_D0][1][k] * c.A[GD_D0][1][k]);
+                *er += w * c.A[GD_D0][2][k] * c.A[GD_D0][2][k];
+            }
+        }
+}
+
+static void test_optimal_direction(void **state)
+{
+    (void)state;
+    const gd_model_t *ms[2] = {&purcell, &fluid};
+    for (int k = 0; k < 2; k++) {
+        gd_minpert_field_t *f = solve(ms[k], 2.5, 41);
+        double et[3], er[3], s[3] = {0.8, 1.0, 1.2};
+        for (int q = 0; q < 3; q++) {
+            scaled_t sc = {f, s[q], 1.0};
+            gd_frame_t fr = {.kind = GD_FRAME_CUSTOM, .beta_fn = scaled_beta, .beta_data = &sc,
+                             .name = "scaled"};
+            double dummy;
+            energies(ms[k], &fr, 2.5, &et[q], &dummy);
+            sc.s_trans = 1.0;
+            sc.s_rot = s[q];
+            energies(ms[k], &fr, 2.5, &dummy, &er[q]);
+        }
+        print_message("model %d: translational energy %.5f %.5f %.5f, rotational %.5f %.5f %.5f\n",
+                      k, et[0], et[1], et[2], er[0], er[1], er[2]);
+        assert_true(et[1] < et[0] && et[1] < et[2]);
+        assert_true(er[1] < er[0] && er[1] < er[2]);
+        gd_minpert_free(f);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -319,6 +389,7 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_cbvi_better),
         cmocka_unit_test(test_grid_convergence),
+        cmocka_unit_test(test_optimal_direction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
