@@ -383,13 +383,6 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
             m.body_density = m.fluid_density;
         ok = ok && api_get_number(obj, "body_density", base, 0, GD_BODY_DENSITY_MIN,
                                   GD_BODY_DENSITY_MAX, &m.body_density, err);
-        if (ok && !(m.body_density >= GD_BODY_DENSITY_MIN)) {
-            char bpath[API_FIELD_LEN];
-            api_path(bpath, sizeof bpath, base, "body_density");
-            return api_error_set(err, UNPROCESSABLE, "out_of_range", bpath,
-                                 "body_density must be at least 1e-06 (it defaults to "
-                                 "fluid_density, which is below that)");
-        }
     }
     if (!ok)
         return 0;

@@ -408,6 +408,77 @@ static void test_text_path_equals_json_path(void **state)
     }
 }
 
+/* GET /v1/models is the real validation data: for every numeric parameter of
+ * every type, its listed min and max are accepted and a value just outside
+ * is a 422 naming that parameter. */
+static void test_listed_ranges_are_enforced(void **state)
+{
+    (void)state;
+    td_response_t r;
+    assert_int_equal(td_get(&daemon_, "/v1/models", &r), 0);
+    json_t *j = td_json(&r);
+    assert_non_null(j);
+    json_t *models = json_object_get(j, "models");
+    int checked = 0;
+    for (size_t m = 0; m < json_array_size(models); m++) {
+        const char *type = json_string_value(json_object_get(json_array_get(models, m), "type"));
+        json_t *params = json_object_get(json_array_get(models, m), "parameters");
+        for (size_t i = 0; i < json_array_size(params); i++) {
+            json_t *p = json_array_get(params, i);
+            const char *name = json_string_value(json_object_get(p, "name"));
+            double lo = json_number_value(json_object_get(json_object_get(p, "range"), "min"));
+            double hi = json_number_value(json_object_get(json_object_get(p, "range"), "max"));
+            double vals[4] = {lo, hi, lo > 0 ? lo * 0.99 : -1e-3, hi * 1.01};
+            for (int v = 0; v < 4; v++) {
+                char body[512], field[64];
+                if (strcmp(name, "links") == 0)
+                    snprintf(body, sizeof body,
+                             "{\"model\": {\"type\": \"%s\", \"links\": [%.17g, %.17g, %.17g]}, "
+                             "\"shapes\": [[0.1, 0.2]]}", type, vals[v], vals[v], vals[v]);
+                else
+                    snprintf(body, sizeof body,
+                             "{\"model\": {\"type\": \"%s\", \"%s\": %.17g}, \"shapes\": [[0.1, 0.2]]}",
+                             type, name, vals[v]);
+                snprintf(field, sizeof field, "/model/%s%s", name,
+                         strcmp(name, "links") == 0 ? "/0" : "");
+                if (v < 2) {
+                    td_response_t ok;
+                    json_decref(post_ok(body, &ok));
+                    td_response_free(&ok);
+                } else {
+                    expect_problem(body, 422, field);
+                }
+                checked++;
+            }
+        }
+    }
+    assert_int_equal(checked, 4 * 7);
+    json_decref(j);
+    td_response_free(&r);
+}
+
+/* A computation that passes its deadline answers 504, not a partial 200. */
+static void test_deadline(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--workers 1 --deadline-ms 2"), 0);
+    size_t n = 100000, cap = 128 + n * 16;
+    char *body = malloc(cap);
+    assert_non_null(body);
+    size_t len = (size_t)snprintf(body, cap, "{\"model\": {\"preset\": \"purcell\"}, \"frame\": "
+                                  "\"com_mean\", \"derivatives\": true, \"shapes\": [");
+    for (size_t i = 0; i < n; i++)
+        len += (size_t)snprintf(body + len, cap - len, "%s[%zu.5,-1]", i ? "," : "", i % 3);
+    snprintf(body + len, cap - len, "]}");
+    td_response_t r;
+    assert_int_equal(td_post_json(&d, "/v1/connection", body, &r), 0);
+    json_decref(td_assert_problem(&r, 504, NULL));
+    td_response_free(&r);
+    free(body);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -421,6 +492,8 @@ int main(void)
         cmocka_unit_test(test_shape_limit),
         cmocka_unit_test(test_format_double_roundtrip),
         cmocka_unit_test(test_text_path_equals_json_path),
+        cmocka_unit_test(test_listed_ranges_are_enforced),
+        cmocka_unit_test(test_deadline),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -311,6 +311,8 @@ static void test_bad_parameters(void **state)
     expect_invalid(&f, "/aspect_ratio");
     f = fluid(1, 1, 1, 0.2, -1, 1);
     expect_invalid(&f, "/fluid_density");
+    f = fluid(1, 1, 1, 0.2, 0, 1);
+    expect_invalid(&f, "/fluid_density");
     f = fluid(1, 1, 1, 0.2, 1, 0);
     expect_invalid(&f, "/body_density");
     f.kind = (gd_model_kind_t)7;
@@ -329,12 +331,13 @@ static void test_bad_parameters(void **state)
     assert_int_equal(gd_connection_eval(&ok, NULL, good, -1, &c, &e), GD_EINVAL);
 }
 
-/* Only the fluid's added mass and the body's own inertia enter: a fluid of
- * zero density is still a valid (momentum-conserving) free body. */
+/* The edges of the valid ranges still give finite answers at every order:
+ * a nearly empty fluid (the body's own inertia dominates), a nearly massless
+ * body, circular links, tiny and huge lengths and drag ratios. */
 static void test_extreme_but_valid(void **state)
 {
     (void)state;
-    gd_model_t models[] = {fluid(1, 1, 1, 1.0, 0, 1), fluid(1, 1, 1, 1e-3, 1, 1e-6),
+    gd_model_t models[] = {fluid(1, 1, 1, 1.0, 1e-6, 1), fluid(1, 1, 1, 1e-3, 1, 1e-6),
                            purcell(1e-6, 1e-3, 1e-6, 0.01, 1e-9), purcell(1e6, 1e6, 1e6, 100, 1e9)};
     for (size_t i = 0; i < sizeof models / sizeof models[0]; i++)
         for (double p = -3; p <= 3; p += 0.75) {
