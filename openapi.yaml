@@ -611,8 +611,8 @@ components:
       additionalProperties: false
       required: [model]
       properties:
-        model: {type: object, description: 'a model: {"preset": ...} or {"type": ..., parameters}'}
-        frame: {type: string, enum: [middle, com_mean, minimum_perturbation], default: middle}
+        model: {$ref: "#/components/schemas/Model"}
+        frame: {$ref: "#/components/schemas/Frame"}
         frame_options: {$ref: "#/components/schemas/FrameOptions"}
         grid:
           type: object
