@@ -42,7 +42,7 @@ GAITD       := $(BIN)/gaitd
 TESTS       := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 BENCHES     := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
-.PHONY: all deps run test check check-san bench clean
+.PHONY: all deps run test check check-san bench bench-run clean
 all: $(GAITD)
 
 deps:
@@ -120,7 +120,10 @@ $(CEILING): tests/bench/ceiling/ceiling.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -o $@ $< $(LDFLAGS) $(PKG_LIBS) -pthread
 
-bench: deps $(GAITD) $(BENCHES) $(CEILING)
+# deps first, then a fresh make (pkg-config flags are read after the install).
+bench: deps
+	@$(MAKE) --no-print-directory bench-run
+bench-run: $(GAITD) $(BENCHES) $(CEILING)
 	@sh tests/bench/run.sh $(BUILD) $(GAITD) $(BENCHES)
 
 clean:
