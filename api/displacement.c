@@ -30,6 +30,7 @@ typedef struct {
     gd_model_t model;
     json_t *model_json;
     api_frame_req_t frame;
+    json_t *frame_options;       /* canonical frame_options (minimum_perturbation), or NULL */
     gd_gait_t gait;
     json_t *gait_json;
     unsigned methods;            /* bit i = method_names[i] */
@@ -43,6 +44,7 @@ static void free_req(void *p)
     if (!r)
         return;
     json_decref(r->model_json);
+    json_decref(r->frame_options);
     json_decref(r->gait_json);
     gd_gait_free(&r->gait);
     free(r);
@@ -134,6 +136,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         !api_displacement_parse_tolerance(body, &r->tol, err) ||
         !api_get_int(body, "samples", "", 0, 0, GD_DISP_MAX_SAMPLES, &r->samples, err))
         goto fail;
+    r->frame_options = json_incref(json_object_get(c, "frame_options"));
     if (r->samples == 1) {
         api_error_set(err, UNPROCESSABLE, "out_of_range", "/samples",
                       "/samples must be 0 (none) or at least 2");
@@ -207,6 +210,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     out = json_object();
     if (!out || !put(out, "model", json_incref(r->model_json), err) ||
         !put(out, "frame", json_string(api_frame_name(r->frame.name)), err) ||
+        (r->frame_options && !put(out, "frame_options", json_incref(r->frame_options), err)) ||
         !put(out, "gait", json_incref(r->gait_json), err) ||
         !put(out, "methods", methods_json(r->methods), err) ||
         !put(out, "tolerance", api_displacement_tolerance_json(&r->tol), err) ||

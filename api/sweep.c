@@ -33,6 +33,7 @@ typedef struct {
     gd_model_t model;
     json_t *model_json;
     api_frame_req_t frame;
+    json_t *frame_options;       /* canonical frame_options (minimum_perturbation), or NULL */
     gd_sweep_req_t sweep;
 } sweep_req_t;
 
@@ -42,6 +43,7 @@ static void free_req(void *p)
     if (!r)
         return;
     json_decref(r->model_json);
+    json_decref(r->frame_options);
     free(r);
 }
 
@@ -67,6 +69,10 @@ static json_t *echo(const sweep_req_t *r)
                           "to", s->to, "count", (json_int_t)s->count,
                           "methods", methods_json(s->methods),
                           "tolerance", api_displacement_tolerance_json(&s->tol));
+    if (o && r->frame_options && json_object_set(o, "frame_options", r->frame_options) != 0) {
+        json_decref(o);
+        return NULL;
+    }
     if (o && s->family == GD_FAMILY_CIRCLE && json_object_set_new(o, "phase", json_real(s->phase)) != 0) {
         json_decref(o);
         return NULL;
@@ -153,6 +159,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         }
         gd_gait_free(&g);
     }
+    r->frame_options = json_incref(json_object_get(frame_c, "frame_options"));
     json_t *c = echo(r);
     if (!c || json_object_update(c, frame_c) != 0) {
         json_decref(c);
