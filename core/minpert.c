@@ -36,7 +36,7 @@ typedef struct {
     int n;
     double lo[2], h[2];
     size_t ncell, nq;
-    /* per quadrature point q: connection rows and the rotated ones */
+    /* middle-frame A at every quadrature point, cell-major, GAUSS_PER_CELL per cell */
     double (*A)[3][2];
 } mesh_t;
 
