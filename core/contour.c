@@ -174,6 +174,11 @@ static gd_status_t marching(const lattice_t *L, const double *F, segment_t **seg
 
 static gd_status_t curve_push(gd_curve_t *c, size_t *cap, const double p[2], gd_error_t *err)
 {
+    /* a zero exactly at a node puts the crossings of its edges on the node:
+     * keep one copy */
+    if (c->npoints > 0 && c->points[c->npoints - 1][0] == p[0] &&
+        c->points[c->npoints - 1][1] == p[1])
+        return GD_OK;
     if (c->npoints == *cap) {
         size_t nc = *cap ? 2 * *cap : 16;
         double (*t)[2] = realloc(c->points, nc * sizeof *t);
@@ -265,6 +270,17 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
                 }
                 size_t a = adj[2 * e], b = adj[2 * e + 1];
                 s = (a != NONE && !used[a]) ? a : (b != NONE && !used[b]) ? b : NONE;
+            }
+            if (st != GD_OK)
+                break;
+            while (c->closed && c->npoints > 1 && c->points[c->npoints - 1][0] == c->points[0][0] &&
+                   c->points[c->npoints - 1][1] == c->points[0][1])
+                c->npoints--;
+            /* what collapsed onto grid nodes (H touching zero at isolated
+             * nodes) is not a curve */
+            if (c->npoints < (c->closed ? 3u : 2u)) {
+                free(c->points);
+                z->ncurves--;
             }
         }
     }

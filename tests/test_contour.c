@@ -321,6 +321,49 @@ static void test_loop_integral_polynomial(void **state)
                      GD_EINVAL);
 }
 
+/* H = -(phi1^2 + phi2^2) on an odd grid touches zero only at the origin
+ * node: the segments the marching rule draws there all collapse onto that
+ * node, and no curve is reported.  H = phi1 on an odd grid is zero along a
+ * whole grid line: one open curve, the line itself, without repeated
+ * vertices. */
+static gd_status_t dome_fn(const void *d, const double p[2], int order, double *v, double g[2],
+                           double h[3], gd_error_t *err)
+{
+    *v = -(p[0] * p[0] + p[1] * p[1]);
+    return GD_OK;
+}
+
+static gd_status_t plane_fn(const void *d, const double p[2], int order, double *v, double g[2],
+                            double h[3], gd_error_t *err)
+{
+    *v = p[0];
+    return GD_OK;
+}
+
+static void test_zeros_on_nodes(void **state)
+{
+    (void)state;
+    gd_axis_t ax[2] = {{-1, 1, 21}, {-1, 1, 21}};
+    gd_contour_opts_t o = {.fn = NULL, .junction_tol = -1};
+    gd_zero_set_t z;
+    gd_error_t err;
+    gd_error_init(&err);
+    double *F = sample(dome_fn, NULL, ax);
+    assert_int_equal(gd_zero_level(F, ax, &o, &z, &err), GD_OK);
+    assert_int_equal(z.ncurves, 0);
+    gd_zero_set_free(&z);
+    free(F);
+    F = sample(plane_fn, NULL, ax);
+    assert_int_equal(gd_zero_level(F, ax, &o, &z, &err), GD_OK);
+    assert_int_equal(z.ncurves, 1);
+    assert_false(z.curves[0].closed);
+    assert_int_equal(z.curves[0].npoints, 21);
+    for (size_t q = 0; q < z.curves[0].npoints; q++)
+        assert_true(fabs(z.curves[0].points[q][0]) < 1e-15);
+    gd_zero_set_free(&z);
+    free(F);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -330,6 +373,7 @@ int main(void)
         cmocka_unit_test(test_vertex_convergence_linear),
         cmocka_unit_test(test_ambiguous_cell),
         cmocka_unit_test(test_loop_integral_polynomial),
+        cmocka_unit_test(test_zeros_on_nodes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
