@@ -406,9 +406,9 @@ static gd_status_t gk_adaptive(vec_fn f, void *data, size_t npieces, const doubl
                                const double *hi, int split, double atol, double rtol,
                                double deadline, double out[3], double *err_out, gd_error_t *err)
 {
-    size_t cap = npieces * (size_t)split + 64;
-    if (cap < GK_MAX_INTERVALS)
-        cap = GK_MAX_INTERVALS;
+    /* start small (most integrals converge in a few intervals) and grow */
+    size_t cap = npieces * (size_t)split + 16;
+    size_t limit = npieces * (size_t)split + GK_MAX_INTERVALS;
     gk_interval_t *iv = malloc(cap * sizeof *iv);
     if (!iv)
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for quadrature");
@@ -426,7 +426,6 @@ static gd_status_t gk_adaptive(vec_fn f, void *data, size_t npieces, const doubl
                 goto done;
         }
     }
-    size_t limit = cap > n + GK_MAX_INTERVALS ? n + GK_MAX_INTERVALS : cap;
     for (;;) {
         double sum[3] = {0, 0, 0}, etot = 0, emax = -1;
         size_t worst = 0;
@@ -455,6 +454,16 @@ static gd_status_t gk_adaptive(vec_fn f, void *data, size_t npieces, const doubl
         if (gd_deadline_passed(deadline)) {
             st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during quadrature");
             break;
+        }
+        if (n + 1 > cap) {
+            size_t ncap = 2 * cap < limit ? 2 * cap : limit;
+            gk_interval_t *grown = realloc(iv, ncap * sizeof *iv);
+            if (!grown) {
+                st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory for quadrature");
+                break;
+            }
+            iv = grown;
+            cap = ncap;
         }
         gk_interval_t w = iv[worst];
         double mid = 0.5 * (w.a + w.b);
