@@ -19,6 +19,7 @@
 
 #include "daemon.h"
 #include "displacement.h"
+#include "gait_json.h"
 
 static td_daemon_t daemon_;
 static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
@@ -289,6 +290,44 @@ static void test_sweep(void **state)
     td_response_free(&r);
 }
 
+static void test_gait_json_round_trip(void **state)
+{
+    (void)state;
+    /* parse -> encode -> parse -> encode is a fixed point, and the encoding
+     * fills every default (in-process, api/gait_json.c) */
+    static const char *const gaits[] = {
+        "{\"type\": \"circle\", \"amplitude\": 0.8}",
+        "{\"type\": \"ellipse\", \"radii\": [1, 0.5], \"direction\": \"cw\"}",
+        "{\"type\": \"square\", \"half_width\": 2, \"center\": [1, -1]}",
+        "{\"type\": \"fourier\", \"phi1\": {\"cos\": [1, 0, 0]}, \"phi2\": {\"a0\": 1, \"sin\": [0.5]}}",
+        "{\"type\": \"polyline\", \"points\": [[0, 0], [1, 0], [0, 1], [0, 0]], \"interpolation\": \"spline\"}",
+    };
+    for (size_t i = 0; i < sizeof gaits / sizeof gaits[0]; i++) {
+        json_t *in = json_loads(gaits[i], 0, NULL);
+        assert_non_null(in);
+        gd_gait_t g1, g2;
+        json_t *c1, *c2;
+        api_error_t err;
+        api_error_init(&err);
+        assert_int_equal(api_gait_parse_value(in, "/gait", &g1, &c1, &err), 1);
+        assert_int_equal(api_gait_parse_value(c1, "/gait", &g2, &c2, &err), 1);
+        assert_true(json_equal(c1, c2));
+        assert_non_null(json_object_get(c1, "type"));
+        if (g1.kind == GD_GAIT_CIRCLE)
+            assert_true(json_is_number(json_object_get(c1, "phase")) &&
+                        json_is_array(json_object_get(c1, "center")));
+        if (g1.kind == GD_GAIT_POLYLINE)      /* explicit closure dropped */
+            assert_int_equal(json_array_size(json_object_get(c1, "points")), 3);
+        if (g1.kind == GD_GAIT_FOURIER)       /* trailing zero harmonics dropped */
+            assert_int_equal(json_array_size(json_object_get(json_object_get(c1, "phi1"), "cos")), 1);
+        gd_gait_free(&g1);
+        gd_gait_free(&g2);
+        json_decref(c1);
+        json_decref(c2);
+        json_decref(in);
+    }
+}
+
 static void test_bad_sweep_inputs(void **state)
 {
     (void)state;
@@ -336,6 +375,7 @@ int main(void)
         cmocka_unit_test(test_tolerance_floor_reported),
         cmocka_unit_test(test_sweep),
         cmocka_unit_test(test_bad_sweep_inputs),
+        cmocka_unit_test(test_gait_json_round_trip),
         cmocka_unit_test(test_deadline_gives_504),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
