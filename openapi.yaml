@@ -181,7 +181,8 @@ paths:
         (DA' = Ad(beta^-1) DA).  height.<c>[j][i] is H_c at (phi1[i], phi2[j]): one inner
         array per phi2 row.  zero_level.<c> lists the zero-level curves (marching squares,
         asymptotic decider, vertices refined to the exact zero on their grid edge; closed
-        curves do not repeat their first point), with each closed curve's enclosed integral
+        curves run counter-clockwise and do not repeat their first point), with each closed
+        curve's enclosed integral
         of H (O(h^4) cell quadrature: cubic rule on grid values inside, degree-5 rule on
         polygon-clipped cells), and the junctions: saddles
         of H (Newton on grad H = 0) with |H| <= junction_tolerance (default 5% of max |H_c|

@@ -642,6 +642,20 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
     free(segs);
     if (st == GD_OK && o->fn)
         st = junctions(&L, F, o, z, err);
+    /* closed curves run counter-clockwise, the positive gait direction, so
+     * a client can use one as a gait whose cBVI is its integral */
+    for (size_t c = 0; st == GD_OK && c < z->ncurves; c++) {
+        gd_curve_t *cv = &z->curves[c];
+        if (!cv->closed || gd_polygon_area((const double (*)[2])cv->points, cv->npoints) >= 0)
+            continue;
+        for (size_t a = 0, b = cv->npoints - 1; a < b; a++, b--) {
+            double t0 = cv->points[a][0], t1 = cv->points[a][1];
+            cv->points[a][0] = cv->points[b][0];
+            cv->points[a][1] = cv->points[b][1];
+            cv->points[b][0] = t0;
+            cv->points[b][1] = t1;
+        }
+    }
     for (size_t c = 0; st == GD_OK && o->fn && c < z->ncurves; c++) {
         gd_curve_t *cv = &z->curves[c];
         if (!cv->closed || cv->npoints < 3)
@@ -651,7 +665,7 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
                               o->data, o->deadline, &v, err);
         if (st == GD_OK) {
             cv->has_integral = 1;
-            cv->integral = gd_polygon_area((const double (*)[2])cv->points, cv->npoints) < 0 ? -v : v;
+            cv->integral = v;
         }
     }
     if (st != GD_OK)

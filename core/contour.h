@@ -37,7 +37,7 @@ typedef gd_status_t (*gd_field_fn)(const void *data, const double phi[2], int or
                                     gd_error_t *err);
 
 typedef struct {
-    double (*points)[2];    /* closed curves do not repeat the first point */
+    double (*points)[2];    /* closed curves: counter-clockwise, first point not repeated */
     size_t npoints;
     int closed;
     int has_integral;       /* closed curves, when a function was given */

@@ -175,6 +175,7 @@ static void test_closed_loop_and_integral(void **state)
         assert_int_equal(z.ncurves, 1);
         assert_true(z.curves[0].closed);
         assert_true(z.curves[0].has_integral);
+        assert_true(gd_polygon_area((const double (*)[2])z.curves[0].points, z.curves[0].npoints) > 0);
         assert_int_equal(z.njunctions, 0); /* a minimum, not a saddle */
         double e = fabs(z.curves[0].integral - exact);
         /* the polygon is inscribed (vertices on the circle), so the error is
