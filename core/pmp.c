@@ -273,24 +273,26 @@ static int roots(sunrealtype t, N_Vector yv, sunrealtype *gout, void *data)
 {
     gd_pmp_integrator_t *it = data;
     const double *z = N_VGetArrayPointer(yv);
-    gd_pmp_local_t l;
-    gd_error_t e;
-    gd_error_init(&e);
-    if (local_cached(it, z, &l, &e) != GD_OK) {
-        if (!it->rhs_failed)
-            it->rhs_err = e;
-        it->rhs_failed = 1;
-        return -1;
-    }
     gout[0] = z[Z_PHI1] + z[Z_PHI2];
     if (it->mode == MODE_SINGULAR) {
+        /* A^2 + B^2 -> 0 is watched step by step (the step size collapses
+         * there anyway), so the singular arc's events need no connection */
         gout[1] = z[Z_PHI1] - z[Z_PHI2];
-        gout[2] = hypot(l.a, l.b) - GD_PMP_TANGENT_RATIO * it->n0;
+        gout[2] = 1;
         gout[3] = z[Z_PHI1] - it->lim;
         gout[4] = z[Z_PHI1] + it->lim;
         gout[5] = z[Z_PHI2] - it->lim;
         gout[6] = z[Z_PHI2] + it->lim;
     } else {
+        gd_pmp_local_t l;
+        gd_error_t e;
+        gd_error_init(&e);
+        if (local_cached(it, z, &l, &e) != GD_OK) {
+            if (!it->rhs_failed)
+                it->rhs_err = e;
+            it->rhs_failed = 1;
+            return -1;
+        }
         int i = 2 - it->joint; /* index of the moving joint */
         gout[1] = l.psi;
         gout[2] = z[i] - it->eps * it->bound;
@@ -445,11 +447,19 @@ static void arc_open(gd_pmp_quarter_t *q, gd_pmp_arc_kind_t kind, double t, cons
 /* Statistics and checks at an accepted state. */
 static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double t,
                            const double *z, int keep, double lambda3_0, double u_out[2],
-                           gd_pmp_local_t *l_out, double *nu_out, gd_error_t *err)
+                           gd_pmp_local_t *l_out, double *nu_out, int exact, gd_error_t *err)
 {
+    /* Between events of a scan (nothing kept) the terms of the last rhs()
+     * call, a point inside the step just taken, are close enough for the
+     * diagnostics (closest approach to A = B = 0); this saves one
+     * second-order connection evaluation per step.  Everything reported for
+     * a solution, every event and every on-bound step is exact. */
     gd_pmp_local_t l;
-    gd_status_t st = local_cached(it, z, &l, err);
-    if (st != GD_OK)
+    gd_status_t st = GD_OK;
+    int approx = !exact && !keep && it->mode == MODE_SINGULAR && it->cache_valid;
+    if (approx)
+        l = it->cache;
+    else if ((st = local_cached(it, z, &l, err)) != GD_OK)
         return st;
     double u[2], nu;
     arc_control(it, &l, u, &nu);
@@ -466,7 +476,7 @@ static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double 
             q->tangent_min_at[0] = z[Z_PHI1];
             q->tangent_min_at[1] = z[Z_PHI2];
         }
-        if (fabs(l.psi) > a->psi_max)
+        if (!approx && fabs(l.psi) > a->psi_max)
             a->psi_max = fabs(l.psi);
     } else {
         nu = goal_nu(it, nu);
@@ -478,7 +488,7 @@ static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double 
     double dev = fabs(z[Z_L3] - lambda3_0 - z[Z_Y]);
     if (dev > q->lambda3_y_dev)
         q->lambda3_y_dev = dev;
-    for (int k = 0; k < 2; k++) {
+    for (int k = 0; k < 2 && !approx; k++) {
         double alg = -l.g[k] - z[Z_L3] * l.pq[k];
         double d = fabs(z[Z_L1 + k] - alg);
         if (d > q->costate_dev)
@@ -560,13 +570,20 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
         return gd_error_set(err, GD_ENOCONV, NULL, "CVODE setup failed (%d)", ret);
     arc_open(q, GD_PMP_ARC_SINGULAR, t, z, it);
     double u[2], nu_now = 0;
-    if ((st = observe(q, it, t, z, keep_samples, lambda3_0, u, NULL, NULL, err)) != GD_OK)
+    if ((st = observe(q, it, t, z, keep_samples, lambda3_0, u, NULL, NULL, 1, err)) != GD_OK)
         return st;
 
     double *y = N_VGetArrayPointer(it->y);
     for (;;) {
         if (gd_deadline_passed(deadline))
             return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the PMP shooting");
+        if (q->steps >= GD_PMP_MAX_STEPS) {
+            set_fail(q, GD_PMP_INTEGRATOR, y,
+                     "step budget of %d CVODE steps used up at (%.6f, %.6f) (sqrt(A^2+B^2) down "
+                     "to %.2g of its start value on the way)",
+                     GD_PMP_MAX_STEPS, y[0], y[1], q->tangent_min);
+            break;
+        }
         ret = CVode(it->mem, opts->max_length, it->y, &t, CV_ONE_STEP);
         q->steps++;
         if (it->rhs_failed) {
@@ -587,8 +604,16 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
             }
             break;
         }
-        if ((st = observe(q, it, t, y, keep_samples, lambda3_0, u, &l, &nu_now, err)) != GD_OK)
+        if ((st = observe(q, it, t, y, keep_samples, lambda3_0, u, &l, &nu_now,
+                          ret != CV_SUCCESS, err)) != GD_OK)
             return st;
+        if (it->mode == MODE_SINGULAR && hypot(l.a, l.b) < GD_PMP_TANGENT_RATIO * it->n0) {
+            set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
+                     "A^2 + B^2 -> 0 (below %.0e of its start value) at (%.6f, %.6f): the "
+                     "singular direction is undefined",
+                     GD_PMP_TANGENT_RATIO, y[0], y[1]);
+            break;
+        }
         if (ret == CV_TSTOP_RETURN) {
             set_fail(q, GD_PMP_LENGTH_LIMIT, y, "path length %g reached before the anti-diagonal",
                      opts->max_length);
@@ -612,16 +637,6 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
             break;
         }
         if (it->mode == MODE_SINGULAR) {
-            if (found[2]) {
-                set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
-                         "A^2 + B^2 -> 0 (below %.0e of its start value) at (%.6f, %.6f): the "
-                         "singular direction is undefined",
-                         GD_PMP_TANGENT_RATIO, y[0], y[1]);
-                q->tangent_min = GD_PMP_TANGENT_RATIO;
-                q->tangent_min_at[0] = y[0];
-                q->tangent_min_at[1] = y[1];
-                break;
-            }
             if (found[1]) {
                 set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
                          "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
@@ -709,7 +724,7 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
         }
         if ((ret = restart(it, t, y, opts)) != CV_SUCCESS)
             return gd_error_set(err, GD_ENOCONV, NULL, "CVODE restart failed (%d)", ret);
-        if ((st = observe(q, it, t, y, 0, lambda3_0, u, &l, &nu_now, err)) != GD_OK)
+        if ((st = observe(q, it, t, y, 0, lambda3_0, u, &l, &nu_now, 1, err)) != GD_OK)
             return st;
         if (keep_samples && q->nsamples) {
             /* the event point again, with the new arc's control (a kink) */

@@ -40,6 +40,7 @@
 #define GD_PMP_MAX_ANGLE        6.5     /* allowed region |phi_i| < this when unbounded */
 #define GD_PMP_MAX_LENGTH       40.0    /* path length of one quarter (|u| = 1: time) */
 #define GD_PMP_MAX_ARCS         24
+#define GD_PMP_MAX_STEPS        50000   /* CVODE steps per quarter (a few hundred is typical) */
 #define GD_PMP_MAX_FAILURES     32
 #define GD_PMP_MAX_SOLUTIONS    16
 #define GD_PMP_TANGENT_RATIO    1e-4    /* sqrt(A^2+B^2) below this x its start value: undefined */
