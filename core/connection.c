@@ -3,8 +3,8 @@
  * A = -C_q^-1 C_phi, perfect fluid A = -M_bb^-1 M_bs; both are
  * A = -M_bb^-1 M_bs with M built in three_link.c from the model's link
  * tensors).  Order 0 in the middle and com_mean frames runs on plain doubles
- * (no jets); derivatives are exact, carried by Taylor jets through the solve
- * and the frame change. */
+ * (no jets); derivatives are exact: in the middle frame by Leibniz's rule on
+ * M A = -B (doubles), through a frame change by Taylor jets. */
 #include "connection.h"
 
 #include <math.h>
@@ -95,78 +95,96 @@ static gd_status_t middle_value(const gd_model_t *m, const double k[3][3], const
     return GD_OK;
 }
 
-/* One outer link's share of M_bb, M_bs and their derivative along its own
- * joint angle: M = ad^T K ad, dM = dad^T K ad + ad^T K dad, col = ad^T K B,
- * dcol = dad^T K B (B is constant, see three_link.c). */
-static void outer_first(const double ad[3][3], const double dad[3][3], const double k[3],
-                        const double bvec[3], double m[3][3], double dm[3][3], double col[3],
-                        double dcol[3])
+/* Derivatives of A in the middle frame on doubles, any order up to 3.
+ *
+ * M_bb = K_m + M_r(phi1) + M_f(phi2) and the columns of M_bs are b_r(phi1)
+ * and b_f(phi2), so every mixed derivative of M vanishes and Leibniz's rule
+ * on M A = -B gives, for a multi-index a = (a1, a2),
+ *   M d^a A = -d^a B - sum_{b=1..a1} C(a1,b) M_r^(b) d^(a1-b, a2) A
+ *                    - sum_{b=1..a2} C(a2,b) M_f^(b) d^(a1, a2-b) A,
+ * solved in order of total degree with one LU of M.  Each outer link's
+ * Ad(h^-1) is a constant plus a trigonometric part T with T'' = -T, so its
+ * derivatives are ad, T', -T, -T'; then M^(n) = sum C(n,j) ad^(j)T K ad^(n-j)
+ * and b^(n) = ad^(n)T K B (B constant, see three_link.c). */
+static void outer_derivs(const double ad[3][3], const double dad[3][3], const double adc[3][3],
+                         const double k[3], const double bvec[3], int order, double m[4][3][3],
+                         double b[4][3])
 {
-    for (int i = 0; i < 3; i++) {
+    static const int binom[4][4] = {{1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}};
+    double d[4][3][3];
+    for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            double v = 0, dv = 0;
-            for (int r = 0; r < 3; r++) {
-                v += k[r] * ad[r][i] * ad[r][j];
-                dv += k[r] * (dad[r][i] * ad[r][j] + ad[r][i] * dad[r][j]);
-            }
-            m[i][j] += v;
-            dm[i][j] = dv;
+            d[0][i][j] = ad[i][j];
+            d[1][i][j] = dad[i][j];
+            d[2][i][j] = adc[i][j] - ad[i][j];
+            d[3][i][j] = -dad[i][j];
         }
-        col[i] = dcol[i] = 0;
-        for (int r = 0; r < 3; r++) {
-            col[i] += ad[r][i] * k[r] * bvec[r];
-            dcol[i] += dad[r][i] * k[r] * bvec[r];
+    for (int n = 0; n <= order; n++) {
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) {
+                double v = 0;
+                for (int q = 0; q <= n; q++)
+                    for (int r = 0; r < 3; r++)
+                        v += binom[n][q] * k[r] * d[q][r][i] * d[n - q][r][j];
+                m[n][i][j] = v;
+            }
+            b[n][i] = 0;
+            for (int r = 0; r < 3; r++)
+                b[n][i] += d[n][r][i] * k[r] * bvec[r];
         }
     }
 }
 
-/* Middle-frame A and its first derivatives on doubles: A = -M^-1 B gives
- * dA/dphi_k = -M^-1 (dM/dphi_k A + dB/dphi_k), where only the rear link
- * moves with phi1 and only the front link with phi2.  a[d] = GD_D0, D1, D2. */
-static gd_status_t middle_first(const gd_model_t *m, const double k[3][3], const double phi[2],
-                                double a[3][3][2], gd_error_t *err)
+static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], const double phi[2],
+                                 int order, double a[GD_NDERIV][3][2], gd_error_t *err)
 {
+    static const int binom[4][4] = {{1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}};
     double lr = m->links[0], lm = m->links[1], lf = m->links[2];
     double c1 = cos(phi[0]), s1 = sin(phi[0]), c2 = cos(phi[1]), s2 = sin(phi[1]);
-    double adr[3][3] = {{c1, -s1, lm / 2 * s1}, {s1, c1, -(lr / 2 + lm / 2 * c1)}, {0, 0, 1}};
-    double dadr[3][3] = {{-s1, -c1, lm / 2 * c1}, {c1, -s1, lm / 2 * s1}, {0, 0, 0}};
-    double adf[3][3] = {{c2, s2, lm / 2 * s2}, {-s2, c2, lf / 2 + lm / 2 * c2}, {0, 0, 1}};
-    double dadf[3][3] = {{-s2, c2, lm / 2 * c2}, {-c2, -s2, -lm / 2 * s2}, {0, 0, 0}};
-    double br[3] = {0, lr / 2, -1}, bf[3] = {0, lf / 2, 1};
-    double mbb[3][3] = {{0}}, dm1[3][3], dm2[3][3], col1[3], dcol1[3], col2[3], dcol2[3];
+    const double adr[3][3] = {{c1, -s1, lm / 2 * s1}, {s1, c1, -(lr / 2 + lm / 2 * c1)}, {0, 0, 1}};
+    const double dadr[3][3] = {{-s1, -c1, lm / 2 * c1}, {c1, -s1, lm / 2 * s1}, {0, 0, 0}};
+    const double cr[3][3] = {{0, 0, 0}, {0, 0, -lr / 2}, {0, 0, 1}};
+    const double adf[3][3] = {{c2, s2, lm / 2 * s2}, {-s2, c2, lf / 2 + lm / 2 * c2}, {0, 0, 1}};
+    const double dadf[3][3] = {{-s2, c2, lm / 2 * c2}, {-c2, -s2, -lm / 2 * s2}, {0, 0, 0}};
+    const double cf[3][3] = {{0, 0, 0}, {0, 0, lf / 2}, {0, 0, 1}};
+    const double br[3] = {0, lr / 2, -1}, bf[3] = {0, lf / 2, 1};
+    double mr[4][3][3], mf[4][3][3], vr[4][3], vf[4][3];
+    outer_derivs(adr, dadr, cr, k[0], br, order, mr, vr);
+    outer_derivs(adf, dadf, cf, k[2], bf, order, mf, vf);
+    double m0[3][3];
     for (int i = 0; i < 3; i++)
-        mbb[i][i] = k[1][i];
-    outer_first(adr, dadr, k[0], br, mbb, dm1, col1, dcol1);
-    outer_first(adf, dadf, k[2], bf, mbb, dm2, col2, dcol2);
+        for (int j = 0; j < 3; j++)
+            m0[i][j] = mr[0][i][j] + mf[0][i][j] + (i == j ? k[1][i] : 0);
     gd_lu3_t lu;
-    if (!gd_lu3_factor(mbb, &lu))
+    if (!gd_lu3_factor(m0, &lu))
         return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
-    double x[3], rhs[3];
-    for (int i = 0; i < 3; i++)
-        rhs[i] = -col1[i];
-    gd_lu3_solve(&lu, rhs, x);
-    for (int i = 0; i < 3; i++) {
-        a[0][i][0] = x[i];
-        rhs[i] = -col2[i];
-    }
-    gd_lu3_solve(&lu, rhs, x);
-    for (int i = 0; i < 3; i++)
-        a[0][i][1] = x[i];
-    for (int d = 0; d < 2; d++) {
-        const double(*dm)[3] = d == 0 ? dm1 : dm2;
+    for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
+        int a1 = gd_jet_pow1[p], a2 = gd_jet_pow2[p];
         for (int c = 0; c < 2; c++) {
+            double rhs[3], x[3];
             for (int i = 0; i < 3; i++) {
+                /* d^a of column c of B: b_r depends on phi1 only, b_f on phi2 only */
                 double v = 0;
-                for (int j = 0; j < 3; j++)
-                    v += dm[i][j] * a[0][j][c];
-                if (c == d)
-                    v += d == 0 ? dcol1[i] : dcol2[i];
+                if (c == 0 && a2 == 0)
+                    v = vr[a1][i];
+                else if (c == 1 && a1 == 0)
+                    v = vf[a2][i];
+                for (int q = 1; q <= a1; q++) {
+                    const double *prev = &a[gd_jet_index(a1 - q, a2)][0][c];
+                    for (int j = 0; j < 3; j++)
+                        v += binom[a1][q] * mr[q][i][j] * prev[2 * j];
+                }
+                for (int q = 1; q <= a2; q++) {
+                    const double *prev = &a[gd_jet_index(a1, a2 - q)][0][c];
+                    for (int j = 0; j < 3; j++)
+                        v += binom[a2][q] * mf[q][i][j] * prev[2 * j];
+                }
                 rhs[i] = -v;
             }
             gd_lu3_solve(&lu, rhs, x);
             for (int i = 0; i < 3; i++)
-                a[1 + d][i][c] = x[i];
+                a[p][i][c] = x[i];
         }
     }
     return GD_OK;
@@ -205,40 +223,27 @@ gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,
         return GD_OK;
     }
 
+    double ad[GD_NDERIV][3][2];
+    st = middle_derivs(model, k, phi, order, ad, err);
+    if (st != GD_OK)
+        return st;
+    if (kind == GD_FRAME_MIDDLE) {
+        memcpy(out->A, ad, (size_t)GD_NDERIV_OF_ORDER(order) * sizeof ad[0]);
+        return GD_OK;
+    }
     gd_jet_t a[3][2];
-    if (order == 1) {
-        /* the most used derivative order (curvature, height functions) */
-        double a1[3][3][2];
-        st = middle_first(model, k, phi, a1, err);
-        if (st != GD_OK)
-            return st;
-        if (kind == GD_FRAME_MIDDLE) {
-            memcpy(out->A, a1, sizeof a1);
-            return GD_OK;
-        }
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 2; c++)
-                a[r][c] = gd_jet_from_partials(&a1[0][r][c], 6, 1);
-    } else {
-        gd_jet_t mbb[3][3], mbs[3][2], rhs[3][2];
-        gd_three_link_blocks_jet(model->links, k, phi, order, mbb, mbs);
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 2; c++)
-                rhs[r][c] = gd_jet_scale(mbs[r][c], -1, order);
-        st = gd_jet_solve3(mbb, rhs, order, a, err);
-        if (st != GD_OK)
-            return st;
-    }
-    if (kind != GD_FRAME_MIDDLE) {
-        gd_jet_t b[3], db[2][3], t[3][2];
-        st = gd_frame_jets(model, frame, phi, order, b, db, err);
-        if (st != GD_OK)
-            return st;
-        gd_frame_apply_jets(a, b, db, order, t);
-        memcpy(a, t, sizeof t);
-    }
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 2; c++)
-            gd_jet_to_partials(a[r][c], order, &out->A[0][r][c], 6);
+            a[r][c] = gd_jet_from_partials(&ad[0][r][c], 6, order);
+    /* the frame change carries jets: beta is a composition of trigonometric
+     * functions, and the product rule through Ad(beta^-1) A is what jets do */
+    gd_jet_t b[3], db[2][3], t[3][2];
+    st = gd_frame_jets(model, frame, phi, order, b, db, err);
+    if (st != GD_OK)
+        return st;
+    gd_frame_apply_jets(a, b, db, order, t);
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 2; c++)
+            gd_jet_to_partials(t[r][c], order, &out->A[0][r][c], 6);
     return GD_OK;
 }

@@ -19,8 +19,6 @@
 #include <math.h>
 #include <string.h>
 
-#include "three_link.h"
-
 static void com_mean_jets(const double links[3], const double phi[2], int order, gd_jet_t b[3],
                           gd_jet_t db[2][3])
 {

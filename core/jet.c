@@ -1,7 +1,7 @@
 /* jet: truncated 2-variable Taylor arithmetic (see jet.h).  This is how the
- * derivatives of A up to order 3 are exact: every step of the connection and
- * frame computations is an algebraic or trigonometric operation, and each one
- * is done here on Taylor coefficients, so no finite-difference error enters. */
+ * derivatives of A up to order 3 stay exact through a frame change: every
+ * step of it is an algebraic or trigonometric operation, done here on Taylor
+ * coefficients, so no finite-difference error enters. */
 #include "jet.h"
 
 #include <math.h>
@@ -130,45 +130,4 @@ void gd_lu3_solve(const gd_lu3_t *lu, const double b[3], double x[3])
             s -= lu->lu[i][j] * x[j];
         x[i] = s / lu->lu[i][i];
     }
-}
-
-gd_status_t gd_jet_solve3(const gd_jet_t M[3][3], const gd_jet_t B[3][2], int order,
-                          gd_jet_t X[3][2], gd_error_t *err)
-{
-    double m0[3][3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            m0[i][j] = M[i][j].c[0];
-    gd_lu3_t lu;
-    if (!gd_lu3_factor(m0, &lu))
-        return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix in the connection solve");
-    for (int i = 0; i < 3; i++)
-        for (int k = 0; k < 2; k++)
-            memset(&X[i][k], 0, sizeof X[i][k]);
-    /* the triples come sorted by p: walk them once, solving coefficient p
-     * after all products that feed it (q != 0, so X_r with r < p is known) */
-    int nt = gd_jet_ntriples[order], t = 0;
-    for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
-        int t0 = t;
-        while (t < nt && gd_jet_triples[t][0] == p)
-            t++;
-        for (int k = 0; k < 2; k++) {
-            double rhs[3], x[3];
-            for (int i = 0; i < 3; i++) {
-                double s = B[i][k].c[p];
-                for (int u = t0; u < t; u++) {
-                    int q = gd_jet_triples[u][1], r = gd_jet_triples[u][2];
-                    if (q == 0)
-                        continue;
-                    for (int j = 0; j < 3; j++)
-                        s -= M[i][j].c[q] * X[j][k].c[r];
-                }
-                rhs[i] = s;
-            }
-            gd_lu3_solve(&lu, rhs, x);
-            for (int i = 0; i < 3; i++)
-                X[i][k].c[p] = x[i];
-        }
-    }
-    return GD_OK;
 }

@@ -1,8 +1,8 @@
 /* jet: truncated Taylor polynomials in the two shape variables (phi1, phi2),
  * total order <= 3, the arithmetic that carries exact partial derivatives of
- * A(phi) (paper eq. body_vel_connection) through the 3x3 solve and the frame
- * change.  Coefficients are Taylor coefficients (d^(i+j) f / dphi1^i dphi2^j
- * divided by i! j!), stored in the GD_D* order of connection.h:
+ * A(phi) (paper eq. body_vel_connection) through the frame change.
+ * Coefficients are Taylor coefficients (d^(i+j) f / dphi1^i dphi2^j divided
+ * by i! j!), stored in the GD_D* order of connection.h:
  * index(i, j) = n (n + 1) / 2 + j with n = i + j.  Every operation takes the
  * order to which it is exact and leaves higher coefficients unspecified. */
 #ifndef GD_JET_H
@@ -83,12 +83,6 @@ gd_jet_t gd_jet_diff(gd_jet_t a, int k, int order);
 /* Between Taylor coefficients and partial derivatives (i! j! factors). */
 gd_jet_t gd_jet_from_partials(const double *d, size_t stride, int order);
 void gd_jet_to_partials(gd_jet_t a, int order, double *d, size_t stride);
-
-/* Solve M X = B for X (3x3 M, 3x2 B, all jets) to `order`: the Taylor
- * recurrence M0 X_a = B_a - sum_{0 < b <= a} M_b X_{a-b}.  GD_ESINGULAR when
- * the value M0 is (numerically) singular. */
-gd_status_t gd_jet_solve3(const gd_jet_t M[3][3], const gd_jet_t B[3][2], int order,
-                          gd_jet_t X[3][2], gd_error_t *err);
 
 /* LU of a plain 3x3 matrix with partial pivoting, and a solve with it;
  * returns 0 when a pivot is below 1e-14 times the largest entry. */

@@ -7,11 +7,11 @@
  * (drag for Purcell, mass + added mass for the perfect fluid); the body and
  * coupling blocks are M_bb = sum Ad_i^T K_i Ad_i and M_bs = sum Ad_i^T K_i B_i,
  * and A = -M_bb^-1 M_bs for both models.  The rear link's terms depend only on
- * phi1 and the front link's only on phi2. */
+ * phi1 and the front link's only on phi2 (core/connection.c differentiates
+ * them with that structure). */
 #ifndef GD_THREE_LINK_H
 #define GD_THREE_LINK_H
 
-#include "jet.h"
 #include "se2.h"
 
 enum { GD_LINK_REAR = 0, GD_LINK_MIDDLE = 1, GD_LINK_FRONT = 2 };
@@ -28,8 +28,5 @@ void gd_three_link_jacobian(const double links[3], const double phi[2], int link
 /* M_bb (3x3) and M_bs (3x2) for diagonal link tensors k[link][0..2]. */
 void gd_three_link_blocks(const double links[3], const double k[3][3], const double phi[2],
                           double mbb[3][3], double mbs[3][2]);
-/* The same as jets exact to `order`. */
-void gd_three_link_blocks_jet(const double links[3], const double k[3][3], const double phi[2],
-                              int order, gd_jet_t mbb[3][3], gd_jet_t mbs[3][2]);
 
 #endif
