@@ -119,6 +119,47 @@ static void test_minpert_zero_level(void **state)
     json_decref(j);
 }
 
+/* Across endpoints (measured: integral -0.312684, cBVI x -0.312684, exact
+ * x -0.310445): the closed zero-level loop of H_x, used as a linear
+ * polyline gait in POST /v1/displacement (same frame), has a cBVI x equal to
+ * the loop's integral (two independent area quadratures of the same DA over
+ * the same polygon: Green potential + adaptive Gauss-Kronrod there, cell
+ * rules here; the y and theta integrals vanish by symmetry so exp() changes
+ * x only at second order), and the exact displacement along it is within the
+ * minimum-perturbation cBVI error (~1%, test_minpert.c) of it. */
+static void test_loop_as_gait(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                        "\"components\":[\"x\"]}");
+    json_t *curves = json_object_get(json_object_get(json_object_get(j, "zero_level"), "x"), "curves");
+    json_t *loop = NULL;
+    for (size_t k = 0; k < json_array_size(curves); k++)
+        if (json_is_true(json_object_get(json_array_get(curves, k), "closed")))
+            loop = json_array_get(curves, k);
+    assert_non_null(loop);
+    double integral = json_real_value(json_object_get(loop, "integral"));
+    json_t *req = json_pack("{s:{s:s},s:s,s:{s:s,s:O,s:s},s:[s,s]}", "model", "preset", "purcell",
+                            "frame", "minimum_perturbation", "gait", "type", "polyline", "points",
+                            json_object_get(loop, "points"), "interpolation", "linear", "methods",
+                            "exact", "cbvi");
+    char *body = json_dumps(req, JSON_COMPACT);
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/displacement", body, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *d = td_json(&r);
+    double cb = json_real_value(json_object_get(json_object_get(d, "cbvi"), "x"));
+    double ex = json_real_value(json_object_get(json_object_get(d, "exact"), "x"));
+    print_message("loop integral %.6f, cbvi x %.6f, exact x %.6f\n", integral, cb, ex);
+    assert_true(fabs(cb - integral) < 1e-4 * fabs(integral));
+    assert_true(fabs(ex - integral) < 0.02 * fabs(integral));
+    json_decref(d);
+    td_response_free(&r);
+    free(body);
+    json_decref(req);
+    json_decref(j);
+}
+
 static void expect_problem(const char *body, long status, const char *field)
 {
     td_response_t r;
@@ -163,6 +204,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_layout_and_values),
         cmocka_unit_test(test_minpert_zero_level),
+        cmocka_unit_test(test_loop_as_gait),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
