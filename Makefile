@@ -43,6 +43,8 @@ TESTS       := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 BENCHES     := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
 .PHONY: all deps run test check check-san bench bench-run clean
+# Keep intermediate objects (test and bench .o files) so rebuilds stay incremental.
+.SECONDARY:
 all: $(GAITD)
 
 deps:
