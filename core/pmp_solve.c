@@ -334,9 +334,11 @@ static gd_status_t best_family(const gd_model_t *model, gd_family_t fam, gd_dire
     sr.family = fam;
     sr.direction = dir;
     sr.phase = M_PI / 4;
-    sr.from = amp_max / 40;
+    /* 24 amplitudes bracket each extremum of x(a) (they are ~1 rad apart);
+     * the sweep refines them by Brent on dx/da */
+    sr.from = amp_max / 24;
     sr.to = amp_max;
-    sr.count = 40;
+    sr.count = 24;
     sr.methods = GD_METHOD_EXACT;
     sr.tol = *tol;
     gd_sweep_result_t r;
