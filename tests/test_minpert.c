@@ -181,6 +181,23 @@ static void test_pin_and_blob(void **state)
 
 /* Spline derivatives agree with central differences of the spline itself
  * (order 1 and 2; h = 1e-4, error O(h^2) ~ 1e-8 relative). */
+/* A region that excludes the origin pins b_theta at its centre instead. */
+static void test_pin_off_origin(void **state)
+{
+    (void)state;
+    double reg[2][2] = {{0.5, 2.0}, {-1.0, 0.2}};
+    gd_minpert_field_t *f = NULL;
+    gd_error_t err;
+    gd_error_init(&err);
+    assert_int_equal(gd_minpert_solve(&fluid, (const double (*)[2])reg, 15, 0, &f, &err), GD_OK);
+    gd_beta_t b;
+    double c[2] = {1.25, -0.4}, o[2] = {0, 0};
+    assert_int_equal(gd_minpert_beta(f, c, 0, &b, &err), GD_OK);
+    assert_true(fabs(b.b[GD_D0][2]) < 1e-12);
+    assert_int_equal(gd_minpert_beta(f, o, 0, &b, &err), GD_EINVAL);
+    gd_minpert_free(f);
+}
+
 static void test_beta_derivatives(void **state)
 {
     (void)state;
@@ -385,6 +402,7 @@ int main(void)
         cmocka_unit_test(test_l2_lower),
         cmocka_unit_test(test_rotation_step),
         cmocka_unit_test(test_pin_and_blob),
+        cmocka_unit_test(test_pin_off_origin),
         cmocka_unit_test(test_beta_derivatives),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_cbvi_better),
