@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "api.h"
+#include "cache.h"
 #include "config.h"
 #include "memlru.h"
 #include "sha256.h"
@@ -194,6 +195,56 @@ static void test_config(void **state)
     unsetenv("GAITD_CACHE");
 }
 
+/* The blob store and answer cache without the HTTP layer: with no memory
+ * part, a blob put by one call is read back from SQLite; the memory part
+ * answers alone when SQLite is off. */
+static void test_blob_store(void **state)
+{
+    (void)state;
+    char err[256];
+    char *argv[] = { "gaitd", "--cache", ":memory:", "--blob-mem-mb", "0", "--front-mem-mb", "0", NULL };
+    srv_config_t c;
+    assert_int_equal(srv_config_load(&c, 7, argv, err, sizeof err), 0);
+    srv_cache_open(&c);
+    assert_string_equal(srv_cache_mode(), "memory");
+    assert_string_equal(srv_cache_state(), "ok");
+    unsigned char blob[3000];
+    for (size_t i = 0; i < sizeof blob; i++)
+        blob[i] = (unsigned char)(i * 7);
+    void *got = NULL;
+    size_t len = 0;
+    assert_int_equal(srv_blob_get(srv_blob_store(), "minpert/model=x/grid=33", &got, &len), 0);
+    srv_blob_put(srv_blob_store(), "minpert/model=x/grid=33", blob, sizeof blob);
+    assert_int_equal(srv_blob_get(srv_blob_store(), "minpert/model=x/grid=33", &got, &len), 1);
+    assert_int_equal(len, sizeof blob);
+    assert_memory_equal(got, blob, sizeof blob);
+    free(got);
+    assert_int_equal(srv_blob_get(srv_blob_store(), "minpert/model=y/grid=33", &got, &len), 0);
+
+    char key[65];
+    srv_sha256_hex("k", 1, key);
+    char *body = NULL;
+    assert_int_equal(srv_cache_get(key, &body, &len), 0);
+    srv_cache_put(key, "{\"a\":1}", 7);
+    assert_int_equal(srv_cache_get(key, &body, &len), 1);
+    assert_int_equal(len, 7);
+    assert_string_equal(body, "{\"a\":1}");
+    free(body);
+    srv_cache_close();
+
+    char *argv2[] = { "gaitd", "--cache", "off", "--blob-mem-mb", "1", NULL };
+    assert_int_equal(srv_config_load(&c, 5, argv2, err, sizeof err), 0);
+    srv_cache_open(&c);
+    assert_string_equal(srv_cache_mode(), "off");
+    srv_blob_put(srv_blob_store(), "b", "xyz", 3);
+    assert_int_equal(srv_blob_get(srv_blob_store(), "b", &got, &len), 1);
+    assert_memory_equal(got, "xyz", 3);
+    free(got);
+    srv_cache_put(key, "{}", 2);
+    assert_int_equal(srv_cache_get(key, &body, &len), 0);
+    srv_cache_close();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -201,6 +252,7 @@ int main(void)
         cmocka_unit_test(test_memlru),
         cmocka_unit_test(test_api_error),
         cmocka_unit_test(test_config),
+        cmocka_unit_test(test_blob_store),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
