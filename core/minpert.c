@@ -474,9 +474,11 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
         memcpy(f->region, region, sizeof f->region);
         /* pin the rotation's free constant: b = 0 at the origin, or at the
          * region's centre when the origin is outside */
+        int has_origin = region[0][0] <= 0 && 0 <= region[0][1] && region[1][0] <= 0 &&
+                         0 <= region[1][1];
         double pin[2];
         for (int d = 0; d < 2; d++)
-            pin[d] = (region[d][0] <= 0 && 0 <= region[d][1]) ? 0 : 0.5 * (region[d][0] + region[d][1]);
+            pin[d] = has_origin ? 0 : 0.5 * (region[d][0] + region[d][1]);
         memcpy(f->node[2], b, N * sizeof *b);
         st = spline_fit_2d(f->node[2], n, f->coef[2], err);
         if (st == GD_OK) {

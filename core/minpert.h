@@ -27,7 +27,7 @@
 #include "gd_error.h"
 
 /* Bumped whenever the numbers a field holds would change (cache keys). */
-#define GD_MINPERT_VERSION 1
+#define GD_MINPERT_VERSION 2
 #define GD_MINPERT_GRID_MIN 5
 #define GD_MINPERT_GRID_MAX 201
 
