@@ -12,9 +12,14 @@
 #include "contour.h"
 #include "frame.h"
 #include "height.h"
+#include "minpert.h"
 #include "validate.h"
 
-#define VERSION "height-functions/1"
+/* The answer cache keys on this: it carries the minimum-perturbation
+ * algorithm version so a changed frame never serves stale answers. */
+#define STR2(x) #x
+#define STR(x) STR2(x)
+#define VERSION "height-functions/1-minpert" STR(GD_MINPERT_VERSION)
 #define DEFAULT_COUNT 101
 /* Values in one answer: 1001 x 1001 for one component (3 x 8 bytes of JSON
  * text per value is ~24 MB); beyond it 413. */
