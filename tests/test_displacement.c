@@ -193,6 +193,33 @@ static void reparametrised_circle(double r, const double c[2], double phase, dou
     }
 }
 
+static void test_many_segments(void **state)
+{
+    (void)state;
+    /* restarts add local errors: a 2000-side polyline (and its spline) of a
+     * smooth loop still meets 1e-9 (1 + |g|) at the default tolerances
+     * (each side gets tolerances / sqrt(nseg); without that the 4000-side
+     * version measured 6e-9) */
+    enum { N = 2000 };
+    static double pts[N][2];
+    for (int i = 0; i < N; i++) {
+        double t = 2 * M_PI * i / N, r = 1.5 + 0.3 * sin(3 * t);
+        pts[i][0] = r * cos(t + M_PI / 4);
+        pts[i][1] = 0.3 + r * sin(t + M_PI / 4);
+    }
+    for (int interp = 0; interp < 2; interp++) {
+        gd_gait_t g;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_gait_polyline(&g, (const double (*)[2])pts, N, (gd_interp_t)interp, &e), GD_OK);
+        double d[3], t[3];
+        exact(&purcell, NULL, &g, NULL, d);
+        exact(&purcell, NULL, &g, &tight, t);
+        assert_pose_near(d, t, 1e-9 * (1 + gnorm(t)));
+        gd_gait_free(&g);
+    }
+}
+
 static void test_reparametrisation_invariance(void **state)
 {
     (void)state;
@@ -468,6 +495,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_against_rk4),
         cmocka_unit_test(test_tolerance_convergence),
+        cmocka_unit_test(test_many_segments),
         cmocka_unit_test(test_reparametrisation_invariance),
         cmocka_unit_test(test_reversal_is_inverse),
         cmocka_unit_test(test_degenerate_back_and_forth),
