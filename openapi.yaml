@@ -355,7 +355,7 @@ components:
         A: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
         dA_dphi1: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
         dA_dphi2: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
-        tolerances: {type: object, description: "method: exact (values and derivatives exact up to rounding)"}
+        tolerances: {type: object, description: "method: exact (middle and com_mean: values and derivatives exact up to rounding), or exact connection with a grid-based frame (minimum_perturbation)"}
         version: {type: string, example: connection-1}
     ModelParameter:
       type: object

@@ -186,8 +186,16 @@ static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, 
         if (gd_connection_eval(&r->model, &frame.frame, r->shapes[i], order, &c, &ce) != GD_OK) {
             char prefix[API_FIELD_LEN];
             api_path_index(prefix, sizeof prefix, "/shapes", i);
-            /* a shape-level failure names the shape; a model one the model */
-            api_error_from_core(err, &ce, strcmp(ce.field, "phi") == 0 ? prefix : "/model");
+            /* core names the shape "phi", frame inputs "frame..." (relative to
+             * the body) and model parameters relative to the model */
+            const char *base = "/model";
+            if (strcmp(ce.field, "phi") == 0) {
+                ce.field[0] = '\0';
+                base = prefix;
+            } else if (strncmp(ce.field, "frame", 5) == 0 || strncmp(ce.field, "/frame", 6) == 0) {
+                base = "";
+            }
+            api_error_from_core(err, &ce, base);
             ok = 0;
             break;
         }
@@ -201,9 +209,15 @@ static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, 
     json_t *model = api_model_to_json(&r->model);
     if (model && r->preset[0])
         json_object_set_new(model, "preset", json_string(r->preset));
-    json_t *tol = json_pack("{s:s,s:s}", "method", "exact",
-                            "note", "direct 3x3 solve; derivatives by truncated Taylor "
-                                    "arithmetic; exact up to double-precision rounding");
+    json_t *tol = r->frame.name == API_FRAME_MINIMUM_PERTURBATION
+                      ? json_pack("{s:s,s:s}", "method", "exact connection, grid-based frame",
+                                  "note", "A in the middle frame is exact; beta and its "
+                                          "derivatives come from the minimum-perturbation grid "
+                                          "solve (frame_options.grid) and carry its accuracy")
+                      : json_pack("{s:s,s:s}", "method", "exact",
+                                  "note", "direct 3x3 solve; derivatives by Leibniz's rule "
+                                          "and truncated Taylor arithmetic; exact up to "
+                                          "double-precision rounding");
     ok = out && model && tol && json_object_set_new(out, "model", model) == 0 &&
          json_object_set_new(out, "frame", json_string(api_frame_name(r->frame.name))) == 0 &&
          json_object_set_new(out, "tolerances", tol) == 0 &&

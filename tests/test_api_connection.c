@@ -479,6 +479,32 @@ static void test_deadline(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* The grid-based frame plugs into the same endpoint: its options are echoed,
+ * its accuracy is not claimed to be exact, and a shape outside its region is
+ * a 422 naming the region. */
+static void test_minimum_perturbation_frame(void **state)
+{
+    (void)state;
+    td_response_t r;
+    json_t *j = post_ok("{\"model\": {\"preset\": \"purcell\"}, \"frame\": \"minimum_perturbation\", "
+                        "\"derivatives\": true, \"shapes\": [[0.1, 0.2], [1, -1]]}", &r);
+    assert_string_equal(json_string_value(json_object_get(j, "frame")), "minimum_perturbation");
+    assert_true(json_is_object(json_object_get(j, "frame_options")));
+    assert_int_equal(json_array_size(json_object_get(j, "dA_dphi2")), 2);
+    const char *method =
+        json_string_value(json_object_get(json_object_get(j, "tolerances"), "method"));
+    assert_non_null(strstr(method, "grid"));
+    json_decref(j);
+    td_response_free(&r);
+    assert_int_equal(td_post_json(&daemon_, "/v1/connection",
+                                  "{\"model\": {\"preset\": \"purcell\"}, \"frame\": "
+                                  "\"minimum_perturbation\", \"shapes\": [[0, 0], [3, 3]]}", &r), 0);
+    j = td_assert_problem(&r, 422, NULL);
+    assert_true(strncmp(json_string_value(json_object_get(j, "field")), "/frame_options", 14) == 0);
+    json_decref(j);
+    td_response_free(&r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -494,6 +520,7 @@ int main(void)
         cmocka_unit_test(test_text_path_equals_json_path),
         cmocka_unit_test(test_listed_ranges_are_enforced),
         cmocka_unit_test(test_deadline),
+        cmocka_unit_test(test_minimum_perturbation_frame),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
