@@ -453,6 +453,30 @@ static void test_tolerance_convergence(void **state)
     assert_true(fabs(a[0] - a[2]) < 1e-7);
     assert_true(fabs(xq[1] - xq[2]) < 1e-9);
     assert_true(fabs(x[1] - x[2]) < 1e-9);
+
+    /* gait discretisation: the exact re-integration of the spline polyline
+     * at 128 and 2048 points agrees with the quarter's 4 x1 to within
+     * 1.3e-10 (measured), i.e. the integrator's own accuracy */
+    int pts[2] = {128, 2048};
+    for (int k = 0; k < 2; k++) {
+        gd_pmp_req_t r;
+        gd_pmp_req_default(&r);
+        r.phi1_0[0] = 1;
+        r.phi1_0[1] = 2;
+        r.samples = 3;
+        r.points = pts[k];
+        r.local_check = 0;
+        r.best_gaits = 0;
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(res.nsolutions, 1);
+        assert_true(res.solutions[0].npoints >= (size_t)pts[k]);
+        assert_true(fabs(res.solutions[0].displacement[0] -
+                         res.solutions[0].displacement_quarter[0]) < 1e-9);
+        gd_pmp_result_free(&res);
+    }
 }
 
 static void test_no_solution_diagnosis(void **state)
