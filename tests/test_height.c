@@ -12,6 +12,8 @@
 #include "connection.h"
 #include "contour.h"
 #include "curvature.h"
+#include "displacement.h"
+#include "gait.h"
 #include "height.h"
 #include "minpert.h"
 
@@ -87,9 +89,11 @@ static void test_grid_vs_fd(void **state)
 
 /* Stokes: iint dA (no bracket) over a polygon equals oint A dphi along it.
  * Line integral: 5-point Gauss-Legendre per edge (independent of the cell
- * quadrature); the polygon's edges are straight, so both sides integrate
- * the same region exactly and the difference is the quadratures' error
- * (degree-5 rules on cells of 0.05: measured ~1e-10). */
+ * quadrature), checked against the displacement issue's BVI of the same
+ * polygon; the polygon's edges are straight, so both sides integrate the
+ * same region exactly and the difference is the quadratures' error
+ * (degree-5 rules on cells of 0.05 and 1/120 of an ellipse per edge:
+ * measured 6e-14; asserted 1e-8 relative). */
 typedef struct {
     const gd_model_t *m;
     int comp;
@@ -115,6 +119,7 @@ static void test_stokes(void **state)
     const gd_model_t *ms[2] = {&purcell, &fluid3};
     double radii[3] = {0.5, 1.2, 2.0};
     enum { NP = 120 };
+    double worst = 0;
     for (int k = 0; k < 2; k++)
         for (int r = 0; r < 3; r++) {
             double pts[NP][2];
@@ -139,6 +144,18 @@ static void test_stokes(void **state)
                                                     c.A[GD_D0][row][1] * (b[1] - a[1]));
                 }
             }
+            /* the displacement issue's BVI of the same polygon (linear
+             * polyline gait) is a third, independent line integral */
+            gd_gait_t gait = {0};
+            gd_error_t gerr;
+            gd_error_init(&gerr);
+            assert_int_equal(gd_gait_polyline(&gait, (const double (*)[2])pts, NP, GD_INTERP_LINEAR,
+                                              &gerr), GD_OK);
+            double bvi[3];
+            assert_int_equal(gd_displacement_bvi(ms[k], NULL, &gait, NULL, 0, bvi, &gerr), GD_OK);
+            gd_gait_free(&gait);
+            for (int row = 0; row < 3; row++)
+                assert_true(fabs(bvi[row] - line[row]) < 1e-8 * (1 + fabs(line[row])));
             gd_axis_t ax[2] = {{-2.5, 2.5, 101}, {-2.5, 2.5, 101}};
             for (int row = 0; row < 3; row++) {
                 dA_t d = {ms[k], row};
@@ -148,8 +165,10 @@ static void test_stokes(void **state)
                 assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, dA_fn, &d, 0,
                                                   &area, &err), GD_OK);
                 assert_true(fabs(area - line[row]) < 1e-8 * (1 + fabs(line[row])));
+                worst = fmax(worst, fabs(area - line[row]));
             }
         }
+    print_message("Stokes: max |area - line| = %.2e\n", worst);
 }
 
 /* Zero-level topology of H_x in minimum-perturbation coordinates. */
