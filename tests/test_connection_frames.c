@@ -317,11 +317,55 @@ static void test_ccw_circle_moves_toward_minus_x(void **state)
     assert_true(fabs(q[2]) < 1e-12);
 }
 
+/* gd_frame_beta's derivatives (orders 1..3) against Richardson-extrapolated
+ * central differences of its value: first-order stencils of beta and of its
+ * own lower derivatives (each O(h^2), extrapolated to O(h^4)). */
+static void test_com_mean_beta_derivatives(void **state)
+{
+    (void)state;
+    static const int pw1[GD_NDERIV] = {0, 1, 0, 2, 1, 0, 3, 2, 1, 0};
+    static const int pw2[GD_NDERIV] = {0, 0, 1, 0, 1, 2, 0, 1, 2, 3};
+    for (size_t i = 0; i < NM; i++)
+        for (double p1 = -2; p1 <= 2; p1 += 1.3)
+            for (double p2 = -2; p2 <= 2; p2 += 1.3) {
+                double phi[2] = {p1, p2};
+                gd_beta_t b;
+                gd_error_t e;
+                gd_error_init(&e);
+                assert_int_equal(gd_frame_beta(&models[i], &com_mean, phi, 3, &b, &e), GD_OK);
+                assert_int_equal(b.order, 3);
+                /* d^a beta = d/dphi_k of d^(a - e_k) beta, differencing the exact
+                 * lower derivative (itself checked one order down) */
+                for (int d = 1; d < GD_NDERIV; d++) {
+                    int k = pw1[d] > 0 ? 0 : 1;
+                    int lower = k == 0 ? (pw1[d] - 1 + pw2[d]) * (pw1[d] + pw2[d]) / 2 + pw2[d]
+                                       : (pw1[d] + pw2[d] - 1) * (pw1[d] + pw2[d]) / 2 + pw2[d] - 1;
+                    double est[2][3];
+                    for (int s = 0; s < 2; s++) {
+                        double h = s ? 1e-3 : 2e-3;
+                        double pp[2] = {phi[0], phi[1]}, pm[2] = {phi[0], phi[1]};
+                        pp[k] += h;
+                        pm[k] -= h;
+                        gd_beta_t bp, bm;
+                        assert_int_equal(gd_frame_beta(&models[i], &com_mean, pp, 3, &bp, &e), GD_OK);
+                        assert_int_equal(gd_frame_beta(&models[i], &com_mean, pm, 3, &bm, &e), GD_OK);
+                        for (int c = 0; c < 3; c++)
+                            est[s][c] = (bp.b[lower][c] - bm.b[lower][c]) / (2 * h);
+                    }
+                    for (int c = 0; c < 3; c++) {
+                        double ref = (4 * est[1][c] - est[0][c]) / 3;
+                        assert_true(fabs(b.b[d][c] - ref) < 1e-9);
+                    }
+                }
+            }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_com_mean_beta_definition),
         cmocka_unit_test(test_com_mean_is_transformed_middle),
+        cmocka_unit_test(test_com_mean_beta_derivatives),
         cmocka_unit_test(test_integrated_motion_in_both_frames),
         cmocka_unit_test(test_curvature_covariance),
         cmocka_unit_test(test_custom_frame),
