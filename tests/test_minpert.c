@@ -64,6 +64,7 @@ static void test_l2_lower(void **state)
                    com = {.kind = GD_FRAME_COM_MEAN};
         double lm = l2_norm(ms[k], &mid, 2.5), lc = l2_norm(ms[k], &com, 2.5),
                lp = l2_norm(ms[k], &mp, 2.5);
+        print_message("model %d L2: middle %.4f com_mean %.4f minpert %.4f\n", k, lm, lc, lp);
         assert_true(lp < lm);
         assert_true(lp < lc);
         gd_minpert_free(f);
@@ -76,7 +77,9 @@ static void test_l2_lower(void **state)
  * without normal flux at the boundary (the Neumann problem's Euler-Lagrange
  * equations).  The discrete field satisfies the last two only to O(h^2):
  * convergence study, the RMS divergence must fall by >= 3 from n = 21 to 41
- * (measured ~4) and be far below that of A_th itself. */
+ * and be far below that of A_th itself.  Measured (Purcell, 51 x 51 sample
+ * points): RMS div 4.1e-3 (21 nodes), 9.6e-4 (41) against 0.135 for A_th;
+ * summed |normal flux| 0.45 (21), 0.11 (41) against 25.9. */
 static void rotation_props(const gd_model_t *m, int n, double *div_rms, double *div0_rms,
                            double *flux, double *flux0, double *curl_err)
 {
@@ -127,6 +130,8 @@ static void test_rotation_step(void **state)
     assert_true(ce < 1e-9);
     rotation_props(&purcell, 41, &d41, &d0, &f41, &f0, &ce);
     assert_true(ce < 1e-9);
+    print_message("rotation: div rms %.3e (21) %.3e (41) vs %.3e; flux %.3e (21) %.3e (41) vs %.3e\n",
+                  d21, d41, d0, f21, f41, f0);
     assert_true(d41 < d21 / 3);
     assert_true(d41 < 0.05 * d0);
     assert_true(f41 < f21);
