@@ -178,10 +178,12 @@ static void test_closed_loop_and_integral(void **state)
         assert_true(gd_polygon_area((const double (*)[2])z.curves[0].points, z.curves[0].npoints) > 0);
         assert_int_equal(z.njunctions, 0); /* a minimum, not a saddle */
         double e = fabs(z.curves[0].integral - exact);
+        print_message("bowl n %d: integral error %.3e\n", n, e);
         /* the polygon is inscribed (vertices on the circle), so the error is
          * the integral of H over the lunes between chord and arc: O(h^4)
          * because H vanishes on the arc.  Convergence study: each halving of
-         * h must shrink it by at least 8 (measured ~16). */
+         * h must shrink it by at least 8 (measured 6.8e-6, 4.0e-7, 2.2e-8 for
+         * 21, 41, 81 nodes: ratios 17, 18). */
         if (prev > 0)
             assert_true(e < prev / 8);
         assert_true(e < 1e-3 * fabs(exact));
@@ -192,7 +194,9 @@ static void test_closed_loop_and_integral(void **state)
 }
 
 /* Without an exact function vertices are linear interpolants: their
- * distance to the true curve (|H| / |grad H| to first order) is O(h^2). */
+ * distance to the true curve (|H| / |grad H| to first order) is O(h^2).
+ * Measured worst distances 1.7e-2, 3.0e-3, 9.2e-4, 2.3e-4, 6.1e-5 for 11 to
+ * 161 nodes (ratios 5.6, 3.2, 4.0, 3.8). */
 static void test_vertex_convergence_linear(void **state)
 {
     (void)state;
@@ -213,6 +217,7 @@ static void test_vertex_convergence_linear(void **state)
                 saddle_fn(&s, z.curves[c].points[q], 1, &v, g, NULL, NULL);
                 worst = fmax(worst, fabs(v) / hypot(g[0], g[1]));
             }
+        print_message("saddle n %d: worst vertex distance %.3e\n", n, worst);
         if (prev > 0) /* O(h^2): ratio 4 per halving, allow 3 */
             assert_true(worst < prev / 3);
         prev = worst;
