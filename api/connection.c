@@ -420,7 +420,9 @@ static int text_put(text_t *t, const char *s, size_t n)
 /* "[[a,b],[c,d],[e,f]]" of every shape; fails on a non-finite entry. */
 static int text_matrices(text_t *t, const double *a, size_t n)
 {
-    if (!text_reserve(t, n * 6 * 26 + 2))
+    /* a number takes at most 30 bytes ("-0." + 10 zeros + 17 digits), plus
+     * its separator; brackets and commas of one matrix take 12 */
+    if (!text_reserve(t, n * (6 * 31 + 12) + 2))
         return 0;
     char *o = t->buf + t->len;
     *o++ = '[';

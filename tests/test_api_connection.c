@@ -347,6 +347,7 @@ static void test_format_double_roundtrip(void **state)
         }
         size_t n = api_connection_format_double(v, buf);
         assert_int_equal(n, strlen(buf));
+        assert_true(n <= 30); /* the bound text_matrices reserves for */
         char *end;
         double back = strtod(buf, &end);
         assert_true(*end == '\0');
@@ -378,7 +379,10 @@ static void test_text_path_equals_json_path(void **state)
         "{\"model\": {\"preset\": \"perfect_fluid_eta_1_3\"}, \"frame\": \"com_mean\", "
         "\"derivatives\": true, \"shapes\": [[0.1, 0.2], [-1.5, 0.7]]}",
         "{\"model\": {\"type\": \"purcell\", \"links\": [1e5, 2e5, 3e4]}, \"derivatives\": true, "
-        "\"shapes\": [[0.5, 0.5], [2, -2]]}"};
+        "\"shapes\": [[0.5, 0.5], [2, -2]]}",
+        /* tiny lengths: translational entries near 1e-7 .. 1e-12, the longest texts */
+        "{\"model\": {\"type\": \"perfect_fluid\", \"links\": [1e-6, 2e-6, 1.5e-6]}, "
+        "\"derivatives\": true, \"shapes\": [[1e-5, 0.3], [2.9, -1e-7]]}"};
     for (size_t b = 0; b < sizeof bodies / sizeof bodies[0]; b++) {
         json_error_t je;
         json_t *body = json_loads(bodies[b], 0, &je);
