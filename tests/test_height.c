@@ -53,7 +53,9 @@ static void fd_curvature(const gd_model_t *m, const gd_frame_t *fr, const double
  * must fall as h^2 (ratio ~4 per halving, asserted >= 3) in the middle, the
  * com_mean and the minimum-perturbation frame (in the last, the FD of A'
  * includes the frame's derivative terms, so agreement also checks that
- * DA' = Ad(beta^-1) DA). */
+ * DA' = Ad(beta^-1) DA).  Measured max differences for h = 4e-3, 2e-3,
+ * 1e-3: 2.4e-6, 6.0e-7, 1.5e-7 (middle and com_mean), 6.3e-7, 1.6e-7,
+ * 4.0e-8 (minimum perturbation): ratio 4.0. */
 static void test_grid_vs_fd(void **state)
 {
     (void)state;
@@ -77,6 +79,7 @@ static void test_grid_vs_fd(void **state)
                     for (int c = 0; c < 3; c++)
                         e = fmax(e, fabs(fd[c] - g.H[c][j * ax[0].count + i]));
                 }
+            print_message("frame %d h %.0e: max |FD - exact| %.3e\n", k, h, e);
             if (e_prev > 0)
                 assert_true(e < e_prev / 3);
             e_prev = e;
