@@ -12,11 +12,6 @@
 
 #include "api.h"
 
-/* Exact JSON text of a finite double: 17 significant digits, correctly
- * rounded, so it parses back to the same double.  out needs 32 bytes;
- * returns the length (NUL-terminated). */
-size_t api_connection_format_double(double v, char *out);
-
 /* Same contract as api_connection_endpoint.run, but returns the JSON text
  * (malloc'd, NUL-terminated, *len set) instead of a json_t. */
 char *api_connection_run_text(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err);
