@@ -356,10 +356,13 @@ static void test_openapi(void **state)
     assert_int_equal(td_get(&d, "/openapi.yaml", &r), 0);
     assert_int_equal(r.status, 200);
     assert_non_null(strstr(td_header(&r, "Content-Type"), "yaml"));
-    /* Served as is: the same bytes as the top-level file. */
-    assert_int_equal(r.body_len, flen);
-    assert_memory_equal(r.body, file, flen);
+    /* Served as is: the same bytes as the top-level file (the build
+     * embeds it, so a stale binary after editing openapi.yaml fails here). */
+    int same = r.body_len == flen && memcmp(r.body, file, flen) == 0;
     td_response_free(&r);
+    if (!same)
+        free(file);
+    assert_true(same);
     assert_int_equal(td_daemon_stop(&d), 0);
 
     /* Every route the daemon serves is documented with its method. */
