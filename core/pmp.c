@@ -433,6 +433,10 @@ static void arc_open(gd_pmp_quarter_t *q, gd_pmp_arc_kind_t kind, double t, cons
     a->entry[0] = a->exit[0] = z[Z_PHI1];
     a->entry[1] = a->exit[1] = z[Z_PHI2];
     a->tangent_min = 1;
+    a->n_min = INFINITY;
+    a->n_max = 0;
+    a->n_min_at[0] = z[Z_PHI1];
+    a->n_min_at[1] = z[Z_PHI2];
     a->psi_max = 0;
     if (kind == GD_PMP_ARC_ON_BOUND) {
         a->joint = it->joint;
@@ -468,13 +472,21 @@ static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double 
     a->exit[0] = z[Z_PHI1];
     a->exit[1] = z[Z_PHI2];
     if (it->mode == MODE_SINGULAR) {
-        double r = hypot(l.a, l.b) / it->n0;
-        if (r < a->tangent_min)
-            a->tangent_min = r;
-        if (r < q->tangent_min) {
-            q->tangent_min = r;
-            q->tangent_min_at[0] = z[Z_PHI1];
-            q->tangent_min_at[1] = z[Z_PHI2];
+        /* relative to the arc's own maximum: a huge lambda3(0) (D_theta
+         * near 0 at the start) inflates the start value */
+        double n = hypot(l.a, l.b);
+        if (n < a->n_min) {
+            a->n_min = n;
+            a->n_min_at[0] = z[Z_PHI1];
+            a->n_min_at[1] = z[Z_PHI2];
+        }
+        if (n > a->n_max)
+            a->n_max = n;
+        a->tangent_min = a->n_max > 0 ? a->n_min / a->n_max : 0;
+        if (a->tangent_min < q->tangent_min) {
+            q->tangent_min = a->tangent_min;
+            q->tangent_min_at[0] = a->n_min_at[0];
+            q->tangent_min_at[1] = a->n_min_at[1];
         }
         if (!approx && fabs(l.psi) > a->psi_max)
             a->psi_max = fabs(l.psi);
@@ -541,6 +553,7 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     if (st != GD_OK)
         return st;
     double dth = l.curv[2];
+    q->dtheta_0 = dth;
     double scale = fabs(l.curv[0]) + fabs(l.curv[1]) + fabs(dth);
     if (!(fabs(dth) > 1e-12 * scale) || scale == 0) {
         set_fail(q, GD_PMP_START_SINGULAR, z, "D_theta = 0 at the start: lambda3(0) undefined");
@@ -580,7 +593,7 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
         if (q->steps >= GD_PMP_MAX_STEPS) {
             set_fail(q, GD_PMP_INTEGRATOR, y,
                      "step budget of %d CVODE steps used up at (%.6f, %.6f) (sqrt(A^2+B^2) down "
-                     "to %.2g of its start value on the way)",
+                     "to %.2g of its arc maximum on the way)",
                      GD_PMP_MAX_STEPS, y[0], y[1], q->tangent_min);
             break;
         }
@@ -593,10 +606,11 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
         if (ret < 0) {
             double lr;
             gd_pmp_local(model, y, y[Z_TH], y[Z_L3], &l, err);
-            lr = hypot(l.a, l.b) / it->n0;
+            double nmax = q->arcs[q->narcs - 1].n_max;
+            lr = nmax > 0 ? hypot(l.a, l.b) / nmax : 0;
             set_fail(q, GD_PMP_INTEGRATOR, y,
-                     "CVODE failed (%d) at sqrt(A^2+B^2) = %.3g of its start value: %s", ret, lr,
-                     it->cvode_msg);
+                     "CVODE failed (%d) at sqrt(A^2+B^2) = %.3g of its maximum on the arc: %s",
+                     ret, lr, it->cvode_msg);
             if (lr < q->tangent_min) {
                 q->tangent_min = lr;
                 q->tangent_min_at[0] = y[0];
@@ -607,10 +621,11 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
         if ((st = observe(q, it, t, y, keep_samples, lambda3_0, u, &l, &nu_now,
                           ret != CV_SUCCESS, err)) != GD_OK)
             return st;
-        if (it->mode == MODE_SINGULAR && hypot(l.a, l.b) < GD_PMP_TANGENT_RATIO * it->n0) {
+        if (it->mode == MODE_SINGULAR &&
+            hypot(l.a, l.b) < GD_PMP_TANGENT_RATIO * q->arcs[q->narcs - 1].n_max) {
             set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
-                     "A^2 + B^2 -> 0 (below %.0e of its start value) at (%.6f, %.6f): the "
-                     "singular direction is undefined",
+                     "A^2 + B^2 -> 0 (below %.0e of its maximum on the arc) at (%.6f, %.6f): "
+                     "the singular direction is undefined",
                      GD_PMP_TANGENT_RATIO, y[0], y[1]);
             break;
         }

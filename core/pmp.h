@@ -43,7 +43,7 @@
 #define GD_PMP_MAX_STEPS        50000   /* CVODE steps per quarter (a few hundred is typical) */
 #define GD_PMP_MAX_FAILURES     32
 #define GD_PMP_MAX_SOLUTIONS    16
-#define GD_PMP_TANGENT_RATIO    1e-4    /* sqrt(A^2+B^2) below this x its start value: undefined */
+#define GD_PMP_TANGENT_RATIO    1e-4    /* sqrt(A^2+B^2) below this x its arc maximum: undefined */
 #define GD_PMP_NPERTURB         8       /* local optimality check: 4 modes x 2 signs */
 
 /* ---- the singular-arc algebra at one state (exposed for tests) ---- */
@@ -71,7 +71,9 @@ typedef struct {
     int joint;                  /* on_bound: 1 or 2, the joint held at the bound */
     double side;                /* on_bound: +1 (phi_j = b) or -1 (phi_j = -b) */
     double nu_min, nu_max;      /* on_bound: the bound's multiplier, sign of the goal (>= 0) */
-    double tangent_min;         /* singular: min sqrt(A^2 + B^2) / its value at the arc's start */
+    double tangent_min;         /* singular: min sqrt(A^2 + B^2) / its max along the arc */
+    double n_min, n_max;        /* singular: min and max of sqrt(A^2 + B^2) */
+    double n_min_at[2];
     double psi_max;             /* singular: max |Psi| (should stay at integration noise) */
 } gd_pmp_arc_t;
 
@@ -119,7 +121,8 @@ typedef struct {
     double t_f;                 /* quarter path length (or where it stopped) */
     double z_f[8];              /* state at the end (or where it stopped) */
     double where[2];            /* failure location in (phi1, phi2) */
-    double tangent_min;         /* min over singular arcs of sqrt(A^2+B^2)/start value */
+    double dtheta_0;            /* D_theta at the start: lambda3(0) = Psi(lambda3=0)/D_theta */
+    double tangent_min;         /* min over singular arcs of sqrt(A^2+B^2) / its arc maximum */
     double tangent_min_at[2];   /* where (closest approach to A = B = 0) */
     int corner_end;             /* ended at a corner (b, -b) of the bounds */
     size_t narcs;

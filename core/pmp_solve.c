@@ -406,7 +406,7 @@ static void scan_failures(gd_pmp_result_t *res, int goal, const double *phi, con
         if (f)
             snprintf(f->message, sizeof f->message,
                      "%sfor phi1(0) in [%.4f, %.4f] (%d of the scanned starts) no extremal: %.150s; "
-                     "closest approach to A = B = 0: sqrt(A^2+B^2) = %.2g of its start value "
+                     "closest approach to A = B = 0: sqrt(A^2+B^2) = %.2g of its arc maximum "
                      "at (%.4f, %.4f)",
                      goal_text(goal), phi[i], phi[j], j - i + 1, q->message, q->tangent_min,
                      q->tangent_min_at[0], q->tangent_min_at[1]);
@@ -418,6 +418,19 @@ typedef struct {
     double a;
     int goal;
 } root_t;
+
+/* D_theta on the diagonal: lambda3(0) = Psi(lambda3 = 0) / D_theta has a
+ * pole where it vanishes, and the residual changes sign through infinity. */
+static gd_status_t dtheta_fn(void *data, double a, double *f, gd_error_t *err)
+{
+    gd_pmp_local_t l;
+    const double phi[2] = {a, a};
+    gd_status_t st = gd_pmp_local(data, phi, 0, 0, &l, err);
+    *f = l.curv[2];
+    return st;
+}
+
+#define MAX_POLES 16
 
 gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, double deadline,
                          gd_pmp_result_t *res, gd_error_t *err)
@@ -465,6 +478,8 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
     }
     root_t roots[GD_PMP_MAX_SOLUTIONS];
     int nroots = 0;
+    double poles[MAX_POLES];
+    int npoles = 0;
     shoot_t sh;
     memset(&sh, 0, sizeof sh);
     sh.it = it;
@@ -498,6 +513,36 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
         }
         if (st != GD_OK)
             break;
+        if (gi == 0)
+            for (int i = 0; i + 1 < n && st == GD_OK && npoles < MAX_POLES; i++) {
+                double d0 = qs[i].dtheta_0, d1 = qs[i + 1].dtheta_0;
+                if (!((d0 < 0 && d1 > 0) || (d0 > 0 && d1 < 0)))
+                    continue;
+                gd_error_t e;
+                gd_error_init(&e);
+                double p = NAN;
+                gd_status_t ps = gd_root_brent(dtheta_fn, (void *)model, res->scan_phi[i],
+                                               res->scan_phi[i + 1], d0, d1, 1e-12, 200,
+                                               deadline, &p, NULL, &e);
+                if (ps == GD_ELIMIT && gd_deadline_passed(deadline)) {
+                    st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the scan");
+                    break;
+                }
+                if (ps != GD_OK)
+                    p = 0.5 * (res->scan_phi[i] + res->scan_phi[i + 1]);
+                poles[npoles++] = p;
+                double w[2] = {p, p};
+                gd_pmp_failure_t *f = add_failure(res, GD_PMP_START_SINGULAR, 0, res->scan_phi[i],
+                                                  res->scan_phi[i + 1], w, 0);
+                if (f)
+                    snprintf(f->message, sizeof f->message,
+                             "the rotational curvature D_theta vanishes on the diagonal at "
+                             "phi1(0) = %.8f: lambda3(0) = Psi/D_theta has a pole there and the "
+                             "residual changes sign through infinity (no extremal starts there)",
+                             p);
+            }
+        if (st != GD_OK)
+            break;
         scan_failures(res, fgoal, res->scan_phi, oc, qs, n);
         int found = 0, any_ok = 0;
         double rmin = INFINITY, rmin_at = NAN;
@@ -516,6 +561,11 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                 continue; /* taken as the right end of the previous bracket */
             if ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0)
                 continue;
+            int pole = 0;
+            for (int k = 0; k < npoles; k++)
+                pole |= poles[k] > res->scan_phi[i] && poles[k] < res->scan_phi[i + 1];
+            if (pole)
+                continue; /* a sign change through the pole of lambda3(0), reported above */
             gd_error_t e;
             gd_error_init(&e);
             double root = NAN, froot = NAN;

@@ -211,10 +211,18 @@ static void test_purcell_forward(void **state)
     assert_false(b->circle.at_bound);
     /* the reversed (counter-clockwise) gait is missing, with a diagnosis */
     assert_true(forward.nfailures >= 1);
+    int pole_at_pi = 0;
     for (size_t i = 0; i < forward.nfailures; i++) {
-        assert_true(forward.failures[i].message[0] != '\0');
-        assert_true(forward.failures[i].phi1_0[0] > 1.9);
+        const gd_pmp_failure_t *f = &forward.failures[i];
+        assert_true(f->message[0] != '\0');
+        assert_true(f->phi1_0[0] > 1.9);
+        /* D_theta(pi, pi) = 0 exactly: dA_theta is odd under phi -> -phi
+         * (A(-phi) = diag(-1, 1, 1) A(phi)) and A is 2 pi periodic, so
+         * lambda3(0) = Psi/D_theta has a pole at phi1(0) = pi */
+        if (f->kind == GD_PMP_START_SINGULAR && fabs(f->where[0] - M_PI) < 1e-8)
+            pole_at_pi = 1;
     }
+    assert_true(pole_at_pi);
 }
 
 /* Nelder-Mead over r(psi) = c0 + sum_k c_k cos(2k (psi - pi/4)), k = 1..NF-1:
