@@ -703,7 +703,7 @@ components:
         nu_min: {type: number, description: "on_bound: multiplier of the bound (>= 0 at a maximum)"}
         nu_max: {type: number}
         nu_nonnegative: {type: boolean}
-        tangent_min: {type: number, description: "singular: min sqrt(A^2+B^2) relative to its start"}
+        tangent_min: {type: number, description: "singular: min sqrt(A^2+B^2) relative to its maximum on the arc"}
         psi_max: {type: number}
     OptimalGaitSolution:
       type: object
@@ -731,7 +731,7 @@ components:
         location: {type: array, nullable: true, items: {type: number}}
         value: {type: number, nullable: true}
         message: {type: string}
-        closest_approach: {type: object, nullable: true, description: "phi and tangent_ratio: where sqrt(A^2+B^2) was smallest (relative to its start) on the failing arcs"}
+        closest_approach: {type: object, nullable: true, description: "phi and tangent_ratio: where sqrt(A^2+B^2) was smallest (relative to its maximum on the arc) on the failing arcs"}
         nearest_junction: {type: object, nullable: true, description: "compare_zero_level only: the H_x junction nearest the closest approach (phi, value, distance)"}
     OptimalGaitResponse:
       type: object
