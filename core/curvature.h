@@ -9,7 +9,9 @@
  * dA = dA2/dphi1 - dA1/dphi2 (row-wise curl), A1, A2 the columns of A and
  * [a, b] = (a_y b_th - a_th b_y, a_th b_x - a_x b_th, 0) the se(2) matrix
  * commutator (the bracket the paper prints).  The paper's DA = dA - [A1, A2]
- * is the same object for its convention xi = -A phidot.
+ * is this for the opposite sign of A: with A_p = -A (xi = -A_p phidot),
+ * dA_p - [A1_p, A2_p] = -(dA + [A1, A2]), the overall minus being the one
+ * in xi = -A_p phidot.
  * In a frame beta(phi): DA' = Ad(beta^-1) DA_middle (no beta derivative
  * enters), so the theta component is frame independent. */
 #ifndef GD_CURVATURE_H
