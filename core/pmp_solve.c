@@ -595,8 +595,13 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                              goal_text(fgoal), res->scan_phi[i], res->scan_phi[i + 1], e.text);
                 continue;
             }
-            double scale = fmax(fabs(fa), fabs(fb));
-            if (fabs(froot) > 1e-5 * scale) {
+            /* continuous: |r| ~ slope x tolerance (+ integration noise) at the
+             * refined root; a jump across zero leaves |r| ~ half the jump,
+             * which the bracket's slope times the tolerance never reaches */
+            double a0 = res->scan_phi[i], a1 = res->scan_phi[i + 1];
+            double slope = fabs(fb - fa) / (a1 - a0);
+            double allowed = 10 * slope * req->phi_tol + 1e3 * req->rtol * (1 + fabs(fa) + fabs(fb));
+            if (fabs(froot) > allowed) {
                 double w[2] = {root, root};
                 gd_pmp_failure_t *f = add_failure(res, GD_PMP_DISCONTINUITY, fgoal, root, root,
                                                   w, froot);

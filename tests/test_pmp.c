@@ -462,6 +462,27 @@ static void test_tolerance_convergence(void **state)
     assert_true(fabs(xq[1] - xq[2]) < 1e-9);
     assert_true(fabs(x[1] - x[2]) < 1e-9);
 
+    /* the loosest tolerances still give the root, not a "discontinuity":
+     * the jump test scales with the bracket slope times phi_tol (measured
+     * phi1(0) 1.4116967 at rtol 1e-4, phi_tol 1e-3) */
+    {
+        gd_pmp_req_t r;
+        gd_pmp_req_default(&r);
+        r.rtol = r.atol = 1e-4;
+        r.phi_tol = 1e-3;
+        r.local_check = 0;
+        r.best_gaits = 0;
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(res.nsolutions, 1);
+        assert_true(fabs(res.solutions[0].phi1_0 - a[2]) < 2e-3);
+        for (size_t i = 0; i < res.nfailures; i++)
+            assert_int_not_equal(res.failures[i].kind, GD_PMP_DISCONTINUITY);
+        gd_pmp_result_free(&res);
+    }
+
     /* gait discretisation: the exact re-integration of the spline polyline
      * at 128 and 2048 points agrees with the quarter's 4 x1 to within
      * 1.3e-10 (measured), i.e. the integrator's own accuracy */
