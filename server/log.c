@@ -10,9 +10,11 @@
 #include <unistd.h>
 
 #define BUF_CAP 65536
-static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
+static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;    /* the filling buffer */
+static pthread_mutex_t out_mu = PTHREAD_MUTEX_INITIALIZER; /* stderr itself, for order */
 static pthread_cond_t cv = PTHREAD_COND_INITIALIZER;
-static char buf[BUF_CAP];
+static char bufs[2][BUF_CAP];
+static char *buf = bufs[0];     /* filling, under mu */
 static size_t buf_len;
 static int running, stopping;
 static pthread_t flusher;
@@ -44,11 +46,22 @@ static void write_all(const char *p, size_t n)
     }
 }
 
-/* Under mu. */
+/* Called with mu held; returns with mu held.  The full buffer is swapped
+ * out and written without mu, so HTTP threads keep appending meanwhile;
+ * out_mu keeps the writes in order. */
 static void flush_locked(void)
 {
-    write_all(buf, buf_len);
+    if (!buf_len)
+        return;
+    pthread_mutex_lock(&out_mu);
+    char *full = buf;
+    size_t n = buf_len;
+    buf = full == bufs[0] ? bufs[1] : bufs[0];
     buf_len = 0;
+    pthread_mutex_unlock(&mu);
+    write_all(full, n);
+    pthread_mutex_unlock(&out_mu);
+    pthread_mutex_lock(&mu);
 }
 
 /* "ts=... level=... " into out; the date part is formatted once a second per thread. */
@@ -88,8 +101,10 @@ void srv_log(const char *level, const char *fmt, ...)
     va_end(ap);
     pthread_mutex_lock(&mu);
     flush_locked();
-    write_all(line, len);
+    pthread_mutex_lock(&out_mu);
     pthread_mutex_unlock(&mu);
+    write_all(line, len);
+    pthread_mutex_unlock(&out_mu);
 }
 
 void srv_log_request(const char *fmt, ...)
@@ -103,11 +118,14 @@ void srv_log_request(const char *fmt, ...)
     if (!running || buf_len + len > BUF_CAP)
         flush_locked();
     if (!running) {
+        pthread_mutex_lock(&out_mu);
+        pthread_mutex_unlock(&mu);
         write_all(line, len);
-    } else {
-        memcpy(buf + buf_len, line, len);
-        buf_len += len;
+        pthread_mutex_unlock(&out_mu);
+        return;
     }
+    memcpy(buf + buf_len, line, len);
+    buf_len += len;
     pthread_mutex_unlock(&mu);
 }
 
