@@ -96,6 +96,12 @@ static int maint_started, maint_stop;
 static pthread_mutex_t maint_mu = PTHREAD_MUTEX_INITIALIZER;
 static pthread_cond_t maint_cv = PTHREAD_COND_INITIALIZER;
 
+/* A lookup runs on an HTTP thread: wait for a lock only briefly (a miss
+ * costs a computation, a long wait blocks every request on that thread).
+ * A worker stores before it answers, so its wait is bounded too. */
+#define LOOKUP_BUSY_MS 100
+#define STORE_BUSY_MS 500
+
 static int broken(void) { return __atomic_load_n(&sql_broken, __ATOMIC_ACQUIRE); }
 
 /* Give up on SQLite for the rest of the run (once, logged, counted). */
@@ -140,31 +146,44 @@ static void conn_close(dbconn_t *c)
     c->db = NULL;
 }
 
+static int prepare_all(dbconn_t *c)
+{
+    for (int i = 0; i < ST_N; i++) {
+        int rc = sqlite3_prepare_v3(c->db, sql_text[i], -1, SQLITE_PREPARE_PERSISTENT, &c->st[i], NULL);
+        if (rc != SQLITE_OK) {
+            for (int k = 0; k < ST_N; k++) {
+                sqlite3_finalize(c->st[k]);
+                c->st[k] = NULL;
+            }
+            return rc;
+        }
+    }
+    return SQLITE_OK;
+}
+
 static int conn_open(dbconn_t *c)
 {
     int rc = sqlite3_open_v2(uri, &c->db, open_flags, NULL);
     if (rc != SQLITE_OK) {
-        degrade(c->db, rc, "open");
+        fail(c->db, rc, "open");
         conn_close(c);
         return -1;
     }
     sqlite3_extended_result_codes(c->db, 1);
-    sqlite3_busy_timeout(c->db, 2000);
-    /* Every new connection makes sure of the schema: a file deleted while
-     * running is recreated empty by whichever thread opens it first. */
-    rc = exec_schema(c->db);
+    sqlite3_busy_timeout(c->db, LOOKUP_BUSY_MS);
+    rc = prepare_all(c);
+    if ((rc & 0xff) == SQLITE_ERROR) {
+        /* No tables: a file deleted while running and recreated empty by
+         * this open.  Create the schema, then prepare again. */
+        sqlite3_busy_timeout(c->db, STORE_BUSY_MS);
+        rc = exec_schema(c->db);
+        if (rc == SQLITE_OK)
+            rc = prepare_all(c);
+    }
     if (rc != SQLITE_OK) {
-        fail(c->db, rc, "schema");
+        fail(c->db, rc, "prepare");
         conn_close(c);
         return -1;
-    }
-    for (int i = 0; i < ST_N; i++) {
-        rc = sqlite3_prepare_v3(c->db, sql_text[i], -1, SQLITE_PREPARE_PERSISTENT, &c->st[i], NULL);
-        if (rc != SQLITE_OK) {
-            fail(c->db, rc, "prepare");
-            conn_close(c);
-            return -1;
-        }
     }
     c->gen = __atomic_load_n(&sql_gen, __ATOMIC_ACQUIRE);
     return 0;
@@ -292,6 +311,7 @@ static void flush_touches(void)
     dbconn_t *c = conn_get();
     if (!c)
         return;
+    sqlite3_busy_timeout(c->db, STORE_BUSY_MS);
     double now = srv_wall_time();
     int rc = step_done(c->st[ST_BEGIN]);
     if (rc != SQLITE_OK) {
@@ -438,6 +458,7 @@ static int sql_get(int kind, const char *key, void **data, size_t *len)
     dbconn_t *c = conn_get();
     if (!c)
         return 0;
+    sqlite3_busy_timeout(c->db, LOOKUP_BUSY_MS);
     sqlite3_stmt *st = c->st[kind ? ST_BGET : ST_GET];
     sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
@@ -513,6 +534,7 @@ static void sql_put(int kind, const char *key, const void *data, size_t len)
         return;
     if ((double)len > cap_bytes)
         return;
+    sqlite3_busy_timeout(c->db, STORE_BUSY_MS);
     int rc = step_done(c->st[ST_BEGIN]);
     if (rc != SQLITE_OK) {
         fail(c->db, rc, "begin");

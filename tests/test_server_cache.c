@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include <fcntl.h>
+#include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -361,6 +362,48 @@ static void test_deleted_file(void **state)
     remove_db(path);
 }
 
+/* Another process holding an exclusive lock on the cache file: requests
+ * are computed and answered as if there were no cache (errors counted),
+ * and once the lock is gone the cache works again. */
+static void test_locked_file(void **state)
+{
+    (void)state;
+    if (!have("POST", "/v1/connection")) {
+        skip();
+        return;
+    }
+    char path[256], flags[400];
+    tmp_cache_path(path, sizeof path, "locked");
+    remove_db(path);
+    snprintf(flags, sizeof flags, "--cache %s --front-mem-mb 0", path);
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, flags), 0);
+    sqlite3 *db = NULL;
+    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(db, "PRAGMA locking_mode=EXCLUSIVE; BEGIN EXCLUSIVE;"
+                                      " INSERT INTO meta(name, value) VALUES('lock-test', 1);",
+                                  NULL, NULL, NULL), SQLITE_OK);
+    char *body = connection_body(20, 31, 0);
+    td_response_t a, b;
+    post(&d, body, 200, "MISS", &a);
+    post(&d, body, 200, "MISS", &b);
+    assert_memory_equal(a.body, b.body, a.body_len);
+    td_response_free(&a);
+    td_response_free(&b);
+    assert_true(td_metric(&d, "gaitd_cache_errors_total") >= 1);
+    assert_int_equal(sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(db);
+    char *body2 = connection_body(20, 32, 0);
+    post(&d, body2, 200, "MISS", &a);
+    td_response_free(&a);
+    post(&d, body2, 200, "HIT", &a);
+    td_response_free(&a);
+    assert_int_equal(td_daemon_stop(&d), 0);
+    free(body);
+    free(body2);
+    remove_db(path);
+}
+
 static void test_eviction(void **state)
 {
     (void)state;
@@ -406,6 +449,7 @@ int main(void)
         cmocka_unit_test(test_two_daemons_one_file),
         cmocka_unit_test(test_corrupt_file),
         cmocka_unit_test(test_deleted_file),
+        cmocka_unit_test(test_locked_file),
         cmocka_unit_test(test_eviction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
