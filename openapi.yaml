@@ -217,7 +217,10 @@ paths:
         from the diagonal phi1 = phi2 to the anti-diagonal phi1 = -phi2, shot
         on lambda3(t_f) = 0 over phi1(0); with "bound" b, arcs along |phi_j| = b
         entered at a CVODE root and left where Psi = 0, the multiplier nu >= 0
-        checked on each.  The residual is scanned at `search.samples` starts in
+        checked on each; a bounded search also shoots the corner family
+        (the gait crosses the diagonal at (b, b) and starts along phi1 = b,
+        unknown lambda3(0)), which is where the optimum sits when the bound
+        cuts the unbounded gait (small b: the square).  The residual is scanned at `search.samples` starts in
         `search.phi1_0` (2..400, default 24 over [0.1, 3.5], or up to b - 0.01
         with a bound) and every sign change is refined by Brent: each root is a
         solution, ranked by displacement x (largest first).  The full gait is
@@ -708,7 +711,9 @@ components:
     OptimalGaitSolution:
       type: object
       properties:
-        phi1_0: {type: number}
+        phi1_0: {type: number, description: "where the gait crosses the diagonal (= bound for a corner start)"}
+        start: {type: string, enum: [diagonal, corner], description: "singular arc from (phi1_0, phi1_0), or along phi1 = b from the corner (b, b)"}
+        corner_lambda3_excess: {type: number, nullable: true, description: "corner start: lambda3(0) beyond its singular value (the shooting unknown)"}
         direction: {type: string, enum: [cw, ccw], description: "traversal with x > 0"}
         displacement: {type: object, description: "exact re-integration of `gait` {x, y, theta}, middle frame, from (phi1_0, phi1_0)"}
         displacement_quarter: {type: object, description: "(4 x_quarter, 0, 0) from the symmetry"}

@@ -475,6 +475,9 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         const gd_pmp_best_t *b = s->best_index >= 0 ? &res.best[s->best_index] : NULL;
         json_t *o = json_object();
         ok = o && set(o, "phi1_0", num(s->phi1_0)) &&
+             set(o, "start", json_string(s->quarter.corner_start ? "corner" : "diagonal")) &&
+             set(o, "corner_lambda3_excess",
+                 s->quarter.corner_start ? num(s->quarter.corner_excess) : json_null()) &&
              set(o, "direction", json_string(dir_name(s->direction))) &&
              set(o, "displacement", pose(s->displacement)) &&
              set(o, "displacement_quarter", pose(s->displacement_quarter)) &&

@@ -533,10 +533,19 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     q->crossing_angle_f = NAN;
     q->tangent_min = 1;
     q->tangent_min_at[0] = q->tangent_min_at[1] = a;
+    int corner = opts->corner_start && opts->bound > 0;
+    if (corner) {
+        a = opts->bound;
+        q->tangent_min_at[0] = q->tangent_min_at[1] = a;
+        q->corner_start = 1;
+        q->corner_excess = opts->corner_excess;
+        if (!(opts->corner_excess > 0) || !isfinite(opts->corner_excess))
+            return gd_error_set(err, GD_EINVAL, NULL, "corner start needs a positive excess");
+    }
     q->phi1_0 = a;
     if (!isfinite(a) || !(a > 0))
         return gd_error_set(err, GD_EINVAL, "search/phi1_0", "start %g must be positive", a);
-    if (opts->bound > 0 && !(a < opts->bound))
+    if (!corner && opts->bound > 0 && !(a < opts->bound))
         return gd_error_set(err, GD_EINVAL, "search/phi1_0",
                             "start %g is not inside the bound %g", a, opts->bound);
     it->model = model;
@@ -561,12 +570,20 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     }
     /* Psi is affine in lambda3 with slope -D_theta */
     double lambda3_0 = l.psi / dth;
+    if (corner) {
+        /* Corner start (b, b), clockwise along phi1 = b (u2 = -1): there
+         * nu = Psi (j = 1, s = +1), so the goal needs goal Psi(0) > 0, i.e.
+         * lambda3(0) = Psi/D_theta - goal sign(D_theta) excess, excess > 0
+         * (excess -> 0 is the singular start at a = b).  lambda3(0) is free:
+         * a state-constrained start allows a costate jump. */
+        lambda3_0 -= it->goal * (dth > 0 ? 1 : -1) * opts->corner_excess;
+    }
     q->lambda3_0 = lambda3_0;
     z[Z_L3] = lambda3_0;
     if ((st = gd_pmp_local(model, z, 0, lambda3_0, &l, err)) != GD_OK)
         return st;
     double n = hypot(l.a, l.b);
-    if (!(fabs(l.a + l.b) > 1e-9 * n) || n == 0) {
+    if (!corner && (!(fabs(l.a + l.b) > 1e-9 * n) || n == 0)) {
         set_fail(q, GD_PMP_START_SINGULAR, z, "A = B = 0 at the start: tangent undefined");
         return GD_OK;
     }
@@ -574,14 +591,21 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     z[Z_L2] = -l.g[1] - lambda3_0 * l.pq[1];
     q->lambda_sum_0 = z[Z_L1] + z[Z_L2];
 
-    it->mode = MODE_SINGULAR;
-    it->sigma = (l.a + l.b) > 0 ? 1 : -1; /* u1 - u2 = sigma (A + B)/n > 0: clockwise */
-    it->n0 = n;
     double t = 0;
+    if (corner) {
+        it->mode = MODE_BOUND;
+        it->joint = 1;
+        it->side = 1;
+        it->eps = -1;
+    } else {
+        it->mode = MODE_SINGULAR;
+        it->sigma = (l.a + l.b) > 0 ? 1 : -1; /* u1 - u2 = sigma (A + B)/n > 0: clockwise */
+        it->n0 = n;
+    }
     int ret = restart(it, t, z, opts);
     if (ret != CV_SUCCESS)
         return gd_error_set(err, GD_ENOCONV, NULL, "CVODE setup failed (%d)", ret);
-    arc_open(q, GD_PMP_ARC_SINGULAR, t, z, it);
+    arc_open(q, corner ? GD_PMP_ARC_ON_BOUND : GD_PMP_ARC_SINGULAR, t, z, it);
     double u[2], nu_now = 0;
     if ((st = observe(q, it, t, z, keep_samples, lambda3_0, u, NULL, NULL, 1, err)) != GD_OK)
         return st;

@@ -112,6 +112,11 @@ typedef struct {
      * loop run counter-clockwise maximises x).  Singular arcs are extremals
      * of both; on a bound the sign the multiplier nu must have differs. */
     double goal;
+    /* bounded only: start at the corner (b, b) on the bound phi1 = b
+     * instead of a singular arc at (a, a); lambda3(0) exceeds the singular
+     * value by corner_excess > 0 in the direction nu >= 0 needs */
+    int corner_start;
+    double corner_excess;
 } gd_pmp_opts_t;
 
 typedef struct {
@@ -125,6 +130,8 @@ typedef struct {
     double tangent_min;         /* min over singular arcs of sqrt(A^2+B^2) / its arc maximum */
     double tangent_min_at[2];   /* where (closest approach to A = B = 0) */
     int corner_end;             /* ended at a corner (b, -b) of the bounds */
+    int corner_start;           /* started at the corner (b, b) (see gd_pmp_opts_t) */
+    double corner_excess;
     size_t narcs;
     gd_pmp_arc_t arcs[GD_PMP_MAX_ARCS];
     /* checks (quarter level) */
@@ -184,7 +191,7 @@ typedef struct {
 } gd_pmp_local_check_t;
 
 typedef struct {
-    double phi1_0;
+    double phi1_0;              /* = bound for a corner start */
     int goal;                   /* the quarter's goal (+1 / -1, see gd_pmp_opts_t) */
     gd_direction_t direction;   /* traversal that makes x > 0 */
     double displacement[3];     /* exact re-integration of the polyline gait */

@@ -70,7 +70,10 @@ typedef struct {
 static gd_status_t residual_fn(void *data, double a, double *r, gd_error_t *err)
 {
     shoot_t *s = data;
-    gd_status_t st = gd_pmp_quarter(s->it, s->model, &s->opts, a, 0, s->deadline, &s->q, err);
+    if (s->opts.corner_start)
+        s->opts.corner_excess = a; /* the unknown of the corner family */
+    gd_status_t st = gd_pmp_quarter(s->it, s->model, &s->opts, s->opts.corner_start ? s->opts.bound : a,
+                                    0, s->deadline, &s->q, err);
     (*s->count)++;
     if (st != GD_OK)
         return st;
@@ -417,6 +420,7 @@ static void scan_failures(gd_pmp_result_t *res, int goal, const double *phi, con
 typedef struct {
     double a;
     int goal;
+    int corner;        /* corner-start family: a is the lambda3 excess */
 } root_t;
 
 /* D_theta on the diagonal: lambda3(0) = Psi(lambda3 = 0) / D_theta has a
@@ -431,6 +435,89 @@ static gd_status_t dtheta_fn(void *data, double a, double *f, gd_error_t *err)
 }
 
 #define MAX_POLES 16
+
+/* The corner family (bounded): the gait crosses the diagonal at the corner
+ * (b, b) of the bounds and starts along phi1 = b; the unknown is how far
+ * lambda3(0) exceeds its singular-start value (the family continues the
+ * diagonal one at a = b).  Excess scanned on tau / (1 - tau), tau uniform. */
+static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, shoot_t *sh,
+                                 int goal, double deadline, root_t *roots, int *nroots,
+                                 int *found, gd_error_t *err)
+{
+    int n = req->samples;
+    double *ex = malloc((size_t)n * sizeof *ex), *r = malloc((size_t)n * sizeof *r);
+    int *ok = malloc((size_t)n * sizeof *ok);
+    gd_status_t st = GD_OK;
+    if (!ex || !r || !ok) {
+        free(ex);
+        free(r);
+        free(ok);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
+    gd_pmp_opts_t saved = sh->opts;
+    sh->opts.corner_start = 1;
+    sh->opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
+    sh->opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
+    for (int i = 0; i < n && st == GD_OK; i++) {
+        double tau = (i + 1.0) / (n + 1.0);
+        ex[i] = tau / (1 - tau);
+        gd_error_t e;
+        gd_error_init(&e);
+        sh->failed = 0;
+        gd_status_t rs = residual_fn(sh, ex[i], &r[i], &e);
+        ok[i] = rs == GD_OK;
+        if (rs == GD_ELIMIT || rs == GD_ENOMEM)
+            st = gd_error_set(err, rs, NULL, "%s", e.text);
+    }
+    sh->opts.rtol = req->rtol;
+    sh->opts.atol = req->atol;
+    for (int i = 0; i + 1 < n && st == GD_OK; i++) {
+        if (!ok[i] || !ok[i + 1] || ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0))
+            continue;
+        gd_error_t e;
+        gd_error_init(&e);
+        double fa = NAN, fb = NAN, root = NAN, froot = NAN;
+        gd_status_t rs = residual_fn(sh, ex[i], &fa, &e);
+        if (rs == GD_OK)
+            rs = residual_fn(sh, ex[i + 1], &fb, &e);
+        if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
+            continue;
+        if (rs == GD_OK)
+            rs = gd_root_brent(residual_fn, sh, ex[i], ex[i + 1], fa, fb, req->phi_tol, 200,
+                               deadline, &root, &froot, &e);
+        if (rs == GD_ELIMIT && gd_deadline_passed(deadline)) {
+            st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the shooting");
+            break;
+        }
+        double slope = fabs(fb - fa) / (ex[i + 1] - ex[i]);
+        if (rs != GD_OK ||
+            fabs(froot) > 10 * slope * req->phi_tol + 1e3 * req->rtol * (1 + fabs(fa) + fabs(fb))) {
+            double w[2] = {req->bound, req->bound};
+            gd_pmp_failure_t *f = add_failure(res, rs != GD_OK ? GD_PMP_INTEGRATOR
+                                                               : GD_PMP_DISCONTINUITY,
+                                              goal, req->bound, req->bound, w, froot);
+            if (f)
+                snprintf(f->message, sizeof f->message,
+                         "%scorner start at (b, b): the residual changes sign for a lambda3(0) "
+                         "excess in [%.4g, %.4g] but %.200s",
+                         goal_text(goal), ex[i], ex[i + 1],
+                         rs != GD_OK ? e.text : "jumps there (not an extremal)");
+            continue;
+        }
+        (*found)++;
+        if (*nroots < GD_PMP_MAX_SOLUTIONS) {
+            roots[*nroots].a = root;
+            roots[*nroots].goal = goal;
+            roots[*nroots].corner = 1;
+            (*nroots)++;
+        }
+    }
+    sh->opts = saved;
+    free(ex);
+    free(r);
+    free(ok);
+    return st;
+}
 
 gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, double deadline,
                          gd_pmp_result_t *res, gd_error_t *err)
@@ -616,9 +703,12 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             if (nroots < GD_PMP_MAX_SOLUTIONS) {
                 roots[nroots].a = root;
                 roots[nroots].goal = goal;
+                roots[nroots].corner = 0;
                 nroots++;
             }
         }
+        if (st == GD_OK && req->bound > 0)
+            st = corner_search(res, req, &sh, goal, deadline, roots, &nroots, &found, err);
         if (st == GD_OK && !found) {
             gd_pmp_failure_t *f = add_failure(res, GD_PMP_NO_SIGN_CHANGE, fgoal, lo, hi, NULL,
                                               any_ok ? rmin : NAN);
@@ -644,18 +734,47 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
     /* a root without bound arcs is one extremal whatever the goal */
     for (int i = 0; i < nroots && st == GD_OK; i++) {
         int dup = 0;
-        for (size_t k = 0; k < res->nsolutions; k++)
+        for (size_t k = 0; k < res->nsolutions && !roots[i].corner; k++)
             if (fabs(res->solutions[k].phi1_0 - roots[i].a) < 1e-7 &&
-                res->solutions[k].quarter.narcs == 1)
+                res->solutions[k].quarter.narcs == 1 && !res->solutions[k].quarter.corner_start)
                 dup = 1;
         if (dup)
             continue;
         sh.opts.goal = roots[i].goal;
+        sh.opts.corner_start = roots[i].corner;
+        sh.opts.corner_excess = roots[i].corner ? roots[i].a : 0;
         gd_pmp_solution_t *sol = &res->solutions[res->nsolutions];
-        st = build_solution(model, req, it, &sh.opts, roots[i].a, deadline, sol, &res->quarters,
-                            err);
+        st = build_solution(model, req, it, &sh.opts, roots[i].corner ? req->bound : roots[i].a,
+                            deadline, sol, &res->quarters, err);
+        sh.opts.corner_start = 0;
         res->nsolutions++;
-        if (st == GD_OK && sol->quarter.narcs == 1) {
+        if (st == GD_OK) {
+            /* With bound arcs the sign of nu fixed the goal: an extremal
+             * whose x has the other sign satisfies the conditions of
+             * minimising x in the direction that makes it positive. */
+            int on_bound = 0;
+            for (size_t k = 0; k < sol->quarter.narcs; k++)
+                on_bound |= sol->quarter.arcs[k].kind == GD_PMP_ARC_ON_BOUND;
+            double x1 = sol->quarter.z_f[6];
+            if (on_bound && roots[i].goal * x1 < 0) {
+                double w[2] = {sol->phi1_0, sol->phi1_0};
+                gd_pmp_failure_t *f = add_failure(res, GD_PMP_NU_NEGATIVE, roots[i].goal,
+                                                  sol->phi1_0, sol->phi1_0, w, x1);
+                if (f)
+                    snprintf(f->message, sizeof f->message,
+                             "%san extremal%s from phi1(0) = %.8f has x of the other sign "
+                             "(quarter x %.3g): run so that x > 0 its bound multiplier is "
+                             "negative, a minimum-type arc, not a solution",
+                             goal_text(roots[i].goal),
+                             sol->quarter.corner_start ? " with a corner start" : "", sol->phi1_0,
+                             x1);
+                gd_pmp_quarter_free(&sol->quarter);
+                free(sol->points);
+                res->nsolutions--;
+                continue;
+            }
+        }
+        if (st == GD_OK && sol->quarter.narcs == 1 && !sol->quarter.corner_start) {
             for (size_t k = 0; k + 1 < res->nsolutions; k++)
                 if (fabs(res->solutions[k].phi1_0 - sol->phi1_0) < 1e-7) {
                     gd_pmp_quarter_free(&sol->quarter);

@@ -399,6 +399,54 @@ static void test_purcell_bounded(void **state)
     gd_pmp_result_free(&res);
 }
 
+/* Bounds that cut the forward gait (b < 1.41): the optimum crosses the
+ * diagonal at the corner (b, b) and starts along the bound. */
+static void test_purcell_corner_start(void **state)
+{
+    (void)state;
+    solve_forward();
+    double bounds[2] = {1.0, 0.3};
+    for (int k = 0; k < 2; k++) {
+        gd_model_t m = purcell();
+        gd_pmp_req_t r;
+        gd_pmp_req_default(&r);
+        r.bound = bounds[k];
+        r.phi1_0[0] = 0.05;
+        r.phi1_0[1] = bounds[k] - 0.01;
+        r.samples = 12;
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(res.nsolutions, 1);
+        const gd_pmp_solution_t *s = &res.solutions[0];
+        assert_int_equal(s->direction, GD_DIR_CW);
+        assert_true(s->quarter.corner_start);
+        assert_true(s->phi1_0 == bounds[k]);
+        assert_int_equal(s->quarter.arcs[0].kind, GD_PMP_ARC_ON_BOUND);
+        assert_true(s->quarter.arcs[0].nu_min >= -1e-9);
+        assert_true(fabs(s->displacement[0] - s->displacement_quarter[0]) < 1e-8);
+        assert_true(s->local.done && s->local.passed);
+        /* the bound only removes loops: at most the unbounded optimum, at
+         * least the largest square inside the bound (an admissible loop) */
+        const gd_pmp_best_t *b = &res.best[GD_DIR_CW];
+        assert_true(b->valid && b->have_square);
+        assert_true(s->displacement[0] <= forward.solutions[0].displacement[0]);
+        assert_true(s->displacement[0] >= b->square.g[0] - 1e-9);
+        if (k == 0) {
+            /* measured: bound arc (1, 1) -> (1, -0.520), singular arc to
+             * (0.749, -0.749); x 0.183279 against the square's 0.180563 */
+            assert_int_equal(s->quarter.narcs, 2);
+            assert_true(s->displacement[0] - b->square.g[0] > 1e-3);
+        } else {
+            /* b = 0.3: the whole quarter stays on the bound: the square */
+            assert_int_equal(s->quarter.narcs, 1);
+            assert_true(fabs(s->displacement[0] - b->square.g[0]) < 1e-8);
+        }
+        gd_pmp_result_free(&res);
+    }
+}
+
 static void test_perfect_fluid_forward(void **state)
 {
     (void)state;
@@ -587,6 +635,7 @@ int main(void)
         cmocka_unit_test(test_purcell_forward),
         cmocka_unit_test(test_fourier_cross_check),
         cmocka_unit_test(test_purcell_bounded),
+        cmocka_unit_test(test_purcell_corner_start),
         cmocka_unit_test(test_perfect_fluid_forward),
         cmocka_unit_test(test_tolerance_convergence),
         cmocka_unit_test(test_no_solution_diagnosis),
