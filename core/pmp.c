@@ -61,7 +61,12 @@
  *   singular arc before entry, so the exit back onto a singular arc is the
  *   next zero of Psi on the bound (no shooting on the exit time); nu >= 0
  *   fixes the sign Psi must take on the bound, checked along every on-bound
- *   arc.  A quarter may end on a bound only at a corner (b, -b).
+ *   arc.  A quarter may end on a bound only at a corner (b, -b).  When the
+ *   bound cuts the unbounded optimum the gait crosses the diagonal at the
+ *   corner (b, b) instead: it starts along phi1 = b, where a state
+ *   constraint allows a costate jump, so lambda3(0) is no longer fixed by
+ *   Psi = 0 and becomes the shooting unknown (the corner family; its
+ *   lambda3(0) exceeds the singular value on the side nu >= 0 needs).
  */
 #include <math.h>
 #include <stdarg.h>
