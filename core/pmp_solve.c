@@ -458,16 +458,43 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
     sh->opts.corner_start = 1;
     sh->opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
     sh->opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
-    for (int i = 0; i < n && st == GD_OK; i++) {
-        double tau = (i + 1.0) / (n + 1.0);
-        ex[i] = tau / (1 - tau);
-        gd_error_t e;
-        gd_error_init(&e);
-        sh->failed = 0;
-        gd_status_t rs = residual_fn(sh, ex[i], &r[i], &e);
-        ok[i] = rs == GD_OK;
-        if (rs == GD_ELIMIT || rs == GD_ENOMEM)
-            st = gd_error_set(err, rs, NULL, "%s", e.text);
+    int run_kind = -1, run_lo = 0;
+    char run_msg[160] = "";
+    double run_where[2] = {NAN, NAN};
+    for (int i = 0; i <= n && st == GD_OK; i++) {
+        int kind = GD_PMP_OK;
+        if (i < n) {
+            double tau = (i + 1.0) / (n + 1.0);
+            ex[i] = tau / (1 - tau);
+            gd_error_t e;
+            gd_error_init(&e);
+            sh->failed = 0;
+            gd_status_t rs = residual_fn(sh, ex[i], &r[i], &e);
+            ok[i] = rs == GD_OK;
+            if (rs == GD_ELIMIT || rs == GD_ENOMEM) {
+                st = gd_error_set(err, rs, NULL, "%s", e.text);
+                break;
+            }
+            kind = ok[i] ? (int)GD_PMP_OK : (int)sh->q.outcome;
+        }
+        /* contiguous failing excesses of one kind -> one failure record */
+        if (run_kind >= 0 && kind != run_kind) {
+            gd_pmp_failure_t *f = add_failure(res, (gd_pmp_outcome_t)run_kind, goal, req->bound,
+                                              req->bound, run_where, ex[i - 1]);
+            if (f)
+                snprintf(f->message, sizeof f->message,
+                         "%scorner start at (b, b), lambda3(0) excess in [%.3g, %.3g] (%d "
+                         "samples): %.150s",
+                         goal_text(goal), ex[run_lo], ex[i - 1], i - run_lo, run_msg);
+            run_kind = -1;
+        }
+        if (i < n && kind != GD_PMP_OK && run_kind < 0) {
+            run_kind = kind;
+            run_lo = i;
+            snprintf(run_msg, sizeof run_msg, "%s", sh->q.message);
+            run_where[0] = sh->q.where[0];
+            run_where[1] = sh->q.where[1];
+        }
     }
     sh->opts.rtol = req->rtol;
     sh->opts.atol = req->atol;
