@@ -476,6 +476,34 @@ static void test_perfect_fluid_forward(void **state)
     }
 }
 
+/* eta = 1/2 with the paper's b = 3.2: a reversed gait, through the corner
+ * family (measured x = 0.34049 against the forward 0.31823; its bound arc
+ * runs (3.2, 3.2) -> (3.2, 2.924)).  Asserted: it exists, runs ccw, starts
+ * at the corner with nu >= 0, passes the local check, beats the forward. */
+static void test_perfect_fluid_bounded_reversed(void **state)
+{
+    (void)state;
+    gd_model_t m = perfect_fluid(0.5);
+    gd_pmp_req_t r;
+    gd_pmp_req_default(&r);
+    r.bound = 3.2;
+    r.phi1_0[1] = 3.19;
+    gd_pmp_result_t res;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+    assert_int_equal(res.nsolutions, 2);
+    const gd_pmp_solution_t *rev = &res.solutions[0], *fwd = &res.solutions[1];
+    assert_int_equal(rev->direction, GD_DIR_CCW);
+    assert_int_equal(fwd->direction, GD_DIR_CW);
+    assert_true(rev->quarter.corner_start);
+    assert_true(rev->quarter.arcs[0].nu_min >= -1e-9);
+    assert_true(rev->displacement[0] > fwd->displacement[0]);
+    assert_true(fabs(rev->displacement[0] - rev->displacement_quarter[0]) < 1e-6);
+    assert_true(rev->local.done && rev->local.passed);
+    gd_pmp_result_free(&res);
+}
+
 static void test_tolerance_convergence(void **state)
 {
     (void)state;
@@ -637,6 +665,7 @@ int main(void)
         cmocka_unit_test(test_purcell_bounded),
         cmocka_unit_test(test_purcell_corner_start),
         cmocka_unit_test(test_perfect_fluid_forward),
+        cmocka_unit_test(test_perfect_fluid_bounded_reversed),
         cmocka_unit_test(test_tolerance_convergence),
         cmocka_unit_test(test_no_solution_diagnosis),
         cmocka_unit_test(test_bad_inputs),
