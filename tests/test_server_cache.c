@@ -404,6 +404,50 @@ static void test_locked_file(void **state)
     remove_db(path);
 }
 
+/* api_ctx_t.blob_get/put reach the store: the minimum-perturbation frame
+ * (api/frame.h) keeps its field there, so a second gait in that frame finds
+ * it, and with no memory part and a cache file it survives a restart. */
+static void displacement_minpert(const td_daemon_t *d, const char *amplitude)
+{
+    char body[256];
+    snprintf(body, sizeof body,
+             "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+             "\"gait\":{\"type\":\"circle\",\"amplitude\":%s}}", amplitude);
+    td_response_t r;
+    assert_int_equal(td_post_json(d, "/v1/displacement", body, &r), 0);
+    if (r.status != 200)
+        fprintf(stderr, "displacement: %ld %.300s\n", r.status, r.body);
+    assert_int_equal(r.status, 200);
+    td_response_free(&r);
+}
+
+static void test_blob_store_api(void **state)
+{
+    (void)state;
+    if (!have("POST", "/v1/displacement")) {
+        skip();
+        return;
+    }
+    char path[256], flags[400];
+    tmp_cache_path(path, sizeof path, "blobs");
+    remove_db(path);
+    snprintf(flags, sizeof flags, "--cache %s --blob-mem-mb 0", path);
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, flags), 0);
+    displacement_minpert(&d, "0.5");
+    assert_true(td_metric(&d, "gaitd_blob_misses_total") >= 1);
+    assert_true(td_metric(&d, "gaitd_blob_hits_total") == 0);
+    displacement_minpert(&d, "0.6");
+    assert_true(td_metric(&d, "gaitd_blob_hits_total") >= 1);
+    assert_int_equal(td_daemon_stop(&d), 0);
+    assert_int_equal(td_daemon_start(&d, flags), 0);
+    displacement_minpert(&d, "0.7");
+    assert_true(td_metric(&d, "gaitd_blob_hits_total") >= 1);
+    assert_true(td_metric(&d, "gaitd_blob_misses_total") == 0);
+    assert_int_equal(td_daemon_stop(&d), 0);
+    remove_db(path);
+}
+
 static void test_eviction(void **state)
 {
     (void)state;
@@ -450,6 +494,7 @@ int main(void)
         cmocka_unit_test(test_corrupt_file),
         cmocka_unit_test(test_deleted_file),
         cmocka_unit_test(test_locked_file),
+        cmocka_unit_test(test_blob_store_api),
         cmocka_unit_test(test_eviction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
