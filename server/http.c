@@ -687,6 +687,10 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         size_t ml = strnlen(method, sizeof rq->method - 1), ul = strnlen(url, sizeof rq->path - 1);
         memcpy(rq->method, method, ml);
         memcpy(rq->path, url, ul);
+        /* The decoded path goes into a quoted log field: keep it one token. */
+        for (char *p = rq->path; *p; p++)
+            if (*p == '"' || (unsigned char)*p < 0x20 || *p == 0x7f)
+                *p = '?';
         if (strcmp(method, "POST") == 0)
             return first_call(c, rq);
         rq->phase = PH_DEFER;
