@@ -684,9 +684,15 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             gd_error_init(&e);
             double root = NAN, froot = NAN;
             sh.failed = 0;
-            double fa = NAN, fb = NAN;
-            gd_status_t rs = residual_fn(&sh, res->scan_phi[i], &fa, &e);
-            if (rs == GD_OK)
+            /* a scan value far above the scan's integration error keeps its
+             * sign at the requested tolerance; only small ones are redone */
+            double fa = r[i], fb = r[i + 1];
+            double sure = 1e3 * GD_PMP_SCAN_RTOL * (1 + fabs(qs[i].lambda3_0));
+            gd_status_t rs = GD_OK;
+            if (!(fabs(fa) > sure))
+                rs = residual_fn(&sh, res->scan_phi[i], &fa, &e);
+            sure = 1e3 * GD_PMP_SCAN_RTOL * (1 + fabs(qs[i + 1].lambda3_0));
+            if (rs == GD_OK && !(fabs(fb) > sure))
                 rs = residual_fn(&sh, res->scan_phi[i + 1], &fb, &e);
             if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
                 continue; /* the sign change was below the scan's accuracy */
