@@ -168,7 +168,6 @@ struct gd_pmp_integrator {
     int joint;             /* bound: 1 or 2 */
     double side;           /* bound: +-1 */
     double eps;            /* bound: u of the moving joint */
-    double n0;             /* singular: sqrt(A^2+B^2) at the arc's start */
     double lim;            /* singular: |phi_i| event level (bound or region) */
     double bound;
     double goal;           /* +1: maximise x of the clockwise quarter, -1: minimise */
@@ -605,7 +604,6 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     } else {
         it->mode = MODE_SINGULAR;
         it->sigma = (l.a + l.b) > 0 ? 1 : -1; /* u1 - u2 = sigma (A + B)/n > 0: clockwise */
-        it->n0 = n;
     }
     int ret = restart(it, t, z, opts);
     if (ret != CV_SUCCESS)
@@ -763,7 +761,6 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
             }
             it->mode = MODE_SINGULAR;
             it->sigma = sig;
-            it->n0 = n_exit;
             arc_open(q, GD_PMP_ARC_SINGULAR, t, y, it);
         }
         if ((ret = restart(it, t, y, opts)) != CV_SUCCESS)
