@@ -219,7 +219,8 @@ paths:
         entered at a CVODE root and left where Psi = 0, the multiplier nu >= 0
         checked on each; a bounded search also shoots the corner family
         (the gait crosses the diagonal at (b, b) and starts along phi1 = b,
-        unknown lambda3(0)), which is where the optimum sits when the bound
+        unknown lambda3(0), scanned at `samples` excesses tau/(1 - tau) over
+        its singular value), which is where the optimum sits when the bound
         cuts the unbounded gait (small b: the square).  The residual is scanned at `search.samples` starts in
         `search.phi1_0` (2..400, default 24 over [0.1, 3.5], or up to b - 0.01
         with a bound) and every sign change is refined by Brent: each root is a
@@ -743,7 +744,7 @@ components:
       properties:
         solutions: {type: array, items: {$ref: "#/components/schemas/OptimalGaitSolution"}}
         failures: {type: array, items: {$ref: "#/components/schemas/OptimalGaitFailure"}}
-        scan: {type: array, items: {type: object}, description: "phi1_0, residual (null when the quarter failed), outcome, direction"}
+        scan: {type: array, items: {type: object}, description: "diagonal family: phi1_0, lambda3_0 (poles where D_theta = 0 on the diagonal), residual (null when the quarter failed), outcome, direction"}
         model: {type: object}
         frame: {type: string}
         displacement_frame: {type: string, enum: [middle]}

@@ -528,7 +528,8 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     for (int g = 0; ok && g < ngoals; g++)
         for (int i = 0; ok && i < res.nscan; i++) {
             int oc = res.scan_outcome[g * res.nscan + i];
-            json_t *o = json_pack("{s:o, s:o, s:s, s:o}", "phi1_0", num(res.scan_phi[i]),
+            json_t *o = json_pack("{s:o, s:o, s:o, s:s, s:o}", "phi1_0", num(res.scan_phi[i]),
+                                  "lambda3_0", num(res.scan_lambda3_0[i]),
                                   "residual", num(res.scan_residual[g * res.nscan + i]),
                                   "outcome", gd_pmp_outcome_name(oc), "direction",
                                   ngoals == 1 ? json_null() : json_string(g == 0 ? "cw" : "ccw"));

@@ -232,6 +232,7 @@ typedef struct {
     /* the scan */
     int nscan;
     double *scan_phi, *scan_residual;   /* NAN where the quarter failed */
+    double *scan_lambda3_0;             /* lambda3(0) = Psi/D_theta (poles where D_theta = 0) */
     int *scan_outcome;
     long quarters;              /* quarter integrations done */
 } gd_pmp_result_t;

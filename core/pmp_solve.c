@@ -53,6 +53,7 @@ void gd_pmp_result_free(gd_pmp_result_t *res)
     }
     free(res->scan_phi);
     free(res->scan_residual);
+    free(res->scan_lambda3_0);
     free(res->scan_outcome);
     memset(res, 0, sizeof *res);
 }
@@ -578,9 +579,11 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
     res->scan_phi = malloc((size_t)n * sizeof(double));
     res->scan_residual = malloc((size_t)(n * ngoals) * sizeof(double));
     res->scan_outcome = malloc((size_t)(n * ngoals) * sizeof(int));
+    res->scan_lambda3_0 = malloc((size_t)n * sizeof(double));
     gd_pmp_quarter_t *qs = calloc((size_t)n, sizeof *qs);
     gd_pmp_integrator_t *it = NULL;
-    if (!res->scan_phi || !res->scan_residual || !res->scan_outcome || !qs) {
+    if (!res->scan_phi || !res->scan_residual || !res->scan_outcome || !res->scan_lambda3_0 ||
+        !qs) {
         free(qs);
         gd_pmp_result_free(res);
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
@@ -623,6 +626,7 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             st = gd_pmp_quarter(it, model, &scan_opts, a, 0, deadline, &qs[i], err);
             res->quarters++;
             oc[i] = qs[i].outcome;
+            res->scan_lambda3_0[i] = qs[i].lambda3_0;
             r[i] = qs[i].outcome == GD_PMP_OK ? qs[i].residual : NAN;
         }
         if (st != GD_OK)
