@@ -16,7 +16,7 @@ static pthread_cond_t work_cv;     /* queue not empty, or stopping */
 static pthread_cond_t timer_cv;    /* in-flight list changed, or stopping */
 static pthread_cond_t idle_cv;     /* an in-flight job finished */
 static srv_job_t *q_head, *q_tail;
-static size_t q_len, q_cap;
+static size_t q_len, q_cap, q_reserved;
 static srv_job_t *inflight;        /* jobs whose finish has not been called */
 static size_t n_inflight;
 static int stopping, accepting;
@@ -267,14 +267,30 @@ int srv_pool_start(int workers, int queue_cap, const srv_pool_hooks_t *h)
 int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
 {
     pthread_mutex_lock(&mu);
-    if (!accepting || q_len >= q_cap) {
+    if (!accepting || q_len + q_reserved >= q_cap) {
         pthread_mutex_unlock(&mu);
         srv_metrics_inc(SRV_CTR_JOBS_REJECTED);
         return -1;
     }
+    /* Reserve the slot, then suspend without holding the pool lock (the
+     * suspend takes libmicrohttpd's own locks). */
+    q_reserved++;
+    pthread_mutex_unlock(&mu);
     if (before_enqueue)
         before_enqueue(job);
+    pthread_mutex_lock(&mu);
+    q_reserved--;
     job->refs++;
+    if (!accepting) {
+        /* Shutdown began in between: the connection is suspended, so it
+         * must be answered (503) rather than refused. */
+        job->state = SRV_JOB_CANCELLED;
+        pthread_mutex_unlock(&mu);
+        srv_metrics_inc(SRV_CTR_JOBS_CANCELLED);
+        job->finish(job);
+        srv_job_unref(job);
+        return 0;
+    }
     job->qnext = NULL;
     if (q_tail)
         q_tail->qnext = job;

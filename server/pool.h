@@ -58,11 +58,12 @@ void srv_job_unref(srv_job_t *job);
 /* Reads the job's state under the pool lock. */
 srv_job_state_t srv_job_state(srv_job_t *job);
 
-/* Enqueue (the pool takes its own reference).  `before_enqueue` runs under
- * the queue lock once there is room, before a worker can see the job (the
- * HTTP side suspends the connection there, so the resume can never come
- * first).  Returns 0, or -1 when the queue is full or the pool is stopping
- * (then before_enqueue was not called). */
+/* Enqueue (the pool takes its own reference).  `before_enqueue` runs once a
+ * queue slot is reserved, before a worker can see the job (the HTTP side
+ * suspends the connection there, so the resume can never come first); it
+ * runs without the pool lock.  Returns 0 (job->finish will be called exactly
+ * once), or -1 when the queue is full or the pool is stopping (then
+ * before_enqueue was not called). */
 int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *));
 size_t srv_pool_depth(void);
 size_t srv_pool_capacity(void);
