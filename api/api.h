@@ -62,6 +62,11 @@ typedef struct api_endpoint {
      * check ctx->deadline in long computations (core takes it as an argument). */
     json_t *(*run)(const void *req, const api_ctx_t *ctx, api_error_t *err);
     void (*free_req)(void *req);
+    /* Optional: the same answer as run(), already encoded as compact JSON text
+     * (malloc'd, NUL-terminated, *len set).  Answers of tens of thousands of
+     * numbers cost several times their computation to build as json_t and
+     * dump; when this is set the server calls it instead of run(). */
+    char *(*run_text)(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err);
 } api_endpoint_t;
 
 /* NULL-terminated list of every endpoint (api/registry.c). */

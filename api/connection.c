@@ -398,4 +398,5 @@ const api_endpoint_t api_connection_endpoint = {
     .parse = parse,
     .run = run,
     .free_req = free_req,
+    .run_text = api_connection_run_text,
 };

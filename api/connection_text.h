@@ -2,9 +2,9 @@
  *
  * The endpoint contract (api/api.h) has run() return json_t; for 10,000
  * shapes building and dumping 60,000 json reals costs several times the
- * computation.  These produce the same answer as text directly; the server
- * does not call them yet (a proposed optional api_endpoint_t hook), the
- * bench and tests/test_api_connection.c do. */
+ * computation.  These produce the same answer as text directly; the
+ * endpoint's run_text hook (api/api.h) is api_connection_run_text, and
+ * tests/test_api_connection.c checks it equals the json_t path. */
 #ifndef API_CONNECTION_TEXT_H
 #define API_CONNECTION_TEXT_H
 

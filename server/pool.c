@@ -127,16 +127,21 @@ static void run_job(srv_job_t *j)
     api_ctx_t ctx = { j->deadline, hooks.store, hooks.blob_get, hooks.blob_put };
     api_error_t err;
     api_error_init(&err);
-    json_t *answer = j->ep->run(j->req, &ctx, &err);
     char *body = NULL;
-    if (answer) {
-        body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
-        json_decref(answer);
-        if (!body)
-            api_error_set(&err, 500, "internal", NULL, "could not encode the answer");
-    } else if (err.status == 0) {
-        api_error_set(&err, 500, "internal", NULL, "the endpoint returned no answer and no error");
+    if (j->ep->run_text) {
+        size_t text_len = 0;
+        body = j->ep->run_text(j->req, &ctx, &text_len, &err);
+    } else {
+        json_t *answer = j->ep->run(j->req, &ctx, &err);
+        if (answer) {
+            body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
+            json_decref(answer);
+            if (!body)
+                api_error_set(&err, 500, "internal", NULL, "could not encode the answer");
+        }
     }
+    if (!body && err.status == 0)
+        api_error_set(&err, 500, "internal", NULL, "the endpoint returned no answer and no error");
     /* Core reports a passed deadline as limit_exceeded; api_error_from_core
      * cannot see the clock's relation to the deadline, the worker can. */
     if (!body && strcmp(err.type, "limit_exceeded") == 0 && j->deadline > 0 &&

@@ -28,11 +28,13 @@ static int have_connection(void)
 }
 
 /* Exact decimal text for v in [-1, 1] with 3 decimals (no "-0.xxx" pitfalls). */
-static char *shapes_body(int n, unsigned seed)
+/* `extra` is spliced into the body (members with a trailing comma, or ""). */
+static char *shapes_body_ex(int n, unsigned seed, const char *extra)
 {
-    size_t cap = (size_t)n * 24 + 128;
+    size_t cap = (size_t)n * 24 + 128 + strlen(extra);
     char *b = malloc(cap);
-    size_t len = (size_t)snprintf(b, cap, "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[");
+    size_t len = (size_t)snprintf(b, cap, "{%s\"model\":{\"preset\":\"purcell\"},\"shapes\":[",
+                                  extra);
     for (int i = 0; i < n; i++) {
         seed = seed * 1103515245u + 12345u;
         double a = ((seed >> 8) % 2001) / 1000.0 - 1.0;
@@ -42,6 +44,11 @@ static char *shapes_body(int n, unsigned seed)
     }
     snprintf(b + len, cap - len, "]}");
     return b;
+}
+
+static char *shapes_body(int n, unsigned seed)
+{
+    return shapes_body_ex(n, seed, "");
 }
 
 /* ---- 32 concurrent clients ---- */
@@ -137,8 +144,12 @@ static void test_queue_full(void **state)
     slow_t s;
     memset(&s, 0, sizeof s);
     s.d = &d;
+    /* com_mean with derivatives goes through Taylor jets: a few hundred ms
+     * per job (the middle frame alone answers 40000 shapes in a few ms, faster
+     * than six clients can line up). */
     for (int i = 0; i < N_SLOW; i++)
-        s.bodies[i] = shapes_body(40000, 77u + (unsigned)i);
+        s.bodies[i] = shapes_body_ex(40000, 77u + (unsigned)i,
+                                     "\"frame\":\"com_mean\",\"derivatives\":true,");
     td_parallel(N_SLOW, slow_client, &s);
     int ok = 0, busy = 0;
     for (int i = 0; i < N_SLOW; i++) {
