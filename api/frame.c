@@ -49,10 +49,10 @@ static int parse_interval(const json_t *region, const char *name, const char *ba
     if (!api_get_vec(region, name, base, 0, 2, out, err))
         return 0;
     if (!(out[0] < out[1]))
-        return api_error_set(err, UNPROCESSABLE, "invalid-field", path,
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
                              "%s must be [lo, hi] with lo < hi (an empty region has no frame)", path);
     if (fabs(out[0]) > REGION_ABS_MAX || fabs(out[1]) > REGION_ABS_MAX)
-        return api_error_set(err, UNPROCESSABLE, "invalid-field", path,
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
                              "%s must lie within [-%g, %g] rad", path, REGION_ABS_MAX, REGION_ABS_MAX);
     return 1;
 }
@@ -77,7 +77,7 @@ int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_
     if (opts && json_is_null(opts))
         opts = NULL;
     if (opts && req->name != API_FRAME_MINIMUM_PERTURBATION)
-        return api_error_set(err, UNPROCESSABLE, "invalid-field", "/frame_options",
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/frame_options",
                              "frame_options apply only to frame \"minimum_perturbation\"");
     if (canonical && json_object_set_new(canonical, "frame", json_string(frame_names[name])) != 0)
         return api_error_set(err, 500, "internal", "", "out of memory");
@@ -105,8 +105,13 @@ int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_
             return 0;
     }
     if (canonical) {
+        /* The field's algorithm version goes into the cache key too, so an
+         * answer cached by an older minimum-perturbation solver is never
+         * served after an upgrade (endpoint versions do not carry it). */
         json_t *o = frame_options_json(req);
-        if (!o || json_object_set_new(canonical, "frame_options", o) != 0)
+        if (!o || json_object_set_new(canonical, "frame_options", o) != 0 ||
+            json_object_set_new(canonical, "frame_algorithm",
+                                json_integer(GD_MINPERT_VERSION)) != 0)
             return api_error_set(err, 500, "internal", "", "out of memory");
     }
     return 1;
@@ -182,7 +187,7 @@ int api_frame_resolve(const api_frame_req_t *req, const gd_model_t *model, const
     case API_FRAME_MINIMUM_PERTURBATION:
         return resolve_minpert(req, model, ctx, out, err);
     }
-    return api_error_set(err, UNPROCESSABLE, "invalid-field", "/frame", "unknown frame");
+    return api_error_set(err, UNPROCESSABLE, "invalid_field", "/frame", "unknown frame");
 }
 
 void api_frame_release(api_frame_t *f)
