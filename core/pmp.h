@@ -45,6 +45,7 @@
 #define GD_PMP_MAX_SOLUTIONS    16
 #define GD_PMP_TANGENT_RATIO    1e-4    /* sqrt(A^2+B^2) below this x its arc maximum: undefined */
 #define GD_PMP_NPERTURB         8       /* local optimality check: 4 modes x 2 signs */
+#define GD_PMP_CHECK_POINTS     256     /* spline loops: the check's vertices (pmp_solve.c) */
 
 /* ---- the singular-arc algebra at one state (exposed for tests) ---- */
 typedef struct {
@@ -172,6 +173,7 @@ typedef struct {
     double rtol, atol, phi_tol;
     gd_disp_tol_t disp_tol;     /* exact re-integration */
     int local_check;            /* perturbation check */
+    int check_points;           /* vertices of a spline loop in the check (0: default) */
     int best_gaits;             /* best circle / square of the same direction */
 } gd_pmp_req_t;
 
@@ -186,6 +188,8 @@ typedef struct {
 typedef struct {
     int done, passed;
     double tolerance;           /* dx allowed above 0 (integration noise) */
+    size_t npoints;             /* vertices of the checked loops */
+    double x_base;              /* exact x of the unperturbed loop at npoints */
     double max_dx;
     gd_pmp_perturb_t p[GD_PMP_NPERTURB];
 } gd_pmp_local_check_t;

@@ -40,6 +40,7 @@ void gd_pmp_req_default(gd_pmp_req_t *req)
     req->phi_tol = GD_PMP_PHI_TOL_DEFAULT;
     gd_disp_tol_default(&req->disp_tol);
     req->local_check = 1;
+    req->check_points = GD_PMP_CHECK_POINTS;
     req->best_gaits = 1;
 }
 
@@ -216,6 +217,24 @@ static gd_status_t assemble(const gd_pmp_quarter_t *q, int points, double (**out
     return GD_OK;
 }
 
+/* The loop in its direction (x > 0), starting at the quarter's start. */
+static gd_status_t loop_points(const gd_pmp_quarter_t *q, int points, gd_direction_t dir,
+                               double (**out)[2], size_t *n, gd_error_t *err)
+{
+    gd_status_t st = assemble(q, points, out, n, err);
+    if (st != GD_OK || dir != GD_DIR_CCW)
+        return st;
+    double (*p)[2] = *out;
+    for (size_t i = 1, j = *n - 1; i < j; i++, j--) {
+        double t0 = p[i][0], t1 = p[i][1];
+        p[i][0] = p[j][0];
+        p[i][1] = p[j][1];
+        p[j][0] = t0;
+        p[j][1] = t1;
+    }
+    return GD_OK;
+}
+
 static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[2], size_t n,
                                    gd_interp_t interp, const gd_disp_tol_t *tol, double deadline,
                                    double g[3], gd_error_t *err)
@@ -230,40 +249,67 @@ static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[
 }
 
 /* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
- * bound: they keep the loop's symmetry and its start on the diagonal. */
+ * bound: they keep the loop's symmetry and its start on the diagonal.  Each
+ * dx compares two loops of the same discretisation, so its errors cancel
+ * except the integrator's.  A spline loop is checked at check_points
+ * vertices when it has more: the spline's x converges as h^4 (tests: 1e-10
+ * between 128 and 2048 points), so the check's loops are the gait to far
+ * below the check's tolerance, at a fraction of the cost (every polyline
+ * vertex is a restart of the exact integrator).  A linear loop (bound arcs)
+ * converges as h^2 and is always checked as reported. */
 static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                                gd_pmp_solution_t *sol, double deadline, gd_error_t *err)
 {
     gd_pmp_local_check_t *lc = &sol->local;
-    double (*pp)[2] = malloc(sol->npoints * sizeof *pp);
-    if (!pp)
+    int cp = req->check_points > 0 ? req->check_points : GD_PMP_CHECK_POINTS;
+    double (*base)[2] = sol->points;
+    size_t nb = sol->npoints;
+    gd_status_t st = GD_OK;
+    lc->x_base = sol->displacement[0];
+    if (sol->interpolation == GD_INTERP_SPLINE && cp < req->points) {
+        if ((st = loop_points(&sol->quarter, cp, sol->direction, &base, &nb, err)) != GD_OK)
+            return st;
+        double g[3];
+        st = exact_of_points(model, (const double (*)[2])base, nb, sol->interpolation,
+                             &req->disp_tol, deadline, g, err);
+        if (st != GD_OK) {
+            free(base);
+            return st;
+        }
+        lc->x_base = g[0];
+    }
+    lc->npoints = nb;
+    double (*pp)[2] = malloc(nb * sizeof *pp);
+    if (!pp) {
+        if (base != sol->points)
+            free(base);
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
     const double eps = 0.01;
     /* exact error below ~1e-9 (1 + |g|) per integration (displacement.h) */
     lc->tolerance = 4e-9 * (1 + fabs(sol->displacement[0]));
     lc->max_dx = -INFINITY;
     lc->passed = 1;
     int n = 0;
-    gd_status_t st = GD_OK;
     for (int mode = 0; mode < GD_PMP_NPERTURB / 2 && st == GD_OK; mode++) {
         for (int sg = -1; sg <= 1 && st == GD_OK; sg += 2) {
             double e = sg * eps;
-            for (size_t i = 0; i < sol->npoints; i++) {
-                double psi = atan2(sol->points[i][1], sol->points[i][0]);
+            for (size_t i = 0; i < nb; i++) {
+                double psi = atan2(base[i][1], base[i][0]);
                 double f = 1 + e * cos(2 * mode * (psi - M_PI / 4));
                 for (int k = 0; k < 2; k++) {
-                    double v = sol->points[i][k] * f;
+                    double v = base[i][k] * f;
                     if (req->bound > 0)
                         v = fmax(-req->bound, fmin(req->bound, v));
                     pp[i][k] = v;
                 }
             }
             double g[3];
-            st = exact_of_points(model, (const double (*)[2])pp, sol->npoints,
-                                 sol->interpolation, &req->disp_tol, deadline, g, err);
+            st = exact_of_points(model, (const double (*)[2])pp, nb, sol->interpolation,
+                                 &req->disp_tol, deadline, g, err);
             if (st != GD_OK)
                 break;
-            double dx = g[0] - sol->displacement[0];
+            double dx = g[0] - lc->x_base;
             lc->p[n].mode = mode;
             lc->p[n].eps = e;
             lc->p[n].dx = dx;
@@ -275,6 +321,8 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
         }
     }
     free(pp);
+    if (base != sol->points)
+        free(base);
     if (st != GD_OK)
         return st;
     lc->done = 1;
@@ -308,17 +356,9 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
         on_bound |= q->arcs[i].kind == GD_PMP_ARC_ON_BOUND;
     /* kinks at bound entry/exit: a spline would ring there */
     sol->interpolation = on_bound ? GD_INTERP_LINEAR : GD_INTERP_SPLINE;
-    if ((st = assemble(q, req->points, &sol->points, &sol->npoints, err)) != GD_OK)
+    if ((st = loop_points(q, req->points, sol->direction, &sol->points, &sol->npoints, err)) !=
+        GD_OK)
         return st;
-    if (sol->direction == GD_DIR_CCW) {
-        for (size_t i = 1, j = sol->npoints - 1; i < j; i++, j--) {
-            double t0 = sol->points[i][0], t1 = sol->points[i][1];
-            sol->points[i][0] = sol->points[j][0];
-            sol->points[i][1] = sol->points[j][1];
-            sol->points[j][0] = t0;
-            sol->points[j][1] = t1;
-        }
-    }
     st = exact_of_points(model, (const double (*)[2])sol->points, sol->npoints,
                          sol->interpolation, &req->disp_tol, deadline, sol->displacement, err);
     if (st != GD_OK)
@@ -328,59 +368,139 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
     return GD_OK;
 }
 
-/* Best circle and square of a direction, centred, started on the diagonal. */
-static gd_status_t best_family(const gd_model_t *model, gd_family_t fam, gd_direction_t dir,
-                               double amp_max, const gd_disp_tol_t *tol, double deadline,
-                               gd_best_gait_t *out, int *have, gd_error_t *err)
+/* Best circle and square for the comparison, per direction.  A centred
+ * circle started at phase pi/4 and a centred square started at its corner
+ * (a, a) are symmetric loops in the sense of the assembly above, so each
+ * moves by a pure translation (x, 0, 0) and the clockwise member, the same
+ * curve backwards, by its inverse: x_cw(a) = -x_ccw(a) (measured: 5e-11,
+ * the integrator's noise).  So one scan of x_ccw over the amplitudes
+ * brackets the best member of both directions (gd_sweep_best returns only
+ * the best over both directions).  The scan only locates grid maxima, at a
+ * looser tolerance; each candidate is then refined in its own direction at
+ * the requested tolerance by Brent on dx/da (the variational equation: a
+ * transversal root, see core/sweep.h) and every reported number is an exact
+ * integration at the requested tolerance. */
+#define BEST_GRID 16          /* x(a) extrema are ~1 rad apart: >= 4 points between */
+#define BEST_SCAN_RTOL 1e-7   /* grid values only pick the bracket */
+
+typedef struct {
+    const gd_model_t *model;
+    gd_family_t fam;
+    gd_direction_t dir;
+    gd_disp_tol_t tol;
+    double deadline;
+} member_t;
+
+static gd_status_t member_eval(const member_t *mc, double a, double g[3], double dg[3],
+                               gd_error_t *err)
 {
-    gd_sweep_req_t sr;
-    memset(&sr, 0, sizeof sr);
-    sr.family = fam;
-    sr.direction = dir;
-    sr.phase = M_PI / 4;
-    /* 24 amplitudes bracket each extremum of x(a) (they are ~1 rad apart);
-     * the sweep refines them by Brent on dx/da */
-    sr.from = amp_max / 24;
-    sr.to = amp_max;
-    sr.count = 24;
-    sr.methods = GD_METHOD_EXACT;
-    sr.tol = *tol;
-    gd_sweep_result_t r;
-    memset(&r, 0, sizeof r);
-    gd_status_t st = gd_sweep_run(model, NULL, &sr, deadline, &r, err);
-    if (st != GD_OK)
-        return st;
-    double best_amp = NAN, best_x = -INFINITY;
-    int at_bound = 0;
-    for (size_t i = 0; i < r.nextrema; i++)
-        if (r.extrema[i].kind > 0 && r.extrema[i].x > best_x) {
-            best_x = r.extrema[i].x;
-            best_amp = r.extrema[i].amplitude;
-        }
-    for (size_t i = 0; i < r.count; i++)
-        if (r.exact[0][i] > best_x) { /* the grid end beats every interior maximum */
-            best_x = r.exact[0][i];
-            best_amp = r.amplitude[i];
-            at_bound = (i == r.count - 1);
-        }
-    gd_sweep_result_free(&r);
-    *have = 0;
-    if (!(best_x > 0))
-        return GD_OK;
-    gd_gait_t g;
-    memset(&g, 0, sizeof g);
+    gd_gait_t gait;
+    memset(&gait, 0, sizeof gait);
     const double center[2] = {0, 0};
-    st = gd_family_gait(fam, best_amp, center, M_PI / 4, dir, &g, err);
+    gd_status_t st = gd_family_gait(mc->fam, a, center, M_PI / 4, mc->dir, &gait, err);
     if (st == GD_OK)
-        st = gd_displacement_exact(model, NULL, &g, tol, deadline, out->g, NULL, NULL, 0, err);
-    gd_gait_free(&g);
+        st = dg ? gd_displacement_exact_da(mc->model, NULL, &gait, &mc->tol, mc->deadline, g, dg,
+                                           NULL, err)
+                : gd_displacement_exact(mc->model, NULL, &gait, &mc->tol, mc->deadline, g, NULL,
+                                        NULL, 0, err);
+    gd_gait_free(&gait);
+    return st;
+}
+
+static gd_status_t member_dxda(void *data, double a, double *f, gd_error_t *err)
+{
+    double g[3], dg[3];
+    gd_status_t st = member_eval(data, a, g, dg, err);
+    *f = dg[0];
+    return st;
+}
+
+static gd_status_t member_negx(void *data, double a, double *f, gd_error_t *err)
+{
+    double g[3];
+    gd_status_t st = member_eval(data, a, g, NULL, err);
+    *f = -g[0];
+    return st;
+}
+
+/* The maximum of x (direction mc->dir) bracketed by lo < a_grid < hi. */
+static gd_status_t refine_member(member_t *mc, double lo, double hi, double *a, gd_error_t *err)
+{
+    double flo, fhi;
+    gd_status_t st = member_dxda(mc, lo, &flo, err);
+    if (st == GD_OK)
+        st = member_dxda(mc, hi, &fhi, err);
     if (st != GD_OK)
         return st;
-    out->amplitude = best_amp;
-    out->direction = dir;
-    out->at_bound = at_bound;
-    *have = 1;
-    return GD_OK;
+    if (flo > 0 && fhi < 0)
+        return gd_root_brent(member_dxda, mc, lo, hi, flo, fhi, GD_SWEEP_AMPLITUDE_XTOL, 200,
+                             mc->deadline, a, NULL, err);
+    /* the derivative disagrees with the grid (two extrema between grid
+     * points): maximise x itself on the bracket */
+    double fmin;
+    return gd_minimize_brent(member_negx, mc, lo, hi, 1e-7, 200, mc->deadline, a, &fmin, err);
+}
+
+static gd_status_t best_family(const gd_model_t *model, gd_family_t fam, const int need[2],
+                               double amp_max, const gd_disp_tol_t *tol, double deadline,
+                               gd_pmp_best_t best[2], gd_error_t *err)
+{
+    member_t mc = {model, fam, GD_DIR_CCW, *tol, deadline};
+    mc.tol.rtol = fmax(tol->rtol, BEST_SCAN_RTOL);
+    mc.tol.atol = fmax(tol->atol, BEST_SCAN_RTOL * 1e-2);
+    double amp[BEST_GRID], v[BEST_GRID];
+    gd_status_t st = GD_OK;
+    for (int k = 0; k < BEST_GRID && st == GD_OK; k++) {
+        double g[3];
+        amp[k] = k == BEST_GRID - 1 ? amp_max : amp_max * (k + 1) / BEST_GRID;
+        st = member_eval(&mc, amp[k], g, NULL, err);
+        v[k] = g[0];
+    }
+    mc.tol = *tol;
+    for (int d = 0; d < 2 && st == GD_OK; d++) {
+        if (!need[d])
+            continue;
+        double sg = d == GD_DIR_CCW ? 1 : -1; /* x_d = sg x_ccw on the grid */
+        mc.dir = (gd_direction_t)d;
+        double best_x = -INFINITY, best_a = NAN, best_g[3] = {NAN, NAN, NAN};
+        int at_bound = 0;
+        for (int k = 0; k < BEST_GRID && st == GD_OK; k++) {
+            double here = sg * v[k], left = k > 0 ? sg * v[k - 1] : -INFINITY,
+                   right = k + 1 < BEST_GRID ? sg * v[k + 1] : -INFINITY;
+            if (!(here > left && here >= right))
+                continue;
+            double a = amp[k], g[3], dg[3];
+            int end = k + 1 == BEST_GRID;
+            if (end) {
+                /* x still falling at amp_max: the maximum is just inside */
+                st = member_eval(&mc, a, g, dg, err);
+                end = st == GD_OK && dg[0] >= 0;
+                if (st == GD_OK && !end)
+                    st = refine_member(&mc, amp[k - 1], amp[k], &a, err);
+            } else {
+                st = refine_member(&mc, k > 0 ? amp[k - 1] : 0.5 * amp[0], amp[k + 1], &a, err);
+            }
+            if (st == GD_OK && !end)
+                st = member_eval(&mc, a, g, NULL, err);
+            if (st == GD_OK && g[0] > best_x) {
+                best_x = g[0];
+                best_a = a;
+                memcpy(best_g, g, sizeof best_g);
+                at_bound = end;
+            }
+        }
+        gd_best_gait_t *out = fam == GD_FAMILY_CIRCLE ? &best[d].circle : &best[d].square;
+        int *have = fam == GD_FAMILY_CIRCLE ? &best[d].have_circle : &best[d].have_square;
+        *have = 0;
+        if (st != GD_OK || !(best_x > 0))
+            continue;
+        memcpy(out->g, best_g, sizeof out->g);
+        out->amplitude = best_a;
+        out->direction = (gd_direction_t)d;
+        out->at_bound = at_bound;
+        *have = 1;
+    }
+    return st;
 }
 
 /* Contiguous scan samples with the same failure -> one failure record. */
@@ -835,22 +955,23 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             res->solutions[k] = res->solutions[k - 1];
             res->solutions[k - 1] = t;
         }
-    if (req->best_gaits) {
+    if (req->best_gaits && res->nsolutions > 0) {
         double amp_max = req->bound > 0 ? req->bound : fmax(3.5, hi);
-        for (size_t i = 0; i < res->nsolutions && st == GD_OK; i++) {
-            gd_direction_t d = res->solutions[i].direction;
-            gd_pmp_best_t *b = &res->best[d];
-            if (!b->valid) {
-                b->direction = d;
-                st = best_family(model, GD_FAMILY_CIRCLE, d, amp_max, &req->disp_tol, deadline,
-                                 &b->circle, &b->have_circle, err);
-                if (st == GD_OK)
-                    st = best_family(model, GD_FAMILY_SQUARE, d, amp_max, &req->disp_tol,
-                                     deadline, &b->square, &b->have_square, err);
-                b->valid = st == GD_OK;
-            }
-            res->solutions[i].best_index = (int)d;
+        int need[2] = {0, 0};
+        for (size_t i = 0; i < res->nsolutions; i++) {
+            need[res->solutions[i].direction] = 1;
+            res->solutions[i].best_index = (int)res->solutions[i].direction;
         }
+        st = best_family(model, GD_FAMILY_CIRCLE, need, amp_max, &req->disp_tol, deadline,
+                         res->best, err);
+        if (st == GD_OK)
+            st = best_family(model, GD_FAMILY_SQUARE, need, amp_max, &req->disp_tol, deadline,
+                             res->best, err);
+        for (int d = 0; d < 2; d++)
+            if (need[d]) {
+                res->best[d].direction = (gd_direction_t)d;
+                res->best[d].valid = st == GD_OK;
+            }
         if (st != GD_OK) {
             gd_pmp_result_free(res);
             return st;

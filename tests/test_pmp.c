@@ -584,6 +584,47 @@ static void test_tolerance_convergence(void **state)
     }
 }
 
+/* The local check of a spline loop runs on GD_PMP_CHECK_POINTS (256)
+ * vertices instead of the gait's 512 (pmp_solve.c).  Convergence study of
+ * the eight dx (Purcell forward gait, spline, measured): 64 points differ
+ * from 512 by up to 6e-9, 128 by 3.7e-9, 256 by 2e-10, 1024 by < 1e-12; the
+ * check's tolerance is 5.2e-9 and the smallest |dx| 6.3e-5.  Asserted: the
+ * 256-point check agrees with the check on the reported 512-point gait to
+ * 1e-9 in every dx, and both pass. */
+static void test_local_check_resampling(void **state)
+{
+    (void)state;
+    gd_model_t m = purcell();
+    gd_pmp_local_check_t lc[2];
+    size_t npts[2];
+    int cps[2] = {0, GD_PMP_DEFAULT_POINTS};
+    for (int k = 0; k < 2; k++) {
+        gd_pmp_req_t r;
+        gd_pmp_req_default(&r);
+        r.phi1_0[0] = 1.3;
+        r.phi1_0[1] = 1.5;
+        r.samples = 2;
+        r.best_gaits = 0;
+        if (cps[k])
+            r.check_points = cps[k];
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(res.nsolutions, 1);
+        lc[k] = res.solutions[0].local;
+        npts[k] = res.solutions[0].npoints;
+        gd_pmp_result_free(&res);
+    }
+    assert_true(lc[0].done && lc[0].passed && lc[1].done && lc[1].passed);
+    assert_true(lc[0].npoints < lc[1].npoints);
+    assert_true(lc[1].npoints == npts[1]);
+    for (int i = 0; i < GD_PMP_NPERTURB; i++) {
+        assert_int_equal(lc[0].p[i].mode, lc[1].p[i].mode);
+        assert_true(fabs(lc[0].p[i].dx - lc[1].p[i].dx) < 1e-9);
+    }
+}
+
 static void test_no_solution_diagnosis(void **state)
 {
     (void)state;
@@ -667,6 +708,7 @@ int main(void)
         cmocka_unit_test(test_perfect_fluid_forward),
         cmocka_unit_test(test_perfect_fluid_bounded_reversed),
         cmocka_unit_test(test_tolerance_convergence),
+        cmocka_unit_test(test_local_check_resampling),
         cmocka_unit_test(test_no_solution_diagnosis),
         cmocka_unit_test(test_bad_inputs),
     };
