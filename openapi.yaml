@@ -201,6 +201,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
         "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
@@ -313,12 +314,47 @@ components:
           type: array
           minItems: 3
           maxItems: 3
-          items: {type: number, minimum: 1.0e-6, maximum: 1.0e6}
-        drag_coefficient: {type: number, minimum: 1.0e-9, maximum: 1.0e9, default: 1, description: "purcell: c_t, longitudinal drag per unit length"}
+          items: {type: number, minimum: 1.0e-6, maximum: 1.0e+6}
+        drag_coefficient: {type: number, minimum: 1.0e-9, maximum: 1.0e+9, default: 1, description: "purcell: c_t, longitudinal drag per unit length"}
         drag_ratio: {type: number, minimum: 0.01, maximum: 100, default: 2, description: "purcell: c_n / c_t"}
         aspect_ratio: {type: number, minimum: 0.001, maximum: 1, default: 0.2, description: "perfect_fluid: alpha = b/a of the elliptical links"}
-        fluid_density: {type: number, minimum: 1.0e-6, maximum: 1.0e6, default: 1, description: "perfect_fluid: rho_fluid"}
-        body_density: {type: number, minimum: 1.0e-6, maximum: 1.0e6, description: "perfect_fluid: rho_body; defaults to fluid_density"}
+        fluid_density: {type: number, minimum: 1.0e-6, maximum: 1.0e+6, default: 1, description: "perfect_fluid: rho_fluid"}
+        body_density: {type: number, minimum: 1.0e-6, maximum: 1.0e+6, description: "perfect_fluid: rho_body; defaults to fluid_density"}
+    ModelEcho:
+      description: |
+        The model an answer was computed for: the type with every parameter filled in,
+        and "preset" when the request named one ("eta" = l_outer / l_middle in the
+        GET /v1/models preset list only).
+      oneOf:
+        - type: object
+          required: [type, links, drag_coefficient, drag_ratio]
+          additionalProperties: false
+          properties:
+            type: {type: string, enum: [purcell]}
+            preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
+            links: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
+            drag_coefficient: {type: number}
+            drag_ratio: {type: number}
+            eta: {type: number}
+        - type: object
+          required: [type, links, aspect_ratio, fluid_density, body_density]
+          additionalProperties: false
+          properties:
+            type: {type: string, enum: [perfect_fluid]}
+            preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
+            links: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
+            aspect_ratio: {type: number}
+            fluid_density: {type: number}
+            body_density: {type: number}
+            eta: {type: number}
+      discriminator: {propertyName: type}
+    Tolerances:
+      description: How an answer was computed (method and accuracy note).
+      type: object
+      required: [note]
+      properties:
+        method: {type: string}
+        note: {type: string}
     Frame:
       description: |
         Body frame beta(phi), the new frame's pose in the middle-link frame (h = g beta):
@@ -353,21 +389,22 @@ components:
       type: object
       required: [model, frame, A, tolerances, version]
       properties:
-        model: {$ref: "#/components/schemas/Model"}
+        model: {$ref: "#/components/schemas/ModelEcho"}
         frame: {$ref: "#/components/schemas/Frame"}
-        frame_options: {type: object}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only: the region and grid used"}
         A: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
-        dA_dphi1: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
-        dA_dphi2: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
-        tolerances: {type: object, description: "method: exact (middle and com_mean: values and derivatives exact up to rounding), or exact connection with a grid-based frame (minimum_perturbation)"}
+        dA_dphi1: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}, description: "derivatives: true only"}
+        dA_dphi2: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}, description: "derivatives: true only"}
+        tolerances: {allOf: [{$ref: "#/components/schemas/Tolerances"}], required: [method, note], description: "method: exact (middle and com_mean: values and derivatives exact up to rounding), or exact connection with a grid-based frame (minimum_perturbation)"}
         version: {type: string, example: connection-1}
     ModelParameter:
       type: object
+      required: [name, unit, default, range, description]
       properties:
         name: {type: string}
         unit: {type: string}
-        default: {description: "number, or [rear, middle, front] for links"}
-        range: {type: object, properties: {min: {type: number}, max: {type: number}}}
+        default: {oneOf: [{type: number}, {type: array, items: {type: number}, minItems: 3, maxItems: 3}], description: "number, or [rear, middle, front] for links"}
+        range: {type: object, required: [min, max], properties: {min: {type: number}, max: {type: number}}}
         max_length_ratio: {type: number}
         description: {type: string}
     ModelCatalogue:
@@ -378,20 +415,20 @@ components:
           type: array
           items:
             type: object
+            required: [type, description, parameters]
             properties:
-              type: {type: string}
+              type: {type: string, enum: [purcell, perfect_fluid]}
               description: {type: string}
               parameters: {type: array, items: {$ref: "#/components/schemas/ModelParameter"}}
         presets:
           type: array
+          description: every preset with all its parameters, its name and eta = l_outer / l_middle
           items:
             allOf:
-              - {$ref: "#/components/schemas/Model"}
-              - type: object
-                properties:
-                  eta: {type: number, description: "l_outer / l_middle"}
+              - {$ref: "#/components/schemas/ModelEcho"}
+              - {required: [preset, eta]}
         conventions: {type: object, additionalProperties: {type: string}}
-        tolerances: {type: object}
+        tolerances: {$ref: "#/components/schemas/Tolerances"}
         version: {type: string}
     # SCHEMAS: displacement and sweep
     Point2:
@@ -410,7 +447,7 @@ components:
       additionalProperties: false
       properties:
         type: {type: string, enum: [circle]}
-        amplitude: {type: number, exclusiveMinimum: 0, maximum: 100, description: "radius r: phi = c + r (cos(2 pi s + phase), sin(2 pi s + phase)) for ccw"}
+        amplitude: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100, description: "radius r: phi = c + r (cos(2 pi s + phase), sin(2 pi s + phase)) for ccw"}
         center: {$ref: "#/components/schemas/Point2"}
         direction: {$ref: "#/components/schemas/Direction"}
         phase: {type: number, default: 0, minimum: -1000, maximum: 1000}
@@ -420,7 +457,7 @@ components:
       additionalProperties: false
       properties:
         type: {type: string, enum: [ellipse]}
-        radii: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0, maximum: 100}}
+        radii: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}}
         rotation: {type: number, default: 0, description: "angle of the first axis from phi1"}
         center: {$ref: "#/components/schemas/Point2"}
         direction: {$ref: "#/components/schemas/Direction"}
@@ -431,7 +468,7 @@ components:
       additionalProperties: false
       properties:
         type: {type: string, enum: [square]}
-        half_width: {type: number, exclusiveMinimum: 0, maximum: 100, description: "ccw through (c1+a, c2+a), (c1-a, c2+a), (c1-a, c2-a), (c1+a, c2-a), starting at the first corner; corners are never integrated across"}
+        half_width: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100, description: "ccw through (c1+a, c2+a), (c1-a, c2+a), (c1-a, c2-a), (c1+a, c2-a), starting at the first corner; corners are never integrated across"}
         center: {$ref: "#/components/schemas/Point2"}
         direction: {$ref: "#/components/schemas/Direction"}
     FourierSeries:
@@ -512,13 +549,16 @@ components:
         error:
           type: object
           description: approximation minus exact, when exact was asked
+          additionalProperties: false
           properties:
             bvi: {$ref: "#/components/schemas/Pose"}
             cbvi: {$ref: "#/components/schemas/Pose"}
         samples:
           type: array
+          description: "samples: n >= 2 only"
           items:
             type: object
+            required: [s, phi1, phi2, x, y, theta]
             properties:
               s: {type: number}
               phi1: {type: number}
@@ -526,13 +566,18 @@ components:
               x: {type: number}
               y: {type: number}
               theta: {type: number}
-        stats: {type: object, properties: {steps: {type: integer}, rhs_evals: {type: integer}}}
-        model: {$ref: "#/components/schemas/Model"}
+        stats: {type: object, required: [steps, rhs_evals], description: "exact only: CVODE work", properties: {steps: {type: integer}, rhs_evals: {type: integer}}}
+        model: {$ref: "#/components/schemas/ModelEcho"}
         frame: {$ref: "#/components/schemas/Frame"}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only: the region and grid used"}
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
-        tolerance: {type: object, properties: {rtol: {type: number}, atol: {type: number}, max_steps: {type: integer}, rtol_floor: {type: number}, atol_floor: {type: number}}}
+        tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
         version: {type: string, example: displacement-1}
+    DisplacementToleranceUsed:
+      type: object
+      required: [rtol, atol, max_steps, rtol_floor, atol_floor]
+      properties: {rtol: {type: number}, atol: {type: number}, max_steps: {type: integer}, rtol_floor: {type: number}, atol_floor: {type: number}}
     SweepRequest:
       type: object
       required: [model, family, amplitudes]
@@ -550,20 +595,21 @@ components:
           required: [from, to, count]
           additionalProperties: false
           properties:
-            from: {type: number, exclusiveMinimum: 0, maximum: 100}
-            to: {type: number, exclusiveMinimum: 0, maximum: 100}
+            from: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}
+            to: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}
             count: {type: integer, minimum: 1, maximum: 2000, description: "evenly spaced, both ends included; from != to unless count is 1"}
         methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact]}
         tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
     PoseSeries:
       type: object
+      required: [x, y, theta]
       properties:
         x: {type: array, items: {type: number}}
         y: {type: array, items: {type: number}}
         theta: {type: array, items: {type: number}}
     SweepResponse:
       type: object
-      required: [amplitude, exact, extrema, zero_crossings, model, frame, family, version]
+      required: [amplitude, exact, extrema, zero_crossings, model, frame, family, direction, center, amplitudes, methods, tolerance, version]
       properties:
         amplitude: {type: array, items: {type: number}}
         exact: {$ref: "#/components/schemas/PoseSeries"}
@@ -573,20 +619,22 @@ components:
           type: array
           items:
             type: object
+            required: [amplitude, x, kind]
             properties:
               amplitude: {type: number}
               x: {type: number}
               kind: {type: string, enum: [min, max]}
         zero_crossings: {type: array, items: {type: number}, description: amplitudes where the exact x changes sign}
-        model: {$ref: "#/components/schemas/Model"}
+        model: {$ref: "#/components/schemas/ModelEcho"}
         frame: {$ref: "#/components/schemas/Frame"}
-        family: {type: string}
-        direction: {type: string}
-        center: {type: array, items: {type: number}}
-        phase: {type: number}
-        amplitudes: {type: object}
-        methods: {type: array, items: {type: string}}
-        tolerance: {type: object}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only: the region and grid used"}
+        family: {type: string, enum: [circle, square]}
+        direction: {$ref: "#/components/schemas/Direction"}
+        center: {$ref: "#/components/schemas/Point2"}
+        phase: {type: number, description: circles only}
+        amplitudes: {type: object, required: [from, to, count], properties: {from: {type: number}, to: {type: number}, count: {type: integer}}}
+        methods: {$ref: "#/components/schemas/DisplacementMethods"}
+        tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
         version: {type: string, example: sweep-1}
     # SCHEMAS: height functions
     FrameOptions:
@@ -636,22 +684,25 @@ components:
         junction_tolerance: {type: number, minimum: 0, description: "absolute |H| of a saddle to count as a junction; default 5% of max |H|"}
     ZeroLevelCurve:
       type: object
+      required: [points, closed, integral]
       properties:
         points: {type: array, items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}}
         closed: {type: boolean}
         integral: {type: number, nullable: true, description: iint H over the enclosed region (closed curves), else null}
     Junction:
       type: object
+      required: [phi, value, hessian_eigenvalues]
       properties:
         phi: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
         value: {type: number}
         hessian_eigenvalues: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: ascending, opposite signs}
     HeightFunctionsAnswer:
       type: object
+      required: [model, frame, phi1, phi2, height, tolerances, version]
       properties:
-        model: {type: object}
-        frame: {type: string}
-        frame_options: {$ref: "#/components/schemas/FrameOptions"}
+        model: {$ref: "#/components/schemas/ModelEcho"}
+        frame: {$ref: "#/components/schemas/Frame"}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only: the region and grid used"}
         phi1: {type: array, items: {type: number}}
         phi2: {type: array, items: {type: number}}
         height:
@@ -660,12 +711,21 @@ components:
           additionalProperties: {type: array, items: {type: array, items: {type: number}}}
         zero_level:
           type: object
+          description: "zero_level: true only; per component asked for"
           additionalProperties:
             type: object
+            required: [curves, junctions]
             properties:
               curves: {type: array, items: {$ref: "#/components/schemas/ZeroLevelCurve"}}
               junctions: {type: array, items: {$ref: "#/components/schemas/Junction"}}
-        tolerances: {type: object}
+        tolerances:
+          type: object
+          required: [junction_abs, junction_rel_default, vertex_edge_tol, integral_rule]
+          properties:
+            junction_abs: {type: object, additionalProperties: {type: number}, description: "per component: the |H| bound a saddle must meet to be a junction"}
+            junction_rel_default: {type: number, description: "default junction tolerance relative to max |H_c|"}
+            vertex_edge_tol: {type: number, description: "tolerance of the zero-level vertex refinement on its grid edge"}
+            integral_rule: {type: string}
         version: {type: string}
     # SCHEMAS: optimal gait
     OptimalGaitRequest:
@@ -696,6 +756,7 @@ components:
         frame_options: {type: object}
     OptimalGaitArc:
       type: object
+      required: [kind, t_entry, t_exit, entry, exit]
       properties:
         kind: {type: string, enum: [singular, on_bound]}
         t_entry: {type: number, description: "path length along the quarter (|u| = 1)"}
@@ -711,25 +772,46 @@ components:
         psi_max: {type: number}
     OptimalGaitSolution:
       type: object
+      required: [phi1_0, start, corner_lambda3_excess, direction, displacement, displacement_quarter, quarter, arcs, points, gait, path_length, best_circle, best_square, checks, local_optimality]
       properties:
         phi1_0: {type: number, description: "where the gait crosses the diagonal (= bound for a corner start)"}
         start: {type: string, enum: [diagonal, corner], description: "singular arc from (phi1_0, phi1_0), or along phi1 = b from the corner (b, b)"}
         corner_lambda3_excess: {type: number, nullable: true, description: "corner start: lambda3(0) beyond its singular value (the shooting unknown)"}
         direction: {type: string, enum: [cw, ccw], description: "traversal with x > 0"}
-        displacement: {type: object, description: "exact re-integration of `gait` {x, y, theta}, middle frame, from (phi1_0, phi1_0)"}
-        displacement_quarter: {type: object, description: "(4 x_quarter, 0, 0) from the symmetry"}
-        quarter: {type: object}
+        displacement: {allOf: [{$ref: "#/components/schemas/Pose"}], description: "exact re-integration of `gait` {x, y, theta}, middle frame, from (phi1_0, phi1_0)"}
+        displacement_quarter: {allOf: [{$ref: "#/components/schemas/Pose"}], description: "(4 x_quarter, 0, 0) from the symmetry"}
+        quarter: {type: object, required: [path_length, end, x, y, theta], description: "the quarter gait: its length, end point on the anti-diagonal and displacement", properties: {path_length: {type: number}, end: {type: array, items: {type: number}, minItems: 2, maxItems: 2}, x: {type: number}, y: {type: number}, theta: {type: number}}}
         arcs: {type: array, items: {$ref: "#/components/schemas/OptimalGaitArc"}}
         points: {type: array, items: {type: array, items: {type: number}}}
-        gait: {type: object, description: "polyline gait object accepted unchanged by POST /v1/displacement"}
+        gait: {allOf: [{$ref: "#/components/schemas/PolylineGait"}], description: "polyline gait object accepted unchanged by POST /v1/displacement"}
         path_length: {type: number}
-        best_circle: {type: object, nullable: true, description: "best centred circle of the same direction (amplitude, displacement, pmp_margin)"}
-        best_square: {type: object, nullable: true}
+        best_circle: {type: object, allOf: [{$ref: "#/components/schemas/OptimalGaitBestGait"}], nullable: true, description: "best centred circle of the same direction (amplitude, displacement, pmp_margin)"}
+        best_square: {type: object, allOf: [{$ref: "#/components/schemas/OptimalGaitBestGait"}], nullable: true, description: "best centred square of the same direction"}
         checks: {type: object, description: "residual, lambda1(0)+lambda2(0), lambda1(t_f)-lambda2(t_f), lambda3 - y deviation, costate consistency, end crossing angle, nu_min, displacement agreement"}
-        local_optimality: {type: object, description: "symmetric radial bumps, exact dx for each; passed when none increases x"}
+        local_optimality:
+          type: object
+          description: "symmetric radial bumps, exact dx for each; passed when none increases x"
+          required: [checked, passed, max_dx, tolerance, perturbations, method]
+          properties:
+            checked: {type: boolean}
+            passed: {type: boolean}
+            max_dx: {type: number}
+            tolerance: {type: number}
+            perturbations: {type: array, items: {type: object, required: [mode, eps, dx], properties: {mode: {type: integer}, eps: {type: number}, dx: {type: number}}}}
+            method: {type: string}
         zero_level: {type: object, description: "compare_zero_level only: hausdorff (rad), curve_index, closed, loop_integral"}
+    OptimalGaitBestGait:
+      type: object
+      required: [amplitude, direction, displacement, at_amplitude_limit, pmp_margin]
+      properties:
+        amplitude: {type: number}
+        direction: {type: string, enum: [cw, ccw]}
+        displacement: {$ref: "#/components/schemas/Pose"}
+        at_amplitude_limit: {type: boolean, description: "the best amplitude is the largest allowed (the bound)"}
+        pmp_margin: {type: number, description: "the solution's x minus this gait's x"}
     OptimalGaitFailure:
       type: object
+      required: [kind, direction, phi1_0, location, value, message, closest_approach]
       properties:
         kind: {type: string, enum: [tangent_undefined, left_region, returned_to_diagonal, length_limit, integrator_failure, start_singular, nu_negative, exit_outward, too_many_arcs, bad_corner, no_sign_change, residual_discontinuity]}
         direction: {type: string, nullable: true, enum: [cw, ccw], description: "bounded searches: the direction being maximised"}
@@ -741,16 +823,28 @@ components:
         nearest_junction: {type: object, nullable: true, description: "compare_zero_level only: the H_x junction nearest the closest approach (phi, value, distance)"}
     OptimalGaitResponse:
       type: object
+      required: [solutions, failures, scan, model, frame, displacement_frame, bound, search, tolerance, points, compare_zero_level, quarters_integrated, version]
       properties:
         solutions: {type: array, items: {$ref: "#/components/schemas/OptimalGaitSolution"}}
         failures: {type: array, items: {$ref: "#/components/schemas/OptimalGaitFailure"}}
-        scan: {type: array, items: {type: object}, description: "diagonal family: phi1_0, lambda3_0 (poles where D_theta = 0 on the diagonal), residual (null when the quarter failed), outcome, direction"}
-        model: {type: object}
-        frame: {type: string}
+        scan: {type: array, items: {type: object, required: [phi1_0, lambda3_0, residual, outcome, direction], properties: {phi1_0: {type: number}, lambda3_0: {type: number, nullable: true}, residual: {type: number, nullable: true}, outcome: {type: string}, direction: {type: string, nullable: true, enum: [cw, ccw]}}}, description: "diagonal family: phi1_0, lambda3_0 (poles where D_theta = 0 on the diagonal), residual (null when the quarter failed), outcome, direction"}
+        model: {$ref: "#/components/schemas/ModelEcho"}
+        frame: {type: string, enum: [middle, com_mean, minimum_perturbation]}
         displacement_frame: {type: string, enum: [middle]}
         bound: {type: number, nullable: true}
-        search: {type: object}
-        tolerance: {type: object}
+        search: {type: object, required: [phi1_0, samples], properties: {phi1_0: {type: array, items: {type: number}, minItems: 2, maxItems: 2}, samples: {type: integer}}}
+        tolerance:
+          type: object
+          required: [rtol, atol, phi1_0, displacement_rtol, displacement_atol]
+          properties:
+            rtol: {type: number}
+            atol: {type: number}
+            phi1_0: {type: number}
+            displacement_rtol: {type: number}
+            displacement_atol: {type: number}
+            scan_rtol: {type: number, description: "CVODE rtol of the residual scan"}
+            tangent_ratio: {type: number, description: "sqrt(A^2+B^2) relative to its arc maximum below which the tangent counts as undefined"}
+            max_angle: {type: number, description: "|phi| beyond which an arc has left the region"}
         points: {type: integer}
         compare_zero_level: {type: boolean}
         zero_level: {type: object, description: "compare_zero_level only: the H_x zero set used"}

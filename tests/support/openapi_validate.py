@@ -1,0 +1,310 @@
+#!/usr/bin/python3
+"""openapi_validate (test support): check recorded HTTP exchanges against openapi.yaml.
+
+Usage: /usr/bin/python3 openapi_validate.py [--partial] OPENAPI_YAML EXCHANGE_DIR
+(--partial: skip the check that every operation was exercised)
+
+EXCHANGE_DIR holds one JSON file per exchange (written by
+tests/test_openapi_conformance.c):
+  {"name", "method", "path", "status", "content_type", "allow": str|null,
+   "body": text, "request_content_type": str|null, "request": text|null,
+   "validate_request": bool}
+
+For each exchange the operation (path + method) is looked up in the document;
+an unknown path must be a documented-style 404 (components.responses.NotFound),
+a known path with an undocumented method a 405 (MethodNotAllowed) whose Allow
+header lists exactly the documented methods (HEAD and OPTIONS are implicit).
+Otherwise the status must be one the operation documents, the content type one
+its response documents, and the body must validate against that schema.  With
+"validate_request" the request body must validate against the documented
+request schema.  Every operation of the document must be exercised at least
+once (so a new endpoint cannot go unchecked).
+
+OpenAPI 3.0 schemas are translated to JSON Schema draft 7: nullable: true makes
+it anyOf [{type: null}, the schema] (so also for an enum or allOf), a boolean exclusiveMinimum/Maximum becomes
+the draft-7 number form, discriminator/example are dropped.  Response schemas
+are validated strictly: an object schema that lists properties and says nothing
+about additionalProperties is closed, so an undocumented member of an answer is
+a failure (the document must describe the answer completely).  Request schemas
+are validated as written.  The document itself is checked for 3.0 mistakes the
+validator would otherwise paper over (a numeric exclusiveMinimum, nullable
+without a type, required members that are not declared properties).
+
+Exit status 0 when everything conforms, 1 with one line per failure otherwise.
+"""
+import copy
+import json
+import os
+import sys
+
+import yaml
+import jsonschema
+
+METHODS = ("get", "put", "post", "delete", "options", "head", "patch", "trace")
+DOC_ERRORS = []
+
+
+def check_doc_schema(s, where):
+    """OpenAPI 3.0 rules a draft-7 validator would not notice."""
+    if not isinstance(s, dict):
+        return
+    for k in ("exclusiveMinimum", "exclusiveMaximum"):
+        if k in s and not isinstance(s[k], bool):
+            DOC_ERRORS.append("%s: %s must be a boolean in OpenAPI 3.0 (with minimum/maximum)" % (where, k))
+    for k in ("minimum", "maximum", "multipleOf", "minItems", "maxItems", "minLength",
+              "maxLength", "minProperties", "maxProperties"):
+        if k in s and (isinstance(s[k], bool) or not isinstance(s[k], (int, float))):
+            DOC_ERRORS.append("%s: %s is %r, not a number (YAML 1.1 reads 1.0e6 as a string: "
+                              "write 1.0e+6)" % (where, k, s[k]))
+    if s.get("type") in ("number", "integer") and "default" in s and (
+            isinstance(s["default"], bool) or not isinstance(s["default"], (int, float))):
+        DOC_ERRORS.append("%s: default %r of a %s is not a number" % (where, s["default"], s["type"]))
+    if s.get("nullable") and "type" not in s and "$ref" not in s:
+        DOC_ERRORS.append("%s: nullable without type" % where)
+    if "type" in s and isinstance(s["type"], list):
+        DOC_ERRORS.append("%s: type must be a single string in OpenAPI 3.0" % where)
+    req = s.get("required")
+    props = s.get("properties")
+    if isinstance(req, list) and isinstance(props, dict):
+        for r in req:
+            if r not in props:
+                DOC_ERRORS.append("%s: required member %r is not a declared property" % (where, r))
+
+
+def translate(s, strict, where="schema"):
+    """OpenAPI 3.0 schema object -> draft-7 JSON Schema (new object)."""
+    if isinstance(s, list):
+        return [translate(x, strict, "%s/%d" % (where, i)) for i, x in enumerate(s)]
+    if not isinstance(s, dict):
+        return s
+    check_doc_schema(s, where)
+    if "$ref" in s:
+        return {"$ref": s["$ref"]}
+    out = {}
+    bad_numbers = [k for k in ("minimum", "maximum", "multipleOf", "minItems", "maxItems")
+                   if k in s and (isinstance(s[k], bool) or not isinstance(s[k], (int, float)))]
+    for k, v in s.items():
+        if k in ("discriminator", "example", "xml", "externalDocs", "deprecated",
+                 "readOnly", "writeOnly", "nullable"):
+            continue
+        if k == "properties":
+            out[k] = {name: translate(sub, strict, "%s/properties/%s" % (where, name))
+                      for name, sub in v.items()}
+        elif k in ("items", "additionalProperties", "not"):
+            out[k] = translate(v, strict, "%s/%s" % (where, k)) if isinstance(v, (dict, list)) else v
+        elif k in ("allOf", "oneOf", "anyOf"):
+            out[k] = [translate(x, strict, "%s/%s/%d" % (where, k, i)) for i, x in enumerate(v)]
+        elif k in bad_numbers:
+            continue   # reported by check_doc_schema; validating with a string would crash
+        else:
+            out[k] = copy.deepcopy(v)
+    for k, bound in (("exclusiveMinimum", "minimum"), ("exclusiveMaximum", "maximum")):
+        if out.get(k) is True and bound in out:
+            out[k] = out.pop(bound)
+        elif out.get(k) is False:
+            del out[k]
+    if strict and "properties" in out and "additionalProperties" not in out:
+        out["additionalProperties"] = False
+    if s.get("nullable"):
+        # null, or the schema as written (which may also carry allOf/enum).
+        out = {"anyOf": [{"type": "null"}, out]}
+    return out
+
+
+def load_spec(path):
+    with open(path) as f:
+        spec = yaml.safe_load(f)
+    if not str(spec.get("openapi", "")).startswith("3.0"):
+        DOC_ERRORS.append("openapi: expected a 3.0.x document")
+    return spec
+
+
+def resolve(spec, obj):
+    """Follow a $ref to a components entry (responses, requestBodies...)."""
+    seen = 0
+    while isinstance(obj, dict) and "$ref" in obj:
+        ref = obj["$ref"]
+        if not ref.startswith("#/"):
+            raise KeyError("only local references are supported: %s" % ref)
+        node = spec
+        for part in ref[2:].split("/"):
+            node = node[part.replace("~1", "/").replace("~0", "~")]
+        obj = node
+        seen += 1
+        if seen > 20:
+            raise KeyError("reference loop at %s" % ref)
+    return obj
+
+
+class Checker:
+    def __init__(self, spec):
+        self.spec = spec
+        schemas = spec.get("components", {}).get("schemas", {})
+        # Two translated copies of the document's schemas: strict (answers) and as written (requests).
+        self.roots = {}
+        for strict in (True, False):
+            root = {"components": {"schemas": {
+                name: translate(s, strict, "#/components/schemas/" + name) for name, s in schemas.items()}}}
+            self.roots[strict] = root
+
+    def validate(self, schema, instance, strict, where):
+        root = self.roots[strict]
+        sch = translate(schema, strict, where)
+        resolver = jsonschema.RefResolver(base_uri="", referrer=root)
+        v = jsonschema.Draft7Validator(sch, resolver=resolver)
+        errs = sorted(v.iter_errors(instance), key=lambda e: list(e.absolute_path))
+        out = []
+        for e in errs[:8]:
+            ptr = "/" + "/".join(str(p) for p in e.absolute_path)
+            msg = e.message if len(e.message) < 300 else e.message[:300] + "..."
+            # For oneOf failures, say why each branch failed (the useful part).
+            if e.context:
+                best = jsonschema.exceptions.best_match(e.context)
+                msg += " [best branch: %s at /%s]" % (best.message[:200],
+                                                       "/".join(str(p) for p in best.absolute_path))
+            out.append("%s %s: %s" % (where, ptr, msg))
+        return out
+
+
+def media_base(ct):
+    return (ct or "").split(";")[0].strip().lower()
+
+
+def is_json(ct):
+    b = media_base(ct)
+    return b == "application/json" or b.endswith("+json")
+
+
+def check_exchange(chk, ex, exercised):
+    spec = chk.spec
+    name = ex.get("name", "?")
+    method = ex["method"].lower()
+    path = ex["path"].split("?")[0]
+    status = str(ex["status"])
+    ct = ex.get("content_type")
+    fails = []
+    paths = spec.get("paths", {})
+    item = paths.get(path)
+    response = None
+    op = None
+    if item is None:
+        if status != "404":
+            return ["%s: %s %s answered %s but the path is not in openapi.yaml" % (name, ex["method"], path, status)]
+        response = resolve(spec, spec["components"]["responses"]["NotFound"])
+    elif method not in item:
+        if status != "405":
+            return ["%s: %s %s answered %s but the method is not documented" % (name, ex["method"], path, status)]
+        response = resolve(spec, spec["components"]["responses"]["MethodNotAllowed"])
+        documented = sorted(m.upper() for m in item if m in METHODS)
+        allow = ex.get("allow")
+        if allow is None:
+            fails.append("%s: 405 without an Allow header" % name)
+        else:
+            got = sorted(m.strip().upper() for m in allow.split(",")
+                         if m.strip() and m.strip().upper() not in ("HEAD", "OPTIONS"))
+            if got != documented:
+                fails.append("%s: Allow %r but openapi.yaml documents %s for %s" % (name, allow, documented, path))
+    else:
+        op = item[method]
+        exercised.add((path, method))
+        responses = op.get("responses", {})
+        if status in responses:
+            response = resolve(spec, responses[status])
+        elif "default" in responses:
+            response = resolve(spec, responses["default"])
+        else:
+            return ["%s: %s %s answered %s, which openapi.yaml does not document (documented: %s)"
+                    % (name, ex["method"], path, status, ", ".join(sorted(responses)))]
+    where = "%s (%s %s %s)" % (name, ex["method"], path, status)
+    content = response.get("content")
+    body = ex.get("body") or ""
+    if not content:
+        if body:
+            fails.append("%s: a body of %d bytes where none is documented" % (where, len(body)))
+    else:
+        base = media_base(ct)
+        media = None
+        for k, v in content.items():
+            if media_base(k) == base:
+                media = v
+        if media is None:
+            fails.append("%s: Content-Type %r, documented: %s" % (where, ct, ", ".join(content)))
+        else:
+            schema = media.get("schema")
+            if schema is not None:
+                if is_json(ct):
+                    try:
+                        inst = json.loads(body)
+                    except ValueError as e:
+                        fails.append("%s: body is not JSON: %s" % (where, e))
+                        inst = None
+                    else:
+                        fails += chk.validate(schema, inst, True, where + " response")
+                else:
+                    fails += chk.validate(schema, body, True, where + " response")
+    if ex.get("validate_request"):
+        if op is None:
+            fails.append("%s: validate_request on an undocumented operation" % where)
+        else:
+            rb = resolve(spec, op.get("requestBody", {}))
+            rc = rb.get("content", {})
+            rct = media_base(ex.get("request_content_type"))
+            media = None
+            for k, v in rc.items():
+                if media_base(k) == rct:
+                    media = v
+            if media is None:
+                fails.append("%s: request Content-Type %r not documented" % (where, rct))
+            else:
+                try:
+                    inst = json.loads(ex.get("request") or "")
+                except ValueError as e:
+                    fails.append("%s: request is not JSON: %s" % (where, e))
+                else:
+                    fails += chk.validate(media["schema"], inst, False, where + " request")
+    return fails
+
+
+def main(argv):
+    partial = len(argv) > 1 and argv[1] == "--partial"
+    if partial:
+        argv = argv[:1] + argv[2:]
+    if len(argv) != 3:
+        sys.stderr.write("usage: openapi_validate.py OPENAPI_YAML EXCHANGE_DIR\n")
+        return 2
+    spec = load_spec(argv[1])
+    chk = Checker(spec)
+    # Every schema of the document is checked for 3.0 mistakes, used or not.
+    for name, item in spec.get("paths", {}).items():
+        for m, op in item.items():
+            if m not in METHODS:
+                continue
+            for st, resp in op.get("responses", {}).items():
+                for ct, media in (resolve(spec, resp).get("content") or {}).items():
+                    translate(media.get("schema", {}), True, "%s %s %s %s" % (m, name, st, ct))
+            for ct, media in (resolve(spec, op.get("requestBody", {})).get("content") or {}).items():
+                translate(media.get("schema", {}), False, "%s %s request %s" % (m, name, ct))
+    fails = sorted(set(DOC_ERRORS))
+    DOC_ERRORS.clear()
+    exercised = set()
+    files = sorted(f for f in os.listdir(argv[2]) if f.endswith(".json"))
+    if not files:
+        fails.append("no exchanges recorded in %s" % argv[2])
+    for f in files:
+        with open(os.path.join(argv[2], f)) as fh:
+            ex = json.load(fh)
+        fails += check_exchange(chk, ex, exercised)
+    fails += sorted(set(DOC_ERRORS))
+    for name, item in spec.get("paths", {}).items():
+        for m in item:
+            if not partial and m in METHODS and (name, m) not in exercised:
+                fails.append("%s %s is documented but no exchange exercised it" % (m.upper(), name))
+    for line in fails:
+        print("openapi: " + line)
+    print("openapi: %d exchanges checked, %d operations exercised, %d failures"
+          % (len(files), len(exercised), len(fails)))
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,477 @@
+/* test_openapi_conformance: openapi.yaml describes what the daemon answers.
+ *
+ * A representative set of valid requests to every documented operation and
+ * the documented error cases (400, 401, 404, 405, 413, 415, 422, 304) is sent
+ * to the real daemon (tests/support/daemon.h, --cache :memory:); each exchange
+ * (method, path, status, content type, Allow, body, and the request) is written
+ * to a temporary directory and tests/support/openapi_validate.py (Debian's
+ * /usr/bin/python3 with python3-yaml and python3-jsonschema) checks it against
+ * the document: the status is documented for the operation, the content type
+ * for the status, the body validates against the schema (closed: undocumented
+ * answer members fail) and every request body sent as valid validates against
+ * the request schema.  The expected statuses asserted here are the contract of
+ * issues 2-6 (a valid request is a 200; each error case its issue's status).
+ *
+ * The validator is itself checked (a validator that accepts everything would
+ * make this test unable to fail): recorded answers are mutated -- a required
+ * member removed, a member given the wrong type, an undocumented member added,
+ * an undocumented status -- and each mutation must be rejected.
+ *
+ * $GAITD_OPENAPI names the document (tests/run.sh sets it); the validator is
+ * found next to it under tests/support/, or at $GAITD_OPENAPI_VALIDATOR. */
+#include <dirent.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "daemon.h"
+
+#define PYTHON "/usr/bin/python3"
+
+static td_daemon_t daemon_;     /* --max-body 65536, every exchange but 401 */
+static td_daemon_t keyed_;      /* --api-key, for the 401 answers */
+static char dir_[256];          /* recorded exchanges */
+static int n_exchanges_;
+
+static const char *openapi_path(void)
+{
+    const char *p = getenv("GAITD_OPENAPI");
+    return p && *p ? p : "openapi.yaml";
+}
+
+static void validator_path(char *out, size_t n)
+{
+    const char *v = getenv("GAITD_OPENAPI_VALIDATOR");
+    if (v && *v) {
+        snprintf(out, n, "%s", v);
+        return;
+    }
+    const char *doc = openapi_path();
+    const char *slash = strrchr(doc, '/');
+    if (slash)
+        snprintf(out, n, "%.*s/tests/support/openapi_validate.py", (int)(slash - doc), doc);
+    else
+        snprintf(out, n, "tests/support/openapi_validate.py");
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(dir_, sizeof dir_, "/tmp/gaitd-openapi-XXXXXX");
+    if (!mkdtemp(dir_))
+        return -1;
+    if (td_daemon_start(&daemon_, "--workers 2 --max-body 65536 --cache :memory:") != 0)
+        return -1;
+    return td_daemon_start(&keyed_, "--workers 1 --api-key conformance-key --cache :memory:");
+}
+
+static void remove_dir(const char *path)
+{
+    DIR *d = opendir(path);
+    if (!d)
+        return;
+    struct dirent *e;
+    char p[512];
+    while ((e = readdir(d))) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        snprintf(p, sizeof p, "%s/%s", path, e->d_name);
+        struct stat st;
+        if (lstat(p, &st) == 0 && S_ISDIR(st.st_mode))
+            remove_dir(p);
+        else
+            unlink(p);
+    }
+    closedir(d);
+    rmdir(path);
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    int a = td_daemon_stop(&daemon_);
+    int b = td_daemon_stop(&keyed_);
+    if (!getenv("GAITD_KEEP_EXCHANGES"))
+        remove_dir(dir_);
+    else
+        fprintf(stderr, "exchanges kept in %s\n", dir_);
+    return a == 0 && b == 0 ? 0 : -1;
+}
+
+/* Write one exchange as JSON for the validator. */
+static void record(const char *name, const char *method, const char *path,
+                   const td_response_t *r, const char *req_ct, const char *req,
+                   int validate_request)
+{
+    const char *ct = td_header(r, "Content-Type");
+    const char *allow = td_header(r, "Allow");
+    json_t *ex = json_pack("{s:s, s:s, s:s, s:I, s:s?, s:s?, s:s%, s:s?, s:s?, s:b}",
+                           "name", name, "method", method, "path", path,
+                           "status", (json_int_t)r->status, "content_type", ct,
+                           "allow", allow, "body", r->body ? r->body : "", r->body ? r->body_len : 0,
+                           "request_content_type", req_ct, "request", req,
+                           "validate_request", validate_request);
+    assert_non_null(ex);
+    char file[512];
+    snprintf(file, sizeof file, "%s/%03d-%s.json", dir_, n_exchanges_++, name);
+    assert_int_equal(json_dump_file(ex, file, JSON_COMPACT), 0);
+    json_decref(ex);
+}
+
+/* Send, assert the contract's status, record.  req_ct NULL sends no body type. */
+static void exchange_on(const td_daemon_t *d, const char *name, const char *method,
+                        const char *path, const char *const *headers, const char *req_ct,
+                        const char *body, long want, int validate_request)
+{
+    td_response_t r;
+    const char *h[8];
+    size_t n = 0;
+    char ctline[128];
+    if (req_ct) {
+        snprintf(ctline, sizeof ctline, "Content-Type: %s", req_ct);
+        h[n++] = ctline;
+    }
+    for (size_t i = 0; headers && headers[i] && n < 7; i++)
+        h[n++] = headers[i];
+    h[n] = NULL;
+    assert_int_equal(td_request(d, method, path, h, body, &r), 0);
+    if (r.status != want)
+        print_message("%s: %s %s answered %ld, want %ld: %.400s\n", name, method, path,
+                      r.status, want, r.body ? r.body : "");
+    assert_int_equal(r.status, want);
+    record(name, method, path, &r, req_ct, body, validate_request);
+    td_response_free(&r);
+}
+
+static void post(const char *name, const char *path, const char *body, long want)
+{
+    exchange_on(&daemon_, name, "POST", path, NULL, "application/json", body, want, want == 200);
+}
+
+static void test_infrastructure(void **state)
+{
+    (void)state;
+    exchange_on(&daemon_, "healthz", "GET", "/healthz", NULL, NULL, NULL, 200, 0);
+    exchange_on(&daemon_, "metrics", "GET", "/metrics", NULL, NULL, NULL, 200, 0);
+    exchange_on(&daemon_, "openapi", "GET", "/openapi.yaml", NULL, NULL, NULL, 200, 0);
+    exchange_on(&daemon_, "models", "GET", "/v1/models", NULL, NULL, NULL, 200, 0);
+
+    /* 304: If-None-Match with the ETag the first answer carried. */
+    td_response_t r;
+    assert_int_equal(td_get(&daemon_, "/v1/models", &r), 0);
+    const char *etag = td_header(&r, "ETag");
+    assert_non_null(etag);
+    char inm[256];
+    snprintf(inm, sizeof inm, "If-None-Match: %s", etag);
+    td_response_free(&r);
+    const char *h[] = {inm, NULL};
+    exchange_on(&daemon_, "models-304", "GET", "/v1/models", h, NULL, NULL, 304, 0);
+
+    /* 401 from a daemon with an API key; the key itself gives a 200. */
+    exchange_on(&keyed_, "models-401", "GET", "/v1/models", NULL, NULL, NULL, 401, 0);
+    const char *key[] = {"X-API-Key: conformance-key", NULL};
+    exchange_on(&keyed_, "models-key", "GET", "/v1/models", key, NULL, NULL, 200, 0);
+    static const char *const compute[] = {"/v1/connection", "/v1/displacement", "/v1/sweep",
+                                          "/v1/height-functions", "/v1/optimal-gait"};
+    for (size_t i = 0; i < sizeof compute / sizeof *compute; i++)
+        exchange_on(&keyed_, "compute-401", "POST", compute[i], NULL, "application/json",
+                    "{\"model\":{\"preset\":\"purcell\"}}", 401, 0);
+}
+
+static void test_connection(void **state)
+{
+    (void)state;
+    post("connection-middle", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0],[0.5,-0.5],[-1.2,2.0]]}", 200);
+    post("connection-com-mean-derivatives", "/v1/connection",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_3\"},\"frame\":\"com_mean\","
+         "\"derivatives\":true,\"shapes\":[[0.1,0.2],[-0.4,0.3]]}", 200);
+    post("connection-minpert", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"region\":{\"phi1\":[-2,2],\"phi2\":[-2,2]},\"grid\":21},"
+         "\"derivatives\":true,\"shapes\":[[0.1,0.2]]}", 200);
+    post("connection-explicit-model", "/v1/connection",
+         "{\"model\":{\"type\":\"perfect_fluid\",\"links\":[0.5,1,0.7],\"aspect_ratio\":0.3,"
+         "\"fluid_density\":1.5,\"body_density\":2},\"frame\":\"middle\",\"shapes\":[[0.3,-0.2]]}", 200);
+    post("connection-preset-override", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\",\"type\":\"purcell\",\"drag_ratio\":3,"
+         "\"drag_coefficient\":2},\"shapes\":[[0.3,-0.2]]}", 200);
+    post("connection-422-shape", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0],[1]]}", 422);
+    post("connection-422-model", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\",\"aspect_ratio\":0.2},\"shapes\":[[0,0]]}", 422);
+    post("connection-400", "/v1/connection", "{\"model\":", 400);
+    exchange_on(&daemon_, "connection-415", "POST", "/v1/connection", NULL, "text/plain",
+                "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]]}", 415, 0);
+    exchange_on(&daemon_, "connection-405", "GET", "/v1/connection", NULL, NULL, NULL, 405, 0);
+
+    /* 413: a body over --max-body (65536). */
+    size_t n = 100000;
+    char *big = malloc(n + 64);
+    assert_non_null(big);
+    size_t k = (size_t)snprintf(big, n + 64, "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[");
+    while (k < n)
+        k += (size_t)snprintf(big + k, n + 64 - k, "[0.1,0.2],");
+    snprintf(big + k - 1, n + 64 - (k - 1), "]}");
+    exchange_on(&daemon_, "connection-413", "POST", "/v1/connection", NULL, "application/json",
+                big, 413, 0);
+    free(big);
+}
+
+static void test_displacement(void **state)
+{
+    (void)state;
+    post("displacement-circle", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1,"
+         "\"phase\":0.7853981633974483}}", 200);
+    post("displacement-circle-samples", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"com_mean\",\"gait\":{\"type\":\"circle\","
+         "\"amplitude\":0.8,\"center\":[0.2,-0.1],\"direction\":\"cw\"},\"samples\":5,"
+         "\"tolerance\":{\"rtol\":1e-10,\"atol\":1e-11}}", 200);
+    post("displacement-ellipse", "/v1/displacement",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"gait\":{\"type\":\"ellipse\","
+         "\"radii\":[1,0.5],\"rotation\":0.3,\"phase\":0.1},\"methods\":[\"exact\",\"cbvi\"]}", 200);
+    post("displacement-square", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"square\",\"half_width\":0.7}}", 200);
+    post("displacement-fourier", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"fourier\","
+         "\"phi1\":{\"a0\":0.1,\"cos\":[0.8,0.05],\"sin\":[0]},\"phi2\":{\"sin\":[0.8]}},"
+         "\"methods\":[\"bvi\"]}", 200);
+    post("displacement-polyline", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"polyline\","
+         "\"points\":[[1,0],[0,1],[-1,0],[0,-1]]},\"samples\":3}", 200);
+    post("displacement-polyline-spline-minpert", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"grid\":21},\"gait\":{\"type\":\"polyline\","
+         "\"points\":[[1,0],[0,1],[-1,0],[0,-1]],\"interpolation\":\"spline\"}}", 200);
+    post("displacement-422-gait", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":0}}", 422);
+    post("displacement-422-missing", "/v1/displacement", "{\"model\":{\"preset\":\"purcell\"}}", 422);
+    post("displacement-400", "/v1/displacement", "[1,", 400);
+    exchange_on(&daemon_, "displacement-405", "PUT", "/v1/displacement", NULL, "application/json",
+                "{}", 405, 0);
+}
+
+static void test_sweep(void **state)
+{
+    (void)state;
+    post("sweep-circle", "/v1/sweep",
+         "{\"model\":{\"preset\":\"purcell\"},\"family\":\"circle\","
+         "\"amplitudes\":{\"from\":0.2,\"to\":4,\"count\":12}}", 200);
+    post("sweep-square-methods", "/v1/sweep",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"com_mean\",\"family\":\"square\","
+         "\"direction\":\"cw\",\"center\":[0.1,0],\"amplitudes\":{\"from\":0.2,\"to\":1,\"count\":4},"
+         "\"methods\":[\"exact\",\"bvi\",\"cbvi\"],\"tolerance\":{\"rtol\":1e-10}}", 200);
+    post("sweep-single", "/v1/sweep",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_3\"},\"family\":\"circle\",\"phase\":0,"
+         "\"amplitudes\":{\"from\":0.5,\"to\":0.5,\"count\":1}}", 200);
+    post("sweep-422", "/v1/sweep",
+         "{\"model\":{\"preset\":\"purcell\"},\"family\":\"triangle\","
+         "\"amplitudes\":{\"from\":0.2,\"to\":1,\"count\":4}}", 422);
+}
+
+static void test_height_functions(void **state)
+{
+    (void)state;
+    post("height-zero-level", "/v1/height-functions",
+         "{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-2.5,\"to\":2.5,"
+         "\"count\":41},\"phi2\":{\"from\":-2.5,\"to\":2.5,\"count\":41}},\"zero_level\":true}", 200);
+    post("height-minpert", "/v1/height-functions",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"grid\":21},\"grid\":{\"phi1\":{\"count\":31},\"phi2\":{\"count\":31}},"
+         "\"components\":[\"x\"],\"zero_level\":true,\"junction_tolerance\":0.01}", 200);
+    post("height-no-zero-level", "/v1/height-functions",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"frame\":\"com_mean\","
+         "\"components\":[\"theta\",\"y\"],\"zero_level\":false,"
+         "\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":5},\"phi2\":{\"from\":-1,\"to\":2,\"count\":7}}}", 200);
+    post("height-413", "/v1/height-functions",
+         "{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"count\":1001},"
+         "\"phi2\":{\"count\":1001}}}", 413);
+    post("height-422", "/v1/height-functions",
+         "{\"model\":{\"preset\":\"purcell\"},\"components\":[\"z\"]}", 422);
+}
+
+static void test_optimal_gait(void **state)
+{
+    (void)state;
+    post("optimal-gait-purcell", "/v1/optimal-gait", "{\"model\":{\"preset\":\"purcell\"}}", 200);
+    post("optimal-gait-bounded", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"purcell\"},\"bound\":1.0,\"search\":{\"samples\":8},"
+         "\"points\":64}", 200);
+    post("optimal-gait-compare", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"purcell\"},\"bound\":null,\"search\":{\"phi1_0\":[0.5,3.4],"
+         "\"samples\":12},\"compare_zero_level\":true,\"frame\":\"com_mean\",\"points\":64}", 200);
+    post("optimal-gait-422", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"purcell\"},\"bound\":-1}", 422);
+}
+
+static void test_not_found(void **state)
+{
+    (void)state;
+    exchange_on(&daemon_, "not-found", "GET", "/v1/no-such-endpoint", NULL, NULL, NULL, 404, 0);
+    exchange_on(&daemon_, "not-found-post", "POST", "/v2/connection", NULL, "application/json",
+                "{}", 404, 0);
+    exchange_on(&daemon_, "healthz-405", "POST", "/healthz", NULL, "application/json", "{}", 405, 0);
+}
+
+/* Run the validator on dir; returns its exit status, its output in *out (malloc'd). */
+static int run_validator(const char *dir, int partial, char **out)
+{
+    char script[512], cmd[1400];
+    validator_path(script, sizeof script);
+    snprintf(cmd, sizeof cmd, "'%s' '%s' %s '%s' '%s' 2>&1", PYTHON, script,
+             partial ? "--partial" : "", openapi_path(), dir);
+    FILE *p = popen(cmd, "r");
+    assert_non_null(p);
+    size_t cap = 4096, len = 0;
+    char *buf = malloc(cap);
+    assert_non_null(buf);
+    size_t got;
+    while ((got = fread(buf + len, 1, cap - len - 1, p)) > 0) {
+        len += got;
+        if (cap - len < 2) {
+            cap *= 2;
+            buf = realloc(buf, cap);
+            assert_non_null(buf);
+        }
+    }
+    buf[len] = '\0';
+    int st = pclose(p);
+    *out = buf;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static void test_validate(void **state)
+{
+    (void)state;
+    char *out = NULL;
+    int rc = run_validator(dir_, 0, &out);
+    fputs(out, stderr);
+    assert_int_equal(rc, 0);
+    free(out);
+}
+
+/* A copy of recorded exchange `name` with the answer body (or status) changed. */
+static void mutate(const char *neg_dir, const char *name, const char *tag,
+                   void (*change)(json_t *ex, json_t *body))
+{
+    DIR *d = opendir(dir_);
+    assert_non_null(d);
+    struct dirent *e;
+    char src[512] = "";
+    while ((e = readdir(d))) {
+        const char *dash = strchr(e->d_name, '-');
+        size_t nl = strlen(name);
+        if (dash && strncmp(dash + 1, name, nl) == 0 && strcmp(dash + 1 + nl, ".json") == 0) {
+            snprintf(src, sizeof src, "%s/%s", dir_, e->d_name);
+            break;
+        }
+    }
+    closedir(d);
+    assert_true(src[0] != '\0');
+    json_error_t err;
+    json_t *ex = json_load_file(src, 0, &err);
+    assert_non_null(ex);
+    json_t *body = json_loads(json_string_value(json_object_get(ex, "body")), 0, &err);
+    assert_non_null(body);
+    if (change)
+        change(ex, body);
+    char *text = json_dumps(body, JSON_COMPACT);
+    json_object_set_new(ex, "body", json_string(text));
+    json_object_set_new(ex, "name", json_string(tag));
+    free(text);
+    json_decref(body);
+    char dst[512];
+    snprintf(dst, sizeof dst, "%s/%s.json", neg_dir, tag);
+    assert_int_equal(json_dump_file(ex, dst, JSON_COMPACT), 0);
+    json_decref(ex);
+}
+
+static void drop_version(json_t *ex, json_t *b) { (void)ex; json_object_del(b, "version"); }
+static void drop_A(json_t *ex, json_t *b) { (void)ex; json_object_del(b, "A"); }
+static void string_A(json_t *ex, json_t *b)
+{
+    (void)ex;
+    json_t *a = json_array_get(json_array_get(json_array_get(json_object_get(b, "A"), 0), 0), 0);
+    assert_non_null(a);
+    json_array_set_new(json_array_get(json_array_get(json_object_get(b, "A"), 0), 0), 0,
+                       json_string("0.0"));
+}
+static void extra_member(json_t *ex, json_t *b) { (void)ex; json_object_set_new(b, "undocumented", json_true()); }
+static void drop_exact_x(json_t *ex, json_t *b) { (void)ex; json_object_del(json_object_get(b, "exact"), "x"); }
+static void drop_problem_status(json_t *ex, json_t *b) { (void)ex; json_object_del(b, "status"); }
+static void status_418(json_t *ex, json_t *b) { (void)b; json_object_set_new(ex, "status", json_integer(418)); }
+static void drop_solutions(json_t *ex, json_t *b) { (void)ex; json_object_del(b, "solutions"); }
+static void null_height(json_t *ex, json_t *b) { (void)ex; json_object_set_new(b, "height", json_null()); }
+static void bad_request(json_t *ex, json_t *b)
+{
+    (void)b;
+    json_object_set_new(ex, "request", json_string("{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0]]}"));
+}
+
+/* Each mutation alone must make the validator fail, naming the exchange (the
+ * unmutated copy passes: checked in the loop, so the failure is the mutation's). */
+static void test_validator_rejects_mutations(void **state)
+{
+    (void)state;
+    struct {
+        const char *from, *tag;
+        void (*change)(json_t *, json_t *);
+    } cases[] = {
+        {"connection-middle", "neg-drop-version", drop_version},
+        {"connection-middle", "neg-drop-A", drop_A},
+        {"connection-com-mean-derivatives", "neg-string-A", string_A},
+        {"models", "neg-extra-member", extra_member},
+        {"displacement-circle", "neg-drop-exact-x", drop_exact_x},
+        {"displacement-400", "neg-problem-status", drop_problem_status},
+        {"sweep-circle", "neg-status-418", status_418},
+        {"optimal-gait-purcell", "neg-drop-solutions", drop_solutions},
+        {"height-zero-level", "neg-null-height", null_height},
+        {"connection-middle", "neg-bad-request", bad_request},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        char neg[300];
+        char *out = NULL;
+        snprintf(neg, sizeof neg, "%s/base-%zu", dir_, i);
+        assert_int_equal(mkdir(neg, 0700), 0);
+        mutate(neg, cases[i].from, cases[i].tag, NULL);
+        int rc = run_validator(neg, 1, &out);
+        if (rc != 0)
+            fprintf(stderr, "unmutated copy for %s fails:\n%s", cases[i].tag, out);
+        assert_int_equal(rc, 0);
+        free(out);
+        snprintf(neg, sizeof neg, "%s/neg-%zu", dir_, i);
+        assert_int_equal(mkdir(neg, 0700), 0);
+        mutate(neg, cases[i].from, cases[i].tag, cases[i].change);
+        rc = run_validator(neg, 1, &out);
+        if (rc != 1 || !strstr(out, cases[i].tag))
+            fprintf(stderr, "mutation %s was not rejected (rc %d):\n%s", cases[i].tag, rc, out);
+        assert_int_equal(rc, 1);
+        assert_non_null(strstr(out, cases[i].tag));
+        free(out);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_infrastructure),
+        cmocka_unit_test(test_connection),
+        cmocka_unit_test(test_displacement),
+        cmocka_unit_test(test_sweep),
+        cmocka_unit_test(test_height_functions),
+        cmocka_unit_test(test_optimal_gait),
+        cmocka_unit_test(test_not_found),
+        cmocka_unit_test(test_validate),
+        cmocka_unit_test(test_validator_rejects_mutations),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
