@@ -6,7 +6,9 @@
  *   th' = xi_th,
  * from the identity at s = 0 to s = 1, Adams-Moulton with fixed-point
  * iteration (the problem is smooth and not stiff), restarted at every
- * segment boundary so corners are never integrated across.
+ * segment boundary so corners are never integrated across.  Symmetric
+ * swimmers and gaits integrate a quarter and assemble the cycle from it
+ * (section "symmetric assembly" below).
  *
  * bvi: oint A dphi, globally adaptive Gauss-Kronrod (7/15) over the
  *   segments with QUADPACK's error estimate; refinement stops when the sum
@@ -160,28 +162,27 @@ static gd_status_t cvode_fail(rhs_data_t *d, gd_error_t *err, int flag, const ch
     return gd_error_set(err, GD_ENOCONV, NULL, "CVODE failed in %s (flag %d)", what, flag);
 }
 
+/* Integrate from the identity at s = 0 to s_end (1: the cycle; 1/4: the
+ * quarter of the symmetric assembly below), segment by segment.  The poses
+ * at the nts times ts (ascending, in [0, s_end]) go to ys, read from the
+ * dense output in one-step mode towards the same tout, so the step sequence
+ * and the answer are exactly those of a run without them. */
 static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                              const gd_gait_t *gait, const gd_disp_tol_t *tol_in, double deadline,
-                             int with_da, double *yout, gd_disp_stats_t *stats,
-                             gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err)
+                             int with_da, double s_end, const double *ts, size_t nts,
+                             double (*ys)[3], double *yout, gd_disp_stats_t *stats, gd_error_t *err)
 {
-    if (!gait || !gait->prepared)
-        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
-    if (samples && nsamples == 1)
-        return gd_error_set(err, GD_EINVAL, "samples", "need at least 2 samples");
-    if (nsamples > GD_DISP_MAX_SAMPLES)
-        return gd_error_set(err, GD_EINVAL, "samples", "at most %d samples", GD_DISP_MAX_SAMPLES);
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
     int n = with_da ? 6 : 3;
     rhs_data_t d = {model, frame, gait, 0, with_da, deadline, 0, err, GD_OK};
     SUNContext ctx = NULL;
-    N_Vector y = NULL;
+    N_Vector y = NULL, yo = NULL;
     SUNNonlinearSolver nls = NULL;
     void *mem = NULL;
     gd_status_t st = GD_OK;
     long steps_total = 0, rhs_total = 0;
-    size_t next_sample = 0;
+    size_t next = 0;
     int flag;
 
     /* Every restart adds its own local error, so a gait of many segments
@@ -194,7 +195,8 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
     if (SUNContext_Create(NULL, &ctx) != 0 || !ctx)
         return gd_error_set(err, GD_ENOMEM, NULL, "cannot create a SUNDIALS context");
     y = N_VNew_Serial(n, ctx);
-    mem = y ? CVodeCreate(CV_ADAMS, ctx) : NULL;
+    yo = y && nts ? N_VClone(y) : NULL;
+    mem = y && (yo || !nts) ? CVodeCreate(CV_ADAMS, ctx) : NULL;
     nls = mem ? SUNNonlinSol_FixedPoint(y, 0, ctx) : NULL;
     if (!nls) {
         st = gd_error_set(err, GD_ENOMEM, NULL, "cannot allocate the integrator");
@@ -210,15 +212,13 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
         st = cvode_fail(&d, err, flag, "setup");
         goto done;
     }
-    if (samples && nsamples >= 2) {
-        double ph[3][2];
-        gd_gait_eval(gait, 0, 0.0, 0, ph);
-        samples[0] = (gd_disp_sample_t){0.0, {ph[0][0], ph[0][1]}, {0, 0, 0}};
-        next_sample = 1;
-    }
     for (size_t seg = 0; seg < gait->nseg; seg++) {
         double s0, s1, t;
         gd_gait_segment_range(gait, seg, &s0, &s1);
+        if (s0 >= s_end)
+            break;
+        int last = s1 >= s_end;
+        s1 = fmin(s1, s_end);
         if (gd_deadline_passed(deadline)) {
             st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during integration");
             goto done;
@@ -237,17 +237,12 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             st = cvode_fail(&d, err, flag, "segment setup");
             goto done;
         }
-        /* Samples come from the dense output between steps (one-step mode
-         * with the same tout = s1, so the step sequence, and therefore the
-         * answer, is exactly that of the unsampled run). */
-        while (samples && next_sample < nsamples) {
-            double ts = (double)next_sample / (double)(nsamples - 1);
-            if (ts > s1 || (ts == s1 && seg + 1 < gait->nseg))
-                break;
-            double ph[3][2];
-            gd_gait_eval(gait, seg, ts, 0, ph);
-            if (ts <= s0) {
-                samples[next_sample++] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {yv[0], yv[1], yv[2]}};
+        while (next < nts) {
+            double tn = ts[next];
+            if (tn > s1 || (tn == s1 && !last))
+                break;              /* a knot is read at the next segment's start */
+            if (tn <= s0) {
+                memcpy(ys[next++], yv, 3 * sizeof *yv);
                 continue;
             }
             double tcur = 0;
@@ -255,7 +250,7 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                 st = cvode_fail(&d, err, flag, "sampling");
                 goto done;
             }
-            if (tcur < ts) {
+            if (tcur < tn) {
                 flag = CVode(mem, s1, y, &t, CV_ONE_STEP);
                 if (flag < 0) {
                     st = cvode_fail(&d, err, flag, "integration");
@@ -263,20 +258,11 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                 }
                 continue;
             }
-            N_Vector yo = N_VClone(y);
-            if (!yo) {
-                st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-                goto done;
-            }
-            flag = CVodeGetDky(mem, ts, 0, yo);
-            const double *p = N_VGetArrayPointer(yo);
-            samples[next_sample] = (gd_disp_sample_t){ts, {ph[0][0], ph[0][1]}, {p[0], p[1], p[2]}};
-            N_VDestroy(yo);
-            if (flag != CV_SUCCESS) {
+            if ((flag = CVodeGetDky(mem, tn, 0, yo)) != CV_SUCCESS) {
                 st = cvode_fail(&d, err, flag, "sampling");
                 goto done;
             }
-            next_sample++;
+            memcpy(ys[next++], N_VGetArrayPointer(yo), 3 * sizeof(double));
         }
         flag = CVode(mem, s1, y, &t, CV_NORMAL);
         long nst = 0, nfe = 0;
@@ -289,12 +275,8 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             goto done;
         }
     }
-    if (samples && next_sample < nsamples) {
-        double ph[3][2];
-        gd_gait_start(gait, ph[0]);
-        for (; next_sample < nsamples; next_sample++)
-            samples[next_sample] = (gd_disp_sample_t){1.0, {ph[0][0], ph[0][1]}, {yv[0], yv[1], yv[2]}};
-    }
+    for (; next < nts; next++)
+        memcpy(ys[next], yv, 3 * sizeof *yv);
     for (int i = 0; i < n; i++) {
         if (!isfinite(yv[i])) {
             st = gd_error_set(err, GD_ENOCONV, NULL, "integration produced a non-finite value");
@@ -310,8 +292,174 @@ done:
     }
     if (nls) SUNNonlinSolFree(nls);
     if (mem) CVodeFree(&mem);
+    if (yo) N_VDestroy(yo);
     if (y) N_VDestroy(y);
     if (ctx) SUNContext_Free(&ctx);
+    return st;
+}
+
+/* ------------------------------------------------- symmetric assembly
+ *
+ * A swimmer whose rear and front links are equal (same length; Purcell's
+ * and the perfect-fluid links share every other property) looks the same
+ * after relabelling front and back, and after a mirror.  In the middle
+ * frame these act on shape and body velocity as (derived in
+ * core/pmp_solve.c, checked in tests/test_displacement.c):
+ *   S1 phi = (-phi2, -phi1):  A(S1 phi) S1 = diag(-1, -1, 1) A(phi)
+ *   -phi:                     A(-phi) (-1) = diag(1, -1, -1) A(phi).
+ * If A(L phi) L = M A(phi) and M is the derivative of a group automorphism
+ * mu of SE(2), the image curve L gamma has body velocity M xi and net
+ * displacement mu(G(gamma)); a reversed curve has G^-1.  Here
+ *   mu_C (x, y, th) = (-x, -y, th)   (conjugation by the rotation by pi),
+ *   mu_X (x, y, th) = (x, -y, -th)   (the mirror in the x axis).
+ * A circle centred at the origin and started on the diagonal (phase
+ * pi/4 mod pi), or the centred square started at its first corner, in
+ * either direction, is four quarters: Q1 from the diagonal to the
+ * anti-diagonal (s in [0, 1/4]); Q2(s) = S1 Q1(1/2 - s), Q2 = S1 Q1
+ * reversed; Q3(s) = -Q1(s - 1/2) and Q4 = -Q2.  With g1 = G(Q1):
+ *   G(Q2) = mu_C(g1)^-1,  G(Q1 Q2) = g1 mu_C(g1^-1) = (2 x1, 2 y1, 0) = H,
+ *   G = H mu_X(H) = (4 x1, 0, 0),
+ * and along the cycle g(s) = q(s) on Q1 (q the quarter's trajectory),
+ * g1 mu_C(g1^-1 q(1/2 - s)) on Q2, H mu_X(g(s - 1/2)) on the second half.
+ * So a quarter of the integration gives the cycle; its integration error
+ * is that of x1 times 4, as the full cycle's is about the sum over its
+ * quarters (measured in tests/test_displacement.c against the full
+ * integration of the same curve). */
+
+/* Whether the assembly provably holds for this computation. */
+static int quarter_symmetric(const gd_model_t *model, const gd_frame_t *frame,
+                             const gd_gait_t *gait)
+{
+    if (frame && frame->kind != GD_FRAME_MIDDLE)
+        return 0;
+    if (!model || (model->kind != GD_MODEL_PURCELL && model->kind != GD_MODEL_PERFECT_FLUID) ||
+        model->links[0] != model->links[2])
+        return 0;
+    if (gait->center[0] != 0 || gait->center[1] != 0)
+        return 0;
+    if (gait->kind == GD_GAIT_SQUARE)
+        return 1;
+    /* the start point on the diagonal to rounding (pi/4 itself is inexact) */
+    return gait->kind == GD_GAIT_CIRCLE &&
+           fabs(remainder(gait->phase - 0.78539816339744831, 3.14159265358979324)) <= 1e-15;
+}
+
+static void mu_c(const double g[3], double out[3])
+{
+    out[0] = -g[0];
+    out[1] = -g[1];
+    out[2] = g[2];
+}
+
+static void mu_x(const double g[3], double out[3])
+{
+    out[0] = g[0];
+    out[1] = -g[1];
+    out[2] = -g[2];
+}
+
+/* Pose at s in [0, 1/2] from the quarter's trajectory: q_at(sigma) is q at
+ * the quarter parameter sigma in [0, 1/4]. */
+static void first_half_pose(const double g1[3], const double q_sigma[3], int on_q2, double out[3])
+{
+    if (!on_q2) {
+        memcpy(out, q_sigma, 3 * sizeof *out);
+        return;
+    }
+    double inv[3], t[3], m[3];
+    gd_disp_se2_inverse(g1, inv);
+    gd_disp_se2_compose(inv, q_sigma, t);
+    mu_c(t, m);
+    gd_disp_se2_compose(g1, m, out);
+}
+
+typedef struct {
+    double sigma;
+    size_t index;
+} sample_map_t;
+
+static int cmp_sample_map(const void *a, const void *b)
+{
+    double x = ((const sample_map_t *)a)->sigma, y = ((const sample_map_t *)b)->sigma;
+    return (x > y) - (x < y);
+}
+
+/* The cycle (g, and dg/da after it when with_da) and its samples. */
+static gd_status_t exact_cycle(const gd_model_t *model, const gd_frame_t *frame,
+                               const gd_gait_t *gait, const gd_disp_tol_t *tol, double deadline,
+                               int with_da, int allow_quarter, double *yout,
+                               gd_disp_stats_t *stats, gd_disp_sample_t *samples, size_t nsamples,
+                               gd_error_t *err)
+{
+    if (!gait || !gait->prepared)
+        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
+    if (samples && nsamples == 1)
+        return gd_error_set(err, GD_EINVAL, "samples", "need at least 2 samples");
+    if (nsamples > GD_DISP_MAX_SAMPLES)
+        return gd_error_set(err, GD_EINVAL, "samples", "at most %d samples", GD_DISP_MAX_SAMPLES);
+    if (!samples)
+        nsamples = 0;
+    int quarter = allow_quarter && quarter_symmetric(model, frame, gait);
+    sample_map_t *map = NULL;
+    double *ts = NULL, (*ys)[3] = NULL;
+    if (nsamples) {
+        map = malloc(nsamples * sizeof *map);
+        ts = malloc(nsamples * sizeof *ts);
+        ys = malloc(nsamples * sizeof *ys);
+        if (!map || !ts || !ys) {
+            free(map);
+            free(ts);
+            free(ys);
+            return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for samples");
+        }
+        for (size_t i = 0; i < nsamples; i++) {
+            double s = (double)i / (double)(nsamples - 1), h = s < 0.5 ? s : s - 0.5;
+            map[i] = (sample_map_t){quarter ? (h <= 0.25 ? h : 0.5 - h) : s, i};
+        }
+        if (quarter)
+            qsort(map, nsamples, sizeof *map, cmp_sample_map);
+        for (size_t i = 0; i < nsamples; i++)
+            ts[i] = map[i].sigma;
+    }
+    double y[6];
+    gd_status_t st = integrate(model, frame, gait, tol, deadline, with_da, quarter ? 0.25 : 1.0,
+                               ts, nsamples, ys, y, stats, err);
+    if (st == GD_OK && quarter) {
+        double g1[3] = {y[0], y[1], y[2]}, H[3] = {2 * y[0], 2 * y[1], 0};
+        for (size_t k = 0; k < nsamples; k++) {
+            size_t i = map[k].index;
+            double s = (double)i / (double)(nsamples - 1), h = s < 0.5 ? s : s - 0.5, p[3];
+            first_half_pose(g1, ys[k], h > 0.25, p);
+            if (s >= 0.5) {
+                double m[3];
+                mu_x(p, m);
+                gd_disp_se2_compose(H, m, p);
+            }
+            memcpy(samples[i].g, p, sizeof p);
+        }
+        yout[0] = 4 * y[0];
+        yout[1] = yout[2] = 0;
+        if (with_da) {
+            yout[3] = 4 * y[3];
+            yout[4] = yout[5] = 0;
+        }
+    } else if (st == GD_OK) {
+        for (size_t i = 0; i < nsamples; i++)
+            memcpy(samples[i].g, ys[i], sizeof ys[i]);
+        memcpy(yout, y, (size_t)(with_da ? 6 : 3) * sizeof *y);
+    }
+    for (size_t i = 0; st == GD_OK && i < nsamples; i++) {
+        double ph[3][2], s = (double)i / (double)(nsamples - 1);
+        gd_gait_eval(gait, (size_t)-1, s, 0, ph);
+        samples[i].s = s;
+        samples[i].phi[0] = ph[0][0];
+        samples[i].phi[1] = ph[0][1];
+    }
+    if (st == GD_OK && nsamples)
+        memcpy(samples[nsamples - 1].g, yout, 3 * sizeof *yout); /* g(1) itself */
+    free(map);
+    free(ts);
+    free(ys);
     return st;
 }
 
@@ -321,10 +469,29 @@ gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *fra
                                   gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err)
 {
     double y[3];
-    gd_status_t st = integrate(model, frame, gait, tol, deadline, 0, y, stats, samples, nsamples, err);
+    gd_status_t st = exact_cycle(model, frame, gait, tol, deadline, 0, 1, y, stats, samples,
+                                 nsamples, err);
     if (st == GD_OK)
         memcpy(g, y, sizeof y);
     return st;
+}
+
+gd_status_t gd_displacement_exact_full(const gd_model_t *model, const gd_frame_t *frame,
+                                       const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                       double deadline, double g[3], gd_disp_stats_t *stats,
+                                       gd_error_t *err)
+{
+    double y[3];
+    gd_status_t st = exact_cycle(model, frame, gait, tol, deadline, 0, 0, y, stats, NULL, 0, err);
+    if (st == GD_OK)
+        memcpy(g, y, sizeof y);
+    return st;
+}
+
+int gd_displacement_uses_quarter(const gd_model_t *model, const gd_frame_t *frame,
+                                 const gd_gait_t *gait)
+{
+    return gait && gait->prepared && quarter_symmetric(model, frame, gait);
 }
 
 gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *frame,
@@ -335,7 +502,9 @@ gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *
     if (!gait || (gait->kind != GD_GAIT_CIRCLE && gait->kind != GD_GAIT_SQUARE))
         return gd_error_set(err, GD_EINVAL, "gait", "amplitude derivative needs a circle or square");
     double y[6];
-    gd_status_t st = integrate(model, frame, gait, tol, deadline, 1, y, stats, NULL, 0, err);
+    /* the family stays symmetric as the amplitude varies, so the
+     * assembly's derivative is 4 dx1/da as well */
+    gd_status_t st = exact_cycle(model, frame, gait, tol, deadline, 1, 1, y, stats, NULL, 0, err);
     if (st == GD_OK) {
         memcpy(g, y, 3 * sizeof *y);
         memcpy(dg_da, y + 3, 3 * sizeof *y);

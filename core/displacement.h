@@ -8,6 +8,9 @@
  * cbvi   - the corrected BVI of eq. (surfint): exp of the area integral of
  *          DA = dA + [A1, A2] (our sign, see curvature.h) over the enclosed
  *          region weighted by winding number.
+ * For a front-back symmetric swimmer and a centred gait started on the
+ * diagonal, exact integrates a quarter cycle and assembles the rest by
+ * symmetry (gd_displacement_uses_quarter).
  * All three work in any frame: xi and DA are those of the frame (A' and
  * DA' = Ad(beta^-1) DA), and the exact result in frame F is
  * beta(phi0)^-1 g_middle beta(phi0).
@@ -63,6 +66,23 @@ gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *fra
                                   const gd_gait_t *gait, const gd_disp_tol_t *tol,
                                   double deadline, double g[3], gd_disp_stats_t *stats,
                                   gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err);
+
+/* The same by integrating the whole cycle, never the quarter assembly that
+ * gd_displacement_exact uses for symmetric swimmers and gaits (see
+ * gd_displacement_uses_quarter); the reference the assembly is tested
+ * against. */
+gd_status_t gd_displacement_exact_full(const gd_model_t *model, const gd_frame_t *frame,
+                                       const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                                       double deadline, double g[3], gd_disp_stats_t *stats,
+                                       gd_error_t *err);
+
+/* 1 when exact (and exact_da) integrate a quarter of the cycle and assemble
+ * g(1) = (4 x1, 0, 0) by the swimmer's symmetries: middle frame, equal rear
+ * and front links, a circle centred at the origin starting on the diagonal
+ * (phase pi/4 mod pi) or the centred square, either direction
+ * (derivation in displacement.c). */
+int gd_displacement_uses_quarter(const gd_model_t *model, const gd_frame_t *frame,
+                                 const gd_gait_t *gait);
 
 /* Exact g(1) and its derivative with respect to the amplitude (circle radius
  * or square half-width, at fixed centre, phase and direction) by integrating

@@ -9,6 +9,8 @@
  *   (h = g beta, so h(0)^-1 h(1) = beta0^-1 g(1) beta0 on a closed gait);
  * - theta' = xi_theta commutes, so exact theta equals the BVI theta;
  * - rate independence: the same curve at a +-30% varying speed;
+ * - the quarter assembly of symmetric swimmers and gaits against the full
+ *   integration of the same cycle (gd_displacement_exact_full);
  * - the tolerance study: default (1e-11, 1e-12) against (1e-13, 1e-15)
  *   differed by at most 2.2e-10 (1 + |g|) over centre (0.2, -0.1) circles
  *   and squares of amplitude 0.05 ... 5, Purcell and perfect fluid, below
@@ -490,6 +492,194 @@ static void test_amplitude_derivative(void **state)
     gd_gait_free(&el);
 }
 
+/* ------------------------------------------------ the quarter assembly */
+
+static void connection(const gd_model_t *m, double p1, double p2, double A[3][2])
+{
+    gd_conn_t c;
+    gd_error_t e;
+    gd_error_init(&e);
+    double phi[2] = {p1, p2};
+    assert_int_equal(gd_connection_eval(m, NULL, phi, 0, &c, &e), GD_OK);
+    memcpy(A, c.A[GD_D0], sizeof c.A[GD_D0]);
+}
+
+static void test_quarter_symmetries(void **state)
+{
+    (void)state;
+    /* The premise of the assembly (core/displacement.c): for equal rear and
+     * front links, A(S1 phi) S1 = diag(-1, -1, 1) A(phi), S1 phi =
+     * (-phi2, -phi1) (front-back relabelling), and A(-phi) (-1) =
+     * diag(1, -1, -1) A(phi) (the mirror), checked on a grid of shapes for
+     * both models; with unequal outer links the first fails. */
+    const gd_model_t wide = {.kind = GD_MODEL_PURCELL, .links = {2, 1, 2},
+                             .drag_coefficient = 1, .drag_ratio = 3};
+    const gd_model_t lopsided = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 0.7},
+                                 .drag_coefficient = 1, .drag_ratio = 2};
+    const gd_model_t *ms[3] = {&purcell, &fluid, &wide};
+    const double C[3] = {-1, -1, 1}, X[3] = {1, -1, -1};
+    for (int mi = 0; mi < 3; mi++)
+        for (int i = -3; i <= 3; i++)
+            for (int j = -3; j <= 3; j++) {
+                double p1 = 0.7 * i + 0.05, p2 = 0.6 * j - 0.03, A[3][2], As[3][2], Am[3][2];
+                connection(ms[mi], p1, p2, A);
+                connection(ms[mi], -p2, -p1, As);
+                connection(ms[mi], -p1, -p2, Am);
+                for (int r = 0; r < 3; r++) {
+                    double scale = 1 + fabs(A[r][0]) + fabs(A[r][1]);
+                    /* (A S1)[r] = (-A[r][1], -A[r][0]) */
+                    assert_true(fabs(-As[r][1] - C[r] * A[r][0]) < 1e-12 * scale);
+                    assert_true(fabs(-As[r][0] - C[r] * A[r][1]) < 1e-12 * scale);
+                    assert_true(fabs(-Am[r][0] - X[r] * A[r][0]) < 1e-12 * scale);
+                    assert_true(fabs(-Am[r][1] - X[r] * A[r][1]) < 1e-12 * scale);
+                }
+            }
+    double A[3][2], As[3][2];
+    connection(&lopsided, 0.8, 0.3, A);
+    connection(&lopsided, -0.3, -0.8, As);
+    assert_true(fabs(-As[0][1] + A[0][0]) > 1e-3);
+}
+
+static void test_quarter_applies(void **state)
+{
+    (void)state;
+    const gd_model_t lopsided = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 0.7},
+                                 .drag_coefficient = 1, .drag_ratio = 2};
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c0[2] = {0, 0}, c1[2] = {0.1, 0.1}, r[2] = {1, 1};
+    const gd_frame_t middle = {.kind = GD_FRAME_MIDDLE, .name = "middle"};
+    assert_int_equal(gd_gait_circle(&g, 1.2, c0, M_PI / 4, GD_DIR_CW, &e), GD_OK);
+    assert_true(gd_displacement_uses_quarter(&purcell, NULL, &g));
+    assert_true(gd_displacement_uses_quarter(&fluid, &middle, &g));
+    assert_false(gd_displacement_uses_quarter(&purcell, &com, &g));
+    assert_false(gd_displacement_uses_quarter(&lopsided, NULL, &g));
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_circle(&g, 1.2, c0, 5 * M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+    assert_true(gd_displacement_uses_quarter(&purcell, NULL, &g));
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_circle(&g, 1.2, c0, 3 * M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+    assert_false(gd_displacement_uses_quarter(&purcell, NULL, &g));  /* anti-diagonal start */
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_circle(&g, 1.2, c1, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+    assert_false(gd_displacement_uses_quarter(&purcell, NULL, &g));
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_square(&g, 0.9, c0, GD_DIR_CW, &e), GD_OK);
+    assert_true(gd_displacement_uses_quarter(&purcell, NULL, &g));
+    gd_gait_free(&g);
+    assert_int_equal(gd_gait_ellipse(&g, r, 0, c0, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+    assert_false(gd_displacement_uses_quarter(&purcell, NULL, &g));
+    gd_gait_free(&g);
+    /* where it does not apply the answer is the full integration, and it
+     * is not a pure x translation (so the link check is needed) */
+    assert_int_equal(gd_gait_circle(&g, 1.2, c0, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+    double x[3], f[3];
+    exact(&lopsided, NULL, &g, NULL, x);
+    assert_int_equal(gd_displacement_exact_full(&lopsided, NULL, &g, NULL, 0, f, NULL, &e), GD_OK);
+    assert_true(x[0] == f[0] && x[1] == f[1] && x[2] == f[2]);
+    assert_true(fabs(x[1]) + fabs(x[2]) > 1e-4);
+    gd_gait_free(&g);
+}
+
+static void test_quarter_against_full(void **state)
+{
+    (void)state;
+    /* The assembled cycle against the full integration of the same curve at
+     * (1e-13, 1e-15).  Study (60 amplitudes 0.05 ... 5, circles and squares,
+     * both directions, Purcell (1,1,1), perfect fluid (1/3,1,1/3), Purcell
+     * (2,1,2)): the assembly at the default tolerances was within
+     * 2.2e-10 (1 + |g|) of it (the full integration at the defaults:
+     * 1.4e-10), and at the tight tolerances within 3e-12, i.e. the assembly
+     * itself is exact up to integration error.  Asserted: the contract
+     * 1e-9 (1 + |g|), and 3e-11 (1 + |g|) at the tight tolerances. */
+    const gd_model_t wide = {.kind = GD_MODEL_PURCELL, .links = {2, 1, 2},
+                             .drag_coefficient = 1, .drag_ratio = 3};
+    const gd_model_t *ms[3] = {&purcell, &fluid, &wide};
+    const double amps[] = {0.05, 0.4, 1.3, 2.5, 3.6, 5.0};
+    double c[2] = {0, 0};
+    gd_error_t e;
+    gd_error_init(&e);
+    for (int mi = 0; mi < 3; mi++)
+        for (int fam = 0; fam < 2; fam++)
+            for (int dir = 0; dir < 2; dir++)
+                for (int k = 0; k < 6; k++) {
+                    gd_gait_t g;
+                    gd_direction_t d = dir ? GD_DIR_CW : GD_DIR_CCW;
+                    if (fam == 0)
+                        assert_int_equal(gd_gait_circle(&g, amps[k], c, M_PI / 4, d, &e), GD_OK);
+                    else
+                        assert_int_equal(gd_gait_square(&g, amps[k], c, d, &e), GD_OK);
+                    assert_true(gd_displacement_uses_quarter(ms[mi], NULL, &g));
+                    double q[3], qt[3], ft[3];
+                    gd_disp_stats_t sq, sf;
+                    assert_int_equal(gd_displacement_exact(ms[mi], NULL, &g, NULL, 0, q, &sq, NULL, 0, &e), GD_OK);
+                    exact(ms[mi], NULL, &g, &tight, qt);
+                    assert_int_equal(gd_displacement_exact_full(ms[mi], NULL, &g, &tight, 0, ft, &sf, &e), GD_OK);
+                    assert_pose_near(q, ft, 1e-9 * (1 + gnorm(ft)));
+                    assert_pose_near(qt, ft, 3e-11 * (1 + gnorm(ft)));
+                    assert_true(q[1] == 0 && q[2] == 0);
+                    assert_true(fabs(ft[0]) > 1e-4);   /* a real motion */
+                    gd_gait_free(&g);
+                }
+}
+
+static void test_quarter_samples_and_derivative(void **state)
+{
+    (void)state;
+    /* Samples of an assembled circle cycle land on every quarter; each
+     * against the independent RK4 of the full curve to that s (4000 steps,
+     * its Richardson estimate asserted below 1e-11).  And the assembled dx/da
+     * against a central difference of the full integration (h = 1e-4, as
+     * in test_amplitude_derivative). */
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0, 0};
+    assert_int_equal(gd_gait_circle(&g, 1.7, c, M_PI / 4, GD_DIR_CW, &e), GD_OK);
+    assert_true(gd_displacement_uses_quarter(&purcell, NULL, &g));
+    gd_disp_sample_t smp[13];
+    double x[3], y[3];
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, NULL, smp, 13, &e), GD_OK);
+    exact(&purcell, NULL, &g, NULL, y);
+    assert_true(x[0] == y[0] && x[1] == y[1] && x[2] == y[2]);
+    for (int i = 0; i < 13; i++) {
+        double ref[3];
+        assert_true(fabs(smp[i].s - i / 12.0) < 1e-15);
+        rk4_to(&purcell, &g, 4000, smp[i].s, ref);
+        assert_pose_near(smp[i].g, ref, 1e-9 * (1 + gnorm(ref)));
+    }
+    assert_true(gnorm(smp[5].g) > 1e-2 && gnorm(smp[9].g) > 1e-2);
+    double r2[3], r4[3];
+    rk4_to(&purcell, &g, 2000, 1.0, r2);
+    rk4_to(&purcell, &g, 4000, 1.0, r4);
+    for (int i = 0; i < 3; i++)
+        assert_true(fabs(r2[i] - r4[i]) / 15 < 1e-11);
+    gd_gait_free(&g);
+    for (int fam = 0; fam < 2; fam++) {
+        gd_gait_t gp, gm;
+        double a = 1.3, h = 1e-4, dx[3], xp[3], xm[3];
+        if (fam == 0) {
+            assert_int_equal(gd_gait_circle(&g, a, c, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+            assert_int_equal(gd_gait_circle(&gp, a + h, c, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+            assert_int_equal(gd_gait_circle(&gm, a - h, c, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+        } else {
+            assert_int_equal(gd_gait_square(&g, a, c, GD_DIR_CW, &e), GD_OK);
+            assert_int_equal(gd_gait_square(&gp, a + h, c, GD_DIR_CW, &e), GD_OK);
+            assert_int_equal(gd_gait_square(&gm, a - h, c, GD_DIR_CW, &e), GD_OK);
+        }
+        assert_int_equal(gd_displacement_exact_da(&fluid, NULL, &g, &tight, 0, x, dx, NULL, &e), GD_OK);
+        assert_int_equal(gd_displacement_exact_full(&fluid, NULL, &gp, &tight, 0, xp, NULL, &e), GD_OK);
+        assert_int_equal(gd_displacement_exact_full(&fluid, NULL, &gm, &tight, 0, xm, NULL, &e), GD_OK);
+        for (int i = 0; i < 3; i++)
+            assert_true(fabs((xp[i] - xm[i]) / (2 * h) - dx[i]) < 1e-7 * (1 + fabs(dx[i])));
+        assert_true(fabs(dx[0]) > 1e-3);
+        gd_gait_free(&g);
+        gd_gait_free(&gp);
+        gd_gait_free(&gm);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -505,6 +695,10 @@ int main(void)
         cmocka_unit_test(test_samples),
         cmocka_unit_test(test_limits),
         cmocka_unit_test(test_amplitude_derivative),
+        cmocka_unit_test(test_quarter_symmetries),
+        cmocka_unit_test(test_quarter_applies),
+        cmocka_unit_test(test_quarter_against_full),
+        cmocka_unit_test(test_quarter_samples_and_derivative),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,10 +1,14 @@
 /* bench_displacement: wall time of the displacement methods (numbers only).
  *
  * exact circle (Purcell, amplitude 1, centred, phase pi/4, default
- * tolerances): median of 200 runs and CVODE steps; cBVI of the same gait:
- * median of 20; a 200-amplitude circle sweep (0.05 ... 5, exact only, with
- * extrema and zero-crossing refinement): median of 5.  Goals: exact under
- * 1 ms, sweep under 100 ms on one core. */
+ * tolerances): median of 200 runs and CVODE steps, by the quarter assembly
+ * (gd_displacement_exact) and by the full-cycle integration
+ * (gd_displacement_exact_full, what exact did before); cBVI of the same
+ * gait: median of 20; a 200-amplitude circle sweep (0.05 ... 5, exact only,
+ * with extrema and zero-crossing refinement) and the same for squares:
+ * median of 5; the sweep's 200 grid integrations alone, quarter and full,
+ * side by side in the same run: median of 5.  Goals: exact under 1 ms,
+ * sweep under 100 ms on one core. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -46,6 +50,15 @@ int main(void)
     printf("exact_circle_a1_cvode_steps %ld\n", st.steps);
     printf("exact_circle_a1_rhs_evals %ld\n", st.rhs_evals);
     printf("exact_circle_a1_x %.12f\n", x[0]);
+    for (int i = 0; i < 200; i++) {
+        double t0 = gd_monotonic_now();
+        if (gd_displacement_exact_full(&m, NULL, &g, NULL, 0, x, &st, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+    }
+    printf("exact_full_circle_a1_median_ms %.4f\n", 1e3 * median(t, 200));
+    printf("exact_full_circle_a1_cvode_steps %ld\n", st.steps);
+    printf("exact_full_circle_a1_x %.12f\n", x[0]);
     for (int i = 0; i < 20; i++) {
         double t0 = gd_monotonic_now();
         if (gd_displacement_cbvi(&m, NULL, &g, NULL, 0, tw, x, &e) != GD_OK)
@@ -80,5 +93,45 @@ int main(void)
     printf("sweep_circle_200_median_ms %.3f\n", 1e3 * median(t, 5));
     printf("sweep_circle_200_extrema %zu\n", nex);
     printf("sweep_circle_200_zero_crossings %zu\n", nz);
+    r.family = GD_FAMILY_SQUARE;
+    for (int i = 0; i < 5; i++) {
+        gd_sweep_result_t res;
+        double t0 = gd_monotonic_now();
+        if (gd_sweep_run(&m, NULL, &r, 0, &res, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+        nex = res.nextrema;
+        nz = res.nzeros;
+        gd_sweep_result_free(&res);
+    }
+    printf("sweep_square_200_median_ms %.3f\n", 1e3 * median(t, 5));
+    printf("sweep_square_200_extrema %zu\n", nex);
+    printf("sweep_square_200_zero_crossings %zu\n", nz);
+    /* the grid alone, alternating quarter and full runs so both see the
+     * same machine load */
+    double tq[5], tf[5];
+    long steps_q = 0, steps_f = 0;
+    for (int i = 0; i < 5; i++)
+        for (int full = 0; full < 2; full++) {
+            long steps = 0;
+            double t0 = gd_monotonic_now();
+            for (int k = 0; k < 200; k++) {
+                double a = 0.05 + (5.0 - 0.05) * k / 199.0;
+                if (gd_gait_circle(&g, a, c, M_PI / 4, GD_DIR_CCW, &e) != GD_OK)
+                    return 1;
+                gd_status_t s2 = full ? gd_displacement_exact_full(&m, NULL, &g, NULL, 0, x, &st, &e)
+                                      : gd_displacement_exact(&m, NULL, &g, NULL, 0, x, &st, NULL, 0, &e);
+                gd_gait_free(&g);
+                if (s2 != GD_OK)
+                    return 1;
+                steps += st.steps;
+            }
+            (full ? tf : tq)[i] = gd_monotonic_now() - t0;
+            *(full ? &steps_f : &steps_q) = steps;
+        }
+    printf("grid_circle_200_quarter_median_ms %.3f\n", 1e3 * median(tq, 5));
+    printf("grid_circle_200_quarter_cvode_steps %ld\n", steps_q);
+    printf("grid_circle_200_full_median_ms %.3f\n", 1e3 * median(tf, 5));
+    printf("grid_circle_200_full_cvode_steps %ld\n", steps_f);
     return 0;
 }
