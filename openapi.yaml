@@ -409,7 +409,7 @@ components:
         description: {type: string}
     ModelCatalogue:
       type: object
-      required: [models, presets, conventions, version]
+      required: [models, presets, conventions, tolerances, version]
       properties:
         models:
           type: array
@@ -787,7 +787,21 @@ components:
         path_length: {type: number}
         best_circle: {type: object, allOf: [{$ref: "#/components/schemas/OptimalGaitBestGait"}], nullable: true, description: "best centred circle of the same direction (amplitude, displacement, pmp_margin)"}
         best_square: {type: object, allOf: [{$ref: "#/components/schemas/OptimalGaitBestGait"}], nullable: true, description: "best centred square of the same direction"}
-        checks: {type: object, description: "residual, lambda1(0)+lambda2(0), lambda1(t_f)-lambda2(t_f), lambda3 - y deviation, costate consistency, end crossing angle, nu_min, displacement agreement"}
+        checks:
+          type: object
+          description: "the necessary conditions as numbers (null when not finite; nu_min null without an on-bound arc)"
+          required: [residual_lambda3_tf, lambda3_0, lambda1_plus_lambda2_at_start, lambda1_minus_lambda2_at_end, end_at_corner, lambda3_minus_y_deviation, costate_consistency, end_crossing_angle, nu_min, displacement_agreement]
+          properties:
+            residual_lambda3_tf: {type: number, nullable: true}
+            lambda3_0: {type: number, nullable: true}
+            lambda1_plus_lambda2_at_start: {type: number, nullable: true}
+            lambda1_minus_lambda2_at_end: {type: number, nullable: true}
+            end_at_corner: {type: boolean}
+            lambda3_minus_y_deviation: {type: number, nullable: true}
+            costate_consistency: {type: number, nullable: true}
+            end_crossing_angle: {type: number, nullable: true}
+            nu_min: {type: number, nullable: true}
+            displacement_agreement: {type: number, nullable: true, description: "|displacement.x - displacement_quarter.x|"}
         local_optimality:
           type: object
           description: "symmetric radial bumps, exact dx for each; passed when none increases x"
@@ -799,7 +813,16 @@ components:
             tolerance: {type: number}
             perturbations: {type: array, items: {type: object, required: [mode, eps, dx], properties: {mode: {type: integer}, eps: {type: number}, dx: {type: number}}}}
             method: {type: string}
-        zero_level: {type: object, description: "compare_zero_level only: hausdorff (rad), curve_index, closed, loop_integral"}
+        zero_level:
+          type: object
+          description: "compare_zero_level only: Hausdorff distance (rad) to the nearest zero-level curve of H_x (all null, with a note, when there is none)"
+          required: [hausdorff, curve_index, closed]
+          properties:
+            hausdorff: {type: number, nullable: true}
+            curve_index: {type: integer, nullable: true}
+            closed: {type: boolean, nullable: true}
+            loop_integral: {type: number, nullable: true}
+            note: {type: string}
     OptimalGaitBestGait:
       type: object
       required: [amplitude, direction, displacement, at_amplitude_limit, pmp_margin]
@@ -819,8 +842,8 @@ components:
         location: {type: array, nullable: true, items: {type: number}}
         value: {type: number, nullable: true}
         message: {type: string}
-        closest_approach: {type: object, nullable: true, description: "phi and tangent_ratio: where sqrt(A^2+B^2) was smallest (relative to its maximum on the arc) on the failing arcs"}
-        nearest_junction: {type: object, nullable: true, description: "compare_zero_level only: the H_x junction nearest the closest approach (phi, value, distance)"}
+        closest_approach: {type: object, nullable: true, description: "phi and tangent_ratio: where sqrt(A^2+B^2) was smallest (relative to its maximum on the arc) on the failing arcs", required: [phi, tangent_ratio], properties: {phi: {type: array, nullable: true, items: {type: number}, minItems: 2, maxItems: 2}, tangent_ratio: {type: number, nullable: true}}}
+        nearest_junction: {type: object, nullable: true, description: "compare_zero_level only: the H_x junction nearest the closest approach (phi, value, distance)", required: [phi, value, distance], properties: {phi: {type: array, nullable: true, items: {type: number}, minItems: 2, maxItems: 2}, value: {type: number, nullable: true}, distance: {type: number, nullable: true}}}
     OptimalGaitResponse:
       type: object
       required: [solutions, failures, scan, model, frame, displacement_frame, bound, search, tolerance, points, compare_zero_level, quarters_integrated, version]
@@ -847,7 +870,17 @@ components:
             max_angle: {type: number, description: "|phi| beyond which an arc has left the region"}
         points: {type: integer}
         compare_zero_level: {type: boolean}
-        zero_level: {type: object, description: "compare_zero_level only: the H_x zero set used"}
+        zero_level:
+          type: object
+          description: "compare_zero_level only: the H_x zero set used (curves summarised by their point count)"
+          required: [component, frame, region, grid, curves, junctions]
+          properties:
+            component: {type: string, enum: [x]}
+            frame: {type: string, enum: [middle, com_mean, minimum_perturbation]}
+            region: {type: object, required: [phi1, phi2], properties: {phi1: {type: array, items: {type: number}, minItems: 2, maxItems: 2}, phi2: {type: array, items: {type: number}, minItems: 2, maxItems: 2}}}
+            grid: {type: integer}
+            curves: {type: array, items: {type: object, required: [points, closed, integral], properties: {points: {type: integer}, closed: {type: boolean}, integral: {type: number, nullable: true}}}}
+            junctions: {type: array, items: {type: object, required: [phi, value], properties: {phi: {type: array, nullable: true, items: {type: number}, minItems: 2, maxItems: 2}, value: {type: number, nullable: true}}}}
         quarters_integrated: {type: integer}
         version: {type: string}
   responses:

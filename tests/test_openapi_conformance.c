@@ -38,6 +38,7 @@
 
 static td_daemon_t daemon_;     /* --max-body 65536, every exchange but 401 */
 static td_daemon_t keyed_;      /* --api-key, for the 401 answers */
+static td_daemon_t hurried_;    /* --deadline-ms 1, for a 504 answer */
 static char dir_[256];          /* recorded exchanges */
 static int n_exchanges_;
 
@@ -70,7 +71,9 @@ static int setup(void **state)
         return -1;
     if (td_daemon_start(&daemon_, "--workers 2 --max-body 65536 --cache :memory:") != 0)
         return -1;
-    return td_daemon_start(&keyed_, "--workers 1 --api-key conformance-key --cache :memory:");
+    if (td_daemon_start(&keyed_, "--workers 1 --api-key conformance-key --cache :memory:") != 0)
+        return -1;
+    return td_daemon_start(&hurried_, "--workers 1 --deadline-ms 1 --cache :memory:");
 }
 
 static void remove_dir(const char *path)
@@ -99,17 +102,22 @@ static int teardown(void **state)
     (void)state;
     int a = td_daemon_stop(&daemon_);
     int b = td_daemon_stop(&keyed_);
+    int c = td_daemon_stop(&hurried_);
     if (!getenv("GAITD_KEEP_EXCHANGES"))
         remove_dir(dir_);
     else
         fprintf(stderr, "exchanges kept in %s\n", dir_);
-    return a == 0 && b == 0 ? 0 : -1;
+    return a == 0 && b == 0 && c == 0 ? 0 : -1;
 }
 
-/* Write one exchange as JSON for the validator. */
+/* What the validator checks of the request body. */
+enum { REQ_UNCHECKED = 0, REQ_VALID = 1, REQ_INVALID = -1 };
+
+/* Write one exchange as JSON for the validator.  check is REQ_VALID for a
+ * request the daemon accepted (it must satisfy the documented request schema)
+ * and REQ_INVALID for a 422 whose cause the schema expresses (it must not). */
 static void record(const char *name, const char *method, const char *path,
-                   const td_response_t *r, const char *req_ct, const char *req,
-                   int validate_request)
+                   const td_response_t *r, const char *req_ct, const char *req, int check)
 {
     const char *ct = td_header(r, "Content-Type");
     const char *allow = td_header(r, "Allow");
@@ -118,7 +126,10 @@ static void record(const char *name, const char *method, const char *path,
                            "status", (json_int_t)r->status, "content_type", ct,
                            "allow", allow, "body", r->body ? r->body : "", r->body ? r->body_len : 0,
                            "request_content_type", req_ct, "request", req,
-                           "validate_request", validate_request);
+                           "validate_request", check == REQ_VALID);
+    assert_non_null(ex);
+    if (check == REQ_INVALID)
+        json_object_set_new(ex, "request_invalid", json_true());
     assert_non_null(ex);
     char file[512];
     snprintf(file, sizeof file, "%s/%03d-%s.json", dir_, n_exchanges_++, name);
@@ -129,7 +140,7 @@ static void record(const char *name, const char *method, const char *path,
 /* Send, assert the contract's status, record.  req_ct NULL sends no body type. */
 static void exchange_on(const td_daemon_t *d, const char *name, const char *method,
                         const char *path, const char *const *headers, const char *req_ct,
-                        const char *body, long want, int validate_request)
+                        const char *body, long want, int check)
 {
     td_response_t r;
     const char *h[8];
@@ -147,13 +158,21 @@ static void exchange_on(const td_daemon_t *d, const char *name, const char *meth
         print_message("%s: %s %s answered %ld, want %ld: %.400s\n", name, method, path,
                       r.status, want, r.body ? r.body : "");
     assert_int_equal(r.status, want);
-    record(name, method, path, &r, req_ct, body, validate_request);
+    record(name, method, path, &r, req_ct, body, check);
     td_response_free(&r);
 }
 
+/* A 200 request must satisfy the request schema; a 422 must violate it
+ * (post_422_semantic for a cause the schema cannot express). */
 static void post(const char *name, const char *path, const char *body, long want)
 {
-    exchange_on(&daemon_, name, "POST", path, NULL, "application/json", body, want, want == 200);
+    exchange_on(&daemon_, name, "POST", path, NULL, "application/json", body, want,
+                want == 200 ? REQ_VALID : want == 422 ? REQ_INVALID : REQ_UNCHECKED);
+}
+
+static void post_422_semantic(const char *name, const char *path, const char *body)
+{
+    exchange_on(&daemon_, name, "POST", path, NULL, "application/json", body, 422, REQ_UNCHECKED);
 }
 
 static void test_infrastructure(void **state)
@@ -206,8 +225,15 @@ static void test_connection(void **state)
          "\"drag_coefficient\":2},\"shapes\":[[0.3,-0.2]]}", 200);
     post("connection-422-shape", "/v1/connection",
          "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0],[1]]}", 422);
-    post("connection-422-model", "/v1/connection",
-         "{\"model\":{\"preset\":\"purcell\",\"aspect_ratio\":0.2},\"shapes\":[[0,0]]}", 422);
+    post("connection-perfect-fluid-defaults", "/v1/connection",
+         "{\"model\":{\"type\":\"perfect_fluid\"},\"shapes\":[[0,0]]}", 200);
+    post("connection-422-unknown-member", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]],\"shape\":[0,0]}", 422);
+    post("connection-422-links", "/v1/connection",
+         "{\"model\":{\"type\":\"purcell\",\"links\":[1,-1,1]},\"shapes\":[[0,0]]}", 422);
+    /* A perfect-fluid member on a Purcell preset: the schema does not tie members to the type. */
+    post_422_semantic("connection-422-model", "/v1/connection",
+                      "{\"model\":{\"preset\":\"purcell\",\"aspect_ratio\":0.2},\"shapes\":[[0,0]]}");
     post("connection-400", "/v1/connection", "{\"model\":", 400);
     exchange_on(&daemon_, "connection-415", "POST", "/v1/connection", NULL, "text/plain",
                 "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]]}", 415, 0);
@@ -254,7 +280,15 @@ static void test_displacement(void **state)
          "\"points\":[[1,0],[0,1],[-1,0],[0,-1]],\"interpolation\":\"spline\"}}", 200);
     post("displacement-422-gait", "/v1/displacement",
          "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":0}}", 422);
+    post("displacement-cbvi-only", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1},"
+         "\"methods\":[\"cbvi\"]}", 200);
     post("displacement-422-missing", "/v1/displacement", "{\"model\":{\"preset\":\"purcell\"}}", 422);
+    post("displacement-422-method", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"square\",\"half_width\":0.5},"
+         "\"methods\":[\"euler\"]}", 422);
+    post("displacement-422-polyline", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"polyline\",\"points\":[[0,0],[1,1]]}}", 422);
     post("displacement-400", "/v1/displacement", "[1,", 400);
     exchange_on(&daemon_, "displacement-405", "PUT", "/v1/displacement", NULL, "application/json",
                 "{}", 405, 0);
@@ -273,6 +307,13 @@ static void test_sweep(void **state)
     post("sweep-single", "/v1/sweep",
          "{\"model\":{\"preset\":\"perfect_fluid_eta_1_3\"},\"family\":\"circle\",\"phase\":0,"
          "\"amplitudes\":{\"from\":0.5,\"to\":0.5,\"count\":1}}", 200);
+    post("sweep-bvi-minpert", "/v1/sweep",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"grid\":21},\"family\":\"circle\",\"methods\":[\"bvi\"],"
+         "\"amplitudes\":{\"from\":0.2,\"to\":1,\"count\":3}}", 200);
+    post("sweep-422-count", "/v1/sweep",
+         "{\"model\":{\"preset\":\"purcell\"},\"family\":\"circle\","
+         "\"amplitudes\":{\"from\":0.2,\"to\":1,\"count\":0}}", 422);
     post("sweep-422", "/v1/sweep",
          "{\"model\":{\"preset\":\"purcell\"},\"family\":\"triangle\","
          "\"amplitudes\":{\"from\":0.2,\"to\":1,\"count\":4}}", 422);
@@ -295,6 +336,8 @@ static void test_height_functions(void **state)
     post("height-413", "/v1/height-functions",
          "{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"count\":1001},"
          "\"phi2\":{\"count\":1001}}}", 413);
+    post_422_semantic("height-422-frame-options", "/v1/height-functions",
+                      "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"middle\",\"frame_options\":{\"grid\":21}}");
     post("height-422", "/v1/height-functions",
          "{\"model\":{\"preset\":\"purcell\"},\"components\":[\"z\"]}", 422);
 }
@@ -309,6 +352,19 @@ static void test_optimal_gait(void **state)
     post("optimal-gait-compare", "/v1/optimal-gait",
          "{\"model\":{\"preset\":\"purcell\"},\"bound\":null,\"search\":{\"phi1_0\":[0.5,3.4],"
          "\"samples\":12},\"compare_zero_level\":true,\"frame\":\"com_mean\",\"points\":64}", 200);
+    post("optimal-gait-perfect-fluid", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"search\":{\"samples\":6},\"points\":32}", 200);
+    post("optimal-gait-422-points", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"purcell\"},\"points\":8}", 422);
+    /* A 1 ms deadline on a computation of about 0.1 s is a 504; whatever the
+     * status, it must be one the document lists, with its documented body. */
+    td_response_t r;
+    const char *og = "{\"model\":{\"preset\":\"purcell\"}}";
+    const char *h[] = {"Content-Type: application/json", NULL};
+    assert_int_equal(td_request(&hurried_, "POST", "/v1/optimal-gait", h, og, &r), 0);
+    assert_true(r.status == 504 || r.status == 200);
+    record("optimal-gait-deadline", "POST", "/v1/optimal-gait", &r, "application/json", og, REQ_VALID);
+    td_response_free(&r);
     post("optimal-gait-422", "/v1/optimal-gait",
          "{\"model\":{\"preset\":\"purcell\"},\"bound\":-1}", 422);
 }

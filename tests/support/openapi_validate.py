@@ -8,7 +8,7 @@ EXCHANGE_DIR holds one JSON file per exchange (written by
 tests/test_openapi_conformance.c):
   {"name", "method", "path", "status", "content_type", "allow": str|null,
    "body": text, "request_content_type": str|null, "request": text|null,
-   "validate_request": bool}
+   "validate_request": bool, "request_invalid": bool (optional)}
 
 For each exchange the operation (path + method) is looked up in the document;
 an unknown path must be a documented-style 404 (components.responses.NotFound),
@@ -17,8 +17,10 @@ header lists exactly the documented methods (HEAD and OPTIONS are implicit).
 Otherwise the status must be one the operation documents, the content type one
 its response documents, and the body must validate against that schema.  With
 "validate_request" the request body must validate against the documented
-request schema.  Every operation of the document must be exercised at least
-once (so a new endpoint cannot go unchecked).
+request schema; with "request_invalid" (a 422 whose cause the schema can
+express) it must not.  Every operation of the document must be exercised at least
+once (so a new endpoint cannot go unchecked), and every member of every
+recorded 200 answer must be typed (a value of another type makes it fail).
 
 OpenAPI 3.0 schemas are translated to JSON Schema draft 7: nullable: true makes
 it anyOf [{type: null}, the schema] (so also for an enum or allOf), a boolean exclusiveMinimum/Maximum becomes
@@ -242,6 +244,17 @@ def check_exchange(chk, ex, exercised):
                         fails += chk.validate(schema, inst, True, where + " response")
                 else:
                     fails += chk.validate(schema, body, True, where + " response")
+    if ex.get("request_invalid") and op is not None:
+        # The daemon refused it (422) for a reason the request schema expresses.
+        rb = resolve(spec, op.get("requestBody", {}))
+        media = (rb.get("content") or {}).get("application/json")
+        try:
+            inst = json.loads(ex.get("request") or "")
+        except ValueError:
+            inst = None
+        if media is not None and inst is not None and not chk.validate(media["schema"], inst, False, where):
+            fails.append("%s: the daemon refused this request but the documented request schema "
+                         "accepts it" % where)
     if ex.get("validate_request"):
         if op is None:
             fails.append("%s: validate_request on an undocumented operation" % where)
@@ -263,6 +276,80 @@ def check_exchange(chk, ex, exercised):
                 else:
                     fails += chk.validate(media["schema"], inst, False, where + " request")
     return fails
+
+
+def truncate(v):
+    """Arrays longer than 4 cut to 4 (keeps every documented minItems) so mutations stay cheap."""
+    if isinstance(v, dict):
+        return {k: truncate(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [truncate(x) for x in v[:4]]
+    return v
+
+
+def member_paths(v, path=()):
+    """Every object member and first list element below v, as paths of keys and indices."""
+    if isinstance(v, dict):
+        for k, x in v.items():
+            yield path + (k,)
+            yield from member_paths(x, path + (k,))
+    elif isinstance(v, list) and v:
+        yield path + (0,)
+        yield from member_paths(v[0], path + (0,))
+
+
+def at(v, path):
+    for p in path:
+        v = v[p]
+    return v
+
+
+def wrong_value(v):
+    """A value of a JSON type other than v's."""
+    return 12345 if isinstance(v, str) else "wrong-type"
+
+
+def check_mutations(chk, exchanges):
+    """Every member of every 200 answer is typed by the document: given a value of
+    another type, the answer must fail.  Each distinct member path (list indices
+    folded) is tried once, in the first answer that has it.  Also returns, as
+    notes, top-level members present in every answer of an operation but not
+    required (candidates for `required`)."""
+    fails, seen = [], set()
+    presence = {}
+    for ex in exchanges:
+        if str(ex["status"]) != "200" or not is_json(ex.get("content_type")):
+            continue
+        op = resolve(chk.spec, chk.spec["paths"][ex["path"]][ex["method"].lower()])
+        media = None
+        for k, m in resolve(chk.spec, op["responses"]["200"])["content"].items():
+            if media_base(k) == media_base(ex.get("content_type")):
+                media = m
+        body = truncate(json.loads(ex["body"]))
+        key = (ex["method"], ex["path"])
+        presence.setdefault(key, []).append(set(body) if isinstance(body, dict) else set())
+        for path in member_paths(body):
+            folded = (key, tuple("[]" if isinstance(p, int) else p for p in path))
+            if folded in seen:
+                continue
+            seen.add(folded)
+            mutated = copy.deepcopy(body)
+            parent = at(mutated, path[:-1])
+            parent[path[-1]] = wrong_value(parent[path[-1]])
+            if not chk.validate(media["schema"], mutated, True, "mutation"):
+                fails.append("%s (%s %s): /%s accepts a value of any type (undocumented type)"
+                             % (ex["name"], ex["method"], ex["path"], "/".join(map(str, path))))
+    notes = []
+    for (method, path), sets in presence.items():
+        always = set.intersection(*sets) if sets else set()
+        op = chk.spec["paths"][path][method.lower()]
+        media = list(resolve(chk.spec, op["responses"]["200"])["content"].values())[0]
+        sch = resolve(chk.spec, media["schema"])
+        req = set(sch.get("required", []))
+        for m in sorted(always - req):
+            notes.append("note: %s %s: member %r is in every recorded answer but not required"
+                         % (method, path, m))
+    return fails, notes
 
 
 def main(argv):
@@ -294,6 +381,15 @@ def main(argv):
         with open(os.path.join(argv[2], f)) as fh:
             ex = json.load(fh)
         fails += check_exchange(chk, ex, exercised)
+    if not partial:
+        exchanges = []
+        for f in files:
+            with open(os.path.join(argv[2], f)) as fh:
+                exchanges.append(json.load(fh))
+        mfails, notes = check_mutations(chk, exchanges)
+        fails += mfails
+        for n in notes:
+            print("openapi: " + n)
     fails += sorted(set(DOC_ERRORS))
     for name, item in spec.get("paths", {}).items():
         for m in item:
