@@ -174,6 +174,7 @@ typedef struct {
     gd_disp_tol_t disp_tol;     /* exact re-integration */
     int local_check;            /* perturbation check */
     int check_points;           /* vertices of a spline loop in the check (0: default) */
+    int check_full_loop;        /* linear loops: check the whole loop, not its half */
     int best_gaits;             /* best circle / square of the same direction */
 } gd_pmp_req_t;
 
@@ -189,6 +190,7 @@ typedef struct {
     int done, passed;
     double tolerance;           /* dx allowed above 0 (integration noise) */
     size_t npoints;             /* vertices of the checked loops */
+    int half_loop;              /* checked on the half loop closed by the diagonal (x / 2) */
     double x_base;              /* exact x of the unperturbed loop at npoints */
     double max_dx;
     gd_pmp_perturb_t p[GD_PMP_NPERTURB];

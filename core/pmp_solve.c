@@ -251,12 +251,21 @@ static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[
 /* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
  * bound: they keep the loop's symmetry and its start on the diagonal.  Each
  * dx compares two loops of the same discretisation, so its errors cancel
- * except the integrator's.  A spline loop is checked at check_points
- * vertices when it has more: the spline's x converges as h^4 (tests: 1e-10
- * between 128 and 2048 points), so the check's loops are the gait to far
- * below the check's tolerance, at a fraction of the cost (every polyline
- * vertex is a restart of the exact integrator).  A linear loop (bound arcs)
- * converges as h^2 and is always checked as reported. */
+ * except the integrator's.  Every polyline vertex is a restart of the exact
+ * integrator, so the check is made cheaper in two exact ways:
+ *  - a spline loop is checked at check_points vertices when it has more:
+ *    the spline's x converges as h^4 (tests: 1e-10 between 128 and 2048
+ *    points), so the check's loops are the gait to far below the check's
+ *    tolerance;
+ *  - a linear loop (bound arcs; it converges as h^2 and is checked at its
+ *    own vertices) is checked on its first half, (a, a) -> (-a, -a), closed
+ *    by the diagonal chord.  The half moves by (2 x1, 2 y1, 0) (assembly
+ *    above) and along the diagonal the diagonal mirror P leaves phi and
+ *    phi' fixed, so A(phi) phi' = diag(-1, 1, -1) A(phi) phi': the chord is
+ *    a pure y translation and the closed half moves by exactly x / 2.  The
+ *    bumps and the clipping are symmetric, so this holds for every
+ *    perturbed loop too.  (A spline through the half would round the chord
+ *    off, so spline loops are checked whole.) */
 static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                                gd_pmp_solution_t *sol, double deadline, gd_error_t *err)
 {
@@ -265,18 +274,29 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     double (*base)[2] = sol->points;
     size_t nb = sol->npoints;
     gd_status_t st = GD_OK;
+    double scale = 1;
     lc->x_base = sol->displacement[0];
+    lc->half_loop = 0;
     if (sol->interpolation == GD_INTERP_SPLINE && cp < req->points) {
         if ((st = loop_points(&sol->quarter, cp, sol->direction, &base, &nb, err)) != GD_OK)
             return st;
+    } else if (sol->interpolation == GD_INTERP_LINEAR && !req->check_full_loop && nb % 4 == 0 &&
+               base[0][0] == base[0][1] && base[nb / 2][0] == -base[0][0] &&
+               base[nb / 2][1] == -base[0][1]) {
+        nb = nb / 2 + 1; /* vertices 0 .. 2M: (a, a) -> (-a, -a); the closure is the chord */
+        scale = 2;
+        lc->half_loop = 1;
+    }
+    if (base != sol->points || lc->half_loop) {
         double g[3];
         st = exact_of_points(model, (const double (*)[2])base, nb, sol->interpolation,
                              &req->disp_tol, deadline, g, err);
         if (st != GD_OK) {
-            free(base);
+            if (base != sol->points)
+                free(base);
             return st;
         }
-        lc->x_base = g[0];
+        lc->x_base = scale * g[0];
     }
     lc->npoints = nb;
     double (*pp)[2] = malloc(nb * sizeof *pp);
@@ -309,7 +329,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                                  &req->disp_tol, deadline, g, err);
             if (st != GD_OK)
                 break;
-            double dx = g[0] - lc->x_base;
+            double dx = scale * g[0] - lc->x_base;
             lc->p[n].mode = mode;
             lc->p[n].eps = e;
             lc->p[n].dx = dx;

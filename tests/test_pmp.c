@@ -625,6 +625,44 @@ static void test_local_check_resampling(void **state)
     }
 }
 
+/* A linear loop (bound arcs) is checked on its half closed by the diagonal
+ * chord, which moves by exactly x / 2 (derivation in pmp_solve.c).  Checked
+ * against the whole loop on Purcell's reversed gait at b = 3.2: measured
+ * agreement of the eight dx and of x: 1e-11 (the integrator's noise; the
+ * check's tolerance is 7.7e-9, the smallest |dx| 4.9e-4). */
+static void test_local_check_half_loop(void **state)
+{
+    (void)state;
+    gd_model_t m = purcell();
+    gd_pmp_local_check_t lc[2];
+    double x[2];
+    for (int full = 0; full < 2; full++) {
+        gd_pmp_req_t r;
+        gd_pmp_req_default(&r);
+        r.bound = 3.2;
+        r.phi1_0[0] = 2.6;
+        r.phi1_0[1] = 2.8;
+        r.samples = 2;
+        r.best_gaits = 0;
+        r.check_full_loop = full;
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(res.nsolutions, 1);
+        assert_int_equal(res.solutions[0].interpolation, GD_INTERP_LINEAR);
+        lc[full] = res.solutions[0].local;
+        x[full] = res.solutions[0].displacement[0];
+        gd_pmp_result_free(&res);
+    }
+    assert_true(lc[0].half_loop && !lc[1].half_loop);
+    assert_true(lc[0].done && lc[0].passed && lc[1].done && lc[1].passed);
+    assert_true(fabs(lc[0].x_base - x[0]) < 1e-9);
+    assert_true(lc[1].x_base == x[1]);
+    for (int i = 0; i < GD_PMP_NPERTURB; i++)
+        assert_true(fabs(lc[0].p[i].dx - lc[1].p[i].dx) < 1e-9);
+}
+
 static void test_no_solution_diagnosis(void **state)
 {
     (void)state;
@@ -709,6 +747,7 @@ int main(void)
         cmocka_unit_test(test_perfect_fluid_bounded_reversed),
         cmocka_unit_test(test_tolerance_convergence),
         cmocka_unit_test(test_local_check_resampling),
+        cmocka_unit_test(test_local_check_half_loop),
         cmocka_unit_test(test_no_solution_diagnosis),
         cmocka_unit_test(test_bad_inputs),
     };
