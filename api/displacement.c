@@ -204,7 +204,9 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     if (st == GD_OK && (r->methods & 4u))
         st = gd_displacement_cbvi(&r->model, &fr.frame, &r->gait, &r->tol, deadline, twist, cb, &ce);
     if (st != GD_OK) {
-        api_error_from_core(err, &ce, "");
+        /* Every integration failure comes from the gait (the model and
+         * frame were validated in parse): name it when core names nothing. */
+        api_error_from_core(err, &ce, ce.field[0] ? "" : "/gait");
         goto done;
     }
     out = json_object();

@@ -283,7 +283,8 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
     json_t *ans = NULL, *height = NULL, *zl = NULL, *tol_abs = NULL;
     gd_status_t st = gd_height_grid(&r->model, &fr.frame, r->axis, r->components, deadline, &grid, &ge);
     if (st != GD_OK) {
-        api_error_from_core(err, &ge, "");
+        /* a value that cannot be computed is a node of the requested grid */
+        api_error_from_core(err, &ge, ge.field[0] ? "" : "/grid");
         api_frame_release(&fr);
         return NULL;
     }
@@ -305,7 +306,7 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         gd_zero_set_t z;
         st = gd_zero_level(grid.H[c], r->axis, &o, &z, &ge);
         if (st != GD_OK) {
-            api_error_from_core(err, &ge, "");
+            api_error_from_core(err, &ge, ge.field[0] ? "" : "/zero_level");
             ok = 0;
             break;
         }

@@ -13,6 +13,10 @@
 
 #define TWO_PI 6.283185307179586
 #define MAX_ABS_PHASE 1000.0
+/* Shortest polyline side, as a fraction of the loop's length: PMP's loops
+ * keep vertices >= 1e-9 apart, and below ~1e-15 the chord-length knots
+ * coincide in double precision. */
+#define GD_GAIT_MIN_SIDE_FRACTION 1e-13
 
 static int finite_within(double v, double lim)
 {
@@ -141,6 +145,17 @@ static gd_status_t prepare_polyline(gd_gait_t *g, gd_error_t *err)
         g->knots[i + 1] = g->knots[i] + hypot(q[0] - p[0], q[1] - p[1]);
     }
     double total = g->knots[n];
+    /* A side far shorter than the loop has a parameter interval that rounds
+     * to (almost) nothing: the spline through it blows up and the
+     * integrators cannot step across it, so it is an input error, named. */
+    for (size_t i = 0; i < n; i++)
+        if (!(g->knots[i + 1] - g->knots[i] >= GD_GAIT_MIN_SIDE_FRACTION * total)) {
+            free(work);
+            snprintf(f, sizeof f, "points/%zu", (i + 1) % n);
+            return gd_error_set(err, GD_EINVAL, f,
+                                "is closer than %g of the loop's length to the previous point; "
+                                "merge the two points", GD_GAIT_MIN_SIDE_FRACTION);
+        }
     for (size_t i = 1; i < n; i++)
         g->knots[i] /= total;
     g->knots[n] = 1;
