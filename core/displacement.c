@@ -151,6 +151,17 @@ static int reconstruction_rhs(double s, N_Vector yv, N_Vector ydotv, void *user)
     return 0;
 }
 
+/* CVODE's safety factor in the fixed-point convergence test (default 0.1).
+ * Measured over a 200-amplitude Purcell circle sweep: 0.3 needs 19% fewer
+ * right-hand sides (38677 instead of 47553) for the same steps, and the
+ * error against (1e-13, 1e-15) stayed at 2.2e-10 (1 + |g|) over circles
+ * and squares 0.05 ... 5 of three models; 1 and above cost accuracy
+ * (2.9e-10) for little more.  Maximum order 12 (the default; 8 and below
+ * take more steps), CVODE's own initial step (1e-5 ... 1e-2 given took
+ * more) and the fixed-point iteration limit (2 ... 5: no change) are
+ * left as they are. */
+#define NONLIN_CONV_COEF 0.3
+
 static gd_status_t cvode_fail(rhs_data_t *d, gd_error_t *err, int flag, const char *what)
 {
     if (d->status != GD_OK)
@@ -208,7 +219,8 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
         (flag = CVodeInit(mem, reconstruction_rhs, 0.0, y)) != CV_SUCCESS ||
         (flag = CVodeSetNonlinearSolver(mem, nls)) != CV_SUCCESS ||
         (flag = CVodeSStolerances(mem, rtol_seg, atol_seg)) != CV_SUCCESS ||
-        (flag = CVodeSetUserData(mem, &d)) != CV_SUCCESS) {
+        (flag = CVodeSetUserData(mem, &d)) != CV_SUCCESS ||
+        (flag = CVodeSetNonlinConvCoef(mem, NONLIN_CONV_COEF)) != CV_SUCCESS) {
         st = cvode_fail(&d, err, flag, "setup");
         goto done;
     }

@@ -8,10 +8,13 @@
  * with extrema and zero-crossing refinement) and the same for squares:
  * median of 5; the sweep's 200 grid integrations alone, quarter and full,
  * side by side in the same run: median of 5.  Goals: exact under 1 ms,
- * sweep under 100 ms on one core. */
+ * sweep under 100 ms on one core.  The sweeps and grids also print the
+ * process CPU time (_cpu_), which time spent waiting for a shared core
+ * does not inflate. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include "displacement.h"
 #include "roots.h"
@@ -21,6 +24,13 @@ static int cmp(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return x < y ? -1 : x > y;
+}
+
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static double median(double *v, int n)
@@ -80,41 +90,46 @@ int main(void)
                         .methods = GD_METHOD_EXACT};
     gd_disp_tol_default(&r.tol);
     size_t nex = 0, nz = 0;
+    double cpu[5];
     for (int i = 0; i < 5; i++) {
         gd_sweep_result_t res;
-        double t0 = gd_monotonic_now();
+        double t0 = gd_monotonic_now(), c0 = cpu_now();
         if (gd_sweep_run(&m, NULL, &r, 0, &res, &e) != GD_OK)
             return 1;
         t[i] = gd_monotonic_now() - t0;
+        cpu[i] = cpu_now() - c0;
         nex = res.nextrema;
         nz = res.nzeros;
         gd_sweep_result_free(&res);
     }
     printf("sweep_circle_200_median_ms %.3f\n", 1e3 * median(t, 5));
+    printf("sweep_circle_200_cpu_median_ms %.3f\n", 1e3 * median(cpu, 5));
     printf("sweep_circle_200_extrema %zu\n", nex);
     printf("sweep_circle_200_zero_crossings %zu\n", nz);
     r.family = GD_FAMILY_SQUARE;
     for (int i = 0; i < 5; i++) {
         gd_sweep_result_t res;
-        double t0 = gd_monotonic_now();
+        double t0 = gd_monotonic_now(), c0 = cpu_now();
         if (gd_sweep_run(&m, NULL, &r, 0, &res, &e) != GD_OK)
             return 1;
         t[i] = gd_monotonic_now() - t0;
+        cpu[i] = cpu_now() - c0;
         nex = res.nextrema;
         nz = res.nzeros;
         gd_sweep_result_free(&res);
     }
     printf("sweep_square_200_median_ms %.3f\n", 1e3 * median(t, 5));
+    printf("sweep_square_200_cpu_median_ms %.3f\n", 1e3 * median(cpu, 5));
     printf("sweep_square_200_extrema %zu\n", nex);
     printf("sweep_square_200_zero_crossings %zu\n", nz);
     /* the grid alone, alternating quarter and full runs so both see the
      * same machine load */
-    double tq[5], tf[5];
+    double tq[5], tf[5], cq[5], cf[5];
     long steps_q = 0, steps_f = 0;
     for (int i = 0; i < 5; i++)
         for (int full = 0; full < 2; full++) {
             long steps = 0;
-            double t0 = gd_monotonic_now();
+            double t0 = gd_monotonic_now(), c0 = cpu_now();
             for (int k = 0; k < 200; k++) {
                 double a = 0.05 + (5.0 - 0.05) * k / 199.0;
                 if (gd_gait_circle(&g, a, c, M_PI / 4, GD_DIR_CCW, &e) != GD_OK)
@@ -127,11 +142,14 @@ int main(void)
                 steps += st.steps;
             }
             (full ? tf : tq)[i] = gd_monotonic_now() - t0;
+            (full ? cf : cq)[i] = cpu_now() - c0;
             *(full ? &steps_f : &steps_q) = steps;
         }
     printf("grid_circle_200_quarter_median_ms %.3f\n", 1e3 * median(tq, 5));
+    printf("grid_circle_200_quarter_cpu_median_ms %.3f\n", 1e3 * median(cq, 5));
     printf("grid_circle_200_quarter_cvode_steps %ld\n", steps_q);
     printf("grid_circle_200_full_median_ms %.3f\n", 1e3 * median(tf, 5));
+    printf("grid_circle_200_full_cpu_median_ms %.3f\n", 1e3 * median(cf, 5));
     printf("grid_circle_200_full_cvode_steps %ld\n", steps_f);
     return 0;
 }
