@@ -489,6 +489,8 @@ static gd_status_t best_family(const gd_model_t *model, gd_family_t fam, const i
                    right = k + 1 < BEST_GRID ? sg * v[k + 1] : -INFINITY;
             if (!(here > left && here >= right))
                 continue;
+            if (k == 0 && !(here > 0))
+                continue; /* x falls from 0 at a = 0: no maximum there to refine */
             double a = amp[k], g[3], dg[3];
             int end = k + 1 == BEST_GRID;
             if (end) {
