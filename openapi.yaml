@@ -305,6 +305,7 @@ components:
         are a 422 naming them.  Answers echo the model with every parameter filled
         in (and "preset" when one was named).
       type: object
+      anyOf: [{required: [preset]}, {required: [type]}]
       additionalProperties: false
       properties:
         preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
@@ -378,7 +379,7 @@ components:
       properties:
         model: {$ref: "#/components/schemas/Model"}
         frame: {$ref: "#/components/schemas/Frame"}
-        frame_options: {type: object, description: "minimum_perturbation only (region, grid); see the height-functions section"}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only (422 with another frame) (region, grid); see the height-functions section"}
         shapes:
           type: array
           minItems: 1
@@ -458,10 +459,10 @@ components:
       properties:
         type: {type: string, enum: [ellipse]}
         radii: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}}
-        rotation: {type: number, default: 0, description: "angle of the first axis from phi1"}
+        rotation: {type: number, default: 0, minimum: -1000, maximum: 1000, description: "angle of the first axis from phi1"}
         center: {$ref: "#/components/schemas/Point2"}
         direction: {$ref: "#/components/schemas/Direction"}
-        phase: {type: number, default: 0}
+        phase: {type: number, default: 0, minimum: -1000, maximum: 1000}
     SquareGait:
       type: object
       required: [type, half_width]
@@ -517,8 +518,8 @@ components:
       additionalProperties: false
       description: "rtol/atol of CVODE and of the quadratures, each in (0, 1e-3]; raised to the floors rtol 1e-13, atol 1e-15"
       properties:
-        rtol: {type: number, default: 1.0e-11}
-        atol: {type: number, default: 1.0e-12}
+        rtol: {type: number, default: 1.0e-11, minimum: 0, exclusiveMinimum: true, maximum: 1.0e-3}
+        atol: {type: number, default: 1.0e-12, minimum: 0, exclusiveMinimum: true, maximum: 1.0e-3}
     Pose:
       type: object
       required: [x, y, theta]
@@ -533,11 +534,11 @@ components:
       properties:
         model: {$ref: "#/components/schemas/Model"}
         frame: {$ref: "#/components/schemas/Frame"}
-        frame_options: {type: object, description: "minimum_perturbation only"}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only (422 with another frame)"}
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact, bvi, cbvi]}
         tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
-        samples: {type: integer, minimum: 0, maximum: 10000, default: 0, description: "0, or n >= 2 trajectory points at s = i/(n-1)"}
+        samples: {type: integer, minimum: 0, maximum: 10000, not: {enum: [1]}, default: 0, description: "0, or n >= 2 trajectory points at s = i/(n-1)"}
     DisplacementResponse:
       type: object
       required: [model, frame, gait, methods, tolerance, version]
@@ -585,7 +586,7 @@ components:
       properties:
         model: {$ref: "#/components/schemas/Model"}
         frame: {$ref: "#/components/schemas/Frame"}
-        frame_options: {type: object}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only (422 with another frame)"}
         family: {type: string, enum: [circle, square]}
         direction: {$ref: "#/components/schemas/Direction"}
         center: {$ref: "#/components/schemas/Point2"}
@@ -739,21 +740,21 @@ components:
           type: object
           additionalProperties: false
           properties:
-            phi1_0: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "[lo, hi], 0 < lo < hi (< bound)"}
+            phi1_0: {type: array, items: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 6.5}, minItems: 2, maxItems: 2, description: "[lo, hi], 0 < lo < hi (< bound)"}
             samples: {type: integer, minimum: 2, maximum: 400, default: 24}
         tolerance:
           type: object
           additionalProperties: false
           properties:
-            rtol: {type: number, default: 1.0e-10, description: "CVODE, shooting"}
-            atol: {type: number, default: 1.0e-12}
-            phi1_0: {type: number, default: 1.0e-10, description: "Brent tolerance on phi1(0) (rad)"}
-            displacement_rtol: {type: number, description: "exact re-integration (displacement defaults)"}
-            displacement_atol: {type: number}
+            rtol: {type: number, default: 1.0e-10, minimum: 1.0e-13, maximum: 1.0e-4, description: "CVODE, shooting"}
+            atol: {type: number, default: 1.0e-12, minimum: 1.0e-15, maximum: 1.0e-4}
+            phi1_0: {type: number, default: 1.0e-10, minimum: 1.0e-13, maximum: 1.0e-3, description: "Brent tolerance on phi1(0) (rad)"}
+            displacement_rtol: {type: number, minimum: 1.0e-13, maximum: 1.0e-3, description: "exact re-integration (displacement defaults)"}
+            displacement_atol: {type: number, minimum: 1.0e-15, maximum: 1.0e-3}
         points: {type: integer, minimum: 16, maximum: 8000, default: 512}
         compare_zero_level: {type: boolean, default: false}
         frame: {type: string, enum: [middle, com_mean, minimum_perturbation], default: minimum_perturbation, description: "frame of the zero-level comparison only"}
-        frame_options: {type: object}
+        frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only (422 with another frame)"}
     OptimalGaitArc:
       type: object
       required: [kind, t_entry, t_exit, entry, exit]

@@ -229,6 +229,11 @@ static void test_connection(void **state)
          "{\"model\":{\"type\":\"perfect_fluid\"},\"shapes\":[[0,0]]}", 200);
     post("connection-422-unknown-member", "/v1/connection",
          "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]],\"shape\":[0,0]}", 422);
+    post("connection-422-no-model-type", "/v1/connection",
+         "{\"model\":{},\"shapes\":[[0,0]]}", 422);
+    post("connection-422-frame-options", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"grid\":4},\"shapes\":[[0,0]]}", 422);
     post("connection-422-links", "/v1/connection",
          "{\"model\":{\"type\":\"purcell\",\"links\":[1,-1,1]},\"shapes\":[[0,0]]}", 422);
     /* A perfect-fluid member on a Purcell preset: the schema does not tie members to the type. */
@@ -284,6 +289,18 @@ static void test_displacement(void **state)
          "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1},"
          "\"methods\":[\"cbvi\"]}", 200);
     post("displacement-422-missing", "/v1/displacement", "{\"model\":{\"preset\":\"purcell\"}}", 422);
+    post("displacement-422-rotation", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"ellipse\",\"radii\":[1,0.5],"
+         "\"rotation\":5000}}", 422);
+    post("displacement-422-rtol", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1},"
+         "\"tolerance\":{\"rtol\":0.002}}", 422);
+    post("displacement-422-samples", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1},"
+         "\"samples\":1}", 422);
+    post("displacement-422-frame-options", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"foo\":1},\"gait\":{\"type\":\"circle\",\"amplitude\":1}}", 422);
     post("displacement-422-method", "/v1/displacement",
          "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"square\",\"half_width\":0.5},"
          "\"methods\":[\"euler\"]}", 422);
@@ -365,6 +382,10 @@ static void test_optimal_gait(void **state)
     assert_true(r.status == 504 || r.status == 200);
     record("optimal-gait-deadline", "POST", "/v1/optimal-gait", &r, "application/json", og, REQ_VALID);
     td_response_free(&r);
+    post("optimal-gait-422-rtol", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"purcell\"},\"tolerance\":{\"rtol\":1e-14}}", 422);
+    post("optimal-gait-422-search", "/v1/optimal-gait",
+         "{\"model\":{\"preset\":\"purcell\"},\"search\":{\"phi1_0\":[-1,1]}}", 422);
     post("optimal-gait-422", "/v1/optimal-gait",
          "{\"model\":{\"preset\":\"purcell\"},\"bound\":-1}", 422);
 }
