@@ -264,16 +264,23 @@ gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_f
     gd_status_t st = GD_OK;
     int best_dir = 0, best_k = 0;
     double best = -INFINITY;
-    for (int dir = 0; dir < 2 && st == GD_OK; dir++) {
-        fc.dir = dir ? GD_DIR_CW : GD_DIR_CCW;
-        for (int k = 0; k < grid && st == GD_OK; k++) {
-            st = fn_x(&fc, amp_max * (k + 1) / grid, &v[dir * grid + k], err);
-            if (st == GD_OK && v[dir * grid + k] > best) {
+    /* The clockwise member is the same curve backwards, so its displacement
+     * is the inverse, x_cw = -(x cos th + y sin th) of the ccw (x, y, th)
+     * (tests/test_displacement.c, reversal): one grid serves both
+     * directions; the refinement and the answer integrate the chosen one. */
+    for (int k = 0; k < grid && st == GD_OK; k++) {
+        double g[3];
+        st = member_x(&fc, amp_max * (k + 1) / grid, g, NULL, err);
+        if (st != GD_OK)
+            break;
+        v[k] = sign * g[0];
+        v[grid + k] = -sign * (g[0] * cos(g[2]) + g[1] * sin(g[2]));
+        for (int dir = 0; dir < 2; dir++)
+            if (v[dir * grid + k] > best) {
                 best = v[dir * grid + k];
                 best_dir = dir;
                 best_k = k;
             }
-        }
     }
     if (st == GD_OK && !(best > 0))
         st = gd_error_set(err, GD_ENOCONV, NULL,
