@@ -590,7 +590,7 @@ static void test_quarter_against_full(void **state)
      * both directions, Purcell (1,1,1), perfect fluid (1/3,1,1/3), Purcell
      * (2,1,2)): the assembly at the default tolerances was within
      * 2.2e-10 (1 + |g|) of it (the full integration at the defaults:
-     * 1.4e-10), and at the tight tolerances within 3e-12, i.e. the assembly
+     * 2.5e-10), and at the tight tolerances within 4e-12, i.e. the assembly
      * itself is exact up to integration error.  Asserted: the contract
      * 1e-9 (1 + |g|), and 3e-11 (1 + |g|) at the tight tolerances. */
     const gd_model_t wide = {.kind = GD_MODEL_PURCELL, .links = {2, 1, 2},
