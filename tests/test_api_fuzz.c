@@ -42,7 +42,11 @@
 #define RANDOM_ROUNDS 60           /* random multi-mutations per seed body */
 
 static td_daemon_t daemon_;
-static unsigned long n_requests, n_ok, n_4xx, n_5xx;
+/* The same binary without any cache: a cache hit of daemon_ must be the
+ * answer this one computes (else the cache key misses an input and two
+ * different requests share an entry). */
+static td_daemon_t fresh_;
+static unsigned long n_requests, n_ok, n_4xx, n_5xx, n_hits_compared;
 
 /* ---- deterministic PRNG (xorshift64*) ---- */
 static uint64_t rng_state = 0x9e3779b97f4a7c15ULL;
@@ -264,6 +268,21 @@ static void probe_raw(const char *path, const char *label, const char *body, siz
     if (rc != 0)
         r.status = 0;
     check_answer(path, label, body, body_len, &r, need_field);
+    const char *xc = td_header(&r, "X-Cache");
+    if (r.status == 200 && xc && strcmp(xc, "HIT") == 0) {
+        td_response_t f;
+        rc = td_request_ex(&fresh_, "POST", path, json_ct, body, body_len, 60, &f);
+        n_hits_compared++;
+        /* a slow fresh computation may end as 504 there; then nothing to compare */
+        if (rc == 0 && f.status == 200 &&
+            (f.body_len != r.body_len || memcmp(f.body, r.body, r.body_len) != 0)) {
+            report("a cache hit differs from the fresh answer (cache key misses an input?)",
+                   path, label, body, body_len, &f);
+            fprintf(stderr, "  cached answer: %.1500s\n", r.body);
+            fail();
+        }
+        td_response_free(&f);
+    }
     if (r.status >= 400 && r.status < 500) {
         td_response_t again;
         rc = td_request_ex(&daemon_, "POST", path, json_ct, body, body_len, 60, &again);
@@ -271,7 +290,9 @@ static void probe_raw(const char *path, const char *label, const char *body, siz
         if (rc != 0)
             again.status = 0;
         check_answer(path, label, body, body_len, &again, need_field);
-        if (again.status != r.status) {
+        /* a slow input may hit the deadline the second time (503/504 are
+         * timing); a 200 or another 4xx would have come from a cache */
+        if (again.status != r.status && again.status != 503 && again.status != 504) {
             report("a 4xx re-sent got another status (cached failure?)", path, label, body,
                    body_len, &again);
             fail();
@@ -720,15 +741,20 @@ static int setup(void **state)
     char flags[128];
     snprintf(flags, sizeof flags, "--workers 2 --deadline-ms 2000 --cache :memory: --max-body %ld",
              MAX_BODY);
-    return td_daemon_start(&daemon_, flags);
+    if (td_daemon_start(&daemon_, flags) != 0)
+        return -1;
+    return td_daemon_start(&fresh_, "--workers 1 --deadline-ms 5000 --cache off --front-mem-mb 0");
 }
 
 static int teardown(void **state)
 {
     (void)state;
-    int rc = td_daemon_stop(&daemon_);
-    fprintf(stderr, "fuzz: %lu requests, %lu x 200, %lu x 4xx, %lu x 5xx; daemon exit %d\n",
-            n_requests, n_ok, n_4xx, n_5xx, rc);
+    int rc = td_daemon_stop(&daemon_), rc_fresh = td_daemon_stop(&fresh_);
+    fprintf(stderr, "fuzz: %lu requests, %lu x 200, %lu x 4xx, %lu x 5xx, %lu cache hits "
+                    "compared; daemon exit %d, uncached daemon exit %d\n",
+            n_requests, n_ok, n_4xx, n_5xx, n_hits_compared, rc, rc_fresh);
+    if (rc_fresh != 0)
+        rc = rc_fresh;
     if (rc != 0) {
         char *log = td_daemon_log(&daemon_);
         size_t n = strlen(log);
