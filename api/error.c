@@ -24,6 +24,27 @@ static const char *status_title(int status)
     return "Error";
 }
 
+/* Cut s before its first incomplete UTF-8 sequence.  Member names are
+ * copied into field and detail, and a long multi-byte name truncated to the
+ * buffer ends mid-character; jansson refuses such a string, and the problem
+ * answer would silently lose its "detail" or "field". */
+static void cut_to_utf8(char *s)
+{
+    const unsigned char *u = (const unsigned char *)s;
+    size_t i = 0;
+    while (u[i]) {
+        size_t n = u[i] < 0x80 ? 1 : (u[i] & 0xe0) == 0xc0 ? 2 : (u[i] & 0xf0) == 0xe0 ? 3
+                 : (u[i] & 0xf8) == 0xf0 ? 4 : 0;
+        size_t k = 1;
+        while (n && k < n && (u[i + k] & 0xc0) == 0x80)
+            k++;
+        if (!n || k < n)
+            break;
+        i += n;
+    }
+    s[i] = '\0';
+}
+
 void api_error_init(api_error_t *err)
 {
     if (!err)
@@ -48,6 +69,8 @@ int api_error_set(api_error_t *err, int status, const char *type, const char *fi
     va_start(ap, fmt);
     vsnprintf(err->detail, sizeof err->detail, fmt, ap);
     va_end(ap);
+    cut_to_utf8(err->field);
+    cut_to_utf8(err->detail);
     return 0;
 }
 

@@ -318,14 +318,15 @@ typedef enum {
     M_ZERO, M_NEG_ZERO, M_NEGATE, M_MINUS_ONE, M_HUGE, M_NEG_HUGE, M_TINY, M_DENORMAL,
     M_INT_2_53_PLUS_1, M_INT64_MAX, M_INT64_MIN, M_TIMES_1E6, M_PLUS_HALF, M_LONG_ARRAY,
     M_LONG_COPIES, M_DEEP_ARRAY, M_UNKNOWN_MEMBER, M_APPEND_COPY, M_DROP_LAST, M_NUMBER_PAIR,
-    M_LONG_STRING, M_NEAR_PREVIOUS, M_COUNT
+    M_LONG_STRING, M_NEAR_PREVIOUS, M_UTF8_MEMBER_0, M_UTF8_MEMBER_1, M_UTF8_MEMBER_2, M_COUNT
 } mutation_t;
 
 static const char *const mutation_names[M_COUNT] = {
     "delete", "string", "empty string", "null", "[]", "{}", "true", "false", "0", "-0",
     "negate", "-1", "1e308", "-1e308", "1e-308", "5e-324", "2^53+1", "INT64_MAX", "INT64_MIN",
     "x1e6", "+0.5", "long array", "long copies", "deep array", "unknown member", "append copy",
-    "drop last", "[0.5,0.5]", "long string", "next double after the previous element"};
+    "drop last", "[0.5,0.5]", "long string", "next double after the previous element",
+    "unknown 600-byte UTF-8 member", "unknown 601-byte UTF-8 member", "unknown 602-byte UTF-8 member"};
 
 /* Whether m makes sense for a node of this type (keeps the systematic pass
  * small: number mutations only on numbers, array ones on arrays...). */
@@ -345,7 +346,7 @@ static int applies(mutation_t m, const json_t *v, int in_object)
     case M_DEEP_ARRAY: case M_LONG_ARRAY:
         /* members only: the elements of a long array are not worth 100k more */
         return in_object && json_is_array(v);
-    case M_UNKNOWN_MEMBER:
+    case M_UNKNOWN_MEMBER: case M_UTF8_MEMBER_0: case M_UTF8_MEMBER_1: case M_UTF8_MEMBER_2:
         return json_is_object(v);
     case M_EMPTY_STRING: case M_LONG_STRING:
         return json_is_string(v);
@@ -409,6 +410,22 @@ static json_t *replacement(mutation_t m, const json_t *v)
     case M_UNKNOWN_MEMBER: {
         json_t *o = json_deep_copy(v);
         json_object_set_new(o, "zz_unknown", json_integer(1));
+        return o;
+    }
+    case M_UTF8_MEMBER_0: case M_UTF8_MEMBER_1: case M_UTF8_MEMBER_2: {
+        /* 200 three-byte characters after 0..2 ASCII ones: echoed into the
+         * fixed-size field and detail, which cut it at every byte offset */
+        char name[700];
+        size_t n = 0;
+        for (int i = 0; i < (int)(m - M_UTF8_MEMBER_0); i++)
+            name[n++] = 'a';
+        for (int i = 0; i < 200; i++) {
+            memcpy(name + n, "\xe2\x82\xac", 3);   /* U+20AC */
+            n += 3;
+        }
+        name[n] = '\0';
+        json_t *o = json_deep_copy(v);
+        json_object_set_new(o, name, json_integer(1));
         return o;
     }
     case M_APPEND_COPY: {
@@ -611,7 +628,8 @@ static void test_random_combinations(void **state)
         M_DELETE, M_STRING, M_EMPTY_STRING, M_NULL, M_EMPTY_ARRAY, M_EMPTY_OBJECT, M_TRUE,
         M_FALSE, M_ZERO, M_NEG_ZERO, M_NEGATE, M_MINUS_ONE, M_HUGE, M_NEG_HUGE, M_TINY,
         M_DENORMAL, M_INT_2_53_PLUS_1, M_INT64_MAX, M_INT64_MIN, M_TIMES_1E6, M_PLUS_HALF,
-        M_UNKNOWN_MEMBER, M_APPEND_COPY, M_DROP_LAST, M_NUMBER_PAIR, M_NEAR_PREVIOUS};
+        M_UNKNOWN_MEMBER, M_APPEND_COPY, M_DROP_LAST, M_NUMBER_PAIR, M_NEAR_PREVIOUS,
+        M_UTF8_MEMBER_1};
     const size_t n_cheap = sizeof cheap / sizeof cheap[0];
     for (size_t i = 0; i < N_SEEDS; i++)
         for (int round = 0; round < RANDOM_ROUNDS; round++) {
