@@ -262,15 +262,17 @@ components:
     Problem:
       description: |
         Every error answer (RFC 9457, Content-Type application/problem+json).
-        "type" is "urn:gaitd:problem:<slug>" with a stable slug (malformed_json,
-        invalid_argument, unauthorized, not_found, method_not_allowed,
-        payload_too_large, unsupported_media_type, queue_full, shutting_down,
-        deadline_exceeded, limit_exceeded, did_not_converge, singular, internal, ...).
+        "type" is "urn:gaitd:problem:<slug>" with a stable snake_case slug (malformed_json,
+        invalid_argument, invalid_field, missing_field, unknown_member, unknown_preset,
+        out_of_range, too_many_shapes, grid_too_large, outside_frame_region, unauthorized,
+        not_found, method_not_allowed, payload_too_large, unsupported_media_type,
+        queue_full, shutting_down, deadline_exceeded, limit_exceeded, did_not_converge,
+        singular, internal, ...).  "status" equals the HTTP status.
         "field" is the JSON pointer of the offending input member when there is one.
       type: object
       required: [type, title, status, detail]
       properties:
-        type: {type: string, example: "urn:gaitd:problem:invalid_argument"}
+        type: {type: string, pattern: "^urn:gaitd:problem:[a-z][a-z0-9_]*$", example: "urn:gaitd:problem:invalid_argument"}
         title: {type: string, example: "Unprocessable Content"}
         status: {type: integer, example: 422}
         detail: {type: string, example: "must be a number in [1e-06, 1000000]"}

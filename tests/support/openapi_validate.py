@@ -242,6 +242,10 @@ def check_exchange(chk, ex, exercised):
                         inst = None
                     else:
                         fails += chk.validate(schema, inst, True, where + " response")
+                        if base == "application/problem+json" and isinstance(inst, dict) \
+                                and inst.get("status") != ex["status"]:
+                            fails.append("%s: problem status %r differs from the HTTP status"
+                                         % (where, inst.get("status")))
                 else:
                     fails += chk.validate(schema, body, True, where + " response")
     if ex.get("request_invalid") and op is not None:
