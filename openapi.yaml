@@ -601,7 +601,7 @@ components:
             from: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}
             to: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}
             count: {type: integer, minimum: 1, maximum: 2000, description: "evenly spaced, both ends included; from != to unless count is 1"}
-        methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact]}
+        methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact], description: "exact is always computed and echoed (the extrema and zero crossings are of the exact x)"}
         tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
     PoseSeries:
       type: object

@@ -18,7 +18,8 @@ Otherwise the status must be one the operation documents, the content type one
 its response documents, and the body must validate against that schema.  With
 "validate_request" the request body must validate against the documented
 request schema; with "request_invalid" (a 422 whose cause the schema can
-express) it must not.  Every operation of the document must be exercised at least
+express) it must not.  A 200 answer to a POST echoes the request's frame and
+every member of its model.  Every operation of the document must be exercised at least
 once (so a new endpoint cannot go unchecked), and every member of every
 recorded 200 answer must be typed (a value of another type makes it fail).
 
@@ -248,6 +249,21 @@ def check_exchange(chk, ex, exercised):
                                          % (where, inst.get("status")))
                 else:
                     fails += chk.validate(schema, body, True, where + " response")
+    if ex.get("validate_request") and status == "200" and is_json(ct):
+        # Every answer echoes the model and frame it was computed for.
+        try:
+            req, ans = json.loads(ex.get("request") or ""), json.loads(body)
+        except ValueError:
+            req = ans = None
+        if isinstance(req, dict) and isinstance(ans, dict):
+            if "frame" in req and ans.get("frame") != req["frame"]:
+                fails.append("%s: answer frame %r, request frame %r" % (where, ans.get("frame"), req["frame"]))
+            rm, am = req.get("model"), ans.get("model")
+            if isinstance(rm, dict):
+                for k, v in rm.items():
+                    if not isinstance(am, dict) or am.get(k) != v:
+                        fails.append("%s: answer model.%s %r, request %r"
+                                     % (where, k, am.get(k) if isinstance(am, dict) else None, v))
     if ex.get("request_invalid") and op is not None:
         # The daemon refused it (422) for a reason the request schema expresses.
         rb = resolve(spec, op.get("requestBody", {}))
