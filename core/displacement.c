@@ -338,7 +338,9 @@ done:
  * quarters (measured in tests/test_displacement.c against the full
  * integration of the same curve). */
 
-/* Whether the assembly provably holds for this computation. */
+/* Whether the assembly provably holds for this computation.  Rear and front
+ * links differ only in length in gd_model_t; a per-link property added to
+ * it must be compared here too. */
 static int quarter_symmetric(const gd_model_t *model, const gd_frame_t *frame,
                              const gd_gait_t *gait)
 {
@@ -370,8 +372,8 @@ static void mu_x(const double g[3], double out[3])
     out[2] = -g[2];
 }
 
-/* Pose at s in [0, 1/2] from the quarter's trajectory: q_at(sigma) is q at
- * the quarter parameter sigma in [0, 1/4]. */
+/* Pose at s in [0, 1/2] from the quarter's trajectory: q_sigma is q(sigma),
+ * sigma = s on Q1 and 1/2 - s on Q2 (on_q2). */
 static void first_half_pose(const double g1[3], const double q_sigma[3], int on_q2, double out[3])
 {
     if (!on_q2) {
