@@ -578,11 +578,18 @@ static gd_status_t dtheta_fn(void *data, double a, double *f, gd_error_t *err)
 }
 
 #define MAX_POLES 16
+#define CORNER_EDGE_STEPS 16  /* bisections toward a failing neighbour (2^-16 of a grid step) */
 
 /* The corner family (bounded): the gait crosses the diagonal at the corner
  * (b, b) of the bounds and starts along phi1 = b; the unknown is how far
- * lambda3(0) exceeds its singular-start value (the family continues the
- * diagonal one at a = b).  Excess scanned on tau / (1 - tau), tau uniform. */
+ * lambda3(0) exceeds its singular-start value Psi/D_theta at (b, b) (the
+ * family continues the diagonal one at a = b).  Excess scanned on
+ * s tau / (1 - tau), tau uniform, s = max(1, |Psi/D_theta|): lambda3 =
+ * y - y(t_f) is bounded by the swimmer's y excursion, so the roots sit at an
+ * excess near |Psi/D_theta|, which has a pole where D_theta(b, b) = 0 (b = pi
+ * for Purcell and the perfect fluid).  An unscaled range (up to 24) missed
+ * the perfect-fluid eta = 1/3 reversed gait at b = 3.1 .. 3.4 (root at an
+ * excess of 31 for b = 3.2). */
 static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, shoot_t *sh,
                                  int goal, double deadline, root_t *roots, int *nroots,
                                  int *found, gd_error_t *err)
@@ -597,6 +604,21 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
         free(ok);
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
     }
+    double scale = 1;
+    {
+        gd_pmp_local_t l;
+        const double corner[2] = {req->bound, req->bound};
+        gd_status_t ls = gd_pmp_local(sh->model, corner, 0, 0, &l, err);
+        if (ls != GD_OK) {
+            free(ex);
+            free(r);
+            free(ok);
+            return ls;
+        }
+        double l3 = l.psi / l.curv[2];
+        if (isfinite(l3) && fabs(l3) > 1)
+            scale = fabs(l3);
+    }
     gd_pmp_opts_t saved = sh->opts;
     sh->opts.corner_start = 1;
     sh->opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
@@ -608,7 +630,7 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
         int kind = GD_PMP_OK;
         if (i < n) {
             double tau = (i + 1.0) / (n + 1.0);
-            ex[i] = tau / (1 - tau);
+            ex[i] = scale * tau / (1 - tau);
             gd_error_t e;
             gd_error_init(&e);
             sh->failed = 0;
@@ -639,27 +661,60 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
             run_where[1] = sh->q.where[1];
         }
     }
-    sh->opts.rtol = req->rtol;
-    sh->opts.atol = req->atol;
     for (int i = 0; i + 1 < n && st == GD_OK; i++) {
-        if (!ok[i] || !ok[i + 1] || ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0))
+        double lo = ex[i], hi = ex[i + 1];
+        if (ok[i] != ok[i + 1]) {
+            /* A failing neighbour (typically exit_outward: past the edge of
+             * the family the exit would reverse the other joint) can hide a
+             * root close to the edge (eta = 1/3, b = 3.2: 0.3 inside it, the
+             * grid step there is 5): bisect toward the edge, at the scan's
+             * tolerance, while the residual keeps the sign of the good end. */
+            double good = ok[i] ? ex[i] : ex[i + 1], bad = ok[i] ? ex[i + 1] : ex[i];
+            double fgood = ok[i] ? r[i] : r[i + 1];
+            int bracket = 0;
+            sh->opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
+            sh->opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
+            for (int k = 0; k < CORNER_EDGE_STEPS && !bracket; k++) {
+                double mid = 0.5 * (good + bad), fm = NAN;
+                gd_error_t e;
+                gd_error_init(&e);
+                sh->failed = 0;
+                gd_status_t rs = residual_fn(sh, mid, &fm, &e);
+                if (rs == GD_ELIMIT || rs == GD_ENOMEM) {
+                    st = gd_error_set(err, rs, NULL, "%s", e.text);
+                    break;
+                }
+                if (rs != GD_OK)
+                    bad = mid;
+                else if ((fm > 0) != (fgood > 0) || fm == 0)
+                    bracket = 1, lo = fmin(mid, good), hi = fmax(mid, good);
+                else
+                    good = mid, fgood = fm;
+            }
+            sh->opts.rtol = req->rtol;
+            sh->opts.atol = req->atol;
+            if (!bracket)
+                continue;
+        } else if (!ok[i] ||
+                   ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0)) {
             continue;
+        }
         gd_error_t e;
         gd_error_init(&e);
         double fa = NAN, fb = NAN, root = NAN, froot = NAN;
-        gd_status_t rs = residual_fn(sh, ex[i], &fa, &e);
+        gd_status_t rs = residual_fn(sh, lo, &fa, &e);
         if (rs == GD_OK)
-            rs = residual_fn(sh, ex[i + 1], &fb, &e);
+            rs = residual_fn(sh, hi, &fb, &e);
         if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
             continue;
         if (rs == GD_OK)
-            rs = gd_root_brent(residual_fn, sh, ex[i], ex[i + 1], fa, fb, req->phi_tol, 200,
+            rs = gd_root_brent(residual_fn, sh, lo, hi, fa, fb, req->phi_tol, 200,
                                deadline, &root, &froot, &e);
         if (rs == GD_ELIMIT && gd_deadline_passed(deadline)) {
             st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the shooting");
             break;
         }
-        double slope = fabs(fb - fa) / (ex[i + 1] - ex[i]);
+        double slope = fabs(fb - fa) / (hi - lo);
         if (rs != GD_OK ||
             fabs(froot) > 10 * slope * req->phi_tol + 1e3 * req->rtol * (1 + fabs(fa) + fabs(fb))) {
             double w[2] = {req->bound, req->bound};
@@ -670,7 +725,7 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
                 snprintf(f->message, sizeof f->message,
                          "%scorner start at (b, b): the residual changes sign for a lambda3(0) "
                          "excess in [%.4g, %.4g] but %.200s",
-                         goal_text(goal), ex[i], ex[i + 1],
+                         goal_text(goal), lo, hi,
                          rs != GD_OK ? e.text : "jumps there (not an extremal)");
             continue;
         }

@@ -504,6 +504,46 @@ static void test_perfect_fluid_bounded_reversed(void **state)
     gd_pmp_result_free(&res);
 }
 
+/* eta = 1/3 with the paper's b = 3.2: the reversed gait through the corner
+ * family.  It was missed (every corner start "exit_outward") because the
+ * lambda3(0) excess was scanned only up to 24, while the singular value
+ * Psi/D_theta at (b, b) has a pole at b = pi (here -31.0), and because the
+ * root lies 0.3 inside the edge of the family beyond which the exit would
+ * reverse phi2 (grid step there: 5).  Measured: excess 30.9968, lambda3(0)
+ * -0.01566, bound arc (3.2, 3.2) -> (3.2, 2.5157), singular arc to
+ * (1.8211, -1.8211), x = 0.110025 against the forward 0.102911; the same
+ * family continues smoothly over b = 2.8 .. 3.6 (x 0.0996 .. 0.1186).
+ * Asserted: it exists, runs ccw, starts at the corner with nu >= 0 on its
+ * bound arc, satisfies the end condition, passes the local check and beats
+ * the forward gait (as the paper reports at this bound). */
+static void test_perfect_fluid_third_bounded_reversed(void **state)
+{
+    (void)state;
+    gd_model_t m = perfect_fluid(1.0 / 3);
+    gd_pmp_req_t r;
+    gd_pmp_req_default(&r);
+    r.bound = 3.2;
+    r.phi1_0[1] = 3.19;
+    r.best_gaits = 0;
+    gd_pmp_result_t res;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+    assert_int_equal(res.nsolutions, 2);
+    const gd_pmp_solution_t *rev = &res.solutions[0], *fwd = &res.solutions[1];
+    assert_int_equal(rev->direction, GD_DIR_CCW);
+    assert_int_equal(fwd->direction, GD_DIR_CW);
+    assert_true(rev->quarter.corner_start);
+    assert_true(rev->quarter.corner_excess > 24); /* beyond the old unscaled range */
+    assert_int_equal(rev->quarter.arcs[0].kind, GD_PMP_ARC_ON_BOUND);
+    assert_true(rev->quarter.arcs[0].nu_min >= -1e-9);
+    assert_true(fabs(rev->quarter.residual) < 1e-9);
+    assert_true(rev->displacement[0] > fwd->displacement[0]);
+    assert_true(fabs(rev->displacement[0] - rev->displacement_quarter[0]) < 1e-6);
+    assert_true(rev->local.done && rev->local.passed);
+    gd_pmp_result_free(&res);
+}
+
 static void test_tolerance_convergence(void **state)
 {
     (void)state;
@@ -745,6 +785,7 @@ int main(void)
         cmocka_unit_test(test_purcell_corner_start),
         cmocka_unit_test(test_perfect_fluid_forward),
         cmocka_unit_test(test_perfect_fluid_bounded_reversed),
+        cmocka_unit_test(test_perfect_fluid_third_bounded_reversed),
         cmocka_unit_test(test_tolerance_convergence),
         cmocka_unit_test(test_local_check_resampling),
         cmocka_unit_test(test_local_check_half_loop),
