@@ -24,25 +24,38 @@ static const char *status_title(int status)
     return "Error";
 }
 
-/* Cut s before its first incomplete UTF-8 sequence.  Member names are
- * copied into field and detail, and a long multi-byte name truncated to the
- * buffer ends mid-character; jansson refuses such a string, and the problem
- * answer would silently lose its "detail" or "field". */
-static void cut_to_utf8(char *s)
+/* Length of the valid UTF-8 sequence at u (as jansson checks it: no
+ * overlong forms, surrogates or code points past U+10FFFF), 0 if invalid. */
+static size_t utf8_len(const unsigned char *u)
 {
-    const unsigned char *u = (const unsigned char *)s;
-    size_t i = 0;
-    while (u[i]) {
-        size_t n = u[i] < 0x80 ? 1 : (u[i] & 0xe0) == 0xc0 ? 2 : (u[i] & 0xf0) == 0xe0 ? 3
-                 : (u[i] & 0xf8) == 0xf0 ? 4 : 0;
-        size_t k = 1;
-        while (n && k < n && (u[i + k] & 0xc0) == 0x80)
-            k++;
-        if (!n || k < n)
-            break;
-        i += n;
+    unsigned c = u[0];
+    if (c < 0x80)
+        return 1;
+    size_t n = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+    for (size_t k = 1; k < n; k++)
+        if ((u[k] & 0xc0) != 0x80)
+            return 0;
+    if ((c == 0xe0 && u[1] < 0xa0) || (c == 0xed && u[1] > 0x9f) || (c == 0xf0 && u[1] < 0x90) ||
+        (c == 0xf4 && u[1] > 0x8f))
+        return 0;
+    return n;
+}
+
+/* Make s valid UTF-8 in place: an invalid byte becomes '?'.  Member names
+ * and request paths are copied into field and detail, a long multi-byte name
+ * cut by the buffer ends mid-character, and jansson refuses such a string:
+ * the problem answer would silently lose its "detail" or "field". */
+static void make_utf8(char *s)
+{
+    unsigned char *u = (unsigned char *)s;
+    for (size_t i = 0; u[i];) {
+        size_t n = utf8_len(u + i);
+        if (n) {
+            i += n;
+        } else {
+            u[i++] = '?';
+        }
     }
-    s[i] = '\0';
 }
 
 void api_error_init(api_error_t *err)
@@ -69,8 +82,8 @@ int api_error_set(api_error_t *err, int status, const char *type, const char *fi
     va_start(ap, fmt);
     vsnprintf(err->detail, sizeof err->detail, fmt, ap);
     va_end(ap);
-    cut_to_utf8(err->field);
-    cut_to_utf8(err->detail);
+    make_utf8(err->field);
+    make_utf8(err->detail);
     return 0;
 }
 

@@ -751,6 +751,13 @@ static void test_regressions(void **state)
                    "\"interpolation\":\"spline\",\"points\":[[0.5,0],[0,0.5],[-0.5,0],"
                    "[-0.5,1e-17]]}}",
                    422, "/gait/points/3");
+    /* A path with an invalid UTF-8 byte is echoed into the detail, which
+     * jansson then refused: the 404 had no "detail". */
+    td_response_t r;
+    assert_int_equal(td_request_ex(&daemon_, "POST", "/v1/conn%ffection", json_ct, "{}", 2, 60, &r),
+                     0);
+    json_decref(td_assert_problem(&r, 404, NULL));
+    td_response_free(&r);
 }
 
 static int setup(void **state)
