@@ -196,6 +196,13 @@ static void test_infrastructure(void **state)
 
     /* 401 from a daemon with an API key; the key itself gives a 200. */
     exchange_on(&keyed_, "models-401", "GET", "/v1/models", NULL, NULL, NULL, 401, 0);
+    /* /healthz and /metrics never need the key (issue 2). */
+    exchange_on(&keyed_, "healthz-no-key", "GET", "/healthz", NULL, NULL, NULL, 200, 0);
+    exchange_on(&keyed_, "metrics-no-key", "GET", "/metrics", NULL, NULL, NULL, 200, 0);
+    td_response_t ry;
+    assert_int_equal(td_get(&keyed_, "/openapi.yaml", &ry), 0);
+    record("openapi-no-key", "GET", "/openapi.yaml", &ry, NULL, NULL, REQ_UNCHECKED);
+    td_response_free(&ry);
     const char *key[] = {"X-API-Key: conformance-key", NULL};
     exchange_on(&keyed_, "models-key", "GET", "/v1/models", key, NULL, NULL, 200, 0);
     static const char *const compute[] = {"/v1/connection", "/v1/displacement", "/v1/sweep",
