@@ -391,6 +391,27 @@ def main(argv):
                     translate(media.get("schema", {}), True, "%s %s %s %s" % (m, name, st, ct))
             for ct, media in (resolve(spec, op.get("requestBody", {})).get("content") or {}).items():
                 translate(media.get("schema", {}), False, "%s %s request %s" % (m, name, ct))
+    # Every $ref resolves, and every component schema is used somewhere.
+    refs = []
+
+    def walk(node):
+        if isinstance(node, dict):
+            if isinstance(node.get("$ref"), str):
+                refs.append(node["$ref"])
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+    walk(spec)
+    for ref in sorted(set(refs)):
+        try:
+            resolve(spec, {"$ref": ref})
+        except (KeyError, TypeError):
+            DOC_ERRORS.append("unresolvable $ref %s" % ref)
+    for name in spec.get("components", {}).get("schemas", {}):
+        if "#/components/schemas/" + name not in refs:
+            print("openapi: note: component schema %s is not referenced" % name)
     fails = sorted(set(DOC_ERRORS))
     DOC_ERRORS.clear()
     exercised = set()
