@@ -766,6 +766,11 @@ static gd_status_t inner_integrand(void *data, size_t seg, double t, double out[
 static gd_status_t green_integrand(void *data, size_t seg, double s, double out[3], gd_error_t *err)
 {
     const quad_data_t *q = data;
+    /* Each outer node runs a whole inner quadrature, and the inner one only
+     * looks at the clock when it refines: on large loops (many periods of DA
+     * inside) one outer step can take seconds, so look here too. */
+    if (gd_deadline_passed(q->deadline))
+        return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during quadrature");
     double ph[3][2];
     gd_gait_eval(q->gait, seg, s, 1, ph);
     memset(out, 0, 3 * sizeof *out);
