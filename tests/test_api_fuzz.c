@@ -23,6 +23,7 @@
  * its exit status at the end (0) carries the sanitizer build's leak and UB
  * reports.  No number here is a physical result: the assertions are the
  * rule's invariants, which hold for every input. */
+#define _GNU_SOURCE   /* memmem */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -42,9 +43,9 @@
 #define RANDOM_ROUNDS 60           /* random multi-mutations per seed body */
 
 static td_daemon_t daemon_;
-/* The same binary without any cache: a cache hit of daemon_ must be the
- * answer this one computes (else the cache key misses an input and two
- * different requests share an entry). */
+/* The same binary without any cache: a cache hit of daemon_ (or an answer
+ * built on a stored minimum-perturbation field) must be the answer this one
+ * computes, else a key misses an input and two requests share an entry. */
 static td_daemon_t fresh_;
 static unsigned long n_requests, n_ok, n_4xx, n_5xx, n_hits_compared;
 
@@ -269,7 +270,11 @@ static void probe_raw(const char *path, const char *label, const char *body, siz
         r.status = 0;
     check_answer(path, label, body, body_len, &r, need_field);
     const char *xc = td_header(&r, "X-Cache");
-    if (r.status == 200 && xc && strcmp(xc, "HIT") == 0) {
+    /* Minimum-perturbation answers reuse a stored field (the blob store)
+     * even on an answer-cache miss: compare those too. */
+    int reuses = (xc && strcmp(xc, "HIT") == 0) ||
+                 (body && memmem(body, body_len, "minimum_perturbation", 20) != NULL);
+    if (r.status == 200 && reuses) {
         td_response_t f;
         rc = td_request_ex(&fresh_, "POST", path, json_ct, body, body_len, 60, &f);
         n_hits_compared++;
@@ -776,7 +781,7 @@ static int teardown(void **state)
     (void)state;
     int rc = td_daemon_stop(&daemon_), rc_fresh = td_daemon_stop(&fresh_);
     fprintf(stderr, "fuzz: %lu requests, %lu x 200, %lu x 4xx, %lu x 5xx, %lu cache hits "
-                    "compared; daemon exit %d, uncached daemon exit %d\n",
+                    "or stored fields compared; daemon exit %d, uncached daemon exit %d\n",
             n_requests, n_ok, n_4xx, n_5xx, n_hits_compared, rc, rc_fresh);
     if (rc_fresh != 0)
         rc = rc_fresh;
