@@ -815,9 +815,10 @@ components:
             max_dx: {type: number}
             tolerance: {type: number}
             perturbations: {type: array, items: {type: object, required: [mode, eps, dx], properties: {mode: {type: integer}, eps: {type: number}, dx: {type: number}}}}
-            points: {type: integer, description: "vertices of the checked loops (a spline gait is resampled to at most 256: dx within 2e-10 of the check at 512)"}
-            half_loop: {type: boolean, description: "linear gaits: checked on the half loop closed by the diagonal chord, which moves by exactly x/2 (dx reported for the whole loop)"}
-            x_unperturbed: {type: number, description: "exact x of the unperturbed loop at these vertices (whole-loop value); each dx is against it"}
+            representation: {type: string, enum: [polyline, resampled_spline, half_loop, fourier], description: "how the checked loops are integrated: fourier (smooth gaits: the Fourier series of the gait's vertices, dx within 1e-10 of the polyline check), resampled_spline (256 vertices, dx within 2e-10), half_loop (linear gaits: the half closed by the diagonal chord, which moves by exactly x/2), or the polyline itself"}
+            points: {type: integer, description: "vertices of the checked loops"}
+            harmonics: {type: integer, description: "fourier: harmonics per coordinate (0 otherwise)"}
+            x_unperturbed: {type: number, description: "exact x of the unperturbed loop in this representation (whole-loop value); each dx is against it"}
             method: {type: string}
         zero_level:
           type: object

@@ -292,16 +292,23 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
         }
     if (!p)
         return NULL;
-    return json_pack("{s:b, s:b, s:o, s:o, s:o, s:I, s:b, s:o, s:s}", "checked", lc->done,
+    static const char *const reps[] = {"auto", "polyline", "resampled_spline", "half_loop",
+                                       "fourier"};
+    const char *rep = lc->representation >= GD_PMP_CHECK_AUTO &&
+                              lc->representation <= GD_PMP_CHECK_FOURIER
+                          ? reps[lc->representation]
+                          : "polyline";
+    return json_pack("{s:b, s:b, s:o, s:o, s:o, s:s, s:I, s:i, s:o, s:s}", "checked", lc->done,
                      "passed", lc->done && lc->passed, "max_dx", num(lc->max_dx), "tolerance",
-                     num(lc->tolerance), "perturbations", p, "points",
-                     (json_int_t)lc->npoints, "half_loop", lc->half_loop, "x_unperturbed",
+                     num(lc->tolerance), "perturbations", p, "representation", rep, "points",
+                     (json_int_t)lc->npoints, "harmonics", lc->harmonics, "x_unperturbed",
                      num(lc->x_base), "method",
                      "symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to "
-                     "the bound, exact re-integration against the unperturbed loop of the same "
-                     "vertices (spline loops resampled to at most 256 vertices; linear loops on "
-                     "the half closed by the diagonal chord, which moves by exactly x/2); passed "
-                     "when no dx exceeds tolerance");
+                     "the bound, exact re-integration against the unperturbed loop in the same "
+                     "representation (fourier: the series of the gait's vertices, smooth gaits; "
+                     "resampled_spline: 256 vertices; half_loop: linear gaits, the half closed by "
+                     "the diagonal chord, which moves by exactly x/2); passed when no dx exceeds "
+                     "tolerance");
 }
 
 /* ---- zero-level comparison ---- */

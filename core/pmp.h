@@ -46,6 +46,16 @@
 #define GD_PMP_TANGENT_RATIO    1e-4    /* sqrt(A^2+B^2) below this x its arc maximum: undefined */
 #define GD_PMP_NPERTURB         8       /* local optimality check: 4 modes x 2 signs */
 #define GD_PMP_CHECK_POINTS     256     /* spline loops: the check's vertices (pmp_solve.c) */
+#define GD_PMP_CHECK_HARMONICS  64      /* smooth loops: the check's Fourier series */
+
+/* How the local check represents the loops it integrates (pmp_solve.c). */
+typedef enum {
+    GD_PMP_CHECK_AUTO = 0,      /* request only: the cheapest that applies */
+    GD_PMP_CHECK_POLYLINE,      /* the reported polyline itself */
+    GD_PMP_CHECK_RESAMPLED,     /* spline polyline of check_points vertices */
+    GD_PMP_CHECK_HALF_LOOP,     /* linear: the half loop closed by the diagonal chord */
+    GD_PMP_CHECK_FOURIER        /* smooth: Fourier series of the vertices */
+} gd_pmp_check_rep_t;
 
 /* ---- the singular-arc algebra at one state (exposed for tests) ---- */
 typedef struct {
@@ -173,8 +183,9 @@ typedef struct {
     double rtol, atol, phi_tol;
     gd_disp_tol_t disp_tol;     /* exact re-integration */
     int local_check;            /* perturbation check */
-    int check_points;           /* vertices of a spline loop in the check (0: default) */
-    int check_full_loop;        /* linear loops: check the whole loop, not its half */
+    int check_points;           /* vertices of a resampled spline loop in the check (0: default) */
+    gd_pmp_check_rep_t check_mode; /* AUTO; POLYLINE forces the reported polyline; any
+                                    * other: no Fourier series */
     int best_gaits;             /* best circle / square of the same direction */
 } gd_pmp_req_t;
 
@@ -189,8 +200,9 @@ typedef struct {
 typedef struct {
     int done, passed;
     double tolerance;           /* dx allowed above 0 (integration noise) */
-    size_t npoints;             /* vertices of the checked loops */
-    int half_loop;              /* checked on the half loop closed by the diagonal (x / 2) */
+    gd_pmp_check_rep_t representation; /* of the checked loops */
+    size_t npoints;             /* their vertices */
+    int harmonics;              /* Fourier: harmonics per coordinate */
     double x_base;              /* exact x of the unperturbed loop at npoints */
     double max_dx;
     gd_pmp_perturb_t p[GD_PMP_NPERTURB];

@@ -41,6 +41,7 @@ void gd_pmp_req_default(gd_pmp_req_t *req)
     gd_disp_tol_default(&req->disp_tol);
     req->local_check = 1;
     req->check_points = GD_PMP_CHECK_POINTS;
+    req->check_mode = GD_PMP_CHECK_AUTO;
     req->best_gaits = 1;
 }
 
@@ -250,62 +251,170 @@ static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[
 
 /* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
  * bound: they keep the loop's symmetry and its start on the diagonal.  Each
- * dx compares two loops of the same discretisation, so its errors cancel
+ * dx compares two loops of the same representation, so its errors cancel
  * except the integrator's.  Every polyline vertex is a restart of the exact
- * integrator, so the check is made cheaper in two exact ways:
- *  - a spline loop is checked at check_points vertices when it has more:
- *    the spline's x converges as h^4 (tests: 1e-10 between 128 and 2048
- *    points), so the check's loops are the gait to far below the check's
- *    tolerance;
- *  - a linear loop (bound arcs; it converges as h^2 and is checked at its
- *    own vertices) is checked on its first half, (a, a) -> (-a, -a), closed
- *    by the diagonal chord.  The half moves by (2 x1, 2 y1, 0) (assembly
+ * integrator, so by default the loops are represented more cheaply, each
+ * way shown to reproduce the check on the reported polyline
+ * (tests/test_pmp.c):
+ *  - a smooth loop (spline, no clipping) by the Fourier series fitted to its
+ *    vertices, which are uniform in path length (one smooth segment; dx
+ *    within 1e-10 of the 512-vertex check).  Used only when the spectrum
+ *    beyond GD_PMP_CHECK_HARMONICS is negligible and the series reproduces
+ *    the reported x to 1e-9 (1 + |x|); otherwise
+ *  - a spline loop is resampled to check_points vertices when it has more
+ *    (x converges as h^4: dx within 2e-10 at 256);
+ *  - a linear loop (bound arcs; it converges as h^2, so it keeps its own
+ *    vertices) is checked on its first half, (a, a) -> (-a, -a), closed by
+ *    the diagonal chord.  The half moves by (2 x1, 2 y1, 0) (assembly
  *    above) and along the diagonal the diagonal mirror P leaves phi and
  *    phi' fixed, so A(phi) phi' = diag(-1, 1, -1) A(phi) phi': the chord is
  *    a pure y translation and the closed half moves by exactly x / 2.  The
  *    bumps and the clipping are symmetric, so this holds for every
  *    perturbed loop too.  (A spline through the half would round the chord
- *    off, so spline loops are checked whole.) */
+ *    off.) */
+typedef struct {
+    const gd_model_t *model;
+    const gd_disp_tol_t *tol;
+    double deadline;
+    gd_interp_t interp;
+    double scale;              /* 2 on a half loop */
+    int harmonics;             /* > 0: the Fourier series of the vertices */
+    size_t n;
+    double *ct, *st;           /* cos, sin (2 pi j / n) */
+} check_t;
+
+/* Coefficient m of the vertices' discrete Fourier series. */
+static void dft_term(const check_t *c, const double (*p)[2], int k, int m, double *a, double *b)
+{
+    double ca = 0, sa = 0;
+    size_t j = 0;
+    for (size_t i = 0; i < c->n; i++) {
+        ca += p[i][k] * c->ct[j];
+        sa += p[i][k] * c->st[j];
+        j += (size_t)m;
+        if (j >= c->n)
+            j -= c->n;
+    }
+    *a = 2 * ca / (double)c->n;
+    *b = 2 * sa / (double)c->n;
+}
+
+static gd_status_t check_x(const check_t *c, const double (*p)[2], double *x, gd_error_t *err)
+{
+    double g[3];
+    gd_status_t st;
+    if (c->harmonics > 0) {
+        gd_fourier_series_t f[2];
+        memset(f, 0, sizeof f);
+        for (int k = 0; k < 2; k++) {
+            double a0 = 0;
+            for (size_t i = 0; i < c->n; i++)
+                a0 += p[i][k];
+            f[k].a0 = a0 / (double)c->n;
+            f[k].n = c->harmonics;
+            for (int m = 1; m <= c->harmonics; m++)
+                dft_term(c, p, k, m, &f[k].cos_k[m - 1], &f[k].sin_k[m - 1]);
+        }
+        gd_gait_t gait;
+        memset(&gait, 0, sizeof gait);
+        st = gd_gait_fourier(&gait, &f[0], &f[1], err);
+        if (st == GD_OK)
+            st = gd_displacement_exact(c->model, NULL, &gait, c->tol, c->deadline, g, NULL, NULL,
+                                       0, err);
+        gd_gait_free(&gait);
+    } else {
+        st = exact_of_points(c->model, p, c->n, c->interp, c->tol, c->deadline, g, err);
+    }
+    *x = c->scale * g[0];
+    return st;
+}
+
+/* Try the Fourier representation of a smooth loop (see above); 1 if used. */
+static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double bound,
+                               double eps, double *x_base, int *used, gd_error_t *err)
+{
+    *used = 0;
+    const int h = GD_PMP_CHECK_HARMONICS;
+    size_t n = sol->npoints;
+    if (sol->interpolation != GD_INTERP_SPLINE || sol->quarter.narcs != 1 ||
+        n < (size_t)(4 * h) || n % 2)
+        return GD_OK;
+    double rmax = 0;
+    for (size_t i = 0; i < n; i++)
+        rmax = fmax(rmax, fmax(fabs(sol->points[i][0]), fabs(sol->points[i][1])));
+    if (bound > 0 && !(rmax * (1 + eps) < bound))
+        return GD_OK; /* clipping would put corners into the perturbed loops */
+    c->ct = malloc(n * sizeof *c->ct);
+    c->st = malloc(n * sizeof *c->st);
+    if (!c->ct || !c->st)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    for (size_t j = 0; j < n; j++) {
+        c->ct[j] = cos(2 * M_PI * (double)j / (double)n);
+        c->st[j] = sin(2 * M_PI * (double)j / (double)n);
+    }
+    c->n = n;
+    const double (*p)[2] = (const double (*)[2])sol->points;
+    /* shape error of the truncation: the spectrum beyond h, below Nyquist */
+    double tail = 0;
+    for (int k = 0; k < 2; k++)
+        for (int m = h + 1; m < (int)(n / 2); m++) {
+            double a, b;
+            dft_term(c, p, k, m, &a, &b);
+            tail += a * a + b * b;
+        }
+    if (!(sqrt(tail) < 1e-7 * rmax))
+        return GD_OK;
+    c->harmonics = h;
+    c->interp = GD_INTERP_SPLINE;
+    c->scale = 1;
+    gd_status_t st = check_x(c, p, x_base, err);
+    if (st != GD_OK)
+        return st;
+    if (fabs(*x_base - sol->displacement[0]) < 1e-9 * (1 + fabs(sol->displacement[0])))
+        *used = 1;
+    else
+        c->harmonics = 0;
+    return GD_OK;
+}
+
 static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                                gd_pmp_solution_t *sol, double deadline, gd_error_t *err)
 {
     gd_pmp_local_check_t *lc = &sol->local;
+    const double eps = 0.01;
     int cp = req->check_points > 0 ? req->check_points : GD_PMP_CHECK_POINTS;
     double (*base)[2] = sol->points;
-    size_t nb = sol->npoints;
+    check_t c = {model, &req->disp_tol, deadline, sol->interpolation, 1, 0, sol->npoints,
+                 NULL, NULL};
     gd_status_t st = GD_OK;
-    double scale = 1;
+    int fourier = 0;
     lc->x_base = sol->displacement[0];
-    lc->half_loop = 0;
-    if (sol->interpolation == GD_INTERP_SPLINE && cp < req->points) {
-        if ((st = loop_points(&sol->quarter, cp, sol->direction, &base, &nb, err)) != GD_OK)
-            return st;
-    } else if (sol->interpolation == GD_INTERP_LINEAR && !req->check_full_loop && nb % 4 == 0 &&
-               base[0][0] == base[0][1] && base[nb / 2][0] == -base[0][0] &&
-               base[nb / 2][1] == -base[0][1]) {
-        nb = nb / 2 + 1; /* vertices 0 .. 2M: (a, a) -> (-a, -a); the closure is the chord */
-        scale = 2;
-        lc->half_loop = 1;
+    lc->representation = GD_PMP_CHECK_POLYLINE;
+    lc->harmonics = 0;
+    if (req->check_mode == GD_PMP_CHECK_AUTO)
+        st = try_fourier(&c, sol, req->bound, eps, &lc->x_base, &fourier, err);
+    if (st == GD_OK && fourier) {
+        lc->representation = GD_PMP_CHECK_FOURIER;
+        lc->harmonics = c.harmonics;
+    } else if (st == GD_OK && req->check_mode != GD_PMP_CHECK_POLYLINE &&
+               sol->interpolation == GD_INTERP_SPLINE && cp < req->points) {
+        st = loop_points(&sol->quarter, cp, sol->direction, &base, &c.n, err);
+        lc->representation = GD_PMP_CHECK_RESAMPLED;
+    } else if (st == GD_OK && req->check_mode != GD_PMP_CHECK_POLYLINE &&
+               sol->interpolation == GD_INTERP_LINEAR && c.n % 4 == 0 &&
+               base[0][0] == base[0][1] && base[c.n / 2][0] == -base[0][0] &&
+               base[c.n / 2][1] == -base[0][1]) {
+        c.n = c.n / 2 + 1; /* vertices 0 .. 2M: (a, a) -> (-a, -a); the closure is the chord */
+        c.scale = 2;
+        lc->representation = GD_PMP_CHECK_HALF_LOOP;
     }
-    if (base != sol->points || lc->half_loop) {
-        double g[3];
-        st = exact_of_points(model, (const double (*)[2])base, nb, sol->interpolation,
-                             &req->disp_tol, deadline, g, err);
-        if (st != GD_OK) {
-            if (base != sol->points)
-                free(base);
-            return st;
-        }
-        lc->x_base = scale * g[0];
-    }
-    lc->npoints = nb;
-    double (*pp)[2] = malloc(nb * sizeof *pp);
-    if (!pp) {
-        if (base != sol->points)
-            free(base);
-        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-    }
-    const double eps = 0.01;
+    if (st == GD_OK && (lc->representation == GD_PMP_CHECK_RESAMPLED ||
+                        lc->representation == GD_PMP_CHECK_HALF_LOOP))
+        st = check_x(&c, (const double (*)[2])base, &lc->x_base, err);
+    lc->npoints = c.n;
+    double (*pp)[2] = st == GD_OK ? malloc(c.n * sizeof *pp) : NULL;
+    if (st == GD_OK && !pp)
+        st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
     /* exact error below ~1e-9 (1 + |g|) per integration (displacement.h) */
     lc->tolerance = 4e-9 * (1 + fabs(sol->displacement[0]));
     lc->max_dx = -INFINITY;
@@ -314,7 +423,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     for (int mode = 0; mode < GD_PMP_NPERTURB / 2 && st == GD_OK; mode++) {
         for (int sg = -1; sg <= 1 && st == GD_OK; sg += 2) {
             double e = sg * eps;
-            for (size_t i = 0; i < nb; i++) {
+            for (size_t i = 0; i < c.n; i++) {
                 double psi = atan2(base[i][1], base[i][0]);
                 double f = 1 + e * cos(2 * mode * (psi - M_PI / 4));
                 for (int k = 0; k < 2; k++) {
@@ -324,12 +433,10 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                     pp[i][k] = v;
                 }
             }
-            double g[3];
-            st = exact_of_points(model, (const double (*)[2])pp, nb, sol->interpolation,
-                                 &req->disp_tol, deadline, g, err);
-            if (st != GD_OK)
+            double x;
+            if ((st = check_x(&c, (const double (*)[2])pp, &x, err)) != GD_OK)
                 break;
-            double dx = scale * g[0] - lc->x_base;
+            double dx = x - lc->x_base;
             lc->p[n].mode = mode;
             lc->p[n].eps = e;
             lc->p[n].dx = dx;
@@ -341,6 +448,8 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
         }
     }
     free(pp);
+    free(c.ct);
+    free(c.st);
     if (base != sol->points)
         free(base);
     if (st != GD_OK)

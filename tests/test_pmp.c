@@ -624,45 +624,53 @@ static void test_tolerance_convergence(void **state)
     }
 }
 
-/* The local check of a spline loop runs on GD_PMP_CHECK_POINTS (256)
- * vertices instead of the gait's 512 (pmp_solve.c).  Convergence study of
- * the eight dx (Purcell forward gait, spline, measured): 64 points differ
- * from 512 by up to 6e-9, 128 by 3.7e-9, 256 by 2e-10, 1024 by < 1e-12; the
- * check's tolerance is 5.2e-9 and the smallest |dx| 6.3e-5.  Asserted: the
- * 256-point check agrees with the check on the reported 512-point gait to
- * 1e-9 in every dx, and both pass. */
-static void test_local_check_resampling(void **state)
+/* The local check integrates cheaper representations of the loops
+ * (pmp_solve.c); each must reproduce the check on the reported polyline.
+ * Convergence study (Purcell forward gait, eight dx, against the 512-vertex
+ * spline check, measured): Fourier series of the 512 vertices with 32 / 48 /
+ * 64 harmonics 3e-11 / 6e-11 / 7e-11 (perfect fluid eta = 1/3, 1/2 at 64:
+ * 4e-11, 2e-11); spline resampled to 64 / 128 / 256 / 1024 vertices 6e-9 /
+ * 3.7e-9 / 2e-10 / < 1e-12.  The check's tolerance is 5.2e-9, the smallest
+ * |dx| 6.3e-5.  Asserted: the default (Fourier) and the resampled check
+ * agree with the polyline check to 1e-9 in every dx, and all pass. */
+static void test_local_check_representations(void **state)
 {
     (void)state;
     gd_model_t m = purcell();
-    gd_pmp_local_check_t lc[2];
-    size_t npts[2];
-    int cps[2] = {0, GD_PMP_DEFAULT_POINTS};
-    for (int k = 0; k < 2; k++) {
+    gd_pmp_local_check_t lc[3];
+    size_t npts = 0;
+    gd_pmp_check_rep_t modes[3] = {GD_PMP_CHECK_POLYLINE, GD_PMP_CHECK_AUTO,
+                                   GD_PMP_CHECK_RESAMPLED};
+    for (int k = 0; k < 3; k++) {
         gd_pmp_req_t r;
         gd_pmp_req_default(&r);
         r.phi1_0[0] = 1.3;
         r.phi1_0[1] = 1.5;
         r.samples = 2;
         r.best_gaits = 0;
-        if (cps[k])
-            r.check_points = cps[k];
+        r.check_mode = modes[k];
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
         assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         lc[k] = res.solutions[0].local;
-        npts[k] = res.solutions[0].npoints;
+        npts = res.solutions[0].npoints;
         gd_pmp_result_free(&res);
     }
-    assert_true(lc[0].done && lc[0].passed && lc[1].done && lc[1].passed);
-    assert_true(lc[0].npoints < lc[1].npoints);
-    assert_true(lc[1].npoints == npts[1]);
-    for (int i = 0; i < GD_PMP_NPERTURB; i++) {
-        assert_int_equal(lc[0].p[i].mode, lc[1].p[i].mode);
-        assert_true(fabs(lc[0].p[i].dx - lc[1].p[i].dx) < 1e-9);
-    }
+    assert_int_equal(lc[0].representation, GD_PMP_CHECK_POLYLINE);
+    assert_true(lc[0].npoints == npts);
+    assert_int_equal(lc[1].representation, GD_PMP_CHECK_FOURIER);
+    assert_int_equal(lc[1].harmonics, GD_PMP_CHECK_HARMONICS);
+    assert_int_equal(lc[2].representation, GD_PMP_CHECK_RESAMPLED);
+    assert_true(lc[2].npoints < npts);
+    for (int k = 0; k < 3; k++)
+        assert_true(lc[k].done && lc[k].passed);
+    for (int k = 1; k < 3; k++)
+        for (int i = 0; i < GD_PMP_NPERTURB; i++) {
+            assert_int_equal(lc[k].p[i].mode, lc[0].p[i].mode);
+            assert_true(fabs(lc[k].p[i].dx - lc[0].p[i].dx) < 1e-9);
+        }
 }
 
 /* A linear loop (bound arcs) is checked on its half closed by the diagonal
@@ -684,7 +692,7 @@ static void test_local_check_half_loop(void **state)
         r.phi1_0[1] = 2.8;
         r.samples = 2;
         r.best_gaits = 0;
-        r.check_full_loop = full;
+        r.check_mode = full ? GD_PMP_CHECK_POLYLINE : GD_PMP_CHECK_AUTO;
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
@@ -695,7 +703,8 @@ static void test_local_check_half_loop(void **state)
         x[full] = res.solutions[0].displacement[0];
         gd_pmp_result_free(&res);
     }
-    assert_true(lc[0].half_loop && !lc[1].half_loop);
+    assert_int_equal(lc[0].representation, GD_PMP_CHECK_HALF_LOOP);
+    assert_int_equal(lc[1].representation, GD_PMP_CHECK_POLYLINE);
     assert_true(lc[0].done && lc[0].passed && lc[1].done && lc[1].passed);
     assert_true(fabs(lc[0].x_base - x[0]) < 1e-9);
     assert_true(lc[1].x_base == x[1]);
@@ -787,7 +796,7 @@ int main(void)
         cmocka_unit_test(test_perfect_fluid_bounded_reversed),
         cmocka_unit_test(test_perfect_fluid_third_bounded_reversed),
         cmocka_unit_test(test_tolerance_convergence),
-        cmocka_unit_test(test_local_check_resampling),
+        cmocka_unit_test(test_local_check_representations),
         cmocka_unit_test(test_local_check_half_loop),
         cmocka_unit_test(test_no_solution_diagnosis),
         cmocka_unit_test(test_bad_inputs),
