@@ -299,7 +299,8 @@ static void dft_term(const check_t *c, const double (*p)[2], int k, int m, doubl
     *b = 2 * sa / (double)c->n;
 }
 
-static gd_status_t check_x(const check_t *c, const double (*p)[2], double *x, gd_error_t *err)
+static gd_status_t check_x(const check_t *c, const double (*p)[2], size_t n, double *x,
+                           gd_error_t *err)
 {
     double g[3];
     gd_status_t st;
@@ -323,7 +324,7 @@ static gd_status_t check_x(const check_t *c, const double (*p)[2], double *x, gd
                                        0, err);
         gd_gait_free(&gait);
     } else {
-        st = exact_of_points(c->model, p, c->n, c->interp, c->tol, c->deadline, g, err);
+        st = exact_of_points(c->model, p, n, c->interp, c->tol, c->deadline, g, err);
     }
     *x = c->scale * g[0];
     return st;
@@ -367,7 +368,7 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
     c->harmonics = h;
     c->interp = GD_INTERP_SPLINE;
     c->scale = 1;
-    gd_status_t st = check_x(c, p, x_base, err);
+    gd_status_t st = check_x(c, p, n, x_base, err);
     if (st != GD_OK)
         return st;
     if (fabs(*x_base - sol->displacement[0]) < 1e-9 * (1 + fabs(sol->displacement[0])))
@@ -410,7 +411,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     }
     if (st == GD_OK && (lc->representation == GD_PMP_CHECK_RESAMPLED ||
                         lc->representation == GD_PMP_CHECK_HALF_LOOP))
-        st = check_x(&c, (const double (*)[2])base, &lc->x_base, err);
+        st = check_x(&c, (const double (*)[2])base, c.n, &lc->x_base, err);
     lc->npoints = c.n;
     double (*pp)[2] = st == GD_OK ? malloc(c.n * sizeof *pp) : NULL;
     if (st == GD_OK && !pp)
@@ -423,6 +424,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     for (int mode = 0; mode < GD_PMP_NPERTURB / 2 && st == GD_OK; mode++) {
         for (int sg = -1; sg <= 1 && st == GD_OK; sg += 2) {
             double e = sg * eps;
+            size_t w = 0;
             for (size_t i = 0; i < c.n; i++) {
                 double psi = atan2(base[i][1], base[i][0]);
                 double f = 1 + e * cos(2 * mode * (psi - M_PI / 4));
@@ -430,11 +432,17 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                     double v = base[i][k] * f;
                     if (req->bound > 0)
                         v = fmax(-req->bound, fmin(req->bound, v));
-                    pp[i][k] = v;
+                    pp[w][k] = v;
                 }
+                /* clipping can merge neighbours at a corner of the bounds: a
+                 * repeated vertex is no part of the curve (the Fourier
+                 * representation is never clipped, see try_fourier) */
+                if (c.harmonics > 0 || w == 0 || pp[w][0] != pp[w - 1][0] ||
+                    pp[w][1] != pp[w - 1][1])
+                    w++;
             }
             double x;
-            if ((st = check_x(&c, (const double (*)[2])pp, &x, err)) != GD_OK)
+            if ((st = check_x(&c, (const double (*)[2])pp, w, &x, err)) != GD_OK)
                 break;
             double dx = x - lc->x_base;
             lc->p[n].mode = mode;

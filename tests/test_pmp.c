@@ -712,6 +712,36 @@ static void test_local_check_half_loop(void **state)
         assert_true(fabs(lc[0].p[i].dx - lc[1].p[i].dx) < 1e-9);
 }
 
+/* Clipping a bump to the bound can merge neighbouring vertices at the
+ * corner (b, -b); the merged vertex must not reach the polyline builder as
+ * a repeated point (it did: Purcell, b = 3.2, 1000 or 1024 points failed the
+ * whole request with "repeats the previous point").  Asserted: the solve
+ * succeeds at several resolutions and the check passes. */
+static void test_local_check_clipped_corner(void **state)
+{
+    (void)state;
+    gd_model_t m = purcell();
+    int pts[2] = {1000, 1024};
+    for (int k = 0; k < 2; k++) {
+        gd_pmp_req_t r;
+        gd_pmp_req_default(&r);
+        r.bound = 3.2;
+        r.phi1_0[0] = 2.6;
+        r.phi1_0[1] = 2.8;
+        r.samples = 2;
+        r.points = pts[k];
+        r.best_gaits = 0;
+        gd_pmp_result_t res;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(res.nsolutions, 1);
+        assert_true(res.solutions[0].quarter.corner_end);
+        assert_true(res.solutions[0].local.done && res.solutions[0].local.passed);
+        gd_pmp_result_free(&res);
+    }
+}
+
 static void test_no_solution_diagnosis(void **state)
 {
     (void)state;
@@ -798,6 +828,7 @@ int main(void)
         cmocka_unit_test(test_tolerance_convergence),
         cmocka_unit_test(test_local_check_representations),
         cmocka_unit_test(test_local_check_half_loop),
+        cmocka_unit_test(test_local_check_clipped_corner),
         cmocka_unit_test(test_no_solution_diagnosis),
         cmocka_unit_test(test_bad_inputs),
     };
