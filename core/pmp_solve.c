@@ -355,10 +355,13 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
     }
     c->n = n;
     const double (*p)[2] = (const double (*)[2])sol->points;
-    /* shape error of the truncation: the spectrum beyond h, below Nyquist */
+    /* shape error of the truncation: the spectrum beyond h, below Nyquist
+     * (up to 8 h: a smooth loop's spectrum has long decayed there, and the
+     * cost stays O(n h) for the largest requests) */
     double tail = 0;
+    int mmax = (int)(n / 2) - 1 < 8 * h ? (int)(n / 2) - 1 : 8 * h;
     for (int k = 0; k < 2; k++)
-        for (int m = h + 1; m < (int)(n / 2); m++) {
+        for (int m = h + 1; m <= mmax; m++) {
             double a, b;
             dft_term(c, p, k, m, &a, &b);
             tail += a * a + b * b;
