@@ -220,8 +220,9 @@ paths:
         entered at a CVODE root and left where Psi = 0, the multiplier nu >= 0
         checked on each; a bounded search also shoots the corner family
         (the gait crosses the diagonal at (b, b) and starts along phi1 = b,
-        unknown lambda3(0), scanned at `samples` excesses tau/(1 - tau) over
-        its singular value), which is where the optimum sits when the bound
+        unknown lambda3(0), scanned at `samples` excesses s tau/(1 - tau) over
+        its singular value Psi/D_theta at (b, b), s = max(1, |Psi/D_theta|),
+        and bisected toward failing neighbours), which is where the optimum sits when the bound
         cuts the unbounded gait (small b: the square).  The residual is scanned at `search.samples` starts in
         `search.phi1_0` (2..400, default 24 over [0.1, 3.5], or up to b - 0.01
         with a bound) and every sign change is refined by Brent: each root is a
