@@ -724,6 +724,16 @@ static void test_raw_bodies(void **state)
                      0);
     json_decref(td_assert_problem(&r, 413, NULL));
     td_response_free(&r);
+    /* ... also when it comes chunked, without a Content-Length to check
+     * first; the daemon may answer and close while the upload still runs
+     * (the client then sees a reset, not the 413), so only its survival and
+     * an answer, if one arrived, are checked */
+    static const char *const chunked[] = {"Content-Type: application/json",
+                                          "Transfer-Encoding: chunked", NULL};
+    if (td_request_ex(&daemon_, "POST", "/v1/connection", chunked, big, big_n, 60, &r) == 0)
+        json_decref(td_assert_problem(&r, 413, NULL));
+    td_response_free(&r);
+    check_alive();
     free(deep);
     free(deep_obj);
     free(big);
