@@ -18,7 +18,13 @@
  *     outside strings (no NaN/Infinity tokens), no NUL byte, and every number
  *     finite;
  *   - a 4xx re-sent is still a 4xx with the same status (nothing cached from
- *     a failure).
+ *     a failure; 503/504 allowed, they are timing);
+ *   - a cache hit, and any answer built on a stored minimum-perturbation
+ *     field, is byte for byte what a second daemon with no cache computes
+ *     (no two different requests share a cache entry).
+ * test_regressions pins the inputs that broke the rule before (polyline
+ * sides too short for double precision, long multi-byte member names, a
+ * path with invalid UTF-8).
  * The daemon runs with a small --deadline-ms so slow inputs end as 504, and
  * its exit status at the end (0) carries the sanitizer build's leak and UB
  * reports.  No number here is a physical result: the assertions are the
