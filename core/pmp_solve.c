@@ -371,13 +371,16 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
     c->harmonics = h;
     c->interp = GD_INTERP_SPLINE;
     c->scale = 1;
-    gd_status_t st = check_x(c, p, n, x_base, err);
+    double x;
+    gd_status_t st = check_x(c, p, n, &x, err);
     if (st != GD_OK)
         return st;
-    if (fabs(*x_base - sol->displacement[0]) < 1e-9 * (1 + fabs(sol->displacement[0])))
+    if (fabs(x - sol->displacement[0]) < 1e-9 * (1 + fabs(sol->displacement[0]))) {
+        *x_base = x;
         *used = 1;
-    else
-        c->harmonics = 0;
+    } else {
+        c->harmonics = 0; /* the reported x is not reproduced: keep the polyline */
+    }
     return GD_OK;
 }
 
