@@ -106,6 +106,11 @@ static int reconstruction_rhs(double s, N_Vector yv, N_Vector ydotv, void *user)
     rhs_data_t *d = user;
     const double *y = N_VGetArrayPointer(yv);
     double *yd = N_VGetArrayPointer(ydotv);
+    /* Once the connection failed (e.g. the gait left a grid frame's region)
+     * every later call fails too: stop at once rather than let CVODE retry
+     * ever smaller steps against the edge (~10^5 evaluations). */
+    if (d->status != GD_OK)
+        return -1;
     if (gd_deadline_passed(d->deadline)) {
         d->status = gd_error_set(d->err, GD_ELIMIT, NULL, "deadline passed during integration");
         return -1;

@@ -241,7 +241,17 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
     json_object_set_new(j, "detail", json_string(err->detail));
     if (err->field[0])
         json_object_set_new(j, "field", json_string(err->field));
-    json_object_set_new(j, "instance", json_string(rq->path));
+    json_t *instance = json_string(rq->path);
+    if (!instance) {
+        /* not valid UTF-8 (e.g. "%ff" in the path): keep the ASCII, mark the rest */
+        char safe[sizeof rq->path];
+        size_t i = 0;
+        for (; rq->path[i] && i + 1 < sizeof safe; i++)
+            safe[i] = (unsigned char)rq->path[i] < 0x80 ? rq->path[i] : '?';
+        safe[i] = '\0';
+        instance = json_string(safe);
+    }
+    json_object_set_new(j, "instance", instance);
     char *body = json_dumps(j, JSON_COMPACT);
     json_decref(j);
     if (!body)
