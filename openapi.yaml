@@ -570,14 +570,14 @@ components:
               x: {type: number}
               y: {type: number}
               theta: {type: number}
-        stats: {type: object, required: [steps, rhs_evals], description: "exact only: CVODE work", properties: {steps: {type: integer}, rhs_evals: {type: integer}}}
+        stats: {type: object, required: [steps, rhs_evals, quarter_symmetry], description: "exact only: CVODE work; quarter_symmetry is true when one quarter cycle was integrated and the cycle assembled by the swimmer's symmetries (equal outer links, middle frame, centred circle from the diagonal or centred square)", properties: {steps: {type: integer}, rhs_evals: {type: integer}, quarter_symmetry: {type: boolean}}}
         model: {$ref: "#/components/schemas/ModelEcho"}
         frame: {$ref: "#/components/schemas/Frame"}
         frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only: the region and grid used"}
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: displacement-1}
+        version: {type: string, example: displacement-2}
     DisplacementToleranceUsed:
       type: object
       required: [rtol, atol, max_steps, rtol_floor, atol_floor]
@@ -639,7 +639,7 @@ components:
         amplitudes: {type: object, required: [from, to, count], properties: {from: {type: number}, to: {type: number}, count: {type: integer}}}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: sweep-1}
+        version: {type: string, example: sweep-2}
     # SCHEMAS: height functions
     FrameOptions:
       type: object

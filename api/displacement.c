@@ -18,7 +18,7 @@
 #include "gait_json.h"
 #include "validate.h"
 
-#define DISPLACEMENT_VERSION "displacement-1"
+#define DISPLACEMENT_VERSION "displacement-2"
 #define UNPROCESSABLE 422
 
 static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
@@ -220,8 +220,11 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         goto fail;
     if (r->methods & 1u) {
         if (!put(out, "exact", pose_json(ex), err) ||
-            !put(out, "stats", json_pack("{s:I, s:I}", "steps", (json_int_t)stats.steps,
-                                         "rhs_evals", (json_int_t)stats.rhs_evals), err))
+            !put(out, "stats", json_pack("{s:I, s:I, s:b}", "steps", (json_int_t)stats.steps,
+                                         "rhs_evals", (json_int_t)stats.rhs_evals,
+                                         "quarter_symmetry",
+                                         gd_displacement_uses_quarter(&r->model, &fr.frame,
+                                                                      &r->gait)), err))
             goto fail;
     }
     if ((r->methods & 2u) && !put(out, "bvi", pose_json(bvi), err))

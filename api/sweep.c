@@ -18,7 +18,7 @@
 #include "sweep.h"
 #include "validate.h"
 
-#define SWEEP_VERSION "sweep-1"
+#define SWEEP_VERSION "sweep-2"
 #define UNPROCESSABLE 422
 #define DEFAULT_PHASE 0.78539816339744831
 
