@@ -110,7 +110,9 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     if (b && !json_is_null(b)) {
         if (!api_get_number(body, "bound", "", 0, 1e-3, GD_PMP_MAX_ANGLE, &r->pmp.bound, err))
             goto fail;
-        r->pmp.phi1_0[1] = fmin(r->pmp.phi1_0[1], r->pmp.bound - 0.01);
+        /* the default range stays inside the bound, even for the smallest
+         * bounds allowed (a 0.01 margin alone would empty it below 0.01) */
+        r->pmp.phi1_0[1] = fmin(r->pmp.phi1_0[1], r->pmp.bound - fmin(0.01, 0.1 * r->pmp.bound));
         if (!(r->pmp.phi1_0[1] > r->pmp.phi1_0[0]))
             r->pmp.phi1_0[0] = 0.5 * r->pmp.phi1_0[1];
     }

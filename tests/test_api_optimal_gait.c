@@ -194,6 +194,30 @@ static void test_no_solution_is_200(void **state)
     json_decref(j);
 }
 
+/* The smallest bounds: the default search range must shrink inside the bound
+ * (it once came out empty below b = 0.01 and the 422 named /search/phi1_0, a
+ * member the client never sent).  Whatever is found must respect the bound,
+ * the constraint |phi_i| <= b itself. */
+static void test_tiny_bound(void **state)
+{
+    (void)state;
+    const double b = 0.005;
+    json_t *j = post_ok("{\"model\": {\"preset\": \"purcell\"}, \"bound\": 0.005}");
+    json_t *range = json_object_get(json_object_get(j, "search"), "phi1_0");
+    double lo = json_real_value(json_array_get(range, 0)), hi = json_real_value(json_array_get(range, 1));
+    assert_true(lo > 0 && lo < hi && hi < b);
+    json_t *sols = json_object_get(j, "solutions");
+    for (size_t i = 0; i < json_array_size(sols); i++) {
+        json_t *pts = json_object_get(json_object_get(json_array_get(sols, i), "gait"), "points");
+        assert_true(json_array_size(pts) > 0);
+        for (size_t k = 0; k < json_array_size(pts); k++)
+            for (size_t c = 0; c < 2; c++)
+                assert_true(fabs(json_real_value(json_array_get(json_array_get(pts, k), c))) <=
+                            b * (1 + 1e-12));
+    }
+    json_decref(j);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -201,6 +225,7 @@ int main(void)
         cmocka_unit_test(test_purcell_bounded),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_no_solution_is_200),
+        cmocka_unit_test(test_tiny_bound),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
