@@ -511,142 +511,14 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
     return GD_OK;
 }
 
-/* Best circle and square for the comparison, per direction.  A centred
- * circle started at phase pi/4 and a centred square started at its corner
- * (a, a) are symmetric loops in the sense of the assembly above, so each
- * moves by a pure translation (x, 0, 0) and the clockwise member, the same
- * curve backwards, by its inverse: x_cw(a) = -x_ccw(a) (measured: 5e-11,
- * the integrator's noise).  So one scan of x_ccw over the amplitudes
- * brackets the best member of both directions (gd_sweep_best returns only
- * the best over both directions).  The scan only locates grid maxima, at a
- * looser tolerance; each candidate is then refined in its own direction at
- * the requested tolerance by Brent on dx/da (the variational equation: a
- * transversal root, see core/sweep.h) and every reported number is an exact
- * integration at the requested tolerance. */
+/* Best circle and square for the comparison, per direction
+ * (gd_sweep_best_each, core/sweep.h).  A centred circle started at phase
+ * pi/4 and a centred square started at its corner (a, a) are symmetric
+ * loops in the sense of the assembly above, so each moves by a pure
+ * translation (x, 0, 0) and the clockwise member, the same curve backwards,
+ * by its inverse (measured: x_cw + x_ccw ~ 5e-11, the integrator's noise):
+ * one scan brackets the best member of both directions. */
 #define BEST_GRID 16          /* x(a) extrema are ~1 rad apart: >= 4 points between */
-#define BEST_SCAN_RTOL 1e-7   /* grid values only pick the bracket */
-
-typedef struct {
-    const gd_model_t *model;
-    gd_family_t fam;
-    gd_direction_t dir;
-    gd_disp_tol_t tol;
-    double deadline;
-} member_t;
-
-static gd_status_t member_eval(const member_t *mc, double a, double g[3], double dg[3],
-                               gd_error_t *err)
-{
-    gd_gait_t gait;
-    memset(&gait, 0, sizeof gait);
-    const double center[2] = {0, 0};
-    gd_status_t st = gd_family_gait(mc->fam, a, center, M_PI / 4, mc->dir, &gait, err);
-    if (st == GD_OK)
-        st = dg ? gd_displacement_exact_da(mc->model, NULL, &gait, &mc->tol, mc->deadline, g, dg,
-                                           NULL, err)
-                : gd_displacement_exact(mc->model, NULL, &gait, &mc->tol, mc->deadline, g, NULL,
-                                        NULL, 0, err);
-    gd_gait_free(&gait);
-    return st;
-}
-
-static gd_status_t member_dxda(void *data, double a, double *f, gd_error_t *err)
-{
-    double g[3], dg[3];
-    gd_status_t st = member_eval(data, a, g, dg, err);
-    *f = dg[0];
-    return st;
-}
-
-static gd_status_t member_negx(void *data, double a, double *f, gd_error_t *err)
-{
-    double g[3];
-    gd_status_t st = member_eval(data, a, g, NULL, err);
-    *f = -g[0];
-    return st;
-}
-
-/* The maximum of x (direction mc->dir) bracketed by lo < a_grid < hi. */
-static gd_status_t refine_member(member_t *mc, double lo, double hi, double *a, gd_error_t *err)
-{
-    double flo, fhi;
-    gd_status_t st = member_dxda(mc, lo, &flo, err);
-    if (st == GD_OK)
-        st = member_dxda(mc, hi, &fhi, err);
-    if (st != GD_OK)
-        return st;
-    if (flo > 0 && fhi < 0)
-        return gd_root_brent(member_dxda, mc, lo, hi, flo, fhi, GD_SWEEP_AMPLITUDE_XTOL, 200,
-                             mc->deadline, a, NULL, err);
-    /* the derivative disagrees with the grid (two extrema between grid
-     * points): maximise x itself on the bracket */
-    double fmin;
-    return gd_minimize_brent(member_negx, mc, lo, hi, 1e-7, 200, mc->deadline, a, &fmin, err);
-}
-
-static gd_status_t best_family(const gd_model_t *model, gd_family_t fam, const int need[2],
-                               double amp_max, const gd_disp_tol_t *tol, double deadline,
-                               gd_pmp_best_t best[2], gd_error_t *err)
-{
-    member_t mc = {model, fam, GD_DIR_CCW, *tol, deadline};
-    mc.tol.rtol = fmax(tol->rtol, BEST_SCAN_RTOL);
-    mc.tol.atol = fmax(tol->atol, BEST_SCAN_RTOL * 1e-2);
-    double amp[BEST_GRID], v[BEST_GRID];
-    gd_status_t st = GD_OK;
-    for (int k = 0; k < BEST_GRID && st == GD_OK; k++) {
-        double g[3];
-        amp[k] = k == BEST_GRID - 1 ? amp_max : amp_max * (k + 1) / BEST_GRID;
-        st = member_eval(&mc, amp[k], g, NULL, err);
-        v[k] = g[0];
-    }
-    mc.tol = *tol;
-    for (int d = 0; d < 2 && st == GD_OK; d++) {
-        if (!need[d])
-            continue;
-        double sg = d == GD_DIR_CCW ? 1 : -1; /* x_d = sg x_ccw on the grid */
-        mc.dir = (gd_direction_t)d;
-        double best_x = -INFINITY, best_a = NAN, best_g[3] = {NAN, NAN, NAN};
-        int at_bound = 0;
-        for (int k = 0; k < BEST_GRID && st == GD_OK; k++) {
-            double here = sg * v[k], left = k > 0 ? sg * v[k - 1] : -INFINITY,
-                   right = k + 1 < BEST_GRID ? sg * v[k + 1] : -INFINITY;
-            if (!(here > left && here >= right))
-                continue;
-            if (k == 0 && !(here > 0))
-                continue; /* x falls from 0 at a = 0: no maximum there to refine */
-            double a = amp[k], g[3], dg[3];
-            int end = k + 1 == BEST_GRID;
-            if (end) {
-                /* x still falling at amp_max: the maximum is just inside */
-                st = member_eval(&mc, a, g, dg, err);
-                end = st == GD_OK && dg[0] >= 0;
-                if (st == GD_OK && !end)
-                    st = refine_member(&mc, amp[k - 1], amp[k], &a, err);
-            } else {
-                st = refine_member(&mc, k > 0 ? amp[k - 1] : 0.5 * amp[0], amp[k + 1], &a, err);
-            }
-            if (st == GD_OK && !end)
-                st = member_eval(&mc, a, g, NULL, err);
-            if (st == GD_OK && g[0] > best_x) {
-                best_x = g[0];
-                best_a = a;
-                memcpy(best_g, g, sizeof best_g);
-                at_bound = end;
-            }
-        }
-        gd_best_gait_t *out = fam == GD_FAMILY_CIRCLE ? &best[d].circle : &best[d].square;
-        int *have = fam == GD_FAMILY_CIRCLE ? &best[d].have_circle : &best[d].have_square;
-        *have = 0;
-        if (st != GD_OK || !(best_x > 0))
-            continue;
-        memcpy(out->g, best_g, sizeof out->g);
-        out->amplitude = best_a;
-        out->direction = (gd_direction_t)d;
-        out->at_bound = at_bound;
-        *have = 1;
-    }
-    return st;
-}
 
 /* Contiguous scan samples with the same failure -> one failure record. */
 static void scan_failures(gd_pmp_result_t *res, int goal, const double *phi, const int *outc,
@@ -1162,11 +1034,20 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             need[res->solutions[i].direction] = 1;
             res->solutions[i].best_index = (int)res->solutions[i].direction;
         }
-        st = best_family(model, GD_FAMILY_CIRCLE, need, amp_max, &req->disp_tol, deadline,
-                         res->best, err);
-        if (st == GD_OK)
-            st = best_family(model, GD_FAMILY_SQUARE, need, amp_max, &req->disp_tol, deadline,
-                             res->best, err);
+        const double center[2] = {0, 0};
+        for (int f = 0; f < 2 && st == GD_OK; f++) {
+            gd_family_t fam = f ? GD_FAMILY_SQUARE : GD_FAMILY_CIRCLE;
+            gd_best_gait_t b[2];
+            int have[2];
+            st = gd_sweep_best_each(model, NULL, fam, center, amp_max, 1.0, BEST_GRID, need,
+                                    &req->disp_tol, deadline, b, have, err);
+            for (int d = 0; d < 2 && st == GD_OK; d++) {
+                if (!need[d])
+                    continue;
+                *(f ? &res->best[d].square : &res->best[d].circle) = b[d];
+                *(f ? &res->best[d].have_square : &res->best[d].have_circle) = have[d];
+            }
+        }
         for (int d = 0; d < 2; d++)
             if (need[d]) {
                 res->best[d].direction = (gd_direction_t)d;

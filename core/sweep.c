@@ -241,11 +241,42 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
     return st;
 }
 
-gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_family_t family,
-                          const double center[2], double amp_max, double sign, int grid,
-                          const gd_disp_tol_t *tol, double deadline, gd_best_gait_t *out,
-                          gd_error_t *err)
+/* The maximum of sign * x bracketed by lo < hi (a grid maximum between). */
+static gd_status_t refine_max(family_ctx_t *fc, double lo, double hi, double *a, gd_error_t *err)
 {
+    double flo, fhi;
+    gd_status_t st = fn_dx(fc, lo, &flo, err);
+    if (st == GD_OK)
+        st = fn_dx(fc, hi, &fhi, err);
+    if (st != GD_OK)
+        return st;
+    if (flo > 0 && fhi < 0)
+        return gd_root_brent(fn_dx, fc, lo, hi, flo, fhi, GD_SWEEP_AMPLITUDE_XTOL, MAX_BRENT_ITER,
+                             fc->deadline, a, NULL, err);
+    /* the derivative disagrees with the grid (two extrema between grid
+     * points): maximise sign * x itself on the bracket */
+    double fmin, sign = fc->sign;
+    fc->sign = -sign;
+    st = gd_minimize_brent(fn_x, fc, lo, hi, 1e-7, MAX_BRENT_ITER, fc->deadline, a, &fmin, err);
+    fc->sign = sign;
+    return st;
+}
+
+/* Scan values only pick brackets; x(a) has extrema ~1 rad apart, so a
+ * loose tolerance cannot swap neighbouring grid values. */
+#define BEST_SCAN_RTOL 1e-7
+
+gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
+                               gd_family_t family, const double center[2], double amp_max,
+                               double sign, int grid, const int need[2], const gd_disp_tol_t *tol,
+                               double deadline, gd_best_gait_t best[2], int have[2],
+                               gd_error_t *err)
+{
+    for (int d = 0; d < 2; d++) {
+        memset(&best[d], 0, sizeof best[d]);
+        best[d].direction = (gd_direction_t)d;
+        have[d] = 0;
+    }
     if (grid == 0)
         grid = 64;
     if (grid < 8 || grid > GD_SWEEP_MAX_COUNT)
@@ -256,52 +287,91 @@ gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_f
         return gd_error_set(err, GD_EINVAL, "sign", "must be +1 or -1");
     gd_disp_tol_t t;
     gd_disp_tol_effective(tol, &t);
-    double *v = malloc(2 * (size_t)grid * sizeof *v);
-    if (!v)
+    double *amp = malloc(3 * (size_t)grid * sizeof *amp);
+    if (!amp)
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    double *v = amp + grid;     /* [direction][grid]: sign * x of each direction */
     family_ctx_t fc = {model, frame, family, GD_DIR_CCW, {center[0], center[1]},
                        0.7853981633974483, t, deadline, sign};
+    fc.tol.rtol = fmax(t.rtol, BEST_SCAN_RTOL);
+    fc.tol.atol = fmax(t.atol, BEST_SCAN_RTOL * 1e-2);
     gd_status_t st = GD_OK;
-    int best_dir = 0, best_k = 0;
-    double best = -INFINITY;
     /* The clockwise member is the same curve backwards, so its displacement
      * is the inverse, x_cw = -(x cos th + y sin th) of the ccw (x, y, th)
-     * (tests/test_displacement.c, reversal): one grid serves both
-     * directions; the refinement and the answer integrate the chosen one. */
+     * (tests/test_displacement.c, reversal): one scan serves both
+     * directions; the refinement and the answer integrate each direction. */
     for (int k = 0; k < grid && st == GD_OK; k++) {
         double g[3];
-        st = member_x(&fc, amp_max * (k + 1) / grid, g, NULL, err);
-        if (st != GD_OK)
+        amp[k] = k == grid - 1 ? amp_max : amp_max * (k + 1) / grid;
+        if ((st = member_x(&fc, amp[k], g, NULL, err)) != GD_OK)
             break;
         v[k] = sign * g[0];
         v[grid + k] = -sign * (g[0] * cos(g[2]) + g[1] * sin(g[2]));
-        for (int dir = 0; dir < 2; dir++)
-            if (v[dir * grid + k] > best) {
-                best = v[dir * grid + k];
-                best_dir = dir;
-                best_k = k;
+    }
+    fc.tol = t;
+    for (int d = 0; d < 2 && st == GD_OK; d++) {
+        if (need && !need[d])
+            continue;
+        const double *vd = v + (size_t)d * grid;
+        fc.dir = (gd_direction_t)d;
+        double best_x = -INFINITY, best_a = NAN, best_g[3] = {NAN, NAN, NAN};
+        int at_bound = 0;
+        for (int k = 0; k < grid && st == GD_OK; k++) {
+            double here = vd[k], left = k > 0 ? vd[k - 1] : -INFINITY,
+                   right = k + 1 < grid ? vd[k + 1] : -INFINITY;
+            if (!(here > left && here >= right))
+                continue;
+            if (k == 0 && !(here > 0))
+                continue; /* sign * x falls from 0 at a = 0: no maximum there to refine */
+            double a = amp[k], g[3], dg[3];
+            int end = k + 1 == grid;
+            if (end) {
+                /* still falling at amp_max: the maximum is just inside */
+                st = member_x(&fc, a, g, dg, err);
+                end = st == GD_OK && sign * dg[0] >= 0;
+                if (st == GD_OK && !end)
+                    st = refine_max(&fc, amp[k - 1], amp[k], &a, err);
+            } else {
+                st = refine_max(&fc, k > 0 ? amp[k - 1] : 0.5 * amp[0], amp[k + 1], &a, err);
             }
-    }
-    if (st == GD_OK && !(best > 0))
-        st = gd_error_set(err, GD_ENOCONV, NULL,
-                          "no member of the family moves toward %s x", sign > 0 ? "+" : "-");
-    if (st == GD_OK) {
-        fc.dir = best_dir ? GD_DIR_CW : GD_DIR_CCW;
-        out->direction = fc.dir;
-        double a = amp_max * (best_k + 1) / grid;
-        out->at_bound = best_k == grid - 1;
-        if (!out->at_bound) {
-            double lo = best_k == 0 ? 0.5 * a : amp_max * best_k / grid;
-            double xr;
-            /* the best of sign * x is a maximum of x for sign +1, a minimum for -1 */
-            st = refine_extremum(&fc, sign > 0 ? 1 : -1, lo, a, amp_max * (best_k + 2) / grid,
-                                 &a, &xr, err);
+            if (st == GD_OK && !end)
+                st = member_x(&fc, a, g, NULL, err);
+            if (st == GD_OK && sign * g[0] > best_x) {
+                best_x = sign * g[0];
+                best_a = a;
+                memcpy(best_g, g, sizeof best_g);
+                at_bound = end;
+            }
         }
-        if (st == GD_OK) {
-            out->amplitude = a;
-            st = member_x(&fc, a, out->g, NULL, err);
-        }
+        if (st != GD_OK || !(best_x > 0))
+            continue;
+        memcpy(best[d].g, best_g, sizeof best_g);
+        best[d].amplitude = best_a;
+        best[d].at_bound = at_bound;
+        have[d] = 1;
     }
-    free(v);
+    free(amp);
+    if (st != GD_OK)
+        have[0] = have[1] = 0;
     return st;
+}
+
+gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_family_t family,
+                          const double center[2], double amp_max, double sign, int grid,
+                          const gd_disp_tol_t *tol, double deadline, gd_best_gait_t *out,
+                          gd_error_t *err)
+{
+    gd_best_gait_t each[2];
+    int have[2];
+    gd_status_t st = gd_sweep_best_each(model, frame, family, center, amp_max, sign, grid, NULL,
+                                        tol, deadline, each, have, err);
+    if (st != GD_OK)
+        return st;
+    if (!have[0] && !have[1])
+        return gd_error_set(err, GD_ENOCONV, NULL,
+                            "no member of the family moves toward %s x", sign > 0 ? "+" : "-");
+    int d = !have[GD_DIR_CCW] ||
+            (have[GD_DIR_CW] && sign * each[GD_DIR_CW].g[0] > sign * each[GD_DIR_CCW].g[0]);
+    *out = each[d];
+    return GD_OK;
 }

@@ -1,7 +1,8 @@
 /* sweep: net displacement against amplitude for circle and square gait
  * families (the paper's Fig. 2), with the extrema and zero crossings of the
  * exact x refined beyond the amplitude grid, and the best member of a family
- * (used by PMP to compare its optimum with the best circle/square).
+ * (used by PMP to compare its optimum with the best circle/square of each
+ * direction).
  *
  * Family members: phi(s) = c + a u(s) (circle of radius a starting at angle
  * `phase`; square of half-width a starting at its first corner).  Extrema
@@ -71,10 +72,25 @@ typedef struct {
     int at_bound;            /* 1 when the best is at amp_max (no interior optimum) */
 } gd_best_gait_t;
 
-/* The centred (center given), diagonal-start (circle phase pi/4; square
- * first corner) member of `family`, in either direction, with amplitude in
- * (0, amp_max], that maximises sign * exact x (sign = +1 or -1).  A grid of
- * `grid` amplitudes (>= 8; 0 = 64) then Brent on dx/da. */
+/* For each direction d (best[GD_DIR_CCW], best[GD_DIR_CW]; only those with
+ * need[d] != 0, both when need is NULL): the centred (center given),
+ * diagonal-start (circle phase pi/4; square first corner) member of `family`
+ * with amplitude in (0, amp_max] that maximises sign * exact x (sign = +1 or
+ * -1).  have[d] = 1 when one moves toward sign x at all, else 0 and best[d]
+ * holds only its direction.  One scan of `grid` amplitudes (8..
+ * GD_SWEEP_MAX_COUNT; 0 = 64) at a loose tolerance serves both directions;
+ * every grid maximum is refined in its own direction by Brent on dx/da at
+ * the requested tolerance, and every reported number is an exact
+ * integration at that tolerance.  at_bound = 1 when sign * x still rises at
+ * amp_max. */
+gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
+                               gd_family_t family, const double center[2], double amp_max,
+                               double sign, int grid, const int need[2], const gd_disp_tol_t *tol,
+                               double deadline, gd_best_gait_t best[2], int have[2],
+                               gd_error_t *err);
+
+/* The better of gd_sweep_best_each's two directions (GD_ENOCONV when no
+ * member of either moves toward sign x). */
 gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_family_t family,
                           const double center[2], double amp_max, double sign, int grid,
                           const gd_disp_tol_t *tol, double deadline, gd_best_gait_t *out,
