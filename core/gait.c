@@ -453,12 +453,23 @@ void gd_gait_eval(const gd_gait_t *g, size_t seg, double s, int order, double d[
         eval_trig(g->center[0], g->center[1], m, g->phase + sigma * TWO_PI * s, sigma, order, d);
         return;
     }
-    case GD_GAIT_FOURIER:
-        for (int c = 0; c < 2; c++) {
-            const gd_fourier_series_t *fs = &g->fourier[c];
-            d[0][c] = fs->a0;
-            for (int k = 1; k <= fs->n; k++) {
-                double w = TWO_PI * k, ck = cos(w * s), sk = sin(w * s);
+    case GD_GAIT_FOURIER: {
+        /* One sincos per evaluation, then the angle-addition recurrence
+         * (cos, sin)((k+1) x) = rotation of (cos, sin)(k x) by x: a libm
+         * call per harmonic was a quarter of a default PMP answer.  Each
+         * step rounds a rotation, so the error grows like k ulp (< 1e-14
+         * relative at GD_GAIT_MAX_HARMONICS, tests/test_gait.c), no worse
+         * than rounding the argument 2 pi k s of a direct cos. */
+        double x = TWO_PI * s, c1 = cos(x), s1 = sin(x), ck = c1, sk = s1;
+        int n = g->fourier[0].n > g->fourier[1].n ? g->fourier[0].n : g->fourier[1].n;
+        d[0][0] = g->fourier[0].a0;
+        d[0][1] = g->fourier[1].a0;
+        for (int k = 1; k <= n; k++) {
+            double w = TWO_PI * k;
+            for (int c = 0; c < 2; c++) {
+                const gd_fourier_series_t *fs = &g->fourier[c];
+                if (k > fs->n)
+                    continue;
                 double a = fs->cos_k[k - 1], b = fs->sin_k[k - 1];
                 d[0][c] += a * ck + b * sk;
                 if (order >= 1)
@@ -466,8 +477,12 @@ void gd_gait_eval(const gd_gait_t *g, size_t seg, double s, int order, double d[
                 if (order >= 2)
                     d[2][c] += -w * w * (a * ck + b * sk);
             }
+            double cn = ck * c1 - sk * s1;
+            sk = sk * c1 + ck * s1;
+            ck = cn;
         }
         return;
+    }
     case GD_GAIT_SQUARE: {
         /* ccw corners (+,+), (-,+), (-,-), (+,-); cw visits them backwards */
         static const double ccw[4][2] = {{1, 1}, {-1, 1}, {-1, -1}, {1, -1}};

@@ -105,6 +105,87 @@ static void test_ellipse_and_fourier_agree(void **state)
     gd_gait_free(&rot);
 }
 
+/* phi^(order)_c(s) of a Fourier series as the direct sum, in long double
+ * (64-bit mantissa: its own rounding, ~1e-19 k relative, is far below the
+ * double evaluation's) */
+static long double fourier_direct(const gd_fourier_series_t *f, long double s, int order)
+{
+    const long double two_pi = 6.283185307179586476925286766559L;
+    long double v = order == 0 ? f->a0 : 0;
+    for (int k = 1; k <= f->n; k++) {
+        long double w = two_pi * k, ck = cosl(w * s), sk = sinl(w * s);
+        long double a = f->cos_k[k - 1], b = f->sin_k[k - 1];
+        v += order == 0 ? a * ck + b * sk
+           : order == 1 ? w * (-a * sk + b * ck)
+                        : -w * w * (a * ck + b * sk);
+    }
+    return v;
+}
+
+static void test_fourier_many_harmonics(void **state)
+{
+    (void)state;
+    /* gd_gait_eval sums Fourier series with the angle-addition recurrence
+     * (one sincos per evaluation); its rounding error grows like k ulp, so
+     * against the direct sum of cos/sin(2 pi k s) (long double, and the
+     * double formula the recurrence replaced) it must stay below 1e-13 of
+     * the scale sum_k (2 pi k)^order (|a_k| + |b_k|) (+ |a0|) at every
+     * order, with the maximum number of harmonics, coefficients of mixed
+     * sign and size (decaying like 1/k and not), and s over [0, 1]
+     * including the ends and points where k s is nearly an integer. */
+    gd_fourier_series_t f[2];
+    memset(f, 0, sizeof f);
+    f[0].n = GD_GAIT_MAX_HARMONICS;
+    f[1].n = GD_GAIT_MAX_HARMONICS / 2 + 3;  /* unequal lengths */
+    uint64_t r = 0x9E3779B97F4A7C15u;
+    for (int c = 0; c < 2; c++) {
+        f[c].a0 = 0.3 * (c + 1);
+        for (int k = 0; k < f[c].n; k++) {
+            r = r * 6364136223846793005u + 1442695040888963407u;
+            double u1 = (double)(r >> 11) / 9007199254740992.0 - 0.5;
+            r = r * 6364136223846793005u + 1442695040888963407u;
+            double u2 = (double)(r >> 11) / 9007199254740992.0 - 0.5;
+            double decay = c == 0 ? 1.0 : 1.0 / (k + 1);
+            f[c].cos_k[k] = 2 * u1 * decay;
+            f[c].sin_k[k] = 2 * u2 * decay;
+        }
+    }
+    gd_gait_t g;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_gait_fourier(&g, &f[0], &f[1], &e), GD_OK);
+    double worst = 0;
+    for (int i = 0; i <= 1000; i++) {
+        double s = i / 1000.0;
+        if (i % 7 == 3)
+            s = nextafter(s, 0);     /* k s just below an integer for many k */
+        double d[3][2];
+        gd_gait_eval(&g, (size_t)-1, s, 2, d);
+        for (int c = 0; c < 2; c++)
+            for (int order = 0; order < 3; order++) {
+                double scale = order == 0 ? fabs(f[c].a0) : 0, direct = order == 0 ? f[c].a0 : 0;
+                for (int k = 1; k <= f[c].n; k++) {
+                    double w = TWO_PI * k, ck = cos(w * s), sk = sin(w * s);
+                    double a = f[c].cos_k[k - 1], b = f[c].sin_k[k - 1];
+                    scale += pow(w, order) * (fabs(a) + fabs(b));
+                    direct += order == 0 ? a * ck + b * sk
+                            : order == 1 ? w * (-a * sk + b * ck)
+                                         : -w * w * (a * ck + b * sk);
+                }
+                double ref = (double)fourier_direct(&f[c], s, order);
+                double err_ref = fabs(d[order][c] - ref) / scale;
+                double err_direct = fabs(d[order][c] - direct) / scale;
+                assert_true(err_ref < 1e-13);
+                assert_true(err_direct < 1e-13);
+                if (err_ref > worst)
+                    worst = err_ref;
+            }
+    }
+    /* not vacuous: the evaluation is not bit-for-bit the reference */
+    assert_true(worst > 0);
+    gd_gait_free(&g);
+}
+
 static void test_square(void **state)
 {
     (void)state;
@@ -275,6 +356,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_circle),
         cmocka_unit_test(test_ellipse_and_fourier_agree),
+        cmocka_unit_test(test_fourier_many_harmonics),
         cmocka_unit_test(test_square),
         cmocka_unit_test(test_polyline_linear),
         cmocka_unit_test(test_polyline_spline),
