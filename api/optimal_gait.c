@@ -24,7 +24,7 @@
 #include "pmp.h"
 #include "validate.h"
 
-#define OPTIMAL_GAIT_VERSION "optimal-gait-1"
+#define OPTIMAL_GAIT_VERSION "optimal-gait-2"
 #define UNPROCESSABLE 422
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 
