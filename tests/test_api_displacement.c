@@ -39,13 +39,7 @@ static int teardown(void **state)
 
 static json_t *post_ok(const char *path, const char *body, td_response_t *r)
 {
-    assert_int_equal(td_post_json(&daemon_, path, body, r), 0);
-    if (r->status != 200)
-        fprintf(stderr, "unexpected %ld: %s\n", r->status, r->body);
-    assert_int_equal(r->status, 200);
-    json_t *j = td_json(r);
-    assert_non_null(j);
-    return j;
+    return td_post_ok(&daemon_, path, body, r);
 }
 
 static void expect_problem(const char *path, const char *body, long status, const char *field)

@@ -30,15 +30,7 @@ static int teardown(void **state)
 
 static json_t *post_ok(const char *body)
 {
-    td_response_t r;
-    assert_int_equal(td_post_json(&daemon_, "/v1/height-functions", body, &r), 0);
-    if (r.status != 200)
-        print_message("unexpected %ld: %s\n", r.status, r.body);
-    assert_int_equal(r.status, 200);
-    json_t *j = td_json(&r);
-    assert_non_null(j);
-    td_response_free(&r);
-    return j;
+    return td_post_ok(&daemon_, "/v1/height-functions", body, NULL);
 }
 
 /* height.x[j][i] is H_x at (phi1[i], phi2[j]): checked against core at an

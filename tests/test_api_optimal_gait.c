@@ -37,15 +37,7 @@ static int teardown(void **state)
 
 static json_t *post_ok(const char *body)
 {
-    td_response_t r;
-    assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait", body, &r), 0);
-    if (r.status != 200)
-        fprintf(stderr, "%s\n", r.body);
-    assert_int_equal(r.status, 200);
-    json_t *j = td_json(&r);
-    assert_non_null(j);
-    td_response_free(&r);
-    return j;
+    return td_post_ok(&daemon_, "/v1/optimal-gait", body, NULL);
 }
 
 static double num(const json_t *o, const char *key)

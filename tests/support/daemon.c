@@ -555,6 +555,22 @@ json_t *td_assert_problem(const td_response_t *r, long status, const char *field
     return j;
 }
 
+json_t *td_post_ok(const td_daemon_t *d, const char *path, const char *json_text,
+                   td_response_t *keep)
+{
+    td_response_t local, *r = keep ? keep : &local;
+    assert_int_equal(td_post_json(d, path, json_text, r), 0);
+    if (r->status != 200)
+        fprintf(stderr, "td_post_ok %s: unexpected %ld: %s\n", path, r->status,
+                r->body ? r->body : "");
+    assert_int_equal(r->status, 200);
+    json_t *j = td_json(r);
+    assert_non_null(j);
+    if (!keep)
+        td_response_free(&local);
+    return j;
+}
+
 double td_metric(const td_daemon_t *d, const char *series)
 {
     td_response_t r;

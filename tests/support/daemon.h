@@ -98,6 +98,13 @@ json_t *td_json(const td_response_t *r);
  * it.  Returns the parsed body (new reference) for further checks. */
 json_t *td_assert_problem(const td_response_t *r, long status, const char *field);
 
+/* POSTs json_text to path and checks (cmocka assertions inside) that the
+ * answer is 200 with a JSON body, printing the body otherwise.  Returns the
+ * parsed body (new reference).  With keep non-NULL the response is left
+ * there for further checks (caller frees it); otherwise it is freed. */
+json_t *td_post_ok(const td_daemon_t *d, const char *path, const char *json_text,
+                   td_response_t *keep);
+
 /* The value of one Prometheus series from GET /metrics, e.g.
  * "gaitd_cache_hits_total" or
  * "gaitd_requests_total{endpoint=\"models\",status=\"200\"}" (exact text
