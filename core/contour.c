@@ -195,7 +195,8 @@ static gd_status_t curve_push(gd_curve_t *c, size_t *cap, const double p[2], gd_
 
 /* Stitch segments sharing an edge into maximal polylines. */
 static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *segs, size_t nseg,
-                          gd_field_fn fn, const void *data, gd_zero_set_t *z, gd_error_t *err)
+                          gd_field_fn fn, const void *data, double deadline, gd_zero_set_t *z,
+                          gd_error_t *err)
 {
     size_t nedges = L->nh + (size_t)(L->ny - 1) * L->nx;
     size_t *adj = malloc(2 * nedges * sizeof *adj);
@@ -216,7 +217,7 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
             else
                 adj[2 * e + 1] = s;
         }
-    size_t curve_cap = 0;
+    size_t curve_cap = 0, refined = 0;
     /* pass 0: open curves from edges used once (on the boundary);
      * pass 1: what remains is closed loops */
     for (int pass = 0; pass < 2 && st == GD_OK; pass++) {
@@ -252,6 +253,13 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
             size_t cap = 0, e = start_edge, s = s0;
             for (;;) {
                 if (!have[e]) {
+                    /* each edge costs up to 60 evaluations of fn: a large
+                     * zero set takes seconds, so look at the clock here */
+                    if (deadline > 0 && refined++ % 64 == 0 && gd_monotonic_now() > deadline) {
+                        st = gd_error_set(err, GD_ELIMIT, "",
+                                          "deadline passed tracing zero-level curves");
+                        break;
+                    }
                     st = edge_point(L, F, e, fn, data, pt[e], err);
                     if (st != GD_OK)
                         break;
@@ -638,7 +646,7 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
     size_t nseg = 0;
     gd_status_t st = marching(&L, F, &segs, &nseg, err);
     if (st == GD_OK)
-        st = stitch(&L, F, segs, nseg, o->fn, o->data, z, err);
+        st = stitch(&L, F, segs, nseg, o->fn, o->data, o->deadline, z, err);
     free(segs);
     if (st == GD_OK && o->fn)
         st = junctions(&L, F, o, z, err);

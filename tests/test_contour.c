@@ -370,6 +370,54 @@ static void test_zeros_on_nodes(void **state)
     free(F);
 }
 
+/* Guards the deadline while stitching: every vertex of a zero-level curve
+ * is refined on its grid edge by up to 60 evaluations of the exact field,
+ * and before the fix that whole pass ran without looking at the clock (at
+ * the API's largest height grid, 1001 x 1001 over +-100 rad, about 1 s past
+ * an already-passed deadline).  With the deadline passed, at most one
+ * clock interval of 64 edges may be refined (64 x 60 evaluations); the
+ * circle of radius 0.8 on a 1001-node grid crosses about 3200 edges
+ * (perimeter over spacing times 4/pi), which took about 25000 evaluations
+ * before. */
+typedef struct {
+    bowl_t bowl;
+    long evals;
+} counted_bowl_t;
+
+static gd_status_t counted_bowl_fn(const void *d, const double p[2], int order, double *v,
+                                   double g[2], double h[3], gd_error_t *err)
+{
+    counted_bowl_t *c = (counted_bowl_t *)d;
+    c->evals++;
+    return bowl_fn(&c->bowl, p, order, v, g, h, err);
+}
+
+static void test_deadline_while_stitching(void **state)
+{
+    (void)state;
+    gd_axis_t ax[2] = {{-1, 1, 1001}, {-1, 1, 1001}};
+    counted_bowl_t c = {{0.8, 0.01, -0.02}, 0};
+    double *F = sample(bowl_fn, &c.bowl, ax);
+    gd_contour_opts_t o = {.fn = counted_bowl_fn, .data = &c, .junction_tol = -1,
+                           .deadline = 1e-9 /* long passed */};
+    gd_zero_set_t z;
+    gd_error_t err;
+    gd_error_init(&err);
+    assert_int_equal(gd_zero_level(F, ax, &o, &z, &err), GD_ELIMIT);
+    assert_true(c.evals <= 64 * 60);
+    assert_int_equal(z.ncurves, 0);
+    /* without a deadline the same call succeeds: one closed curve */
+    c.evals = 0;
+    o.deadline = 0;
+    gd_error_init(&err);
+    assert_int_equal(gd_zero_level(F, ax, &o, &z, &err), GD_OK);
+    assert_int_equal(z.ncurves, 1);
+    assert_true(z.curves[0].closed);
+    assert_true(c.evals > 64 * 60);
+    gd_zero_set_free(&z);
+    free(F);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -380,6 +428,7 @@ int main(void)
         cmocka_unit_test(test_ambiguous_cell),
         cmocka_unit_test(test_loop_integral_polynomial),
         cmocka_unit_test(test_zeros_on_nodes),
+        cmocka_unit_test(test_deadline_while_stitching),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
