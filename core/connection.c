@@ -75,6 +75,38 @@ gd_status_t gd_model_validate(const gd_model_t *m, gd_error_t *err)
     return GD_OK;
 }
 
+/* M_bb mixes units: its x and y rows and columns are forces, the theta row
+ * and column a moment, one power of length higher (Purcell c L vs c L^3,
+ * perfect fluid rho L^2 vs rho L^4), so the LU's pivot test relative to the
+ * largest entry depended on the caller's length unit: a valid needle-like
+ * perfect-fluid swimmer with links of 1e6 was "singular" at phi = 0 while
+ * the same swimmer with links of 1 was fine.  Factoring S M S, S =
+ * diag(1, 1, 1/L) with L the power of two at or below the longest link,
+ * makes the test unit independent; S is exact in binary and is 1 for links
+ * in [1, 2), so those answers are unchanged bit for bit. */
+static double moment_scale(const gd_model_t *m)
+{
+    double lmax = fmax(m->links[0], fmax(m->links[1], m->links[2]));
+    return ldexp(1.0, -ilogb(lmax));
+}
+
+static int factor_scaled(const double m[3][3], double s, gd_lu3_t *lu)
+{
+    double ms[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            ms[i][j] = m[i][j] * (i == 2 ? s : 1) * (j == 2 ? s : 1);
+    return gd_lu3_factor(ms, lu);
+}
+
+/* M x = b through the factors of S M S: x = S (S M S)^-1 S b. */
+static void solve_scaled(const gd_lu3_t *lu, double s, const double b[3], double x[3])
+{
+    double bs[3] = {b[0], b[1], b[2] * s};
+    gd_lu3_solve(lu, bs, x);
+    x[2] *= s;
+}
+
 /* Middle-frame A at order 0: M_bb is symmetric positive definite for valid
  * parameters, but the pivot test still guards against a degenerate input. */
 static gd_status_t middle_value(const gd_model_t *m, const double k[3][3], const double phi[2],
@@ -83,12 +115,13 @@ static gd_status_t middle_value(const gd_model_t *m, const double k[3][3], const
     double mbb[3][3], mbs[3][2];
     gd_three_link_blocks(m->links, k, phi, mbb, mbs);
     gd_lu3_t lu;
-    if (!gd_lu3_factor(mbb, &lu))
+    double s = moment_scale(m);
+    if (!factor_scaled(mbb, s, &lu))
         return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
     for (int c = 0; c < 2; c++) {
         double rhs[3] = {-mbs[0][c], -mbs[1][c], -mbs[2][c]}, x[3];
-        gd_lu3_solve(&lu, rhs, x);
+        solve_scaled(&lu, s, rhs, x);
         for (int r = 0; r < 3; r++)
             a[r][c] = x[r];
     }
@@ -156,7 +189,8 @@ static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], cons
         for (int j = 0; j < 3; j++)
             m0[i][j] = mr[0][i][j] + mf[0][i][j] + (i == j ? k[1][i] : 0);
     gd_lu3_t lu;
-    if (!gd_lu3_factor(m0, &lu))
+    double sc = moment_scale(m);
+    if (!factor_scaled(m0, sc, &lu))
         return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
     for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
@@ -182,7 +216,7 @@ static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], cons
                 }
                 rhs[i] = -v;
             }
-            gd_lu3_solve(&lu, rhs, x);
+            solve_scaled(&lu, sc, rhs, x);
             for (int i = 0; i < 3; i++)
                 a[p][i][c] = x[i];
         }

@@ -353,6 +353,41 @@ static void test_extreme_but_valid(void **state)
         }
 }
 
+/* Guards the unit independence of the singularity test: M_bb's theta row
+ * and column carry one more power of length than its force rows, so a
+ * pivot test relative to the largest entry depended on the length unit and
+ * a valid needle-like perfect-fluid swimmer (aspect ratio 1e-3, a light
+ * body in a dense fluid) with links of 1e6 failed as "singular body matrix"
+ * at the straight shape, while the same swimmer with unit links did not.
+ * Expected: the scaling law of test_scaling (translational rows times s,
+ * the rotational row unchanged) at every derivative order, a derivative of
+ * order n in phi scaling like its value, to 1e-12 of the largest entry of
+ * each row (measured 1.3e-14: rounding, s = 1e6 is not a power of two). */
+static void test_unit_independent_singularity_test(void **state)
+{
+    (void)state;
+    const double s = 1e6;
+    gd_model_t unit = fluid(1, 1, 1, 1e-3, 1e6, 1e-6), big = fluid(s, s, s, 1e-3, 1e6, 1e-6);
+    const double shapes[][2] = {{0, 0}, {0.5, -0.3}, {-2, 1.2}};
+    for (size_t q = 0; q < sizeof shapes / sizeof shapes[0]; q++) {
+        gd_conn_t a, b;
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_connection_eval(&unit, NULL, shapes[q], 3, &a, &e), GD_OK);
+        gd_error_init(&e);
+        assert_int_equal(gd_connection_eval(&big, NULL, shapes[q], 3, &b, &e), GD_OK);
+        for (int r = 0; r < 3; r++) {
+            double f = r < 2 ? s : 1, scale = 0;
+            for (int d = 0; d < GD_NDERIV; d++)
+                for (int k = 0; k < 2; k++)
+                    scale = fmax(scale, fabs(a.A[d][r][k]));
+            for (int d = 0; d < GD_NDERIV; d++)
+                for (int k = 0; k < 2; k++)
+                    assert_true(fabs(b.A[d][r][k] - f * a.A[d][r][k]) <= 1e-12 * f * scale);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -362,6 +397,7 @@ int main(void)
         cmocka_unit_test(test_scaling),
         cmocka_unit_test(test_bad_parameters),
         cmocka_unit_test(test_extreme_but_valid),
+        cmocka_unit_test(test_unit_independent_singularity_test),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
