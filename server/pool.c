@@ -215,8 +215,9 @@ static void *timer_main(void *arg)
             if (j->deadline > 0 && j->deadline <= now) {
                 settle(j, SRV_JOB_EXPIRED);
                 j->refs++;
-                j->qnext = NULL;
-                /* Reuse iprev as the due-list link: the job left the list. */
+                /* qnext stays: a queued job is still linked in the queue
+                 * (the worker drops it there).  Reuse iprev as the due-list
+                 * link: the job left the in-flight list. */
                 j->iprev = due;
                 due = j;
             } else if (j->deadline > 0 && j->deadline < next) {

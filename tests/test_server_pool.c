@@ -216,6 +216,89 @@ static void test_deadline(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* ---- jobs that expire while queued ---- */
+
+#define N_QUEUED 12
+typedef struct {
+    td_daemon_t *d;
+    char *bodies[N_QUEUED];
+    td_response_t r[N_QUEUED];
+} queued_t;
+
+static void queued_client(int i, void *arg)
+{
+    queued_t *q = arg;
+    td_post_json(q->d, "/v1/connection", q->bodies[i], &q->r[i]);
+}
+
+static long healthz_queue(const td_daemon_t *d, const char *member)
+{
+    td_response_t r;
+    long v = -1;
+    if (td_get(d, "/healthz", &r) == 0 && r.status == 200) {
+        json_t *j = td_json(&r);
+        json_t *x = json_object_get(json_object_get(j, "queue"), member);
+        v = json_is_integer(x) ? (long)json_integer_value(x) : -1;
+        json_decref(j);
+    }
+    td_response_free(&r);
+    return v;
+}
+
+/* Guards the queue links of a job the deadline timer expires while it is
+ * still queued: the timer cleared that job's queue link, which cut every job
+ * behind it out of the queue.  They were never run (504 at their deadline
+ * instead of a chance to compute), their queue slots were never given back
+ * (an idle daemon reported a queue depth of 18 after three bursts; a few more
+ * and every request got 503 queue_full) and the sanitizer build leaked them.
+ * One worker, twelve jobs at once, each a minimum-perturbation field of 201
+ * nodes per side (about a second; the 100 ms deadline stops it): the first
+ * runs, the others expire in the queue.  Once every answer is in, the queue
+ * must drain to 0 and a small request must be computed. */
+static void test_expired_in_queue(void **state)
+{
+    (void)state;
+    if (!have_connection()) {
+        skip();
+        return;
+    }
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--cache off --workers 1 --queue 16 --deadline-ms 100 "
+                                         "--http-threads 4"), 0);
+    queued_t q;
+    memset(&q, 0, sizeof q);
+    q.d = &d;
+    for (int round = 0; round < 3; round++) {
+        for (int i = 0; i < N_QUEUED; i++)
+            q.bodies[i] = shapes_body_ex(1, 900u + (unsigned)i,
+                                         "\"frame\":\"minimum_perturbation\","
+                                         "\"frame_options\":{\"grid\":201},");
+        td_parallel(N_QUEUED, queued_client, &q);
+        for (int i = 0; i < N_QUEUED; i++) {
+            if (q.r[i].status != 200)
+                json_decref(td_assert_problem(&q.r[i], 504, NULL));
+            free(q.bodies[i]);
+            td_response_free(&q.r[i]);
+        }
+        /* An expired job stays queued until the worker reaches and drops
+         * it; wait (bounded) for that: then the queue must be empty. */
+        long depth = -1;
+        for (int i = 0; i < 1200 && depth != 0; i++) {
+            depth = healthz_queue(&d, "depth");
+            if (depth != 0)
+                usleep(50000);
+        }
+        assert_int_equal(depth, 0);
+    }
+    char *small = shapes_body(5, 1);
+    td_response_t r;
+    assert_int_equal(td_post_json(&d, "/v1/connection", small, &r), 0);
+    assert_int_equal(r.status, 200);
+    td_response_free(&r);
+    free(small);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 /* ---- shutdown with requests in flight ---- */
 
 #define N_FLIGHT 4
@@ -285,6 +368,7 @@ int main(void)
         cmocka_unit_test(test_concurrent_clients),
         cmocka_unit_test(test_queue_full),
         cmocka_unit_test(test_deadline),
+        cmocka_unit_test(test_expired_in_queue),
         cmocka_unit_test(test_shutdown_in_flight),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
