@@ -268,6 +268,18 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                 goto done;
             }
             if (tcur < tn) {
+                /* CVODE's step limit counts steps per call, so a call per
+                 * step would never meet it: the budget is checked here the
+                 * way CV_NORMAL checks it before each step */
+                long nst = 0;
+                if ((flag = CVodeGetNumSteps(mem, &nst)) != CV_SUCCESS) {
+                    st = cvode_fail(&d, err, flag, "sampling");
+                    goto done;
+                }
+                if (nst >= budget) {
+                    st = cvode_fail(&d, err, CV_TOO_MUCH_WORK, "integration");
+                    goto done;
+                }
                 flag = CVode(mem, s1, y, &t, CV_ONE_STEP);
                 if (flag < 0) {
                     st = cvode_fail(&d, err, flag, "integration");
@@ -280,6 +292,26 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                 goto done;
             }
             memcpy(ys[next++], N_VGetArrayPointer(yo), 3 * sizeof(double));
+        }
+        if (nts) {
+            /* what the sampling steps left of the segment's budget */
+            long nst = 0;
+            double tcur = 0;
+            if ((flag = CVodeGetNumSteps(mem, &nst)) != CV_SUCCESS ||
+                (flag = CVodeGetCurrentTime(mem, &tcur)) != CV_SUCCESS) {
+                st = cvode_fail(&d, err, flag, "sampling");
+                goto done;
+            }
+            if (nst > 0 && tcur < s1) {
+                if (nst >= budget) {
+                    st = cvode_fail(&d, err, CV_TOO_MUCH_WORK, "integration");
+                    goto done;
+                }
+                if ((flag = CVodeSetMaxNumSteps(mem, budget - nst)) != CV_SUCCESS) {
+                    st = cvode_fail(&d, err, flag, "segment setup");
+                    goto done;
+                }
+            }
         }
         flag = CVode(mem, s1, y, &t, CV_NORMAL);
         long nst = 0, nfe = 0;

@@ -451,6 +451,54 @@ static void test_limits(void **state)
     assert_true(out.rtol == GD_DISP_RTOL_FLOOR && out.atol == GD_DISP_ATOL_DEFAULT);
 }
 
+/* Guards the step budget when samples are asked for: the samples are read
+ * from the dense output one CVODE step per call, and CVODE's own limit
+ * counts steps per call, so before the fix max_steps was never met with
+ * samples (a circle needing 234 steps finished with a budget of 5, 117 or
+ * 233; without samples the same request is GD_ELIMIT).  Sampling must not
+ * change the outcome at any budget: for every budget around the number of
+ * steps S the run takes (S from the run itself, on one segment, on the
+ * quarter of a square and on a 5-vertex spline loop), both give the same
+ * status, and when they succeed the same g to the bit. */
+static void test_step_budget_with_samples(void **state)
+{
+    (void)state;
+    gd_gait_t gaits[3];
+    gd_error_t e;
+    gd_error_init(&e);
+    double c[2] = {0, 0};
+    const double pts[5][2] = {{0, 0}, {1, 0.2}, {1.1, 1}, {0.2, 1.3}, {-0.5, 0.4}};
+    assert_int_equal(gd_gait_circle(&gaits[0], 1, c, 0, GD_DIR_CCW, &e), GD_OK);
+    assert_int_equal(gd_gait_square(&gaits[1], 1, c, GD_DIR_CW, &e), GD_OK);
+    assert_int_equal(gd_gait_polyline(&gaits[2], pts, 5, GD_INTERP_SPLINE, &e), GD_OK);
+    for (int q = 0; q < 3; q++) {
+        gd_disp_stats_t st;
+        gd_disp_sample_t smp[37];
+        double x[3], y[3];
+        assert_int_equal(gd_displacement_exact(&purcell, NULL, &gaits[q], NULL, 0, x, &st, NULL, 0,
+                                               &e), GD_OK);
+        long S = st.steps;
+        assert_true(S > 10);
+        const long budgets[] = {5, S / 2, S - 1, S, S + 1};
+        for (size_t b = 0; b < sizeof budgets / sizeof budgets[0]; b++) {
+            gd_disp_tol_t tol;
+            gd_disp_tol_default(&tol);
+            tol.max_steps = budgets[b];
+            gd_error_init(&e);
+            gd_status_t plain = gd_displacement_exact(&purcell, NULL, &gaits[q], &tol, 0, x, NULL,
+                                                      NULL, 0, &e);
+            gd_error_init(&e);
+            gd_status_t sampled = gd_displacement_exact(&purcell, NULL, &gaits[q], &tol, 0, y,
+                                                        NULL, smp, 37, &e);
+            assert_int_equal(plain, budgets[b] < S ? GD_ELIMIT : GD_OK);
+            assert_int_equal(sampled, plain);
+            if (plain == GD_OK)
+                assert_true(x[0] == y[0] && x[1] == y[1] && x[2] == y[2]);
+        }
+        gd_gait_free(&gaits[q]);
+    }
+}
+
 static void test_amplitude_derivative(void **state)
 {
     (void)state;
@@ -694,6 +742,7 @@ int main(void)
         cmocka_unit_test(test_theta_is_bvi_theta),
         cmocka_unit_test(test_samples),
         cmocka_unit_test(test_limits),
+        cmocka_unit_test(test_step_budget_with_samples),
         cmocka_unit_test(test_amplitude_derivative),
         cmocka_unit_test(test_quarter_symmetries),
         cmocka_unit_test(test_quarter_applies),
