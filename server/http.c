@@ -74,9 +74,20 @@ static const char *hdr(struct MHD_Connection *c, const char *name)
     return MHD_lookup_connection_value(c, MHD_HEADER_KIND, name);
 }
 
-static int ct_equal(const char *a, const char *b)
+/* Length of a header value without its trailing whitespace: RFC 9110 5.5
+ * excludes it from the value, and libmicrohttpd 0.9.75 keeps it. */
+static size_t value_len(const char *v)
 {
-    size_t la = strlen(a), lb = strlen(b);
+    size_t n = strlen(v);
+    while (n > 0 && (v[n - 1] == ' ' || v[n - 1] == '\t'))
+        n--;
+    return n;
+}
+
+/* The first la bytes of a equal b, in time independent of where they differ. */
+static int ct_equal(const char *a, size_t la, const char *b)
+{
+    size_t lb = strlen(b);
     size_t n = la > lb ? la : lb;
     unsigned char diff = (unsigned char)(la != lb);
     for (size_t i = 0; i < n; i++) {
@@ -97,11 +108,11 @@ static int authorized(struct MHD_Connection *c)
         const char *k = auth + 7;
         while (*k == ' ')
             k++;
-        ok |= ct_equal(k, cfg.api_key);
+        ok |= ct_equal(k, value_len(k), cfg.api_key);
     }
     const char *x = hdr(c, "X-API-Key");
     if (x)
-        ok |= ct_equal(x, cfg.api_key);
+        ok |= ct_equal(x, value_len(x), cfg.api_key);
     return ok;
 }
 
@@ -113,7 +124,10 @@ static const char *cors_origin(struct MHD_Connection *c)
         return NULL;
     if (strcmp(cfg.cors_origins, "*") == 0)
         return "*";
-    size_t ol = strlen(origin);
+    /* The matched list entry is returned (the header value may carry
+     * trailing whitespace); one per thread, used before the next request. */
+    static __thread char matched[sizeof cfg.cors_origins];
+    size_t ol = value_len(origin);
     const char *p = cfg.cors_origins;
     while (*p) {
         while (*p == ' ' || *p == ',')
@@ -124,8 +138,11 @@ static const char *cors_origin(struct MHD_Connection *c)
         const char *t = e;
         while (t > p && t[-1] == ' ')
             t--;
-        if ((size_t)(t - p) == ol && strncmp(p, origin, ol) == 0)
-            return origin;
+        if ((size_t)(t - p) == ol && strncmp(p, origin, ol) == 0) {
+            memcpy(matched, p, ol);
+            matched[ol] = '\0';
+            return matched;
+        }
         p = e;
     }
     return NULL;

@@ -239,6 +239,41 @@ static void test_api_key(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* Guards the trailing whitespace of header values: RFC 9110 5.5 leaves it
+ * out of the value, libmicrohttpd 0.9.75 keeps it, and the daemon compared
+ * the raw value, so "X-API-Key: KEY " (or a tab, or "Bearer KEY ") was a 401
+ * and "Origin: https://a.example " got no Access-Control-Allow-Origin.
+ * libcurl sends custom header lines verbatim.  Trailing whitespace only:
+ * a longer or different key is still refused. */
+static void test_header_trailing_whitespace(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--cors-origins https://a.example,https://b.example "
+                                         "--api-key s3cret-key"), 0);
+    static const char *const xkey_sp[] = { "X-API-Key: s3cret-key ", NULL };
+    static const char *const xkey_tab[] = { "X-API-Key: s3cret-key\t", NULL };
+    static const char *const bearer_sp[] = { "Authorization: Bearer s3cret-key  ", NULL };
+    static const char *const xkey_more[] = { "X-API-Key: s3cret-key x", NULL };
+    expect_status(&d, "GET", "/v1/does-not-exist", xkey_sp, NULL, 404);
+    expect_status(&d, "GET", "/v1/does-not-exist", xkey_tab, NULL, 404);
+    expect_status(&d, "GET", "/v1/does-not-exist", bearer_sp, NULL, 404);
+    expect_status(&d, "GET", "/v1/does-not-exist", xkey_more, NULL, 401);
+
+    static const char *const origin_sp[] = { "Origin: https://b.example ", NULL };
+    td_response_t r;
+    assert_int_equal(td_request(&d, "GET", "/healthz", origin_sp, NULL, &r), 0);
+    assert_int_equal(r.status, 200);
+    assert_non_null(td_header(&r, "Access-Control-Allow-Origin"));
+    assert_string_equal(td_header(&r, "Access-Control-Allow-Origin"), "https://b.example");
+    td_response_free(&r);
+    static const char *const origin_other[] = { "Origin: https://b.example.evil ", NULL };
+    assert_int_equal(td_request(&d, "GET", "/healthz", origin_other, NULL, &r), 0);
+    assert_null(td_header(&r, "Access-Control-Allow-Origin"));
+    td_response_free(&r);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 static void test_cors(void **state)
 {
     (void)state;
@@ -554,6 +589,7 @@ int main(void)
         cmocka_unit_test(test_body_errors),
         cmocka_unit_test(test_api_key),
         cmocka_unit_test(test_cors),
+        cmocka_unit_test(test_header_trailing_whitespace),
         cmocka_unit_test(test_openapi),
         cmocka_unit_test(test_metrics),
         cmocka_unit_test(test_help_and_flags),
