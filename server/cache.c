@@ -25,8 +25,8 @@ static const char *const sql_text[ST_N] = {
                "ON CONFLICT(key) DO UPDATE SET atime = excluded.atime",
     [ST_BYTES] = "SELECT value FROM meta WHERE name = 'bytes'",
     /* The least recently used rows of both tables, oldest first. */
-    [ST_OLDEST] = "SELECT t, key FROM (SELECT 0 AS t, key, atime FROM answers UNION ALL"
-                  " SELECT 1 AS t, key, atime FROM blobs) ORDER BY atime LIMIT 32",
+    [ST_OLDEST] = "SELECT t, key, size FROM (SELECT 0 AS t, key, size, atime FROM answers"
+                  " UNION ALL SELECT 1 AS t, key, size, atime FROM blobs) ORDER BY atime LIMIT 32",
     [ST_DEL_ANSWER] = "DELETE FROM answers WHERE key = ?1",
     [ST_DEL_BLOB] = "DELETE FROM blobs WHERE key = ?1",
     [ST_TOUCH] = "UPDATE answers SET atime = ?2 WHERE key = ?1 AND atime < ?2",
@@ -503,10 +503,12 @@ static int evict(dbconn_t *c)
         /* Collect a batch first: deleting while stepping the same query is not allowed. */
         char keys[32][65];
         int kinds[32], n = 0;
+        double sizes[32];
         st = c->st[ST_OLDEST];
         while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < 32) {
             kinds[n] = sqlite3_column_int(st, 0);
             snprintf(keys[n], sizeof keys[n], "%s", (const char *)sqlite3_column_text(st, 1));
+            sizes[n] = (double)sqlite3_column_int64(st, 2);
             n++;
         }
         sqlite3_reset(st);
@@ -514,13 +516,16 @@ static int evict(dbconn_t *c)
             return rc;
         if (n == 0)
             return SQLITE_OK;
-        for (int i = 0; i < n; i++) {
+        /* Only as many as the cap needs: the batch may reach the newest
+         * rows, the one just stored among them. */
+        for (int i = 0; i < n && bytes > cap_bytes; i++) {
             sqlite3_stmt *d = c->st[kinds[i] ? ST_DEL_BLOB : ST_DEL_ANSWER];
             sqlite3_bind_text(d, 1, keys[i], -1, SQLITE_TRANSIENT);
             rc = step_done(d);
             sqlite3_clear_bindings(d);
             if (rc != SQLITE_OK)
                 return rc;
+            bytes -= sizes[i];
             srv_metrics_inc(SRV_CTR_CACHE_EVICTIONS);
         }
     }

@@ -483,6 +483,45 @@ static void test_eviction(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* Guards eviction by the size cap: it deleted its whole batch of the 32
+ * least recently used rows without checking the size again, so with fewer
+ * than 32 rows one answer over the cap emptied the cache, the answer just
+ * stored included (a 0.05 MB cache of 27 answers kept 1 after the next
+ * store; a blob that fits the cap was evicted by its own store).  Here the
+ * front is off, so a HIT comes from SQLite: after every store both the new
+ * answer and the one before it (a few KiB each, well inside 20 KiB) must be
+ * HITs, before and after evictions began. */
+static void test_eviction_keeps_what_fits(void **state)
+{
+    (void)state;
+    if (!have("POST", "/v1/connection")) {
+        skip();
+        return;
+    }
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--cache-max-mb 0.02 --front-mem-mb 0"), 0);
+    td_response_t r;
+    char *prev = NULL;
+    for (unsigned i = 0; i < 16; i++) {
+        char *body = connection_body(40, 300 + i, 0);
+        post(&d, body, 200, "MISS", &r);
+        td_response_free(&r);
+        post(&d, body, 200, "HIT", &r);
+        td_response_free(&r);
+        if (prev) {
+            post(&d, prev, 200, "HIT", &r);
+            td_response_free(&r);
+        }
+        free(prev);
+        prev = body;
+    }
+    free(prev);
+    assert_true(td_metric(&d, "gaitd_cache_evictions_total") > 0);
+    double bytes = td_metric(&d, "gaitd_cache_bytes");
+    assert_true(bytes > 0 && bytes <= 0.02 * 1024 * 1024);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -496,6 +535,7 @@ int main(void)
         cmocka_unit_test(test_locked_file),
         cmocka_unit_test(test_blob_store_api),
         cmocka_unit_test(test_eviction),
+        cmocka_unit_test(test_eviction_keeps_what_fits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
