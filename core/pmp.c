@@ -631,14 +631,18 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
             break;
         }
         if (ret < 0) {
-            double lr;
-            gd_pmp_local(model, y, y[Z_TH], y[Z_L3], &l, err);
-            double nmax = q->arcs[q->narcs - 1].n_max;
-            lr = nmax > 0 ? hypot(l.a, l.b) / nmax : 0;
+            /* for the diagnosis only: its own error record, so a failure here
+             * cannot leave a stale message in err behind a GD_OK return */
+            gd_error_t diag;
+            gd_error_init(&diag);
+            double nmax = q->arcs[q->narcs - 1].n_max, lr = 0;
+            int have_lr = gd_pmp_local(model, y, y[Z_TH], y[Z_L3], &l, &diag) == GD_OK;
+            if (have_lr && nmax > 0)
+                lr = hypot(l.a, l.b) / nmax;
             set_fail(q, GD_PMP_INTEGRATOR, y,
                      "CVODE failed (%d) at sqrt(A^2+B^2) = %.3g of its maximum on the arc: %s",
                      ret, lr, it->cvode_msg);
-            if (lr < q->tangent_min) {
+            if (have_lr && lr < q->tangent_min) {
                 q->tangent_min = lr;
                 q->tangent_min_at[0] = y[0];
                 q->tangent_min_at[1] = y[1];
