@@ -43,6 +43,7 @@ typedef struct {
     size_t len, cap;
     int too_large;
     srv_job_t *job;           /* the connection's reference */
+    int suspended;            /* counted in n_suspended, not yet resumed and answered */
 } req_t;
 
 /* An inline GET endpoint's answer, computed once and then served from a
@@ -428,11 +429,23 @@ static void on_finish(srv_job_t *job)
     MHD_resume_connection(job->conn);
 }
 
+/* Uncount a connection on_before_enqueue counted: once, when its answer is
+ * made after the resume, or when it closes without one (a client that hung
+ * up while its job was in the pool is closed on the resume, and the handler
+ * is not called again). */
+static void leave_suspended(req_t *rq)
+{
+    if (!rq->suspended)
+        return;
+    rq->suspended = 0;
+    __atomic_fetch_sub(&n_suspended, 1, __ATOMIC_ACQ_REL);
+    srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, -1);
+}
+
 /* The answer of a finished (or expired/cancelled) job, after the resume. */
 static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
 {
-    __atomic_fetch_sub(&n_suspended, 1, __ATOMIC_ACQ_REL);
-    srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, -1);
+    leave_suspended(rq);
     srv_job_t *j = rq->job;
     srv_job_state_t st = srv_job_state(j);
     rq->cache = "MISS";
@@ -582,6 +595,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
                        cfg.workers, cfg.queue);
     }
     rq->job = job;
+    rq->suspended = 1;
     rq->phase = PH_WAIT;
     return MHD_YES;
 }
@@ -797,6 +811,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
                 rq->path, rq->status, us / 1000, us % 1000, rq->cache,
                 toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
     }
+    leave_suspended(rq);
     if (rq->job)
         srv_job_unref(rq->job);
     free(rq->body);

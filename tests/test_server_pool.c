@@ -17,6 +17,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include "api.h"
 #include "daemon.h"
@@ -299,6 +302,70 @@ static void test_expired_in_queue(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* ---- a client that hangs up while its job is in the pool ---- */
+
+/* Sends `body` as a POST to /v1/connection on a raw socket, waits until the
+ * job is in the pool (the daemon's n-th submission), and closes without
+ * reading the answer. */
+static void post_and_hang_up(const td_daemon_t *d, const char *body, int nth)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    assert_true(fd >= 0);
+    struct sockaddr_in a;
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)d->port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof a), 0);
+    char head[256];
+    int hl = snprintf(head, sizeof head, "POST /v1/connection HTTP/1.1\r\nHost: x\r\n"
+                      "Content-Type: application/json\r\nContent-Length: %zu\r\n\r\n", strlen(body));
+    assert_int_equal(write(fd, head, (size_t)hl), hl);
+    assert_int_equal(write(fd, body, strlen(body)), (ssize_t)strlen(body));
+    int in_pool = 0;
+    for (int i = 0; i < 2000 && !in_pool; i++) {
+        in_pool = td_metric(d, "gaitd_jobs_submitted_total") >= nth;
+        if (!in_pool)
+            usleep(5000);
+    }
+    assert_true(in_pool);
+    close(fd);
+}
+
+#define N_GONE 8
+/* Guards the count of suspended connections: it was decremented only when
+ * the answer was made after the resume, but a client that hung up while its
+ * job was in the pool may be closed on the resume without another handler
+ * call, so gaitd_connections_suspended stayed above 0 for good (1 or 2 of 6
+ * such clients in every run) and every later shutdown waited the full 5 s
+ * for those connections (and logged that requests were still being
+ * answered).  Eight clients hang up with their 81-node field solves queued
+ * behind one worker; once the jobs are over the gauge must come back to 0. */
+static void test_client_gone_while_queued(void **state)
+{
+    (void)state;
+    if (!have_connection()) {
+        skip();
+        return;
+    }
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--cache off --workers 1"), 0);
+    for (int i = 0; i < N_GONE; i++) {
+        char *body = shapes_body_ex(1, 7u + (unsigned)i, "\"frame\":\"minimum_perturbation\","
+                                                        "\"frame_options\":{\"grid\":81},");
+        post_and_hang_up(&d, body, i + 1);
+        free(body);
+    }
+    double suspended = -1;
+    for (int i = 0; i < 1200 && suspended != 0; i++) {
+        suspended = td_metric(&d, "gaitd_connections_suspended");
+        if (suspended != 0)
+            usleep(50000);
+    }
+    assert_true(suspended == 0);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 /* ---- shutdown with requests in flight ---- */
 
 #define N_FLIGHT 4
@@ -369,6 +436,7 @@ int main(void)
         cmocka_unit_test(test_queue_full),
         cmocka_unit_test(test_deadline),
         cmocka_unit_test(test_expired_in_queue),
+        cmocka_unit_test(test_client_gone_while_queued),
         cmocka_unit_test(test_shutdown_in_flight),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
