@@ -202,14 +202,23 @@ static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
     return MHD_queue_response(c, (unsigned)status, resp);
 }
 
+/* With a list of origins every answer depends on Origin, also one to a
+ * request without it or from an unlisted origin: without Vary a shared cache
+ * could hand that answer (no Access-Control-Allow-Origin) to a browser on a
+ * listed origin. */
+static int cors_varies(void)
+{
+    return cfg.cors_origins[0] && strcmp(cfg.cors_origins, "*") != 0;
+}
+
 static void add_cors(struct MHD_Connection *c, struct MHD_Response *resp)
 {
+    if (cors_varies())
+        MHD_add_response_header(resp, "Vary", "Origin");
     const char *o = cors_origin(c);
     if (!o)
         return;
     MHD_add_response_header(resp, "Access-Control-Allow-Origin", o);
-    if (strcmp(o, "*") != 0)
-        MHD_add_response_header(resp, "Vary", "Origin");
     MHD_add_response_header(resp, "Access-Control-Expose-Headers", cors_expose_headers);
 }
 
@@ -498,6 +507,8 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
                 MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
                 MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, etag);
                 MHD_add_response_header(r, "X-Cache", "HIT");
+                if (cors_varies())
+                    MHD_add_response_header(r, "Vary", "Origin");
                 m->resp = r;
                 m->body = body;
                 m->len = len;

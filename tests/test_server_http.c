@@ -239,6 +239,44 @@ static void test_api_key(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* Guards Vary: Origin with a list of allowed origins: it was sent only with
+ * a matching Origin, so the answer to a request without Origin (or from an
+ * unlisted one) said nothing about depending on it, and a shared cache could
+ * serve that answer, which has no Access-Control-Allow-Origin, to a browser
+ * on a listed origin.  Checked on /healthz, on /v1/models both when it is
+ * computed and when the stored answer is served, on a 304 and on an error. */
+static void test_cors_vary(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--cors-origins https://a.example,https://b.example"), 0);
+    static const char *const unlisted[] = { "Origin: https://evil.example", NULL };
+    const char *paths[] = { "/healthz", "/v1/models", "/v1/models", "/v1/does-not-exist" };
+    td_response_t r;
+    for (size_t i = 0; i < sizeof paths / sizeof paths[0]; i++) {
+        for (int o = 0; o < 2; o++) {
+            assert_int_equal(td_request(&d, "GET", paths[i], o ? unlisted : NULL, NULL, &r), 0);
+            assert_null(td_header(&r, "Access-Control-Allow-Origin"));
+            if (!td_header(&r, "Vary"))
+                fprintf(stderr, "GET %s (%s Origin): no Vary\n", paths[i], o ? "unlisted" : "no");
+            assert_non_null(td_header(&r, "Vary"));
+            assert_non_null(strcasestr(td_header(&r, "Vary"), "Origin"));
+            td_response_free(&r);
+        }
+    }
+    assert_int_equal(td_get(&d, "/v1/models", &r), 0);
+    assert_non_null(td_header(&r, "ETag"));
+    char inm[128];
+    snprintf(inm, sizeof inm, "If-None-Match: %s", td_header(&r, "ETag"));
+    td_response_free(&r);
+    const char *const cond[] = { inm, NULL };
+    assert_int_equal(td_request(&d, "GET", "/v1/models", cond, NULL, &r), 0);
+    assert_int_equal(r.status, 304);
+    assert_non_null(td_header(&r, "Vary"));
+    td_response_free(&r);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 /* Guards the trailing whitespace of header values: RFC 9110 5.5 leaves it
  * out of the value, libmicrohttpd 0.9.75 keeps it, and the daemon compared
  * the raw value, so "X-API-Key: KEY " (or a tab, or "Bearer KEY ") was a 401
@@ -590,6 +628,7 @@ int main(void)
         cmocka_unit_test(test_api_key),
         cmocka_unit_test(test_cors),
         cmocka_unit_test(test_header_trailing_whitespace),
+        cmocka_unit_test(test_cors_vary),
         cmocka_unit_test(test_openapi),
         cmocka_unit_test(test_metrics),
         cmocka_unit_test(test_help_and_flags),
