@@ -314,12 +314,10 @@ static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, int status, 
     return send_problem(c, rq, &err, h1, v1);
 }
 
-/* If-None-Match matches the ETag (RFC 9110 13.1.2, weak comparison). */
-static int etag_matches(struct MHD_Connection *c, const char *etag)
+/* One If-None-Match field value (a list) matches the ETag (RFC 9110
+ * 13.1.2, weak comparison). */
+static int inm_list_matches(const char *inm, const char *etag)
 {
-    const char *inm = hdr(c, MHD_HTTP_HEADER_IF_NONE_MATCH);
-    if (!inm)
-        return 0;
     size_t el = strlen(etag);
     const char *p = inm;
     while (*p) {
@@ -340,6 +338,31 @@ static int etag_matches(struct MHD_Connection *c, const char *etag)
         p = e;
     }
     return 0;
+}
+
+typedef struct {
+    const char *etag;
+    int match;
+} inm_t;
+
+static enum MHD_Result inm_line(void *cls, enum MHD_ValueKind kind, const char *key,
+                                const char *value)
+{
+    (void)kind;
+    inm_t *m = cls;
+    if (key && value && strcasecmp(key, MHD_HTTP_HEADER_IF_NONE_MATCH) == 0 &&
+        inm_list_matches(value, m->etag))
+        m->match = 1;
+    return MHD_YES;
+}
+
+/* Any If-None-Match line matches: a list may be split over several field
+ * lines (RFC 9110 5.3), and MHD_lookup_connection_value returns the first. */
+static int etag_matches(struct MHD_Connection *c, const char *etag)
+{
+    inm_t m = { etag, 0 };
+    MHD_get_connection_values(c, MHD_HEADER_KIND, inm_line, &m);
+    return m.match;
 }
 
 static enum MHD_Result send_not_modified(struct MHD_Connection *c, req_t *rq, const char *etag,

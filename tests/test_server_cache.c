@@ -522,6 +522,34 @@ static void test_eviction_keeps_what_fits(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* Guards If-None-Match split over several field lines (RFC 9110 5.3: a
+ * list field may be sent as several lines, the same as one comma-joined
+ * line): only the first line was read, so '"nope"' then the ETag on a
+ * second line was a full 200 instead of 304.  A second line that does not
+ * match either is still a 200. */
+static void test_if_none_match_lines(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, NULL), 0);
+    td_response_t a, r;
+    assert_int_equal(td_get(&d, "/v1/models", &a), 0);
+    assert_int_equal(a.status, 200);
+    assert_non_null(td_header(&a, "ETag"));
+    char second[128];
+    snprintf(second, sizeof second, "If-None-Match: W/%s", td_header(&a, "ETag"));
+    const char *const split[] = { "If-None-Match: \"nope\"", second, NULL };
+    assert_int_equal(td_request(&d, "GET", "/v1/models", split, NULL, &r), 0);
+    assert_int_equal(r.status, 304);
+    td_response_free(&r);
+    static const char *const neither[] = { "If-None-Match: \"nope\"", "If-None-Match: \"0000\"", NULL };
+    assert_int_equal(td_request(&d, "GET", "/v1/models", neither, NULL, &r), 0);
+    assert_int_equal(r.status, 200);
+    td_response_free(&r);
+    td_response_free(&a);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -536,6 +564,7 @@ int main(void)
         cmocka_unit_test(test_blob_store_api),
         cmocka_unit_test(test_eviction),
         cmocka_unit_test(test_eviction_keeps_what_fits),
+        cmocka_unit_test(test_if_none_match_lines),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
