@@ -201,6 +201,31 @@ static void *worker_main(void *arg)
     }
 }
 
+/* Under mu: take a job that expired while queued out of the queue and drop
+ * the queue's reference (the connection's and the caller's remain, so this
+ * never frees it).  Left in the queue it held its slot until a worker got to
+ * it: new requests were refused 503 queue_full behind answered jobs while
+ * the worker was still finishing an overdue one. */
+static void queue_remove(srv_job_t *j)
+{
+    srv_job_t *prev = NULL;
+    for (srv_job_t *q = q_head; q; prev = q, q = q->qnext) {
+        if (q != j)
+            continue;
+        if (prev)
+            prev->qnext = j->qnext;
+        else
+            q_head = j->qnext;
+        if (q_tail == j)
+            q_tail = prev;
+        j->qnext = NULL;
+        q_len--;
+        j->refs--;
+        srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
+        return;
+    }
+}
+
 /* Answers overdue jobs with 504: waits until the earliest deadline among the
  * in-flight jobs (or a change to the list), then settles what is overdue. */
 static void *timer_main(void *arg)
@@ -213,11 +238,12 @@ static void *timer_main(void *arg)
         for (srv_job_t *j = inflight, *nx; j; j = nx) {
             nx = j->inext;
             if (j->deadline > 0 && j->deadline <= now) {
+                if (j->state == SRV_JOB_QUEUED)
+                    queue_remove(j);
                 settle(j, SRV_JOB_EXPIRED);
                 j->refs++;
-                /* qnext stays: a queued job is still linked in the queue
-                 * (the worker drops it there).  Reuse iprev as the due-list
-                 * link: the job left the in-flight list. */
+                /* Reuse iprev as the due-list link: the job left the
+                 * in-flight list. */
                 j->iprev = due;
                 due = j;
             } else if (j->deadline > 0 && j->deadline < next) {

@@ -254,6 +254,10 @@ static long healthz_queue(const td_daemon_t *d, const char *member)
  * instead of a chance to compute), their queue slots were never given back
  * (an idle daemon reported a queue depth of 18 after three bursts; a few more
  * and every request got 503 queue_full) and the sanitizer build leaked them.
+ * Also guards the slot of a job expired in the queue: it stayed counted until
+ * the worker reached it, so a burst after answered 504s could be refused 503
+ * queue_full while the worker was still finishing an overdue solve (seen in
+ * the sanitizer build); now the queue is empty once every answer is in.
  * One worker, twelve jobs at once, each a minimum-perturbation field of 201
  * nodes per side (about a second; the 100 ms deadline stops it): the first
  * runs, the others expire in the queue.  Once every answer is in, the queue
@@ -283,15 +287,10 @@ static void test_expired_in_queue(void **state)
             free(q.bodies[i]);
             td_response_free(&q.r[i]);
         }
-        /* An expired job stays queued until the worker reaches and drops
-         * it; wait (bounded) for that: then the queue must be empty. */
-        long depth = -1;
-        for (int i = 0; i < 1200 && depth != 0; i++) {
-            depth = healthz_queue(&d, "depth");
-            if (depth != 0)
-                usleep(50000);
-        }
-        assert_int_equal(depth, 0);
+        /* Every job left the queue before its answer was made (run by the
+         * worker, or taken out by the timer when it expired there), so the
+         * queue is empty now, whatever the worker is still finishing. */
+        assert_int_equal(healthz_queue(&d, "depth"), 0);
     }
     char *small = shapes_body(5, 1);
     td_response_t r;
