@@ -653,8 +653,8 @@ components:
           type: object
           additionalProperties: false
           properties:
-            phi1: {type: array, items: {type: number, minimum: -12.6, maximum: 12.6}, minItems: 2, maxItems: 2, description: "[lo, hi], lo < hi"}
-            phi2: {type: array, items: {type: number, minimum: -12.6, maximum: 12.6}, minItems: 2, maxItems: 2}
+            phi1: {type: array, items: {type: number, minimum: -12.6, maximum: 12.6}, minItems: 2, maxItems: 2, description: "[lo, hi], hi - lo >= 0.01 rad"}
+            phi2: {type: array, items: {type: number, minimum: -12.6, maximum: 12.6}, minItems: 2, maxItems: 2, description: "[lo, hi], hi - lo >= 0.01 rad"}
         grid: {type: integer, minimum: 5, maximum: 201, default: 41, description: nodes per side}
     GridAxis:
       type: object

@@ -35,6 +35,9 @@ const char *api_frame_name(api_frame_name_t name)
  * a circle within ~3e-6 of the 161-node value (tests/test_minpert.c). */
 #define DEFAULT_GRID 41
 #define REGION_ABS_MAX 12.6 /* 4 pi, a little more than two full turns per joint */
+/* Narrower regions make the Poisson solves ill-conditioned (CG breaks down
+ * below ~1e-5) and the frame's derivatives noise (already at 1e-4). */
+#define REGION_MIN_WIDTH 0.01
 
 static double default_half_width(const gd_model_t *model)
 {
@@ -51,6 +54,10 @@ static int parse_interval(const json_t *region, const char *name, const char *ba
     if (!(out[0] < out[1]))
         return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
                              "%s must be [lo, hi] with lo < hi (an empty region has no frame)", path);
+    if (!(out[1] - out[0] >= REGION_MIN_WIDTH))
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+                             "%s must be at least %g rad wide (got %g)", path, REGION_MIN_WIDTH,
+                             out[1] - out[0]);
     if (fabs(out[0]) > REGION_ABS_MAX || fabs(out[1]) > REGION_ABS_MAX)
         return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
                              "%s must lie within [-%g, %g] rad", path, REGION_ABS_MAX, REGION_ABS_MAX);

@@ -183,6 +183,10 @@ static void test_bad_inputs(void **state)
                    "\"frame_options\":{\"grid\":4}}", 422, "/frame_options/grid");
     expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
                    "\"frame_options\":{\"region\":{\"phi1\":[1,1]}}}", 422, "/frame_options/region/phi1");
+    /* a region of 1e-100 rad once gave a 200 with derivatives ~1e87 (finite noise) */
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
+                   "\"frame_options\":{\"region\":{\"phi2\":[0,1e-100]}}}", 422,
+                   "/frame_options/region/phi2");
     expect_problem("{\"model\":{\"preset\":\"purcell\"},\"frame\":\"minimum_perturbation\","
                    "\"grid\":{\"phi1\":{\"from\":-3,\"to\":3}}}", 422, "/grid/phi1");
     expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":1001},"
