@@ -39,6 +39,32 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+/* Five runs of one 200-amplitude sweep with refinement: median wall and CPU
+ * time, and what it found. */
+static int bench_sweep(const gd_model_t *m, const gd_sweep_req_t *r, const char *family)
+{
+    gd_error_t e;
+    gd_error_init(&e);
+    double t[5], cpu[5];
+    size_t nex = 0, nz = 0;
+    for (int i = 0; i < 5; i++) {
+        gd_sweep_result_t res;
+        double t0 = gd_monotonic_now(), c0 = cpu_now();
+        if (gd_sweep_run(m, NULL, r, 0, &res, &e) != GD_OK)
+            return 1;
+        t[i] = gd_monotonic_now() - t0;
+        cpu[i] = cpu_now() - c0;
+        nex = res.nextrema;
+        nz = res.nzeros;
+        gd_sweep_result_free(&res);
+    }
+    printf("sweep_%s_200_median_ms %.3f\n", family, 1e3 * median(t, 5));
+    printf("sweep_%s_200_cpu_median_ms %.3f\n", family, 1e3 * median(cpu, 5));
+    printf("sweep_%s_200_extrema %zu\n", family, nex);
+    printf("sweep_%s_200_zero_crossings %zu\n", family, nz);
+    return 0;
+}
+
 int main(void)
 {
     const gd_model_t m = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
@@ -89,39 +115,11 @@ int main(void)
                         .phase = M_PI / 4, .from = 0.05, .to = 5.0, .count = 200,
                         .methods = GD_METHOD_EXACT};
     gd_disp_tol_default(&r.tol);
-    size_t nex = 0, nz = 0;
-    double cpu[5];
-    for (int i = 0; i < 5; i++) {
-        gd_sweep_result_t res;
-        double t0 = gd_monotonic_now(), c0 = cpu_now();
-        if (gd_sweep_run(&m, NULL, &r, 0, &res, &e) != GD_OK)
-            return 1;
-        t[i] = gd_monotonic_now() - t0;
-        cpu[i] = cpu_now() - c0;
-        nex = res.nextrema;
-        nz = res.nzeros;
-        gd_sweep_result_free(&res);
-    }
-    printf("sweep_circle_200_median_ms %.3f\n", 1e3 * median(t, 5));
-    printf("sweep_circle_200_cpu_median_ms %.3f\n", 1e3 * median(cpu, 5));
-    printf("sweep_circle_200_extrema %zu\n", nex);
-    printf("sweep_circle_200_zero_crossings %zu\n", nz);
+    if (bench_sweep(&m, &r, "circle") != 0)
+        return 1;
     r.family = GD_FAMILY_SQUARE;
-    for (int i = 0; i < 5; i++) {
-        gd_sweep_result_t res;
-        double t0 = gd_monotonic_now(), c0 = cpu_now();
-        if (gd_sweep_run(&m, NULL, &r, 0, &res, &e) != GD_OK)
-            return 1;
-        t[i] = gd_monotonic_now() - t0;
-        cpu[i] = cpu_now() - c0;
-        nex = res.nextrema;
-        nz = res.nzeros;
-        gd_sweep_result_free(&res);
-    }
-    printf("sweep_square_200_median_ms %.3f\n", 1e3 * median(t, 5));
-    printf("sweep_square_200_cpu_median_ms %.3f\n", 1e3 * median(cpu, 5));
-    printf("sweep_square_200_extrema %zu\n", nex);
-    printf("sweep_square_200_zero_crossings %zu\n", nz);
+    if (bench_sweep(&m, &r, "square") != 0)
+        return 1;
     /* the grid alone, alternating quarter and full runs so both see the
      * same machine load */
     double tq[5], tf[5], cq[5], cf[5];
