@@ -476,24 +476,24 @@ static void test_perfect_fluid_forward(void **state)
     }
 }
 
-/* eta = 1/2 with the paper's b = 3.2: a reversed gait, through the corner
- * family (measured x = 0.34049 against the forward 0.31823; its bound arc
- * runs (3.2, 3.2) -> (3.2, 2.924)).  Asserted: it exists, runs ccw, starts
- * at the corner with nu >= 0, passes the local check, beats the forward. */
-static void test_perfect_fluid_bounded_reversed(void **state)
+/* Solves with the paper's b = 3.2 (search up to 3.19) and checks what both
+ * perfect-fluid reversed-gait tests assert: exactly two solutions, the
+ * reversed one first, running ccw from the corner with nu >= 0 on its first
+ * arc, beating the cw forward gait, its quarter construction agreeing with
+ * the exact re-integration, and passing the local check.  Returns it. */
+static const gd_pmp_solution_t *solve_bounded_reversed(gd_model_t m, int best_gaits,
+                                                       gd_pmp_result_t *res)
 {
-    (void)state;
-    gd_model_t m = perfect_fluid(0.5);
     gd_pmp_req_t r;
     gd_pmp_req_default(&r);
     r.bound = 3.2;
     r.phi1_0[1] = 3.19;
-    gd_pmp_result_t res;
+    r.best_gaits = best_gaits;
     gd_error_t e;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
-    assert_int_equal(res.nsolutions, 2);
-    const gd_pmp_solution_t *rev = &res.solutions[0], *fwd = &res.solutions[1];
+    assert_int_equal(gd_pmp_solve(&m, &r, 0, res, &e), GD_OK);
+    assert_int_equal(res->nsolutions, 2);
+    const gd_pmp_solution_t *rev = &res->solutions[0], *fwd = &res->solutions[1];
     assert_int_equal(rev->direction, GD_DIR_CCW);
     assert_int_equal(fwd->direction, GD_DIR_CW);
     assert_true(rev->quarter.corner_start);
@@ -501,6 +501,18 @@ static void test_perfect_fluid_bounded_reversed(void **state)
     assert_true(rev->displacement[0] > fwd->displacement[0]);
     assert_true(fabs(rev->displacement[0] - rev->displacement_quarter[0]) < 1e-6);
     assert_true(rev->local.done && rev->local.passed);
+    return rev;
+}
+
+/* eta = 1/2 with the paper's b = 3.2: a reversed gait, through the corner
+ * family (measured x = 0.34049 against the forward 0.31823; its bound arc
+ * runs (3.2, 3.2) -> (3.2, 2.924)).  Asserted: it exists, runs ccw, starts
+ * at the corner with nu >= 0, passes the local check, beats the forward. */
+static void test_perfect_fluid_bounded_reversed(void **state)
+{
+    (void)state;
+    gd_pmp_result_t res;
+    solve_bounded_reversed(perfect_fluid(0.5), 1, &res);
     gd_pmp_result_free(&res);
 }
 
@@ -519,28 +531,11 @@ static void test_perfect_fluid_bounded_reversed(void **state)
 static void test_perfect_fluid_third_bounded_reversed(void **state)
 {
     (void)state;
-    gd_model_t m = perfect_fluid(1.0 / 3);
-    gd_pmp_req_t r;
-    gd_pmp_req_default(&r);
-    r.bound = 3.2;
-    r.phi1_0[1] = 3.19;
-    r.best_gaits = 0;
     gd_pmp_result_t res;
-    gd_error_t e;
-    gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
-    assert_int_equal(res.nsolutions, 2);
-    const gd_pmp_solution_t *rev = &res.solutions[0], *fwd = &res.solutions[1];
-    assert_int_equal(rev->direction, GD_DIR_CCW);
-    assert_int_equal(fwd->direction, GD_DIR_CW);
-    assert_true(rev->quarter.corner_start);
+    const gd_pmp_solution_t *rev = solve_bounded_reversed(perfect_fluid(1.0 / 3), 0, &res);
     assert_true(rev->quarter.corner_excess > 24); /* beyond the old unscaled range */
     assert_int_equal(rev->quarter.arcs[0].kind, GD_PMP_ARC_ON_BOUND);
-    assert_true(rev->quarter.arcs[0].nu_min >= -1e-9);
     assert_true(fabs(rev->quarter.residual) < 1e-9);
-    assert_true(rev->displacement[0] > fwd->displacement[0]);
-    assert_true(fabs(rev->displacement[0] - rev->displacement_quarter[0]) < 1e-6);
-    assert_true(rev->local.done && rev->local.passed);
     gd_pmp_result_free(&res);
 }
 
