@@ -13,6 +13,7 @@
 #include <jansson.h>
 #include <stddef.h>
 
+#include "budget.h"
 #include "gd_error.h"
 
 #define API_FIELD_LEN 256
@@ -45,6 +46,9 @@ typedef struct api_ctx {
     void *store;
     int (*blob_get)(void *store, const char *key, void **data, size_t *len);
     void (*blob_put)(void *store, const char *key, const void *data, size_t len);
+    /* Deadline, cancellation flag and progress of this computation; what
+     * run() hands to every long core call.  Never NULL from the pool. */
+    const gd_budget_t *budget;
 } api_ctx_t;
 
 typedef struct api_endpoint {

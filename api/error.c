@@ -125,6 +125,9 @@ int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *fi
         return api_error_set(err, 422, "limit_exceeded", field, "%s", text);
     case GD_ENOMEM:
         return api_error_set(err, 500, "out_of_memory", field, "%s", text);
+    case GD_ECANCELLED:
+        /* Nobody reads a cancelled computation's answer; the server maps it. */
+        return api_error_set(err, 503, "cancelled", field, "%s", text);
     case GD_OK:
         break;
     }

@@ -36,6 +36,7 @@ const char *gd_status_name(gd_status_t status)
     case GD_ESINGULAR: return "singular";
     case GD_ELIMIT: return "limit_exceeded";
     case GD_ENOMEM: return "out_of_memory";
+    case GD_ECANCELLED: return "cancelled";
     }
     return "unknown";
 }

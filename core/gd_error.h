@@ -15,7 +15,8 @@ typedef enum {
     GD_ENOCONV,     /* iteration or integrator did not converge */
     GD_ESINGULAR,   /* singular matrix or configuration */
     GD_ELIMIT,      /* deadline, step budget or size limit exceeded */
-    GD_ENOMEM       /* allocation failed */
+    GD_ENOMEM,      /* allocation failed */
+    GD_ECANCELLED   /* the caller's budget was cancelled (nobody will read the answer) */
 } gd_status_t;
 
 #define GD_ERROR_FIELD_LEN 128

@@ -60,6 +60,9 @@ srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, dou
     if (key)
         snprintf(j->key, sizeof j->key, "%s", key);
     j->deadline = deadline;
+    atomic_init(&j->cancel, 0);
+    j->budget = gd_budget_deadline(deadline);
+    j->budget.cancel = &j->cancel;
     j->finish = finish;
     j->conn = conn;
     api_error_init(&j->err);
@@ -124,7 +127,7 @@ static int settle(srv_job_t *j, srv_job_state_t final)
 
 static void run_job(srv_job_t *j)
 {
-    api_ctx_t ctx = { j->deadline, hooks.store, hooks.blob_get, hooks.blob_put };
+    api_ctx_t ctx = { j->deadline, hooks.store, hooks.blob_get, hooks.blob_put, &j->budget };
     api_error_t err;
     api_error_init(&err);
     char *body = NULL;

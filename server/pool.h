@@ -9,6 +9,7 @@
 #ifndef SRV_POOL_H
 #define SRV_POOL_H
 
+#include <stdatomic.h>
 #include <stddef.h>
 
 #include "api.h"
@@ -29,6 +30,8 @@ struct srv_job {
     void *req;                      /* freed with ep->free_req when the job is */
     char key[65];                   /* cache key ("" = do not store) */
     double deadline;                /* CLOCK_MONOTONIC seconds */
+    atomic_int cancel;              /* set when nobody will read the answer */
+    gd_budget_t budget;             /* deadline + &cancel, what run() gets */
     /* Result, valid once state is DONE. */
     char *body;
     size_t body_len;
