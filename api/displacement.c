@@ -14,6 +14,7 @@
 
 #include "api.h"
 #include "displacement.h"
+#include "displacement_options.h"
 #include "frame.h"
 #include "gait_json.h"
 #include "validate.h"

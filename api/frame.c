@@ -28,9 +28,8 @@ const char *api_frame_name(api_frame_name_t name)
     return frame_names[name];
 }
 
-/* Default regions: the paper plots Purcell's swimmer over about +-2.5 rad;
- * the perfect-fluid presets over +-3 rad (their second, large-amplitude
- * zero-level curve sits near 3 rad).  41 nodes per side: a field solves in
+/* Default regions: the model's (gd_model_desc_t.default_half_width, e.g.
+ * +-2.5 rad for Purcell's swimmer, +-3 rad for the perfect fluid).  41 nodes per side: a field solves in
  * about 20 ms, beta is within ~5e-6 of its grid limit and the cBVI error of
  * a circle within ~3e-6 of the 161-node value (tests/test_minpert.c). */
 #define DEFAULT_GRID 41
@@ -38,11 +37,6 @@ const char *api_frame_name(api_frame_name_t name)
 /* Narrower regions make the Poisson solves ill-conditioned (CG breaks down
  * below ~1e-5) and the frame's derivatives noise (already at 1e-4). */
 #define REGION_MIN_WIDTH 0.01
-
-static double default_half_width(const gd_model_t *model)
-{
-    return model && model->kind == GD_MODEL_PERFECT_FLUID ? 3.0 : 2.5;
-}
 
 static int parse_interval(const json_t *region, const char *name, const char *base, double out[2],
                           api_error_t *err)
@@ -91,7 +85,7 @@ int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_
     if (req->name != API_FRAME_MINIMUM_PERTURBATION)
         return 1;
 
-    double hw = default_half_width(model);
+    double hw = model->desc->default_half_width;
     req->region[0][0] = req->region[1][0] = -hw;
     req->region[0][1] = req->region[1][1] = hw;
     req->grid = DEFAULT_GRID;

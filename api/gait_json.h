@@ -13,7 +13,6 @@
 #include <jansson.h>
 
 #include "api.h"
-#include "displacement.h"
 #include "gait.h"
 
 /* Parse and validate body member `name` ("gait") into *out (prepared; free
@@ -26,16 +25,5 @@ int api_gait_parse_value(const json_t *gait, const char *path, gd_gait_t *out,
                          json_t **canonical, api_error_t *err);
 /* The gait as the same JSON (NULL on a non-finite value). */
 json_t *api_gait_to_json(const gd_gait_t *gait);
-
-/* Shared by POST /v1/displacement and POST /v1/sweep (api/displacement.c). */
-/* "methods": non-empty array of "exact", "bvi", "cbvi" -> bits 1, 2, 4;
- * absent -> dflt.  Errors name "/methods/i". */
-int api_displacement_parse_methods(const json_t *body, unsigned dflt, unsigned *out,
-                                   api_error_t *err);
-/* "tolerance": {"rtol", "atol"}, each in (0, 1e-3], raised to the floors
- * of core/displacement.h; absent -> defaults.  *tol is what is used. */
-int api_displacement_parse_tolerance(const json_t *body, gd_disp_tol_t *tol, api_error_t *err);
-/* The tolerances used, for answers and cache keys. */
-json_t *api_displacement_tolerance_json(const gd_disp_tol_t *tol);
 
 #endif

@@ -101,7 +101,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
         goto fail;
 
     /* default grid: the frame's region, else the model's usual plotting box */
-    double hw = r->model.kind == GD_MODEL_PERFECT_FLUID ? 3.0 : 2.5;
+    double hw = r->model.desc->default_half_width;
     double def[2][2] = {{-hw, hw}, {-hw, hw}};
     if (r->frame.name == API_FRAME_MINIMUM_PERTURBATION)
         memcpy(def, r->frame.region, sizeof def);

@@ -1,8 +1,8 @@
 /* GET /v1/models: what a "model" object may contain.  Every model type with
  * its parameters (unit, default, valid range, meaning), the presets with all
  * their parameters, and the conventions the numbers of every endpoint follow.
- * The ranges and defaults are the ones validation enforces (core/connection.h
- * GD_* bounds, api_model_defaults, api_model_preset), not a copy. */
+ * All of it is read from the model descriptors (core/model.h) that
+ * validation reads too, so the list is never a copy. */
 #include <stdlib.h>
 
 #include "api.h"
@@ -29,40 +29,36 @@ static json_t *links_param(const gd_model_t *d)
     return p;
 }
 
-static json_t *purcell_type(void)
+static json_t *model_type(const gd_model_desc_t *desc)
 {
-    gd_model_t d = api_model_defaults(GD_MODEL_PURCELL);
-    return json_pack(
-        "{s:s,s:s,s:[o,o,o]}", "type", "purcell", "description",
-        "Purcell's swimmer at low Reynolds number (resistive force theory).  Each link's drag in "
-        "its own frame is diag(c_t L, c_n L, c_n L^3/12) on the (longitudinal, lateral, angular) "
-        "velocity of its centre, c_n = drag_ratio * c_t; zero net force and torque give "
-        "A = -C_q^-1 C_phi.  A does not depend on drag_coefficient (it scales all drag).",
-        "parameters", links_param(&d),
-        param("drag_coefficient", "force / (velocity * length)", json_real(d.drag_coefficient),
-              GD_DRAG_COEFFICIENT_MIN, GD_DRAG_COEFFICIENT_MAX,
-              "c_t, longitudinal drag per unit length."),
-        param("drag_ratio", "dimensionless", json_real(d.drag_ratio), GD_DRAG_RATIO_MIN,
-              GD_DRAG_RATIO_MAX, "c_n / c_t, lateral over longitudinal drag."));
+    gd_model_t d = gd_model_defaults(desc);
+    json_t *params = json_array();
+    if (!params || json_array_append_new(params, links_param(&d)) != 0) {
+        json_decref(params);
+        return NULL;
+    }
+    for (size_t i = 0; i < desc->nparams; i++) {
+        const gd_model_param_t *p = &desc->params[i];
+        if (json_array_append_new(params, param(p->name, p->unit, json_real(d.params[i]), p->min,
+                                                p->max, p->description)) != 0) {
+            json_decref(params);
+            return NULL;
+        }
+    }
+    return json_pack("{s:s,s:s,s:o}", "type", desc->name, "description", desc->description,
+                     "parameters", params);
 }
 
-static json_t *perfect_fluid_type(void)
+static json_t *model_types(void)
 {
-    gd_model_t d = api_model_defaults(GD_MODEL_PERFECT_FLUID);
-    return json_pack(
-        "{s:s,s:s,s:[o,o,o,o]}", "type", "perfect_fluid", "description",
-        "Perfect-fluid swimmer (inviscid potential flow).  Links are ellipses with semi-major "
-        "axis a = L/2 along the link and semi-minor b = aspect_ratio * a: mass m = rho_body pi a "
-        "b, inertia m (a^2 + b^2)/4, added mass pi rho_fluid diag(b^2, a^2, (a^2 - b^2)^2/8).  "
-        "Conservation of momentum from rest gives A = -M_bb^-1 M_bs.",
-        "parameters", links_param(&d),
-        param("aspect_ratio", "dimensionless", json_real(d.aspect_ratio), GD_ASPECT_RATIO_MIN,
-              GD_ASPECT_RATIO_MAX, "alpha = b/a, semi-minor over semi-major axis."),
-        param("fluid_density", "mass / length^2 (planar)", json_real(d.fluid_density),
-              GD_FLUID_DENSITY_MIN, GD_FLUID_DENSITY_MAX, "rho_fluid."),
-        param("body_density", "mass / length^2 (planar)", json_real(d.body_density),
-              GD_BODY_DENSITY_MIN, GD_BODY_DENSITY_MAX,
-              "rho_body; when absent it equals fluid_density (neutral buoyancy)."));
+    json_t *a = json_array();
+    const gd_model_desc_t *d;
+    for (size_t i = 0; a && (d = gd_model_at(i)) != NULL; i++)
+        if (json_array_append_new(a, model_type(d)) != 0) {
+            json_decref(a);
+            return NULL;
+        }
+    return a;
 }
 
 static json_t *presets(void)
@@ -121,8 +117,8 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
 {
     (void)req;
     (void)ctx;
-    json_t *out = json_pack("{s:[o,o],s:o,s:o,s:{s:s},s:s}", "models", purcell_type(),
-                            perfect_fluid_type(), "presets", presets(), "conventions",
+    json_t *out = json_pack("{s:o,s:o,s:o,s:{s:s},s:s}", "models", model_types(),
+                            "presets", presets(), "conventions",
                             conventions(), "tolerances", "note", "no computation",
                             "version", MODELS_VERSION);
     if (!out)

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "api.h"
+#include "displacement_options.h"
 #include "frame.h"
 #include "gait_json.h"
 #include "sweep.h"

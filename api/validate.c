@@ -321,53 +321,38 @@ size_t api_format_double(double v, char *out)
 
 /* ---- models ------------------------------------------------------------- */
 
-typedef struct {
-    const char *name;
-    gd_model_t model;
-} preset_t;
+/* Everything below reads the model descriptors (core/model.h): the type
+ * names, the parameters with their ranges, the presets.  No physics is
+ * named here, so a registered model parses like a built-in one. */
 
-static const preset_t presets[] = {
-    {"purcell", {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                 .drag_coefficient = 1, .drag_ratio = 2}},
-    {"perfect_fluid_eta_1_3", {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3},
-                               .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1}},
-    {"perfect_fluid_eta_1_2", {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.5, 1, 0.5},
-                               .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1}},
-};
-
-static const char *const model_types[] = {"purcell", "perfect_fluid", NULL};
-
-static const char *const purcell_members[] = {"preset", "type", "links", "drag_coefficient",
-                                              "drag_ratio", NULL};
-static const char *const perfect_fluid_members[] = {"preset", "type", "links", "aspect_ratio",
-                                                    "fluid_density", "body_density", NULL};
-
-static gd_model_t model_defaults(gd_model_kind_t kind)
+/* "<q>a<q><sep><q>b<q>..." of the known type names or preset names. */
+static void join_names(char *buf, size_t len, int presets, const char *sep)
 {
-    gd_model_t m = {.kind = kind, .links = {1, 1, 1}};
-    if (kind == GD_MODEL_PURCELL) {
-        m.drag_coefficient = 1;
-        m.drag_ratio = 2;
-    } else {
-        m.aspect_ratio = 0.2;
-        m.fluid_density = 1;
-        m.body_density = 1;
-    }
-    return m;
+    size_t used = 0;
+    int first = 1;
+    buf[0] = '\0';
+    const gd_model_desc_t *d;
+    for (size_t i = 0; (d = gd_model_at(i)) != NULL; i++)
+        for (size_t j = 0; j < (presets ? d->npresets : 1); j++) {
+            if (used < len)
+                used += (size_t)snprintf(buf + used, len - used, "%s\"%s\"", first ? "" : sep,
+                                         presets ? d->presets[j].name : d->name);
+            first = 0;
+        }
 }
 
 int api_model_preset(size_t i, const char **name, gd_model_t *model)
 {
-    if (i >= sizeof presets / sizeof presets[0])
-        return 0;
-    *name = presets[i].name;
-    *model = presets[i].model;
-    return 1;
-}
-
-gd_model_t api_model_defaults(gd_model_kind_t kind)
-{
-    return model_defaults(kind);
+    const gd_model_desc_t *d;
+    for (size_t t = 0; (d = gd_model_at(t)) != NULL; t++) {
+        if (i < d->npresets) {
+            *name = d->presets[i].name;
+            *model = gd_model_of_preset(d, &d->presets[i]);
+            return 1;
+        }
+        i -= d->npresets;
+    }
+    return 0;
 }
 
 json_t *api_model_to_json(const gd_model_t *m)
@@ -377,23 +362,49 @@ json_t *api_model_to_json(const gd_model_t *m)
         return NULL;
     json_t *links = api_real_array(m->links, 3);
     int ok = links != NULL;
-    ok = ok && json_object_set_new(o, "type", json_string(model_types[m->kind == GD_MODEL_PURCELL ? 0 : 1])) == 0;
+    ok = ok && json_object_set_new(o, "type", json_string(m->desc->name)) == 0;
     ok = ok && json_object_set_new(o, "links", links) == 0;
     links = NULL;
-    if (m->kind == GD_MODEL_PURCELL) {
-        ok = ok && json_object_set_new(o, "drag_coefficient", api_real(m->drag_coefficient)) == 0;
-        ok = ok && json_object_set_new(o, "drag_ratio", api_real(m->drag_ratio)) == 0;
-    } else {
-        ok = ok && json_object_set_new(o, "aspect_ratio", api_real(m->aspect_ratio)) == 0;
-        ok = ok && json_object_set_new(o, "fluid_density", api_real(m->fluid_density)) == 0;
-        ok = ok && json_object_set_new(o, "body_density", api_real(m->body_density)) == 0;
-    }
+    for (size_t i = 0; ok && i < m->desc->nparams; i++)
+        ok = json_object_set_new(o, m->desc->params[i].name, api_real(m->params[i])) == 0;
     if (!ok) {
         json_decref(links);
         json_decref(o);
         return NULL;
     }
     return o;
+}
+
+static int given(const json_t *obj, const char *name)
+{
+    const json_t *v = json_object_get(obj, name);
+    return v && !json_is_null(v);
+}
+
+/* The members a model object of this type may have. */
+static int check_model_members(const json_t *obj, const char *base, const gd_model_desc_t *d,
+                               api_error_t *err)
+{
+    const char *allowed[GD_MODEL_MAX_PARAMS + 4] = {"preset", "type", "links"};
+    for (size_t i = 0; i < d->nparams; i++)
+        allowed[3 + i] = d->params[i].name;
+    return api_check_members(obj, base, allowed, err);
+}
+
+/* The type named by "type" (or NULL when absent and not required). */
+static int parse_model_type(const json_t *obj, const char *base, int required,
+                            const gd_model_desc_t **out, api_error_t *err)
+{
+    const char *names[GD_MODEL_MAX_COUNT + 1];
+    size_t n = 0;
+    for (const gd_model_desc_t *d; n < GD_MODEL_MAX_COUNT && (d = gd_model_at(n)) != NULL; n++)
+        names[n] = d->name;
+    names[n] = NULL;
+    int type = -1;
+    if (!api_get_enum(obj, "type", base, required, names, &type, err))
+        return 0;
+    *out = type >= 0 ? gd_model_at((size_t)type) : NULL;
+    return 1;
 }
 
 /* A preset is a starting point: explicit members override its parameters
@@ -404,56 +415,61 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
                     json_t **canonical, api_error_t *err)
 {
     char base[API_FIELD_LEN];
+    char list[512];
     api_path(base, sizeof base, "", name);
     *canonical = NULL;
     const json_t *obj = json_is_object(body) ? json_object_get(body, name) : NULL;
-    if (!obj || json_is_null(obj))
+    if (!obj || json_is_null(obj)) {
+        const gd_model_desc_t *first = gd_model_at(0);
+        join_names(list, sizeof list, 0, "|");
         return api_error_set(err, UNPROCESSABLE, "missing_field", base,
-                             "\"%s\" is required: {\"preset\": \"purcell\"} or "
-                             "{\"type\": \"purcell\"|\"perfect_fluid\", ...}", name);
+                             "\"%s\" is required: {\"preset\": \"%s\"} or "
+                             "{\"type\": %s, ...}", name,
+                             first && first->npresets ? first->presets[0].name : "", list);
+    }
     if (!json_is_object(obj))
         return api_error_set(err, UNPROCESSABLE, BAD_FIELD, base, "%s must be a JSON object", base);
 
-    const preset_t *preset = NULL;
+    const gd_model_desc_t *preset_desc = NULL;
+    const gd_model_preset_t *preset = NULL;
     json_t *pv = json_object_get(obj, "preset");
     if (pv && !json_is_null(pv)) {
         char ppath[API_FIELD_LEN];
         api_path(ppath, sizeof ppath, base, "preset");
-        for (size_t i = 0; i < sizeof presets / sizeof presets[0]; i++)
-            if (json_is_string(pv) && strcmp(json_string_value(pv), presets[i].name) == 0)
-                preset = &presets[i];
-        if (!preset)
+        if (json_is_string(pv))
+            preset = gd_model_find_preset(json_string_value(pv), &preset_desc);
+        if (!preset) {
+            join_names(list, sizeof list, 1, ", ");
             return api_error_set(err, UNPROCESSABLE, "unknown_preset", ppath,
-                                 "unknown preset; known presets: \"purcell\", "
-                                 "\"perfect_fluid_eta_1_3\", \"perfect_fluid_eta_1_2\"");
+                                 "unknown preset; known presets: %s", list);
+        }
     }
 
-    int type = -1;
-    if (!api_get_enum(obj, "type", base, preset == NULL, model_types, &type, err))
+    const gd_model_desc_t *type = NULL;
+    if (!parse_model_type(obj, base, preset == NULL, &type, err))
         return 0;
     gd_model_t m;
     if (preset) {
-        m = preset->model;
-        if (type >= 0 && type != (int)preset->model.kind) {
+        m = gd_model_of_preset(preset_desc, preset);
+        if (type && type != preset_desc) {
             char tpath[API_FIELD_LEN];
             api_path(tpath, sizeof tpath, base, "type");
             return api_error_set(err, UNPROCESSABLE, BAD_FIELD, tpath,
-                                 "type \"%s\" contradicts preset \"%s\"", model_types[type],
+                                 "type \"%s\" contradicts preset \"%s\"", type->name,
                                  preset->name);
         }
     } else {
-        m = model_defaults((gd_model_kind_t)type);
+        m = gd_model_defaults(type);
     }
+    const gd_model_desc_t *d = m.desc;
 
-    if (!api_check_members(obj, base, m.kind == GD_MODEL_PURCELL ? purcell_members
-                                                                   : perfect_fluid_members, err))
+    if (!check_model_members(obj, base, d, err))
         return 0;
 
     double links[3];
     if (api_get_vec(obj, "links", base, 0, 3, links, err) == 0)
         return 0;
-    json_t *lv = json_object_get(obj, "links");
-    if (lv && !json_is_null(lv)) {
+    if (given(obj, "links")) {
         char lpath[API_FIELD_LEN];
         api_path(lpath, sizeof lpath, base, "links");
         for (int i = 0; i < 3; i++) {
@@ -466,28 +482,18 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
             m.links[i] = links[i];
         }
     }
-    int ok;
-    if (m.kind == GD_MODEL_PURCELL) {
-        ok = api_get_number(obj, "drag_coefficient", base, 0, GD_DRAG_COEFFICIENT_MIN,
-                            GD_DRAG_COEFFICIENT_MAX, &m.drag_coefficient, err) &&
-             api_get_number(obj, "drag_ratio", base, 0, GD_DRAG_RATIO_MIN, GD_DRAG_RATIO_MAX,
-                            &m.drag_ratio, err);
-    } else {
-        int body_given = json_object_get(obj, "body_density") &&
-                         !json_is_null(json_object_get(obj, "body_density"));
-        ok = api_get_number(obj, "aspect_ratio", base, 0, GD_ASPECT_RATIO_MIN, GD_ASPECT_RATIO_MAX,
-                            &m.aspect_ratio, err) &&
-             api_get_number(obj, "fluid_density", base, 0, GD_FLUID_DENSITY_MIN,
-                            GD_FLUID_DENSITY_MAX, &m.fluid_density, err);
-        /* The body density defaults to the fluid's (a neutrally buoyant swimmer),
-         * also when only the fluid density is overridden. */
-        if (ok && !body_given)
-            m.body_density = m.fluid_density;
-        ok = ok && api_get_number(obj, "body_density", base, 0, GD_BODY_DENSITY_MIN,
-                                  GD_BODY_DENSITY_MAX, &m.body_density, err);
+    for (size_t i = 0; i < d->nparams; i++) {
+        const gd_model_param_t *p = &d->params[i];
+        if (!api_get_number(obj, p->name, base, 0, p->min, p->max, &m.params[i], err))
+            return 0;
     }
-    if (!ok)
-        return 0;
+    /* a parameter absent from the request that follows another takes its
+     * value as read (after every given one is in place) */
+    for (size_t i = 0; i < d->nparams; i++) {
+        int src = d->params[i].default_same_as;
+        if (src > 0 && !given(obj, d->params[i].name))
+            m.params[i] = m.params[src - 1];
+    }
 
     gd_error_t cerr;
     gd_error_init(&cerr);

@@ -42,19 +42,20 @@ int api_get_vec(const json_t *obj, const char *name, const char *base, int requi
 /* A JSON value that must be a finite number; `path` is its own pointer. */
 int api_number_value(const json_t *v, const char *path, double *out, api_error_t *err);
 
-/* The "model" member: {"preset": "..."} or {"type": "purcell"|"perfect_fluid", ...}.
- * Fills every default, validates with gd_model_validate, and returns in
- * *canonical (new reference) the full model object (type, every parameter,
- * and "preset" when one was named) for the answer and the cache key. */
+/* The "model" member: {"preset": "..."} or {"type": "<model>", ...}, any
+ * model of core/model.h's registry (built-in or registered), its members
+ * and ranges from the model's descriptor.  Fills every default, validates
+ * with gd_model_validate, and returns in *canonical (new reference) the
+ * full model object (type, every parameter, and "preset" when one was
+ * named) for the answer and the cache key. */
 int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
                     json_t **canonical, api_error_t *err);
-/* The presets, in order (`purcell`, `perfect_fluid_eta_1_3`,
- * `perfect_fluid_eta_1_2`); returns 0 past the last.  A preset in a request
- * may be combined with explicit parameters, which override the preset's. */
+/* The presets of every known model, in registry order (`purcell`,
+ * `perfect_fluid_eta_1_3`, `perfect_fluid_eta_1_2`, then registered ones);
+ * returns 0 past the last.  A preset in a request may be combined with
+ * explicit parameters, which override the preset's. */
 int api_model_preset(size_t i, const char **name, gd_model_t *model);
-/* The defaults a {"type": ...} model starts from. */
-gd_model_t api_model_defaults(gd_model_kind_t kind);
-/* The same model as JSON (every parameter). */
+/* The same model as JSON (type, links, every parameter in table order). */
 json_t *api_model_to_json(const gd_model_t *model);
 
 /* Encode helpers that never emit NaN: a non-finite value makes them return

@@ -1,79 +1,19 @@
-/* connection: the local connection A(phi) of both models and its partial
- * derivatives, in any body frame (paper eq. body_vel_connection: Purcell
- * A = -C_q^-1 C_phi, perfect fluid A = -M_bb^-1 M_bs; both are
- * A = -M_bb^-1 M_bs with M built in three_link.c from the model's link
- * tensors).  Order 0 in the middle and com_mean frames runs on plain doubles
+/* connection: the local connection A(phi) of any model (core/model.h) and
+ * its partial derivatives, in any body frame (paper eq. body_vel_connection:
+ * Purcell A = -C_q^-1 C_phi, perfect fluid A = -M_bb^-1 M_bs; both, and any
+ * model described by link tensors, are A = -M_bb^-1 M_bs with M built in
+ * three_link.c from the model's tensors).  Order 0 in the middle and com_mean frames runs on plain doubles
  * (no jets); derivatives are exact: in the middle frame by Leibniz's rule on
  * M A = -B (doubles), through a frame change by Taylor jets. */
 #include "connection.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <string.h>
 
-#include "frame_jets.h"
+#include "internal/frame_jets.h"
+#include "internal/linalg3.h"
+#include "internal/three_link.h"
 #include "model.h"
-#include "three_link.h"
-
-
-gd_model_tensor_fn gd_model_tensor_fn_of(gd_model_kind_t kind)
-{
-    switch (kind) {
-    case GD_MODEL_PURCELL: return gd_model_purcell_tensors;
-    case GD_MODEL_PERFECT_FLUID: return gd_model_perfect_fluid_tensors;
-    }
-    return NULL;
-}
-
-static int in_range(double v, double lo, double hi)
-{
-    return isfinite(v) && v >= lo && v <= hi;
-}
-
-gd_status_t gd_model_validate(const gd_model_t *m, gd_error_t *err)
-{
-    if (!m)
-        return gd_error_set(err, GD_EINVAL, "", "no model");
-    if (!gd_model_tensor_fn_of(m->kind))
-        return gd_error_set(err, GD_EINVAL, "/type", "unknown model kind %d", (int)m->kind);
-    double lmin = INFINITY, lmax = 0;
-    for (int i = 0; i < 3; i++) {
-        if (!in_range(m->links[i], GD_LINK_MIN, GD_LINK_MAX)) {
-            char field[32];
-            snprintf(field, sizeof field, "/links/%d", i);
-            return gd_error_set(err, GD_EINVAL, field, "link length %.17g is outside [%g, %g]",
-                                m->links[i], GD_LINK_MIN, GD_LINK_MAX);
-        }
-        lmin = fmin(lmin, m->links[i]);
-        lmax = fmax(lmax, m->links[i]);
-    }
-    if (lmax > GD_LINK_RATIO_MAX * lmin)
-        return gd_error_set(err, GD_EINVAL, "/links",
-                            "longest link is more than %g times the shortest", GD_LINK_RATIO_MAX);
-    if (m->kind == GD_MODEL_PURCELL) {
-        if (!in_range(m->drag_coefficient, GD_DRAG_COEFFICIENT_MIN, GD_DRAG_COEFFICIENT_MAX))
-            return gd_error_set(err, GD_EINVAL, "/drag_coefficient",
-                                "drag_coefficient %.17g is outside [%g, %g]", m->drag_coefficient,
-                                GD_DRAG_COEFFICIENT_MIN, GD_DRAG_COEFFICIENT_MAX);
-        if (!in_range(m->drag_ratio, GD_DRAG_RATIO_MIN, GD_DRAG_RATIO_MAX))
-            return gd_error_set(err, GD_EINVAL, "/drag_ratio", "drag_ratio %.17g is outside [%g, %g]",
-                                m->drag_ratio, GD_DRAG_RATIO_MIN, GD_DRAG_RATIO_MAX);
-    } else {
-        if (!in_range(m->aspect_ratio, GD_ASPECT_RATIO_MIN, GD_ASPECT_RATIO_MAX))
-            return gd_error_set(err, GD_EINVAL, "/aspect_ratio",
-                                "aspect_ratio %.17g is outside [%g, %g]", m->aspect_ratio,
-                                GD_ASPECT_RATIO_MIN, GD_ASPECT_RATIO_MAX);
-        if (!in_range(m->fluid_density, GD_FLUID_DENSITY_MIN, GD_FLUID_DENSITY_MAX))
-            return gd_error_set(err, GD_EINVAL, "/fluid_density",
-                                "fluid_density %.17g is outside [%g, %g]", m->fluid_density,
-                                GD_FLUID_DENSITY_MIN, GD_FLUID_DENSITY_MAX);
-        if (!in_range(m->body_density, GD_BODY_DENSITY_MIN, GD_BODY_DENSITY_MAX))
-            return gd_error_set(err, GD_EINVAL, "/body_density",
-                                "body_density %.17g is outside [%g, %g]", m->body_density,
-                                GD_BODY_DENSITY_MIN, GD_BODY_DENSITY_MAX);
-    }
-    return GD_OK;
-}
 
 /* M_bb mixes units: its x and y rows and columns are forces, the theta row
  * and column a moment, one power of length higher (Purcell c L vs c L^3,
@@ -237,7 +177,7 @@ gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,
         return gd_error_set(err, GD_EINVAL, "phi", "shape is not finite");
     gd_frame_kind_t kind = frame ? frame->kind : GD_FRAME_MIDDLE;
     double k[3][3];
-    gd_model_tensor_fn_of(model->kind)(model, k);
+    gd_model_tensors(model, k);
     out->order = order;
 
     if (order == 0 && kind != GD_FRAME_CUSTOM) {

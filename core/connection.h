@@ -14,6 +14,7 @@
 #define GD_CONNECTION_H
 
 #include "gd_error.h"
+#include "model.h" /* gd_model_t, gd_model_validate */
 
 /* Multi-index of partial derivatives, up to total order 3. */
 enum {
@@ -26,21 +27,6 @@ enum {
 #define GD_MAX_ORDER 3
 /* Number of multi-indices of total order <= order: 1, 3, 6, 10. */
 #define GD_NDERIV_OF_ORDER(order) (((order) + 1) * ((order) + 2) / 2)
-
-typedef enum { GD_MODEL_PURCELL = 0, GD_MODEL_PERFECT_FLUID = 1 } gd_model_kind_t;
-
-/* Plain parameter struct; every field always set (api/ fills defaults). */
-typedef struct {
-    gd_model_kind_t kind;
-    double links[3];          /* rear, middle, front lengths, > 0 */
-    /* purcell (resistive force theory) */
-    double drag_coefficient;  /* c_t, longitudinal drag per unit length */
-    double drag_ratio;        /* c_n / c_t */
-    /* perfect_fluid (potential flow, elliptical links) */
-    double aspect_ratio;      /* alpha = b/a, semi-minor over semi-major, (0, 1) */
-    double fluid_density;
-    double body_density;
-} gd_model_t;
 
 /* A frame is a shape-dependent SE(2) element beta(phi): the pose of the new
  * body frame in the middle-link frame (new pose h = g beta).  Closed-form
@@ -68,27 +54,6 @@ typedef struct {
     int order;
     double A[GD_NDERIV][3][2];  /* [derivative index][row x,y,theta][col phi1,phi2] */
 } gd_conn_t;
-
-/* Valid parameter ranges (closed intervals), enforced by gd_model_validate
- * and listed by GET /v1/models.  Lengths are in the caller's unit; the ratio
- * bound keeps M_bb well conditioned. */
-#define GD_LINK_MIN 1e-6
-#define GD_LINK_MAX 1e6
-#define GD_LINK_RATIO_MAX 1e3         /* longest / shortest link */
-#define GD_DRAG_COEFFICIENT_MIN 1e-9
-#define GD_DRAG_COEFFICIENT_MAX 1e9
-#define GD_DRAG_RATIO_MIN 0.01
-#define GD_DRAG_RATIO_MAX 100.0
-#define GD_ASPECT_RATIO_MIN 1e-3
-#define GD_ASPECT_RATIO_MAX 1.0
-#define GD_FLUID_DENSITY_MIN 1e-6
-#define GD_FLUID_DENSITY_MAX 1e6
-#define GD_BODY_DENSITY_MIN 1e-6
-#define GD_BODY_DENSITY_MAX 1e6
-
-/* Check the parameters (positive finite lengths, ratios in range); the error
- * names the offending field ("links/1", "aspect_ratio", ...). */
-gd_status_t gd_model_validate(const gd_model_t *model, gd_error_t *err);
 
 /* A and its derivatives up to `order` (0..GD_MAX_ORDER) at shape phi in frame
  * `frame` (NULL means middle).  Thread-safe, no allocation. */

@@ -375,16 +375,16 @@ done:
  * quarters (measured in tests/test_displacement.c against the full
  * integration of the same curve). */
 
-/* Whether the assembly provably holds for this computation.  Rear and front
- * links differ only in length in gd_model_t; a per-link property added to
- * it must be compared here too. */
+/* Whether the assembly provably holds for this computation.  Whether the
+ * swimmer is its own front-back mirror image is the model's to say
+ * (gd_model_desc_t.mirror_symmetric: equal outer links, and for a model
+ * with per-link properties, equal ones). */
 static int quarter_symmetric(const gd_model_t *model, const gd_frame_t *frame,
                              const gd_gait_t *gait)
 {
     if (frame && frame->kind != GD_FRAME_MIDDLE)
         return 0;
-    if (!model || (model->kind != GD_MODEL_PURCELL && model->kind != GD_MODEL_PERFECT_FLUID) ||
-        model->links[0] != model->links[2])
+    if (!gd_model_mirror_symmetric(model))
         return 0;
     if (gait->center[0] != 0 || gait->center[1] != 0)
         return 0;

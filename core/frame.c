@@ -14,7 +14,7 @@
  * (-phi1, 0, phi2) relative to the middle link.  Weighted by length for both
  * models, so for perfect-fluid links it is not exactly the centre of mass
  * (the mass of an ellipse goes with L^2, not L). */
-#include "frame_jets.h"
+#include "internal/frame_jets.h"
 
 #include <math.h>
 #include <string.h>

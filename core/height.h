@@ -38,7 +38,7 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
 void gd_height_grid_free(gd_height_grid_t *grid);
 
 /* One height component at a point with gradient and Hessian (order 0..2;
- * hess = {d11, d12, d22}); the shape of core/contour.h's gd_scalar_fn. */
+ * hess = {d11, d12, d22}); the shape of core/contour.h's gd_field_fn. */
 typedef struct {
     const gd_model_t *model;
     const gd_frame_t *frame;

@@ -2,7 +2,7 @@
  * derivatives of A up to order 3 stay exact through a frame change: every
  * step of it is an algebraic or trigonometric operation, done here on Taylor
  * coefficients, so no finite-difference error enters. */
-#include "jet.h"
+#include "internal/jet.h"
 
 #include <math.h>
 #include <string.h>
@@ -73,61 +73,4 @@ void gd_jet_to_partials(gd_jet_t a, int order, double *d, size_t stride)
     int n = GD_NDERIV_OF_ORDER(order);
     for (int p = 0; p < n; p++)
         d[p * stride] = a.c[p] * factorial[gd_jet_pow1[p]] * factorial[gd_jet_pow2[p]];
-}
-
-int gd_lu3_factor(const double m[3][3], gd_lu3_t *lu)
-{
-    double scale = 0;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            lu->lu[i][j] = m[i][j];
-            if (fabs(m[i][j]) > scale)
-                scale = fabs(m[i][j]);
-        }
-    if (!(scale > 0) || !isfinite(scale))
-        return 0;
-    for (int i = 0; i < 3; i++)
-        lu->perm[i] = i;
-    for (int k = 0; k < 3; k++) {
-        int piv = k;
-        for (int i = k + 1; i < 3; i++)
-            if (fabs(lu->lu[i][k]) > fabs(lu->lu[piv][k]))
-                piv = i;
-        if (!(fabs(lu->lu[piv][k]) > 1e-14 * scale))
-            return 0;
-        if (piv != k) {
-            for (int j = 0; j < 3; j++) {
-                double t = lu->lu[k][j];
-                lu->lu[k][j] = lu->lu[piv][j];
-                lu->lu[piv][j] = t;
-            }
-            int t = lu->perm[k];
-            lu->perm[k] = lu->perm[piv];
-            lu->perm[piv] = t;
-        }
-        for (int i = k + 1; i < 3; i++) {
-            double f = lu->lu[i][k] / lu->lu[k][k];
-            lu->lu[i][k] = f;
-            for (int j = k + 1; j < 3; j++)
-                lu->lu[i][j] -= f * lu->lu[k][j];
-        }
-    }
-    return 1;
-}
-
-void gd_lu3_solve(const gd_lu3_t *lu, const double b[3], double x[3])
-{
-    double y[3];
-    for (int i = 0; i < 3; i++) {
-        double s = b[lu->perm[i]];
-        for (int j = 0; j < i; j++)
-            s -= lu->lu[i][j] * y[j];
-        y[i] = s;
-    }
-    for (int i = 2; i >= 0; i--) {
-        double s = y[i];
-        for (int j = i + 1; j < 3; j++)
-            s -= lu->lu[i][j] * x[j];
-        x[i] = s / lu->lu[i][i];
-    }
 }

@@ -1,6 +1,6 @@
-/* three_link: link poses, Jacobians and the M_bb, M_bs blocks (paper eqs.
- * jacobian, Fb0 and T_M_blocks), as plain doubles for the fast path and as
- * jets for exact derivatives.
+/* three_link: link poses, Jacobians and the M_bb, M_bs, M_ss blocks (paper
+ * eqs. jacobian, Fb0 and T_M_blocks) on plain doubles (core/connection.c
+ * differentiates them using the structure noted in three_link.h).
  *
  * With the rear link at angle -phi1 hinged at the rear joint (-L_m/2, 0), the
  * middle centre seen from the rear link's centre is (L_r/2 + (L_m/2) cos phi1,
@@ -8,7 +8,7 @@
  * (L_m/2) sin phi2).  A unit joint rate turns the outer link about its joint,
  * so its centre moves laterally at half its length: B_rear = (0, L_r/2, -1)
  * in the phi1 column, B_front = (0, L_f/2, +1) in the phi2 column, constant. */
-#include "three_link.h"
+#include "internal/three_link.h"
 
 #include <math.h>
 #include <string.h>
@@ -81,4 +81,14 @@ void gd_three_link_blocks(const double links[3], const double k[3][3], const dou
     outer_block(c2, -s2, -lf / 2 - lm / 2 * c2, lm / 2 * s2, k[GD_LINK_FRONT], lf / 2, 1, mbb, col);
     for (int i = 0; i < 3; i++)
         mbs[i][1] = col[i];
+}
+
+void gd_three_link_shape_block(const double links[3], const double k[3][3], double mss[2][2])
+{
+    /* B_rear = (0, L_r/2, -1) in the phi1 column, B_front = (0, L_f/2, 1) in
+     * the phi2 column: no link has both columns, so no cross term */
+    double hr = links[GD_LINK_REAR] / 2, hf = links[GD_LINK_FRONT] / 2;
+    mss[0][0] = k[GD_LINK_REAR][1] * hr * hr + k[GD_LINK_REAR][2];
+    mss[1][1] = k[GD_LINK_FRONT][1] * hf * hf + k[GD_LINK_FRONT][2];
+    mss[0][1] = mss[1][0] = 0;
 }

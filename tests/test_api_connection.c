@@ -146,10 +146,8 @@ static void test_matches_core(void **state)
         "{\"type\": \"purcell\", \"links\": [0.6, 1.3, 0.9], \"drag_ratio\": 1.4}",
         "{\"preset\": \"perfect_fluid_eta_1_3\"}"};
     gd_model_t models[2] = {
-        {.kind = GD_MODEL_PURCELL, .links = {0.6, 1.3, 0.9}, .drag_coefficient = 1,
-         .drag_ratio = 1.4},
-        {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3}, .aspect_ratio = 0.2,
-         .fluid_density = 1, .body_density = 1}};
+        {.desc = &gd_model_purcell, .links = {0.6, 1.3, 0.9}, .params = {1, 1.4}},
+        {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3}, .params = {0.2, 1, 1}}};
     const char *frames[2] = {"middle", "com_mean"};
     const double shapes[4][2] = {{0.3, -0.2}, {-1.7, 2.1}, {0, 0}, {2.9, 0.4}};
     for (int m = 0; m < 2; m++)

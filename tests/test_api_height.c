@@ -54,7 +54,7 @@ static void test_layout_and_values(void **state)
     json_t *hx = json_object_get(h, "x"), *ht = json_object_get(h, "theta");
     assert_int_equal(json_array_size(hx), 5);
     assert_int_equal(json_array_size(json_array_get(hx, 0)), 7);
-    gd_model_t m = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1, .drag_ratio = 2};
+    gd_model_t m = {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}};
     int i = 5, jj = 1;
     double phi[2] = {json_real_value(json_array_get(p1, i)), json_real_value(json_array_get(p2, jj))};
     assert_true(fabs(phi[0] - 1.5) < 1e-15 && fabs(phi[1]) < 1e-15);

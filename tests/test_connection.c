@@ -21,15 +21,13 @@
 
 static gd_model_t purcell(double lr, double lm, double lf, double ratio, double ct)
 {
-    gd_model_t m = {.kind = GD_MODEL_PURCELL, .links = {lr, lm, lf}, .drag_coefficient = ct,
-                    .drag_ratio = ratio};
+    gd_model_t m = {.desc = &gd_model_purcell, .links = {lr, lm, lf}, .params = {ct, ratio}};
     return m;
 }
 
 static gd_model_t fluid(double lr, double lm, double lf, double alpha, double rf, double rb)
 {
-    gd_model_t m = {.kind = GD_MODEL_PERFECT_FLUID, .links = {lr, lm, lf}, .aspect_ratio = alpha,
-                    .fluid_density = rf, .body_density = rb};
+    gd_model_t m = {.desc = &gd_model_perfect_fluid, .links = {lr, lm, lf}, .params = {alpha, rf, rb}};
     return m;
 }
 
@@ -111,16 +109,19 @@ static void tensors(const gd_model_t *m, double k[3][3])
 {
     for (int i = 0; i < 3; i++) {
         double l = m->links[i];
-        if (m->kind == GD_MODEL_PURCELL) {
-            double ct = m->drag_coefficient, cn = ct * m->drag_ratio;
+        if (m->desc == &gd_model_purcell) {
+            double ct = gd_model_param(m, "drag_coefficient");
+            double cn = ct * gd_model_param(m, "drag_ratio");
             k[i][0] = ct * l;
             k[i][1] = cn * l;
             k[i][2] = cn * pow(l, 3) / 12;
         } else {
-            double a = l / 2, b = m->aspect_ratio * a, mass = m->body_density * M_PI * a * b;
-            k[i][0] = mass + M_PI * m->fluid_density * b * b;
-            k[i][1] = mass + M_PI * m->fluid_density * a * a;
-            k[i][2] = mass * (a * a + b * b) / 4 + M_PI * m->fluid_density * pow(a * a - b * b, 2) / 8;
+            double rf = gd_model_param(m, "fluid_density");
+            double a = l / 2, b = gd_model_param(m, "aspect_ratio") * a;
+            double mass = gd_model_param(m, "body_density") * M_PI * a * b;
+            k[i][0] = mass + M_PI * rf * b * b;
+            k[i][1] = mass + M_PI * rf * a * a;
+            k[i][2] = mass * (a * a + b * b) / 4 + M_PI * rf * pow(a * a - b * b, 2) / 8;
         }
     }
 }
@@ -315,7 +316,7 @@ static void test_bad_parameters(void **state)
     expect_invalid(&f, "/fluid_density");
     f = fluid(1, 1, 1, 0.2, 1, 0);
     expect_invalid(&f, "/body_density");
-    f.kind = (gd_model_kind_t)7;
+    f.desc = NULL;
     expect_invalid(&f, "/type");
 
     gd_model_t ok = purcell(1, 1, 1, 2, 1);

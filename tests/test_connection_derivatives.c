@@ -121,12 +121,10 @@ static void check_model_frame(const gd_model_t *m, const gd_frame_t *f, double *
 static void run_models(gd_frame_kind_t kind)
 {
     gd_model_t models[] = {
-        {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1, .drag_ratio = 2},
-        {.kind = GD_MODEL_PURCELL, .links = {0.6, 1.3, 0.9}, .drag_coefficient = 2, .drag_ratio = 1.4},
-        {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3}, .aspect_ratio = 0.2,
-         .fluid_density = 1, .body_density = 1},
-        {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.8, 1, 0.4}, .aspect_ratio = 0.5,
-         .fluid_density = 1.2, .body_density = 0.7},
+        {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}},
+        {.desc = &gd_model_purcell, .links = {0.6, 1.3, 0.9}, .params = {2, 1.4}},
+        {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3}, .params = {0.2, 1, 1}},
+        {.desc = &gd_model_perfect_fluid, .links = {0.8, 1, 0.4}, .params = {0.5, 1.2, 0.7}},
     };
     gd_frame_t frame = {.kind = kind};
     double worst[4] = {0};

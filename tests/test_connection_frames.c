@@ -24,12 +24,10 @@
 #include "se2.h"
 
 static const gd_model_t models[] = {
-    {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1, .drag_ratio = 2},
-    {.kind = GD_MODEL_PURCELL, .links = {0.6, 1.3, 0.9}, .drag_coefficient = 2, .drag_ratio = 1.4},
-    {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.5, 1, 0.5}, .aspect_ratio = 0.2,
-     .fluid_density = 1, .body_density = 1},
-    {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.8, 1, 0.4}, .aspect_ratio = 0.5,
-     .fluid_density = 1.2, .body_density = 0.7},
+    {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}},
+    {.desc = &gd_model_purcell, .links = {0.6, 1.3, 0.9}, .params = {2, 1.4}},
+    {.desc = &gd_model_perfect_fluid, .links = {0.5, 1, 0.5}, .params = {0.2, 1, 1}},
+    {.desc = &gd_model_perfect_fluid, .links = {0.8, 1, 0.4}, .params = {0.5, 1.2, 0.7}},
 };
 #define NM (sizeof models / sizeof models[0])
 static const gd_frame_t com_mean = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};

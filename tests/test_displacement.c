@@ -29,10 +29,10 @@
 
 #define TWO_PI 6.283185307179586
 
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
-static const gd_model_t fluid = {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3},
-                                 .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
+static const gd_model_t fluid = {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3},
+                                 .params = {0.2, 1, 1}};
 static const gd_frame_t com = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
 static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
 
@@ -560,10 +560,10 @@ static void test_quarter_symmetries(void **state)
      * (-phi2, -phi1) (front-back relabelling), and A(-phi) (-1) =
      * diag(1, -1, -1) A(phi) (the mirror), checked on a grid of shapes for
      * both models; with unequal outer links the first fails. */
-    const gd_model_t wide = {.kind = GD_MODEL_PURCELL, .links = {2, 1, 2},
-                             .drag_coefficient = 1, .drag_ratio = 3};
-    const gd_model_t lopsided = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 0.7},
-                                 .drag_coefficient = 1, .drag_ratio = 2};
+    const gd_model_t wide = {.desc = &gd_model_purcell, .links = {2, 1, 2},
+                             .params = {1, 3}};
+    const gd_model_t lopsided = {.desc = &gd_model_purcell, .links = {1, 1, 0.7},
+                                 .params = {1, 2}};
     const gd_model_t *ms[3] = {&purcell, &fluid, &wide};
     const double C[3] = {-1, -1, 1}, X[3] = {1, -1, -1};
     for (int mi = 0; mi < 3; mi++)
@@ -591,8 +591,8 @@ static void test_quarter_symmetries(void **state)
 static void test_quarter_applies(void **state)
 {
     (void)state;
-    const gd_model_t lopsided = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 0.7},
-                                 .drag_coefficient = 1, .drag_ratio = 2};
+    const gd_model_t lopsided = {.desc = &gd_model_purcell, .links = {1, 1, 0.7},
+                                 .params = {1, 2}};
     gd_gait_t g;
     gd_error_t e;
     gd_error_init(&e);
@@ -641,8 +641,8 @@ static void test_quarter_against_full(void **state)
      * 2.5e-10), and at the tight tolerances within 4e-12, i.e. the assembly
      * itself is exact up to integration error.  Asserted: the contract
      * 1e-9 (1 + |g|), and 3e-11 (1 + |g|) at the tight tolerances. */
-    const gd_model_t wide = {.kind = GD_MODEL_PURCELL, .links = {2, 1, 2},
-                             .drag_coefficient = 1, .drag_ratio = 3};
+    const gd_model_t wide = {.desc = &gd_model_purcell, .links = {2, 1, 2},
+                             .params = {1, 3}};
     const gd_model_t *ms[3] = {&purcell, &fluid, &wide};
     const double amps[] = {0.05, 0.4, 1.3, 2.5, 3.6, 5.0};
     double c[2] = {0, 0};

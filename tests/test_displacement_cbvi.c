@@ -29,10 +29,10 @@
 #include "curvature.h"
 #include "displacement.h"
 
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
-static const gd_model_t fluid = {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3},
-                                 .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
+static const gd_model_t fluid = {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3},
+                                 .params = {0.2, 1, 1}};
 static const gd_frame_t com = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
 static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
 

@@ -17,12 +17,12 @@
 #include "height.h"
 #include "minpert.h"
 
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
-static const gd_model_t fluid3 = {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3},
-                                  .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
-static const gd_model_t fluid2 = {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.5, 1, 0.5},
-                                  .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
+static const gd_model_t fluid3 = {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3},
+                                  .params = {0.2, 1, 1}};
+static const gd_model_t fluid2 = {.desc = &gd_model_perfect_fluid, .links = {0.5, 1, 0.5},
+                                  .params = {0.2, 1, 1}};
 
 /* DA = dA + [A1, A2] from central differences of A (order-0 evaluations
  * only), the definition with xi = +A phidot (core/curvature.h). */

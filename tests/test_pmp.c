@@ -35,20 +35,17 @@ static gd_model_t purcell(void)
 {
     gd_model_t m;
     memset(&m, 0, sizeof m);
-    m.kind = GD_MODEL_PURCELL;
+    m.desc = &gd_model_purcell;
     m.links[0] = m.links[1] = m.links[2] = 1;
-    m.drag_coefficient = 1;
-    m.drag_ratio = 2;
-    m.aspect_ratio = 0.2;
-    m.fluid_density = m.body_density = 1;
+    m.params[0] = 1; /* drag_coefficient */
+    m.params[1] = 2; /* drag_ratio */
     return m;
 }
 
 static gd_model_t perfect_fluid(double eta)
 {
-    gd_model_t m = purcell();
-    m.kind = GD_MODEL_PERFECT_FLUID;
-    m.links[0] = m.links[2] = eta;
+    gd_model_t m = {.desc = &gd_model_perfect_fluid, .links = {eta, 1, eta},
+                    .params = {0.2, 1, 1}}; /* aspect_ratio, fluid_density, body_density */
     return m;
 }
 

@@ -29,8 +29,8 @@
 #include "roots.h"
 #include "sweep.h"
 
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
 
 /* ------------------------------------------------------------------ roots */
 

@@ -24,9 +24,8 @@ static double now(void)
 static void bench_eval(void)
 {
     const gd_model_t models[2] = {
-        {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1, .drag_ratio = 2},
-        {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3}, .aspect_ratio = 0.2,
-         .fluid_density = 1, .body_density = 1}};
+        {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}},
+        {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3}, .params = {0.2, 1, 1}}};
     const char *mnames[2] = {"purcell", "perfect_fluid"};
     const gd_frame_t frames[2] = {{.kind = GD_FRAME_MIDDLE}, {.kind = GD_FRAME_COM_MEAN}};
     const char *fnames[2] = {"middle", "com_mean"};

@@ -67,8 +67,8 @@ static int bench_sweep(const gd_model_t *m, const gd_sweep_req_t *r, const char 
 
 int main(void)
 {
-    const gd_model_t m = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                          .drag_coefficient = 1, .drag_ratio = 2};
+    const gd_model_t m = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                          .params = {1, 2}};
     gd_error_t e;
     gd_error_init(&e);
     gd_gait_t g;

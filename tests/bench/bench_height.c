@@ -45,8 +45,8 @@ static void slot_put(void *store, const char *key, const void *data, size_t len)
     snprintf(s->key, sizeof s->key, "%s", key);
 }
 
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
 
 int main(void)
 {

@@ -26,12 +26,10 @@ static gd_model_t purcell(void)
 {
     gd_model_t m;
     memset(&m, 0, sizeof m);
-    m.kind = GD_MODEL_PURCELL;
+    m.desc = &gd_model_purcell;
     m.links[0] = m.links[1] = m.links[2] = 1;
-    m.drag_coefficient = 1;
-    m.drag_ratio = 2;
-    m.aspect_ratio = 0.2;
-    m.fluid_density = m.body_density = 1;
+    m.params[0] = 1; /* drag_coefficient */
+    m.params[1] = 2; /* drag_ratio */
     return m;
 }
 
@@ -86,9 +84,8 @@ int main(void)
     run("bounded b=3.2 default, shooting only", &m, &r, 7);
     r.local_check = r.best_gaits = 1;
     run("bounded b=3.2 default, full answer", &m, &r, 7);
-    gd_model_t pf = purcell();
-    pf.kind = GD_MODEL_PERFECT_FLUID;
-    pf.links[0] = pf.links[2] = 1.0 / 3;
+    gd_model_t pf = {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3},
+                     .params = {0.2, 1, 1}}; /* aspect_ratio, fluid_density, body_density */
     run("perfect fluid eta=1/3 b=3.2, full answer", &pf, &r, 5);
     return 0;
 }

@@ -6,7 +6,7 @@
 #define GD_FRAME_JETS_H
 
 #include "connection.h"
-#include "jet.h"
+#include "internal/jet.h"
 
 /* beta = (x, y, theta) and db[k] = dbeta/dphi_k, all as jets exact to
  * `order`.  Closed-form frames reach order 3; a custom frame needs its

@@ -84,13 +84,4 @@ gd_jet_t gd_jet_diff(gd_jet_t a, int k, int order);
 gd_jet_t gd_jet_from_partials(const double *d, size_t stride, int order);
 void gd_jet_to_partials(gd_jet_t a, int order, double *d, size_t stride);
 
-/* LU of a plain 3x3 matrix with partial pivoting, and a solve with it;
- * returns 0 when a pivot is below 1e-14 times the largest entry. */
-typedef struct {
-    double lu[3][3];
-    int perm[3];
-} gd_lu3_t;
-int gd_lu3_factor(const double m[3][3], gd_lu3_t *lu);
-void gd_lu3_solve(const gd_lu3_t *lu, const double b[3], double x[3]);
-
 #endif
