@@ -1,5 +1,7 @@
-# gaitd build.  `make run` and `make test` are the whole quick start; both
-# install missing Debian build dependencies first (scripts/deps.sh).
+# gaitd build.  `make run` and `make test` are the whole quick start; each
+# first installs what it is missing (scripts/deps.sh: `make run` only what
+# building and running need, `make test` the test tools too, `make bench`
+# what the benchmarks use).
 #
 # Out-of-tree builds: BUILD (objects, tests) and BIN (the daemon) may be set,
 # e.g. `make BUILD=/tmp/b BIN=/tmp/b/bin check`; SAN=1 adds ASan+UBSan.
@@ -31,6 +33,8 @@ API_SRC     := $(wildcard api/*.c)
 SERVER_SRC  := $(filter-out server/main.c,$(wildcard server/*.c))
 SUPPORT_SRC := $(wildcard tests/support/*.c)
 TEST_SRC    := $(wildcard tests/test_*.c)
+# Tests that are scripts (run once, by the plain build: they check files, not code).
+SCRIPT_TESTS := $(wildcard tests/test_*.sh tests/test_*.py)
 BENCH_SRC   := $(wildcard tests/bench/bench_*.c)
 
 obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
@@ -42,13 +46,14 @@ GAITD       := $(BIN)/gaitd
 TESTS       := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 BENCHES     := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
-.PHONY: all deps run test check check-san bench bench-run clean
+.PHONY: all deps deps-run deps-test deps-bench run test check check-san bench bench-run clean
 # Keep intermediate objects (test and bench .o files) so rebuilds stay incremental.
 .SECONDARY:
 all: $(GAITD)
 
-deps:
-	@sh scripts/deps.sh
+deps: deps-test
+deps-run deps-test deps-bench:
+	@sh scripts/deps.sh $(patsubst deps-%,%,$@)
 
 $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
@@ -98,19 +103,30 @@ $(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(SUPPORT_LIB) $(LIBS_ALL)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS) $(TEST_LIBS)
 
-# Build, then start the daemon in the foreground (cache under ./var/).
-run: deps
+# Build, then start the daemon in the foreground (cache under ./var/).  The
+# shell execs gaitd, so the daemon is make's own child: a SIGTERM sent to
+# `make run` is passed on to it (GNU make forwards SIGTERM to its children),
+# Ctrl-C reaches it directly, and nothing is left running re-parented.
+run: deps-run
 	@$(MAKE) --no-print-directory all
 	@mkdir -p var
-	GAITD_CACHE=$${GAITD_CACHE:-var/gaitd-cache.sqlite} $(GAITD)
+	@echo "gaitd: GAITD_CACHE=$${GAITD_CACHE:-var/gaitd-cache.sqlite} exec $(GAITD)"
+	@GAITD_CACHE=$${GAITD_CACHE:-var/gaitd-cache.sqlite} exec $(GAITD)
 
-# Every test, once normally and once under AddressSanitizer + UBSan.
-test: deps
-	@$(MAKE) --no-print-directory check
-	@$(MAKE) --no-print-directory check-san
+# Every test, once normally and once under AddressSanitizer + UBSan; the last
+# line is the combined tally of both builds, "N passed, N failed", and the
+# exit status is non-zero if any test failed or a build did not compile.
+test: deps-test
+	@rm -f $(BUILD)/tally build-san/tally
+	@$(MAKE) --no-print-directory TALLY=no check; \
+	 $(MAKE) --no-print-directory TALLY=no check-san; \
+	 sh tests/run.sh --tally $(BUILD)/tally build-san/tally
 
+# Plain build only (the fast check); ends with its own tally line.
 check: $(GAITD) $(TESTS)
-	@sh tests/run.sh $(BUILD) $(GAITD) $(TESTS)
+	@sh tests/run.sh $(BUILD) $(GAITD) $(if $(filter 1,$(SAN)),sanitized,plain) \
+	   $(TESTS) $(if $(filter 1,$(SAN)),,$(SCRIPT_TESTS)); \
+	 $(if $(filter no,$(TALLY)),,sh tests/run.sh --tally $(BUILD)/tally)
 
 check-san:
 	@$(MAKE) --no-print-directory BUILD=build-san BIN=build-san/bin SAN=1 check
@@ -123,7 +139,7 @@ $(CEILING): tests/bench/ceiling/ceiling.c
 	$(CC) $(CFLAGS) -o $@ $< $(LDFLAGS) $(PKG_LIBS) -pthread
 
 # deps first, then a fresh make (pkg-config flags are read after the install).
-bench: deps
+bench: deps-bench
 	@$(MAKE) --no-print-directory bench-run
 bench-run: $(GAITD) $(BENCHES) $(CEILING)
 	@sh tests/bench/run.sh $(BUILD) $(GAITD) $(BENCHES)

@@ -1,25 +1,84 @@
 #!/bin/sh
-# Install the Debian 12 packages gaitd builds, tests and benchmarks with,
-# only when something is missing (so `make test` is quick on a ready machine).
+# Install what one use of gaitd needs, only when something is missing (so a
+# second `make run` or `make test` starts at once).  Debian 12 packages only,
+# plus the npm packages pinned by tests/tools/package-lock.json.
+#
+# Usage: scripts/deps.sh PROFILE   (PROFILE = run | test | bench)
+#   run    build and run the daemon                     (make run, make all)
+#   test   run + the test tools                         (make test, make check)
+#   bench  run + what tests/bench/ uses                 (make bench)
+#
+# Each profile is a list of `want PACKAGE CHECK` lines: PACKAGE is installed
+# when the shell command CHECK fails.  To add a tool, add one `want` line to
+# the profile that uses it (and nothing that nothing uses).
 set -e
+profile="${1:-run}"
+here="$(cd "$(dirname "$0")/.." && pwd)"
 missing=""
-for mod in libmicrohttpd jansson sqlite3 cmocka libcurl; do
-    pkg-config --exists "$mod" 2>/dev/null || missing="yes"
-done
-[ -f /usr/include/cvode/cvode.h ] || missing="yes"
-[ -f /usr/include/sunlinsol/sunlinsol_dense.h ] || missing="yes"
-command -v curl >/dev/null 2>&1 || missing="yes"
-command -v wrk >/dev/null 2>&1 || missing="yes"
-command -v valgrind >/dev/null 2>&1 || missing="yes"
-# tests/support/openapi_validate.py runs on Debian's python3 (not a pyenv one on PATH).
-/usr/bin/python3 -c 'import yaml, jsonschema' >/dev/null 2>&1 || missing="yes"
-[ -z "$missing" ] && exit 0
-PKGS="build-essential pkg-config libmicrohttpd-dev libjansson-dev libsundials-dev \
-libsqlite3-dev libcmocka-dev libcurl4-openssl-dev curl wrk valgrind \
-python3 python3-yaml python3-jsonschema"
-echo "deps: installing $PKGS" >&2
-SUDO=""
-[ "$(id -u)" -ne 0 ] && SUDO="sudo"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -q
-$SUDO apt-get install -y -q --no-install-recommends $PKGS
+
+want() { # PACKAGE CHECK
+    if ! sh -c "$2" >/dev/null 2>&1; then missing="$missing $1"; fi
+}
+
+profile_run() {
+    want build-essential     'command -v cc && command -v make'
+    want pkg-config          'command -v pkg-config'
+    want libmicrohttpd-dev   'pkg-config --exists libmicrohttpd'
+    want libjansson-dev      'pkg-config --exists jansson'
+    want libsqlite3-dev      'pkg-config --exists sqlite3'
+    want libsundials-dev     'test -f /usr/include/cvode/cvode.h && test -f /usr/include/sunlinsol/sunlinsol_dense.h'
+}
+
+profile_test() {
+    profile_run
+    # cmocka tests and their HTTP client (tests/support/daemon.c)
+    want libcmocka-dev        'pkg-config --exists cmocka'
+    want libcurl4-openssl-dev 'pkg-config --exists libcurl'
+    # tests/support/openapi_validate.py runs on Debian's python3 (not a pyenv one on PATH)
+    want python3              'test -x /usr/bin/python3'
+    want python3-yaml         '/usr/bin/python3 -c "import yaml"'
+    want python3-jsonschema   '/usr/bin/python3 -c "import jsonschema"'
+    # npm tools of tests/tools/ (the OpenAPI linter): the machine's node/npm
+    # when it has them, Debian's otherwise
+    want nodejs               'command -v node'
+    want npm                  'command -v npm'
+}
+
+profile_bench() {
+    profile_run
+    # bench binaries link the test support library (cmocka, libcurl)
+    want libcmocka-dev        'pkg-config --exists cmocka'
+    want libcurl4-openssl-dev 'pkg-config --exists libcurl'
+    # tests/bench/http_models.sh
+    want curl                 'command -v curl'
+    want wrk                  'command -v wrk'
+}
+
+case "$profile" in
+    run)   profile_run ;;
+    test)  profile_test ;;
+    bench) profile_bench ;;
+    *) echo "usage: $0 run|test|bench" >&2; exit 2 ;;
+esac
+
+if [ -n "$missing" ]; then
+    # one package may be wanted twice (bench and test share some): dedupe
+    pkgs="$(echo $missing | tr ' ' '\n' | sort -u | tr '\n' ' ')"
+    echo "deps ($profile): installing $pkgs" >&2
+    SUDO=""
+    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    export DEBIAN_FRONTEND=noninteractive
+    $SUDO apt-get update -q
+    $SUDO apt-get install -y -q --no-install-recommends $pkgs
+fi
+
+# npm packages of the test profile, pinned by tests/tools/package-lock.json
+# and installed into tests/tools/node_modules (nothing global).
+if [ "$profile" = test ] && [ -f "$here/tests/tools/package-lock.json" ]; then
+    if ! cmp -s "$here/tests/tools/package-lock.json" \
+                "$here/tests/tools/node_modules/.package-lock.json.installed" 2>/dev/null; then
+        echo "deps (test): npm ci in tests/tools" >&2
+        (cd "$here/tests/tools" && npm ci --no-audit --no-fund --loglevel=error)
+        cp "$here/tests/tools/package-lock.json" "$here/tests/tools/node_modules/.package-lock.json.installed"
+    fi
+fi
