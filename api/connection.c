@@ -2,9 +2,15 @@
  * body_vel_connection, xi = +A phidot) at a list of shapes, in a chosen body
  * frame, optionally with its first partial derivatives.
  *
- * {"model", "frame", "frame_options", "shapes": [[phi1, phi2], ...], "derivatives": false}
+ * {"model", "frame", "frame_options", "shapes": [[phi1, phi2], ...], "derivatives": false,
+ *  "metric": false}
  * -> {"model", "frame", ["frame_options"], "A": [[[Ax1, Ax2], [Ay1, Ay2], [Ath1, Ath2]], ...],
- *     ["dA_dphi1", "dA_dphi2"], "tolerances", "version"}
+ *     ["dA_dphi1", "dA_dphi2"], ["G": [[[G11, G12], [G21, G22]], ...], ["dG_dphi1",
+ *     "dG_dphi2"]], "tolerances", "version"}
+ * With "metric": true the answer carries the shape-space metric G of
+ * core/metric.h at each shape (computed from the blocks of M in the
+ * requested frame); "metric" enters the cache key only when true, so every
+ * answer without it keeps its key.
  *
  * Up to API_CONNECTION_MAX_SHAPES shapes (a documented limit).  The shapes
  * enter the cache key as the hex bit patterns of their doubles: exact, and
@@ -20,6 +26,7 @@
 #include "connection.h"
 #include "connection_text.h"
 #include "frame.h"
+#include "metric.h"
 #include "validate.h"
 
 #define CONNECTION_VERSION "connection-1"
@@ -27,7 +34,7 @@
 #define UNPROCESSABLE 422
 
 static const char *const members[] = {"model", "frame", "frame_options", "shapes", "derivatives",
-                                      NULL};
+                                      "metric", NULL};
 
 typedef struct {
     gd_model_t model;
@@ -36,6 +43,7 @@ typedef struct {
     size_t n;
     double (*shapes)[2];
     int derivatives;
+    int metric;               /* also G (and dG with derivatives) */
 } conn_req_t;
 
 static void free_req(void *p)
@@ -143,6 +151,12 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         api_error_set(err, 500, "out_of_memory", "", "out of memory");
         goto fail;
     }
+    if (!api_get_bool(body, "metric", "", 0, &r->metric, err))
+        goto fail;
+    if (r->metric && json_object_set_new(c, "metric", json_true()) != 0) {
+        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        goto fail;
+    }
     if (!parse_shapes(body, r, c, err))
         goto fail;
     *canonical = c;
@@ -161,10 +175,29 @@ static double now_monotonic(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* A core failure at shape i: core names the shape "phi", frame inputs
+ * "frame..." (relative to the body) and model parameters relative to the
+ * model (a metric that is not positive definite names nothing: the model). */
+static void shape_error(api_error_t *err, gd_error_t *ce, size_t i)
+{
+    char prefix[API_FIELD_LEN];
+    api_path_index(prefix, sizeof prefix, "/shapes", i);
+    const char *base = "/model";
+    if (strcmp(ce->field, "phi") == 0) {
+        ce->field[0] = '\0';
+        base = prefix;
+    } else if (strncmp(ce->field, "frame", 5) == 0 || strncmp(ce->field, "/frame", 6) == 0) {
+        base = "";
+    }
+    api_error_from_core(err, ce, base);
+}
+
 /* Evaluate every shape into vals (derivative d of shape i at
- * vals[(d n + i) 6 + row 2 + col], d = 0 only or 0..2 with derivatives) and
+ * vals[(d n + i) 6 + row 2 + col], d = 0 only or 0..2 with derivatives),
+ * with "metric" G likewise into gvals[(d n + i) 4 + row 2 + col], and
  * return the answer's other members (model, frame, tolerances, version). */
-static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, api_error_t *err)
+static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, double *gvals,
+                       api_error_t *err)
 {
     api_frame_t frame;
     if (!api_frame_resolve(&r->frame, &r->model, ctx, &frame, err)) {
@@ -184,23 +217,22 @@ static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, 
         gd_error_t ce;
         gd_error_init(&ce);
         if (gd_connection_eval(&r->model, &frame.frame, r->shapes[i], order, &c, &ce) != GD_OK) {
-            char prefix[API_FIELD_LEN];
-            api_path_index(prefix, sizeof prefix, "/shapes", i);
-            /* core names the shape "phi", frame inputs "frame..." (relative to
-             * the body) and model parameters relative to the model */
-            const char *base = "/model";
-            if (strcmp(ce.field, "phi") == 0) {
-                ce.field[0] = '\0';
-                base = prefix;
-            } else if (strncmp(ce.field, "frame", 5) == 0 || strncmp(ce.field, "/frame", 6) == 0) {
-                base = "";
-            }
-            api_error_from_core(err, &ce, base);
+            shape_error(err, &ce, i);
             ok = 0;
             break;
         }
         for (int d = 0; d <= 2 * order; d++)
             memcpy(vals + ((size_t)d * r->n + i) * 6, c.A[d], 6 * sizeof(double));
+        if (r->metric) {
+            gd_metric_t g;
+            if (gd_metric_eval(&r->model, &frame.frame, r->shapes[i], order, &g, &ce) != GD_OK) {
+                shape_error(err, &ce, i);
+                ok = 0;
+                break;
+            }
+            for (int d = 0; d <= 2 * order; d++)
+                memcpy(gvals + ((size_t)d * r->n + i) * 4, g.G[d], 4 * sizeof(double));
+        }
     }
     api_frame_release(&frame);
     if (!ok)
@@ -260,20 +292,59 @@ static json_t *matrices_json(const double *a, size_t n)
     return list;
 }
 
+/* The metrics of n shapes as [[[G11, G12], [G21, G22]], ...]. */
+static json_t *metrics_json(const double *g, size_t n)
+{
+    json_t *list = json_array();
+    for (size_t i = 0; list && i < n; i++) {
+        json_t *row0 = api_real_array(g + i * 4, 2), *row1 = api_real_array(g + i * 4 + 2, 2);
+        json_t *m = row0 && row1 ? json_pack("[o, o]", row0, row1) : NULL;
+        if (!m) {
+            json_decref(row0);
+            json_decref(row1);
+        }
+        if (!m || json_array_append_new(list, m) != 0) {
+            json_decref(list);
+            return NULL;
+        }
+    }
+    return list;
+}
+
+/* vals and (with "metric") gvals for compute(); 0 when out of memory. */
+static int alloc_values(const conn_req_t *r, double **vals, double **gvals, api_error_t *err)
+{
+    size_t nd = r->derivatives ? 3 : 1;
+    *vals = malloc(r->n * nd * 6 * sizeof **vals);
+    *gvals = r->metric ? malloc(r->n * nd * 4 * sizeof **gvals) : NULL;
+    if (!*vals || (r->metric && !*gvals)) {
+        free(*vals);
+        free(*gvals);
+        *vals = *gvals = NULL;
+        return api_error_set(err, 500, "out_of_memory", "", "out of memory");
+    }
+    return 1;
+}
+
+static const char *const metric_names[3] = {"G", "dG_dphi1", "dG_dphi2"};
+
 static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
 {
     const conn_req_t *r = vreq;
     int nd = r->derivatives ? 3 : 1;
-    double *vals = malloc(r->n * (size_t)nd * 6 * sizeof *vals);
-    if (!vals) {
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+    double *vals, *gvals;
+    if (!alloc_values(r, &vals, &gvals, err))
         return NULL;
-    }
-    json_t *out = compute(r, ctx, vals, err);
+    json_t *out = compute(r, ctx, vals, gvals, err);
     static const char *const names[3] = {"A", "dA_dphi1", "dA_dphi2"};
     for (int d = 0; out && d < nd; d++) {
         json_t *list = matrices_json(vals + (size_t)d * 6 * r->n, r->n);
-        if (!list || json_object_set_new(out, names[d], list) != 0) {
+        int ok = list && json_object_set_new(out, names[d], list) == 0;
+        if (ok && r->metric) {
+            json_t *glist = metrics_json(gvals + (size_t)d * 4 * r->n, r->n);
+            ok = glist && json_object_set_new(out, metric_names[d], glist) == 0;
+        }
+        if (!ok) {
             /* api_real refuses non-finite numbers: never a NaN in a 200 */
             api_error_set(err, 500, "internal", "", "non-finite or unencodable connection");
             json_decref(out);
@@ -281,6 +352,7 @@ static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
         }
     }
     free(vals);
+    free(gvals);
     return out;
 }
 
@@ -355,16 +427,47 @@ static int text_matrices(text_t *t, const double *a, size_t n)
     return 1;
 }
 
+/* "[[[a,b],[c,d]],...]" of every shape's metric; fails on a non-finite entry. */
+static int text_metrics(text_t *t, const double *g, size_t n)
+{
+    if (!text_reserve(t, n * (4 * 31 + 8) + 2))
+        return 0;
+    char *o = t->buf + t->len;
+    *o++ = '[';
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            *o++ = ',';
+        *o++ = '[';
+        for (int r = 0; r < 2; r++) {
+            if (r)
+                *o++ = ',';
+            *o++ = '[';
+            for (int c = 0; c < 2; c++) {
+                double v = g[i * 4 + (size_t)r * 2 + (size_t)c];
+                if (!isfinite(v))
+                    return 0;
+                if (c)
+                    *o++ = ',';
+                o += api_format_double(v, o);
+            }
+            *o++ = ']';
+        }
+        *o++ = ']';
+    }
+    *o++ = ']';
+    *o = '\0';
+    t->len = (size_t)(o - t->buf);
+    return 1;
+}
+
 char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *len, api_error_t *err)
 {
     const conn_req_t *r = vreq;
     int nd = r->derivatives ? 3 : 1;
-    double *vals = malloc(r->n * (size_t)nd * 6 * sizeof *vals);
-    if (!vals) {
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+    double *vals, *gvals;
+    if (!alloc_values(r, &vals, &gvals, err))
         return NULL;
-    }
-    json_t *head = compute(r, ctx, vals, err);
+    json_t *head = compute(r, ctx, vals, gvals, err);
     text_t t = {0};
     int ok = head != NULL;
     char *h = ok ? json_dumps(head, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
@@ -377,8 +480,13 @@ char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *le
         /* matrices of derivative d are vals[d * 6 n ...] */
         ok = ok && text_matrices(&t, vals + (size_t)d * 6 * r->n, r->n);
     }
+    static const char *const gnames[3] = {",\"G\":", ",\"dG_dphi1\":", ",\"dG_dphi2\":"};
+    for (int d = 0; ok && r->metric && d < nd; d++)
+        ok = text_put(&t, gnames[d], strlen(gnames[d])) &&
+             text_metrics(&t, gvals + (size_t)d * 4 * r->n, r->n);
     ok = ok && text_put(&t, "}", 1);
     free(vals);
+    free(gvals);
     if (!ok) {
         if (err->status == 0)
             api_error_set(err, 500, "internal", "", "could not encode the answer");

@@ -4,15 +4,21 @@
  * trajectory for plotting.
  *
  * {"model", "frame", "frame_options", "gait", "methods": ["exact","bvi","cbvi"],
- *  "tolerance": {"rtol", "atol"}, "samples": n}
+ *  "tolerance": {"rtol", "atol"}, "samples": n, "costs": false, "period": 1}
  * -> {"exact": {"x","y","theta"}, "bvi": {...}, "cbvi": {...},
  *     "error": {"bvi": {...}, "cbvi": {...}}, "samples": [...],
- *     "model", "frame", "gait", "methods", "tolerance", "stats", "version"} */
+ *     "costs": {"metric_length", "coordinate_length", "efficiency",
+ *               "energy_per_cycle" | "kinetic_action": {"period", "value", "time_law"}},
+ *     "model", "frame", "gait", "methods", "tolerance", "stats", "version"}
+ * "costs" (core/costs.h) enters the cache key, with its period, only when
+ * true, so answers without it keep their keys; "period" without "costs" is
+ * a 422 (it would otherwise be silently ignored). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "api.h"
+#include "costs.h"
 #include "displacement.h"
 #include "displacement_options.h"
 #include "frame.h"
@@ -23,7 +29,7 @@
 #define UNPROCESSABLE 422
 
 static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
-                                      "tolerance", "samples", NULL};
+                                      "tolerance", "samples", "costs", "period", NULL};
 static const char *const tolerance_members[] = {"rtol", "atol", NULL};
 static const char *const method_names[] = {"exact", "bvi", "cbvi", NULL};
 
@@ -37,6 +43,8 @@ typedef struct {
     unsigned methods;            /* bit i = method_names[i] */
     gd_disp_tol_t tol;
     long samples;
+    int costs;                   /* also the costs of the gait */
+    double period;               /* of the cycle, for the least energy or action */
 } disp_req_t;
 
 static void free_req(void *p)
@@ -117,6 +125,24 @@ static json_t *methods_json(unsigned methods)
     return a;
 }
 
+/* "costs" and "period"; into the canonical request only with costs. */
+static int parse_costs(const json_t *body, disp_req_t *r, json_t *canonical, api_error_t *err)
+{
+    r->period = 1;
+    if (!api_get_bool(body, "costs", "", 0, &r->costs, err) ||
+        !api_get_number(body, "period", "", 0, GD_COSTS_PERIOD_MIN, GD_COSTS_PERIOD_MAX,
+                        &r->period, err))
+        return 0;
+    const json_t *p = json_object_get(body, "period");
+    if (!r->costs && p && !json_is_null(p))
+        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/period",
+                             "/period applies only with \"costs\": true");
+    if (r->costs && (json_object_set_new(canonical, "costs", json_true()) != 0 ||
+                     json_object_set_new(canonical, "period", json_real(r->period)) != 0))
+        return api_error_set(err, 500, "internal", "", "out of memory");
+    return 1;
+}
+
 static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
 {
     *canonical = NULL;
@@ -143,6 +169,8 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
                       "/samples must be 0 (none) or at least 2");
         goto fail;
     }
+    if (!parse_costs(body, r, c, err))
+        goto fail;
     if (json_object_set(c, "model", r->model_json) != 0 ||
         json_object_set(c, "gait", r->gait_json) != 0 ||
         json_object_set_new(c, "methods", methods_json(r->methods)) != 0 ||
@@ -178,6 +206,78 @@ static int put(json_t *o, const char *key, json_t *v, api_error_t *err)
     return 1;
 }
 
+/* A failed cost computation: a metric that is not positive definite is the
+ * model's fault, anything else the gait's. */
+static void costs_error(api_error_t *err, const gd_error_t *ce)
+{
+    const char *at = ce->field[0] ? "" : "/gait";
+    if (!ce->field[0] && (ce->status == GD_ESINGULAR || ce->status == GD_EINVAL))
+        at = "/model";
+    api_error_from_core(err, ce, at);
+}
+
+/* The member of the least cost: what phidot^T G phidot means for the model
+ * decides between energy (dissipation) and action (kinetic energy). */
+static const char *least_cost_name(gd_metric_meaning_t meaning)
+{
+    return meaning == GD_METRIC_DISSIPATION_POWER ? "energy_per_cycle" : "kinetic_action";
+}
+
+/* "costs" of the answer; ex is the exact displacement in the request's frame. */
+static json_t *costs_json(const disp_req_t *r, const api_frame_t *fr, const double ex[3],
+                          const api_ctx_t *ctx, api_error_t *err)
+{
+    size_t n = r->samples >= 2 ? (size_t)r->samples : GD_COSTS_TIME_LAW_POINTS;
+    double (*law)[2] = malloc(n * sizeof *law);
+    if (!law) {
+        api_error_set(err, 500, "internal", "", "out of memory");
+        return NULL;
+    }
+    gd_costs_t c;
+    gd_error_t ce;
+    gd_error_init(&ce);
+    json_t *out = NULL, *tl;
+    if (gd_costs_of_gait(&r->model, &fr->frame, &r->gait, ex, &r->tol, r->period, n, law,
+                         ctx ? ctx->budget : NULL, &c, &ce) != GD_OK) {
+        costs_error(err, &ce);
+        goto done;
+    }
+    tl = json_array();
+    for (size_t i = 0; tl && i < n; i++)
+        if (json_array_append_new(tl, api_real_array(law[i], 2)) != 0) {
+            json_decref(tl);
+            tl = NULL;
+        }
+    /* json_object_set keeps its own references: every piece is released
+     * below whatever happened */
+    json_t *least = json_object(), *pv = api_real(c.period), *vv = api_real(c.least);
+    int ok = least && pv && vv && tl && json_object_set(least, "period", pv) == 0 &&
+             json_object_set(least, "value", vv) == 0 &&
+             json_object_set(least, "time_law", tl) == 0;
+    json_decref(pv);
+    json_decref(vv);
+    json_decref(tl);
+    out = json_object();
+    json_t *ml = api_real(c.metric_length), *cl = api_real(c.coordinate_length),
+           *ef = api_real(c.efficiency);
+    ok = ok && out && ml && cl && ef && json_object_set(out, "metric_length", ml) == 0 &&
+         json_object_set(out, "coordinate_length", cl) == 0 &&
+         json_object_set(out, "efficiency", ef) == 0 &&
+         json_object_set(out, least_cost_name(c.meaning), least) == 0;
+    json_decref(ml);
+    json_decref(cl);
+    json_decref(ef);
+    json_decref(least);
+    if (!ok) {
+        json_decref(out);
+        out = NULL;
+        api_error_set(err, 500, "internal", "", "cannot encode the costs (non-finite value?)");
+    }
+done:
+    free(law);
+    return out;
+}
+
 static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
 {
     const disp_req_t *r = req;
@@ -192,10 +292,21 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     gd_disp_sample_t *samples = NULL;
     json_t *out = NULL;
     gd_status_t st = GD_OK;
-    int want_exact = (r->methods & 1u) || r->samples > 0;
+    int want_exact = (r->methods & 1u) || r->samples > 0 || r->costs;
     if (r->samples > 0 && !(samples = calloc((size_t)r->samples, sizeof *samples))) {
         api_error_set(err, 500, "internal", "", "out of memory");
         goto done;
+    }
+    if (r->costs) {
+        /* a model whose metric is not positive definite fails here, named,
+         * before any integration */
+        double phi0[2];
+        gd_metric_t m0;
+        gd_gait_start(&r->gait, phi0);
+        if (gd_metric_eval(&r->model, NULL, phi0, 0, &m0, &ce) != GD_OK) {
+            costs_error(err, &ce);
+            goto done;
+        }
     }
     if (want_exact)
         st = gd_displacement_exact(&r->model, &fr.frame, &r->gait, &r->tol, deadline, ex, &stats,
@@ -230,6 +341,11 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     }
     if ((r->methods & 2u) && !put(out, "bvi", pose_json(bvi), err))
         goto fail;
+    if (r->costs) {
+        json_t *cj = costs_json(r, &fr, ex, ctx, err);
+        if (!cj || !put(out, "costs", cj, err))
+            goto fail;
+    }
     if ((r->methods & 4u) && (!put(out, "cbvi", pose_json(cb), err) ||
                               !put(out, "cbvi_twist", pose_json(twist), err)))
         goto fail;

@@ -38,6 +38,9 @@
 /* Time-law points when the caller asks for none in particular. */
 #define GD_COSTS_TIME_LAW_POINTS 65
 #define GD_COSTS_TIME_LAW_MAX GD_DISP_MAX_SAMPLES
+/* Accepted periods (any unit of time; the bounds keep L^2 / T finite). */
+#define GD_COSTS_PERIOD_MIN 1e-9
+#define GD_COSTS_PERIOD_MAX 1e9
 
 /* A closed curve given segment by segment: knots[0] = 0 < ... < knots[nseg]
  * = 1 (knots NULL: equal segments, knot k at k / nseg); eval gives phi and dphi/ds at s on segment seg (its one-sided limits

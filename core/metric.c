@@ -278,7 +278,7 @@ gd_status_t gd_metric_schur(const gd_metric_blocks_t *bl, const double phi[2], g
     }
     memset(out, 0, sizeof *out);
     out->order = bl->order;
-    /* G = M_ss + M_bs^T A (= M_ss - M_bs^T M_bb^-1 M_bs), symmetrised */
+    /* G = M_ss + M_bs^T A (= M_ss - M_bs^T M_bb^-1 M_bs) */
     for (int p = 0; p < 2; p++)
         for (int q = 0; q < 2; q++) {
             double v = 0, w = 0;
@@ -300,7 +300,8 @@ gd_status_t gd_metric_schur(const gd_metric_blocks_t *bl, const double phi[2], g
                 }
                 out->G[d][p][q] = v;
             }
-    for (int d = 1; d <= 2 * bl->order; d++) {
+    for (int d = 0; d <= 2 * bl->order; d++) {
+        /* the blocks of a changed frame are symmetric only to rounding */
         double sym = 0.5 * (out->G[d][0][1] + out->G[d][1][0]);
         out->G[d][0][1] = out->G[d][1][0] = sym;
     }

@@ -247,6 +247,8 @@ static void check_same_metric(const gd_model_t *m, const gd_frame_t *f, const do
     metric(m, f, phi, 1, &b);
     double scale = fabs(a.G[0][0][0]) + fabs(a.G[0][1][1]);
     for (int d = 0; d < 3; d++)
+        assert_true(b.G[d][0][1] == b.G[d][1][0]);
+    for (int d = 0; d < 3; d++)
         for (int i = 0; i < 2; i++)
             for (int j = 0; j < 2; j++)
                 if (!(fabs(a.G[d][i][j] - b.G[d][i][j]) <= 1e-10 * scale))
