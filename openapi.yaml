@@ -87,6 +87,18 @@ paths:
         shapes per request (422 on /shapes beyond).  A shape that is not a pair of
         finite numbers is a 422 naming it ("/shapes/3" or "/shapes/3/1").  Computed
         in the worker pool and cached like every compute endpoint.
+
+        With "metric": true the answer also carries the metric on shape space,
+        G(phi) = M_ss - M_bs^T M_bb^-1 M_bs (2x2, symmetric positive definite),
+        the Schur complement of the body block of M = sum_i J_i^T K_i J_i: for
+        Purcell's swimmer phidot^T G phidot is the power dissipated by the whole
+        body moving with xi = A phidot; for the perfect fluid (1/2) phidot^T G phidot
+        is the kinetic energy of bodies plus fluid.  Units: those of the link
+        tensors times length^2 (Purcell c_t L^3, perfect fluid rho L^4), per rad^2.
+        G does not depend on the body frame; it is computed from the blocks of M
+        in the requested frame, so every frame answers the same G.  With
+        "derivatives": true also dG_dphi1 and dG_dphi2 (exact).  A model whose G is
+        not positive definite is a 422 naming /model.
       requestBody:
         required: true
         content:
@@ -120,6 +132,25 @@ paths:
         for xi = +A phidot; the paper's dA - [A1, A2] is for xi = -A phidot).  Every
         method works in every frame; "error" is each approximation minus exact.
         Computed in the worker pool and cached.
+
+        With "costs": true the answer also carries what the gait costs under the
+        metric G of /v1/connection (phi' = dphi/ds, s the gait's parameter):
+        metric_length L = oint sqrt(phi'^T G phi') ds (independent of the
+        parametrisation); coordinate_length = oint |phi'| ds; efficiency = |x| / L,
+        x the exact net displacement's x in the requested frame (the "exact" x,
+        same start point and direction); and, for a cycle of period T ("period",
+        default 1, in (0, 1e9]), the least cost over every time law s(t):
+        energy_per_cycle = L^2 / T, the least energy dissipated per cycle, when
+        phidot^T G phidot is a dissipated power (Purcell's swimmer), or
+        kinetic_action = L^2 / (2 T), the least action int_0^T (1/2) phidot^T G phidot dt
+        (energy x time), when it is twice a kinetic energy (the perfect fluid).
+        Either is reached exactly at constant power (constant kinetic energy):
+        by Cauchy-Schwarz L = int (dl/dt) dt <= sqrt(T int (dl/dt)^2 dt), with
+        equality only for dl/dt = L / T.  time_law lists [t, s] of that law,
+        t(s) = T l(s) / L with l(s) the metric length up to s, at s = i/(n-1), n the
+        request's samples (or 65 without).  Lengths are adaptive Gauss-Kronrod
+        quadratures along the gait's own parametrisation, segment by segment, to the
+        request's rtol.  "period" without "costs": true is a 422 naming /period.
       requestBody:
         required: true
         content:
@@ -388,7 +419,14 @@ components:
           minItems: 1
           maxItems: 100000
           items: {type: array, minItems: 2, maxItems: 2, items: {type: number}, description: "[phi1, phi2] in radians"}
-        derivatives: {type: boolean, default: false, description: "also answer dA_dphi1 and dA_dphi2"}
+        derivatives: {type: boolean, default: false, description: "also answer dA_dphi1 and dA_dphi2 (and dG_dphi1, dG_dphi2 with metric)"}
+        metric: {type: boolean, default: false, description: "also answer the shape-space metric G at each shape"}
+    Metric2x2:
+      description: "[[G_11, G_12], [G_21, G_22]], symmetric"
+      type: array
+      minItems: 2
+      maxItems: 2
+      items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
     ConnectionResponse:
       type: object
       required: [model, frame, A, tolerances, version]
@@ -399,6 +437,9 @@ components:
         A: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}}
         dA_dphi1: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}, description: "derivatives: true only"}
         dA_dphi2: {type: array, items: {$ref: "#/components/schemas/Connection3x2"}, description: "derivatives: true only"}
+        G: {type: array, items: {$ref: "#/components/schemas/Metric2x2"}, description: "metric: true only; the same in every frame"}
+        dG_dphi1: {type: array, items: {$ref: "#/components/schemas/Metric2x2"}, description: "metric and derivatives: true only"}
+        dG_dphi2: {type: array, items: {$ref: "#/components/schemas/Metric2x2"}, description: "metric and derivatives: true only"}
         tolerances: {allOf: [{$ref: "#/components/schemas/Tolerances"}], required: [method, note], description: "method: exact (middle and com_mean: values and derivatives exact up to rounding), or exact connection with a grid-based frame (minimum_perturbation)"}
         version: {type: string, example: connection-1}
     ModelParameter:
@@ -542,6 +583,31 @@ components:
         methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact, bvi, cbvi]}
         tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
         samples: {type: integer, minimum: 0, maximum: 10000, not: {enum: [1]}, default: 0, description: "0, or n >= 2 trajectory points at s = i/(n-1)"}
+        costs: {type: boolean, default: false, description: "also answer the costs of the gait"}
+        period: {type: number, minimum: 1.0e-9, maximum: 1.0e+9, default: 1, description: "period T of the cycle for the least energy or action; only with costs: true"}
+    LeastCost:
+      type: object
+      required: [period, value, time_law]
+      additionalProperties: false
+      properties:
+        period: {type: number, description: "T"}
+        value: {type: number, description: "L^2 / T (energy_per_cycle) or L^2 / (2 T) (kinetic_action)"}
+        time_law:
+          type: array
+          description: "[t, s] rows of the constant-power time law, from [0, 0] to [T, 1]"
+          items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
+    GaitCosts:
+      type: object
+      required: [metric_length, coordinate_length, efficiency]
+      additionalProperties: false
+      description: "exactly one of energy_per_cycle (dissipative models) and kinetic_action (models whose metric is twice a kinetic energy)"
+      oneOf: [{required: [energy_per_cycle]}, {required: [kinetic_action]}]
+      properties:
+        metric_length: {type: number, description: "L = oint sqrt(phi'^T G phi') ds, in sqrt(units of G) rad"}
+        coordinate_length: {type: number, description: "oint |phi'| ds, rad"}
+        efficiency: {type: number, description: "|x| / L"}
+        energy_per_cycle: {$ref: "#/components/schemas/LeastCost"}
+        kinetic_action: {$ref: "#/components/schemas/LeastCost"}
     DisplacementResponse:
       type: object
       required: [model, frame, gait, methods, tolerance, version]
@@ -570,6 +636,7 @@ components:
               x: {type: number}
               y: {type: number}
               theta: {type: number}
+        costs: {allOf: [{$ref: "#/components/schemas/GaitCosts"}], description: "costs: true only"}
         stats: {type: object, required: [steps, rhs_evals, quarter_symmetry], description: "exact only: CVODE work; quarter_symmetry is true when one quarter cycle was integrated and the cycle assembled by the swimmer's symmetries (equal outer links, middle frame, centred circle from the diagonal or centred square)", properties: {steps: {type: integer}, rhs_evals: {type: integer}, quarter_symmetry: {type: boolean}}}
         model: {$ref: "#/components/schemas/ModelEcho"}
         frame: {$ref: "#/components/schemas/Frame"}

@@ -247,6 +247,16 @@ static void test_connection(void **state)
     post_422_semantic("connection-422-model", "/v1/connection",
                       "{\"model\":{\"preset\":\"purcell\",\"aspect_ratio\":0.2},\"shapes\":[[0,0]]}");
     post("connection-400", "/v1/connection", "{\"model\":", 400);
+    post("connection-metric-derivatives", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"metric\":true,\"derivatives\":true,"
+         "\"shapes\":[[0,0],[0.5,-0.3]]}", 200);
+    post("connection-metric-minpert", "/v1/connection",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"frame\":\"minimum_perturbation\","
+         "\"frame_options\":{\"grid\":21},\"metric\":true,\"shapes\":[[0.1,0.2]]}", 200);
+    post("connection-metric-false", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"metric\":false,\"shapes\":[[0.1,0.2]]}", 200);
+    post("connection-422-metric", "/v1/connection",
+         "{\"model\":{\"preset\":\"purcell\"},\"metric\":\"yes\",\"shapes\":[[0,0]]}", 422);
     exchange_on(&daemon_, "connection-415", "POST", "/v1/connection", NULL, "text/plain",
                 "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]]}", 415, 0);
     exchange_on(&daemon_, "connection-405", "GET", "/v1/connection", NULL, NULL, NULL, 405, 0);
@@ -314,6 +324,19 @@ static void test_displacement(void **state)
     post("displacement-422-polyline", "/v1/displacement",
          "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"polyline\",\"points\":[[0,0],[1,1]]}}", 422);
     post("displacement-400", "/v1/displacement", "[1,", 400);
+    post("displacement-costs-purcell", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1,"
+         "\"phase\":0.7853981633974483},\"costs\":true,\"period\":2,\"samples\":3}", 200);
+    post("displacement-costs-perfect-fluid", "/v1/displacement",
+         "{\"model\":{\"preset\":\"perfect_fluid_eta_1_3\"},\"gait\":{\"type\":\"polyline\","
+         "\"points\":[[1,0],[0,1],[-1,0],[0,-1]]},\"methods\":[\"bvi\"],\"costs\":true}", 200);
+    post("displacement-422-period", "/v1/displacement",
+         "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1},"
+         "\"costs\":true,\"period\":0}", 422);
+    /* period needs costs: true, which the schema does not tie together */
+    post_422_semantic("displacement-422-period-without-costs", "/v1/displacement",
+                      "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\","
+                      "\"amplitude\":1},\"period\":2}");
     exchange_on(&daemon_, "displacement-405", "PUT", "/v1/displacement", NULL, "application/json",
                 "{}", 405, 0);
 }
