@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "quadrature.h"
+#include "internal/quadrature.h"
 
 static void gait_curve_eval(const void *data, size_t seg, double s, double phi[2],
                             double dphi[2])

@@ -15,21 +15,48 @@
 #include <math.h>
 #include <string.h>
 
-#include "frame_jets.h"
-#include "jet.h"
+#include "internal/frame_jets.h"
+#include "internal/jet.h"
+#include "internal/three_link.h"
 #include "model.h"
-#include "three_link.h"
 
 gd_metric_meaning_t gd_metric_meaning_of(const gd_model_t *model)
 {
-    return model->kind == GD_MODEL_PURCELL ? GD_METRIC_DISSIPATION_POWER
-                                           : GD_METRIC_TWICE_KINETIC_ENERGY;
+    return model->desc->metric_meaning;
 }
 
 static void ad_of_twist(const double v[3], double m[3][3])
 {
     double a[3][3] = {{0, -v[2], v[1]}, {v[2], 0, -v[0]}, {0, 0, 0}};
     memcpy(m, a, sizeof a);
+}
+
+/* d M_ss / dphi_k of a descriptor's own shape-block terms (the links'
+ * part, sum B^T K B, is constant): the descriptor gives values only, so
+ * these come from central differences with steps h and h/2 combined by
+ * Richardson extrapolation (error O(h^4), about 1e-11 relative for smooth
+ * terms at h = 1e-3). */
+#define GD_METRIC_SHAPE_BLOCK_STEP 1e-3
+
+static void shape_block_derivs(const gd_model_t *model, const double phi[2], double d[2][2][2])
+{
+    for (int k = 0; k < 2; k++) {
+        double est[2][2][2];
+        for (int s = 0; s < 2; s++) {
+            double h = s == 0 ? GD_METRIC_SHAPE_BLOCK_STEP : GD_METRIC_SHAPE_BLOCK_STEP / 2;
+            double pp[2] = {phi[0], phi[1]}, pm[2] = {phi[0], phi[1]}, mp[2][2], mm[2][2];
+            pp[k] += h;
+            pm[k] -= h;
+            gd_model_shape_block(model, pp, mp);
+            gd_model_shape_block(model, pm, mm);
+            for (int i = 0; i < 2; i++)
+                for (int j = 0; j < 2; j++)
+                    est[s][i][j] = (mp[i][j] - mm[i][j]) / (2 * h);
+        }
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                d[k][i][j] = (4 * est[1][i][j] - est[0][i][j]) / 3;
+    }
 }
 
 /* Middle-frame blocks: values and, at order 1, partial derivatives. */
@@ -39,15 +66,17 @@ static void middle_blocks(const gd_model_t *model, const double k[3][3], const d
     memset(out, 0, sizeof *out);
     out->order = order;
     gd_three_link_blocks(model->links, k, phi, out->mbb[0], out->mbs[0]);
+    gd_model_shape_block(model, phi, out->mss[0]);
+    if (order >= 1 && model->desc->shape_block) {
+        double d[2][2][2];
+        shape_block_derivs(model, phi, d);
+        memcpy(out->mss[1], d[0], sizeof d[0]);
+        memcpy(out->mss[2], d[1], sizeof d[1]);
+    }
     for (int link = 0; link < 3; link++) {
         double ad[3][3], b[3][2];
         gd_three_link_jacobian(model->links, phi, link, ad, b);
         const double *kk = k[link];
-        /* M_ss = sum B^T K B (constant for this chain: B is) */
-        for (int p = 0; p < 2; p++)
-            for (int q = 0; q < 2; q++)
-                for (int r = 0; r < 3; r++)
-                    out->mss[0][p][q] += b[r][p] * kk[r] * b[r][q];
         if (order < 1)
             continue;
         for (int d = 0; d < 2; d++) {
@@ -195,7 +224,7 @@ gd_status_t gd_metric_blocks(const gd_model_t *model, const gd_frame_t *frame,
     if (!isfinite(phi[0]) || !isfinite(phi[1]))
         return gd_error_set(err, GD_EINVAL, "phi", "shape is not finite");
     double k[3][3];
-    gd_model_tensor_fn_of(model->kind)(model, k);
+    gd_model_tensors(model, k);
     middle_blocks(model, k, phi, order, out);
     gd_frame_kind_t kind = frame ? frame->kind : GD_FRAME_MIDDLE;
     if (kind == GD_FRAME_MIDDLE)

@@ -29,14 +29,10 @@
 
 #include "connection.h"
 #include "gd_error.h"
+#include "model.h"
 
-/* What phidot^T G phidot is for a model: the dissipated power (Purcell) or
- * twice the kinetic energy of bodies plus fluid (perfect fluid). */
-typedef enum {
-    GD_METRIC_DISSIPATION_POWER = 0,
-    GD_METRIC_TWICE_KINETIC_ENERGY = 1
-} gd_metric_meaning_t;
-
+/* What phidot^T G phidot is for a model (gd_metric_meaning_t of
+ * core/model.h): its descriptor's metric_meaning. */
 gd_metric_meaning_t gd_metric_meaning_of(const gd_model_t *model);
 
 /* The blocks of M in a frame and their first partial derivatives:
@@ -61,7 +57,9 @@ gd_status_t gd_metric_blocks(const gd_model_t *model, const gd_frame_t *frame,
 
 /* G(phi) and, at order 1, dG/dphi_k (exact: dG = dM_ss + dM_bs^T A + A^T dM_bs
  * + A^T dM_bb A with A = -M_bb^-1 M_bs, the derivative of the Schur
- * complement written so that it is symmetric and needs one solve).  Fails
+ * complement written so that it is symmetric and needs one solve; only a
+ * descriptor's own shape-block terms, given as values, are differentiated
+ * numerically).  M_ss is gd_model_shape_block's.  Fails
  * with GD_ESINGULAR when M_bb or G is not positive definite (a model whose
  * tensors are no dissipation or kinetic energy); the message names which. */
 gd_status_t gd_metric_eval(const gd_model_t *model, const gd_frame_t *frame, const double phi[2],

@@ -36,6 +36,15 @@
 
 typedef struct gd_model_desc gd_model_desc_t;
 
+/* What phidot^T G phidot of the shape-space metric G = M_ss - M_bs^T M_bb^-1
+ * M_bs (core/metric.h) is for a physics: the power it dissipates (its least
+ * cost per cycle is an energy, L^2 / T) or twice its kinetic energy (the
+ * least cost is an action, L^2 / (2 T)); see core/costs.h. */
+typedef enum {
+    GD_METRIC_DISSIPATION_POWER = 0,
+    GD_METRIC_TWICE_KINETIC_ENERGY = 1
+} gd_metric_meaning_t;
+
 /* A model instance: the physics and its parameter values.  Plain data,
  * copied by value; `desc` points at a descriptor that outlives it (the
  * built-in ones are static, registered ones must stay alive). */
@@ -87,6 +96,8 @@ struct gd_model_desc {
      * has more than the links' kinetic energy or dissipation (e.g. joint
      * friction) adds its terms to mss here.  NULL: nothing to add. */
     void (*shape_block)(const gd_model_t *model, const double phi[2], double mss[2][2]);
+    /* What the metric built from these tensors measures (above). */
+    gd_metric_meaning_t metric_meaning;
 };
 
 /* The built-in descriptors, from core/model_table.h. */

@@ -68,4 +68,6 @@ const gd_model_desc_t gd_model_perfect_fluid = {
     .npresets = sizeof presets / sizeof presets[0],
     .presets = presets,
     .shape_block = NULL,
+    /* mass and added mass: phidot^T G phidot is twice the kinetic energy */
+    .metric_meaning = GD_METRIC_TWICE_KINETIC_ENERGY,
 };

@@ -54,4 +54,5 @@ const gd_model_desc_t gd_model_purcell = {
     .npresets = sizeof presets / sizeof presets[0],
     .presets = presets,
     .shape_block = NULL,
+    .metric_meaning = GD_METRIC_DISSIPATION_POWER,
 };

@@ -3,7 +3,7 @@
  * |K15 - G7| scaled by (200 |K15 - G7| / resasc)^1.5 with resasc the
  * integral of |f - mean| (Piessens et al. 1983, sec. 3.3), taken as the
  * largest over the three components. */
-#include "quadrature.h"
+#include "internal/quadrature.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -7,7 +7,22 @@
  * cost is named by what the model's metric means (energy for Purcell, action
  * for the perfect fluid); the new members at their defaults leave the cache
  * key (ETag) of every old request unchanged, and set they change it; every
- * bad value is a 422 naming its member. */
+ * bad value is a 422 naming its member.
+ *
+ * Three physics defined here and registered at run time (their answers are
+ * taken in-process through the endpoints' parse and run, since the daemon
+ * cannot see them):
+ * - constant_metric_test: Purcell's tensors times 1e-12 plus a constant
+ *   shape block C, so G = C to 1e-12 and the metric length of a circle of
+ *   radius a is the perimeter of the ellipse with semi-axes a sqrt(lambda_i(C)),
+ *   4 A E(e) by the arithmetic-geometric mean; it declares its metric twice a
+ *   kinetic energy, so it answers a kinetic_action although its tensors are
+ *   Purcell's (the name of the cost follows the descriptor, not the physics);
+ * - indefinite_body_test: a negative angular tensor on the middle link, so
+ *   M_bb is not positive definite (its connection is still computable);
+ * - negative_shape_test: Purcell's tensors with -10 I added to M_ss, so
+ *   M_bb is fine and G is not positive definite.
+ * Each bad one is a 422 naming /model wherever G is needed. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -24,18 +39,133 @@
 #include "costs.h"
 #include "daemon.h"
 #include "metric.h"
+#include "model.h"
 
 static td_daemon_t daemon_;
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
-static const gd_model_t fluid_1_3 = {.kind = GD_MODEL_PERFECT_FLUID,
-                                     .links = {1.0 / 3, 1, 1.0 / 3}, .aspect_ratio = 0.2,
-                                     .fluid_density = 1, .body_density = 1};
+/* the presets purcell and perfect_fluid_eta_1_3 */
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
+static const gd_model_t fluid_1_3 = {.desc = &gd_model_perfect_fluid,
+                                     .links = {1.0 / 3, 1, 1.0 / 3}, .params = {0.2, 1, 1}};
+
+static const double PI = 3.14159265358979323846;
+
+/* ---- physics defined here ---------------------------------------------- */
+
+static const gd_model_param_t no_params[1] = {{"unused", "none", 1, 0, 2, "unused.", 0}};
+
+static void purcell_tensors(const gd_model_t *m, double k[3][3])
+{
+    for (int i = 0; i < 3; i++) {
+        double l = m->links[i];
+        k[i][0] = l;
+        k[i][1] = 2 * l;
+        k[i][2] = 2 * l * l * l / 12;
+    }
+}
+
+static void faint_tensors(const gd_model_t *m, double k[3][3])
+{
+    purcell_tensors(m, k);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            k[i][j] *= 1e-12;
+}
+
+static const double constant_g[2][2] = {{2, 0.5}, {0.5, 1}};
+
+static void constant_block(const gd_model_t *m, const double phi[2], double mss[2][2])
+{
+    (void)m;
+    (void)phi;
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            mss[i][j] += constant_g[i][j];
+}
+
+static void indefinite_tensors(const gd_model_t *m, double k[3][3])
+{
+    purcell_tensors(m, k);
+    k[1][2] = -10 * m->links[1] * m->links[1] * m->links[1];
+}
+
+static void negative_block(const gd_model_t *m, const double phi[2], double mss[2][2])
+{
+    (void)m;
+    (void)phi;
+    mss[0][0] -= 10;
+    mss[1][1] -= 10;
+}
+
+static const gd_model_desc_t constant_metric = {
+    .name = "constant_metric_test",
+    .description = "faint Purcell tensors plus a constant shape block",
+    .nparams = 1, .params = no_params, .tensors = faint_tensors,
+    .default_half_width = 2.0, .shape_block = constant_block,
+    .metric_meaning = GD_METRIC_TWICE_KINETIC_ENERGY,
+};
+static const gd_model_desc_t indefinite_body = {
+    .name = "indefinite_body_test",
+    .description = "a negative angular tensor on the middle link",
+    .nparams = 1, .params = no_params, .tensors = indefinite_tensors,
+    .default_half_width = 2.0,
+};
+static const gd_model_desc_t negative_shape = {
+    .name = "negative_shape_test",
+    .description = "Purcell's tensors with -10 I added to M_ss",
+    .nparams = 1, .params = no_params, .tensors = purcell_tensors,
+    .default_half_width = 2.0, .shape_block = negative_block,
+};
 
 static int setup(void **state)
 {
     (void)state;
+    gd_error_t e;
+    gd_error_init(&e);
+    const gd_model_desc_t *mine[3] = {&constant_metric, &indefinite_body, &negative_shape};
+    for (int i = 0; i < 3; i++)
+        if (gd_model_register(mine[i], &e) != GD_OK)
+            return -1;
     return td_daemon_start(&daemon_, "--workers 2");
+}
+
+/* POST path body through the endpoint's parse and run in this process. */
+static json_t *call(const char *path, const char *body_text, api_error_t *err)
+{
+    const api_endpoint_t *ep = api_find("POST", path, NULL);
+    assert_non_null(ep);
+    json_error_t jerr;
+    json_t *body = json_loads(body_text, 0, &jerr);
+    assert_non_null(body);
+    json_t *canonical = NULL;
+    api_error_init(err);
+    void *req = ep->parse(body, &canonical, err);
+    json_decref(body);
+    if (!req)
+        return NULL;
+    json_decref(canonical);
+    gd_budget_t budget = gd_budget_deadline(0);
+    api_ctx_t ctx;
+    memset(&ctx, 0, sizeof ctx);
+    ctx.budget = &budget;
+    json_t *out = ep->run(req, &ctx, err);
+    ep->free_req(req);
+    return out;
+}
+
+/* E(e) by the arithmetic-geometric mean (Abramowitz & Stegun 17.6). */
+static double elliptic_e(double e)
+{
+    double a = 1, b = sqrt(1 - e * e), c = e, sum = 0.5 * c * c, pow2 = 0.5;
+    for (int n = 0; n < 60 && fabs(c) > 1e-300; n++) {
+        double an = 0.5 * (a + b), bn = sqrt(a * b);
+        c = 0.5 * (a - b);
+        a = an;
+        b = bn;
+        pow2 *= 2;
+        sum += pow2 * c * c;
+    }
+    return PI / (2 * a) * (1 - sum);
 }
 
 static int teardown(void **state)
@@ -339,6 +469,83 @@ static void test_bad_members(void **state)
 #undef GAIT
 }
 
+static void test_injected_constant_metric(void **state)
+{
+    (void)state;
+    api_error_t e;
+    json_t *j = call("/v1/connection",
+                     "{\"model\": {\"type\": \"constant_metric_test\"}, \"metric\": true, "
+                     "\"derivatives\": true, \"shapes\": [[0.3, -1.1], [2, 1]]}", &e);
+    if (!j)
+        fail_msg("connection: %s", e.detail);
+    for (size_t i = 0; i < 2; i++) {
+        double g[2][2], dg[2][2];
+        answer_metric(j, "G", i, g);
+        answer_metric(j, "dG_dphi1", i, dg);
+        for (int r = 0; r < 2; r++)
+            for (int c = 0; c < 2; c++) {
+                assert_true(fabs(g[r][c] - constant_g[r][c]) < 1e-11);
+                assert_true(fabs(dg[r][c]) < 1e-9);
+            }
+    }
+    json_decref(j);
+
+    const double a = 0.8, T = 3;
+    j = call("/v1/displacement",
+             "{\"model\": {\"type\": \"constant_metric_test\"}, \"costs\": true, "
+             "\"period\": 3, \"gait\": {\"type\": \"circle\", \"amplitude\": 0.8, "
+             "\"center\": [0.2, 0.1]}}", &e);
+    if (!j)
+        fail_msg("displacement: %s", e.detail);
+    const json_t *c = json_object_get(j, "costs");
+    double mean = 1.5, rad = hypot(0.5, 0.5), l1 = mean + rad, l2 = mean - rad;
+    double ref = 4 * a * sqrt(l1) * elliptic_e(sqrt(1 - l2 / l1));
+    double len = num(json_object_get(c, "metric_length"));
+    if (!(fabs(len - ref) < 1e-10 * ref))
+        fail_msg("metric length %.17g, 4 A E(e) = %.17g", len, ref);
+    assert_null(json_object_get(c, "energy_per_cycle"));
+    const json_t *act = json_object_get(c, "kinetic_action");
+    assert_true(fabs(num(json_object_get(act, "value")) - 0.5 * len * len / T) < 1e-15 * len * len);
+    /* constant G on a circle: constant speed in s is already constant
+     * power only if G is isotropic; here it is not, so t(s) is not T s */
+    const json_t *tl = json_object_get(act, "time_law");
+    double t16 = num(json_array_get(json_array_get(tl, 16), 0));
+    assert_true(fabs(t16 - T * 0.25) > 1e-3);
+    json_decref(j);
+}
+
+static void test_injected_bad_descriptors(void **state)
+{
+    (void)state;
+    const char *bad[2] = {"indefinite_body_test", "negative_shape_test"};
+    const char *why[2] = {"M_bb", "metric G"};
+    for (int i = 0; i < 2; i++) {
+        char body[512];
+        api_error_t e;
+        snprintf(body, sizeof body,
+                 "{\"model\": {\"type\": \"%s\"}, \"metric\": true, \"shapes\": [[0.3, 0.4]]}",
+                 bad[i]);
+        assert_null(call("/v1/connection", body, &e));
+        assert_int_equal(e.status, 422);
+        assert_string_equal(e.field, "/model");
+        assert_non_null(strstr(e.detail, why[i]));
+        assert_non_null(strstr(e.detail, "not positive definite"));
+        snprintf(body, sizeof body,
+                 "{\"model\": {\"type\": \"%s\"}, \"costs\": true, "
+                 "\"gait\": {\"type\": \"circle\", \"amplitude\": 0.5}}", bad[i]);
+        assert_null(call("/v1/displacement", body, &e));
+        assert_int_equal(e.status, 422);
+        assert_string_equal(e.field, "/model");
+        assert_non_null(strstr(e.detail, why[i]));
+        /* without the metric nothing needs G: the connection is answered */
+        snprintf(body, sizeof body,
+                 "{\"model\": {\"type\": \"%s\"}, \"shapes\": [[0.3, 0.4]]}", bad[i]);
+        json_t *j = call("/v1/connection", body, &e);
+        assert_non_null(j);
+        json_decref(j);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -349,6 +556,8 @@ int main(void)
         cmocka_unit_test(test_displacement_costs_both_models),
         cmocka_unit_test(test_displacement_costs_defaults),
         cmocka_unit_test(test_bad_members),
+        cmocka_unit_test(test_injected_constant_metric),
+        cmocka_unit_test(test_injected_bad_descriptors),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -34,13 +34,22 @@
 
 static const double PI = 3.14159265358979323846;
 
-static const gd_model_t purcell = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1},
-                                   .drag_coefficient = 1, .drag_ratio = 2};
-static const gd_model_t fluid_1_3 = {.kind = GD_MODEL_PERFECT_FLUID,
-                                     .links = {1.0 / 3, 1, 1.0 / 3}, .aspect_ratio = 0.2,
-                                     .fluid_density = 1, .body_density = 1};
-static const gd_model_t fluid_1_2 = {.kind = GD_MODEL_PERFECT_FLUID, .links = {0.5, 1, 0.5},
-                                     .aspect_ratio = 0.2, .fluid_density = 1, .body_density = 1};
+/* the presets purcell, perfect_fluid_eta_1_3 and perfect_fluid_eta_1_2
+ * (parameters in descriptor order: c_t, c_n/c_t; aspect ratio, fluid and
+ * body density) */
+static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
+                                   .params = {1, 2}};
+static const gd_model_t fluid_1_3 = {.desc = &gd_model_perfect_fluid,
+                                     .links = {1.0 / 3, 1, 1.0 / 3}, .params = {0.2, 1, 1}};
+static const gd_model_t fluid_1_2 = {.desc = &gd_model_perfect_fluid, .links = {0.5, 1, 0.5},
+                                     .params = {0.2, 1, 1}};
+
+static void scale_param(gd_model_t *m, const char *name, double factor)
+{
+    int i = gd_model_param_index(m->desc, name);
+    assert_true(i >= 0);
+    m->params[i] *= factor;
+}
 
 static gd_status_t constant_metric(const void *data, const double phi[2], double G[2][2],
                                    gd_error_t *err)
@@ -388,11 +397,11 @@ static void test_scaling_with_units(void **state)
         for (int i = 0; i < 3; i++)
             s.links[i] *= lambda;
         if (k == 0) {
-            s.drag_coefficient *= mu;
+            scale_param(&s, "drag_coefficient", mu);
             factor = sqrt(mu) * pow(lambda, 1.5);
         } else {
-            s.fluid_density *= mu;
-            s.body_density *= mu;
+            scale_param(&s, "fluid_density", mu);
+            scale_param(&s, "body_density", mu);
             factor = sqrt(mu) * lambda * lambda;
         }
         gd_gait_t g;

@@ -30,7 +30,7 @@
 #include "metric.h"
 #include "minpert.h"
 #include "model.h"
-#include "three_link.h"
+#include "internal/three_link.h"
 
 /* A small deterministic generator (splitmix64) so failures reproduce. */
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
@@ -43,19 +43,29 @@ static double uniform(double lo, double hi)
     return lo + (hi - lo) * (double)(z >> 11) / 9007199254740992.0;
 }
 
-static gd_model_t random_model(gd_model_kind_t kind)
+static const gd_model_desc_t *const descs[2] = {&gd_model_purcell, &gd_model_perfect_fluid};
+
+static void set_param(gd_model_t *m, const char *name, double v)
 {
-    gd_model_t m = {.kind = kind};
+    int i = gd_model_param_index(m->desc, name);
+    assert_true(i >= 0);
+    m->params[i] = v;
+}
+
+/* kind 0: Purcell, 1: perfect fluid. */
+static gd_model_t random_model(int kind)
+{
+    gd_model_t m = gd_model_defaults(descs[kind]);
     double unit = exp(uniform(log(0.1), log(10)));   /* any length unit */
     for (int i = 0; i < 3; i++)
         m.links[i] = unit * uniform(0.3, 2);
-    if (kind == GD_MODEL_PURCELL) {
-        m.drag_coefficient = exp(uniform(log(0.01), log(100)));
-        m.drag_ratio = uniform(0.5, 5);
+    if (kind == 0) {
+        set_param(&m, "drag_coefficient", exp(uniform(log(0.01), log(100))));
+        set_param(&m, "drag_ratio", uniform(0.5, 5));
     } else {
-        m.aspect_ratio = uniform(0.05, 0.9);
-        m.fluid_density = uniform(0.2, 5);
-        m.body_density = uniform(0.2, 5);
+        set_param(&m, "aspect_ratio", uniform(0.05, 0.9));
+        set_param(&m, "fluid_density", uniform(0.2, 5));
+        set_param(&m, "body_density", uniform(0.2, 5));
     }
     return m;
 }
@@ -80,7 +90,7 @@ static double link_power(const gd_model_t *m, const double phi[2], const double 
                          const double phidot[2])
 {
     double k[3][3];
-    gd_model_tensor_fn_of(m->kind)(m, k);
+    gd_model_tensors(m, k);
     double p = 0;
     for (int link = 0; link < 3; link++) {
         double ad[3][3], b[3][2];
@@ -106,7 +116,7 @@ static void body_twist(const gd_model_t *m, const double phi[2], const double ph
         xi[r] = c.A[0][r][0] * phidot[0] + c.A[0][r][1] * phidot[1];
 }
 
-static void check_energy_identity(gd_model_kind_t kind)
+static void check_energy_identity(int kind)
 {
     for (int trial = 0; trial < 200; trial++) {
         gd_model_t m = random_model(kind);
@@ -118,7 +128,7 @@ static void check_energy_identity(gd_model_kind_t kind)
         body_twist(&m, phi, phidot, xi);
         double p = link_power(&m, phi, xi, phidot);
         double q = quad_form(g.G[0], phidot);
-        if (kind == GD_MODEL_PURCELL) {
+        if (kind == 0) {
             /* dissipated power: phidot^T G phidot = sum v^T K v */
             assert_true(fabs(q - p) <= 1e-11 * p);
         } else {
@@ -135,13 +145,13 @@ static void check_energy_identity(gd_model_kind_t kind)
 static void test_purcell_power_is_link_sum(void **state)
 {
     (void)state;
-    check_energy_identity(GD_MODEL_PURCELL);
+    check_energy_identity(0);
 }
 
 static void test_fluid_kinetic_energy_is_link_sum(void **state)
 {
     (void)state;
-    check_energy_identity(GD_MODEL_PERFECT_FLUID);
+    check_energy_identity(1);
 }
 
 /* The free body moves with the cheapest xi: any other xi costs more, by
@@ -152,7 +162,7 @@ static void test_schur_is_minimum_over_body_velocity(void **state)
     (void)state;
     for (int kind = 0; kind < 2; kind++)
         for (int trial = 0; trial < 50; trial++) {
-            gd_model_t m = random_model((gd_model_kind_t)kind);
+            gd_model_t m = random_model(kind);
             double phi[2] = {uniform(-2, 2), uniform(-2, 2)};
             double phidot[2] = {uniform(-1, 1), uniform(-1, 1)};
             gd_metric_t g;
@@ -174,8 +184,7 @@ static void test_purcell_preset_values(void **state)
     (void)state;
     /* At the straight shape the x motion decouples and the chain is
      * symmetric: G is diagonal with equal entries, and positive. */
-    const gd_model_t p = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1,
-                          .drag_ratio = 2};
+    const gd_model_t p = {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}};
     gd_metric_t g;
     metric(&p, NULL, (double[2]){0, 0}, 1, &g);
     assert_true(fabs(g.G[0][0][0] - g.G[0][1][1]) < 1e-14);
@@ -233,7 +242,7 @@ static void test_derivatives_match_differences(void **state)
     const gd_frame_t com_mean = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
     for (int kind = 0; kind < 2; kind++)
         for (int trial = 0; trial < 20; trial++) {
-            gd_model_t m = random_model((gd_model_kind_t)kind);
+            gd_model_t m = random_model(kind);
             double phi[2] = {uniform(-2, 2), uniform(-2, 2)};
             check_derivatives(&m, NULL, phi);
             check_derivatives(&m, &com_mean, phi);
@@ -278,9 +287,8 @@ static void test_frame_independence(void **state)
     (void)state;
     const gd_frame_t com_mean = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
     const gd_model_t models[2] = {
-        {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1, .drag_ratio = 2},
-        {.kind = GD_MODEL_PERFECT_FLUID, .links = {1.0 / 3, 1, 1.0 / 3}, .aspect_ratio = 0.2,
-         .fluid_density = 1, .body_density = 1},
+        {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}},
+        {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3}, .params = {0.2, 1, 1}},
     };
     for (int i = 0; i < 2; i++) {
         double reg[2][2] = {{-2, 2}, {-2, 2}};
@@ -338,8 +346,7 @@ static void test_not_positive_definite(void **state)
 static void test_bad_arguments(void **state)
 {
     (void)state;
-    const gd_model_t p = {.kind = GD_MODEL_PURCELL, .links = {1, 1, 1}, .drag_coefficient = 1,
-                          .drag_ratio = 2};
+    const gd_model_t p = {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}};
     gd_metric_t g;
     gd_error_t e;
     gd_error_init(&e);
@@ -360,17 +367,17 @@ static void test_units(void **state)
 {
     (void)state;
     for (int kind = 0; kind < 2; kind++) {
-        gd_model_t m = random_model((gd_model_kind_t)kind), s = m;
+        gd_model_t m = random_model(kind), s = m;
         double lambda = 2.5, mu = 3;
         for (int i = 0; i < 3; i++)
             s.links[i] *= lambda;
         double factor;
-        if (kind == GD_MODEL_PURCELL) {
-            s.drag_coefficient *= mu;
+        if (kind == 0) {
+            set_param(&s, "drag_coefficient", mu * gd_model_param(&m, "drag_coefficient"));
             factor = mu * pow(lambda, 3);
         } else {
-            s.fluid_density *= mu;
-            s.body_density *= mu;
+            set_param(&s, "fluid_density", mu * gd_model_param(&m, "fluid_density"));
+            set_param(&s, "body_density", mu * gd_model_param(&m, "body_density"));
             factor = mu * pow(lambda, 4);
         }
         double phi[2] = {0.7, -1.1};

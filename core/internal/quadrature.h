@@ -1,4 +1,4 @@
-/* quadrature: globally adaptive Gauss-Kronrod (7/15) integration of a
+/* quadrature (core internals): globally adaptive Gauss-Kronrod (7/15) integration of a
  * 3-vector function over a list of pieces (QUADPACK's QAG strategy,
  * Piessens et al. 1983): every piece starts with its own interval(s), and
  * the interval with the largest error estimate is bisected until the summed
