@@ -45,6 +45,10 @@ SUPPORT_LIB := $(BUILD)/libgaitd_testsupport.a
 GAITD       := $(BIN)/gaitd
 TESTS       := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 BENCHES     := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
+# The browser test (headless Chromium) runs once, against the plain build.
+ifeq ($(SAN),1)
+TESTS := $(filter-out $(BUILD)/tests/test_dashboard_browser,$(TESTS))
+endif
 
 .PHONY: all deps deps-run deps-test deps-bench run test check check-san bench bench-run clean
 # Keep intermediate objects (test and bench .o files) so rebuilds stay incremental.
@@ -82,7 +86,29 @@ $(OPENAPI_O): $(OPENAPI_C)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -c $< -o $@
 
-$(SERVER_LIB): $(call obj,$(SERVER_SRC)) $(OPENAPI_O)
+# The dashboard and the API docs (every file under server/dashboard/ and
+# server/docs/) are embedded by scripts/embed_assets.sh: .incbin of each file
+# and of its `gzip -n` copy in one assembler file, plus a small C table, so
+# the multi-megabyte bundles are never turned into C source.  The list file
+# changes only when files are added or removed, which regenerates the table.
+STATIC_FILES := $(shell find server/dashboard server/docs -type f 2>/dev/null | LC_ALL=C sort)
+STATIC_GEN   := $(BUILD)/gen/static
+STATIC_LIST  := $(STATIC_GEN)/files.txt
+STATIC_O     := $(BUILD)/obj/gen/static_assets.o $(BUILD)/obj/gen/static_table.o
+.PHONY: static-list
+$(STATIC_LIST): static-list
+	@mkdir -p $(dir $@)
+	@echo '$(STATIC_FILES)' | cmp -s - $@ || echo '$(STATIC_FILES)' > $@
+$(STATIC_GEN)/static_assets.S $(STATIC_GEN)/static_table.c &: $(STATIC_FILES) $(STATIC_LIST) scripts/embed_assets.sh
+	sh scripts/embed_assets.sh $(STATIC_GEN) $(STATIC_FILES)
+$(BUILD)/obj/gen/static_assets.o: $(STATIC_GEN)/static_assets.S
+	@mkdir -p $(dir $@)
+	$(CC) -c $< -o $@
+$(BUILD)/obj/gen/static_table.o: $(STATIC_GEN)/static_table.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(SERVER_LIB): $(call obj,$(SERVER_SRC)) $(OPENAPI_O) $(STATIC_O)
 	@mkdir -p $(dir $@)
 	rm -f $@ && ar rcs $@ $^
 $(SUPPORT_LIB): $(call obj,$(SUPPORT_SRC))

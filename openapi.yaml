@@ -10,6 +10,11 @@ info:
     phidot (rows x, y, theta; columns phi1, phi2); counter-clockwise in the
     (phi1, phi2) plane is the positive gait direction.  Lengths in the caller's
     unit, angles in radians.
+
+    Besides the API the daemon serves non-API routes, not described here:
+    `GET /` redirects to `/dashboard/` (the interactive dashboard), `/docs/` is
+    this document rendered by Swagger UI; both are static files embedded in
+    the daemon, need no API key, and use only the operations below.
 servers:
   - url: http://127.0.0.1:8080
 paths:

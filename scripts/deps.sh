@@ -42,6 +42,11 @@ profile_test() {
     # when it has them, Debian's otherwise
     want nodejs               'command -v node'
     want npm                  'command -v npm'
+    # the dashboard's browser test (tests/test_dashboard_browser.c): Debian's
+    # headless Chromium driven by python3-selenium through chromium-driver
+    want chromium             'test -x /usr/bin/chromium'
+    want chromium-driver      'test -x /usr/bin/chromedriver'
+    want python3-selenium     '/usr/bin/python3 -c "import selenium"'
 }
 
 profile_bench() {

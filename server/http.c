@@ -24,6 +24,7 @@
 #include "metrics.h"
 #include "pool.h"
 #include "sha256.h"
+#include "static.h"
 
 /* PH_DEFER: a request without a declared JSON body is answered on the
  * second call: libmicrohttpd 0.9.75 closes the connection after a response
@@ -680,6 +681,17 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
             rq->route = srv_metrics_route_extra(SRV_ROUTE_OTHER);
     }
 
+    /* The embedded dashboard and docs (server/static.c). */
+    struct MHD_Response *sresp = NULL;
+    int sstatus = known ? 0 : srv_static_answer(c, method, path, &sresp);
+    if (sstatus) {
+        if (!sresp)
+            return MHD_NO;
+        add_common(c, sresp);
+        enum MHD_Result r = queue(c, rq, sstatus, sresp);
+        MHD_destroy_response(sresp);
+        return r;
+    }
     if (strcmp(method, "OPTIONS") == 0) {
         if (!known)
             return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", path);
