@@ -19,6 +19,7 @@ function storedKey() {
   try { return window.localStorage.getItem(KEY_STORE); } catch (e) { return null; }
 }
 
+/* A key is kept only once the daemon accepted it. */
 function storeKey(k) {
   try {
     if (k) window.localStorage.setItem(KEY_STORE, k);
@@ -96,12 +97,15 @@ export async function call(method, path, body, signal) {
       throw new ApiError({ title: "Network error", detail: "the daemon did not answer (" + e.message + ")" }, 0);
     }
     const data = await parseBody(resp);
-    if (resp.ok) return data;
+    if (resp.ok) {
+      if (key && key !== storedKey()) storeKey(key);
+      return data;
+    }
     const problem = data && data.title ? data
       : { title: "HTTP " + resp.status, detail: (data && data._text) || resp.statusText };
     if (resp.status === 401) {
       const next = await askForKey(problem, !!key);
-      if (next) { storeKey(next); continue; }
+      if (next) { memoryKey = next; continue; }
       if (key) storeKey(null);
     }
     throw new ApiError(problem, resp.status);

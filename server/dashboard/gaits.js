@@ -180,7 +180,7 @@ export class GaitsView {
         t.push({
           type: "scatter", mode: "lines", x: pts.map((p) => p[0]), y: pts.map((p) => p[1]),
           line: { color: col, width: 3 },
-          name: "PMP optimum " + (i + 1) + " (" + s.direction + "), X = " + fmt(s.displacement.x, 5),
+          name: "PMP optimum " + (i + 1) + " (" + s.direction + ")",
           hovertemplate: "PMP optimum " + (i + 1) + "<br>X = " + fmt(s.displacement.x, 7) + "<extra></extra>",
           meta: { kind: "optimal", index: i, x: s.displacement.x },
         });
@@ -196,7 +196,7 @@ export class GaitsView {
           t.push({
             type: "scatter", mode: "lines", x: p.map((q) => q[0]), y: p.map((q) => q[1]),
             line: { color: col, width: 1.8, dash },
-            name: label + " " + (i + 1) + ", a = " + fmt(b.amplitude, 4),
+            name: label + " " + (i + 1),
             text: label + " (" + b.direction + "), amplitude " + fmt(b.amplitude, 6) + ", x = " + fmt(b.displacement.x, 6),
             hoverinfo: "text", meta: { kind: key, index: i },
           });

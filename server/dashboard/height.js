@@ -38,7 +38,7 @@ export function mapTraces(ans, comp, opts = {}) {
           hoveron: "fills+points", text: txt, hoverinfo: "text",
           hovertemplate: txt + "<extra></extra>",
           line: { color: "#111827", width: 2.5 },
-          name: "zero-level loop (∬" + label + " on hover)", legendgroup: "loop", showlegend: firstLoop,
+          name: "zero-level loop", legendgroup: "loop", showlegend: firstLoop,
           meta: { kind: "loop", integral: c.integral },
         });
         firstLoop = false;
@@ -46,7 +46,7 @@ export function mapTraces(ans, comp, opts = {}) {
         traces.push({
           type: "scatter", mode: "lines", x, y, hoverinfo: "skip",
           line: { color: "#374151", width: 1.5, dash: "dash" },
-          name: "zero-level curve (open)", legendgroup: "open", showlegend: firstOpen,
+          name: "open zero-level curve", legendgroup: "open", showlegend: firstOpen,
           meta: { kind: "open" },
         });
         firstOpen = false;
@@ -58,7 +58,7 @@ export function mapTraces(ans, comp, opts = {}) {
         x: zl.junctions.map((j) => j.phi[0]), y: zl.junctions.map((j) => j.phi[1]),
         customdata: zl.junctions.map((j) => [j.value, j.hessian_eigenvalues[0], j.hessian_eigenvalues[1]]),
         marker: { symbol: "x-thin-open", size: 14, line: { width: 3, color: "#a21caf" }, color: "#a21caf" },
-        name: "junction (saddle of " + label + ")",
+        name: "junction",
         hovertemplate: "junction at (%{x:.4f}, %{y:.4f})<br>" + label +
           " = %{customdata[0]:.3g}<br>Hessian eigenvalues %{customdata[1]:.3g}, %{customdata[2]:.3g}<extra></extra>",
         meta: { kind: "junctions" },

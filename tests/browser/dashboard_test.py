@@ -178,6 +178,27 @@ def test_plain(drv, base, shots):
           "the loop's integral on hover is the API's")
     shot(drv, shots, "height")
 
+    # A validation error is shown next to the field it names.  (Chromium
+    # logs the 422 answer itself as a console error: the only one allowed.)
+    errs = console_errors(drv)
+    check(not errs, "no console errors while drawing the map: %s" % errs)
+    set_value(drv, "h-g1-count", "many")
+    run_and_wait(drv, "h-run", "view-height")
+    box = drv.find_element(By.CSS_SELECTOR, "#view-height .problem")
+    field = box.get_attribute("data-field")
+    check(attr(drv, "view-height", "data-state") == "error" and box.is_displayed() and field == "/grid/phi1/count",
+          "a non-numeric node count shows the problem (field %r): %r" % (field, box.text))
+    msg = js(drv, """const e = document.querySelector('.field-error[data-field-for="/grid/phi1/count"]');
+                     return e ? [e.textContent, e.closest('.field').contains(document.getElementById('h-g1-count'))] : null;""")
+    check(msg is not None and msg[1] and msg[0] in box.text and
+          drv.find_element(By.ID, "h-g1-count").get_attribute("aria-invalid") == "true",
+          "the detail is shown next to the φ1 nodes input: %r" % (msg,))
+    set_value(drv, "h-g1-count", 41)
+    run_and_wait(drv, "h-run", "view-height", "height-plot")
+    check(not drv.find_elements(By.CSS_SELECTOR, ".field-error.generated"), "the error goes once the input is fixed")
+    errs = console_errors(drv, allow=("/v1/height-functions - Failed to load resource: the server responded with a status of 422",))
+    check(not errs, "no console errors but the 422 answer: %s" % errs)
+
     # 2. Optimal gait (no bound) and a polyline drawn by clicking.
     tab(drv, "gaits", "gait-map")
     run_and_wait(drv, "og-run", "og-form", "gait-plot")
