@@ -148,8 +148,16 @@ test: deps-test
 	 $(MAKE) --no-print-directory TALLY=no check-san; \
 	 sh tests/run.sh --tally $(BUILD)/tally build-san/tally
 
+# The npm test tools pinned by tests/tools/package-lock.json (the OpenAPI
+# linter of tests/test_openapi_lint.sh), for `make check` too; scripts/deps.sh
+# test writes the same stamp.
+TOOLS_STAMP := tests/tools/node_modules/.package-lock.json.installed
+$(TOOLS_STAMP): tests/tools/package-lock.json
+	cd tests/tools && npm ci --no-audit --no-fund --loglevel=error
+	cp tests/tools/package-lock.json $@
+
 # Plain build only (the fast check); ends with its own tally line.
-check: $(GAITD) $(TESTS)
+check: $(GAITD) $(TESTS) $(if $(filter 1,$(SAN)),,$(TOOLS_STAMP))
 	@sh tests/run.sh $(BUILD) $(GAITD) $(if $(filter 1,$(SAN)),sanitized,plain) \
 	   $(TESTS) $(if $(filter 1,$(SAN)),,$(SCRIPT_TESTS)); \
 	 $(if $(filter no,$(TALLY)),,sh tests/run.sh --tally $(BUILD)/tally)

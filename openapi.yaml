@@ -16,11 +16,14 @@ info:
     this document rendered by Swagger UI; both are static files embedded in
     the daemon, need no API key, and use only the operations below.
 servers:
-  - url: http://127.0.0.1:8080
+  - url: /
+    description: The daemon serving this document (any host and port)
 paths:
   # PATHS: daemon
   /healthz:
     get:
+      operationId: getHealth
+      security: []   # never needs the API key
       tags: [daemon]
       summary: Liveness and readiness
       description: Never needs the API key.  503 with "ready":false while shutting down.
@@ -30,13 +33,17 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Health"}
+              example: {status: ok, live: true, ready: true, version: 0.1.0, queue: {depth: 0, capacity: 64, workers: 2, running: 0}, cache: {mode: memory, state: ok}}
         "503":
           description: Shutting down (live, not ready).
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Health"}
+              example: {status: shutting_down, live: true, ready: false, version: 0.1.0, queue: {depth: 0, capacity: 64, workers: 2, running: 1}, cache: {mode: memory, state: ok}}
   /metrics:
     get:
+      operationId: getMetrics
+      security: []   # never needs the API key
       tags: [daemon]
       summary: Prometheus metrics (text format 0.0.4)
       description: |
@@ -54,8 +61,14 @@ paths:
           content:
             text/plain:
               schema: {type: string}
+              example: |
+                # HELP gaitd_queue_depth Jobs waiting for a worker.
+                # TYPE gaitd_queue_depth gauge
+                gaitd_queue_depth 0
   /openapi.yaml:
     get:
+      operationId: getOpenApiDocument
+      security: []   # never needs the API key
       tags: [daemon]
       summary: This document, as built into the daemon
       responses:
@@ -64,25 +77,37 @@ paths:
           content:
             application/yaml:
               schema: {type: string}
+              example: "openapi: 3.0.3\n"
   # PATHS: connection and models
   /v1/models:
     get:
+      operationId: listModels
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
       tags: [models]
       summary: Model types, their parameters and presets, and the conventions
       description: |
         Every model type with its parameters (name, unit, default, valid range,
         description), the presets with all their parameters and eta =
         l_outer / l_middle, and the sign and angle conventions of every answer.
+      parameters:
+        - {$ref: "#/components/parameters/IfNoneMatch"}
       responses:
         "200":
           description: The model catalogue.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            X-Cache: {$ref: "#/components/headers/X-Cache"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/ModelCatalogue"}
+              examples:
+                purcell: {$ref: "#/components/examples/ModelCatalogueAnswer"}
         "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
   /v1/connection:
     post:
+      operationId: computeConnection
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
       tags: [models]
       summary: Local connection A(phi) at a list of shapes
       description: |
@@ -113,9 +138,14 @@ paths:
       responses:
         "200":
           description: A (and its derivatives) for every shape, in order.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            X-Cache: {$ref: "#/components/headers/X-Cache"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/ConnectionResponse"}
+              examples:
+                purcell: {$ref: "#/components/examples/ConnectionAnswer"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -126,6 +156,8 @@ paths:
   # PATHS: displacement and sweep
   /v1/displacement:
     post:
+      operationId: computeDisplacement
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
       tags: [displacement]
       summary: Net displacement of one gait cycle (exact, BVI, cBVI)
       description: |
@@ -165,9 +197,14 @@ paths:
       responses:
         "200":
           description: The methods asked for, their errors against exact, and the request echo.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            X-Cache: {$ref: "#/components/headers/X-Cache"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/DisplacementResponse"}
+              examples:
+                purcell: {$ref: "#/components/examples/DisplacementAnswer"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -177,6 +214,8 @@ paths:
         "504": {$ref: "#/components/responses/GatewayTimeout"}
   /v1/sweep:
     post:
+      operationId: computeSweep
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
       tags: [displacement]
       summary: Net displacement against amplitude for circle or square gaits (the paper's Fig. 2)
       description: |
@@ -192,13 +231,18 @@ paths:
         content:
           application/json:
             schema: {$ref: "#/components/schemas/SweepRequest"}
-            example: {"model": {"preset": "purcell"}, "family": "circle", "amplitudes": {"from": 0.1, "to": 5, "count": 50}}
+            example: {"model": {"preset": "purcell"}, "family": "circle", "amplitudes": {"from": 0.5, "to": 2.5, "count": 5}}
       responses:
         "200":
           description: Per-amplitude results for each method, extrema and zero crossings.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            X-Cache: {$ref: "#/components/headers/X-Cache"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/SweepResponse"}
+              examples:
+                purcell: {$ref: "#/components/examples/SweepAnswer"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -209,6 +253,8 @@ paths:
   # PATHS: height functions
   /v1/height-functions:
     post:
+      operationId: computeHeightFunctions
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
       tags: [height functions]
       summary: Height functions H_x, H_y, H_theta on a grid, with zero-level curves and junctions
       description: |
@@ -230,12 +276,18 @@ paths:
         content:
           application/json:
             schema: {$ref: "#/components/schemas/HeightFunctionsRequest"}
+            example: {"model": {"preset": "purcell"}, "components": ["x"], "grid": {"phi1": {"from": -2.5, "to": 2.5, "count": 5}, "phi2": {"from": -2.5, "to": 2.5, "count": 5}}}
       responses:
         "200":
           description: The height functions.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            X-Cache: {$ref: "#/components/headers/X-Cache"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
+              examples:
+                purcell: {$ref: "#/components/examples/HeightFunctionsAnswer"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -246,6 +298,8 @@ paths:
   # PATHS: optimal gait
   /v1/optimal-gait:
     post:
+      operationId: computeOptimalGait
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
       tags: [optimal gait]
       summary: Displacement-optimal symmetric gaits by Pontryagin's maximum principle
       description: |
@@ -279,13 +333,18 @@ paths:
         content:
           application/json:
             schema: {$ref: "#/components/schemas/OptimalGaitRequest"}
-            example: {"model": {"preset": "purcell"}, "bound": 3.2}
+            example: {"model": {"preset": "purcell"}, "bound": 3.2, "points": 16, "search": {"samples": 4}}
       responses:
         "200":
           description: Every extremal found and every failure met.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            X-Cache: {$ref: "#/components/headers/X-Cache"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/OptimalGaitResponse"}
+              examples:
+                purcell: {$ref: "#/components/examples/OptimalGaitAnswer"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -317,7 +376,7 @@ components:
         instance: {type: string, description: The request path, example: "/v1/connection"}
     Health:
       type: object
-      required: [status, live, ready, version]
+      required: [status, live, ready, version, queue, cache]
       properties:
         status: {type: string, enum: [ok, shutting_down]}
         live: {type: boolean}
@@ -366,28 +425,36 @@ components:
         and "preset" when the request named one ("eta" = l_outer / l_middle in the
         GET /v1/models preset list only).
       oneOf:
-        - type: object
-          required: [type, links, drag_coefficient, drag_ratio]
-          additionalProperties: false
-          properties:
-            type: {type: string, enum: [purcell]}
-            preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
-            links: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
-            drag_coefficient: {type: number}
-            drag_ratio: {type: number}
-            eta: {type: number}
-        - type: object
-          required: [type, links, aspect_ratio, fluid_density, body_density]
-          additionalProperties: false
-          properties:
-            type: {type: string, enum: [perfect_fluid]}
-            preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
-            links: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
-            aspect_ratio: {type: number}
-            fluid_density: {type: number}
-            body_density: {type: number}
-            eta: {type: number}
-      discriminator: {propertyName: type}
+        - {$ref: "#/components/schemas/PurcellModelEcho"}
+        - {$ref: "#/components/schemas/PerfectFluidModelEcho"}
+      discriminator:
+        propertyName: type
+        mapping:
+          purcell: "#/components/schemas/PurcellModelEcho"
+          perfect_fluid: "#/components/schemas/PerfectFluidModelEcho"
+    PurcellModelEcho:
+      type: object
+      required: [type, links, drag_coefficient, drag_ratio]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [purcell]}
+        preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
+        links: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
+        drag_coefficient: {type: number}
+        drag_ratio: {type: number}
+        eta: {type: number}
+    PerfectFluidModelEcho:
+      type: object
+      required: [type, links, aspect_ratio, fluid_density, body_density]
+      additionalProperties: false
+      properties:
+        type: {type: string, enum: [perfect_fluid]}
+        preset: {type: string, enum: [purcell, perfect_fluid_eta_1_3, perfect_fluid_eta_1_2]}
+        links: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
+        aspect_ratio: {type: number}
+        fluid_density: {type: number}
+        body_density: {type: number}
+        eta: {type: number}
     Tolerances:
       description: How an answer was computed (method and accuracy note).
       type: object
@@ -557,7 +624,14 @@ components:
         - {$ref: "#/components/schemas/SquareGait"}
         - {$ref: "#/components/schemas/FourierGait"}
         - {$ref: "#/components/schemas/PolylineGait"}
-      discriminator: {propertyName: type}
+      discriminator:
+        propertyName: type
+        mapping:
+          circle: "#/components/schemas/CircleGait"
+          ellipse: "#/components/schemas/EllipseGait"
+          square: "#/components/schemas/SquareGait"
+          fourier: "#/components/schemas/FourierGait"
+          polyline: "#/components/schemas/PolylineGait"
     DisplacementMethods:
       type: array
       minItems: 1
@@ -764,14 +838,14 @@ components:
       properties:
         points: {type: array, items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}}
         closed: {type: boolean}
-        integral: {type: number, nullable: true, description: iint H over the enclosed region (closed curves), else null}
+        integral: {type: number, nullable: true, description: "iint H over the enclosed region (closed curves), else null"}
     Junction:
       type: object
       required: [phi, value, hessian_eigenvalues]
       properties:
         phi: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
         value: {type: number}
-        hessian_eigenvalues: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: ascending, opposite signs}
+        hessian_eigenvalues: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "ascending, opposite signs"}
     HeightFunctionsAnswer:
       type: object
       required: [model, frame, phi1, phi2, height, tolerances, version]
@@ -861,8 +935,8 @@ components:
         points: {type: array, items: {type: array, items: {type: number}}}
         gait: {allOf: [{$ref: "#/components/schemas/PolylineGait"}], description: "polyline gait object accepted unchanged by POST /v1/displacement"}
         path_length: {type: number}
-        best_circle: {type: object, allOf: [{$ref: "#/components/schemas/OptimalGaitBestGait"}], nullable: true, description: "best centred circle of the same direction (amplitude, displacement, pmp_margin)"}
-        best_square: {type: object, allOf: [{$ref: "#/components/schemas/OptimalGaitBestGait"}], nullable: true, description: "best centred square of the same direction"}
+        best_circle: {$ref: "#/components/schemas/OptimalGaitBestGait"}
+        best_square: {$ref: "#/components/schemas/OptimalGaitBestGait"}
         checks:
           type: object
           description: "the necessary conditions as numbers (null when not finite; nu_min null without an on-bound arc)"
@@ -904,7 +978,9 @@ components:
             loop_integral: {type: number, nullable: true}
             note: {type: string}
     OptimalGaitBestGait:
+      description: "best_circle / best_square: the best centred circle (square) of the same direction, null when none"
       type: object
+      nullable: true
       required: [amplitude, direction, displacement, at_amplitude_limit, pmp_margin]
       properties:
         amplitude: {type: number}
@@ -917,7 +993,7 @@ components:
       required: [kind, direction, phi1_0, location, value, message, closest_approach]
       properties:
         kind: {type: string, enum: [tangent_undefined, left_region, returned_to_diagonal, length_limit, integrator_failure, start_singular, nu_negative, exit_outward, too_many_arcs, bad_corner, no_sign_change, residual_discontinuity]}
-        direction: {type: string, nullable: true, enum: [cw, ccw], description: "bounded searches: the direction being maximised"}
+        direction: {type: string, nullable: true, enum: [cw, ccw, null], description: "bounded searches: the direction being maximised (null for the unbounded diagonal family)"}
         phi1_0: {type: array, items: {type: number}, description: "[lo, hi] of the starts concerned"}
         location: {type: array, nullable: true, items: {type: number}}
         value: {type: number, nullable: true}
@@ -930,7 +1006,7 @@ components:
       properties:
         solutions: {type: array, items: {$ref: "#/components/schemas/OptimalGaitSolution"}}
         failures: {type: array, items: {$ref: "#/components/schemas/OptimalGaitFailure"}}
-        scan: {type: array, items: {type: object, required: [phi1_0, lambda3_0, residual, outcome, direction], properties: {phi1_0: {type: number}, lambda3_0: {type: number, nullable: true}, residual: {type: number, nullable: true}, outcome: {type: string}, direction: {type: string, nullable: true, enum: [cw, ccw]}}}, description: "diagonal family: phi1_0, lambda3_0 (poles where D_theta = 0 on the diagonal), residual (null when the quarter failed), outcome, direction"}
+        scan: {type: array, items: {type: object, required: [phi1_0, lambda3_0, residual, outcome, direction], properties: {phi1_0: {type: number}, lambda3_0: {type: number, nullable: true}, residual: {type: number, nullable: true}, outcome: {type: string}, direction: {type: string, nullable: true, enum: [cw, ccw, null]}}}, description: "diagonal family: phi1_0, lambda3_0 (poles where D_theta = 0 on the diagonal), residual (null when the quarter failed), outcome, direction"}
         model: {$ref: "#/components/schemas/ModelEcho"}
         frame: {type: string, enum: [middle, com_mean, minimum_perturbation]}
         displacement_frame: {type: string, enum: [middle]}
@@ -967,6 +1043,9 @@ components:
     # RESPONSES: daemon
     NotModified:
       description: If-None-Match named this answer's ETag (GET and HEAD only).
+      headers:
+        ETag: {$ref: "#/components/headers/ETag"}
+        X-Cache: {$ref: "#/components/headers/X-Cache"}
     BadRequest:
       description: The body is not valid JSON (detail gives line and column).
       content:
@@ -975,7 +1054,7 @@ components:
     Unauthorized:
       description: An API key is configured and the request has none or a wrong one.
       headers:
-        WWW-Authenticate: {schema: {type: string}}
+        WWW-Authenticate: {schema: {type: string, example: "Bearer realm=\"gaitd\""}, description: "Bearer realm=\"gaitd\""}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -987,7 +1066,7 @@ components:
     MethodNotAllowed:
       description: The path exists but not with this method; Allow lists its methods.
       headers:
-        Allow: {schema: {type: string}}
+        Allow: {schema: {type: string, example: "POST, OPTIONS"}, description: the path's methods}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1009,7 +1088,7 @@ components:
     ServiceUnavailable:
       description: Every worker is busy and the queue is full, or the daemon is shutting down.
       headers:
-        Retry-After: {schema: {type: integer}, description: seconds}
+        Retry-After: {$ref: "#/components/headers/Retry-After"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1018,3 +1097,443 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+  headers:
+    # HEADERS: daemon
+    ETag:
+      description: |
+        Strong validator of the answer body: the SHA-256 of the canonical request
+        (GET: the path) and the body, in hex.  Equal requests get equal ETags.
+      schema: {type: string, pattern: '^"[0-9a-f]{64}"$', example: '"1b838b47cdaeb512025636055a2303b63fa642a5c06b76744bfff004aec2a76d"'}
+    X-Cache:
+      description: HIT when the answer came from the cache (memory or SQLite), MISS when it was computed for this request.
+      schema: {type: string, enum: [HIT, MISS]}
+    Retry-After:
+      description: Seconds after which the request may be retried.
+      schema: {type: integer, minimum: 0, example: 1}
+  parameters:
+    # PARAMETERS: daemon
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      required: false
+      description: An ETag of an earlier answer (or a list, or *); a match is a 304 without a body.
+      schema: {type: string, example: '"cf7b3bb9f9b69fc8f90dcc391caf74e9c4a22a04ee76b5bab4140a6b5553f63f"'}
+  securitySchemes:
+    # Only when the daemon runs with --api-key / GAITD_API_KEY; without one every
+    # request is served.  Either scheme carries the same key.
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: "Authorization: Bearer <key>"
+    apiKeyHeader:
+      type: apiKey
+      in: header
+      name: X-API-Key
+      description: "X-API-Key: <key>"
+  examples:
+    # EXAMPLES: answers of the daemon to the request examples above
+    ModelCatalogueAnswer:
+      summary: GET /v1/models
+      value:
+        models:
+        - type: purcell
+          description: Purcell's swimmer at low Reynolds number (resistive force theory).  Each link's drag in its own frame
+            is diag(c_t L, c_n L, c_n L^3/12) on the (longitudinal, lateral, angular) velocity of its centre, c_n = drag_ratio
+            * c_t; zero net force and torque give A = -C_q^-1 C_phi.  A does not depend on drag_coefficient (it scales all
+            drag).
+          parameters:
+          - name: links
+            unit: length (the caller's unit)
+            default: [1.0, 1.0, 1.0]
+            range: {min: 1.0e-06, max: 1000000.0}
+            description: Link lengths [rear, middle, front]; any positive lengths, the longest at most max_length_ratio
+              times the shortest.
+            max_length_ratio: 1000.0
+          - name: drag_coefficient
+            unit: force / (velocity * length)
+            default: 1.0
+            range: {min: 1.0e-09, max: 1000000000.0}
+            description: c_t, longitudinal drag per unit length.
+          - name: drag_ratio
+            unit: dimensionless
+            default: 2.0
+            range: {min: 0.01, max: 100.0}
+            description: c_n / c_t, lateral over longitudinal drag.
+        - type: perfect_fluid
+          description: 'Perfect-fluid swimmer (inviscid potential flow).  Links are ellipses with semi-major axis a = L/2
+            along the link and semi-minor b = aspect_ratio * a: mass m = rho_body pi a b, inertia m (a^2 + b^2)/4, added
+            mass pi rho_fluid diag(b^2, a^2, (a^2 - b^2)^2/8).  Conservation of momentum from rest gives A = -M_bb^-1 M_bs.'
+          parameters:
+          - name: links
+            unit: length (the caller's unit)
+            default: [1.0, 1.0, 1.0]
+            range: {min: 1.0e-06, max: 1000000.0}
+            description: Link lengths [rear, middle, front]; any positive lengths, the longest at most max_length_ratio
+              times the shortest.
+            max_length_ratio: 1000.0
+          - name: aspect_ratio
+            unit: dimensionless
+            default: 0.2
+            range: {min: 0.001, max: 1.0}
+            description: alpha = b/a, semi-minor over semi-major axis.
+          - name: fluid_density
+            unit: mass / length^2 (planar)
+            default: 1.0
+            range: {min: 1.0e-06, max: 1000000.0}
+            description: rho_fluid.
+          - name: body_density
+            unit: mass / length^2 (planar)
+            default: 1.0
+            range: {min: 1.0e-06, max: 1000000.0}
+            description: rho_body; when absent it equals fluid_density (neutral buoyancy).
+        presets:
+        - type: purcell
+          links: [1.0, 1.0, 1.0]
+          drag_coefficient: 1.0
+          drag_ratio: 2.0
+          preset: purcell
+          eta: 1.0
+        - type: perfect_fluid
+          links: [0.3333333333333333, 1.0, 0.3333333333333333]
+          aspect_ratio: 0.2
+          fluid_density: 1.0
+          body_density: 1.0
+          preset: perfect_fluid_eta_1_3
+          eta: 0.3333333333333333
+        - type: perfect_fluid
+          links: [0.5, 1.0, 0.5]
+          aspect_ratio: 0.2
+          fluid_density: 1.0
+          body_density: 1.0
+          preset: perfect_fluid_eta_1_2
+          eta: 0.5
+        conventions: {joint_angles: 'phi1 = theta_middle - theta_rear, phi2 = theta_front - theta_middle', middle_frame: 'origin
+            at the middle link''s centre; x axis along the middle link, pointing from the rear joint to the front joint',
+          links: 'lengths are given [rear, middle, front]', connection: 'body velocity xi = (v_x, v_y, omega) = +A(phi)
+            phidot (no minus sign; GeometricSystemPlotter''s local connection carries the opposite sign); rows of A are
+            x, y, theta, columns phi1, phi2', orientation: 'counter-clockwise in the (phi1, phi2) plane is the positive
+            gait direction; a small counter-clockwise circle moves Purcell''s swimmer toward -x', eta: eta = l_outer / l_middle
+            (outer link length over middle link length), frames: 'a frame is beta(phi) in SE(2), the new frame''s pose in
+            the middle frame (h = g beta); A'' = Ad(beta^-1) A + beta^-1 dbeta/dphi; com_mean is the length-weighted centroid
+            of the link centres with the length-weighted mean link angle (not exactly the centre of mass for perfect-fluid
+            links)', units: 'lengths in the caller''s unit, angles in radians'}
+        tolerances: {note: no computation}
+        version: models-1
+    ConnectionAnswer:
+      summary: The answer to the request example
+      value:
+        model:
+          type: purcell
+          links: [1.0, 1.0, 1.0]
+          drag_coefficient: 1.0
+          drag_ratio: 2.0
+          preset: purcell
+        frame: middle
+        tolerances: {method: exact, note: direct 3x3 solve; derivatives by Leibniz's rule and truncated Taylor arithmetic;
+            exact up to double-precision rounding}
+        version: connection-1
+        A:
+        - - [0.0, 0.0]
+          - [-0.16666666666666666, -0.16666666666666666]
+          - [0.2592592592592593, -0.2592592592592593]
+        - - [-0.10388589164309171, -0.10388589164309171]
+          - [-0.14262138683387218, -0.14262138683387218]
+          - [0.26700330431167807, -0.26700330431167807]
+    DisplacementAnswer:
+      summary: The answer to the request example
+      value:
+        model:
+          type: purcell
+          links: [1.0, 1.0, 1.0]
+          drag_coefficient: 1.0
+          drag_ratio: 2.0
+          preset: purcell
+        frame: middle
+        gait:
+          type: circle
+          amplitude: 1.0
+          center: [0.0, 0.0]
+          direction: ccw
+          phase: 0.7853981633974483
+        methods: [exact, bvi, cbvi]
+        tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
+        version: displacement-2
+        exact: {x: -0.15384247295197784, y: 0.0, theta: 0.0}
+        stats: {steps: 84, rhs_evals: 106, quarter_symmetry: true}
+        bvi: {x: -0.4007940712533533, y: 4.85722573273506e-17, theta: 1.6653345369377348e-16}
+        cbvi: {x: -0.15575432262833921, y: 3.837700762355788e-19, theta: 1.734723475976807e-17}
+        cbvi_twist: {x: -0.15575432262833921, y: 1.734723475976807e-18, theta: 1.734723475976807e-17}
+        error:
+          bvi: {x: -0.24695159830137547, y: 4.85722573273506e-17, theta: 1.6653345369377348e-16}
+          cbvi: {x: -0.0019118496763613768, y: 3.837700762355788e-19, theta: 1.734723475976807e-17}
+    SweepAnswer:
+      summary: The answer to the request example
+      value:
+        model:
+          type: purcell
+          links: [1.0, 1.0, 1.0]
+          drag_coefficient: 1.0
+          drag_ratio: 2.0
+          preset: purcell
+        frame: middle
+        family: circle
+        direction: ccw
+        center: [0.0, 0.0]
+        amplitudes: {from: 0.5, to: 2.5, count: 5}
+        methods: [exact]
+        tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
+        phase: 0.7853981633974483
+        version: sweep-2
+        amplitude: [0.5, 1.0, 1.5, 2.0, 2.5]
+        exact:
+          x: [-0.045899908699915094, -0.15384247295197784, -0.24135414958482165, -0.19712749368203789, 0.03905330363686898]
+          y: [0.0, 0.0, 0.0, 0.0, 0.0]
+          theta: [0.0, 0.0, 0.0, 0.0, 0.0]
+        zero_crossings: [2.4366640145901406]
+        extrema:
+        - {amplitude: 1.6331625060190373, x: -0.24685617943176277, kind: min}
+    HeightFunctionsAnswer:
+      summary: The answer to the request example
+      value:
+        model:
+          type: purcell
+          links: [1.0, 1.0, 1.0]
+          drag_coefficient: 1.0
+          drag_ratio: 2.0
+          preset: purcell
+        frame: middle
+        phi1: [-2.5, -1.25, 0.0, 1.25, 2.5]
+        phi2: [-2.5, -1.25, 0.0, 1.25, 2.5]
+        height:
+          x:
+          - [-0.045047724493171466, -0.041287671603671576, -0.008462421956067154, 0.00624495742364755, -0.05146042367996456]
+          - [-0.041287671603671576, -0.1210694910102198, -0.02095437861849052, 0.06073588119722759, 0.00624495742364755]
+          - [-0.008462421956067154, -0.02095437861849052, -0.06172839506172843, -0.02095437861849052, -0.008462421956067154]
+          - [0.00624495742364755, 0.06073588119722759, -0.02095437861849052, -0.1210694910102198, -0.041287671603671576]
+          - [-0.05146042367996456, 0.00624495742364755, -0.008462421956067154, -0.041287671603671576, -0.045047724493171466]
+        tolerances:
+          junction_abs: {x: 0.006053474550510991}
+          junction_rel_default: 0.05
+          vertex_edge_tol: 1.0e-13
+          integral_rule: 'O(h^4): cubic rule on grid values inside, degree-5 rule on polygon-clipped cells'
+        version: height-functions/1-minpert2
+        zero_level:
+          x:
+            curves:
+            - points:
+              - [0.45533916448346395, -2.5]
+              - [0.23834472395202283, -1.25]
+              - [1.25, -0.23834472395202289]
+              - [2.5, -0.4553391644834639]
+              closed: false
+              integral: null
+            - points:
+              - [1.6913101363545902, -2.5]
+              - [2.5, -1.69131013635459]
+              closed: false
+              integral: null
+            - points:
+              - [-2.5, 0.45533916448346395]
+              - [-1.25, 0.23834472395202283]
+              - [-0.23834472395202289, 1.25]
+              - [-0.4553391644834639, 2.5]
+              closed: false
+              integral: null
+            - points:
+              - [-1.69131013635459, 2.5]
+              - [-2.5, 1.6913101363545902]
+              closed: false
+              integral: null
+            junctions: []
+    OptimalGaitAnswer:
+      summary: The answer to the request example
+      value:
+        solutions:
+        - phi1_0: 1.4117237138479237
+          start: diagonal
+          corner_lambda3_excess: null
+          direction: cw
+          displacement: {x: 0.31055031411948375, y: -2.387476800716645e-11, theta: -2.125277144401023e-11}
+          displacement_quarter: {x: 0.3105967199997912, y: 0.0, theta: 0.0}
+          quarter:
+            path_length: 2.8157001554602585
+            end: [0.7691699390034711, -0.7691699390035159]
+            x: 0.0776491799999478
+            y: 0.37189211349828893
+            theta: 0.5648935527548055
+          arcs:
+          - kind: singular
+            t_entry: 0.0
+            t_exit: 2.8157001554602585
+            entry: [1.4117237138479237, 1.4117237138479237]
+            exit: [0.7691699390034711, -0.7691699390035159]
+            tangent_min: 0.31490330002951966
+            psi_max: 3.226705708181399e-11
+          points:
+          - [1.4117237138479237, 1.4117237138479237]
+          - [1.8217392190424653, 0.8439332249354383]
+          - [1.809418684609427, 0.17354569516094018]
+          - [1.3030556748898134, -0.31111623451364934]
+          - [0.7691699390034935, -0.7691699390034935]
+          - [0.31111623451364934, -1.3030556748898134]
+          - [-0.17354569516094018, -1.809418684609427]
+          - [-0.8439332249354383, -1.8217392190424653]
+          - [-1.4117237138479237, -1.4117237138479237]
+          - [-1.8217392190424653, -0.8439332249354383]
+          - [-1.809418684609427, -0.17354569516094018]
+          - [-1.3030556748898134, 0.31111623451364934]
+          - [-0.7691699390034935, 0.7691699390034935]
+          - [-0.31111623451364934, 1.3030556748898134]
+          - [0.17354569516094018, 1.809418684609427]
+          - [0.8439332249354383, 1.8217392190424653]
+          gait:
+            type: polyline
+            points:
+            - [1.4117237138479237, 1.4117237138479237]
+            - [1.8217392190424653, 0.8439332249354383]
+            - [1.809418684609427, 0.17354569516094018]
+            - [1.3030556748898134, -0.31111623451364934]
+            - [0.7691699390034935, -0.7691699390034935]
+            - [0.31111623451364934, -1.3030556748898134]
+            - [-0.17354569516094018, -1.809418684609427]
+            - [-0.8439332249354383, -1.8217392190424653]
+            - [-1.4117237138479237, -1.4117237138479237]
+            - [-1.8217392190424653, -0.8439332249354383]
+            - [-1.809418684609427, -0.17354569516094018]
+            - [-1.3030556748898134, 0.31111623451364934]
+            - [-0.7691699390034935, 0.7691699390034935]
+            - [-0.31111623451364934, 1.3030556748898134]
+            - [0.17354569516094018, 1.809418684609427]
+            - [0.8439332249354383, 1.8217392190424653]
+            interpolation: spline
+          path_length: 11.262800621841034
+          best_circle:
+            amplitude: 1.6331625060189583
+            direction: cw
+            displacement: {x: 0.2468561794317732, y: 0.0, theta: 0.0}
+            at_amplitude_limit: false
+            pmp_margin: 0.06369413468771054
+          best_square:
+            amplitude: 1.3906076693961087
+            direction: cw
+            displacement: {x: 0.23478247929452897, y: 0.0, theta: 0.0}
+            at_amplitude_limit: false
+            pmp_margin: 0.07576783482495478
+          checks: {residual_lambda3_tf: -8.005748841632965e-16, lambda3_0: -0.37189211349828927, lambda1_plus_lambda2_at_start: 0.0,
+            lambda1_minus_lambda2_at_end: -8.895648107021259e-12, end_at_corner: false, lambda3_minus_y_deviation: 4.996003610813204e-16,
+            costate_consistency: 1.2694068018959115e-10, end_crossing_angle: 9.028031637431707e-15, nu_min: null, displacement_agreement: 4.6405880307465175e-05}
+          local_optimality:
+            checked: true
+            passed: true
+            max_dx: -4.788072638983731e-06
+            tolerance: 5.2422012564779354e-09
+            perturbations:
+            - {mode: 0, eps: -0.01, dx: -0.000130003578543314}
+            - {mode: 0, eps: 0.01, dx: -0.0001387186852678246}
+            - {mode: 1, eps: -0.01, dx: -8.191790872047466e-05}
+            - {mode: 1, eps: 0.01, dx: -0.00010031178027114507}
+            - {mode: 2, eps: -0.01, dx: -5.007601621398461e-05}
+            - {mode: 2, eps: 0.01, dx: -8.597613958916117e-05}
+            - {mode: 3, eps: -0.01, dx: -4.788072638983731e-06}
+            - {mode: 3, eps: 0.01, dx: -0.00010214756009857551}
+            representation: polyline
+            points: 16
+            harmonics: 0
+            x_unperturbed: 0.31055031411948375
+            method: 'symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to the bound, exact re-integration
+              against the unperturbed loop in the same representation (fourier: the series of the gait''s vertices, smooth
+              gaits; resampled_spline: 256 vertices; half_loop: linear gaits, the half closed by the diagonal chord, which
+              moves by exactly x/2); passed when no dx exceeds tolerance'
+        failures:
+        - kind: start_singular
+          direction: null
+          phi1_0: [2.16, 3.1900000000000004]
+          location: [3.141592653589793, 3.141592653589793]
+          value: 0.0
+          message: 'the rotational curvature D_theta vanishes on the diagonal at phi1(0) = 3.14159265: lambda3(0) = Psi/D_theta
+            has a pole there and the residual changes sign through infinity (no extremal starts there)'
+          closest_approach: null
+        - kind: nu_negative
+          direction: cw
+          phi1_0: [2.16, 2.16]
+          location: [3.2, -1.5491605901178167]
+          value: 0.19534156296971664
+          message: 'maximising x clockwise: for phi1(0) in [2.1600, 2.1600] (1 of the scanned starts) no extremal: at the
+            entry to phi1 = +3.2 the multiplier nu would be negative: the singular arc crosses the bound; closest approach
+            to A = B = 0: sqrt(A^2+B^2) = 0.2 of its arc maximum at (2.4417, 1.6738)'
+          closest_approach:
+            phi: [2.4417480977512716, 1.6737799559818394]
+            tangent_ratio: 0.19534156296971664
+        - kind: exit_outward
+          direction: cw
+          phi1_0: [3.1900000000000004, 3.1900000000000004]
+          location: [3.2, -0.11913474007575786]
+          value: 0.9998578309317591
+          message: 'maximising x clockwise: for phi1(0) in [3.1900, 3.1900] (1 of the scanned starts) no extremal: leaving
+            the bound phi1 = +3.2 at (3.200000, -0.119135) the singular direction reverses the motion of phi2; closest approach
+            to A = B = 0: sqrt(A^2+B^2) = 1 of its arc maximum at (3.2000, 3.1800)'
+          closest_approach:
+            phi: [3.2, 3.180009434677161]
+            tangent_ratio: 0.9998578309317591
+        - kind: exit_outward
+          direction: cw
+          phi1_0: [3.2, 3.2]
+          location: [3.2, -0.18514965734491196]
+          value: 6.814260041129374
+          message: 'maximising x clockwise: corner start at (b, b), lambda3(0) excess in [0.426, 6.81] (4 samples): leaving
+            the bound phi1 = +3.2 at (3.200000, -0.185150) the singular direction reverses the motion of phi2'
+          closest_approach: null
+        - kind: no_sign_change
+          direction: cw
+          phi1_0: [0.1, 3.1900000000000004]
+          location: null
+          value: 0.24222178187372345
+          message: 'maximising x clockwise: the shooting residual lambda3(t_f) does not change sign between scanned starts
+            that reach the anti-diagonal (smallest |lambda3(t_f)| = 0.242 at phi1(0) = 1.1300)'
+          closest_approach: null
+        - kind: nu_negative
+          direction: ccw
+          phi1_0: [3.1900000000000004, 3.1900000000000004]
+          location: [3.2, 3.179933913855811]
+          value: 0.9998578309317591
+          message: 'maximising x counter-clockwise: for phi1(0) in [3.1900, 3.1900] (1 of the scanned starts) no extremal:
+            on the bound phi1 = +3.2 the multiplier nu = -8.75e-05 < 0; closest approach to A = B = 0: sqrt(A^2+B^2) = 1
+            of its arc maximum at (3.2000, 3.1800)'
+          closest_approach:
+            phi: [3.2, 3.180009434677161]
+            tangent_ratio: 0.9998578309317591
+        - kind: exit_outward
+          direction: ccw
+          phi1_0: [3.2, 3.2]
+          location: [3.2, 3.1769845581433005]
+          value: 6.814260041129374
+          message: 'maximising x counter-clockwise: corner start at (b, b), lambda3(0) excess in [0.426, 6.81] (4 samples):
+            leaving the bound phi1 = +3.2 at (3.200000, 3.176985) the singular direction reverses the motion of phi2'
+          closest_approach: null
+        scan:
+        - {phi1_0: 0.1, lambda3_0: -8.318520994293024, residual: -8.286571284889694, outcome: ok, direction: cw}
+        - {phi1_0: 1.1300000000000001, lambda3_0: -0.5660231819867239, residual: -0.24222178187372345, outcome: ok, direction: cw}
+        - {phi1_0: 2.16, lambda3_0: -0.08501417386258105, residual: null, outcome: nu_negative, direction: cw}
+        - {phi1_0: 3.1900000000000004, lambda3_0: 2.0587126502472315, residual: null, outcome: exit_outward, direction: cw}
+        - {phi1_0: 0.1, lambda3_0: -8.318520994293024, residual: -8.286571284889694, outcome: ok, direction: ccw}
+        - {phi1_0: 1.1300000000000001, lambda3_0: -0.5660231819867239, residual: -0.24222178187372345, outcome: ok, direction: ccw}
+        - {phi1_0: 2.16, lambda3_0: -0.08501417386258105, residual: 0.27526524499563265, outcome: ok, direction: ccw}
+        - {phi1_0: 3.1900000000000004, lambda3_0: 2.0587126502472315, residual: null, outcome: nu_negative, direction: ccw}
+        model:
+          type: purcell
+          links: [1.0, 1.0, 1.0]
+          drag_coefficient: 1.0
+          drag_ratio: 2.0
+          preset: purcell
+        frame: minimum_perturbation
+        displacement_frame: middle
+        bound: 3.2
+        search:
+          phi1_0: [0.1, 3.1900000000000004]
+          samples: 4
+        tolerance: {rtol: 1.0e-10, atol: 1.0e-12, phi1_0: 1.0e-10, displacement_rtol: 1.0e-11, displacement_atol: 1.0e-12,
+          scan_rtol: 1.0e-07, tangent_ratio: 0.0001, max_angle: 6.5}
+        points: 16
+        compare_zero_level: false
+        quarters_integrated: 24
+        version: optimal-gait-2

@@ -3,19 +3,28 @@
  * A representative set of valid requests to every documented operation and
  * the documented error cases (400, 401, 404, 405, 413, 415, 422, 304) is sent
  * to the real daemon (tests/support/daemon.h, --cache :memory:); each exchange
- * (method, path, status, content type, Allow, body, and the request) is written
- * to a temporary directory and tests/support/openapi_validate.py (Debian's
- * /usr/bin/python3 with python3-yaml and python3-jsonschema) checks it against
- * the document: the status is documented for the operation, the content type
- * for the status, the body validates against the schema (closed: undocumented
- * answer members fail) and every request body sent as valid validates against
- * the request schema.  The expected statuses asserted here are the contract of
- * issues 2-6 (a valid request is a 200; each error case its issue's status).
+ * (method, path, status, content type, the headers ETag, X-Cache, Retry-After,
+ * WWW-Authenticate and Allow, body, the request and its header names) is
+ * written to a temporary directory and tests/support/openapi_validate.py
+ * (Debian's /usr/bin/python3 with python3-yaml and python3-jsonschema) checks
+ * it against the document with OpenAPI 3.0.3 semantics: the status is
+ * documented for the operation, the content type for the status, the body
+ * validates against the schema (closed: undocumented answer members fail;
+ * nullable admits null only where the enum lists it; a discriminator selects
+ * the schema its mapping names), each recorded header is documented for its
+ * response and matches its schema, every request body sent as valid validates
+ * against the request schema, and every example of the document validates
+ * against its schema.  The statuses asserted here are the API contract as the
+ * README documents it (a valid request is a 200; each error case its status).
  *
  * The validator is itself checked (a validator that accepts everything would
  * make this test unable to fail): recorded answers are mutated -- a required
  * member removed, a member given the wrong type, an undocumented member added,
- * an undocumented status -- and each mutation must be rejected.
+ * an undocumented status or header -- and each mutation must be rejected; and
+ * copies of the document with one OpenAPI mistake each (a discriminator
+ * mapping to the wrong schema, a nullable enum without null, an example of the
+ * wrong type, a bogus key from an unquoted comma, an undocumented ETag, a
+ * keyless path documented as needing the key) must be rejected too.
  *
  * $GAITD_OPENAPI names the document (tests/run.sh sets it); the validator is
  * found next to it under tests/support/, or at $GAITD_OPENAPI_VALIDATOR. */
@@ -116,21 +125,40 @@ enum { REQ_UNCHECKED = 0, REQ_VALID = 1, REQ_INVALID = -1 };
 /* Write one exchange as JSON for the validator.  check is REQ_VALID for a
  * request the daemon accepted (it must satisfy the documented request schema)
  * and REQ_INVALID for a 422 whose cause the schema expresses (it must not). */
-static void record(const char *name, const char *method, const char *path,
-                   const td_response_t *r, const char *req_ct, const char *req, int check)
+static void record(const td_daemon_t *d, const char *name, const char *method, const char *path,
+                   const char *const *req_headers, const td_response_t *r, const char *req_ct,
+                   const char *req, int check)
 {
     const char *ct = td_header(r, "Content-Type");
     const char *allow = td_header(r, "Allow");
-    json_t *ex = json_pack("{s:s, s:s, s:s, s:I, s:s?, s:s?, s:s%, s:s?, s:s?, s:b}",
+    json_t *ex = json_pack("{s:s, s:s, s:s, s:I, s:s?, s:s?, s:s%, s:s?, s:s?, s:b, s:b}",
                            "name", name, "method", method, "path", path,
                            "status", (json_int_t)r->status, "content_type", ct,
                            "allow", allow, "body", r->body ? r->body : "", r->body ? r->body_len : 0,
                            "request_content_type", req_ct, "request", req,
-                           "validate_request", check == REQ_VALID);
+                           "validate_request", check == REQ_VALID, "keyed", d == &keyed_);
     assert_non_null(ex);
     if (check == REQ_INVALID)
         json_object_set_new(ex, "request_invalid", json_true());
-    assert_non_null(ex);
+    /* The headers the document must describe where they occur (the validator
+     * checks each against its response's documented headers), and the names
+     * of the request headers sent (documented parameters or credentials). */
+    static const char *const answer_headers[] = {"ETag", "X-Cache", "Retry-After",
+                                                 "WWW-Authenticate", "Allow"};
+    json_t *hs = json_object();
+    for (size_t i = 0; i < sizeof answer_headers / sizeof *answer_headers; i++) {
+        const char *v = td_header(r, answer_headers[i]);
+        if (v)
+            json_object_set_new(hs, answer_headers[i], json_string(v));
+    }
+    json_object_set_new(ex, "headers", hs);
+    json_t *rh = json_array();
+    for (size_t i = 0; req_headers && req_headers[i]; i++) {
+        const char *colon = strchr(req_headers[i], ':');
+        assert_non_null(colon);
+        json_array_append_new(rh, json_stringn(req_headers[i], (size_t)(colon - req_headers[i])));
+    }
+    json_object_set_new(ex, "request_headers", rh);
     char file[512];
     snprintf(file, sizeof file, "%s/%03d-%s.json", dir_, n_exchanges_++, name);
     assert_int_equal(json_dump_file(ex, file, JSON_COMPACT), 0);
@@ -158,7 +186,7 @@ static void exchange_on(const td_daemon_t *d, const char *name, const char *meth
         print_message("%s: %s %s answered %ld, want %ld: %.400s\n", name, method, path,
                       r.status, want, r.body ? r.body : "");
     assert_int_equal(r.status, want);
-    record(name, method, path, &r, req_ct, body, check);
+    record(d, name, method, path, headers, &r, req_ct, body, check);
     td_response_free(&r);
 }
 
@@ -196,15 +224,18 @@ static void test_infrastructure(void **state)
 
     /* 401 from a daemon with an API key; the key itself gives a 200. */
     exchange_on(&keyed_, "models-401", "GET", "/v1/models", NULL, NULL, NULL, 401, 0);
-    /* /healthz and /metrics never need the key (issue 2). */
+    /* /healthz, /metrics and /openapi.yaml never need the key. */
     exchange_on(&keyed_, "healthz-no-key", "GET", "/healthz", NULL, NULL, NULL, 200, 0);
     exchange_on(&keyed_, "metrics-no-key", "GET", "/metrics", NULL, NULL, NULL, 200, 0);
     td_response_t ry;
     assert_int_equal(td_get(&keyed_, "/openapi.yaml", &ry), 0);
-    record("openapi-no-key", "GET", "/openapi.yaml", &ry, NULL, NULL, REQ_UNCHECKED);
+    record(&keyed_, "openapi-no-key", "GET", "/openapi.yaml", NULL, &ry, NULL, NULL, REQ_UNCHECKED);
     td_response_free(&ry);
     const char *key[] = {"X-API-Key: conformance-key", NULL};
     exchange_on(&keyed_, "models-key", "GET", "/v1/models", key, NULL, NULL, 200, 0);
+    const char *bearer[] = {"Authorization: Bearer conformance-key", NULL};
+    exchange_on(&keyed_, "connection-bearer", "POST", "/v1/connection", bearer, "application/json",
+                "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]]}", 200, REQ_VALID);
     static const char *const compute[] = {"/v1/connection", "/v1/displacement", "/v1/sweep",
                                           "/v1/height-functions", "/v1/optimal-gait"};
     for (size_t i = 0; i < sizeof compute / sizeof *compute; i++)
@@ -410,7 +441,8 @@ static void test_optimal_gait(void **state)
     const char *h[] = {"Content-Type: application/json", NULL};
     assert_int_equal(td_request(&hurried_, "POST", "/v1/optimal-gait", h, og, &r), 0);
     assert_true(r.status == 504 || r.status == 200);
-    record("optimal-gait-deadline", "POST", "/v1/optimal-gait", &r, "application/json", og, REQ_VALID);
+    record(&hurried_, "optimal-gait-deadline", "POST", "/v1/optimal-gait", NULL, &r, "application/json", og,
+           REQ_VALID);
     td_response_free(&r);
     post("optimal-gait-422-rtol", "/v1/optimal-gait",
          "{\"model\":{\"preset\":\"purcell\"},\"tolerance\":{\"rtol\":1e-14}}", 422);
@@ -429,13 +461,14 @@ static void test_not_found(void **state)
     exchange_on(&daemon_, "healthz-405", "POST", "/healthz", NULL, "application/json", "{}", 405, 0);
 }
 
-/* Run the validator on dir; returns its exit status, its output in *out (malloc'd). */
-static int run_validator(const char *dir, int partial, char **out)
+/* Run the validator on dir against doc (NULL: the document under test);
+ * returns its exit status, its output in *out (malloc'd). */
+static int run_validator_doc(const char *doc, const char *dir, int partial, char **out)
 {
     char script[512], cmd[1400];
     validator_path(script, sizeof script);
     snprintf(cmd, sizeof cmd, "'%s' '%s' %s '%s' '%s' 2>&1", PYTHON, script,
-             partial ? "--partial" : "", openapi_path(), dir);
+             partial ? "--partial" : "", doc ? doc : openapi_path(), dir);
     FILE *p = popen(cmd, "r");
     assert_non_null(p);
     size_t cap = 4096, len = 0;
@@ -454,6 +487,11 @@ static int run_validator(const char *dir, int partial, char **out)
     int st = pclose(p);
     *out = buf;
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static int run_validator(const char *dir, int partial, char **out)
+{
+    return run_validator_doc(NULL, dir, partial, out);
 }
 
 static void test_validate(void **state)
@@ -518,6 +556,16 @@ static void drop_problem_status(json_t *ex, json_t *b) { (void)ex; json_object_d
 static void status_418(json_t *ex, json_t *b) { (void)b; json_object_set_new(ex, "status", json_integer(418)); }
 static void drop_solutions(json_t *ex, json_t *b) { (void)ex; json_object_del(b, "solutions"); }
 static void null_height(json_t *ex, json_t *b) { (void)ex; json_object_set_new(b, "height", json_null()); }
+static void cache_header(json_t *ex, json_t *b)
+{
+    (void)b;
+    json_object_set_new(json_object_get(ex, "headers"), "X-Cache", json_string("HIT"));
+}
+static void bad_etag(json_t *ex, json_t *b)
+{
+    (void)b;
+    json_object_set_new(json_object_get(ex, "headers"), "ETag", json_string("W/\"abc\""));
+}
 static void bad_request(json_t *ex, json_t *b)
 {
     (void)b;
@@ -542,6 +590,8 @@ static void test_validator_rejects_mutations(void **state)
         {"sweep-circle", "neg-status-418", status_418},
         {"optimal-gait-purcell", "neg-drop-solutions", drop_solutions},
         {"height-zero-level", "neg-null-height", null_height},
+        {"healthz", "neg-undocumented-header", cache_header},
+        {"models", "neg-bad-etag", bad_etag},
         {"connection-middle", "neg-bad-request", bad_request},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
@@ -567,6 +617,69 @@ static void test_validator_rejects_mutations(void **state)
     }
 }
 
+/* The document with `from` replaced by `to` (once; the text must be there). */
+static void broken_copy(const char *from, const char *to, const char *dst)
+{
+    FILE *f = fopen(openapi_path(), "rb");
+    assert_non_null(f);
+    assert_int_equal(fseek(f, 0, SEEK_END), 0);
+    long n = ftell(f);
+    assert_true(n > 0);
+    rewind(f);
+    char *doc = malloc((size_t)n + 1);
+    assert_non_null(doc);
+    assert_int_equal(fread(doc, 1, (size_t)n, f), (size_t)n);
+    doc[n] = '\0';
+    fclose(f);
+    char *at = strstr(doc, from);
+    if (!at)
+        print_message("openapi.yaml no longer contains %s\n", from);
+    assert_non_null(at);
+    FILE *o = fopen(dst, "wb");
+    assert_non_null(o);
+    fwrite(doc, 1, (size_t)(at - doc), o);
+    fputs(to, o);
+    fputs(at + strlen(from), o);
+    assert_int_equal(fclose(o), 0);
+    free(doc);
+}
+
+/* Each copy of the document with one OpenAPI 3.0 mistake must be rejected,
+ * with the validator naming it (the exchanges are the recorded ones). */
+static void test_validator_rejects_broken_documents(void **state)
+{
+    (void)state;
+    struct {
+        const char *from, *to, *expect;
+    } cases[] = {
+        {"circle: \"#/components/schemas/CircleGait\"", "circle: \"#/components/schemas/EllipseGait\"",
+         "does not list 'circle', its mapping key"},
+        {"enum: [cw, ccw, null], description: \"bounded", "enum: [cw, ccw], description: \"bounded",
+         "does not list null"},
+        {"\n        version: connection-1\n", "\n        version: 12\n", "12 is not of type 'string'"},
+        {"description: \"ascending, opposite signs\"}", "description: ascending, opposite signs}",
+         "'opposite signs' is not an OpenAPI 3.0 schema keyword"},
+        {"      headers:\n        ETag: {$ref: \"#/components/headers/ETag\"}\n", "      headers:\n",
+         "header ETag is not documented"},
+        {"      security: []   # never needs the API key\n", "      security: [{bearerAuth: []}]\n",
+         "answered without the key"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        char doc[300];
+        char *out = NULL;
+        snprintf(doc, sizeof doc, "%s/broken-%zu.yaml", dir_, i);
+        broken_copy(cases[i].from, cases[i].to, doc);
+        int rc = run_validator_doc(doc, dir_, 1, &out);
+        if (rc != 1 || !strstr(out, cases[i].expect))
+            fprintf(stderr, "broken document %zu (%s) was not rejected as expected (rc %d):\n%s",
+                    i, cases[i].to, rc, out);
+        assert_int_equal(rc, 1);
+        assert_non_null(strstr(out, cases[i].expect));
+        free(out);
+        unlink(doc);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -579,6 +692,7 @@ int main(void)
         cmocka_unit_test(test_not_found),
         cmocka_unit_test(test_validate),
         cmocka_unit_test(test_validator_rejects_mutations),
+        cmocka_unit_test(test_validator_rejects_broken_documents),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -8,7 +8,10 @@ EXCHANGE_DIR holds one JSON file per exchange (written by
 tests/test_openapi_conformance.c):
   {"name", "method", "path", "status", "content_type", "allow": str|null,
    "body": text, "request_content_type": str|null, "request": text|null,
-   "validate_request": bool, "request_invalid": bool (optional)}
+   "validate_request": bool, "request_invalid": bool (optional),
+   "headers": {name: value} (the response headers of RESPONSE_HEADERS present),
+   "request_headers": [name] (the request headers sent, Content-Type aside),
+   "keyed": bool (the daemon had an API key)}
 
 For each exchange the operation (path + method) is looked up in the document;
 an unknown path must be a documented-style 404 (components.responses.NotFound),
@@ -23,9 +26,23 @@ every member of its model.  Every operation of the document must be exercised at
 once (so a new endpoint cannot go unchecked), and every member of every
 recorded 200 answer must be typed (a value of another type makes it fail).
 
-OpenAPI 3.0 schemas are translated to JSON Schema draft 7: nullable: true makes
-it anyOf [{type: null}, the schema] (so also for an enum or allOf), a boolean exclusiveMinimum/Maximum becomes
-the draft-7 number form, discriminator/example are dropped.  Response schemas
+OpenAPI 3.0 schemas are translated to JSON Schema draft 7 with the 3.0.3
+semantics: nullable: true adds "null" to the schema's own type and nothing
+else, so an enum must list null and an allOf/oneOf/$ref must itself admit
+null for a null to pass (nullable without a type, or next to a $ref, is a
+document error: it has no effect); a boolean exclusiveMinimum/Maximum becomes
+the draft-7 number form; a discriminator must have a mapping whose values are
+$refs to exactly the oneOf/anyOf schemas, each of which requires the property
+and lists its mapping keys in an enum, and an instance is validated against
+the schema its property value maps to (a value outside the mapping fails).
+Every example in the document (media types, schemas, parameters, headers,
+components.examples) must validate against its schema (strictly in
+responses).  Recorded response headers (ETag, X-Cache, Retry-After,
+WWW-Authenticate, Allow) must be documented for their response and match
+their schema; a request header (If-None-Match) must be a documented parameter
+of its operation; a 401 must come from an operation with security, and an
+answer without a key from a keyed daemon from one with security: [].
+Response schemas
 are validated strictly: an object schema that lists properties and says nothing
 about additionalProperties is closed, so an undocumented member of an answer is
 a failure (the document must describe the answer completely).  Request schemas
@@ -44,13 +61,30 @@ import yaml
 import jsonschema
 
 METHODS = ("get", "put", "post", "delete", "options", "head", "patch", "trace")
+# Response headers of the daemon that the document must describe where they occur.
+RESPONSE_HEADERS = ("etag", "x-cache", "retry-after", "www-authenticate", "allow")
+# Request headers that are credentials (described by securitySchemes, not parameters).
+CREDENTIAL_HEADERS = ("authorization", "x-api-key")
 DOC_ERRORS = []
+
+
+SCHEMA_KEYWORDS = {
+    "title", "multipleOf", "maximum", "exclusiveMaximum", "minimum", "exclusiveMinimum",
+    "maxLength", "minLength", "pattern", "maxItems", "minItems", "uniqueItems",
+    "maxProperties", "minProperties", "required", "enum", "type", "allOf", "oneOf",
+    "anyOf", "not", "items", "properties", "additionalProperties", "description",
+    "format", "default", "nullable", "discriminator", "readOnly", "writeOnly", "xml",
+    "externalDocs", "example", "deprecated", "$ref"}
 
 
 def check_doc_schema(s, where):
     """OpenAPI 3.0 rules a draft-7 validator would not notice."""
     if not isinstance(s, dict):
         return
+    for k in s:
+        if k not in SCHEMA_KEYWORDS and not str(k).startswith("x-"):
+            # e.g. an unquoted comma in a flow-mapping description makes a bogus key
+            DOC_ERRORS.append("%s: %r is not an OpenAPI 3.0 schema keyword" % (where, k))
     for k in ("exclusiveMinimum", "exclusiveMaximum"):
         if k in s and not isinstance(s[k], bool):
             DOC_ERRORS.append("%s: %s must be a boolean in OpenAPI 3.0 (with minimum/maximum)" % (where, k))
@@ -63,7 +97,14 @@ def check_doc_schema(s, where):
             isinstance(s["default"], bool) or not isinstance(s["default"], (int, float))):
         DOC_ERRORS.append("%s: default %r of a %s is not a number" % (where, s["default"], s["type"]))
     if s.get("nullable") and "type" not in s and "$ref" not in s:
-        DOC_ERRORS.append("%s: nullable without type" % where)
+        DOC_ERRORS.append("%s: nullable without type (no effect in OpenAPI 3.0.3)" % where)
+    if "$ref" in s and len(s) > 1:
+        DOC_ERRORS.append("%s: members next to $ref (%s) are ignored in OpenAPI 3.0"
+                          % (where, ", ".join(sorted(k for k in s if k != "$ref"))))
+    if s.get("nullable") and isinstance(s.get("enum"), list) and None not in s["enum"]:
+        DOC_ERRORS.append("%s: nullable enum %r does not list null, so null is refused" % (where, s["enum"]))
+    if "discriminator" in s:
+        check_discriminator(s, where)
     if "type" in s and isinstance(s["type"], list):
         DOC_ERRORS.append("%s: type must be a single string in OpenAPI 3.0" % where)
     req = s.get("required")
@@ -74,6 +115,69 @@ def check_doc_schema(s, where):
                 DOC_ERRORS.append("%s: required member %r is not a declared property" % (where, r))
 
 
+SPEC = {}
+SCHEMA_EXAMPLES = {}   # where -> schema with an `example`, met while translating
+
+
+def schema_at(ref):
+    """The schema a local $ref names, or None."""
+    if not isinstance(ref, str) or not ref.startswith("#/components/schemas/"):
+        return None
+    return SPEC.get("components", {}).get("schemas", {}).get(ref[len("#/components/schemas/"):])
+
+
+def check_discriminator(s, where):
+    """A discriminator selects a schema only through an explicit mapping to
+    named schemas that are exactly the oneOf/anyOf branches."""
+    d = s["discriminator"]
+    prop = d.get("propertyName") if isinstance(d, dict) else None
+    branches = s.get("oneOf") or s.get("anyOf")
+    if not prop or not isinstance(branches, list):
+        DOC_ERRORS.append("%s: discriminator needs propertyName and oneOf/anyOf" % where)
+        return
+    mapping = d.get("mapping")
+    if not isinstance(mapping, dict) or not mapping:
+        DOC_ERRORS.append("%s: discriminator without a mapping (implicit names are the schema "
+                          "names, not the %s values)" % (where, prop))
+        return
+    refs = []
+    for i, b in enumerate(branches):
+        if not isinstance(b, dict) or set(b) != {"$ref"}:
+            DOC_ERRORS.append("%s/%d: a discriminator cannot select an inline schema" % (where, i))
+        else:
+            refs.append(b["$ref"])
+    if sorted(set(mapping.values())) != sorted(set(refs)):
+        DOC_ERRORS.append("%s: discriminator mapping %s does not name exactly the branches %s"
+                          % (where, sorted(set(mapping.values())), sorted(refs)))
+    for key, ref in mapping.items():
+        target = schema_at(ref)
+        if target is None:
+            DOC_ERRORS.append("%s: discriminator mapping %s -> %s is not a component schema" % (where, key, ref))
+            continue
+        if prop not in (target.get("required") or []):
+            DOC_ERRORS.append("%s: %s does not require the discriminator %s" % (where, ref, prop))
+        enum = ((target.get("properties") or {}).get(prop) or {}).get("enum")
+        if not isinstance(enum, list) or key not in enum:
+            DOC_ERRORS.append("%s: %s.%s does not list %r, its mapping key" % (where, ref, prop, key))
+
+
+def discriminate(s, out):
+    """draft-7 form of a (checked) discriminator: the property must be a mapping
+    key, and the instance must validate against the schema that key names."""
+    d = s.get("discriminator")
+    if not isinstance(d, dict) or not isinstance(d.get("mapping"), dict) or not d.get("propertyName"):
+        return out
+    prop, mapping = d["propertyName"], d["mapping"]
+    rules = [{"if": {"type": "object"},
+              "then": {"required": [prop], "properties": {prop: {"enum": sorted(mapping)}}}}]
+    for key, ref in sorted(mapping.items()):
+        rules.append({"if": {"type": "object", "required": [prop], "properties": {prop: {"const": key}}},
+                      "then": {"$ref": ref}})
+    out.setdefault("allOf", [])
+    out["allOf"] = list(out["allOf"]) + rules
+    return out
+
+
 def translate(s, strict, where="schema"):
     """OpenAPI 3.0 schema object -> draft-7 JSON Schema (new object)."""
     if isinstance(s, list):
@@ -81,6 +185,8 @@ def translate(s, strict, where="schema"):
     if not isinstance(s, dict):
         return s
     check_doc_schema(s, where)
+    if "example" in s and where not in SCHEMA_EXAMPLES:
+        SCHEMA_EXAMPLES[where] = s
     if "$ref" in s:
         return {"$ref": s["$ref"]}
     out = {}
@@ -108,15 +214,18 @@ def translate(s, strict, where="schema"):
             del out[k]
     if strict and "properties" in out and "additionalProperties" not in out:
         out["additionalProperties"] = False
-    if s.get("nullable"):
-        # null, or the schema as written (which may also carry allOf/enum).
-        out = {"anyOf": [{"type": "null"}, out]}
-    return out
+    if s.get("nullable") and isinstance(out.get("type"), str):
+        # OpenAPI 3.0.3: nullable adds null to the type, nothing more (enum,
+        # allOf, oneOf... still apply to a null).
+        out["type"] = [out["type"], "null"]
+    return discriminate(s, out)
 
 
 def load_spec(path):
     with open(path) as f:
         spec = yaml.safe_load(f)
+    SPEC.clear()
+    SPEC.update(spec)
     if not str(spec.get("openapi", "")).startswith("3.0"):
         DOC_ERRORS.append("openapi: expected a 3.0.x document")
     return spec
@@ -178,6 +287,65 @@ def is_json(ct):
     return b == "application/json" or b.endswith("+json")
 
 
+def header_value(schema, text):
+    """A header's text as the JSON value its (simple) schema describes."""
+    t = (schema or {}).get("type")
+    try:
+        if t == "integer":
+            return int(text)
+        if t == "number":
+            return float(text)
+    except ValueError:
+        pass
+    return text
+
+
+def check_headers(chk, ex, op, response, where):
+    """Recorded response headers documented and valid; request headers documented."""
+    spec = chk.spec
+    fails = []
+    documented = {k.lower(): resolve(spec, v) for k, v in (response.get("headers") or {}).items()}
+    for name, value in sorted((ex.get("headers") or {}).items()):
+        h = documented.get(name.lower())
+        if name.lower() not in RESPONSE_HEADERS:
+            continue
+        if h is None:
+            fails.append("%s: header %s is not documented for this response" % (where, name))
+            continue
+        schema = h.get("schema") or {}
+        fails += chk.validate(schema, header_value(schema, value), True, "%s header %s" % (where, name))
+    if op is None:
+        return fails
+    params = [resolve(spec, p) for p in (op.get("parameters") or [])]
+    header_params = {p.get("name", "").lower() for p in params if p.get("in") == "header"}
+    security = op.get("security", spec.get("security", []))
+    schemes = spec.get("components", {}).get("securitySchemes", {})
+    credential_headers = set()
+    for requirement in security:
+        for sname in requirement:
+            sch = resolve(spec, schemes.get(sname, {}))
+            if sch.get("type") == "http":
+                credential_headers.add("authorization")
+            elif sch.get("type") == "apiKey" and sch.get("in") == "header":
+                credential_headers.add(sch.get("name", "").lower())
+    for name in ex.get("request_headers") or []:
+        n = name.lower()
+        if n in CREDENTIAL_HEADERS:
+            if n not in credential_headers:
+                fails.append("%s: request header %s is a credential no security requirement of "
+                             "the operation names" % (where, name))
+        elif n != "content-type" and n not in header_params:
+            fails.append("%s: request header %s is not a documented parameter" % (where, name))
+    open_op = security == [] or {} in security
+    sent_key = any(n.lower() in CREDENTIAL_HEADERS for n in ex.get("request_headers") or [])
+    if str(ex["status"]) == "401" and open_op:
+        fails.append("%s: a 401 from an operation whose security is empty" % where)
+    if ex.get("keyed") and not sent_key and str(ex["status"]) != "401" and not open_op:
+        fails.append("%s: answered without the key, but the operation documents security %s"
+                     % (where, security))
+    return fails
+
+
 def check_exchange(chk, ex, exercised):
     spec = chk.spec
     name = ex.get("name", "?")
@@ -219,6 +387,7 @@ def check_exchange(chk, ex, exercised):
             return ["%s: %s %s answered %s, which openapi.yaml does not document (documented: %s)"
                     % (name, ex["method"], path, status, ", ".join(sorted(responses)))]
     where = "%s (%s %s %s)" % (name, ex["method"], path, status)
+    fails += check_headers(chk, ex, op, response, where)
     content = response.get("content")
     body = ex.get("body") or ""
     if not content:
@@ -296,6 +465,59 @@ def check_exchange(chk, ex, exercised):
                 else:
                     fails += chk.validate(media["schema"], inst, False, where + " request")
     return fails
+
+
+def check_examples(chk):
+    """Every example of the document validates against its schema: media-type
+    example/examples (responses strictly), parameter and header examples, and
+    the example of every schema met (validated as written)."""
+    spec = chk.spec
+    fails = []
+
+    def media_examples(media, strict, where):
+        schema = media.get("schema")
+        if schema is None:
+            return
+        cases = []
+        if "example" in media:
+            cases.append(("example", media["example"]))
+        for ename, e in (media.get("examples") or {}).items():
+            e = resolve(spec, e)
+            if "value" in e:
+                cases.append(("examples/" + ename, e["value"]))
+        for label, value in cases:
+            fails.extend(chk.validate(schema, value, strict, "%s %s" % (where, label)))
+
+    def param_like(obj, where):
+        obj = resolve(spec, obj)
+        schema = obj.get("schema")
+        if schema is not None and "example" in obj:
+            fails.extend(chk.validate(schema, obj["example"], False, where + " example"))
+        for ct, media in (obj.get("content") or {}).items():
+            media_examples(media, False, "%s %s" % (where, ct))
+
+    for pname, item in spec.get("paths", {}).items():
+        for m, op in item.items():
+            if m not in METHODS:
+                continue
+            for i, prm in enumerate((op.get("parameters") or [])):
+                param_like(prm, "%s %s parameter %d" % (m, pname, i))
+            rb = resolve(spec, op.get("requestBody", {}))
+            for ct, media in (rb.get("content") or {}).items():
+                media_examples(media, False, "%s %s request %s" % (m, pname, ct))
+            for st, resp in op.get("responses", {}).items():
+                resp = resolve(spec, resp)
+                for ct, media in (resp.get("content") or {}).items():
+                    media_examples(media, is_json(ct), "%s %s %s %s" % (m, pname, st, ct))
+                for hname, h in (resp.get("headers") or {}).items():
+                    param_like(h, "%s %s %s header %s" % (m, pname, st, hname))
+    comps = spec.get("components", {})
+    for kind in ("parameters", "headers"):
+        for n, obj in (comps.get(kind) or {}).items():
+            param_like(obj, "components/%s/%s" % (kind, n))
+    for where, schema in sorted(SCHEMA_EXAMPLES.items()):
+        fails.extend(chk.validate(schema, schema["example"], False, where + " example"))
+    return ["example: " + f for f in fails]
 
 
 def truncate(v):
@@ -414,6 +636,7 @@ def main(argv):
             print("openapi: note: component schema %s is not referenced" % name)
     fails = sorted(set(DOC_ERRORS))
     DOC_ERRORS.clear()
+    fails += check_examples(chk)
     exercised = set()
     files = sorted(f for f in os.listdir(argv[2]) if f.endswith(".json"))
     if not files:
