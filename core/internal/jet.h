@@ -1,4 +1,4 @@
-/* jet: truncated Taylor polynomials in the two shape variables (phi1, phi2),
+/* jet (core internals): truncated Taylor polynomials in the two shape variables (phi1, phi2),
  * total order <= 3, the arithmetic that carries exact partial derivatives of
  * A(phi) (paper eq. body_vel_connection) through the frame change.
  * Coefficients are Taylor coefficients (d^(i+j) f / dphi1^i dphi2^j divided
