@@ -32,13 +32,12 @@ void api_error_init(api_error_t *err);
 int api_error_set(api_error_t *err, int status, const char *type, const char *field,
                   const char *fmt, ...) __attribute__((format(printf, 5, 6)));
 /* Map a core failure to HTTP: invalid_argument -> 422, limit_exceeded -> 504 when
- * the deadline passed (else 422), did_not_converge / singular -> 422, nomem -> 500.
+ * the budget's deadline passed (else 422), did_not_converge / singular -> 422, nomem -> 500.
  * The core field is appended to `field_prefix` ("/model" + "/links/1"). */
 int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field_prefix);
 
 /* What a worker gives run(). */
 typedef struct api_ctx {
-    double deadline;             /* absolute, seconds on CLOCK_MONOTONIC; 0 = none */
     /* Process-wide store for expensive intermediate products that several
      * requests share (e.g. minimum-perturbation fields), memory first then
      * SQLite.  Either function may be NULL (no store).  get returns 1 and a
@@ -47,7 +46,9 @@ typedef struct api_ctx {
     int (*blob_get)(void *store, const char *key, void **data, size_t *len);
     void (*blob_put)(void *store, const char *key, const void *data, size_t len);
     /* Deadline, cancellation flag and progress of this computation; what
-     * run() hands to every long core call.  Never NULL from the pool. */
+     * run() hands to every long core call (NULL = unlimited; never NULL
+     * from the pool).  A run() of several long steps hands each a span
+     * (gd_budget_span) so the progress of the whole never goes back. */
     const gd_budget_t *budget;
 } api_ctx_t;
 
@@ -63,7 +64,8 @@ typedef struct api_endpoint {
      * must give identical canonical JSON).  On failure returns NULL and fills err. */
     void *(*parse)(const json_t *body, json_t **canonical, api_error_t *err);
     /* Returns the answer object (new reference) or NULL with err filled.  Must
-     * check ctx->deadline in long computations (core takes it as an argument). */
+     * pass ctx->budget to long computations (core checks it and reports
+     * progress on it). */
     json_t *(*run)(const void *req, const api_ctx_t *ctx, api_error_t *err);
     void (*free_req)(void *req);
     /* Optional: the same answer as run(), already encoded as compact JSON text

@@ -20,7 +20,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "api.h"
 #include "connection.h"
@@ -168,13 +167,6 @@ fail:
     return NULL;
 }
 
-static double now_monotonic(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* A core failure at shape i: core names the shape "phi", frame inputs
  * "frame..." (relative to the body) and model parameters relative to the
  * model (a metric that is not positive definite names nothing: the model). */
@@ -207,11 +199,17 @@ static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, 
     int order = r->derivatives ? 1 : 0;
     int ok = 1;
     for (size_t i = 0; ok && i < r->n; i++) {
-        if ((i & 1023) == 0 && ctx && ctx->deadline > 0 && now_monotonic() > ctx->deadline) {
-            api_error_set(err, UNPROCESSABLE, "limit_exceeded", "/shapes",
-                          "deadline passed after %zu of %zu shapes", i, r->n);
-            ok = 0;
-            break;
+        if ((i & 1023) == 0 && ctx && ctx->budget) {
+            gd_error_t be;
+            gd_error_init(&be);
+            char what[64];
+            snprintf(what, sizeof what, "after %zu of %zu shapes", i, r->n);
+            if (gd_budget_check(ctx->budget, what, &be) != GD_OK) {
+                api_error_from_core(err, &be, "/shapes");
+                ok = 0;
+                break;
+            }
+            gd_budget_progress(ctx->budget, (double)i / (double)r->n, "evaluate");
         }
         gd_conn_t c;
         gd_error_t ce;

@@ -286,13 +286,16 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         return NULL;
     gd_error_t ce;
     gd_error_init(&ce);
-    double deadline = ctx ? ctx->deadline : 0;
+    /* one span per method asked for, in the order they run */
+    const gd_budget_t *budget = ctx ? ctx->budget : NULL;
+    int want_exact = (r->methods & 1u) || r->samples > 0 || r->costs;
+    int nsteps = want_exact + !!(r->methods & 2u) + !!(r->methods & 4u), step = 0;
+    gd_budget_t span;
     double ex[3] = {0}, bvi[3] = {0}, cb[3] = {0}, twist[3] = {0};
     gd_disp_stats_t stats = {0, 0, 0};
     gd_disp_sample_t *samples = NULL;
     json_t *out = NULL;
     gd_status_t st = GD_OK;
-    int want_exact = (r->methods & 1u) || r->samples > 0 || r->costs;
     if (r->samples > 0 && !(samples = calloc((size_t)r->samples, sizeof *samples))) {
         api_error_set(err, 500, "internal", "", "out of memory");
         goto done;
@@ -308,13 +311,21 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
             goto done;
         }
     }
-    if (want_exact)
-        st = gd_displacement_exact(&r->model, &fr.frame, &r->gait, &r->tol, deadline, ex, &stats,
+    if (want_exact) {
+        span = gd_budget_span(budget, (double)step / nsteps, (double)(step + 1) / nsteps);
+        step++;
+        st = gd_displacement_exact(&r->model, &fr.frame, &r->gait, &r->tol, &span, ex, &stats,
                                    samples, (size_t)r->samples, &ce);
-    if (st == GD_OK && (r->methods & 2u))
-        st = gd_displacement_bvi(&r->model, &fr.frame, &r->gait, &r->tol, deadline, bvi, &ce);
-    if (st == GD_OK && (r->methods & 4u))
-        st = gd_displacement_cbvi(&r->model, &fr.frame, &r->gait, &r->tol, deadline, twist, cb, &ce);
+    }
+    if (st == GD_OK && (r->methods & 2u)) {
+        span = gd_budget_span(budget, (double)step / nsteps, (double)(step + 1) / nsteps);
+        step++;
+        st = gd_displacement_bvi(&r->model, &fr.frame, &r->gait, &r->tol, &span, bvi, &ce);
+    }
+    if (st == GD_OK && (r->methods & 4u)) {
+        span = gd_budget_span(budget, (double)step / nsteps, (double)(step + 1) / nsteps);
+        st = gd_displacement_cbvi(&r->model, &fr.frame, &r->gait, &r->tol, &span, twist, cb, &ce);
+    }
     if (st != GD_OK) {
         /* Every integration failure comes from the gait (the model and
          * frame were validated in parse): name it when core names nothing. */

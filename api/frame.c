@@ -156,8 +156,10 @@ static int resolve_minpert(const api_frame_req_t *req, const gd_model_t *model,
     free(blob);
     blob = NULL;
     if (!field) {
+        /* quiet: the frame is a preliminary of the endpoint's own progress */
+        gd_budget_t quiet = gd_budget_quiet(ctx ? ctx->budget : NULL);
         gd_status_t st = gd_minpert_solve(model, (const double (*)[2])req->region, (int)req->grid,
-                                          ctx ? ctx->deadline : 0, &field, &ge);
+                                          &quiet, &field, &ge);
         if (st != GD_OK) {
             free(key);
             return api_error_from_core(err, &ge, "/frame_options");

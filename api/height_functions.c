@@ -278,10 +278,17 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         return NULL;
     gd_error_t ge;
     gd_error_init(&ge);
-    double deadline = ctx ? ctx->deadline : 0;
+    /* the grid, then (when asked) one zero set per component, in spans */
+    const gd_budget_t *budget = ctx ? ctx->budget : NULL;
+    int nzl = 0;
+    for (int c = 0; c < 3; c++)
+        nzl += r->zero_level && (r->components & (1u << c));
+    double grid_share = nzl ? 0.5 : 1.0;
+    gd_budget_t span = gd_budget_span(budget, 0.0, grid_share);
     gd_height_grid_t grid;
     json_t *ans = NULL, *height = NULL, *zl = NULL, *tol_abs = NULL;
-    gd_status_t st = gd_height_grid(&r->model, &fr.frame, r->axis, r->components, deadline, &grid, &ge);
+    gd_status_t st = gd_height_grid(&r->model, &fr.frame, r->axis, r->components, &span, &grid,
+                                    &ge);
     if (st != GD_OK) {
         /* a value that cannot be computed is a node of the requested grid */
         api_error_from_core(err, &ge, ge.field[0] ? "" : "/grid");
@@ -293,7 +300,7 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
     zl = r->zero_level ? json_object() : NULL;
     tol_abs = json_object();
     ok = height && tol_abs && (!r->zero_level || zl);
-    for (int c = 0; ok && c < 3; c++) {
+    for (int c = 0, k = 0; ok && c < 3; c++) {
         if (!grid.H[c])
             continue;
         json_t *g = grid_json(grid.H[c], r->axis);
@@ -301,8 +308,11 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         if (!ok || !r->zero_level)
             continue;
         gd_height_fn_t hfn = {.model = &r->model, .frame = &fr.frame, .component = c};
+        span = gd_budget_span(budget, grid_share + (1 - grid_share) * k / nzl,
+                              grid_share + (1 - grid_share) * (k + 1) / nzl);
+        k++;
         gd_contour_opts_t o = {.fn = gd_height_point, .data = &hfn,
-                               .junction_tol = r->junction_tol, .deadline = deadline};
+                               .junction_tol = r->junction_tol, .budget = &span};
         gd_zero_set_t z;
         st = gd_zero_level(grid.H[c], r->axis, &o, &z, &ge);
         if (st != GD_OK) {

@@ -27,6 +27,10 @@
 #define OPTIMAL_GAIT_VERSION "optimal-gait-2"
 #define UNPROCESSABLE 422
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
+#define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
+/* a constant's value as text, for the method descriptions */
+#define STRINGIFY_(x) #x
+#define STRINGIFY(x) STRINGIFY_(x)
 
 static const char *const members[] = {"model", "bound", "search", "tolerance", "points",
                                       "compare_zero_level", "frame", "frame_options", NULL};
@@ -308,7 +312,7 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
                      "symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to "
                      "the bound, exact re-integration against the unperturbed loop in the same "
                      "representation (fourier: the series of the gait's vertices, smooth gaits; "
-                     "resampled_spline: 256 vertices; half_loop: linear gaits, the half closed by "
+                     "resampled_spline: " STRINGIFY(GD_PMP_CHECK_POINTS) " vertices; half_loop: linear gaits, the half closed by "
                      "the diagonal chord, which moves by exactly x/2); passed when no dx exceeds "
                      "tolerance");
 }
@@ -356,7 +360,7 @@ typedef struct {
 } zl_t;
 
 static int zero_level(const og_req_t *r, const api_frame_t *fr, const gd_pmp_result_t *res,
-                      double deadline, zl_t *zl, api_error_t *err)
+                      const gd_budget_t *budget, zl_t *zl, api_error_t *err)
 {
     double hw = 0;
     if (r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
@@ -379,13 +383,15 @@ static int zero_level(const og_req_t *r, const api_frame_t *fr, const gd_pmp_res
     gd_height_grid_t grid;
     gd_error_t ge;
     gd_error_init(&ge);
-    gd_status_t st = gd_height_grid(&r->model, &fr->frame, zl->axis, 1u << GD_HX, deadline, &grid,
+    gd_budget_t span = gd_budget_span(budget, 0.0, 0.5);
+    gd_status_t st = gd_height_grid(&r->model, &fr->frame, zl->axis, 1u << GD_HX, &span, &grid,
                                     &ge);
     if (st != GD_OK)
         return api_error_from_core(err, &ge, "");
     gd_height_fn_t hfn = {.model = &r->model, .frame = &fr->frame, .component = GD_HX};
+    span = gd_budget_span(budget, 0.5, 1.0);
     gd_contour_opts_t o = {.fn = gd_height_point, .data = &hfn, .junction_tol = -1,
-                           .deadline = deadline};
+                           .budget = &span};
     st = gd_zero_level(grid.H[GD_HX], zl->axis, &o, &zl->z, &ge);
     gd_height_grid_free(&grid);
     if (st != GD_OK)
@@ -462,12 +468,21 @@ static json_t *zero_set_summary(const zl_t *zl, const api_frame_req_t *fr)
 static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
 {
     const og_req_t *r = req;
-    double deadline = ctx ? ctx->deadline : 0;
-    gd_pmp_result_t res;
+    /* the solve, then (when asked) the zero-level comparison */
+    const gd_budget_t *budget = ctx ? ctx->budget : NULL;
+    gd_budget_t solve_span = gd_budget_span(budget, 0.0, r->compare ? SOLVE_SHARE : 1.0);
+    gd_budget_t compare_span = gd_budget_span(budget, SOLVE_SHARE, 1.0);
+    /* about 83 KB: on the heap, not a worker thread's stack */
+    gd_pmp_result_t *res = malloc(sizeof *res);
+    if (!res) {
+        api_error_set(err, 500, "internal", "", "out of memory");
+        return NULL;
+    }
     gd_error_t ce;
     gd_error_init(&ce);
-    gd_status_t st = gd_pmp_solve(&r->model, &r->pmp, deadline, &res, &ce);
+    gd_status_t st = gd_pmp_solve(&r->model, &r->pmp, &solve_span, res, &ce);
     if (st != GD_OK) {
+        free(res);
         api_error_from_core(err, &ce, "");
         return NULL;
     }
@@ -478,15 +493,15 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     json_t *out = NULL;
     if (r->compare) {
         if (!api_frame_resolve(&r->frame, &r->model, ctx, &fr, err) ||
-            !zero_level(r, &fr, &res, deadline, &zl, err))
+            !zero_level(r, &fr, res, &compare_span, &zl, err))
             goto done;
     }
     json_t *sols = json_array(), *fails = json_array(), *scan = json_array();
     out = json_object();
     int ok = sols && fails && scan && out;
-    for (size_t i = 0; ok && i < res.nsolutions; i++) {
-        const gd_pmp_solution_t *s = &res.solutions[i];
-        const gd_pmp_best_t *b = s->best_index >= 0 ? &res.best[s->best_index] : NULL;
+    for (size_t i = 0; ok && i < res->nsolutions; i++) {
+        const gd_pmp_solution_t *s = &res->solutions[i];
+        const gd_pmp_best_t *b = s->best_index >= 0 ? &res->best[s->best_index] : NULL;
         json_t *o = json_object();
         ok = o && set(o, "phi1_0", num(s->phi1_0)) &&
              set(o, "start", json_string(s->quarter.corner_start ? "corner" : "diagonal")) &&
@@ -514,8 +529,8 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         if (!ok)
             json_decref(o);
     }
-    for (size_t i = 0; ok && i < res.nfailures; i++) {
-        const gd_pmp_failure_t *f = &res.failures[i];
+    for (size_t i = 0; ok && i < res->nfailures; i++) {
+        const gd_pmp_failure_t *f = &res->failures[i];
         json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o, s:s}", "kind",
                               gd_pmp_outcome_name(f->kind), "direction",
                               f->goal == 0 ? json_null()
@@ -540,11 +555,11 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     }
     int ngoals = r->pmp.bound > 0 ? 2 : 1;
     for (int g = 0; ok && g < ngoals; g++)
-        for (int i = 0; ok && i < res.nscan; i++) {
-            int oc = res.scan_outcome[g * res.nscan + i];
-            json_t *o = json_pack("{s:o, s:o, s:o, s:s, s:o}", "phi1_0", num(res.scan_phi[i]),
-                                  "lambda3_0", num(res.scan_lambda3_0[i]),
-                                  "residual", num(res.scan_residual[g * res.nscan + i]),
+        for (int i = 0; ok && i < res->nscan; i++) {
+            int oc = res->scan_outcome[g * res->nscan + i];
+            json_t *o = json_pack("{s:o, s:o, s:o, s:s, s:o}", "phi1_0", num(res->scan_phi[i]),
+                                  "lambda3_0", num(res->scan_lambda3_0[i]),
+                                  "residual", num(res->scan_residual[g * res->nscan + i]),
                                   "outcome", gd_pmp_outcome_name(oc), "direction",
                                   ngoals == 1 ? json_null() : json_string(g == 0 ? "cw" : "ccw"));
             ok = o && json_array_append_new(scan, o) == 0;
@@ -562,7 +577,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
          set(out, "tolerance", tolerance_json(&r->pmp)) &&
          set(out, "points", json_integer(r->pmp.points)) &&
          set(out, "compare_zero_level", json_boolean(r->compare)) &&
-         set(out, "quarters_integrated", json_integer(res.quarters)) &&
+         set(out, "quarters_integrated", json_integer(res->quarters)) &&
          set(out, "version", json_string(OPTIMAL_GAIT_VERSION));
     if (ok && r->compare)
         ok = set(out, "zero_level", zero_set_summary(&zl, &r->frame));
@@ -578,7 +593,8 @@ done:
     if (zl.have)
         gd_zero_set_free(&zl.z);
     api_frame_release(&fr);
-    gd_pmp_result_free(&res);
+    gd_pmp_result_free(res);
+    free(res);
     return out;
 }
 

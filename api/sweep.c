@@ -205,7 +205,8 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     gd_error_init(&ce);
     gd_sweep_result_t res;
     json_t *out = NULL;
-    if (gd_sweep_run(&r->model, &fr.frame, &r->sweep, ctx ? ctx->deadline : 0, &res, &ce) != GD_OK) {
+    if (gd_sweep_run(&r->model, &fr.frame, &r->sweep, ctx ? ctx->budget : NULL, &res, &ce) !=
+        GD_OK) {
         /* a failed integration belongs to the swept family: name it */
         api_error_from_core(err, &ce, ce.field[0] ? "" : "/amplitudes");
         api_frame_release(&fr);

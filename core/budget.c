@@ -35,6 +35,14 @@ gd_budget_t gd_budget_span(const gd_budget_t *b, double lo, double hi)
     return s;
 }
 
+gd_budget_t gd_budget_quiet(const gd_budget_t *b)
+{
+    gd_budget_t q = gd_budget_span(b, 0.0, 1.0);
+    q.progress = NULL;
+    q.progress_user = NULL;
+    return q;
+}
+
 static int cancelled(const gd_budget_t *b)
 {
     return b && b->cancel && atomic_load_explicit(b->cancel, memory_order_relaxed) != 0;

@@ -52,6 +52,12 @@ gd_budget_t gd_budget_span(const gd_budget_t *b, double lo, double hi);
  * step that was running, e.g. "cbvi area integral") and returns it. */
 gd_status_t gd_budget_check(const gd_budget_t *b, const char *what, gd_error_t *err);
 
+/* The same deadline and flag without the progress callback: for a step
+ * that runs many times inside one report (a root finder's evaluations, the
+ * integrations of a perturbation check), whose own 0..1 would make the
+ * whole's progress go backwards.  b may be NULL. */
+gd_budget_t gd_budget_quiet(const gd_budget_t *b);
+
 /* 1 when the deadline has passed or the flag is set (no error recorded). */
 int gd_budget_exhausted(const gd_budget_t *b);
 

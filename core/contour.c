@@ -195,8 +195,8 @@ static gd_status_t curve_push(gd_curve_t *c, size_t *cap, const double p[2], gd_
 
 /* Stitch segments sharing an edge into maximal polylines. */
 static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *segs, size_t nseg,
-                          gd_field_fn fn, const void *data, double deadline, gd_zero_set_t *z,
-                          gd_error_t *err)
+                          gd_field_fn fn, const void *data, const gd_budget_t *budget,
+                          gd_zero_set_t *z, gd_error_t *err)
 {
     size_t nedges = L->nh + (size_t)(L->ny - 1) * L->nx;
     size_t *adj = malloc(2 * nedges * sizeof *adj);
@@ -248,6 +248,8 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
                 z->curves = t;
                 curve_cap = nc;
             }
+            /* tracing is the first half of gd_zero_level */
+            gd_budget_progress(budget, 0.25 * (pass + (double)s0 / (double)nseg), "zero_level");
             gd_curve_t *c = &z->curves[z->ncurves++];
             memset(c, 0, sizeof *c);
             size_t cap = 0, e = start_edge, s = s0;
@@ -255,11 +257,9 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
                 if (!have[e]) {
                     /* each edge costs up to 60 evaluations of fn: a large
                      * zero set takes seconds, so look at the clock here */
-                    if (deadline > 0 && refined++ % 64 == 0 && gd_monotonic_now() > deadline) {
-                        st = gd_error_set(err, GD_ELIMIT, "",
-                                          "deadline passed tracing zero-level curves");
+                    if (refined++ % 64 == 0 &&
+                        (st = gd_budget_check(budget, "tracing zero-level curves", err)) != GD_OK)
                         break;
-                    }
                     st = edge_point(L, F, e, fn, data, pt[e], err);
                     if (st != GD_OK)
                         break;
@@ -313,6 +313,7 @@ static gd_status_t junctions(const lattice_t *L, const double *F, const gd_conto
 {
     int nx = L->nx, ny = L->ny;
     size_t N = (size_t)nx * ny;
+    gd_budget_t span = gd_budget_span(o->budget, 0.5, 0.75); /* of gd_zero_level */
     double *gx = malloc(N * sizeof *gx), *gy = malloc(N * sizeof *gy);
     if (!gx || !gy) {
         free(gx);
@@ -330,10 +331,9 @@ static gd_status_t junctions(const lattice_t *L, const double *F, const gd_conto
     size_t cap = 0;
     double xmax = node_x(L, nx - 1), ymax = node_y(L, ny - 1);
     for (int j = 0; j < ny - 1 && st == GD_OK; j++) {
-        if (o->deadline > 0 && gd_monotonic_now() > o->deadline) {
-            st = gd_error_set(err, GD_ELIMIT, "", "deadline passed locating junctions");
+        if ((st = gd_budget_check(o->budget, "locating junctions", err)) != GD_OK)
             break;
-        }
+        gd_budget_progress(&span, (double)j / (ny - 1), "zero_level");
         for (int i = 0; i < nx - 1 && st == GD_OK; i++) {
             size_t k[4] = {(size_t)j * nx + i, (size_t)j * nx + i + 1, (size_t)(j + 1) * nx + i,
                            (size_t)(j + 1) * nx + i + 1};
@@ -484,8 +484,8 @@ static const double gl3_w[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
 static const double cubic_cell_w[4] = {-1.0 / 24, 13.0 / 24, 13.0 / 24, -1.0 / 24};
 
 gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t axis[2], int subdiv,
-                             const double *F, gd_field_fn fn, const void *data, double deadline,
-                             double *integral, gd_error_t *err)
+                             const double *F, gd_field_fn fn, const void *data,
+                             const gd_budget_t *budget, double *integral, gd_error_t *err)
 {
     *integral = 0;
     if (n < 3)
@@ -541,10 +541,8 @@ gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t a
         double yc = y0 + (j + 0.5) * hy;
         if (yc < ymin - hy || yc > ymax + hy)
             continue;
-        if (deadline > 0 && gd_monotonic_now() > deadline) {
-            st = gd_error_set(err, GD_ELIMIT, "", "deadline passed integrating a loop");
+        if ((st = gd_budget_check(budget, "integrating a loop", err)) != GD_OK)
             break;
-        }
         /* winding number along the row of cell centres: signed crossings of
          * the line y = yc, counted to the right of each centre */
         size_t nc = 0;
@@ -646,7 +644,8 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
     size_t nseg = 0;
     gd_status_t st = marching(&L, F, &segs, &nseg, err);
     if (st == GD_OK)
-        st = stitch(&L, F, segs, nseg, o->fn, o->data, o->deadline, z, err);
+        st = stitch(&L, F, segs, nseg, o->fn, o->data, o->budget, z, err);
+    gd_budget_progress(o->budget, 0.5, "zero_level");
     free(segs);
     if (st == GD_OK && o->fn)
         st = junctions(&L, F, o, z, err);
@@ -669,8 +668,9 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
         if (!cv->closed || cv->npoints < 3)
             continue;
         double v;
+        gd_budget_progress(o->budget, 0.75 + 0.25 * (double)c / (double)z->ncurves, "zero_level");
         st = gd_loop_integral((const double (*)[2])cv->points, cv->npoints, axis, 1, F, o->fn,
-                              o->data, o->deadline, &v, err);
+                              o->data, o->budget, &v, err);
         if (st == GD_OK) {
             cv->has_integral = 1;
             cv->integral = v;
@@ -678,5 +678,7 @@ gd_status_t gd_zero_level(const double *F, const gd_axis_t axis[2], const gd_con
     }
     if (st != GD_OK)
         gd_zero_set_free(z);
+    else
+        gd_budget_progress(o->budget, 1.0, "zero_level");
     return st;
 }

@@ -28,6 +28,7 @@
 
 #include <stddef.h>
 
+#include "budget.h"
 #include "gd_error.h"
 #include "height.h"
 
@@ -62,7 +63,9 @@ typedef struct {
     gd_field_fn fn;        /* exact H; NULL: linear vertices, no junctions, no integrals */
     const void *data;
     double junction_tol;    /* absolute; < 0: GD_JUNCTION_TOL_REL * max |grid value| */
-    double deadline;        /* absolute CLOCK_MONOTONIC seconds, 0 = none */
+    /* checked while tracing, locating junctions and integrating loops;
+     * progress in phase "zero_level".  NULL = none. */
+    const gd_budget_t *budget;
 } gd_contour_opts_t;
 
 #define GD_JUNCTION_TOL_REL 0.05
@@ -82,7 +85,7 @@ void gd_zero_set_free(gd_zero_set_t *z);
  * of 9 evaluations of f. */
 gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t axis[2],
                              int subdiv, const double *F, gd_field_fn fn, const void *data,
-                             double deadline, double *integral, gd_error_t *err);
+                             const gd_budget_t *budget, double *integral, gd_error_t *err);
 
 /* Signed area of a closed polygon (counter-clockwise positive). */
 double gd_polygon_area(const double (*pts)[2], size_t n);

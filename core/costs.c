@@ -214,8 +214,7 @@ gd_status_t gd_costs_of_gait(const gd_model_t *model, const gd_frame_t *frame,
     if (st == GD_OK && g_exact)
         memcpy(g, g_exact, sizeof g);
     else if (st == GD_OK)
-        st = gd_displacement_exact(model, frame, gait, tol, gd_budget_deadline_of(budget), g, NULL,
-                                   NULL, 0, err);
+        st = gd_displacement_exact(model, frame, gait, tol, budget, g, NULL, NULL, 0, err);
     if (st == GD_OK) {
         out->metric_length = len.metric_length;
         out->coordinate_length = len.coordinate_length;

@@ -89,7 +89,7 @@ typedef struct {
     const gd_gait_t *gait;
     size_t seg;
     int with_da;
-    double deadline;
+    const gd_budget_t *budget;
     long conn_evals;
     gd_error_t *err;
     gd_status_t status;          /* first failure seen inside the RHS */
@@ -111,10 +111,8 @@ static int reconstruction_rhs(double s, N_Vector yv, N_Vector ydotv, void *user)
      * ever smaller steps against the edge (~10^5 evaluations). */
     if (d->status != GD_OK)
         return -1;
-    if (gd_deadline_passed(d->deadline)) {
-        d->status = gd_error_set(d->err, GD_ELIMIT, NULL, "deadline passed during integration");
+    if ((d->status = gd_budget_check(d->budget, "integration", d->err)) != GD_OK)
         return -1;
-    }
     double ph[3][2];
     gd_gait_eval(d->gait, d->seg, s, 1, ph);
     gd_conn_t c;
@@ -184,14 +182,15 @@ static gd_status_t cvode_fail(rhs_data_t *d, gd_error_t *err, int flag, const ch
  * dense output in one-step mode towards the same tout, so the step sequence
  * and the answer are exactly those of a run without them. */
 static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
-                             const gd_gait_t *gait, const gd_disp_tol_t *tol_in, double deadline,
+                             const gd_gait_t *gait, const gd_disp_tol_t *tol_in,
+                             const gd_budget_t *budget,
                              int with_da, double s_end, const double *ts, size_t nts,
                              double (*ys)[3], double *yout, gd_disp_stats_t *stats, gd_error_t *err)
 {
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
     int n = with_da ? 6 : 3;
-    rhs_data_t d = {model, frame, gait, 0, with_da, deadline, 0, err, GD_OK};
+    rhs_data_t d = {model, frame, gait, 0, with_da, budget, 0, err, GD_OK};
     SUNContext ctx = NULL;
     N_Vector y = NULL, yo = NULL;
     SUNNonlinearSolver nls = NULL;
@@ -236,21 +235,20 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             break;
         int last = s1 >= s_end;
         s1 = fmin(s1, s_end);
-        if (gd_deadline_passed(deadline)) {
-            st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during integration");
+        if ((st = gd_budget_check(budget, "integration", err)) != GD_OK)
             goto done;
-        }
+        gd_budget_progress(budget, s0 / s_end, "exact");
         if (s1 <= s0)
             continue;
         d.seg = seg;
-        long budget = tol.max_steps - steps_total;
-        if (budget <= 0) {
+        long step_limit = tol.max_steps - steps_total;
+        if (step_limit <= 0) {
             st = gd_error_set(err, GD_ELIMIT, NULL, "integration step budget exhausted");
             goto done;
         }
         if ((seg > 0 && (flag = CVodeReInit(mem, s0, y)) != CV_SUCCESS) ||
             (flag = CVodeSetStopTime(mem, s1)) != CV_SUCCESS ||
-            (flag = CVodeSetMaxNumSteps(mem, budget)) != CV_SUCCESS) {
+            (flag = CVodeSetMaxNumSteps(mem, step_limit)) != CV_SUCCESS) {
             st = cvode_fail(&d, err, flag, "segment setup");
             goto done;
         }
@@ -269,14 +267,14 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             }
             if (tcur < tn) {
                 /* CVODE's step limit counts steps per call, so a call per
-                 * step would never meet it: the budget is checked here the
+                 * step would never meet it: the step limit is checked here the
                  * way CV_NORMAL checks it before each step */
                 long nst = 0;
                 if ((flag = CVodeGetNumSteps(mem, &nst)) != CV_SUCCESS) {
                     st = cvode_fail(&d, err, flag, "sampling");
                     goto done;
                 }
-                if (nst >= budget) {
+                if (nst >= step_limit) {
                     st = cvode_fail(&d, err, CV_TOO_MUCH_WORK, "integration");
                     goto done;
                 }
@@ -294,7 +292,7 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             memcpy(ys[next++], N_VGetArrayPointer(yo), 3 * sizeof(double));
         }
         if (nts) {
-            /* what the sampling steps left of the segment's budget */
+            /* what the sampling steps left of the segment's step limit */
             long nst = 0;
             double tcur = 0;
             if ((flag = CVodeGetNumSteps(mem, &nst)) != CV_SUCCESS ||
@@ -303,11 +301,11 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                 goto done;
             }
             if (nst > 0 && tcur < s1) {
-                if (nst >= budget) {
+                if (nst >= step_limit) {
                     st = cvode_fail(&d, err, CV_TOO_MUCH_WORK, "integration");
                     goto done;
                 }
-                if ((flag = CVodeSetMaxNumSteps(mem, budget - nst)) != CV_SUCCESS) {
+                if ((flag = CVodeSetMaxNumSteps(mem, step_limit - nst)) != CV_SUCCESS) {
                     st = cvode_fail(&d, err, flag, "segment setup");
                     goto done;
                 }
@@ -324,6 +322,7 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             goto done;
         }
     }
+    gd_budget_progress(budget, 1.0, "exact");
     for (; next < nts; next++)
         memcpy(ys[next], yv, 3 * sizeof *yv);
     for (int i = 0; i < n; i++) {
@@ -437,7 +436,8 @@ static int cmp_sample_map(const void *a, const void *b)
 
 /* The cycle (g, and dg/da after it when with_da) and its samples. */
 static gd_status_t exact_cycle(const gd_model_t *model, const gd_frame_t *frame,
-                               const gd_gait_t *gait, const gd_disp_tol_t *tol, double deadline,
+                               const gd_gait_t *gait, const gd_disp_tol_t *tol,
+                               const gd_budget_t *budget,
                                int with_da, int allow_quarter, double *yout,
                                gd_disp_stats_t *stats, gd_disp_sample_t *samples, size_t nsamples,
                                gd_error_t *err)
@@ -473,7 +473,7 @@ static gd_status_t exact_cycle(const gd_model_t *model, const gd_frame_t *frame,
             ts[i] = map[i].sigma;
     }
     double y[6];
-    gd_status_t st = integrate(model, frame, gait, tol, deadline, with_da, quarter ? 0.25 : 1.0,
+    gd_status_t st = integrate(model, frame, gait, tol, budget, with_da, quarter ? 0.25 : 1.0,
                                ts, nsamples, ys, y, stats, err);
     if (st == GD_OK && quarter) {
         double g1[3] = {y[0], y[1], y[2]}, H[3] = {2 * y[0], 2 * y[1], 0};
@@ -516,11 +516,11 @@ static gd_status_t exact_cycle(const gd_model_t *model, const gd_frame_t *frame,
 
 gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *frame,
                                   const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                  double deadline, double g[3], gd_disp_stats_t *stats,
+                                  const gd_budget_t *budget, double g[3], gd_disp_stats_t *stats,
                                   gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err)
 {
     double y[3];
-    gd_status_t st = exact_cycle(model, frame, gait, tol, deadline, 0, 1, y, stats, samples,
+    gd_status_t st = exact_cycle(model, frame, gait, tol, budget, 0, 1, y, stats, samples,
                                  nsamples, err);
     if (st == GD_OK)
         memcpy(g, y, sizeof y);
@@ -529,11 +529,11 @@ gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *fra
 
 gd_status_t gd_displacement_exact_full(const gd_model_t *model, const gd_frame_t *frame,
                                        const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                       double deadline, double g[3], gd_disp_stats_t *stats,
-                                       gd_error_t *err)
+                                       const gd_budget_t *budget, double g[3],
+                                       gd_disp_stats_t *stats, gd_error_t *err)
 {
     double y[3];
-    gd_status_t st = exact_cycle(model, frame, gait, tol, deadline, 0, 0, y, stats, NULL, 0, err);
+    gd_status_t st = exact_cycle(model, frame, gait, tol, budget, 0, 0, y, stats, NULL, 0, err);
     if (st == GD_OK)
         memcpy(g, y, sizeof y);
     return st;
@@ -547,7 +547,7 @@ int gd_displacement_uses_quarter(const gd_model_t *model, const gd_frame_t *fram
 
 gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *frame,
                                      const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                     double deadline, double g[3], double dg_da[3],
+                                     const gd_budget_t *budget, double g[3], double dg_da[3],
                                      gd_disp_stats_t *stats, gd_error_t *err)
 {
     if (!gait || (gait->kind != GD_GAIT_CIRCLE && gait->kind != GD_GAIT_SQUARE))
@@ -555,7 +555,7 @@ gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *
     double y[6];
     /* the family stays symmetric as the amplitude varies, so the
      * assembly's derivative is 4 dx1/da as well */
-    gd_status_t st = exact_cycle(model, frame, gait, tol, deadline, 1, 1, y, stats, NULL, 0, err);
+    gd_status_t st = exact_cycle(model, frame, gait, tol, budget, 1, 1, y, stats, NULL, 0, err);
     if (st == GD_OK) {
         memcpy(g, y, 3 * sizeof *y);
         memcpy(dg_da, y + 3, 3 * sizeof *y);
@@ -631,7 +631,8 @@ static gd_status_t gk15(vec_fn f, void *data, size_t seg, double a, double b, do
  * (segment index i), each first split into `split` parts. */
 static gd_status_t gk_adaptive(vec_fn f, void *data, size_t npieces, const double *lo,
                                const double *hi, int split, double atol, double rtol,
-                               double deadline, double out[3], double *err_out, gd_error_t *err)
+                               const gd_budget_t *budget, double out[3], double *err_out,
+                               gd_error_t *err)
 {
     /* start small (most integrals converge in a few intervals) and grow */
     size_t cap = npieces * (size_t)split + 16;
@@ -678,10 +679,8 @@ static gd_status_t gk_adaptive(vec_fn f, void *data, size_t npieces, const doubl
                               "(estimated error %.3g)", n, etot);
             break;
         }
-        if (gd_deadline_passed(deadline)) {
-            st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during quadrature");
+        if ((st = gd_budget_check(budget, "quadrature", err)) != GD_OK)
             break;
-        }
         if (n + 1 > cap) {
             size_t ncap = 2 * cap < limit ? 2 * cap : limit;
             gk_interval_t *grown = realloc(iv, ncap * sizeof *iv);
@@ -732,7 +731,7 @@ typedef struct {
     const gd_model_t *model;
     const gd_frame_t *frame;
     const gd_gait_t *gait;
-    double deadline;
+    const gd_budget_t *budget;
     double bracket_sign;
     double r1;                 /* reference line phi1 = r1 of the potential */
     double inner_atol, inner_rtol;
@@ -760,19 +759,21 @@ static int pieces_split(const gd_gait_t *gait)
 
 gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame,
                                 const gd_gait_t *gait, const gd_disp_tol_t *tol_in,
-                                double deadline, double bvi[3], gd_error_t *err)
+                                const gd_budget_t *budget, double bvi[3], gd_error_t *err)
 {
     if (!gait || !gait->prepared)
         return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
-    quad_data_t q = {model, frame, gait, deadline, 0, 0, 0, 0};
+    quad_data_t q = {model, frame, gait, budget, 0, 0, 0, 0};
     double *lo, *hi;
     gd_status_t st = gait_pieces(gait, &lo, &hi, err);
     if (st != GD_OK)
         return st;
     st = gk_adaptive(bvi_integrand, &q, gait->nseg, lo, hi, pieces_split(gait), tol.atol,
-                     tol.rtol, deadline, bvi, NULL, err);
+                     tol.rtol, budget, bvi, NULL, err);
+    if (st == GD_OK)
+        gd_budget_progress(budget, 1.0, "bvi");
     free(lo);
     free(hi);
     return st;
@@ -806,8 +807,9 @@ static gd_status_t green_integrand(void *data, size_t seg, double s, double out[
     /* Each outer node runs a whole inner quadrature, and the inner one only
      * looks at the clock when it refines: on large loops (many periods of DA
      * inside) one outer step can take seconds, so look here too. */
-    if (gd_deadline_passed(q->deadline))
-        return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during quadrature");
+    gd_status_t st = gd_budget_check(q->budget, "quadrature", err);
+    if (st != GD_OK)
+        return st;
     double ph[3][2];
     gd_gait_eval(q->gait, seg, s, 1, ph);
     memset(out, 0, 3 * sizeof *out);
@@ -815,8 +817,8 @@ static gd_status_t green_integrand(void *data, size_t seg, double s, double out[
         return GD_OK;
     inner_data_t in = {q, ph[0][1]};
     double a = fmin(q->r1, ph[0][0]), b = fmax(q->r1, ph[0][0]), P[3];
-    gd_status_t st = gk_adaptive(inner_integrand, &in, 1, &a, &b, 1, q->inner_atol,
-                                 q->inner_rtol, q->deadline, P, NULL, err);
+    st = gk_adaptive(inner_integrand, &in, 1, &a, &b, 1, q->inner_atol, q->inner_rtol,
+                     q->budget, P, NULL, err);
     if (st != GD_OK)
         return st;
     double sign = ph[0][0] >= q->r1 ? 1.0 : -1.0;
@@ -845,7 +847,7 @@ static double phi2_variation(const gd_gait_t *gait)
 
 gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
                                           const gd_gait_t *gait, double bracket_sign,
-                                          const gd_disp_tol_t *tol_in, double deadline,
+                                          const gd_disp_tol_t *tol_in, const gd_budget_t *budget,
                                           double integral[3], gd_error_t *err)
 {
     if (!gait || !gait->prepared)
@@ -855,14 +857,14 @@ gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_fram
     double ref[2];
     gd_gait_reference_point(gait, ref);
     double v2 = phi2_variation(gait);
-    quad_data_t q = {model, frame, gait, deadline, bracket_sign, ref[0],
+    quad_data_t q = {model, frame, gait, budget, bracket_sign, ref[0],
                      tol.atol / (4 * (1 + v2)), tol.rtol / 4};
     double *lo, *hi;
     gd_status_t st = gait_pieces(gait, &lo, &hi, err);
     if (st != GD_OK)
         return st;
     st = gk_adaptive(green_integrand, &q, gait->nseg, lo, hi, pieces_split(gait), tol.atol / 2,
-                     tol.rtol / 2, deadline, integral, NULL, err);
+                     tol.rtol / 2, budget, integral, NULL, err);
     free(lo);
     free(hi);
     return st;
@@ -870,12 +872,15 @@ gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_fram
 
 gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,
                                  const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                 double deadline, double twist[3], double g[3], gd_error_t *err)
+                                 const gd_budget_t *budget, double twist[3], double g[3],
+                                 gd_error_t *err)
 {
     double I[3];
-    gd_status_t st = gd_displacement_area_integral(model, frame, gait, 1.0, tol, deadline, I, err);
+    gd_budget_progress(budget, 0.0, "cbvi");
+    gd_status_t st = gd_displacement_area_integral(model, frame, gait, 1.0, tol, budget, I, err);
     if (st != GD_OK)
         return st;
+    gd_budget_progress(budget, 1.0, "cbvi");
     if (twist)
         memcpy(twist, I, sizeof I);
     gd_disp_se2_exp(I, g);

@@ -14,13 +14,16 @@
  * All three work in any frame: xi and DA are those of the frame (A' and
  * DA' = Ad(beta^-1) DA), and the exact result in frame F is
  * beta(phi0)^-1 g_middle beta(phi0).
- * Poses and twists are double[3] = {x, y, theta}.  deadline is absolute
- * seconds on CLOCK_MONOTONIC (0 = none); passing it returns GD_ELIMIT. */
+ * Poses and twists are double[3] = {x, y, theta}.  budget (NULL = none) is
+ * checked at every right-hand side and quadrature refinement: GD_ELIMIT past
+ * its deadline, GD_ECANCELLED when cancelled; progress is reported in phase
+ * "exact" (segment by segment), "bvi" and "cbvi". */
 #ifndef GD_DISPLACEMENT_H
 #define GD_DISPLACEMENT_H
 
 #include <stddef.h>
 
+#include "budget.h"
 #include "connection.h"
 #include "gait.h"
 #include "gd_error.h"
@@ -64,7 +67,7 @@ typedef struct {
  * (the last is the end of the cycle, g(1)). */
 gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *frame,
                                   const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                  double deadline, double g[3], gd_disp_stats_t *stats,
+                                  const gd_budget_t *budget, double g[3], gd_disp_stats_t *stats,
                                   gd_disp_sample_t *samples, size_t nsamples, gd_error_t *err);
 
 /* The same by integrating the whole cycle, never the quarter assembly that
@@ -73,8 +76,8 @@ gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *fra
  * against. */
 gd_status_t gd_displacement_exact_full(const gd_model_t *model, const gd_frame_t *frame,
                                        const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                       double deadline, double g[3], gd_disp_stats_t *stats,
-                                       gd_error_t *err);
+                                       const gd_budget_t *budget, double g[3],
+                                       gd_disp_stats_t *stats, gd_error_t *err);
 
 /* 1 when exact (and exact_da) integrate a quarter of the cycle and assemble
  * g(1) = (4 x1, 0, 0) by the swimmer's symmetries: middle frame, equal rear
@@ -89,13 +92,13 @@ int gd_displacement_uses_quarter(const gd_model_t *model, const gd_frame_t *fram
  * the variational equation alongside; other gait kinds: GD_EINVAL. */
 gd_status_t gd_displacement_exact_da(const gd_model_t *model, const gd_frame_t *frame,
                                      const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                     double deadline, double g[3], double dg_da[3],
+                                     const gd_budget_t *budget, double g[3], double dg_da[3],
                                      gd_disp_stats_t *stats, gd_error_t *err);
 
 /* BVI = oint A dphi (adaptive Gauss-Kronrod per segment to rtol/atol). */
 gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame,
                                 const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                double deadline, double bvi[3], gd_error_t *err);
+                                const gd_budget_t *budget, double bvi[3], gd_error_t *err);
 
 /* Winding-number-weighted area integral of dA + bracket_sign [A1, A2]
  * (bracket_sign +1: DA; 0: dA, which Stokes equates to the BVI), by Green's
@@ -103,13 +106,14 @@ gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame
  * displacement.c). */
 gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
                                           const gd_gait_t *gait, double bracket_sign,
-                                          const gd_disp_tol_t *tol, double deadline,
+                                          const gd_disp_tol_t *tol, const gd_budget_t *budget,
                                           double integral[3], gd_error_t *err);
 
 /* cBVI: twist = iint DA (may be NULL), g = exp(twist) in SE(2). */
 gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,
                                  const gd_gait_t *gait, const gd_disp_tol_t *tol,
-                                 double deadline, double twist[3], double g[3], gd_error_t *err);
+                                 const gd_budget_t *budget, double twist[3], double g[3],
+                                 gd_error_t *err);
 
 /* SE(2) helpers on {x, y, theta}. */
 void gd_disp_se2_exp(const double twist[3], double g[3]);

@@ -38,8 +38,8 @@ void gd_height_grid_free(gd_height_grid_t *g)
 }
 
 gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
-                           const gd_axis_t axis[2], unsigned components, double deadline,
-                           gd_height_grid_t *out, gd_error_t *err)
+                           const gd_axis_t axis[2], unsigned components,
+                           const gd_budget_t *budget, gd_height_grid_t *out, gd_error_t *err)
 {
     memset(out, 0, sizeof *out);
     gd_status_t st = check_axis(&axis[0], "grid/phi1", err);
@@ -62,10 +62,9 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
             }
         }
     for (size_t j = 0; j < ny && st == GD_OK; j++) {
-        if (deadline > 0 && gd_monotonic_now() > deadline) {
-            st = gd_error_set(err, GD_ELIMIT, "", "deadline passed computing height functions");
+        if ((st = gd_budget_check(budget, "computing height functions", err)) != GD_OK)
             break;
-        }
+        gd_budget_progress(budget, (double)j / (double)ny, "grid");
         double phi[2] = {0, gd_axis_node(&axis[1], (int)j)};
         for (size_t i = 0; i < nx; i++) {
             phi[0] = gd_axis_node(&axis[0], (int)i);
@@ -88,6 +87,8 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
     }
     if (st != GD_OK)
         gd_height_grid_free(out);
+    else
+        gd_budget_progress(budget, 1.0, "grid");
     return st;
 }
 

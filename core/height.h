@@ -9,6 +9,7 @@
 
 #include <stddef.h>
 
+#include "budget.h"
 #include "connection.h"
 #include "gd_error.h"
 
@@ -31,10 +32,11 @@ typedef struct {
 } gd_height_grid_t;
 
 /* Fill the components whose bit (1 << GD_HX etc.) is set in `components`.
- * deadline: absolute CLOCK_MONOTONIC seconds, 0 = none. */
+ * budget (NULL = none) is checked before every grid row, where progress is
+ * reported in phase "grid". */
 gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
-                           const gd_axis_t axis[2], unsigned components, double deadline,
-                           gd_height_grid_t *out, gd_error_t *err);
+                           const gd_axis_t axis[2], unsigned components,
+                           const gd_budget_t *budget, gd_height_grid_t *out, gd_error_t *err);
 void gd_height_grid_free(gd_height_grid_t *grid);
 
 /* One height component at a point with gradient and Hessian (order 0..2;

@@ -297,12 +297,9 @@ void gd_minpert_free(gd_minpert_field_t *f)
 
 /* ---- the solve ----------------------------------------------------------- */
 
-static gd_status_t check_deadline(double deadline, gd_error_t *err)
+static gd_status_t check_budget(const gd_budget_t *budget, gd_error_t *err)
 {
-    if (deadline > 0 && gd_monotonic_now() > deadline)
-        return gd_error_set(err, GD_ELIMIT, "", "deadline passed while computing the "
-                            "minimum-perturbation frame");
-    return GD_OK;
+    return gd_budget_check(budget, "computing the minimum-perturbation frame", err);
 }
 
 /* phi of quadrature point g of cell (ci, cj) and its local (s, t). */
@@ -314,8 +311,8 @@ static void quad_point(const mesh_t *m, int ci, int cj, int g, double phi[2], do
     phi[1] = m->lo[1] + (cj + st[1]) * m->h[1];
 }
 
-static gd_status_t solve_rotation(const mesh_t *m, double *b, double deadline, int *iters,
-                                  double *resid, gd_error_t *err)
+static gd_status_t solve_rotation(const mesh_t *m, double *b, const gd_budget_t *budget,
+                                  int *iters, double *resid, gd_error_t *err)
 {
     int n = m->n;
     size_t N = (size_t)n * n;
@@ -350,7 +347,7 @@ static gd_status_t solve_rotation(const mesh_t *m, double *b, double deadline, i
         mean /= (double)N;
         for (size_t i = 0; i < N; i++)
             rhs[i] -= mean;
-        gd_cg_opts_t o = {.rel_tol = 1e-11, .max_iter = 20 * N + 100, .deadline = deadline};
+        gd_cg_opts_t o = {.rel_tol = 1e-11, .max_iter = 20 * N + 100, .budget = budget};
         size_t it = 0;
         memset(b, 0, N * sizeof *b);
         st = gd_cg_solve(&K, rhs, b, &o, &it, resid, err);
@@ -362,7 +359,8 @@ static gd_status_t solve_rotation(const mesh_t *m, double *b, double deadline, i
 }
 
 static gd_status_t solve_translation(const mesh_t *m, const double *b, double *uv,
-                                     double deadline, int *iters, double *resid, gd_error_t *err)
+                                     const gd_budget_t *budget, int *iters, double *resid,
+                                     gd_error_t *err)
 {
     int n = m->n;
     size_t N = (size_t)n * n;
@@ -415,7 +413,7 @@ static gd_status_t solve_translation(const mesh_t *m, const double *b, double *u
             }
         }
     if (st == GD_OK) {
-        gd_cg_opts_t o = {.rel_tol = 1e-11, .max_iter = 40 * N + 100, .deadline = deadline};
+        gd_cg_opts_t o = {.rel_tol = 1e-11, .max_iter = 40 * N + 100, .budget = budget};
         size_t it = 0;
         memset(uv, 0, 2 * N * sizeof *uv);
         st = gd_cg_solve(&K, rhs, uv, &o, &it, resid, err);
@@ -427,7 +425,8 @@ static gd_status_t solve_translation(const mesh_t *m, const double *b, double *u
 }
 
 gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2], int n,
-                             double deadline, gd_minpert_field_t **out, gd_error_t *err)
+                             const gd_budget_t *budget, gd_minpert_field_t **out,
+                             gd_error_t *err)
 {
     *out = NULL;
     if (n < GD_MINPERT_GRID_MIN || n > GD_MINPERT_GRID_MAX)
@@ -456,7 +455,8 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
         st = gd_error_set(err, GD_ENOMEM, "", "out of memory for a %d x %d minimum-perturbation grid", n, n);
 
     for (int cj = 0; st == GD_OK && cj < n - 1; cj++) {
-        st = check_deadline(deadline, err);
+        st = check_budget(budget, err);
+        gd_budget_progress(budget, 0.2 * cj / (n - 1), "solve");
         for (int ci = 0; st == GD_OK && ci < n - 1; ci++)
             for (int g = 0; st == GD_OK && g < GAUSS_PER_CELL; g++) {
                 double phi[2], s[2];
@@ -468,8 +468,9 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
                            sizeof c.A[GD_D0]);
             }
     }
+    gd_budget_progress(budget, 0.2, "solve");
     if (st == GD_OK)
-        st = solve_rotation(&m, b, deadline, &f->cg_iterations[0], &f->cg_residual[0], err);
+        st = solve_rotation(&m, b, budget, &f->cg_iterations[0], &f->cg_residual[0], err);
     if (st == GD_OK) {
         memcpy(f->region, region, sizeof f->region);
         /* pin the rotation's free constant: b = 0 at the origin, or at the
@@ -490,9 +491,10 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
         }
     }
     if (st == GD_OK)
-        st = check_deadline(deadline, err);
+        st = check_budget(budget, err);
+    gd_budget_progress(budget, 0.5, "solve");
     if (st == GD_OK)
-        st = solve_translation(&m, b, uv, deadline, &f->cg_iterations[1], &f->cg_residual[1], err);
+        st = solve_translation(&m, b, uv, budget, &f->cg_iterations[1], &f->cg_residual[1], err);
     if (st == GD_OK) {
         for (size_t i = 0; i < N; i++) {
             double cb = cos(b[i]), sb = sin(b[i]);
@@ -515,6 +517,7 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
         gd_minpert_free(f);
         return st;
     }
+    gd_budget_progress(budget, 1.0, "solve");
     *out = f;
     return GD_OK;
 }

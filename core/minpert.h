@@ -23,6 +23,7 @@
 
 #include <stddef.h>
 
+#include "budget.h"
 #include "connection.h"
 #include "gd_error.h"
 
@@ -43,11 +44,13 @@ typedef struct {
     double cg_residual[2]; /* final relative residuals */
 } gd_minpert_field_t;
 
-/* Solve on `region` with n x n nodes.  deadline: absolute CLOCK_MONOTONIC
- * seconds, 0 = none (GD_ELIMIT when it passes).  *out is malloc'd; release
- * with gd_minpert_free. */
+/* Solve on `region` with n x n nodes.  budget (NULL = none) is checked
+ * between rows of the connection samples and inside both conjugate-gradient
+ * solves; progress is reported in phase "solve".  *out is malloc'd;
+ * release with gd_minpert_free. */
 gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2], int n,
-                             double deadline, gd_minpert_field_t **out, gd_error_t *err);
+                             const gd_budget_t *budget, gd_minpert_field_t **out,
+                             gd_error_t *err);
 void gd_minpert_free(gd_minpert_field_t *field);
 
 /* gd_beta_fn over a gd_minpert_field_t: beta and its partial derivatives up

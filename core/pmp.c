@@ -525,7 +525,7 @@ static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double 
 
 gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
                            const gd_pmp_opts_t *opts, double a, int keep_samples,
-                           double deadline, gd_pmp_quarter_t *q, gd_error_t *err)
+                           const gd_budget_t *budget, gd_pmp_quarter_t *q, gd_error_t *err)
 {
     gd_pmp_sample_t *keep_buf = q->samples;
     size_t keep_cap = q->cap;
@@ -615,8 +615,8 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
 
     double *y = N_VGetArrayPointer(it->y);
     for (;;) {
-        if (gd_deadline_passed(deadline))
-            return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the PMP shooting");
+        if ((st = gd_budget_check(budget, "the PMP shooting", err)) != GD_OK)
+            return st;
         if (q->steps >= GD_PMP_MAX_STEPS) {
             set_fail(q, GD_PMP_INTEGRATOR, y,
                      "step budget of %d CVODE steps used up at (%.6f, %.6f) (sqrt(A^2+B^2) down "

@@ -166,12 +166,12 @@ void gd_pmp_integrator_free(gd_pmp_integrator_t *it);
 
 /* Integrate the quarter that starts at (a, a) going clockwise (toward
  * phi1 > phi2).  Arc failures are reported in q->outcome with GD_OK;
- * only a passed deadline (GD_ELIMIT), bad input or allocation failure is an
- * error.  keep_samples: record the dense path in q->samples (free with
+ * only the budget (GD_ELIMIT past its deadline, GD_ECANCELLED; checked
+ * before every step), bad input or allocation failure is an error.  keep_samples: record the dense path in q->samples (free with
  * gd_pmp_quarter_free). */
 gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
                            const gd_pmp_opts_t *opts, double a, int keep_samples,
-                           double deadline, gd_pmp_quarter_t *q, gd_error_t *err);
+                           const gd_budget_t *budget, gd_pmp_quarter_t *q, gd_error_t *err);
 void gd_pmp_quarter_free(gd_pmp_quarter_t *q);
 
 /* ---- the whole search ---- */
@@ -255,9 +255,13 @@ typedef struct {
     long quarters;              /* quarter integrations done */
 } gd_pmp_result_t;
 
-/* Scan, refine, assemble, re-integrate, check.  deadline absolute (0 none). */
-gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, double deadline,
-                         gd_pmp_result_t *res, gd_error_t *err);
+/* Scan, refine, assemble, re-integrate, check.  budget (NULL = none) is
+ * checked before every integration step of every quarter and inside the
+ * re-integrations; progress is reported in phases "scan", "bracket",
+ * "refine", "reintegrate", "check" and "compare" (the best circle and
+ * square). */
+gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
+                         const gd_budget_t *budget, gd_pmp_result_t *res, gd_error_t *err);
 void gd_pmp_result_free(gd_pmp_result_t *res);
 
 #endif

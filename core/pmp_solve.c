@@ -27,6 +27,19 @@
 #include "pmp.h"
 #include "roots.h"
 
+/* Progress of gd_pmp_solve: the search (scan and refinement of every goal),
+ * then the solutions (quarter, re-integration, check), then the comparison
+ * with the best circle and square.  Within a goal's share the scan takes
+ * SCAN_SHARE, the brackets BRACKET_SHARE, the corner family the rest; within
+ * a solution's share the re-integration REINTEGRATE_SHARE, the check the
+ * rest.  The shares are rough guides to the work; what the callback can
+ * rely on is that the fraction never decreases and ends at 1. */
+#define SEARCH_SHARE 0.6
+#define SOLUTIONS_SHARE 0.3
+#define SCAN_SHARE 0.5
+#define BRACKET_SHARE 0.4
+#define REINTEGRATE_SHARE 0.3
+
 void gd_pmp_req_default(gd_pmp_req_t *req)
 {
     memset(req, 0, sizeof *req);
@@ -64,7 +77,7 @@ typedef struct {
     gd_pmp_integrator_t *it;
     const gd_model_t *model;
     gd_pmp_opts_t opts;
-    double deadline;
+    gd_budget_t budget;        /* quiet: the search reports progress itself */
     gd_pmp_quarter_t q;
     long *count;
     int failed;                /* the last evaluation's arc failed */
@@ -76,7 +89,7 @@ static gd_status_t residual_fn(void *data, double a, double *r, gd_error_t *err)
     if (s->opts.corner_start)
         s->opts.corner_excess = a; /* the unknown of the corner family */
     gd_status_t st = gd_pmp_quarter(s->it, s->model, &s->opts, s->opts.corner_start ? s->opts.bound : a,
-                                    0, s->deadline, &s->q, err);
+                                    0, &s->budget, &s->q, err);
     (*s->count)++;
     if (st != GD_OK)
         return st;
@@ -237,14 +250,14 @@ static gd_status_t loop_points(const gd_pmp_quarter_t *q, int points, gd_directi
 }
 
 static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[2], size_t n,
-                                   gd_interp_t interp, const gd_disp_tol_t *tol, double deadline,
-                                   double g[3], gd_error_t *err)
+                                   gd_interp_t interp, const gd_disp_tol_t *tol,
+                                   const gd_budget_t *budget, double g[3], gd_error_t *err)
 {
     gd_gait_t gait;
     memset(&gait, 0, sizeof gait);
     gd_status_t st = gd_gait_polyline(&gait, pts, n, interp, err);
     if (st == GD_OK)
-        st = gd_displacement_exact(model, NULL, &gait, tol, deadline, g, NULL, NULL, 0, err);
+        st = gd_displacement_exact(model, NULL, &gait, tol, budget, g, NULL, NULL, 0, err);
     gd_gait_free(&gait);
     return st;
 }
@@ -275,7 +288,7 @@ static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[
 typedef struct {
     const gd_model_t *model;
     const gd_disp_tol_t *tol;
-    double deadline;
+    gd_budget_t budget;        /* quiet: local_check reports per perturbation */
     gd_interp_t interp;
     double scale;              /* 2 on a half loop */
     int harmonics;             /* > 0: the Fourier series of the vertices */
@@ -320,11 +333,11 @@ static gd_status_t check_x(const check_t *c, const double (*p)[2], size_t n, dou
         memset(&gait, 0, sizeof gait);
         st = gd_gait_fourier(&gait, &f[0], &f[1], err);
         if (st == GD_OK)
-            st = gd_displacement_exact(c->model, NULL, &gait, c->tol, c->deadline, g, NULL, NULL,
+            st = gd_displacement_exact(c->model, NULL, &gait, c->tol, &c->budget, g, NULL, NULL,
                                        0, err);
         gd_gait_free(&gait);
     } else {
-        st = exact_of_points(c->model, p, n, c->interp, c->tol, c->deadline, g, err);
+        st = exact_of_points(c->model, p, n, c->interp, c->tol, &c->budget, g, err);
     }
     *x = c->scale * g[0];
     return st;
@@ -385,14 +398,15 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
 }
 
 static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
-                               gd_pmp_solution_t *sol, double deadline, gd_error_t *err)
+                               gd_pmp_solution_t *sol, const gd_budget_t *budget,
+                               gd_error_t *err)
 {
     gd_pmp_local_check_t *lc = &sol->local;
     const double eps = 0.01;
     int cp = req->check_points > 0 ? req->check_points : GD_PMP_CHECK_POINTS;
     double (*base)[2] = sol->points;
-    check_t c = {model, &req->disp_tol, deadline, sol->interpolation, 1, 0, sol->npoints,
-                 NULL, NULL};
+    check_t c = {model, &req->disp_tol, gd_budget_quiet(budget), sol->interpolation, 1, 0,
+                 sol->npoints, NULL, NULL};
     gd_status_t st = GD_OK;
     int fourier = 0;
     lc->x_base = sol->displacement[0];
@@ -429,6 +443,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     int n = 0;
     for (int mode = 0; mode < GD_PMP_NPERTURB / 2 && st == GD_OK; mode++) {
         for (int sg = -1; sg <= 1 && st == GD_OK; sg += 2) {
+            gd_budget_progress(budget, (double)n / GD_PMP_NPERTURB, "check");
             double e = sg * eps;
             size_t w = 0;
             for (size_t i = 0; i < c.n; i++) {
@@ -474,12 +489,14 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
 
 static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *req,
                                   gd_pmp_integrator_t *it, const gd_pmp_opts_t *opts, double a,
-                                  double deadline, gd_pmp_solution_t *sol, long *count,
+                                  const gd_budget_t *budget, gd_pmp_solution_t *sol, long *count,
                                   gd_error_t *err)
 {
     memset(sol, 0, sizeof *sol);
     sol->best_index = -1;
-    gd_status_t st = gd_pmp_quarter(it, model, opts, a, 1, deadline, &sol->quarter, err);
+    gd_budget_progress(budget, 0.0, "reintegrate");
+    gd_budget_t quiet = gd_budget_quiet(budget);
+    gd_status_t st = gd_pmp_quarter(it, model, opts, a, 1, &quiet, &sol->quarter, err);
     (*count)++;
     if (st != GD_OK)
         return st;
@@ -503,10 +520,11 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
         GD_OK)
         return st;
     st = exact_of_points(model, (const double (*)[2])sol->points, sol->npoints,
-                         sol->interpolation, &req->disp_tol, deadline, sol->displacement, err);
+                         sol->interpolation, &req->disp_tol, &quiet, sol->displacement, err);
     if (st != GD_OK)
         return st;
-    if (req->local_check && (st = local_check(model, req, sol, deadline, err)) != GD_OK)
+    gd_budget_t check = gd_budget_span(budget, REINTEGRATE_SHARE, 1.0);
+    if (req->local_check && (st = local_check(model, req, sol, &check, err)) != GD_OK)
         return st;
     return GD_OK;
 }
@@ -572,6 +590,17 @@ static gd_status_t dtheta_fn(void *data, double a, double *f, gd_error_t *err)
     return st;
 }
 
+/* A root finder's GD_ELIMIT is its iteration cap unless the budget ran out
+ * (and GD_ECANCELLED always is the budget): 1 with *st and err set then. */
+static int budget_stopped(const gd_budget_t *budget, gd_status_t rs, const char *what,
+                          gd_error_t *err, gd_status_t *st)
+{
+    if (rs != GD_ELIMIT && rs != GD_ECANCELLED)
+        return 0;
+    *st = gd_budget_check(budget, what, err);
+    return *st != GD_OK;
+}
+
 #define MAX_POLES 16
 #define CORNER_EDGE_STEPS 16  /* bisections toward a failing neighbour (2^-16 of a grid step) */
 
@@ -586,7 +615,7 @@ static gd_status_t dtheta_fn(void *data, double a, double *f, gd_error_t *err)
  * the perfect-fluid eta = 1/3 reversed gait at b = 3.1 .. 3.4 (root at an
  * excess of 31 for b = 3.2). */
 static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, shoot_t *sh,
-                                 int goal, double deadline, root_t *roots, int *nroots,
+                                 int goal, const gd_budget_t *budget, root_t *roots, int *nroots,
                                  int *found, gd_error_t *err)
 {
     int n = req->samples;
@@ -631,7 +660,7 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
             sh->failed = 0;
             gd_status_t rs = residual_fn(sh, ex[i], &r[i], &e);
             ok[i] = rs == GD_OK;
-            if (rs == GD_ELIMIT || rs == GD_ENOMEM) {
+            if (rs == GD_ELIMIT || rs == GD_ECANCELLED || rs == GD_ENOMEM) {
                 st = gd_error_set(err, rs, NULL, "%s", e.text);
                 break;
             }
@@ -675,7 +704,7 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
                 gd_error_init(&e);
                 sh->failed = 0;
                 gd_status_t rs = residual_fn(sh, mid, &fm, &e);
-                if (rs == GD_ELIMIT || rs == GD_ENOMEM) {
+                if (rs == GD_ELIMIT || rs == GD_ECANCELLED || rs == GD_ENOMEM) {
                     st = gd_error_set(err, rs, NULL, "%s", e.text);
                     break;
                 }
@@ -704,11 +733,9 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
             continue;
         if (rs == GD_OK)
             rs = gd_root_brent(residual_fn, sh, lo, hi, fa, fb, req->phi_tol, 200,
-                               deadline, &root, &froot, &e);
-        if (rs == GD_ELIMIT && gd_deadline_passed(deadline)) {
-            st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the shooting");
+                               &sh->budget, &root, &froot, &e);
+        if (budget_stopped(budget, rs, "the shooting", err, &st))
             break;
-        }
         double slope = fabs(fb - fa) / (hi - lo);
         if (rs != GD_OK ||
             fabs(froot) > 10 * slope * req->phi_tol + 1e3 * req->rtol * (1 + fabs(fa) + fabs(fb))) {
@@ -739,8 +766,8 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
     return st;
 }
 
-gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, double deadline,
-                         gd_pmp_result_t *res, gd_error_t *err)
+gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
+                         const gd_budget_t *budget, gd_pmp_result_t *res, gd_error_t *err)
 {
     memset(res, 0, sizeof *res);
     gd_status_t st = gd_model_validate(model, err);
@@ -793,7 +820,7 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
     memset(&sh, 0, sizeof sh);
     sh.it = it;
     sh.model = model;
-    sh.deadline = deadline;
+    sh.budget = gd_budget_quiet(budget);
     sh.count = &res->quarters;
     sh.opts.bound = req->bound > 0 ? req->bound : 0;
     sh.opts.rtol = req->rtol;
@@ -802,6 +829,9 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
     sh.opts.max_length = GD_PMP_MAX_LENGTH;
 
     for (int gi = 0; gi < ngoals && st == GD_OK; gi++) {
+        /* this goal's part of the search's progress */
+        gd_budget_t gb = gd_budget_span(budget, SEARCH_SHARE * gi / ngoals,
+                                        SEARCH_SHARE * (gi + 1) / ngoals);
         int goal = gi == 0 ? 1 : -1;
         int fgoal = ngoals == 1 ? 0 : goal;
         sh.opts.goal = goal;
@@ -815,7 +845,8 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
         for (int i = 0; i < n && st == GD_OK; i++) {
             double a = lo + (hi - lo) * i / (n - 1);
             res->scan_phi[i] = a;
-            st = gd_pmp_quarter(it, model, &scan_opts, a, 0, deadline, &qs[i], err);
+            gd_budget_progress(&gb, SCAN_SHARE * i / n, "scan");
+            st = gd_pmp_quarter(it, model, &scan_opts, a, 0, &sh.budget, &qs[i], err);
             res->quarters++;
             oc[i] = qs[i].outcome;
             res->scan_lambda3_0[i] = qs[i].lambda3_0;
@@ -833,11 +864,9 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                 double p = NAN;
                 gd_status_t ps = gd_root_brent(dtheta_fn, (void *)model, res->scan_phi[i],
                                                res->scan_phi[i + 1], d0, d1, 1e-12, 200,
-                                               deadline, &p, NULL, &e);
-                if (ps == GD_ELIMIT && gd_deadline_passed(deadline)) {
-                    st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the scan");
+                                               &sh.budget, &p, NULL, &e);
+                if (budget_stopped(budget, ps, "the scan", err, &st))
                     break;
-                }
                 if (ps != GD_OK)
                     p = 0.5 * (res->scan_phi[i] + res->scan_phi[i + 1]);
                 poles[npoles++] = p;
@@ -865,6 +894,7 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                 }
             }
         for (int i = 0; i + 1 < n && st == GD_OK; i++) {
+            gd_budget_progress(&gb, SCAN_SHARE + BRACKET_SHARE * i / (n - 1), "bracket");
             if (oc[i] != GD_PMP_OK || oc[i + 1] != GD_PMP_OK)
                 continue;
             if (r[i] == 0 && i > 0)
@@ -892,13 +922,12 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                 rs = residual_fn(&sh, res->scan_phi[i + 1], &fb, &e);
             if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
                 continue; /* the sign change was below the scan's accuracy */
+            gd_budget_progress(&gb, SCAN_SHARE + BRACKET_SHARE * (i + 0.5) / (n - 1), "refine");
             if (rs == GD_OK)
                 rs = gd_root_brent(residual_fn, &sh, res->scan_phi[i], res->scan_phi[i + 1], fa,
-                                   fb, req->phi_tol, 200, deadline, &root, &froot, &e);
-            if (rs == GD_ELIMIT && gd_deadline_passed(deadline)) {
-                st = gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during the shooting");
+                                   fb, req->phi_tol, 200, &sh.budget, &root, &froot, &e);
+            if (budget_stopped(budget, rs, "the shooting", err, &st))
                 break;
-            }
             if (rs != GD_OK) {
                 gd_pmp_failure_t *f =
                     add_failure(res, sh.failed ? sh.q.outcome : GD_PMP_INTEGRATOR, fgoal,
@@ -936,8 +965,9 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
                 nroots++;
             }
         }
+        gd_budget_progress(&gb, SCAN_SHARE + BRACKET_SHARE, "refine");
         if (st == GD_OK && req->bound > 0)
-            st = corner_search(res, req, &sh, goal, deadline, roots, &nroots, &found, err);
+            st = corner_search(res, req, &sh, goal, budget, roots, &nroots, &found, err);
         if (st == GD_OK && !found) {
             gd_pmp_failure_t *f = add_failure(res, GD_PMP_NO_SIGN_CHANGE, fgoal, lo, hi, NULL,
                                               any_ok ? rmin : NAN);
@@ -973,8 +1003,11 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
         sh.opts.corner_start = roots[i].corner;
         sh.opts.corner_excess = roots[i].corner ? roots[i].a : 0;
         gd_pmp_solution_t *sol = &res->solutions[res->nsolutions];
+        gd_budget_t rb = gd_budget_span(budget,
+                                        SEARCH_SHARE + SOLUTIONS_SHARE * i / nroots,
+                                        SEARCH_SHARE + SOLUTIONS_SHARE * (i + 1) / nroots);
         st = build_solution(model, req, it, &sh.opts, roots[i].corner ? req->bound : roots[i].a,
-                            deadline, sol, &res->quarters, err);
+                            &rb, sol, &res->quarters, err);
         sh.opts.corner_start = 0;
         res->nsolutions++;
         if (st == GD_OK) {
@@ -1039,8 +1072,11 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             gd_family_t fam = f ? GD_FAMILY_SQUARE : GD_FAMILY_CIRCLE;
             gd_best_gait_t b[2];
             int have[2];
+            gd_budget_progress(budget, SEARCH_SHARE + SOLUTIONS_SHARE +
+                                           (1 - SEARCH_SHARE - SOLUTIONS_SHARE) * f / 2,
+                               "compare");
             st = gd_sweep_best_each(model, NULL, fam, center, amp_max, 1.0, BEST_GRID, need,
-                                    &req->disp_tol, deadline, b, have, err);
+                                    &req->disp_tol, &sh.budget, b, have, err);
             for (int d = 0; d < 2 && st == GD_OK; d++) {
                 if (!need[d])
                     continue;
@@ -1058,5 +1094,6 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req, doubl
             return st;
         }
     }
+    gd_budget_progress(budget, 1.0, "compare");
     return GD_OK;
 }

@@ -1,23 +1,11 @@
 /* roots: Brent's zero finder and Brent's minimiser (Brent 1973, ch. 4, 5),
- * with an iteration cap and an absolute deadline.  The sweep refines extrema
+ * with an iteration cap and a job budget.  The sweep refines extrema
  * and reversal amplitudes with them; PMP uses them for shooting. */
 #include <float.h>
 #include <math.h>
-#include <time.h>
+#include <stddef.h>
 
 #include "roots.h"
-
-double gd_monotonic_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-int gd_deadline_passed(double deadline)
-{
-    return deadline > 0 && gd_monotonic_now() > deadline;
-}
 
 static gd_status_t eval_checked(gd_scalar_fn f, void *data, double x, double *fx, gd_error_t *err)
 {
@@ -30,8 +18,8 @@ static gd_status_t eval_checked(gd_scalar_fn f, void *data, double x, double *fx
 }
 
 gd_status_t gd_root_brent(gd_scalar_fn f, void *data, double a, double b, double fa, double fb,
-                          double xtol, int max_iter, double deadline, double *root,
-                          double *froot, gd_error_t *err)
+                          double xtol, int max_iter, const gd_budget_t *budget,
+                          double *root, double *froot, gd_error_t *err)
 {
     gd_status_t st;
     if (!isfinite(a) || !isfinite(b) || !(xtol > 0) || max_iter < 1)
@@ -72,8 +60,8 @@ gd_status_t gd_root_brent(gd_scalar_fn f, void *data, double a, double b, double
             if (froot) *froot = fb;
             return GD_OK;
         }
-        if (gd_deadline_passed(deadline))
-            return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during root finding");
+        if ((st = gd_budget_check(budget, "root finding", err)) != GD_OK)
+            return st;
         if (fabs(e) < tol || fabs(fa) <= fabs(fb)) {
             d = e = m;                                   /* bisection */
         } else {
@@ -104,8 +92,8 @@ gd_status_t gd_root_brent(gd_scalar_fn f, void *data, double a, double b, double
 }
 
 gd_status_t gd_minimize_brent(gd_scalar_fn f, void *data, double a, double b, double xtol,
-                              int max_iter, double deadline, double *xmin, double *fmin,
-                              gd_error_t *err)
+                              int max_iter, const gd_budget_t *budget, double *xmin,
+                              double *fmin, gd_error_t *err)
 {
     const double golden = 0.3819660112501051;   /* (3 - sqrt 5) / 2 */
     gd_status_t st;
@@ -127,8 +115,8 @@ gd_status_t gd_minimize_brent(gd_scalar_fn f, void *data, double a, double b, do
             if (fmin) *fmin = fx;
             return GD_OK;
         }
-        if (gd_deadline_passed(deadline))
-            return gd_error_set(err, GD_ELIMIT, NULL, "deadline passed during minimisation");
+        if ((st = gd_budget_check(budget, "minimisation", err)) != GD_OK)
+            return st;
         int golden_step = 1;
         if (fabs(e) > tol1) {                            /* try a parabola */
             double r = (x - w) * (fx - fv);

@@ -112,10 +112,9 @@ gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_
                               "iterations at relative residual %.3g", it, rn);
             break;
         }
-        if (opts->deadline > 0 && (it % 16) == 0 && gd_monotonic_now() > opts->deadline) {
-            st = gd_error_set(err, GD_ELIMIT, "", "deadline passed during conjugate gradients");
+        if ((it % 16) == 0 &&
+            (st = gd_budget_check(opts->budget, "conjugate gradients", err)) != GD_OK)
             break;
-        }
         gd_csr_mul(m, p, q);
         double pq = dot(p, q, n);
         if (!(pq > 0) || !isfinite(pq)) {

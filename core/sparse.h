@@ -7,8 +7,8 @@
 
 #include <stddef.h>
 
+#include "budget.h"
 #include "gd_error.h"
-#include "roots.h" /* gd_monotonic_now */
 
 typedef struct {
     size_t n;          /* rows = columns */
@@ -28,12 +28,12 @@ void gd_csr_mul(const gd_csr_t *m, const double *x, double *y);
 typedef struct {
     double rel_tol;    /* stop when |r| <= rel_tol |b| */
     size_t max_iter;
-    double deadline;   /* absolute CLOCK_MONOTONIC seconds, 0 = none */
+    const gd_budget_t *budget; /* checked every 16 iterations; NULL = none */
 } gd_cg_opts_t;
 
 /* Solve m x = b from the initial x given (SPD, or semidefinite with b in the
  * range).  *iterations and *rel_residual report the outcome.  GD_ENOCONV when
- * max_iter passes, GD_ELIMIT at the deadline, GD_ESINGULAR on breakdown. */
+ * max_iter passes, GD_ELIMIT / GD_ECANCELLED by the budget, GD_ESINGULAR on breakdown. */
 gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_cg_opts_t *opts,
                         size_t *iterations, double *rel_residual, gd_error_t *err);
 

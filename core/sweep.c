@@ -15,6 +15,11 @@
 #include "sweep.h"
 
 #define MAX_BRENT_ITER 200
+/* Brent's minimiser's amplitude tolerance where dx/da disagrees with the
+ * grid (the fallback of the refinements below), rad */
+#define FALLBACK_MIN_XTOL 1e-7
+/* Part of a sweep's progress spent on the grid (the rest: refinement). */
+#define SWEEP_SHARE 0.8
 
 gd_status_t gd_family_gait(gd_family_t family, double amplitude, const double center[2],
                            double phase, gd_direction_t dir, gd_gait_t *gait, gd_error_t *err)
@@ -34,7 +39,7 @@ typedef struct {
     double center[2];
     double phase;
     gd_disp_tol_t tol;
-    double deadline;
+    gd_budget_t budget;      /* quiet: the sweep itself reports progress */
     double sign;
 } family_ctx_t;
 
@@ -46,10 +51,10 @@ static gd_status_t member_x(const family_ctx_t *fc, double a, double g[3], doubl
     if (st != GD_OK)
         return st;
     if (dg)
-        st = gd_displacement_exact_da(fc->model, fc->frame, &gait, &fc->tol, fc->deadline, g, dg,
+        st = gd_displacement_exact_da(fc->model, fc->frame, &gait, &fc->tol, &fc->budget, g, dg,
                                       NULL, err);
     else
-        st = gd_displacement_exact(fc->model, fc->frame, &gait, &fc->tol, fc->deadline, g, NULL,
+        st = gd_displacement_exact(fc->model, fc->frame, &gait, &fc->tol, &fc->budget, g, NULL,
                                    NULL, 0, err);
     gd_gait_free(&gait);
     return st;
@@ -94,13 +99,13 @@ static gd_status_t refine_extremum(family_ctx_t *fc, int kind, double lo, double
         double fl = left ? dside : dmid, fr = left ? dmid : dside;
         if (fl > 0 && fr < 0) {
             st = gd_root_brent(fn_dx, fc, l, r, fl, fr, GD_SWEEP_AMPLITUDE_XTOL, MAX_BRENT_ITER,
-                               fc->deadline, &a, NULL, err);
+                               &fc->budget, &a, NULL, err);
         } else {
             /* the derivative disagrees with the grid (two extrema between
              * neighbours): fall back to minimising -kind x on the bracket */
             double fmin;
             fc->sign = -kind;
-            st = gd_minimize_brent(fn_x, fc, lo, hi, 1e-7, MAX_BRENT_ITER, fc->deadline, &a,
+            st = gd_minimize_brent(fn_x, fc, lo, hi, FALLBACK_MIN_XTOL, MAX_BRENT_ITER, &fc->budget, &a,
                                    &fmin, err);
         }
         if (st != GD_OK)
@@ -138,8 +143,8 @@ static int alloc3(double *v[3], size_t n)
 }
 
 gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
-                         const gd_sweep_req_t *req, double deadline, gd_sweep_result_t *res,
-                         gd_error_t *err)
+                         const gd_sweep_req_t *req, const gd_budget_t *budget,
+                         gd_sweep_result_t *res, gd_error_t *err)
 {
     memset(res, 0, sizeof *res);
     if (req->family != GD_FAMILY_CIRCLE && req->family != GD_FAMILY_SQUARE)
@@ -165,27 +170,29 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for %zu amplitudes", n);
     }
     family_ctx_t fc = {model, frame, req->family, req->direction, {req->center[0], req->center[1]},
-                       req->phase, req->tol, deadline, 1.0};
+                       req->phase, req->tol, gd_budget_quiet(budget), 1.0};
     gd_status_t st = GD_OK;
     for (size_t i = 0; i < n && st == GD_OK; i++) {
         double a = n == 1 ? req->from : req->from + (req->to - req->from) * (double)i / (double)(n - 1);
         if (n > 1 && i == n - 1)
             a = req->to;            /* exactly, not by accumulated rounding */
         res->amplitude[i] = a;
+        gd_budget_progress(budget, SWEEP_SHARE * (double)i / (double)n, "sweep");
         gd_gait_t gait;
         if ((st = gd_family_gait(req->family, a, req->center, req->phase, req->direction, &gait, err)) != GD_OK)
             break;
         double g[3];
-        st = gd_displacement_exact(model, frame, &gait, &fc.tol, deadline, g, NULL, NULL, 0, err);
+        st = gd_displacement_exact(model, frame, &gait, &fc.tol, &fc.budget, g, NULL, NULL, 0,
+                                   err);
         for (int k = 0; k < 3 && st == GD_OK; k++)
             res->exact[k][i] = g[k];
         if (st == GD_OK && (methods & GD_METHOD_BVI)) {
-            st = gd_displacement_bvi(model, frame, &gait, &fc.tol, deadline, g, err);
+            st = gd_displacement_bvi(model, frame, &gait, &fc.tol, &fc.budget, g, err);
             for (int k = 0; k < 3 && st == GD_OK; k++)
                 res->bvi[k][i] = g[k];
         }
         if (st == GD_OK && (methods & GD_METHOD_CBVI)) {
-            st = gd_displacement_cbvi(model, frame, &gait, &fc.tol, deadline, NULL, g, err);
+            st = gd_displacement_cbvi(model, frame, &gait, &fc.tol, &fc.budget, NULL, g, err);
             for (int k = 0; k < 3 && st == GD_OK; k++)
                 res->cbvi[k][i] = g[k];
         }
@@ -194,6 +201,8 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
     /* a decreasing amplitude grid is refined in increasing order */
     const double *A = res->amplitude, *X = res->exact[0];
     for (size_t i = 1; st == GD_OK && i + 1 < n; i++) {
+        gd_budget_progress(budget, SWEEP_SHARE + (1 - SWEEP_SHARE) * 0.5 * (double)i / (double)n,
+                           "refine");
         int kind = 0;
         if (X[i] > X[i - 1] && X[i] >= X[i + 1])
             kind = 1;
@@ -209,6 +218,9 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
         res->nextrema++;
     }
     for (size_t i = 0; st == GD_OK && i + 1 < n; i++) {
+        gd_budget_progress(budget,
+                           SWEEP_SHARE + (1 - SWEEP_SHARE) * (0.5 + 0.5 * (double)i / (double)n),
+                           "refine");
         double r;
         if (X[i] == 0 && i > 0) {
             if ((X[i - 1] > 0) != (X[i + 1] > 0))
@@ -219,7 +231,7 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
             continue;
         fc.sign = 1.0;
         st = gd_root_brent(fn_x, &fc, A[i], A[i + 1], X[i], X[i + 1], GD_SWEEP_AMPLITUDE_XTOL,
-                           MAX_BRENT_ITER, deadline, &r, NULL, err);
+                           MAX_BRENT_ITER, &fc.budget, &r, NULL, err);
         if (st == GD_OK)
             res->zeros[res->nzeros++] = r;
     }
@@ -238,6 +250,8 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
     }
     if (st != GD_OK)
         gd_sweep_result_free(res);
+    else
+        gd_budget_progress(budget, 1.0, "refine");
     return st;
 }
 
@@ -252,12 +266,12 @@ static gd_status_t refine_max(family_ctx_t *fc, double lo, double hi, double *a,
         return st;
     if (flo > 0 && fhi < 0)
         return gd_root_brent(fn_dx, fc, lo, hi, flo, fhi, GD_SWEEP_AMPLITUDE_XTOL, MAX_BRENT_ITER,
-                             fc->deadline, a, NULL, err);
+                             &fc->budget, a, NULL, err);
     /* the derivative disagrees with the grid (two extrema between grid
      * points): maximise sign * x itself on the bracket */
     double fmin, sign = fc->sign;
     fc->sign = -sign;
-    st = gd_minimize_brent(fn_x, fc, lo, hi, 1e-7, MAX_BRENT_ITER, fc->deadline, a, &fmin, err);
+    st = gd_minimize_brent(fn_x, fc, lo, hi, FALLBACK_MIN_XTOL, MAX_BRENT_ITER, &fc->budget, a, &fmin, err);
     fc->sign = sign;
     return st;
 }
@@ -269,7 +283,7 @@ static gd_status_t refine_max(family_ctx_t *fc, double lo, double hi, double *a,
 gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
                                gd_family_t family, const double center[2], double amp_max,
                                double sign, int grid, const int need[2], const gd_disp_tol_t *tol,
-                               double deadline, gd_best_gait_t best[2], int have[2],
+                               const gd_budget_t *budget, gd_best_gait_t best[2], int have[2],
                                gd_error_t *err)
 {
     for (int d = 0; d < 2; d++) {
@@ -292,7 +306,7 @@ gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
     double *v = amp + grid;     /* [direction][grid]: sign * x of each direction */
     family_ctx_t fc = {model, frame, family, GD_DIR_CCW, {center[0], center[1]},
-                       0.7853981633974483, t, deadline, sign};
+                       M_PI / 4, t, gd_budget_quiet(budget), sign};
     fc.tol.rtol = fmax(t.rtol, BEST_SCAN_RTOL);
     fc.tol.atol = fmax(t.atol, BEST_SCAN_RTOL * 1e-2);
     gd_status_t st = GD_OK;
@@ -303,6 +317,7 @@ gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
     for (int k = 0; k < grid && st == GD_OK; k++) {
         double g[3];
         amp[k] = k == grid - 1 ? amp_max : amp_max * (k + 1) / grid;
+        gd_budget_progress(budget, SWEEP_SHARE * k / grid, "sweep");
         if ((st = member_x(&fc, amp[k], g, NULL, err)) != GD_OK)
             break;
         v[k] = sign * g[0];
@@ -317,6 +332,8 @@ gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
         double best_x = -INFINITY, best_a = NAN, best_g[3] = {NAN, NAN, NAN};
         int at_bound = 0;
         for (int k = 0; k < grid && st == GD_OK; k++) {
+            gd_budget_progress(budget, SWEEP_SHARE + (1 - SWEEP_SHARE) * (d + (double)k / grid) / 2,
+                               "refine");
             double here = vd[k], left = k > 0 ? vd[k - 1] : -INFINITY,
                    right = k + 1 < grid ? vd[k + 1] : -INFINITY;
             if (!(here > left && here >= right))
@@ -353,18 +370,20 @@ gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
     free(amp);
     if (st != GD_OK)
         have[0] = have[1] = 0;
+    else
+        gd_budget_progress(budget, 1.0, "refine");
     return st;
 }
 
 gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_family_t family,
                           const double center[2], double amp_max, double sign, int grid,
-                          const gd_disp_tol_t *tol, double deadline, gd_best_gait_t *out,
-                          gd_error_t *err)
+                          const gd_disp_tol_t *tol, const gd_budget_t *budget,
+                          gd_best_gait_t *out, gd_error_t *err)
 {
     gd_best_gait_t each[2];
     int have[2];
     gd_status_t st = gd_sweep_best_each(model, frame, family, center, amp_max, sign, grid, NULL,
-                                        tol, deadline, each, have, err);
+                                        tol, budget, each, have, err);
     if (st != GD_OK)
         return st;
     if (!have[0] && !have[1])

@@ -61,8 +61,8 @@ gd_status_t gd_family_gait(gd_family_t family, double amplitude, const double ce
                            double phase, gd_direction_t dir, gd_gait_t *gait, gd_error_t *err);
 
 gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
-                         const gd_sweep_req_t *req, double deadline, gd_sweep_result_t *res,
-                         gd_error_t *err);
+                         const gd_sweep_req_t *req, const gd_budget_t *budget,
+                         gd_sweep_result_t *res, gd_error_t *err);
 void gd_sweep_result_free(gd_sweep_result_t *res);
 
 typedef struct {
@@ -86,14 +86,14 @@ typedef struct {
 gd_status_t gd_sweep_best_each(const gd_model_t *model, const gd_frame_t *frame,
                                gd_family_t family, const double center[2], double amp_max,
                                double sign, int grid, const int need[2], const gd_disp_tol_t *tol,
-                               double deadline, gd_best_gait_t best[2], int have[2],
+                               const gd_budget_t *budget, gd_best_gait_t best[2], int have[2],
                                gd_error_t *err);
 
 /* The better of gd_sweep_best_each's two directions (GD_ENOCONV when no
  * member of either moves toward sign x). */
 gd_status_t gd_sweep_best(const gd_model_t *model, const gd_frame_t *frame, gd_family_t family,
                           const double center[2], double amp_max, double sign, int grid,
-                          const gd_disp_tol_t *tol, double deadline, gd_best_gait_t *out,
-                          gd_error_t *err);
+                          const gd_disp_tol_t *tol, const gd_budget_t *budget,
+                          gd_best_gait_t *out, gd_error_t *err);
 
 #endif

@@ -503,7 +503,7 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
                                   void *req, const char *key, int is_get)
 {
     gd_budget_t budget = gd_budget_deadline(srv_mono_time() + cfg.deadline_ms / 1000.0);
-    api_ctx_t ctx = { budget.deadline, srv_blob_store(), srv_blob_get, srv_blob_put, &budget };
+    api_ctx_t ctx = { srv_blob_store(), srv_blob_get, srv_blob_put, &budget };
     api_error_t err;
     api_error_init(&err);
     json_t *answer = ep->run(req, &ctx, &err);

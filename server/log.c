@@ -9,6 +9,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "budget.h"
+
 #define BUF_CAP 65536
 static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;    /* the filling buffer */
 static pthread_mutex_t out_mu = PTHREAD_MUTEX_INITIALIZER; /* stderr itself, for order */
@@ -28,9 +30,7 @@ double srv_wall_time(void)
 
 double srv_mono_time(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+    return gd_clock_now();
 }
 
 static void write_all(const char *p, size_t n)

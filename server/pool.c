@@ -127,7 +127,7 @@ static int settle(srv_job_t *j, srv_job_state_t final)
 
 static void run_job(srv_job_t *j)
 {
-    api_ctx_t ctx = { j->deadline, hooks.store, hooks.blob_get, hooks.blob_put, &j->budget };
+    api_ctx_t ctx = { hooks.store, hooks.blob_get, hooks.blob_put, &j->budget };
     api_error_t err;
     api_error_init(&err);
     char *body = NULL;

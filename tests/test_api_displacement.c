@@ -124,8 +124,8 @@ static void test_matches_core(void **state)
     double c[2] = {0.2, -0.1}, x[3], tw[3], cb[3];
     gd_frame_t com = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
     assert_int_equal(gd_gait_circle(&g, 1, c, 0.7, GD_DIR_CCW, &e), GD_OK);
-    assert_int_equal(gd_displacement_exact(&purcell, &com, &g, NULL, 0, x, NULL, NULL, 0, &e), GD_OK);
-    assert_int_equal(gd_displacement_cbvi(&purcell, &com, &g, NULL, 0, tw, cb, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(&purcell, &com, &g, NULL, NULL, x, NULL, NULL, 0, &e), GD_OK);
+    assert_int_equal(gd_displacement_cbvi(&purcell, &com, &g, NULL, NULL, tw, cb, &e), GD_OK);
     assert_true(getnum(j, "exact", "x") == x[0] && getnum(j, "exact", "y") == x[1] &&
                 getnum(j, "exact", "theta") == x[2]);
     assert_true(getnum(j, "cbvi", "x") == cb[0] && getnum(j, "cbvi", "y") == cb[1]);

@@ -302,13 +302,13 @@ static void test_loop_integral_polynomial(void **state)
     double v;
     gd_error_t err;
     gd_error_init(&err);
-    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, quad_fn, NULL, NULL, &v, &err),
                      GD_OK);
     assert_true(fabs(v - exact) < 1e-12);
     assert_true(fabs(A - gd_polygon_area((const double (*)[2])pts, NP)) < 1e-15);
     /* the same with node values for interior cells (exact for bicubics) */
     double *F = sample(quad_fn, NULL, ax);
-    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, F, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, F, quad_fn, NULL, NULL, &v, &err),
                      GD_OK);
     assert_true(fabs(v - exact) < 1e-12);
     free(F);
@@ -318,12 +318,12 @@ static void test_loop_integral_polynomial(void **state)
         rev[k][0] = pts[NP - 1 - k][0];
         rev[k][1] = pts[NP - 1 - k][1];
     }
-    assert_int_equal(gd_loop_integral((const double (*)[2])rev, NP, ax, 2, NULL, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])rev, NP, ax, 2, NULL, quad_fn, NULL, NULL, &v, &err),
                      GD_OK);
     assert_true(fabs(v + exact) < 1e-12);
     /* a polygon leaving the grid is refused */
     pts[3][0] = 1.5;
-    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, quad_fn, NULL, 0, &v, &err),
+    assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, quad_fn, NULL, NULL, &v, &err),
                      GD_EINVAL);
 }
 
@@ -398,8 +398,9 @@ static void test_deadline_while_stitching(void **state)
     gd_axis_t ax[2] = {{-1, 1, 1001}, {-1, 1, 1001}};
     counted_bowl_t c = {{0.8, 0.01, -0.02}, 0};
     double *F = sample(bowl_fn, &c.bowl, ax);
+    gd_budget_t passed = gd_budget_deadline(1e-9); /* long passed */
     gd_contour_opts_t o = {.fn = counted_bowl_fn, .data = &c, .junction_tol = -1,
-                           .deadline = 1e-9 /* long passed */};
+                           .budget = &passed};
     gd_zero_set_t z;
     gd_error_t err;
     gd_error_init(&err);
@@ -408,7 +409,7 @@ static void test_deadline_while_stitching(void **state)
     assert_int_equal(z.ncurves, 0);
     /* without a deadline the same call succeeds: one closed curve */
     c.evals = 0;
-    o.deadline = 0;
+    o.budget = NULL;
     gd_error_init(&err);
     assert_int_equal(gd_zero_level(F, ax, &o, &z, &err), GD_OK);
     assert_int_equal(z.ncurves, 1);

@@ -370,9 +370,9 @@ static void test_reversal(void **state)
         double gf[3], gr[3];
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_displacement_exact(models[k], NULL, &f, NULL, 0, gf, NULL, NULL, 0, &e),
+        assert_int_equal(gd_displacement_exact(models[k], NULL, &f, NULL, NULL, gf, NULL, NULL, 0, &e),
                          GD_OK);
-        assert_int_equal(gd_displacement_exact(models[k], NULL, &r, NULL, 0, gr, NULL, NULL, 0, &e),
+        assert_int_equal(gd_displacement_exact(models[k], NULL, &r, NULL, NULL, gr, NULL, NULL, 0, &e),
                          GD_OK);
         assert_true(fabs(gf[2]) > 1e-3);
         double xr = -(cos(gf[2]) * gf[0] + sin(gf[2]) * gf[1]);

@@ -55,7 +55,7 @@ static void exact(const gd_model_t *m, const gd_frame_t *f, const gd_gait_t *g,
 {
     gd_error_t e;
     gd_error_init(&e);
-    gd_status_t st = gd_displacement_exact(m, f, g, tol, 0, out, NULL, NULL, 0, &e);
+    gd_status_t st = gd_displacement_exact(m, f, g, tol, NULL, out, NULL, NULL, 0, &e);
     if (st != GD_OK)
         print_error("exact failed: %s\n", e.text);
     assert_int_equal(st, GD_OK);
@@ -297,9 +297,9 @@ static void test_degenerate_back_and_forth(void **state)
     double x[3], b[3], cb[3];
     exact(&purcell, NULL, &g, NULL, x);
     assert_true(gnorm(x) < 1e-10);
-    assert_int_equal(gd_displacement_bvi(&purcell, NULL, &g, NULL, 0, b, &e), GD_OK);
+    assert_int_equal(gd_displacement_bvi(&purcell, NULL, &g, NULL, NULL, b, &e), GD_OK);
     assert_true(gnorm(b) < 1e-12);
-    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, 0, NULL, cb, &e), GD_OK);
+    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, NULL, NULL, cb, &e), GD_OK);
     assert_true(gnorm(cb) < 1e-12);
     gd_gait_free(&g);
     /* a smooth version: phi = (0.5, 0.3) sin(2 pi s) + offset */
@@ -379,7 +379,7 @@ static void test_theta_is_bvi_theta(void **state)
     for (int fi = 0; fi < 2; fi++) {
         double x[3], b[3];
         exact(&fluid, fi ? &com : NULL, &g, NULL, x);
-        assert_int_equal(gd_displacement_bvi(&fluid, fi ? &com : NULL, &g, NULL, 0, b, &e), GD_OK);
+        assert_int_equal(gd_displacement_bvi(&fluid, fi ? &com : NULL, &g, NULL, NULL, b, &e), GD_OK);
         assert_true(fabs(x[2] - b[2]) < 1e-9 * (1 + fabs(x[2])));
         assert_true(fabs(x[2]) > 1e-3);
     }
@@ -397,7 +397,7 @@ static void test_samples(void **state)
     gd_disp_sample_t smp[9];
     double x[3], y[3];
     gd_disp_stats_t st;
-    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, &st, smp, 9, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, NULL, x, &st, smp, 9, &e), GD_OK);
     exact(&purcell, NULL, &g, NULL, y);
     /* sampling does not change the answer (same step sequence) */
     assert_true(x[0] == y[0] && x[1] == y[1] && x[2] == y[2]);
@@ -430,21 +430,21 @@ static void test_limits(void **state)
     gd_error_init(&e);
     double c[2] = {0, 0}, x[3];
     assert_int_equal(gd_gait_circle(&g, 1, c, 0, GD_DIR_CCW, &e), GD_OK);
-    double past = gd_monotonic_now() - 1;
+    gd_budget_t past_b = gd_budget_deadline(gd_clock_now() - 1), *past = &past_b;
     assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, past, x, NULL, NULL, 0, &e), GD_ELIMIT);
     gd_error_init(&e);
     assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, past, NULL, x, &e), GD_ELIMIT);
     gd_error_init(&e);
     gd_disp_tol_t few = {1e-11, 1e-12, 5};
-    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, &few, 0, x, NULL, NULL, 0, &e), GD_ELIMIT);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, &few, NULL, x, NULL, NULL, 0, &e), GD_ELIMIT);
     gd_error_init(&e);
     gd_disp_sample_t one[1];
-    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, NULL, one, 1, &e), GD_EINVAL);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, NULL, x, NULL, one, 1, &e), GD_EINVAL);
     gd_gait_free(&g);
     gd_gait_t raw;
     memset(&raw, 0, sizeof raw);
     gd_error_init(&e);
-    assert_int_equal(gd_displacement_exact(&purcell, NULL, &raw, NULL, 0, x, NULL, NULL, 0, &e), GD_EINVAL);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &raw, NULL, NULL, x, NULL, NULL, 0, &e), GD_EINVAL);
     /* tolerances below the floors are raised to them */
     gd_disp_tol_t in = {1e-20, 0, 0}, out;
     gd_disp_tol_effective(&in, &out);
@@ -475,7 +475,7 @@ static void test_step_budget_with_samples(void **state)
         gd_disp_stats_t st;
         gd_disp_sample_t smp[37];
         double x[3], y[3];
-        assert_int_equal(gd_displacement_exact(&purcell, NULL, &gaits[q], NULL, 0, x, &st, NULL, 0,
+        assert_int_equal(gd_displacement_exact(&purcell, NULL, &gaits[q], NULL, NULL, x, &st, NULL, 0,
                                                &e), GD_OK);
         long S = st.steps;
         assert_true(S > 10);
@@ -485,10 +485,10 @@ static void test_step_budget_with_samples(void **state)
             gd_disp_tol_default(&tol);
             tol.max_steps = budgets[b];
             gd_error_init(&e);
-            gd_status_t plain = gd_displacement_exact(&purcell, NULL, &gaits[q], &tol, 0, x, NULL,
+            gd_status_t plain = gd_displacement_exact(&purcell, NULL, &gaits[q], &tol, NULL, x, NULL,
                                                       NULL, 0, &e);
             gd_error_init(&e);
-            gd_status_t sampled = gd_displacement_exact(&purcell, NULL, &gaits[q], &tol, 0, y,
+            gd_status_t sampled = gd_displacement_exact(&purcell, NULL, &gaits[q], &tol, NULL, y,
                                                         NULL, smp, 37, &e);
             assert_int_equal(plain, budgets[b] < S ? GD_ELIMIT : GD_OK);
             assert_int_equal(sampled, plain);
@@ -521,7 +521,7 @@ static void test_amplitude_derivative(void **state)
             assert_int_equal(gd_gait_square(&gm, a - h, c, GD_DIR_CW, &e), GD_OK);
         }
         double x[3], dx[3], xp[3], xm[3], x0[3];
-        assert_int_equal(gd_displacement_exact_da(&purcell, &com, &g, &tight, 0, x, dx, NULL, &e), GD_OK);
+        assert_int_equal(gd_displacement_exact_da(&purcell, &com, &g, &tight, NULL, x, dx, NULL, &e), GD_OK);
         exact(&purcell, &com, &g, &tight, x0);
         exact(&purcell, &com, &gp, &tight, xp);
         exact(&purcell, &com, &gm, &tight, xm);
@@ -536,7 +536,7 @@ static void test_amplitude_derivative(void **state)
     gd_gait_t el;
     double r[2] = {1, 0.5}, x[3], dx[3];
     assert_int_equal(gd_gait_ellipse(&el, r, 0, c, 0, GD_DIR_CCW, &e), GD_OK);
-    assert_int_equal(gd_displacement_exact_da(&purcell, NULL, &el, NULL, 0, x, dx, NULL, &e), GD_EINVAL);
+    assert_int_equal(gd_displacement_exact_da(&purcell, NULL, &el, NULL, NULL, x, dx, NULL, &e), GD_EINVAL);
     gd_gait_free(&el);
 }
 
@@ -624,7 +624,7 @@ static void test_quarter_applies(void **state)
     assert_int_equal(gd_gait_circle(&g, 1.2, c0, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
     double x[3], f[3];
     exact(&lopsided, NULL, &g, NULL, x);
-    assert_int_equal(gd_displacement_exact_full(&lopsided, NULL, &g, NULL, 0, f, NULL, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact_full(&lopsided, NULL, &g, NULL, NULL, f, NULL, &e), GD_OK);
     assert_true(x[0] == f[0] && x[1] == f[1] && x[2] == f[2]);
     assert_true(fabs(x[1]) + fabs(x[2]) > 1e-4);
     gd_gait_free(&g);
@@ -661,9 +661,9 @@ static void test_quarter_against_full(void **state)
                     assert_true(gd_displacement_uses_quarter(ms[mi], NULL, &g));
                     double q[3], qt[3], ft[3];
                     gd_disp_stats_t sq, sf;
-                    assert_int_equal(gd_displacement_exact(ms[mi], NULL, &g, NULL, 0, q, &sq, NULL, 0, &e), GD_OK);
+                    assert_int_equal(gd_displacement_exact(ms[mi], NULL, &g, NULL, NULL, q, &sq, NULL, 0, &e), GD_OK);
                     exact(ms[mi], NULL, &g, &tight, qt);
-                    assert_int_equal(gd_displacement_exact_full(ms[mi], NULL, &g, &tight, 0, ft, &sf, &e), GD_OK);
+                    assert_int_equal(gd_displacement_exact_full(ms[mi], NULL, &g, &tight, NULL, ft, &sf, &e), GD_OK);
                     assert_pose_near(q, ft, 1e-9 * (1 + gnorm(ft)));
                     assert_pose_near(qt, ft, 3e-11 * (1 + gnorm(ft)));
                     assert_true(q[1] == 0 && q[2] == 0);
@@ -688,7 +688,7 @@ static void test_quarter_samples_and_derivative(void **state)
     assert_true(gd_displacement_uses_quarter(&purcell, NULL, &g));
     gd_disp_sample_t smp[13];
     double x[3], y[3];
-    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, NULL, smp, 13, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, NULL, x, NULL, smp, 13, &e), GD_OK);
     exact(&purcell, NULL, &g, NULL, y);
     assert_true(x[0] == y[0] && x[1] == y[1] && x[2] == y[2]);
     for (int i = 0; i < 13; i++) {
@@ -716,9 +716,9 @@ static void test_quarter_samples_and_derivative(void **state)
             assert_int_equal(gd_gait_square(&gp, a + h, c, GD_DIR_CW, &e), GD_OK);
             assert_int_equal(gd_gait_square(&gm, a - h, c, GD_DIR_CW, &e), GD_OK);
         }
-        assert_int_equal(gd_displacement_exact_da(&fluid, NULL, &g, &tight, 0, x, dx, NULL, &e), GD_OK);
-        assert_int_equal(gd_displacement_exact_full(&fluid, NULL, &gp, &tight, 0, xp, NULL, &e), GD_OK);
-        assert_int_equal(gd_displacement_exact_full(&fluid, NULL, &gm, &tight, 0, xm, NULL, &e), GD_OK);
+        assert_int_equal(gd_displacement_exact_da(&fluid, NULL, &g, &tight, NULL, x, dx, NULL, &e), GD_OK);
+        assert_int_equal(gd_displacement_exact_full(&fluid, NULL, &gp, &tight, NULL, xp, NULL, &e), GD_OK);
+        assert_int_equal(gd_displacement_exact_full(&fluid, NULL, &gm, &tight, NULL, xm, NULL, &e), GD_OK);
         for (int i = 0; i < 3; i++)
             assert_true(fabs((xp[i] - xm[i]) / (2 * h) - dx[i]) < 1e-7 * (1 + fabs(dx[i])));
         assert_true(fabs(dx[0]) > 1e-3);

@@ -41,8 +41,8 @@ static void check_stokes(const gd_model_t *m, const gd_frame_t *f, const gd_gait
     gd_error_t e;
     gd_error_init(&e);
     double area[3], line[3];
-    assert_int_equal(gd_displacement_area_integral(m, f, g, 0.0, NULL, 0, area, &e), GD_OK);
-    assert_int_equal(gd_displacement_bvi(m, f, g, NULL, 0, line, &e), GD_OK);
+    assert_int_equal(gd_displacement_area_integral(m, f, g, 0.0, NULL, NULL, area, &e), GD_OK);
+    assert_int_equal(gd_displacement_bvi(m, f, g, NULL, NULL, line, &e), GD_OK);
     for (int r = 0; r < 3; r++)
         if (!(fabs(area[r] - line[r]) < 1e-10 * (1 + fabs(line[r])))) {
             print_error("component %d: area %.17g line %.17g\n", r, area[r], line[r]);
@@ -105,9 +105,9 @@ static void test_winding_number(void **state)
     gd_fourier_series_t t2 = {.a0 = 0.0, .n = 2, .sin_k = {0, 0.7}};
     assert_int_equal(gd_gait_fourier(&twice, &t1, &t2, &e), GD_OK);
     double a[3], b[3], w[3], g[3];
-    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &once, NULL, 0, a, g, &e), GD_OK);
-    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &twice, NULL, 0, b, g, &e), GD_OK);
-    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &cw, NULL, 0, w, g, &e), GD_OK);
+    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &once, NULL, NULL, a, g, &e), GD_OK);
+    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &twice, NULL, NULL, b, g, &e), GD_OK);
+    assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &cw, NULL, NULL, w, g, &e), GD_OK);
     for (int r = 0; r < 3; r++) {
         assert_true(fabs(b[r] - 2 * a[r]) < 1e-10 * (1 + fabs(a[r])));
         assert_true(fabs(w[r] + a[r]) < 1e-10 * (1 + fabs(a[r])));
@@ -127,8 +127,8 @@ static double cbvi_error(const gd_model_t *m, const gd_frame_t *f, double eps, c
     gd_error_init(&e);
     assert_int_equal(gd_gait_circle(&g, eps, c, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
     double x[3], I[3], cb[3];
-    assert_int_equal(gd_displacement_exact(m, f, &g, &tight, 0, x, NULL, NULL, 0, &e), GD_OK);
-    assert_int_equal(gd_displacement_area_integral(m, f, &g, sign, &tight, 0, I, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(m, f, &g, &tight, NULL, x, NULL, NULL, 0, &e), GD_OK);
+    assert_int_equal(gd_displacement_area_integral(m, f, &g, sign, &tight, NULL, I, &e), GD_OK);
     gd_disp_se2_exp(I, cb);
     gd_gait_free(&g);
     if (x_exact)
@@ -195,8 +195,8 @@ static void test_cbvi_matches_exact_theta(void **state)
     double c[2] = {0.5, 0.4};
     assert_int_equal(gd_gait_circle(&g, 0.6, c, 0, GD_DIR_CCW, &e), GD_OK);
     double x[3], tw[3], cb[3];
-    assert_int_equal(gd_displacement_exact(&fluid, &com, &g, NULL, 0, x, NULL, NULL, 0, &e), GD_OK);
-    assert_int_equal(gd_displacement_cbvi(&fluid, &com, &g, NULL, 0, tw, cb, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(&fluid, &com, &g, NULL, NULL, x, NULL, NULL, 0, &e), GD_OK);
+    assert_int_equal(gd_displacement_cbvi(&fluid, &com, &g, NULL, NULL, tw, cb, &e), GD_OK);
     assert_true(fabs(cb[2] - x[2]) < 1e-9);
     assert_true(fabs(tw[2] - cb[2]) < 1e-15);
     assert_true(fabs(x[2]) > 1e-3);

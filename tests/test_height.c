@@ -63,12 +63,12 @@ static void test_grid_vs_fd(void **state)
     gd_error_t err;
     gd_error_init(&err);
     double reg[2][2] = {{-2.5, 2.5}, {-2.5, 2.5}};
-    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])reg, 41, 0, &f, &err), GD_OK);
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])reg, 41, NULL, &f, &err), GD_OK);
     gd_frame_t frs[3] = {{.kind = GD_FRAME_MIDDLE}, {.kind = GD_FRAME_COM_MEAN}, gd_minpert_frame(f)};
     gd_axis_t ax[2] = {{-1.9, 1.7, 5}, {-1.3, 2.1, 4}};
     for (int k = 0; k < 3; k++) {
         gd_height_grid_t g;
-        assert_int_equal(gd_height_grid(&purcell, &frs[k], ax, 7, 0, &g, &err), GD_OK);
+        assert_int_equal(gd_height_grid(&purcell, &frs[k], ax, 7, NULL, &g, &err), GD_OK);
         double e_prev = 0;
         for (double h = 4e-3; h >= 1e-3; h /= 2) {
             double e = 0;
@@ -155,7 +155,7 @@ static void test_stokes(void **state)
             assert_int_equal(gd_gait_polyline(&gait, (const double (*)[2])pts, NP, GD_INTERP_LINEAR,
                                               &gerr), GD_OK);
             double bvi[3];
-            assert_int_equal(gd_displacement_bvi(ms[k], NULL, &gait, NULL, 0, bvi, &gerr), GD_OK);
+            assert_int_equal(gd_displacement_bvi(ms[k], NULL, &gait, NULL, NULL, bvi, &gerr), GD_OK);
             gd_gait_free(&gait);
             for (int row = 0; row < 3; row++)
                 assert_true(fabs(bvi[row] - line[row]) < 1e-8 * (1 + fabs(line[row])));
@@ -165,7 +165,7 @@ static void test_stokes(void **state)
                 double area;
                 gd_error_t err;
                 gd_error_init(&err);
-                assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, dA_fn, &d, 0,
+                assert_int_equal(gd_loop_integral((const double (*)[2])pts, NP, ax, 1, NULL, dA_fn, &d, NULL,
                                                   &area, &err), GD_OK);
                 assert_true(fabs(area - line[row]) < 1e-8 * (1 + fabs(line[row])));
                 worst = fmax(worst, fabs(area - line[row]));
@@ -187,11 +187,11 @@ static void topology_tol(const gd_model_t *m, double R, int count, double tol, t
     gd_error_t err;
     gd_error_init(&err);
     double reg[2][2] = {{-R, R}, {-R, R}};
-    assert_int_equal(gd_minpert_solve(m, (const double (*)[2])reg, 41, 0, &f, &err), GD_OK);
+    assert_int_equal(gd_minpert_solve(m, (const double (*)[2])reg, 41, NULL, &f, &err), GD_OK);
     gd_frame_t fr = gd_minpert_frame(f);
     gd_axis_t ax[2] = {{-R, R, count}, {-R, R, count}};
     gd_height_grid_t g;
-    assert_int_equal(gd_height_grid(m, &fr, ax, 1u << GD_HX, 0, &g, &err), GD_OK);
+    assert_int_equal(gd_height_grid(m, &fr, ax, 1u << GD_HX, NULL, &g, &err), GD_OK);
     gd_height_fn_t hf = {.model = m, .frame = &fr, .component = GD_HX};
     gd_contour_opts_t o = {.fn = gd_height_point, .data = &hf, .junction_tol = tol};
     assert_int_equal(gd_zero_level(g.H[GD_HX], ax, &o, &t->z, &err), GD_OK);
@@ -337,15 +337,16 @@ static void test_bad_grid(void **state)
     gd_error_t err;
     gd_error_init(&err);
     gd_axis_t bad[2] = {{1, 1, 5}, {-1, 1, 5}};
-    assert_int_equal(gd_height_grid(&purcell, NULL, bad, 7, 0, &g, &err), GD_EINVAL);
+    assert_int_equal(gd_height_grid(&purcell, NULL, bad, 7, NULL, &g, &err), GD_EINVAL);
     gd_axis_t big[2] = {{-1, 1, 1002}, {-1, 1, 5}};
     gd_error_init(&err);
-    assert_int_equal(gd_height_grid(&purcell, NULL, big, 7, 0, &g, &err), GD_EINVAL);
+    assert_int_equal(gd_height_grid(&purcell, NULL, big, 7, NULL, &g, &err), GD_EINVAL);
     gd_axis_t ok[2] = {{-1, 1, 5}, {-1, 1, 5}};
     gd_error_init(&err);
-    assert_int_equal(gd_height_grid(&purcell, NULL, ok, 0, 0, &g, &err), GD_EINVAL);
+    assert_int_equal(gd_height_grid(&purcell, NULL, ok, 0, NULL, &g, &err), GD_EINVAL);
     gd_error_init(&err);
-    assert_int_equal(gd_height_grid(&purcell, NULL, ok, 7, 1e-9, &g, &err), GD_ELIMIT);
+    gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
+    assert_int_equal(gd_height_grid(&purcell, NULL, ok, 7, &passed, &g, &err), GD_ELIMIT);
 }
 
 int main(void)

@@ -295,7 +295,7 @@ static void test_frame_independence(void **state)
         gd_minpert_field_t *field = NULL;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_minpert_solve(&models[i], (const double (*)[2])reg, 21, 0, &field, &e),
+        assert_int_equal(gd_minpert_solve(&models[i], (const double (*)[2])reg, 21, NULL, &field, &e),
                          GD_OK);
         gd_frame_t mp = gd_minpert_frame(field);
         for (int t = 0; t < 10; t++) {

@@ -25,7 +25,7 @@ static gd_minpert_field_t *solve(const gd_model_t *m, double R, int n)
     gd_minpert_field_t *f = NULL;
     gd_error_t err;
     gd_error_init(&err);
-    assert_int_equal(gd_minpert_solve(m, (const double (*)[2])reg, n, 0, &f, &err), GD_OK);
+    assert_int_equal(gd_minpert_solve(m, (const double (*)[2])reg, n, NULL, &f, &err), GD_OK);
     return f;
 }
 
@@ -194,7 +194,7 @@ static void test_pin_off_origin(void **state)
     gd_minpert_field_t *f = NULL;
     gd_error_t err;
     gd_error_init(&err);
-    assert_int_equal(gd_minpert_solve(&fluid, (const double (*)[2])reg, 15, 0, &f, &err), GD_OK);
+    assert_int_equal(gd_minpert_solve(&fluid, (const double (*)[2])reg, 15, NULL, &f, &err), GD_OK);
     gd_beta_t b;
     double c[2] = {1.25, -0.4}, o[2] = {0, 0};
     assert_int_equal(gd_minpert_beta(f, c, 0, &b, &err), GD_OK);
@@ -236,17 +236,18 @@ static void test_bad_inputs(void **state)
     gd_error_init(&err);
     double ok[2][2] = {{-1, 1}, {-1, 1}}, empty[2][2] = {{1, 1}, {-1, 1}},
            nan_r[2][2] = {{-1, NAN}, {-1, 1}};
-    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])ok, 4, 0, &f, &err), GD_EINVAL);
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])ok, 4, NULL, &f, &err), GD_EINVAL);
     gd_error_init(&err);
-    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])ok, 202, 0, &f, &err), GD_EINVAL);
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])ok, 202, NULL, &f, &err), GD_EINVAL);
     gd_error_init(&err);
-    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])empty, 11, 0, &f, &err), GD_EINVAL);
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])empty, 11, NULL, &f, &err), GD_EINVAL);
     gd_error_init(&err);
-    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])nan_r, 11, 0, &f, &err), GD_EINVAL);
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])nan_r, 11, NULL, &f, &err), GD_EINVAL);
     assert_null(f);
     /* a deadline already past */
     gd_error_init(&err);
-    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])ok, 41, 1e-9, &f, &err), GD_ELIMIT);
+    gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
+    assert_int_equal(gd_minpert_solve(&purcell, (const double (*)[2])ok, 41, &passed, &f, &err), GD_ELIMIT);
 }
 
 /* The cBVI against the exact displacement for circles about the origin, on
@@ -290,8 +291,8 @@ static void test_cbvi_better(void **state)
             const gd_frame_t *frs[2] = {&mid, &mp};
             for (int q = 0; q < 2; q++) {
                 double ex[3], tw[3], gc[3];
-                assert_int_equal(gd_displacement_exact(ms[k], frs[q], &g, &tol, 0, ex, NULL, NULL, 0, &err), GD_OK);
-                assert_int_equal(gd_displacement_cbvi(ms[k], frs[q], &g, &tol, 0, tw, gc, &err), GD_OK);
+                assert_int_equal(gd_displacement_exact(ms[k], frs[q], &g, &tol, NULL, ex, NULL, NULL, 0, &err), GD_OK);
+                assert_int_equal(gd_displacement_cbvi(ms[k], frs[q], &g, &tol, NULL, tw, gc, &err), GD_OK);
                 e[q] = hypot(ex[0] - gc[0], ex[1] - gc[1]);
             }
             print_message("model %d amp %.1f cBVI error middle %.3e minpert %.3e\n", k, amps[a], e[0], e[1]);

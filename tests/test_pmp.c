@@ -161,7 +161,7 @@ static void solve_forward(void)
     gd_pmp_req_default(&r);
     gd_error_t e;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &forward, &e), GD_OK);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &forward, &e), GD_OK);
     forward_ready = 1;
 }
 
@@ -254,7 +254,7 @@ static double fourier_x(const double c[NF])
     assert_int_equal(gd_gait_polyline(&g, (const double (*)[2])p, NPTS, GD_INTERP_SPLINE, &e),
                      GD_OK);
     double d[3];
-    assert_int_equal(gd_displacement_exact(&m, NULL, &g, NULL, 0, d, NULL, NULL, 0, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(&m, NULL, &g, NULL, NULL, d, NULL, NULL, 0, &e), GD_OK);
     gd_gait_free(&g);
     free(p);
     return d[0];
@@ -360,7 +360,7 @@ static void test_purcell_bounded(void **state)
     gd_pmp_result_t res;
     gd_error_t e;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
     assert_int_equal(res.nsolutions, 2);
     const gd_pmp_solution_t *rev = &res.solutions[0], *fwd = &res.solutions[1];
     /* the forward gait never reaches the bound: the same extremal */
@@ -414,7 +414,7 @@ static void test_purcell_corner_start(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         const gd_pmp_solution_t *s = &res.solutions[0];
         assert_int_equal(s->direction, GD_DIR_CW);
@@ -455,7 +455,7 @@ static void test_perfect_fluid_forward(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         /* the forward gait without bounds (the paper's Fig. 5); the reversed
          * gait is not found on [0.1, 3.5] (see the note: arcs leave the
          * region, the residual keeps its sign) */
@@ -488,7 +488,7 @@ static const gd_pmp_solution_t *solve_bounded_reversed(gd_model_t m, int best_ga
     r.best_gaits = best_gaits;
     gd_error_t e;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, res, &e), GD_OK);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, res, &e), GD_OK);
     assert_int_equal(res->nsolutions, 2);
     const gd_pmp_solution_t *rev = &res->solutions[0], *fwd = &res->solutions[1];
     assert_int_equal(rev->direction, GD_DIR_CCW);
@@ -555,7 +555,7 @@ static void test_tolerance_convergence(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         a[k] = res.solutions[0].phi1_0;
         xq[k] = res.solutions[0].displacement_quarter[0];
@@ -583,7 +583,7 @@ static void test_tolerance_convergence(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         assert_true(fabs(res.solutions[0].phi1_0 - a[2]) < 2e-3);
         for (size_t i = 0; i < res.nfailures; i++)
@@ -607,7 +607,7 @@ static void test_tolerance_convergence(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         assert_true(res.solutions[0].npoints >= (size_t)pts[k]);
         assert_true(fabs(res.solutions[0].displacement[0] -
@@ -644,7 +644,7 @@ static void test_local_check_representations(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         lc[k] = res.solutions[0].local;
         npts = res.solutions[0].npoints;
@@ -688,7 +688,7 @@ static void test_local_check_half_loop(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         assert_int_equal(res.solutions[0].interpolation, GD_INTERP_LINEAR);
         lc[full] = res.solutions[0].local;
@@ -726,7 +726,7 @@ static void test_local_check_clipped_corner(void **state)
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+        assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
         assert_int_equal(res.nsolutions, 1);
         assert_true(res.solutions[0].quarter.corner_end);
         assert_true(res.solutions[0].local.done && res.solutions[0].local.passed);
@@ -746,7 +746,7 @@ static void test_no_solution_diagnosis(void **state)
     gd_pmp_result_t res;
     gd_error_t e;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_OK);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
     assert_int_equal(res.nsolutions, 0);
     int no_sign = 0, located = 0;
     for (size_t i = 0; i < res.nfailures; i++) {
@@ -769,31 +769,32 @@ static void test_bad_inputs(void **state)
     m.links[2] = 0.5;
     gd_pmp_req_default(&r);
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "model/links");
 
     m = purcell();
     r.phi1_0[0] = 2;
     r.phi1_0[1] = 1;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "search/phi1_0");
 
     gd_pmp_req_default(&r);
     r.bound = 3;
     gd_error_init(&e); /* hi 3.5 outside the bound */
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "search/phi1_0");
 
     gd_pmp_req_default(&r);
     r.samples = 1;
     gd_error_init(&e);
-    assert_int_equal(gd_pmp_solve(&m, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "search/samples");
 
     gd_pmp_req_default(&r);
     gd_error_init(&e); /* a deadline already passed */
-    assert_int_equal(gd_pmp_solve(&m, &r, gd_monotonic_now() - 1, &res, &e), GD_ELIMIT);
+    gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
+    assert_int_equal(gd_pmp_solve(&m, &r, &passed, &res, &e), GD_ELIMIT);
 }
 
 static int teardown(void **state)

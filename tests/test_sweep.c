@@ -66,17 +66,18 @@ static void test_brent_root(void **state)
     int calls = 0;
     double r, fr;
     /* the Dottie number, the fixed point of cos: 0.73908513321516064... */
-    assert_int_equal(gd_root_brent(cos_minus_x, &calls, 0, 1, NAN, NAN, 1e-14, 100, 0, &r, &fr, &e), GD_OK);
+    assert_int_equal(gd_root_brent(cos_minus_x, &calls, 0, 1, NAN, NAN, 1e-14, 100, NULL, &r, &fr, &e), GD_OK);
     assert_true(fabs(r - 0.7390851332151607) < 1e-14);
     assert_true(calls < 15);                  /* superlinear, not bisection (~47) */
-    assert_int_equal(gd_root_brent(cos_minus_x, &calls, 1, 2, NAN, NAN, 1e-12, 100, 0, &r, NULL, &e), GD_EINVAL);
+    assert_int_equal(gd_root_brent(cos_minus_x, &calls, 1, 2, NAN, NAN, 1e-12, 100, NULL, &r, NULL, &e), GD_EINVAL);
     gd_error_init(&e);
-    assert_int_equal(gd_root_brent(cos_minus_x, &calls, 0, 1, NAN, NAN, 1e-14, 2, 0, &r, NULL, &e), GD_ELIMIT);
+    assert_int_equal(gd_root_brent(cos_minus_x, &calls, 0, 1, NAN, NAN, 1e-14, 2, NULL, &r, NULL, &e), GD_ELIMIT);
     gd_error_init(&e);
+    gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
     assert_int_equal(gd_root_brent(cos_minus_x, &calls, 0, 1, NAN, NAN, 1e-14, 100,
-                                   gd_monotonic_now() - 1, &r, NULL, &e), GD_ELIMIT);
+                                   &passed, &r, NULL, &e), GD_ELIMIT);
     gd_error_init(&e);
-    assert_int_equal(gd_root_brent(failing, NULL, -1, 1, NAN, NAN, 1e-12, 100, 0, &r, NULL, &e), GD_ESINGULAR);
+    assert_int_equal(gd_root_brent(failing, NULL, -1, 1, NAN, NAN, 1e-12, 100, NULL, &r, NULL, &e), GD_ESINGULAR);
     assert_string_equal(e.field, "q");
 }
 
@@ -86,12 +87,13 @@ static void test_brent_minimize(void **state)
     gd_error_t e;
     gd_error_init(&e);
     double x, f;
-    assert_int_equal(gd_minimize_brent(parabola, NULL, -3, 5, 1e-8, 200, 0, &x, &f, &e), GD_OK);
+    assert_int_equal(gd_minimize_brent(parabola, NULL, -3, 5, 1e-8, 200, NULL, &x, &f, &e), GD_OK);
     assert_true(fabs(x - 2) < 1e-7);
     assert_true(fabs(f - 1) < 1e-14);
-    assert_int_equal(gd_minimize_brent(parabola, NULL, 1, 1, 1e-8, 200, 0, &x, &f, &e), GD_EINVAL);
+    assert_int_equal(gd_minimize_brent(parabola, NULL, 1, 1, 1e-8, 200, NULL, &x, &f, &e), GD_EINVAL);
     gd_error_init(&e);
-    assert_int_equal(gd_minimize_brent(parabola, NULL, -3, 5, 1e-8, 200, gd_monotonic_now() - 1, &x, &f, &e), GD_ELIMIT);
+    gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
+    assert_int_equal(gd_minimize_brent(parabola, NULL, -3, 5, 1e-8, 200, &passed, &x, &f, &e), GD_ELIMIT);
 }
 
 /* ------------------------------------------------------------------ sweep */
@@ -104,7 +106,7 @@ static void run_sweep(gd_family_t fam, gd_direction_t dir, size_t count, unsigne
     gd_disp_tol_default(&r.tol);
     gd_error_t e;
     gd_error_init(&e);
-    gd_status_t st = gd_sweep_run(&purcell, NULL, &r, 0, res, &e);
+    gd_status_t st = gd_sweep_run(&purcell, NULL, &r, NULL, res, &e);
     if (st != GD_OK)
         print_error("sweep: %s\n", e.text);
     assert_int_equal(st, GD_OK);
@@ -158,8 +160,8 @@ static void test_purcell_squares(void **state)
     gd_error_init(&e);
     double c[2] = {0, 0}, b[3], x[3];
     assert_int_equal(gd_gait_square(&g, res.amplitude[17], c, GD_DIR_CCW, &e), GD_OK);
-    assert_int_equal(gd_displacement_bvi(&purcell, NULL, &g, NULL, 0, b, &e), GD_OK);
-    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, 0, x, NULL, NULL, 0, &e), GD_OK);
+    assert_int_equal(gd_displacement_bvi(&purcell, NULL, &g, NULL, NULL, b, &e), GD_OK);
+    assert_int_equal(gd_displacement_exact(&purcell, NULL, &g, NULL, NULL, x, NULL, NULL, 0, &e), GD_OK);
     for (int k = 0; k < 3; k++) {
         assert_true(res.bvi[k][17] == b[k]);
         assert_true(res.exact[k][17] == x[k]);
@@ -198,22 +200,22 @@ static void test_best_gaits(void **state)
     double c[2] = {0, 0};
     /* the largest +x circle is the ccw maximum, the largest -x circle its
      * reverse (|0.645| beats the ccw minimum's |0.247|) */
-    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_CIRCLE, c, 5.0, 1, 0, NULL, 0, &b, &e), GD_OK);
+    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_CIRCLE, c, 5.0, 1, 0, NULL, NULL, &b, &e), GD_OK);
     assert_int_equal(b.direction, GD_DIR_CCW);
     assert_int_equal(b.at_bound, 0);
     assert_true(fabs(b.amplitude - 3.6474145726) < 1e-8 && fabs(b.g[0] - 0.6448973930) < 1e-9);
-    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_CIRCLE, c, 5.0, -1, 0, NULL, 0, &b, &e), GD_OK);
+    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_CIRCLE, c, 5.0, -1, 0, NULL, NULL, &b, &e), GD_OK);
     assert_int_equal(b.direction, GD_DIR_CW);
     assert_true(fabs(b.amplitude - 3.6474145726) < 1e-8 && fabs(b.g[0] + 0.6448973930) < 1e-9);
     /* capped below the optimum: the best is on the bound, the cw gait
      * at the cap (its x beats the ccw minimum there) */
-    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_SQUARE, c, 1.0, 1, 16, NULL, 0, &b, &e), GD_OK);
+    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_SQUARE, c, 1.0, 1, 16, NULL, NULL, &b, &e), GD_OK);
     assert_int_equal(b.at_bound, 1);
     assert_true(b.amplitude == 1.0 && b.direction == GD_DIR_CW && b.g[0] > 0);
-    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_SQUARE, c, 5.0, 1, 0, NULL, 0, &b, &e), GD_OK);
+    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_SQUARE, c, 5.0, 1, 0, NULL, NULL, &b, &e), GD_OK);
     assert_true(fabs(b.amplitude - 3.1098305232) < 1e-8 && b.direction == GD_DIR_CCW);
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_SQUARE, c, 5.0, 2, 0, NULL, 0, &b, &e), GD_EINVAL);
+    assert_int_equal(gd_sweep_best(&purcell, NULL, GD_FAMILY_SQUARE, c, 5.0, 2, 0, NULL, NULL, &b, &e), GD_EINVAL);
 }
 
 static void test_sweep_validation(void **state)
@@ -223,26 +225,27 @@ static void test_sweep_validation(void **state)
     gd_sweep_result_t res;
     gd_error_t e;
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "amplitudes/count");
     r.count = GD_SWEEP_MAX_COUNT + 1;
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
     r.count = 5;
     r.from = 0;
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "amplitudes/from");
     r.from = 1;
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, 0, &res, &e), GD_EINVAL);
+    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
     assert_string_equal(e.field, "amplitudes/to");
     r.from = 0.1;
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, gd_monotonic_now() - 1, &res, &e), GD_ELIMIT);
+    gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
+    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, &passed, &res, &e), GD_ELIMIT);
     r.count = 1;                /* a single amplitude is allowed, from is used */
     gd_error_init(&e);
-    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, 0, &res, &e), GD_OK);
+    assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_OK);
     assert_true(res.count == 1 && res.amplitude[0] == 0.1 && res.nextrema == 0 && res.nzeros == 0);
     gd_sweep_result_free(&res);
 }

@@ -17,7 +17,7 @@
 #include <time.h>
 
 #include "displacement.h"
-#include "roots.h"
+#include "budget.h"
 #include "sweep.h"
 
 static int cmp(const void *a, const void *b)
@@ -49,10 +49,10 @@ static int bench_sweep(const gd_model_t *m, const gd_sweep_req_t *r, const char 
     size_t nex = 0, nz = 0;
     for (int i = 0; i < 5; i++) {
         gd_sweep_result_t res;
-        double t0 = gd_monotonic_now(), c0 = cpu_now();
-        if (gd_sweep_run(m, NULL, r, 0, &res, &e) != GD_OK)
+        double t0 = gd_clock_now(), c0 = cpu_now();
+        if (gd_sweep_run(m, NULL, r, NULL, &res, &e) != GD_OK)
             return 1;
-        t[i] = gd_monotonic_now() - t0;
+        t[i] = gd_clock_now() - t0;
         cpu[i] = cpu_now() - c0;
         nex = res.nextrema;
         nz = res.nzeros;
@@ -77,37 +77,37 @@ int main(void)
         return 1;
     gd_disp_stats_t st = {0, 0, 0};
     for (int i = 0; i < 200; i++) {
-        double t0 = gd_monotonic_now();
-        if (gd_displacement_exact(&m, NULL, &g, NULL, 0, x, &st, NULL, 0, &e) != GD_OK)
+        double t0 = gd_clock_now();
+        if (gd_displacement_exact(&m, NULL, &g, NULL, NULL, x, &st, NULL, 0, &e) != GD_OK)
             return 1;
-        t[i] = gd_monotonic_now() - t0;
+        t[i] = gd_clock_now() - t0;
     }
     printf("exact_circle_a1_median_ms %.4f\n", 1e3 * median(t, 200));
     printf("exact_circle_a1_cvode_steps %ld\n", st.steps);
     printf("exact_circle_a1_rhs_evals %ld\n", st.rhs_evals);
     printf("exact_circle_a1_x %.12f\n", x[0]);
     for (int i = 0; i < 200; i++) {
-        double t0 = gd_monotonic_now();
-        if (gd_displacement_exact_full(&m, NULL, &g, NULL, 0, x, &st, &e) != GD_OK)
+        double t0 = gd_clock_now();
+        if (gd_displacement_exact_full(&m, NULL, &g, NULL, NULL, x, &st, &e) != GD_OK)
             return 1;
-        t[i] = gd_monotonic_now() - t0;
+        t[i] = gd_clock_now() - t0;
     }
     printf("exact_full_circle_a1_median_ms %.4f\n", 1e3 * median(t, 200));
     printf("exact_full_circle_a1_cvode_steps %ld\n", st.steps);
     printf("exact_full_circle_a1_x %.12f\n", x[0]);
     for (int i = 0; i < 20; i++) {
-        double t0 = gd_monotonic_now();
-        if (gd_displacement_cbvi(&m, NULL, &g, NULL, 0, tw, x, &e) != GD_OK)
+        double t0 = gd_clock_now();
+        if (gd_displacement_cbvi(&m, NULL, &g, NULL, NULL, tw, x, &e) != GD_OK)
             return 1;
-        t[i] = gd_monotonic_now() - t0;
+        t[i] = gd_clock_now() - t0;
     }
     printf("cbvi_circle_a1_median_ms %.4f\n", 1e3 * median(t, 20));
     printf("cbvi_circle_a1_x %.12f\n", x[0]);
     for (int i = 0; i < 20; i++) {
-        double t0 = gd_monotonic_now();
-        if (gd_displacement_bvi(&m, NULL, &g, NULL, 0, x, &e) != GD_OK)
+        double t0 = gd_clock_now();
+        if (gd_displacement_bvi(&m, NULL, &g, NULL, NULL, x, &e) != GD_OK)
             return 1;
-        t[i] = gd_monotonic_now() - t0;
+        t[i] = gd_clock_now() - t0;
     }
     printf("bvi_circle_a1_median_ms %.4f\n", 1e3 * median(t, 20));
     gd_gait_free(&g);
@@ -127,19 +127,19 @@ int main(void)
     for (int i = 0; i < 5; i++)
         for (int full = 0; full < 2; full++) {
             long steps = 0;
-            double t0 = gd_monotonic_now(), c0 = cpu_now();
+            double t0 = gd_clock_now(), c0 = cpu_now();
             for (int k = 0; k < 200; k++) {
                 double a = 0.05 + (5.0 - 0.05) * k / 199.0;
                 if (gd_gait_circle(&g, a, c, M_PI / 4, GD_DIR_CCW, &e) != GD_OK)
                     return 1;
-                gd_status_t s2 = full ? gd_displacement_exact_full(&m, NULL, &g, NULL, 0, x, &st, &e)
-                                      : gd_displacement_exact(&m, NULL, &g, NULL, 0, x, &st, NULL, 0, &e);
+                gd_status_t s2 = full ? gd_displacement_exact_full(&m, NULL, &g, NULL, NULL, x, &st, &e)
+                                      : gd_displacement_exact(&m, NULL, &g, NULL, NULL, x, &st, NULL, 0, &e);
                 gd_gait_free(&g);
                 if (s2 != GD_OK)
                     return 1;
                 steps += st.steps;
             }
-            (full ? tf : tq)[i] = gd_monotonic_now() - t0;
+            (full ? tf : tq)[i] = gd_clock_now() - t0;
             (full ? cf : cq)[i] = cpu_now() - c0;
             *(full ? &steps_f : &steps_q) = steps;
         }

@@ -11,7 +11,7 @@
 #include "frame.h"
 #include "height.h"
 #include "minpert.h"
-#include "roots.h"
+#include "budget.h"
 
 /* A one-slot in-process store standing in for the daemon's (memory first). */
 typedef struct {
@@ -57,10 +57,10 @@ int main(void)
     double best = 1e9;
     for (int r = 0; r < REPS; r++) {
         gd_height_grid_t g;
-        double t0 = gd_monotonic_now();
-        if (gd_height_grid(&purcell, NULL, ax, 7, 0, &g, &err) != GD_OK)
+        double t0 = gd_clock_now();
+        if (gd_height_grid(&purcell, NULL, ax, 7, NULL, &g, &err) != GD_OK)
             return 1;
-        double t = gd_monotonic_now() - t0;
+        double t = gd_clock_now() - t0;
         best = t < best ? t : best;
         gd_height_grid_free(&g);
     }
@@ -68,10 +68,10 @@ int main(void)
 
     double reg[2][2] = {{-2.5, 2.5}, {-2.5, 2.5}};
     gd_minpert_field_t *f = NULL;
-    double t0 = gd_monotonic_now();
-    if (gd_minpert_solve(&purcell, (const double (*)[2])reg, 41, 0, &f, &err) != GD_OK)
+    double t0 = gd_clock_now();
+    if (gd_minpert_solve(&purcell, (const double (*)[2])reg, 41, NULL, &f, &err) != GD_OK)
         return 1;
-    printf("minpert_field_41_cold_ms %.3f\n", 1e3 * (gd_monotonic_now() - t0));
+    printf("minpert_field_41_cold_ms %.3f\n", 1e3 * (gd_clock_now() - t0));
     void *blob;
     size_t len;
     if (gd_minpert_to_blob(f, &blob, &len, &err) != GD_OK)
@@ -79,10 +79,10 @@ int main(void)
     best = 1e9;
     for (int r = 0; r < REPS; r++) {
         gd_minpert_field_t *g = NULL;
-        t0 = gd_monotonic_now();
+        t0 = gd_clock_now();
         if (gd_minpert_from_blob(blob, len, &g, &err) != GD_OK)
             return 1;
-        double t = gd_monotonic_now() - t0;
+        double t = gd_clock_now() - t0;
         best = t < best ? t : best;
         gd_minpert_free(g);
     }
@@ -91,18 +91,18 @@ int main(void)
 
     /* the api path: api_frame_resolve from cold (solve + store) and warm */
     slot_t slot = {{0}, NULL, 0};
-    api_ctx_t ctx = {.deadline = 0, .store = &slot, .blob_get = slot_get, .blob_put = slot_put};
+    api_ctx_t ctx = {.store = &slot, .blob_get = slot_get, .blob_put = slot_put};
     api_frame_req_t req = {.name = API_FRAME_MINIMUM_PERTURBATION,
                            .region = {{-2.5, 2.5}, {-2.5, 2.5}}, .grid = 41};
     api_error_t aerr;
     api_error_init(&aerr);
     for (int r = 0; r < 2; r++) {
         api_frame_t fr;
-        t0 = gd_monotonic_now();
+        t0 = gd_clock_now();
         if (!api_frame_resolve(&req, &purcell, &ctx, &fr, &aerr))
             return 1;
         printf("api_frame_resolve_minpert_%s_ms %.3f\n", r == 0 ? "cold" : "cached",
-               1e3 * (gd_monotonic_now() - t0));
+               1e3 * (gd_clock_now() - t0));
         api_frame_release(&fr);
     }
     free(slot.data);

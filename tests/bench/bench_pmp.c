@@ -14,7 +14,7 @@
 #include <string.h>
 
 #include "pmp.h"
-#include "roots.h"
+#include "budget.h"
 
 static int cmp(const void *a, const void *b)
 {
@@ -42,12 +42,12 @@ static void run(const char *name, const gd_model_t *m, const gd_pmp_req_t *req, 
         gd_pmp_result_t res;
         gd_error_t e;
         gd_error_init(&e);
-        double t0 = gd_monotonic_now();
-        if (gd_pmp_solve(m, req, 0, &res, &e) != GD_OK) {
+        double t0 = gd_clock_now();
+        if (gd_pmp_solve(m, req, NULL, &res, &e) != GD_OK) {
             printf("%s: error %s\n", name, e.text);
             return;
         }
-        t[i] = gd_monotonic_now() - t0;
+        t[i] = gd_clock_now() - t0;
         quarters = res.quarters;
         nsol = res.nsolutions;
         gd_pmp_result_free(&res);
