@@ -26,14 +26,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
-
 #include "curvature.h"
 #include "displacement.h"
-#include "roots.h"
+#include "internal/ode.h"
 #include "se2.h"
 
 void gd_disp_tol_default(gd_disp_tol_t *tol)
@@ -95,17 +90,9 @@ typedef struct {
     gd_status_t status;          /* first failure seen inside the RHS */
 } rhs_data_t;
 
-static void silent_handler(int code, const char *module, const char *function, char *msg,
-                           void *data)
-{
-    (void)code; (void)module; (void)function; (void)msg; (void)data;
-}
-
-static int reconstruction_rhs(double s, N_Vector yv, N_Vector ydotv, void *user)
+static int reconstruction_rhs(double s, const double *y, double *yd, void *user)
 {
     rhs_data_t *d = user;
-    const double *y = N_VGetArrayPointer(yv);
-    double *yd = N_VGetArrayPointer(ydotv);
     /* Once the connection failed (e.g. the gait left a grid frame's region)
      * every later call fails too: stop at once rather than let CVODE retry
      * ever smaller steps against the edge (~10^5 evaluations). */
@@ -165,40 +152,62 @@ static int reconstruction_rhs(double s, N_Vector yv, N_Vector ydotv, void *user)
  * left as they are. */
 #define NONLIN_CONV_COEF 0.3
 
-static gd_status_t cvode_fail(rhs_data_t *d, gd_error_t *err, int flag, const char *what)
+/* A failure of the integrator: the right-hand side's own (the connection,
+ * the budget) when it had one, else the integrator's. */
+static gd_status_t ode_failure(const rhs_data_t *d, gd_status_t st)
 {
-    if (d->status != GD_OK)
-        return d->status;
-    if (flag == CV_TOO_MUCH_WORK)
-        return gd_error_set(err, GD_ELIMIT, NULL, "integration step budget exhausted (%s)", what);
-    if (flag == CV_MEM_FAIL)
-        return gd_error_set(err, GD_ENOMEM, NULL, "CVODE out of memory (%s)", what);
-    return gd_error_set(err, GD_ENOCONV, NULL, "CVODE failed in %s (flag %d)", what, flag);
+    return d->status != GD_OK ? d->status : st;
+}
+
+/* The poses at the sample times ts[*next ..] that fall in the segment
+ * [s0, s1] (`last`: the final one, which owns s1 too), read from the dense
+ * output in one-step mode towards s1, so the step sequence and the answer
+ * are exactly those of a run without samples. */
+static gd_status_t sample_segment(gd_ode_t *ode, const rhs_data_t *d, double s0, double s1,
+                                  int last, const double *ts, size_t nts, size_t *next,
+                                  double (*ys)[3], gd_error_t *err)
+{
+    const double *yv = gd_ode_state(ode);
+    gd_status_t st;
+    while (*next < nts) {
+        double tn = ts[*next];
+        if (tn > s1 || (tn == s1 && !last))
+            break;              /* a knot is read at the next segment's start */
+        if (tn <= s0) {
+            memcpy(ys[(*next)++], yv, 3 * sizeof *yv);
+            continue;
+        }
+        double tcur = 0, t, y[6];
+        if ((st = gd_ode_time(ode, &tcur, err)) != GD_OK)
+            return st;
+        if (tcur < tn) {
+            if ((st = gd_ode_step(ode, s1, &t, NULL, err)) != GD_OK)
+                return ode_failure(d, st);
+            continue;
+        }
+        if ((st = gd_ode_dense(ode, tn, y, err)) != GD_OK)
+            return st;
+        memcpy(ys[(*next)++], y, 3 * sizeof *y);
+    }
+    return GD_OK;
 }
 
 /* Integrate from the identity at s = 0 to s_end (1: the cycle; 1/4: the
- * quarter of the symmetric assembly below), segment by segment.  The poses
- * at the nts times ts (ascending, in [0, s_end]) go to ys, read from the
- * dense output in one-step mode towards the same tout, so the step sequence
- * and the answer are exactly those of a run without them. */
+ * quarter of the symmetric assembly below), segment by segment, restarting
+ * at every segment boundary so corners are never integrated across; the
+ * poses at the nts times ts (ascending, in [0, s_end]) go to ys.  One step
+ * limit (tol.max_steps) covers the whole computation. */
 static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
                              const gd_gait_t *gait, const gd_disp_tol_t *tol_in,
-                             const gd_budget_t *budget,
-                             int with_da, double s_end, const double *ts, size_t nts,
-                             double (*ys)[3], double *yout, gd_disp_stats_t *stats, gd_error_t *err)
+                             const gd_budget_t *budget, int with_da, double s_end,
+                             const double *ts, size_t nts, double (*ys)[3], double *yout,
+                             gd_disp_stats_t *stats, gd_error_t *err)
 {
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
     int n = with_da ? 6 : 3;
     rhs_data_t d = {model, frame, gait, 0, with_da, budget, 0, err, GD_OK};
-    SUNContext ctx = NULL;
-    N_Vector y = NULL, yo = NULL;
-    SUNNonlinearSolver nls = NULL;
-    void *mem = NULL;
-    gd_status_t st = GD_OK;
-    long steps_total = 0, rhs_total = 0;
     size_t next = 0;
-    int flag;
 
     /* Every restart adds its own local error, so a gait of many segments
      * asks each one for sqrt(nseg) times less (measured: 4000-segment
@@ -207,27 +216,19 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
     double seg_scale = gait->nseg > 1 ? sqrt((double)gait->nseg) : 1.0;
     double rtol_seg = fmax(tol.rtol / seg_scale, GD_DISP_RTOL_FLOOR);
     double atol_seg = fmax(tol.atol / seg_scale, GD_DISP_ATOL_FLOOR);
-    if (SUNContext_Create(NULL, &ctx) != 0 || !ctx)
-        return gd_error_set(err, GD_ENOMEM, NULL, "cannot create a SUNDIALS context");
-    y = N_VNew_Serial(n, ctx);
-    yo = y && nts ? N_VClone(y) : NULL;
-    mem = y && (yo || !nts) ? CVodeCreate(CV_ADAMS, ctx) : NULL;
-    nls = mem ? SUNNonlinSol_FixedPoint(y, 0, ctx) : NULL;
-    if (!nls) {
-        st = gd_error_set(err, GD_ENOMEM, NULL, "cannot allocate the integrator");
+    const double identity[6] = {0, 0, 0, 0, 0, 0};
+    gd_ode_t *ode = NULL;
+    gd_status_t st = gd_ode_new(&ode, n, reconstruction_rhs, &d, err);
+    if (st == GD_OK)
+        st = gd_ode_start(ode, 0.0, identity, err);
+    if (st == GD_OK)
+        st = gd_ode_set_tolerances(ode, rtol_seg, atol_seg, err);
+    if (st == GD_OK)
+        st = gd_ode_set_nonlin_conv_coef(ode, NONLIN_CONV_COEF, err);
+    if (st != GD_OK)
         goto done;
-    }
-    double *yv = N_VGetArrayPointer(y);
-    memset(yv, 0, (size_t)n * sizeof *yv);
-    if ((flag = CVodeSetErrHandlerFn(mem, silent_handler, NULL)) != CV_SUCCESS ||
-        (flag = CVodeInit(mem, reconstruction_rhs, 0.0, y)) != CV_SUCCESS ||
-        (flag = CVodeSetNonlinearSolver(mem, nls)) != CV_SUCCESS ||
-        (flag = CVodeSStolerances(mem, rtol_seg, atol_seg)) != CV_SUCCESS ||
-        (flag = CVodeSetUserData(mem, &d)) != CV_SUCCESS ||
-        (flag = CVodeSetNonlinConvCoef(mem, NONLIN_CONV_COEF)) != CV_SUCCESS) {
-        st = cvode_fail(&d, err, flag, "setup");
-        goto done;
-    }
+    gd_ode_set_step_limit(ode, tol.max_steps);
+    double *yv = gd_ode_state(ode);
     for (size_t seg = 0; seg < gait->nseg; seg++) {
         double s0, s1, t;
         gd_gait_segment_range(gait, seg, &s0, &s1);
@@ -241,84 +242,17 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
         if (s1 <= s0)
             continue;
         d.seg = seg;
-        long step_limit = tol.max_steps - steps_total;
-        if (step_limit <= 0) {
-            st = gd_error_set(err, GD_ELIMIT, NULL, "integration step budget exhausted");
+        if (gd_ode_steps_left(ode) == 0) {
+            st = gd_error_set(err, GD_ELIMIT, NULL,
+                              "integration step limit of %ld steps reached", tol.max_steps);
             goto done;
         }
-        if ((seg > 0 && (flag = CVodeReInit(mem, s0, y)) != CV_SUCCESS) ||
-            (flag = CVodeSetStopTime(mem, s1)) != CV_SUCCESS ||
-            (flag = CVodeSetMaxNumSteps(mem, step_limit)) != CV_SUCCESS) {
-            st = cvode_fail(&d, err, flag, "segment setup");
+        if ((seg > 0 && (st = gd_ode_start(ode, s0, yv, err)) != GD_OK) ||
+            (st = gd_ode_set_stop_time(ode, s1, err)) != GD_OK ||
+            (st = sample_segment(ode, &d, s0, s1, last, ts, nts, &next, ys, err)) != GD_OK)
             goto done;
-        }
-        while (next < nts) {
-            double tn = ts[next];
-            if (tn > s1 || (tn == s1 && !last))
-                break;              /* a knot is read at the next segment's start */
-            if (tn <= s0) {
-                memcpy(ys[next++], yv, 3 * sizeof *yv);
-                continue;
-            }
-            double tcur = 0;
-            if ((flag = CVodeGetCurrentTime(mem, &tcur)) != CV_SUCCESS) {
-                st = cvode_fail(&d, err, flag, "sampling");
-                goto done;
-            }
-            if (tcur < tn) {
-                /* CVODE's step limit counts steps per call, so a call per
-                 * step would never meet it: the step limit is checked here the
-                 * way CV_NORMAL checks it before each step */
-                long nst = 0;
-                if ((flag = CVodeGetNumSteps(mem, &nst)) != CV_SUCCESS) {
-                    st = cvode_fail(&d, err, flag, "sampling");
-                    goto done;
-                }
-                if (nst >= step_limit) {
-                    st = cvode_fail(&d, err, CV_TOO_MUCH_WORK, "integration");
-                    goto done;
-                }
-                flag = CVode(mem, s1, y, &t, CV_ONE_STEP);
-                if (flag < 0) {
-                    st = cvode_fail(&d, err, flag, "integration");
-                    goto done;
-                }
-                continue;
-            }
-            if ((flag = CVodeGetDky(mem, tn, 0, yo)) != CV_SUCCESS) {
-                st = cvode_fail(&d, err, flag, "sampling");
-                goto done;
-            }
-            memcpy(ys[next++], N_VGetArrayPointer(yo), 3 * sizeof(double));
-        }
-        if (nts) {
-            /* what the sampling steps left of the segment's step limit */
-            long nst = 0;
-            double tcur = 0;
-            if ((flag = CVodeGetNumSteps(mem, &nst)) != CV_SUCCESS ||
-                (flag = CVodeGetCurrentTime(mem, &tcur)) != CV_SUCCESS) {
-                st = cvode_fail(&d, err, flag, "sampling");
-                goto done;
-            }
-            if (nst > 0 && tcur < s1) {
-                if (nst >= step_limit) {
-                    st = cvode_fail(&d, err, CV_TOO_MUCH_WORK, "integration");
-                    goto done;
-                }
-                if ((flag = CVodeSetMaxNumSteps(mem, step_limit - nst)) != CV_SUCCESS) {
-                    st = cvode_fail(&d, err, flag, "segment setup");
-                    goto done;
-                }
-            }
-        }
-        flag = CVode(mem, s1, y, &t, CV_NORMAL);
-        long nst = 0, nfe = 0;
-        CVodeGetNumSteps(mem, &nst);
-        CVodeGetNumRhsEvals(mem, &nfe);
-        steps_total += nst;
-        rhs_total += nfe;
-        if (flag < 0) {
-            st = cvode_fail(&d, err, flag, "integration");
+        if ((st = gd_ode_advance(ode, s1, &t, NULL, err)) != GD_OK) {
+            st = ode_failure(&d, st);
             goto done;
         }
     }
@@ -334,15 +268,11 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
     }
 done:
     if (stats) {
-        stats->steps = steps_total;
-        stats->rhs_evals = rhs_total;
+        stats->steps = ode ? gd_ode_num_steps(ode) : 0;
+        stats->rhs_evals = ode ? gd_ode_num_rhs_evals(ode) : 0;
         stats->connection_evals = d.conn_evals;
     }
-    if (nls) SUNNonlinSolFree(nls);
-    if (mem) CVodeFree(&mem);
-    if (yo) N_VDestroy(yo);
-    if (y) N_VDestroy(y);
-    if (ctx) SUNContext_Free(&ctx);
+    gd_ode_free(ode);
     return st;
 }
 

@@ -74,13 +74,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
-
+#include "internal/ode.h"
 #include "pmp.h"
-#include "roots.h"
 
 #define NZ 8
 enum { Z_PHI1 = 0, Z_PHI2, Z_TH, Z_L1, Z_L2, Z_L3, Z_X, Z_Y };
@@ -154,13 +149,42 @@ gd_status_t gd_pmp_local(const gd_model_t *model, const double phi[2], double th
 
 enum { MODE_SINGULAR = 0, MODE_BOUND = 1 };
 
+/* Slots of the root function.  Both arcs end at the anti-diagonal. */
+enum { ROOT_ANTI_DIAGONAL = 0 };
+/* A singular arc also watches the diagonal (a return ends the quarter) and
+ * the level lim of |phi1| and |phi2| (a joint bound, or the allowed
+ * region's edge).  A^2 + B^2 -> 0 is watched step by step (the step size
+ * collapses there anyway), so its events need no connection. */
+enum {
+    SING_DIAGONAL = 1,
+    SING_PHI1_HIGH,        /* phi1 = +lim */
+    SING_PHI1_LOW,         /* phi1 = -lim */
+    SING_PHI2_HIGH,
+    SING_PHI2_LOW,
+    NROOT_SINGULAR
+};
+/* An on-bound arc watches Psi (its zero is the exit onto a singular arc),
+ * the moving joint reaching its own bound, and the diagonal. */
+enum { BOUND_PSI = 1, BOUND_OTHER_JOINT, BOUND_DIAGONAL, NROOT_BOUND };
+
+/* Largest step (path length): keeps the event functions' sign changes
+ * from being stepped over on short arcs. */
+#define PMP_MAX_STEP 0.25
+/* Entry to a bound followed by a Psi zero within this path length is the
+ * singular arc crossing the bound (nu < 0 at once), not an on-bound arc. */
+#define PMP_MIN_BOUND_ARC 1e-6
+/* D_theta (start) and A + B (start direction) below these fractions of
+ * their scale are zero: the start is singular. */
+#define PMP_START_DTHETA_RATIO 1e-12
+#define PMP_START_TANGENT_RATIO 1e-9
+/* nu < 0 is reported only where |Psi| exceeds this (relative to the
+ * curvature's scale): on entry to a bound Psi is zero up to rounding. */
+#define PMP_NU_PSI_NOISE 1e-7
+/* |u_j| below this is tangent to the bound when leaving it. */
+#define PMP_EXIT_TANGENT 1e-12
+
 struct gd_pmp_integrator {
-    SUNContext ctx;
-    void *mem;
-    N_Vector y;
-    SUNNonlinearSolver nls;
-    int initialised;
-    char cvode_msg[160];
+    gd_ode_t *ode;
     /* the current arc, read by rhs() and roots() */
     const gd_model_t *model;
     int mode;
@@ -196,16 +220,6 @@ static gd_status_t local_cached(gd_pmp_integrator_t *it, const double *z, gd_pmp
     it->cache = *l;
     it->cache_valid = 1;
     return GD_OK;
-}
-
-static void cvode_silent(int code, const char *module, const char *function, char *msg,
-                         void *data)
-{
-    gd_pmp_integrator_t *it = data;
-    snprintf(it->cvode_msg, sizeof it->cvode_msg, "%s: %s", function ? function : "cvode",
-             msg ? msg : "");
-    (void)code;
-    (void)module;
 }
 
 /* Control of the current arc at a state; also nu on a bound. */
@@ -247,11 +261,9 @@ static void state_rates(const gd_pmp_integrator_t *it, const double *z, const gd
     dz[Z_Y] = dz[Z_L3];
 }
 
-static int rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void *data)
+static int rhs(double t, const double *z, double *dz, void *data)
 {
     gd_pmp_integrator_t *it = data;
-    const double *z = N_VGetArrayPointer(yv);
-    double *dz = N_VGetArrayPointer(ydot);
     gd_pmp_local_t l;
     gd_error_t e;
     gd_error_init(&e);
@@ -270,23 +282,16 @@ static int rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void *data)
     return 0;
 }
 
-#define NROOT_SINGULAR 7
-#define NROOT_BOUND 4
-
-static int roots(sunrealtype t, N_Vector yv, sunrealtype *gout, void *data)
+static int roots(double t, const double *z, double *gout, void *data)
 {
     gd_pmp_integrator_t *it = data;
-    const double *z = N_VGetArrayPointer(yv);
-    gout[0] = z[Z_PHI1] + z[Z_PHI2];
+    gout[ROOT_ANTI_DIAGONAL] = z[Z_PHI1] + z[Z_PHI2];
     if (it->mode == MODE_SINGULAR) {
-        /* A^2 + B^2 -> 0 is watched step by step (the step size collapses
-         * there anyway), so the singular arc's events need no connection */
-        gout[1] = z[Z_PHI1] - z[Z_PHI2];
-        gout[2] = 1;
-        gout[3] = z[Z_PHI1] - it->lim;
-        gout[4] = z[Z_PHI1] + it->lim;
-        gout[5] = z[Z_PHI2] - it->lim;
-        gout[6] = z[Z_PHI2] + it->lim;
+        gout[SING_DIAGONAL] = z[Z_PHI1] - z[Z_PHI2];
+        gout[SING_PHI1_HIGH] = z[Z_PHI1] - it->lim;
+        gout[SING_PHI1_LOW] = z[Z_PHI1] + it->lim;
+        gout[SING_PHI2_HIGH] = z[Z_PHI2] - it->lim;
+        gout[SING_PHI2_LOW] = z[Z_PHI2] + it->lim;
     } else {
         gd_pmp_local_t l;
         gd_error_t e;
@@ -298,9 +303,9 @@ static int roots(sunrealtype t, N_Vector yv, sunrealtype *gout, void *data)
             return -1;
         }
         int i = 2 - it->joint; /* index of the moving joint */
-        gout[1] = l.psi;
-        gout[2] = z[i] - it->eps * it->bound;
-        gout[3] = z[Z_PHI1] - z[Z_PHI2];
+        gout[BOUND_PSI] = l.psi;
+        gout[BOUND_OTHER_JOINT] = z[i] - it->eps * it->bound;
+        gout[BOUND_DIAGONAL] = z[Z_PHI1] - z[Z_PHI2];
     }
     (void)t;
     return 0;
@@ -312,20 +317,10 @@ gd_status_t gd_pmp_integrator_new(gd_pmp_integrator_t **out, gd_error_t *err)
     *out = NULL;
     if (!it)
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-    if (SUNContext_Create(NULL, &it->ctx) != 0) {
+    gd_status_t st = gd_ode_new(&it->ode, NZ, rhs, it, err);
+    if (st != GD_OK) {
         free(it);
-        return gd_error_set(err, GD_ENOMEM, NULL, "SUNContext_Create failed");
-    }
-    it->y = N_VNew_Serial(NZ, it->ctx);
-    it->mem = it->y ? CVodeCreate(CV_ADAMS, it->ctx) : NULL;
-    if (!it->mem) {
-        gd_pmp_integrator_free(it);
-        return gd_error_set(err, GD_ENOMEM, NULL, "CVodeCreate failed");
-    }
-    if (CVodeSetErrHandlerFn(it->mem, cvode_silent, it) != CV_SUCCESS ||
-        CVodeSetUserData(it->mem, it) != CV_SUCCESS) {
-        gd_pmp_integrator_free(it);
-        return gd_error_set(err, GD_ENOMEM, NULL, "CVODE setup failed");
+        return st;
     }
     *out = it;
     return GD_OK;
@@ -335,14 +330,7 @@ void gd_pmp_integrator_free(gd_pmp_integrator_t *it)
 {
     if (!it)
         return;
-    if (it->mem)
-        CVodeFree(&it->mem);
-    if (it->nls)
-        SUNNonlinSolFree(it->nls);
-    if (it->y)
-        N_VDestroy(it->y);
-    if (it->ctx)
-        SUNContext_Free(&it->ctx);
+    gd_ode_free(it->ode);
     free(it);
 }
 
@@ -374,43 +362,38 @@ static gd_status_t push_sample(gd_pmp_quarter_t *q, double t, const double *z, c
     return GD_OK;
 }
 
-/* (Re)start CVODE at (t, z) for the current arc. */
-static int restart(gd_pmp_integrator_t *it, double t, const double *z, const gd_pmp_opts_t *o)
+/* (Re)start the integration at (t, z) for the current arc. */
+static gd_status_t restart(gd_pmp_integrator_t *it, double t, const double *z,
+                           const gd_pmp_opts_t *o, gd_error_t *err)
 {
-    memcpy(N_VGetArrayPointer(it->y), z, NZ * sizeof *z);
-    int nroot = it->mode == MODE_SINGULAR ? NROOT_SINGULAR : NROOT_BOUND;
-    int dir_s[NROOT_SINGULAR] = {-1, -1, -1, 1, -1, 1, -1};
-    int dir_b[NROOT_BOUND];
-    int ret;
-    if (!it->initialised) {
-        if ((ret = CVodeInit(it->mem, rhs, t, it->y)) != CV_SUCCESS)
-            return ret;
-        it->nls = SUNNonlinSol_FixedPoint(it->y, 0, it->ctx);
-        if (!it->nls)
-            return CV_MEM_FAIL;
-        if ((ret = CVodeSetNonlinearSolver(it->mem, it->nls)) != CV_SUCCESS)
-            return ret;
-        it->initialised = 1;
-    } else if ((ret = CVodeReInit(it->mem, t, it->y)) != CV_SUCCESS) {
-        return ret;
+    int dir[GD_ODE_MAX_ROOTS];
+    int nroot;
+    dir[ROOT_ANTI_DIAGONAL] = -1;            /* phi1 + phi2 falls through 0 */
+    if (it->mode == MODE_SINGULAR) {
+        nroot = NROOT_SINGULAR;
+        dir[SING_DIAGONAL] = -1;             /* phi1 - phi2 back to 0 */
+        dir[SING_PHI1_HIGH] = dir[SING_PHI2_HIGH] = 1;
+        dir[SING_PHI1_LOW] = dir[SING_PHI2_LOW] = -1;
+    } else {
+        /* nu >= 0 needs Psi of sign kappa on the bound, so the exit is a
+         * crossing from kappa toward 0 (direction -kappa); a crossing the
+         * other way right after entry is rounding noise of Psi = 0 at entry. */
+        double kappa = it->goal * ((it->joint == 2) ? it->side * it->eps : -it->side * it->eps);
+        nroot = NROOT_BOUND;
+        dir[BOUND_PSI] = kappa > 0 ? -1 : 1;
+        dir[BOUND_OTHER_JOINT] = it->eps > 0 ? 1 : -1;
+        dir[BOUND_DIAGONAL] = -1;
     }
-    if ((ret = CVodeSStolerances(it->mem, o->rtol, o->atol)) != CV_SUCCESS ||
-        (ret = CVodeSetMaxNumSteps(it->mem, 100000)) != CV_SUCCESS ||
-        (ret = CVodeSetMaxStep(it->mem, 0.25)) != CV_SUCCESS ||
-        (ret = CVodeSetStopTime(it->mem, o->max_length)) != CV_SUCCESS ||
-        (ret = CVodeRootInit(it->mem, nroot, roots)) != CV_SUCCESS)
-        return ret;
-    if (it->mode == MODE_SINGULAR)
-        return CVodeSetRootDirection(it->mem, dir_s);
-    /* nu >= 0 needs Psi of sign kappa on the bound, so the exit is a crossing
-     * from kappa toward 0 (direction -kappa); a crossing the other way right
-     * after entry is rounding noise of Psi = 0 at entry. */
-    double kappa = it->goal * ((it->joint == 2) ? it->side * it->eps : -it->side * it->eps);
-    dir_b[0] = -1;
-    dir_b[1] = kappa > 0 ? -1 : 1;
-    dir_b[2] = it->eps > 0 ? 1 : -1;
-    dir_b[3] = -1;
-    return CVodeSetRootDirection(it->mem, dir_b);
+    gd_status_t st = gd_ode_start(it->ode, t, z, err);
+    if (st == GD_OK)
+        st = gd_ode_set_tolerances(it->ode, o->rtol, o->atol, err);
+    if (st == GD_OK)
+        st = gd_ode_set_max_step(it->ode, PMP_MAX_STEP, err);
+    if (st == GD_OK)
+        st = gd_ode_set_stop_time(it->ode, o->max_length, err);
+    if (st == GD_OK)
+        st = gd_ode_set_roots(it->ode, nroot, roots, dir, err);
+    return st;
 }
 
 static void set_fail(gd_pmp_quarter_t *q, gd_pmp_outcome_t o, const double *z, const char *fmt,
@@ -523,9 +506,25 @@ static gd_status_t observe(gd_pmp_quarter_t *q, gd_pmp_integrator_t *it, double 
     return GD_OK;
 }
 
-gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
-                           const gd_pmp_opts_t *opts, double a, int keep_samples,
-                           const gd_budget_t *budget, gd_pmp_quarter_t *q, gd_error_t *err)
+/* ---- one quarter, in steps: start, integrate the arc, accept a root ---- */
+
+/* The state of one quarter's integration, shared by its steps. */
+typedef struct {
+    gd_pmp_integrator_t *it;
+    const gd_model_t *model;
+    const gd_pmp_opts_t *opts;
+    gd_pmp_quarter_t *q;
+    int keep;                  /* record the dense path */
+    double lambda3_0;
+    double t;
+    double *y;                 /* the integrator's state */
+    double u[2];               /* control at the last accepted state */
+    gd_pmp_local_t l;          /* singular-arc terms there */
+    double nu;                 /* bound multiplier there (goal convention) */
+} quarter_run_t;
+
+/* Clear q for a new quarter from (a, a), keeping its sample buffer. */
+static void quarter_reset(gd_pmp_quarter_t *q, double a)
 {
     gd_pmp_sample_t *keep_buf = q->samples;
     size_t keep_cap = q->cap;
@@ -537,6 +536,19 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     q->crossing_angle_f = NAN;
     q->tangent_min = 1;
     q->tangent_min_at[0] = q->tangent_min_at[1] = a;
+}
+
+/* The start state z at (a, a) (the corner (b, b) for a corner start):
+ * lambda3(0) from Psi = 0 (or the corner's excess over it), lambda1,2(0)
+ * from H_u = 0.  *started = 0 with q->outcome set when the start is
+ * singular. */
+static gd_status_t quarter_start(quarter_run_t *r, double a, double z[NZ], int *started,
+                                 gd_error_t *err)
+{
+    const gd_pmp_opts_t *opts = r->opts;
+    gd_pmp_quarter_t *q = r->q;
+    gd_pmp_integrator_t *it = r->it;
+    *started = 0;
     int corner = opts->corner_start && opts->bound > 0;
     if (corner) {
         a = opts->bound;
@@ -552,7 +564,7 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     if (!corner && opts->bound > 0 && !(a < opts->bound))
         return gd_error_set(err, GD_EINVAL, "search/phi1_0",
                             "start %g is not inside the bound %g", a, opts->bound);
-    it->model = model;
+    it->model = r->model;
     it->bound = opts->bound;
     it->goal = opts->goal < 0 ? -1 : 1;
     it->lim = opts->bound > 0 ? opts->bound : opts->max_angle;
@@ -560,15 +572,16 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
     it->cache_valid = 0;
     gd_error_init(&it->rhs_err);
 
-    double z[NZ] = {a, a, 0, 0, 0, 0, 0, 0};
+    memset(z, 0, NZ * sizeof *z);
+    z[Z_PHI1] = z[Z_PHI2] = a;
     gd_pmp_local_t l;
-    gd_status_t st = gd_pmp_local(model, z, 0, 0, &l, err);
+    gd_status_t st = gd_pmp_local(r->model, z, 0, 0, &l, err);
     if (st != GD_OK)
         return st;
     double dth = l.curv[2];
     q->dtheta_0 = dth;
     double scale = fabs(l.curv[0]) + fabs(l.curv[1]) + fabs(dth);
-    if (!(fabs(dth) > 1e-12 * scale) || scale == 0) {
+    if (!(fabs(dth) > PMP_START_DTHETA_RATIO * scale) || scale == 0) {
         set_fail(q, GD_PMP_START_SINGULAR, z, "D_theta = 0 at the start: lambda3(0) undefined");
         return GD_OK;
     }
@@ -582,20 +595,18 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
          * a state-constrained start allows a costate jump. */
         lambda3_0 -= it->goal * (dth > 0 ? 1 : -1) * opts->corner_excess;
     }
-    q->lambda3_0 = lambda3_0;
+    q->lambda3_0 = r->lambda3_0 = lambda3_0;
     z[Z_L3] = lambda3_0;
-    if ((st = gd_pmp_local(model, z, 0, lambda3_0, &l, err)) != GD_OK)
+    if ((st = gd_pmp_local(r->model, z, 0, lambda3_0, &l, err)) != GD_OK)
         return st;
     double n = hypot(l.a, l.b);
-    if (!corner && (!(fabs(l.a + l.b) > 1e-9 * n) || n == 0)) {
+    if (!corner && (!(fabs(l.a + l.b) > PMP_START_TANGENT_RATIO * n) || n == 0)) {
         set_fail(q, GD_PMP_START_SINGULAR, z, "A = B = 0 at the start: tangent undefined");
         return GD_OK;
     }
     z[Z_L1] = -l.g[0] - lambda3_0 * l.pq[0];
     z[Z_L2] = -l.g[1] - lambda3_0 * l.pq[1];
     q->lambda_sum_0 = z[Z_L1] + z[Z_L2];
-
-    double t = 0;
     if (corner) {
         it->mode = MODE_BOUND;
         it->joint = 1;
@@ -605,187 +616,273 @@ gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
         it->mode = MODE_SINGULAR;
         it->sigma = (l.a + l.b) > 0 ? 1 : -1; /* u1 - u2 = sigma (A + B)/n > 0: clockwise */
     }
-    int ret = restart(it, t, z, opts);
-    if (ret != CV_SUCCESS)
-        return gd_error_set(err, GD_ENOCONV, NULL, "CVODE setup failed (%d)", ret);
-    arc_open(q, corner ? GD_PMP_ARC_ON_BOUND : GD_PMP_ARC_SINGULAR, t, z, it);
-    double u[2], nu_now = 0;
-    if ((st = observe(q, it, t, z, keep_samples, lambda3_0, u, NULL, NULL, 1, err)) != GD_OK)
-        return st;
+    *started = 1;
+    return GD_OK;
+}
 
-    double *y = N_VGetArrayPointer(it->y);
-    for (;;) {
-        if ((st = gd_budget_check(budget, "the PMP shooting", err)) != GD_OK)
-            return st;
-        if (q->steps >= GD_PMP_MAX_STEPS) {
-            set_fail(q, GD_PMP_INTEGRATOR, y,
-                     "step budget of %d CVODE steps used up at (%.6f, %.6f) (sqrt(A^2+B^2) down "
-                     "to %.2g of its arc maximum on the way)",
-                     GD_PMP_MAX_STEPS, y[0], y[1], q->tangent_min);
-            break;
-        }
-        ret = CVode(it->mem, opts->max_length, it->y, &t, CV_ONE_STEP);
-        q->steps++;
-        if (it->rhs_failed) {
-            set_fail(q, GD_PMP_INTEGRATOR, y, "connection failed: %s", it->rhs_err.text);
-            break;
-        }
-        if (ret < 0) {
-            /* for the diagnosis only: its own error record, so a failure here
-             * cannot leave a stale message in err behind a GD_OK return */
-            gd_error_t diag;
-            gd_error_init(&diag);
-            double nmax = q->arcs[q->narcs - 1].n_max, lr = 0;
-            int have_lr = gd_pmp_local(model, y, y[Z_TH], y[Z_L3], &l, &diag) == GD_OK;
-            if (have_lr && nmax > 0)
-                lr = hypot(l.a, l.b) / nmax;
-            set_fail(q, GD_PMP_INTEGRATOR, y,
-                     "CVODE failed (%d) at sqrt(A^2+B^2) = %.3g of its maximum on the arc: %s",
-                     ret, lr, it->cvode_msg);
-            if (have_lr && lr < q->tangent_min) {
-                q->tangent_min = lr;
-                q->tangent_min_at[0] = y[0];
-                q->tangent_min_at[1] = y[1];
-            }
-            break;
-        }
-        if ((st = observe(q, it, t, y, keep_samples, lambda3_0, u, &l, &nu_now,
-                          ret != CV_SUCCESS, err)) != GD_OK)
-            return st;
-        if (it->mode == MODE_SINGULAR &&
-            hypot(l.a, l.b) < GD_PMP_TANGENT_RATIO * q->arcs[q->narcs - 1].n_max) {
-            set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
-                     "A^2 + B^2 -> 0 (below %.0e of its maximum on the arc) at (%.6f, %.6f): "
-                     "the singular direction is undefined",
-                     GD_PMP_TANGENT_RATIO, y[0], y[1]);
-            break;
-        }
-        if (ret == CV_TSTOP_RETURN) {
-            set_fail(q, GD_PMP_LENGTH_LIMIT, y, "path length %g reached before the anti-diagonal",
-                     opts->max_length);
-            break;
-        }
-        if (it->mode == MODE_BOUND && nu_now < 0 &&
-            fabs(l.psi) > 1e-7 * (1 + fabs(l.curv[0]) + fabs(l.curv[1]))) {
-            set_fail(q, GD_PMP_NU_NEGATIVE, y,
-                     "on the bound phi%d = %+g the multiplier nu = %.3g < 0", it->joint,
-                     it->side * it->bound, nu_now);
-            break;
-        }
-        if (ret != CV_ROOT_RETURN)
-            continue;
-        int found[NROOT_SINGULAR] = {0};
-        if (CVodeGetRootInfo(it->mem, found) != CV_SUCCESS)
-            return gd_error_set(err, GD_ENOCONV, NULL, "CVodeGetRootInfo failed");
-        if (found[0]) { /* anti-diagonal */
-            if (it->mode == MODE_BOUND)
-                q->corner_end = 1;
-            break;
-        }
-        if (it->mode == MODE_SINGULAR) {
-            if (found[1]) {
-                set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
-                         "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
-                break;
-            }
-            int j = 0;
-            double side = 0;
-            if (found[3] || found[4]) {
-                j = 1;
-                side = found[3] ? 1 : -1;
-            } else if (found[5] || found[6]) {
-                j = 2;
-                side = found[5] ? 1 : -1;
-            }
-            if (!j)
-                continue;
-            if (!(opts->bound > 0)) {
-                set_fail(q, GD_PMP_LEFT_REGION, y,
-                         "the arc left the allowed region |phi| < %g at (%.6f, %.6f)",
-                         opts->max_angle, y[0], y[1]);
-                break;
-            }
-            if (q->narcs >= GD_PMP_MAX_ARCS) {
-                set_fail(q, GD_PMP_TOO_MANY_ARCS, y, "more than %d arcs", GD_PMP_MAX_ARCS);
-                break;
-            }
-            /* enter the bound */
-            y[j - 1] = side * opts->bound;
-            int i = 2 - j;
-            it->mode = MODE_BOUND;
-            it->joint = j;
-            it->side = side;
-            it->eps = u[i] >= 0 ? 1 : -1;
-            arc_open(q, GD_PMP_ARC_ON_BOUND, t, y, it);
-        } else {
-            if (found[2]) {
-                set_fail(q, GD_PMP_BAD_CORNER, y,
-                         "on the bound phi%d = %+g the other joint reached its bound at (%.6f, "
-                         "%.6f), off the anti-diagonal",
-                         it->joint, it->side * it->bound, y[0], y[1]);
-                break;
-            }
-            if (found[3]) {
-                set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
-                         "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
-                break;
-            }
-            if (!found[1])
-                continue;
-            gd_pmp_arc_t *arc = &q->arcs[q->narcs - 1];
-            if (t - arc->t_entry < 1e-6) {
-                set_fail(q, GD_PMP_NU_NEGATIVE, y,
-                         "at the entry to phi%d = %+g the multiplier nu would be negative: the "
-                         "singular arc crosses the bound",
-                         it->joint, it->side * it->bound);
-                break;
-            }
-            if (q->narcs >= GD_PMP_MAX_ARCS) {
-                set_fail(q, GD_PMP_TOO_MANY_ARCS, y, "more than %d arcs", GD_PMP_MAX_ARCS);
-                break;
-            }
-            /* exit onto a singular arc, leaving the bound inward */
-            int j = it->joint - 1, i = 1 - j;
-            double n_exit = hypot(l.a, l.b);
-            if (n_exit == 0) {
-                set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
-                         "A = B = 0 at the exit from the bound at (%.6f, %.6f)", y[0], y[1]);
-                break;
-            }
-            double us[2] = {l.b / n_exit, -l.a / n_exit};
-            double sig = (it->side * us[j] < 0) ? 1 : -1;
-            if (fabs(us[j]) < 1e-12)
-                sig = (us[i] * it->eps > 0) ? 1 : -1;
-            if (sig * us[i] * it->eps < 0) {
-                set_fail(q, GD_PMP_EXIT_OUTWARD, y,
-                         "leaving the bound phi%d = %+g at (%.6f, %.6f) the singular direction "
-                         "reverses the motion of phi%d",
-                         it->joint, it->side * it->bound, y[0], y[1], i + 1);
-                break;
-            }
-            it->mode = MODE_SINGULAR;
-            it->sigma = sig;
-            arc_open(q, GD_PMP_ARC_SINGULAR, t, y, it);
-        }
-        if ((ret = restart(it, t, y, opts)) != CV_SUCCESS)
-            return gd_error_set(err, GD_ENOCONV, NULL, "CVODE restart failed (%d)", ret);
-        if ((st = observe(q, it, t, y, 0, lambda3_0, u, &l, &nu_now, 1, err)) != GD_OK)
-            return st;
-        if (keep_samples && q->nsamples) {
-            /* the event point again, with the new arc's control (a kink) */
-            if ((st = push_sample(q, t, y, u, err)) != GD_OK)
-                return st;
-        }
+/* Why CVODE gave up, in the quarter's message: how close the arc came to
+ * A = B = 0 (the usual cause: the step size collapses there). */
+static void diagnose_integrator_failure(quarter_run_t *r)
+{
+    gd_pmp_quarter_t *q = r->q;
+    const double *y = r->y;
+    /* its own error record, so a failure here cannot leave a stale
+     * message in err behind a GD_OK return */
+    gd_error_t diag;
+    gd_error_init(&diag);
+    gd_pmp_local_t l;
+    double nmax = q->arcs[q->narcs - 1].n_max, lr = 0;
+    int have_lr = gd_pmp_local(r->model, y, y[Z_TH], y[Z_L3], &l, &diag) == GD_OK;
+    if (have_lr && nmax > 0)
+        lr = hypot(l.a, l.b) / nmax;
+    set_fail(q, GD_PMP_INTEGRATOR, y,
+             "CVODE failed (%d) at sqrt(A^2+B^2) = %.3g of its maximum on the arc: %s",
+             gd_ode_last_flag(r->it->ode), lr, gd_ode_last_message(r->it->ode));
+    if (have_lr && lr < q->tangent_min) {
+        q->tangent_min = lr;
+        q->tangent_min_at[0] = y[0];
+        q->tangent_min_at[1] = y[1];
     }
-    q->t_f = t;
+}
+
+/* One integration step of the current arc and its checks.  *stop = 1 when
+ * the quarter ended (q->outcome says why); *ev how the step ended. */
+static gd_status_t integrate_arc_step(quarter_run_t *r, const gd_budget_t *budget,
+                                      gd_ode_event_t *ev, int *stop, gd_error_t *err)
+{
+    gd_pmp_quarter_t *q = r->q;
+    gd_pmp_integrator_t *it = r->it;
+    const double *y = r->y;
+    gd_status_t st = gd_budget_check(budget, "the PMP shooting", err);
+    if (st != GD_OK)
+        return st;
+    *stop = 1;
+    if (gd_ode_steps_left(it->ode) == 0) {
+        set_fail(q, GD_PMP_INTEGRATOR, y,
+                 "step budget of %d CVODE steps used up at (%.6f, %.6f) (sqrt(A^2+B^2) down "
+                 "to %.2g of its arc maximum on the way)",
+                 GD_PMP_MAX_STEPS, y[0], y[1], q->tangent_min);
+        return GD_OK;
+    }
+    gd_error_t step_err; /* a failing step is an outcome, not an error */
+    gd_error_init(&step_err);
+    gd_status_t ss = gd_ode_step(it->ode, r->opts->max_length, &r->t, ev, &step_err);
+    q->steps++;
+    if (it->rhs_failed) {
+        set_fail(q, GD_PMP_INTEGRATOR, y, "connection failed: %s", it->rhs_err.text);
+        return GD_OK;
+    }
+    if (ss != GD_OK) {
+        diagnose_integrator_failure(r);
+        return GD_OK;
+    }
+    if ((st = observe(q, it, r->t, y, r->keep, r->lambda3_0, r->u, &r->l, &r->nu,
+                      *ev != GD_ODE_REACHED, err)) != GD_OK)
+        return st;
+    if (it->mode == MODE_SINGULAR &&
+        hypot(r->l.a, r->l.b) < GD_PMP_TANGENT_RATIO * q->arcs[q->narcs - 1].n_max) {
+        set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
+                 "A^2 + B^2 -> 0 (below %.0e of its maximum on the arc) at (%.6f, %.6f): "
+                 "the singular direction is undefined",
+                 GD_PMP_TANGENT_RATIO, y[0], y[1]);
+        return GD_OK;
+    }
+    if (*ev == GD_ODE_STOP_TIME) {
+        set_fail(q, GD_PMP_LENGTH_LIMIT, y, "path length %g reached before the anti-diagonal",
+                 r->opts->max_length);
+        return GD_OK;
+    }
+    if (it->mode == MODE_BOUND && r->nu < 0 &&
+        fabs(r->l.psi) > PMP_NU_PSI_NOISE * (1 + fabs(r->l.curv[0]) + fabs(r->l.curv[1]))) {
+        set_fail(q, GD_PMP_NU_NEGATIVE, y, "on the bound phi%d = %+g the multiplier nu = %.3g < 0",
+                 it->joint, it->side * it->bound, r->nu);
+        return GD_OK;
+    }
+    *stop = 0;
+    return GD_OK;
+}
+
+/* What a root means for the quarter. */
+typedef enum { ROOT_IGNORED, ROOT_ENDS_QUARTER, ROOT_NEW_ARC } root_action_t;
+
+/* A singular arc met the diagonal or a level |phi_j| = lim: a return, the
+ * region's edge, or the entry onto the bound. */
+static root_action_t singular_arc_root(quarter_run_t *r, const int *found)
+{
+    gd_pmp_quarter_t *q = r->q;
+    gd_pmp_integrator_t *it = r->it;
+    double *y = r->y;
+    if (found[SING_DIAGONAL]) {
+        set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
+                 "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
+        return ROOT_ENDS_QUARTER;
+    }
+    int j = 0;
+    double side = 0;
+    if (found[SING_PHI1_HIGH] || found[SING_PHI1_LOW]) {
+        j = 1;
+        side = found[SING_PHI1_HIGH] ? 1 : -1;
+    } else if (found[SING_PHI2_HIGH] || found[SING_PHI2_LOW]) {
+        j = 2;
+        side = found[SING_PHI2_HIGH] ? 1 : -1;
+    }
+    if (!j)
+        return ROOT_IGNORED;
+    if (!(r->opts->bound > 0)) {
+        set_fail(q, GD_PMP_LEFT_REGION, y,
+                 "the arc left the allowed region |phi| < %g at (%.6f, %.6f)",
+                 r->opts->max_angle, y[0], y[1]);
+        return ROOT_ENDS_QUARTER;
+    }
+    if (q->narcs >= GD_PMP_MAX_ARCS) {
+        set_fail(q, GD_PMP_TOO_MANY_ARCS, y, "more than %d arcs", GD_PMP_MAX_ARCS);
+        return ROOT_ENDS_QUARTER;
+    }
+    /* enter the bound, the other joint going on as it went */
+    y[j - 1] = side * r->opts->bound;
+    int i = 2 - j;
+    it->mode = MODE_BOUND;
+    it->joint = j;
+    it->side = side;
+    it->eps = r->u[i] >= 0 ? 1 : -1;
+    arc_open(q, GD_PMP_ARC_ON_BOUND, r->t, y, it);
+    return ROOT_NEW_ARC;
+}
+
+/* An on-bound arc met the other joint's bound, the diagonal, or Psi = 0:
+ * the exit onto a singular arc, leaving the bound inward. */
+static root_action_t bound_arc_root(quarter_run_t *r, const int *found)
+{
+    gd_pmp_quarter_t *q = r->q;
+    gd_pmp_integrator_t *it = r->it;
+    const double *y = r->y;
+    if (found[BOUND_OTHER_JOINT]) {
+        set_fail(q, GD_PMP_BAD_CORNER, y,
+                 "on the bound phi%d = %+g the other joint reached its bound at (%.6f, "
+                 "%.6f), off the anti-diagonal",
+                 it->joint, it->side * it->bound, y[0], y[1]);
+        return ROOT_ENDS_QUARTER;
+    }
+    if (found[BOUND_DIAGONAL]) {
+        set_fail(q, GD_PMP_RETURNED_TO_DIAGONAL, y,
+                 "the arc came back to the diagonal at (%.6f, %.6f)", y[0], y[1]);
+        return ROOT_ENDS_QUARTER;
+    }
+    if (!found[BOUND_PSI])
+        return ROOT_IGNORED;
+    const gd_pmp_arc_t *arc = &q->arcs[q->narcs - 1];
+    if (r->t - arc->t_entry < PMP_MIN_BOUND_ARC) {
+        set_fail(q, GD_PMP_NU_NEGATIVE, y,
+                 "at the entry to phi%d = %+g the multiplier nu would be negative: the "
+                 "singular arc crosses the bound",
+                 it->joint, it->side * it->bound);
+        return ROOT_ENDS_QUARTER;
+    }
+    if (q->narcs >= GD_PMP_MAX_ARCS) {
+        set_fail(q, GD_PMP_TOO_MANY_ARCS, y, "more than %d arcs", GD_PMP_MAX_ARCS);
+        return ROOT_ENDS_QUARTER;
+    }
+    int j = it->joint - 1, i = 1 - j;
+    double n_exit = hypot(r->l.a, r->l.b);
+    if (n_exit == 0) {
+        set_fail(q, GD_PMP_TANGENT_UNDEFINED, y,
+                 "A = B = 0 at the exit from the bound at (%.6f, %.6f)", y[0], y[1]);
+        return ROOT_ENDS_QUARTER;
+    }
+    double us[2] = {r->l.b / n_exit, -r->l.a / n_exit};
+    double sig = (it->side * us[j] < 0) ? 1 : -1;
+    if (fabs(us[j]) < PMP_EXIT_TANGENT)
+        sig = (us[i] * it->eps > 0) ? 1 : -1;
+    if (sig * us[i] * it->eps < 0) {
+        set_fail(q, GD_PMP_EXIT_OUTWARD, y,
+                 "leaving the bound phi%d = %+g at (%.6f, %.6f) the singular direction "
+                 "reverses the motion of phi%d",
+                 it->joint, it->side * it->bound, y[0], y[1], i + 1);
+        return ROOT_ENDS_QUARTER;
+    }
+    it->mode = MODE_SINGULAR;
+    it->sigma = sig;
+    arc_open(q, GD_PMP_ARC_SINGULAR, r->t, y, it);
+    return ROOT_NEW_ARC;
+}
+
+/* Accept the root a step stopped at: the end of the quarter, an event the
+ * quarter ends with, or the start of a new arc (restarted here). */
+static gd_status_t accept_root(quarter_run_t *r, root_action_t *act, gd_error_t *err)
+{
+    int found[GD_ODE_MAX_ROOTS] = {0};
+    gd_status_t st = gd_ode_roots_found(r->it->ode, found, err);
+    if (st != GD_OK)
+        return st;
+    if (found[ROOT_ANTI_DIAGONAL]) {
+        if (r->it->mode == MODE_BOUND)
+            r->q->corner_end = 1;
+        *act = ROOT_ENDS_QUARTER;
+        return GD_OK;
+    }
+    *act = r->it->mode == MODE_SINGULAR ? singular_arc_root(r, found) : bound_arc_root(r, found);
+    if (*act != ROOT_NEW_ARC)
+        return GD_OK;
+    if ((st = restart(r->it, r->t, r->y, r->opts, err)) != GD_OK ||
+        (st = observe(r->q, r->it, r->t, r->y, 0, r->lambda3_0, r->u, &r->l, &r->nu, 1, err)) !=
+            GD_OK)
+        return st;
+    /* the event point again, with the new arc's control (a kink) */
+    if (r->keep && r->q->nsamples)
+        st = push_sample(r->q, r->t, r->y, r->u, err);
+    return st;
+}
+
+/* The end state, the shooting residual and the end checks. */
+static void quarter_finish(quarter_run_t *r)
+{
+    gd_pmp_quarter_t *q = r->q;
+    const double *y = r->y;
+    q->t_f = r->t;
     memcpy(q->z_f, y, sizeof q->z_f);
-    if (q->outcome == GD_PMP_OK) {
-        q->residual = y[Z_L3];
-        q->lambda_diff_f = y[Z_L1] - y[Z_L2];
-        /* clockwise crossing of the anti-diagonal is along -(1, 1)/sqrt 2 */
-        q->crossing_angle_f = atan2(fabs(u[0] - u[1]), -(u[0] + u[1]));
-    } else {
-        q->t_f = t;
+    if (q->outcome != GD_PMP_OK)
+        return;
+    q->residual = y[Z_L3];
+    q->lambda_diff_f = y[Z_L1] - y[Z_L2];
+    /* clockwise crossing of the anti-diagonal is along -(1, 1)/sqrt 2 */
+    q->crossing_angle_f = atan2(fabs(r->u[0] - r->u[1]), -(r->u[0] + r->u[1]));
+}
+
+gd_status_t gd_pmp_quarter(gd_pmp_integrator_t *it, const gd_model_t *model,
+                           const gd_pmp_opts_t *opts, double a, int keep_samples,
+                           const gd_budget_t *budget, gd_pmp_quarter_t *q, gd_error_t *err)
+{
+    quarter_reset(q, a);
+    quarter_run_t r = {.it = it, .model = model, .opts = opts, .q = q, .keep = keep_samples};
+    double z[NZ];
+    int started = 0;
+    gd_status_t st = quarter_start(&r, a, z, &started, err);
+    if (st != GD_OK || !started)
+        return st;
+    r.t = 0;
+    r.y = gd_ode_state(it->ode);
+    if ((st = restart(it, r.t, z, opts, err)) != GD_OK)
+        return st;
+    gd_ode_set_step_limit(it->ode, GD_PMP_MAX_STEPS);
+    arc_open(q, it->mode == MODE_BOUND ? GD_PMP_ARC_ON_BOUND : GD_PMP_ARC_SINGULAR, r.t, z, it);
+    if ((st = observe(q, it, r.t, z, keep_samples, r.lambda3_0, r.u, NULL, NULL, 1, err)) !=
+        GD_OK)
+        return st;
+    for (;;) {
+        gd_ode_event_t ev = GD_ODE_REACHED;
+        int stop = 0;
+        if ((st = integrate_arc_step(&r, budget, &ev, &stop, err)) != GD_OK)
+            return st;
+        if (stop)
+            break;
+        if (ev != GD_ODE_ROOT)
+            continue;
+        root_action_t act;
+        if ((st = accept_root(&r, &act, err)) != GD_OK)
+            return st;
+        if (act == ROOT_ENDS_QUARTER)
+            break;
     }
+    quarter_finish(&r);
     return GD_OK;
 }

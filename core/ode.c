@@ -1,0 +1,357 @@
+/* ode: CVODE (Adams-Moulton, fixed-point iteration) behind one interface
+ * (see ode.h).  Everything that differs between SUNDIALS 6 and 7 -- the
+ * context's communicator argument and the error handler, per integrator in
+ * 6 and per context in 7 -- is in the guarded block below. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_config.h>
+#include <sundials/sundials_context.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include "internal/ode.h"
+
+struct gd_ode {
+    SUNContext ctx;
+    void *mem;
+    N_Vector y, dense;          /* dense: lazily, for gd_ode_dense */
+    SUNNonlinearSolver nls;
+    int n, initialised;
+    gd_ode_rhs_fn rhs;
+    gd_ode_root_fn root;
+    void *user;
+    /* counters of finished histories (CVodeReInit resets CVODE's own) */
+    long steps_before, rhs_before;
+    long steps_now, rhs_now;    /* of the current history */
+    long limit, limit_base;     /* step limit and the total when it was set */
+    int last_flag;
+    char message[160];          /* CVODE's last message, "function: text" */
+};
+
+static void keep_message(gd_ode_t *o, const char *function, const char *msg)
+{
+    snprintf(o->message, sizeof o->message, "%s: %s", function ? function : "cvode",
+             msg ? msg : "");
+}
+
+#if SUNDIALS_VERSION_MAJOR >= 7
+/* SUNDIALS 7: contexts take a communicator; errors go to a stack of
+ * handlers on the context (the default one prints: replaced). */
+static void capture(int line, const char *function, const char *file, const char *msg,
+                    SUNErrCode code, void *data, SUNContext ctx)
+{
+    (void)line;
+    (void)file;
+    (void)code;
+    (void)ctx;
+    keep_message(data, function, msg);
+}
+
+static int context_create(SUNContext *ctx)
+{
+    return SUNContext_Create(SUN_COMM_NULL, ctx);
+}
+
+static int capture_errors(gd_ode_t *o)
+{
+    if (SUNContext_ClearErrHandlers(o->ctx) != SUN_SUCCESS)
+        return -1;
+    return SUNContext_PushErrHandler(o->ctx, capture, o) == SUN_SUCCESS ? CV_SUCCESS : -1;
+}
+#else
+/* SUNDIALS 6: contexts take an optional profiler; each integrator has one
+ * error handler (the default prints to stderr: replaced). */
+static void capture(int code, const char *module, const char *function, char *msg, void *data)
+{
+    (void)code;
+    (void)module;
+    keep_message(data, function, msg);
+}
+
+static int context_create(SUNContext *ctx)
+{
+    return SUNContext_Create(NULL, ctx);
+}
+
+static int capture_errors(gd_ode_t *o)
+{
+    return CVodeSetErrHandlerFn(o->mem, capture, o);
+}
+#endif
+
+/* CVODE's flag as a status, with the call that failed and CVODE's text. */
+static gd_status_t fail(gd_ode_t *o, int flag, const char *call, gd_error_t *err)
+{
+    o->last_flag = flag;
+    gd_status_t st = flag == CV_TOO_MUCH_WORK ? GD_ELIMIT
+                     : flag == CV_MEM_FAIL    ? GD_ENOMEM
+                                              : GD_ENOCONV;
+    if (flag == CV_TOO_MUCH_WORK && o->limit >= 0)
+        return gd_error_set(err, st, NULL, "%s: integration step limit of %ld steps reached",
+                            call, o->limit);
+    return gd_error_set(err, st, NULL, "%s failed (CVODE flag %d)%s%s", call, flag,
+                        o->message[0] ? ": " : "", o->message);
+}
+
+static int rhs_trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void *data)
+{
+    gd_ode_t *o = data;
+    return o->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), o->user);
+}
+
+static int root_trampoline(sunrealtype t, N_Vector y, sunrealtype *gout, void *data)
+{
+    gd_ode_t *o = data;
+    return o->root(t, N_VGetArrayPointer(y), gout, o->user);
+}
+
+gd_status_t gd_ode_new(gd_ode_t **out, int n, gd_ode_rhs_fn rhs, void *user, gd_error_t *err)
+{
+    *out = NULL;
+    if (n < 1 || !rhs)
+        return gd_error_set(err, GD_EINVAL, NULL, "ode: need n >= 1 and a right-hand side");
+    gd_ode_t *o = calloc(1, sizeof *o);
+    if (!o)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the integrator");
+    o->n = n;
+    o->rhs = rhs;
+    o->user = user;
+    o->limit = -1;
+    int flag;
+    if (context_create(&o->ctx) != 0 || !o->ctx) {
+        o->ctx = NULL;
+        gd_ode_free(o);
+        return gd_error_set(err, GD_ENOMEM, NULL, "cannot create a SUNDIALS context");
+    }
+    o->y = N_VNew_Serial(n, o->ctx);
+    o->mem = o->y ? CVodeCreate(CV_ADAMS, o->ctx) : NULL;
+    o->nls = o->mem ? SUNNonlinSol_FixedPoint(o->y, 0, o->ctx) : NULL;
+    if (!o->nls) {
+        gd_ode_free(o);
+        return gd_error_set(err, GD_ENOMEM, NULL, "cannot allocate the integrator");
+    }
+    memset(N_VGetArrayPointer(o->y), 0, (size_t)n * sizeof(double));
+    if ((flag = capture_errors(o)) != CV_SUCCESS ||
+        (flag = CVodeSetUserData(o->mem, o)) != CV_SUCCESS) {
+        fail(o, flag, "integrator setup", err);
+        gd_ode_free(o);
+        return err ? err->status : GD_ENOCONV;
+    }
+    *out = o;
+    return GD_OK;
+}
+
+void gd_ode_free(gd_ode_t *o)
+{
+    if (!o)
+        return;
+    if (o->mem)
+        CVodeFree(&o->mem);
+    if (o->nls)
+        SUNNonlinSolFree(o->nls);
+    if (o->dense)
+        N_VDestroy(o->dense);
+    if (o->y)
+        N_VDestroy(o->y);
+    if (o->ctx)
+        SUNContext_Free(&o->ctx);
+    free(o);
+}
+
+/* CVODE's counters of the current history into steps_now / rhs_now. */
+static gd_status_t read_counters(gd_ode_t *o, gd_error_t *err)
+{
+    long nst = 0, nfe = 0;
+    int flag;
+    if ((flag = CVodeGetNumSteps(o->mem, &nst)) != CV_SUCCESS ||
+        (flag = CVodeGetNumRhsEvals(o->mem, &nfe)) != CV_SUCCESS)
+        return fail(o, flag, "reading the integrator's counters", err);
+    o->steps_now = nst;
+    o->rhs_now = nfe;
+    return GD_OK;
+}
+
+gd_status_t gd_ode_start(gd_ode_t *o, double t0, const double *y0, gd_error_t *err)
+{
+    double *y = N_VGetArrayPointer(o->y);
+    if (y0 != y)
+        memcpy(y, y0, (size_t)o->n * sizeof *y);
+    int flag;
+    if (!o->initialised) {
+        if ((flag = CVodeInit(o->mem, rhs_trampoline, t0, o->y)) != CV_SUCCESS ||
+            (flag = CVodeSetNonlinearSolver(o->mem, o->nls)) != CV_SUCCESS)
+            return fail(o, flag, "integrator initialisation", err);
+        o->initialised = 1;
+        return GD_OK;
+    }
+    gd_status_t st = read_counters(o, err);
+    if (st != GD_OK)
+        return st;
+    o->steps_before += o->steps_now;
+    o->rhs_before += o->rhs_now;
+    o->steps_now = o->rhs_now = 0;
+    if ((flag = CVodeReInit(o->mem, t0, o->y)) != CV_SUCCESS)
+        return fail(o, flag, "integrator restart", err);
+    return GD_OK;
+}
+
+gd_status_t gd_ode_set_tolerances(gd_ode_t *o, double rtol, double atol, gd_error_t *err)
+{
+    int flag = CVodeSStolerances(o->mem, rtol, atol);
+    return flag == CV_SUCCESS ? GD_OK : fail(o, flag, "setting the tolerances", err);
+}
+
+gd_status_t gd_ode_set_max_step(gd_ode_t *o, double hmax, gd_error_t *err)
+{
+    int flag = CVodeSetMaxStep(o->mem, hmax);
+    return flag == CV_SUCCESS ? GD_OK : fail(o, flag, "setting the maximum step", err);
+}
+
+gd_status_t gd_ode_set_stop_time(gd_ode_t *o, double tstop, gd_error_t *err)
+{
+    int flag = CVodeSetStopTime(o->mem, tstop);
+    return flag == CV_SUCCESS ? GD_OK : fail(o, flag, "setting the stop time", err);
+}
+
+gd_status_t gd_ode_set_nonlin_conv_coef(gd_ode_t *o, double coef, gd_error_t *err)
+{
+    int flag = CVodeSetNonlinConvCoef(o->mem, coef);
+    return flag == CV_SUCCESS ? GD_OK : fail(o, flag, "setting the convergence factor", err);
+}
+
+gd_status_t gd_ode_set_roots(gd_ode_t *o, int nroot, gd_ode_root_fn g, const int *direction,
+                             gd_error_t *err)
+{
+    if (nroot < 1 || nroot > GD_ODE_MAX_ROOTS || !g)
+        return gd_error_set(err, GD_EINVAL, NULL, "ode: 1..%d root functions", GD_ODE_MAX_ROOTS);
+    o->root = g;
+    int dir[GD_ODE_MAX_ROOTS], flag;
+    memcpy(dir, direction, (size_t)nroot * sizeof *dir);
+    if ((flag = CVodeRootInit(o->mem, nroot, root_trampoline)) != CV_SUCCESS ||
+        (flag = CVodeSetRootDirection(o->mem, dir)) != CV_SUCCESS)
+        return fail(o, flag, "setting the root functions", err);
+    return GD_OK;
+}
+
+void gd_ode_set_step_limit(gd_ode_t *o, long max_steps)
+{
+    o->limit = max_steps;
+    o->limit_base = o->steps_before + o->steps_now;
+}
+
+long gd_ode_steps_left(const gd_ode_t *o)
+{
+    if (o->limit < 0)
+        return -1; /* no limit set: never reached */
+    long left = o->limit - (o->steps_before + o->steps_now - o->limit_base);
+    return left > 0 ? left : 0;
+}
+
+static gd_status_t limit_reached(gd_ode_t *o, gd_error_t *err)
+{
+    o->last_flag = CV_TOO_MUCH_WORK;
+    return gd_error_set(err, GD_ELIMIT, NULL, "integration step limit of %ld steps reached",
+                        o->limit);
+}
+
+/* After CVode: counters, the event, or the failure. */
+static gd_status_t after_call(gd_ode_t *o, int flag, const char *call, gd_ode_event_t *ev,
+                              gd_error_t *err)
+{
+    if (flag < 0) {
+        read_counters(o, NULL); /* the failure is what the caller hears of */
+        return fail(o, flag, call, err);
+    }
+    gd_status_t st = read_counters(o, err);
+    if (st != GD_OK)
+        return st;
+    if (ev)
+        *ev = flag == CV_ROOT_RETURN    ? GD_ODE_ROOT
+              : flag == CV_TSTOP_RETURN ? GD_ODE_STOP_TIME
+                                        : GD_ODE_REACHED;
+    return GD_OK;
+}
+
+gd_status_t gd_ode_step(gd_ode_t *o, double tout, double *t, gd_ode_event_t *ev,
+                        gd_error_t *err)
+{
+    if (gd_ode_steps_left(o) == 0)
+        return limit_reached(o, err);
+    int flag = CVode(o->mem, tout, o->y, t, CV_ONE_STEP);
+    return after_call(o, flag, "integration step", ev, err);
+}
+
+gd_status_t gd_ode_advance(gd_ode_t *o, double tout, double *t, gd_ode_event_t *ev,
+                           gd_error_t *err)
+{
+    long left = gd_ode_steps_left(o);
+    if (left >= 0) {
+        double tcur = 0;
+        gd_status_t st = gd_ode_time(o, &tcur, err);
+        if (st != GD_OK)
+            return st;
+        /* a call that has nothing left to integrate takes no step */
+        if (left == 0 && tcur < tout)
+            return limit_reached(o, err);
+        int flag;
+        if (left > 0 && (flag = CVodeSetMaxNumSteps(o->mem, left)) != CV_SUCCESS)
+            return fail(o, flag, "setting the step limit", err);
+    }
+    int flag = CVode(o->mem, tout, o->y, t, CV_NORMAL);
+    return after_call(o, flag, "integration", ev, err);
+}
+
+gd_status_t gd_ode_dense(gd_ode_t *o, double t, double *y, gd_error_t *err)
+{
+    if (!o->dense && !(o->dense = N_VClone(o->y)))
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for dense output");
+    int flag = CVodeGetDky(o->mem, t, 0, o->dense);
+    if (flag != CV_SUCCESS)
+        return fail(o, flag, "dense output", err);
+    memcpy(y, N_VGetArrayPointer(o->dense), (size_t)o->n * sizeof *y);
+    return GD_OK;
+}
+
+gd_status_t gd_ode_roots_found(gd_ode_t *o, int *found, gd_error_t *err)
+{
+    int flag = CVodeGetRootInfo(o->mem, found);
+    return flag == CV_SUCCESS ? GD_OK : fail(o, flag, "reading the roots found", err);
+}
+
+gd_status_t gd_ode_time(gd_ode_t *o, double *t, gd_error_t *err)
+{
+    sunrealtype tc = 0;
+    int flag = CVodeGetCurrentTime(o->mem, &tc);
+    if (flag != CV_SUCCESS)
+        return fail(o, flag, "reading the current time", err);
+    *t = tc;
+    return GD_OK;
+}
+
+double *gd_ode_state(gd_ode_t *o)
+{
+    return N_VGetArrayPointer(o->y);
+}
+
+long gd_ode_num_steps(const gd_ode_t *o)
+{
+    return o->steps_before + o->steps_now;
+}
+
+long gd_ode_num_rhs_evals(const gd_ode_t *o)
+{
+    return o->rhs_before + o->rhs_now;
+}
+
+int gd_ode_last_flag(const gd_ode_t *o)
+{
+    return o->last_flag;
+}
+
+const char *gd_ode_last_message(const gd_ode_t *o)
+{
+    return o->message;
+}
