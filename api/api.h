@@ -2,7 +2,7 @@
  * endpoint.  An endpoint parses and validates JSON into a plain C request,
  * runs core on it, and encodes the result; it never touches sockets or files.
  *
- * Flow (see ../shared/ARCHITECTURE.md): server reads the body, finds the
+ * Flow (the README's "How a request flows"): server reads the body, finds the
  * endpoint by method+path, calls parse() on the HTTP thread (bad input ->
  * problem+json right away), builds the cache key from the endpoint path, its
  * version and the canonical JSON parse() returned, looks it up, and on a miss

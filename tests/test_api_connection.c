@@ -85,7 +85,7 @@ static void test_models_listing(void **state)
             assert_true(json_is_string(json_object_get(p, "description")));
         }
     }
-    /* the presets of the issue, with eta = l_outer / l_middle */
+    /* the presets the README documents, with eta = l_outer / l_middle */
     json_t *presets = json_object_get(j, "presets");
     assert_int_equal(json_array_size(presets), 3);
     const char *names[3] = {"purcell", "perfect_fluid_eta_1_3", "perfect_fluid_eta_1_2"};

@@ -5,8 +5,8 @@
  * Answers carry core's doubles exactly (compared with core/metric.h and
  * core/costs.h called in-process); G is the same in every frame; the least
  * cost is named by what the model's metric means (energy for Purcell, action
- * for the perfect fluid); the new members at their defaults leave the cache
- * key (ETag) of every old request unchanged, and set they change it; every
+ * for the perfect fluid); these members at their defaults leave the cache
+ * key (ETag) of a request without them unchanged, and set they change it; every
  * bad value is a 422 naming its member.
  *
  * Three physics defined here and registered at run time (their answers are

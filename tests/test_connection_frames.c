@@ -10,7 +10,8 @@
  *   bracket sign belonging to xi = +A phidot (derived below);
  * - custom frames through beta_fn, and their order limits;
  * - the sign convention: a small counter-clockwise circle moves Purcell's
- *   swimmer toward -x (the issue's convention, as in GeometricSystemPlotter). */
+ *   swimmer toward -x (the API contract's convention as the README documents
+ *   it, as in GeometricSystemPlotter). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -300,7 +301,7 @@ static void test_custom_frame(void **state)
 }
 
 /* A small counter-clockwise circle about phi = 0 moves Purcell's swimmer toward
- * -x after one cycle (the issue's convention, as in GeometricSystemPlotter).
+ * -x after one cycle (the README's sign convention, as in GeometricSystemPlotter).
  * The net rotation is exactly zero: theta_net = loop integral of A_theta dphi
  * does not depend on the start point, and the composite of both mirrors maps
  * (phi1, phi2) -> (-phi2, -phi1), which reverses this circle while keeping

@@ -128,7 +128,7 @@ static void test_fourier_many_harmonics(void **state)
     /* gd_gait_eval sums Fourier series with the angle-addition recurrence
      * (one sincos per evaluation); its rounding error grows like k ulp, so
      * against the direct sum of cos/sin(2 pi k s) (long double, and the
-     * double formula the recurrence replaced) it must stay below 1e-13 of
+     * the plain double formula) it must stay below 1e-13 of
      * the scale sum_k (2 pi k)^order (|a_k| + |b_k|) (+ |a0|) at every
      * order, with the maximum number of harmonics, coefficients of mixed
      * sign and size (decaying like 1/k and not), and s over [0, 1]

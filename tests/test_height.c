@@ -92,7 +92,7 @@ static void test_grid_vs_fd(void **state)
 
 /* Stokes: iint dA (no bracket) over a polygon equals oint A dphi along it.
  * Line integral: 5-point Gauss-Legendre per edge (independent of the cell
- * quadrature), checked against the displacement issue's BVI of the same
+ * quadrature), checked against core/displacement's BVI of the same
  * polygon; the polygon's edges are straight, so both sides integrate the
  * same region exactly and the difference is the quadratures' error
  * (degree-5 rules on cells of 0.05 and 1/120 of an ellipse per edge:
@@ -147,7 +147,7 @@ static void test_stokes(void **state)
                                                     c.A[GD_D0][row][1] * (b[1] - a[1]));
                 }
             }
-            /* the displacement issue's BVI of the same polygon (linear
+            /* core/displacement's BVI of the same polygon (linear
              * polyline gait) is a third, independent line integral */
             gd_gait_t gait = {0};
             gd_error_t gerr;

@@ -530,7 +530,7 @@ static void test_perfect_fluid_third_bounded_reversed(void **state)
     (void)state;
     gd_pmp_result_t res;
     const gd_pmp_solution_t *rev = solve_bounded_reversed(perfect_fluid(1.0 / 3), 0, &res);
-    assert_true(rev->quarter.corner_excess > 24); /* beyond the old unscaled range */
+    assert_true(rev->quarter.corner_excess > 24); /* reached by the scaled excess scan only */
     assert_int_equal(rev->quarter.arcs[0].kind, GD_PMP_ARC_ON_BOUND);
     assert_true(fabs(rev->quarter.residual) < 1e-9);
     gd_pmp_result_free(&res);

@@ -5,7 +5,7 @@
  * by every thread, two daemons share one cache file, eviction under the size
  * cap, and a corrupt or deleted cache file degrades to computing without a
  * cache instead of failing requests.  The compute endpoint used is
- * POST /v1/connection (issue 3); its answers are compared only with
+ * POST /v1/connection; its answers are compared only with
  * themselves, so no physics number is asserted here. */
 #include <stdarg.h>
 #include <stddef.h>

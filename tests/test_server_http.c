@@ -3,8 +3,9 @@
  * problem+json (400, 401, 404, 405, 413, 415, 422), the API key, CORS,
  * /healthz, /metrics, /openapi.yaml served byte for byte and listing every
  * route the daemon serves, flags vs environment, and inputs that must not
- * crash or hang it.  Expected values come from the issue's contract (status
- * codes, header names) and RFC 9110 / RFC 9457, not from the implementation. */
+ * crash or hang it.  Expected values come from the API contract as the README
+ * documents it (status codes, header names) and RFC 9110 / RFC 9457, not from
+ * the implementation. */
 #define _GNU_SOURCE
 #include <stdarg.h>
 #include <stddef.h>

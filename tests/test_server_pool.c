@@ -4,7 +4,7 @@
  * dropped, not cached), and SIGTERM with requests in flight loses none of
  * the answered ones and exits 0 (in the sanitizer build, exit 0 also means
  * LeakSanitizer found no leak).  The slow job is POST /v1/connection with
- * many shapes (issue 3); answers are compared with each other only. */
+ * many shapes; answers are compared with each other only. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
