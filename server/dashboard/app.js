@@ -23,6 +23,7 @@ const ctx = {
   view: "height",
   gait: { type: "circle", amplitude: 1, center: [0, 0], phase: Math.PI / 4, direction: "ccw" },
   gaitSource: "default",
+  gaitLabel: "",
   listeners: [],
 
   model() {
@@ -85,9 +86,12 @@ const ctx = {
     const f = $("frame");
     return f.options[f.selectedIndex].text;
   },
-  setGait(g, source) {
+  /* A new current gait; `label` names where it came from (e.g. a PMP
+   * solution), shown instead of its shape. */
+  setGait(g, source, label) {
     ctx.gait = g;
     ctx.gaitSource = source || "form";
+    ctx.gaitLabel = label || "";
     ctx.listeners.forEach((f) => f(g));
     saveURL();
   },

@@ -102,7 +102,8 @@ export class GaitsView {
     if (g.type === "ellipse") { set("g-r1", g.radii[0]); set("g-r2", g.radii[1]); set("g-rot", g.rotation); }
     if (g.type === "square") set("g-hw", g.half_width);
     if (g.type === "polyline") {
-      $("g-points").value = g.points.map((p) => p[0].toFixed(4) + ", " + p[1].toFixed(4)).join("\n");
+      /* Full precision: the text parses back to exactly these numbers. */
+      $("g-points").value = g.points.map((p) => String(p[0]) + ", " + String(p[1])).join("\n");
       set("g-interp", g.interpolation);
     }
     this.updateForm();
@@ -212,7 +213,7 @@ export class GaitsView {
         x: pts.map((p) => p[0]), y: pts.map((p) => p[1]),
         line: { color: "#ea580c", width: 3, shape: poly && g.interpolation === "spline" ? "spline" : "linear" },
         marker: { size: 7, color: "#ea580c" },
-        name: "your gait", text: "your gait: " + gaitName(g), hoverinfo: "text",
+        name: "your gait", text: "your gait: " + (this.ctx.gaitLabel || gaitName(g)), hoverinfo: "text",
         meta: { kind: "gait" },
       });
       t.push({
@@ -318,7 +319,7 @@ export class GaitsView {
       btn.setAttribute("aria-label", "use optimal gait " + (i + 1) + " as your gait");
       btn.addEventListener("click", () => {
         this.setDrawing(false);
-        this.ctx.setGait(s.gait, "optimal");
+        this.ctx.setGait(s.gait, "optimal", "PMP optimum " + (i + 1) + " (" + s.direction + "), X = " + fmt(s.displacement.x, 7));
         this.runDisplacement();
       });
       td.append(btn);

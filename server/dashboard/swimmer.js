@@ -28,7 +28,7 @@ export class SwimmerView {
     $("swim-form").addEventListener("submit", (ev) => { ev.preventDefault(); this.run(); });
     $("swim-play").addEventListener("click", () => this.setPlaying(!this.playing));
     $("swim-s").addEventListener("input", () => { this.show(Number($("swim-s").value)); });
-    ctx.onGait(() => { this.stale = true; $("swim-gait").textContent = gaitName(ctx.gait); });
+    ctx.onGait(() => { this.stale = true; $("swim-gait").textContent = ctx.gaitLabel || gaitName(ctx.gait); });
   }
 
   scope() { return [this.section, this.ctx.panel]; }
@@ -36,7 +36,7 @@ export class SwimmerView {
   async run() {
     this.setPlaying(false);
     const g = this.ctx.gait;
-    $("swim-gait").textContent = gaitName(g);
+    $("swim-gait").textContent = this.ctx.gaitLabel || gaitName(g);
     const samples = num("swim-samples");
     /* Samples are of the middle link's pose: the only frame whose β the
      * client knows (the identity), whatever frame the map shows. */

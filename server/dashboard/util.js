@@ -146,6 +146,7 @@ export class Job {
 const PLOT_CONFIG = {
   responsive: true,
   displaylogo: false,
+  modeBarButtonsToRemove: ["select2d", "lasso2d"],
   toImageButtonOptions: { format: "png", scale: 2 },
 };
 
@@ -157,6 +158,8 @@ export async function draw(div, traces, layout) {
     paper_bgcolor: "#ffffff",
     plot_bgcolor: "#ffffff",
     legend: { bgcolor: "rgba(255,255,255,0.85)", bordercolor: "#d8dde4", borderwidth: 1 },
+    /* Vertical, at the right edge: clear of the title. */
+    modebar: { orientation: "v" },
   };
   const full = Object.assign(base, layout);
   /* Titles on the left, clear of the mode bar on the right. */

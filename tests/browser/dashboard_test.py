@@ -285,6 +285,22 @@ def test_plain(drv, base, shots):
     check(True, "the slider scrubs s")
     shot(drv, shots, "swimmer")
 
+    # Every plot exports PNG and SVG, every view the JSON it was drawn from.
+    for plot_id in ("height-plot", "gait-plot", "sweep-plot", "swim-plot"):
+        kinds = drv.execute_async_script("""
+            const done = arguments[arguments.length - 1], gd = document.getElementById(arguments[0]);
+            Promise.all(['png', 'svg'].map(f => Plotly.toImage(gd, {format: f, width: 800, height: 600})))
+              .then(urls => done(urls.map(u => u.slice(0, 22))), e => done(String(e)));""", plot_id)
+        check(isinstance(kinds, list) and kinds[0].startswith("data:image/png") and kinds[1].startswith("data:image/svg"),
+              "%s exports PNG and SVG: %s" % (plot_id, kinds))
+    for view, endpoint in (("height", "POST /v1/height-functions"), ("sweep", "POST /v1/sweep"),
+                           ("swimmer", "POST /v1/displacement")):
+        ex = json.loads(js(drv, "return JSON.stringify(window.gaitdDashboard.views[arguments[0]].exportData())", view))
+        check(ex["endpoint"] == endpoint and ex["request"] and ex["answer"], "the %s view exports its request and answer" % view)
+    ex = json.loads(js(drv, "return JSON.stringify(window.gaitdDashboard.views.gaits.exportData())"))
+    check(bool(ex["map"]["answer"] and ex["displacement"]["answer"] and ex["gait"]),
+          "the gaits view exports its map, the displacement and the gait")
+
     # URL state: a fresh load of the page's URL restores view, model, frame and gait.
     url = drv.current_url
     drv.get("about:blank")
