@@ -21,7 +21,7 @@ TEST_LIBS  := $(shell pkg-config --libs cmocka libcurl 2>/dev/null)
 
 WARN    := -Wall -Wextra -Werror -Wno-unused-parameter
 CFLAGS  ?= -O2 -g
-CFLAGS  += -std=gnu11 -pthread $(WARN) -Icore -Iapi -Iserver -Itests/support $(PKG_CFLAGS) -MMD -MP
+CFLAGS  += -std=gnu11 -pthread $(WARN) -Icore -Iapi -Iserver -Itests/support -Ithird_party $(PKG_CFLAGS) -MMD -MP
 LDLIBS  := $(PKG_LIBS) $(SUNDIALS_LIBS) -lm -pthread
 ifeq ($(SAN),1)
 CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
@@ -29,7 +29,8 @@ LDFLAGS += -fsanitize=address,undefined
 endif
 
 CORE_SRC    := $(wildcard core/*.c)
-API_SRC     := $(wildcard api/*.c)
+# Vendored code (third_party/, each with its licence) is built into the library that uses it.
+API_SRC     := $(wildcard api/*.c) third_party/ryu/d2s.c
 SERVER_SRC  := $(filter-out server/main.c,$(wildcard server/*.c))
 SUPPORT_SRC := $(wildcard tests/support/*.c)
 TEST_SRC    := $(wildcard tests/test_*.c)
