@@ -358,12 +358,15 @@ components:
     Problem:
       description: |
         Every error answer (RFC 9457, Content-Type application/problem+json).
-        "type" is "urn:gaitd:problem:<slug>" with a stable snake_case slug (malformed_json,
-        invalid_argument, invalid_field, missing_field, unknown_member, unknown_preset,
-        out_of_range, too_many_shapes, grid_too_large, outside_frame_region, unauthorized,
-        not_found, method_not_allowed, payload_too_large, unsupported_media_type,
-        queue_full, shutting_down, deadline_exceeded, limit_exceeded, did_not_converge,
-        singular, internal, ...).  "status" equals the HTTP status.
+        "type" is "urn:gaitd:problem:<slug>" with a stable snake_case slug; each slug has
+        one status and the title of that status: malformed_json (400), unauthorized (401),
+        not_found (404), method_not_allowed (405), payload_too_large and grid_too_large
+        (413), unsupported_media_type (415); invalid_request, invalid_field, missing_field,
+        unknown_member, unknown_preset, out_of_range, too_large, too_many_shapes,
+        outside_frame_region, invalid_argument, did_not_converge, singular and
+        limit_exceeded (422); internal (500, out of memory included); cancelled,
+        queue_full and shutting_down (503); deadline_exceeded (504).  "status" equals the
+        HTTP status.
         "field" is the JSON pointer of the offending input member when there is one.
       type: object
       required: [type, title, status, detail]

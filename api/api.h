@@ -15,26 +15,34 @@
 
 #include "budget.h"
 #include "gd_error.h"
+#include "problem.h"
 
 #define API_FIELD_LEN 256
 
-/* Filled by the first failure, left alone by later ones (like json_error_t). */
+/* Filled by the first failure, left alone by later ones (like json_error_t).
+ * The type decides everything else: slug, title and HTTP status come from
+ * the one table of api/problem.h. */
 typedef struct {
-    int status;                  /* HTTP status: 400, 413, 422, 500, 503, 504 ... */
-    char type[64];               /* short slug; problem "type" is "urn:gaitd:problem:<slug>" */
-    char title[128];
+    api_problem_t type;          /* API_PROBLEM_NONE until a failure is recorded */
+    int status;                  /* api_problem_status(type): 400, 413, 422, 500, 503, 504 ... */
     char detail[512];
-    char field[API_FIELD_LEN];   /* JSON pointer of the offending field ("/model/links/1"), "" if none */
+    char field[API_FIELD_LEN];   /* JSON pointer of the offending member ("/model/links/1"), "" if none */
 } api_error_t;
 
 void api_error_init(api_error_t *err);
-/* Returns 0 so parsers can `return api_error_set(...)` where they return int. */
-int api_error_set(api_error_t *err, int status, const char *type, const char *field,
-                  const char *fmt, ...) __attribute__((format(printf, 5, 6)));
-/* Map a core failure to HTTP: invalid_argument -> 422, limit_exceeded -> 504 when
- * the budget's deadline passed (else 422), did_not_converge / singular -> 422, nomem -> 500.
- * The core field is appended to `field_prefix` ("/model" + "/links/1"). */
-int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field_prefix);
+/* Returns 0 so parsers can `return api_error_set(...)` where they return int.
+ * field is the request member's JSON pointer, or NULL when no member is to
+ * blame. */
+int api_error_set(api_error_t *err, api_problem_t type, const char *field, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+/* Map a core failure to its problem type (api_problem_from_core):
+ * invalid_argument, did_not_converge, singular, limit_exceeded -> 422 (the
+ * worker answers a limit met after the budget's deadline with 504),
+ * cancelled -> 503, out of memory -> internal 500.  Core names only its own
+ * arguments ("links/1", "phi"); `field` is the JSON pointer of the request
+ * member that was passed as that argument ("/model"), and the core name is
+ * appended to it ("/model/links/1").  NULL: no member is to blame. */
+int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field);
 
 /* What a worker gives run(). */
 typedef struct api_ctx {

@@ -30,7 +30,6 @@
 
 #define CONNECTION_VERSION "connection-1"
 #define API_CONNECTION_MAX_SHAPES 100000
-#define UNPROCESSABLE 422
 
 static const char *const members[] = {"model", "frame", "frame_options", "shapes", "derivatives",
                                       "metric", NULL};
@@ -72,24 +71,24 @@ static int parse_shapes(const json_t *body, conn_req_t *r, json_t *canonical, ap
 {
     const json_t *s = json_object_get(body, "shapes");
     if (!s || json_is_null(s))
-        return api_error_set(err, UNPROCESSABLE, "missing_field", "/shapes",
+        return api_error_set(err, API_PROBLEM_MISSING_FIELD, "/shapes",
                              "\"shapes\" is required: an array of [phi1, phi2] pairs");
     if (!json_is_array(s))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/shapes",
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/shapes",
                              "/shapes must be an array of [phi1, phi2] pairs");
     size_t n = json_array_size(s);
     if (n == 0)
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/shapes",
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/shapes",
                              "/shapes must contain at least one shape");
     if (n > API_CONNECTION_MAX_SHAPES)
-        return api_error_set(err, UNPROCESSABLE, "too_many_shapes", "/shapes",
+        return api_error_set(err, API_PROBLEM_TOO_MANY_SHAPES, "/shapes",
                              "%zu shapes given; at most %d per request", n,
                              API_CONNECTION_MAX_SHAPES);
     r->shapes = malloc(n * sizeof *r->shapes);
     char *hex = malloc(n * 34 + 1);
     if (!r->shapes || !hex) {
         free(hex);
-        return api_error_set(err, 500, "out_of_memory", "/shapes", "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, "/shapes", "out of memory");
     }
     r->n = n;
     for (size_t i = 0; i < n; i++) {
@@ -98,7 +97,7 @@ static int parse_shapes(const json_t *body, conn_req_t *r, json_t *canonical, ap
         api_path_index(path, sizeof path, "/shapes", i);
         if (!json_is_array(p) || json_array_size(p) != 2) {
             free(hex);
-            return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+            return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                                  "%s must be a pair [phi1, phi2] of numbers", path);
         }
         for (size_t k = 0; k < 2; k++) {
@@ -116,7 +115,7 @@ static int parse_shapes(const json_t *body, conn_req_t *r, json_t *canonical, ap
     int ok = json_object_set_new(canonical, "shapes", json_string(hex)) == 0;
     free(hex);
     if (!ok)
-        return api_error_set(err, 500, "out_of_memory", "/shapes", "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, "/shapes", "out of memory");
     return 1;
 }
 
@@ -129,7 +128,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     json_t *c = json_object();
     json_t *model = NULL;
     if (!r || !c) {
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     if (!api_model_parse(body, "model", &r->model, &model, err))
@@ -138,7 +137,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     snprintf(r->preset, sizeof r->preset, "%s", preset ? preset : "");
     if (json_object_set_new(c, "model", model) != 0) {
         model = NULL;
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     model = NULL;
@@ -147,13 +146,13 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     if (!api_get_bool(body, "derivatives", "", 0, &r->derivatives, err))
         goto fail;
     if (json_object_set_new(c, "derivatives", json_boolean(r->derivatives)) != 0) {
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     if (!api_get_bool(body, "metric", "", 0, &r->metric, err))
         goto fail;
     if (r->metric && json_object_set_new(c, "metric", json_true()) != 0) {
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     if (!parse_shapes(body, r, c, err))
@@ -264,7 +263,7 @@ static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, 
         json_decref(model);
         json_decref(tol);
         json_decref(out);
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     return out;
@@ -319,7 +318,7 @@ static int alloc_values(const conn_req_t *r, double **vals, double **gvals, api_
         free(*vals);
         free(*gvals);
         *vals = *gvals = NULL;
-        return api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
     }
     return 1;
 }
@@ -344,7 +343,7 @@ static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
         }
         if (!ok) {
             /* api_real refuses non-finite numbers: never a NaN in a 200 */
-            api_error_set(err, 500, "internal", "", "non-finite or unencodable connection");
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "non-finite or unencodable connection");
             json_decref(out);
             out = NULL;
         }
@@ -487,7 +486,7 @@ char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *le
     free(gvals);
     if (!ok) {
         if (err->status == 0)
-            api_error_set(err, 500, "internal", "", "could not encode the answer");
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
         free(t.buf);
         return NULL;
     }

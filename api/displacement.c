@@ -26,7 +26,6 @@
 #include "validate.h"
 
 #define DISPLACEMENT_VERSION "displacement-2"
-#define UNPROCESSABLE 422
 
 static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
                                       "tolerance", "samples", "costs", "period", NULL};
@@ -67,7 +66,7 @@ int api_displacement_parse_methods(const json_t *body, unsigned dflt, unsigned *
     if (!m || json_is_null(m))
         return 1;
     if (!json_is_array(m) || json_array_size(m) == 0)
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/methods",
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/methods",
                              "/methods must be a non-empty array of \"exact\", \"bvi\", \"cbvi\"");
     *out = 0;
     for (size_t i = 0; i < json_array_size(m); i++) {
@@ -79,7 +78,7 @@ int api_displacement_parse_methods(const json_t *body, unsigned dflt, unsigned *
             if (json_is_string(v) && strcmp(json_string_value(v), method_names[k]) == 0)
                 found = k;
         if (found < 0)
-            return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+            return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                                  "%s must be one of \"exact\", \"bvi\", \"cbvi\"", path);
         *out |= 1u << found;
     }
@@ -97,10 +96,10 @@ int api_displacement_parse_tolerance(const json_t *body, gd_disp_tol_t *tol, api
             !api_get_number(o, "atol", "/tolerance", 0, 0, GD_DISP_ATOL_MAX, &t.atol, err))
             return 0;
         if (!(t.rtol > 0))
-            return api_error_set(err, UNPROCESSABLE, "out_of_range", "/tolerance/rtol",
+            return api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/tolerance/rtol",
                                  "/tolerance/rtol must be positive");
         if (!(t.atol > 0))
-            return api_error_set(err, UNPROCESSABLE, "out_of_range", "/tolerance/atol",
+            return api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/tolerance/atol",
                                  "/tolerance/atol must be positive");
     }
     gd_disp_tol_effective(&t, tol);
@@ -135,11 +134,11 @@ static int parse_costs(const json_t *body, disp_req_t *r, json_t *canonical, api
         return 0;
     const json_t *p = json_object_get(body, "period");
     if (!r->costs && p && !json_is_null(p))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/period",
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/period",
                              "/period applies only with \"costs\": true");
     if (r->costs && (json_object_set_new(canonical, "costs", json_true()) != 0 ||
                      json_object_set_new(canonical, "period", json_real(r->period)) != 0))
-        return api_error_set(err, 500, "internal", "", "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
     return 1;
 }
 
@@ -153,7 +152,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     if (!r || !c) {
         free(r);
         json_decref(c);
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     if (!api_model_parse(body, "model", &r->model, &r->model_json, err) ||
@@ -165,7 +164,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         goto fail;
     r->frame_options = json_incref(json_object_get(c, "frame_options"));
     if (r->samples == 1) {
-        api_error_set(err, UNPROCESSABLE, "out_of_range", "/samples",
+        api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/samples",
                       "/samples must be 0 (none) or at least 2");
         goto fail;
     }
@@ -176,7 +175,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         json_object_set_new(c, "methods", methods_json(r->methods)) != 0 ||
         json_object_set_new(c, "tolerance", api_displacement_tolerance_json(&r->tol)) != 0 ||
         json_object_set_new(c, "samples", json_integer(r->samples)) != 0) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     *canonical = c;
@@ -202,7 +201,7 @@ static json_t *pose_json(const double g[3])
 static int put(json_t *o, const char *key, json_t *v, api_error_t *err)
 {
     if (!v || json_object_set_new(o, key, v) != 0)
-        return api_error_set(err, 500, "internal", "", "cannot encode \"%s\" (non-finite value?)", key);
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "cannot encode \"%s\" (non-finite value?)", key);
     return 1;
 }
 
@@ -230,7 +229,7 @@ static json_t *costs_json(const disp_req_t *r, const api_frame_t *fr, const doub
     size_t n = r->samples >= 2 ? (size_t)r->samples : GD_COSTS_TIME_LAW_POINTS;
     double (*law)[2] = malloc(n * sizeof *law);
     if (!law) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     gd_costs_t c;
@@ -271,7 +270,7 @@ static json_t *costs_json(const disp_req_t *r, const api_frame_t *fr, const doub
     if (!ok) {
         json_decref(out);
         out = NULL;
-        api_error_set(err, 500, "internal", "", "cannot encode the costs (non-finite value?)");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "cannot encode the costs (non-finite value?)");
     }
 done:
     free(law);
@@ -297,7 +296,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     json_t *out = NULL;
     gd_status_t st = GD_OK;
     if (r->samples > 0 && !(samples = calloc((size_t)r->samples, sizeof *samples))) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto done;
     }
     if (r->costs) {
@@ -387,13 +386,13 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
             if (!finite) {
                 for (int k = 0; k < 6; k++)
                     json_decref(v[k]);
-                api_error_set(err, 500, "internal", "", "non-finite sample");
+                api_error_set(err, API_PROBLEM_INTERNAL, NULL, "non-finite sample");
                 goto fail;
             }
             if (json_array_append_new(a, json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "s", v[0],
                                                    "phi1", v[1], "phi2", v[2], "x", v[3],
                                                    "y", v[4], "theta", v[5])) != 0) {
-                api_error_set(err, 500, "internal", "", "out of memory");
+                api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
                 goto fail;
             }
         }

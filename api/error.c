@@ -7,23 +7,6 @@
 
 #include "api.h"
 
-static const char *status_title(int status)
-{
-    switch (status) {
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 413: return "Payload Too Large";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    case 504: return "Gateway Timeout";
-    }
-    return "Error";
-}
-
 /* Length of the valid UTF-8 sequence at u (as jansson checks it: no
  * overlong forms, surrogates or code points past U+10FFFF), 0 if invalid. */
 static size_t utf8_len(const unsigned char *u)
@@ -62,21 +45,18 @@ void api_error_init(api_error_t *err)
 {
     if (!err)
         return;
+    err->type = API_PROBLEM_NONE;
     err->status = 0;
-    err->type[0] = '\0';
-    err->title[0] = '\0';
     err->detail[0] = '\0';
     err->field[0] = '\0';
 }
 
-int api_error_set(api_error_t *err, int status, const char *type, const char *field,
-                  const char *fmt, ...)
+int api_error_set(api_error_t *err, api_problem_t type, const char *field, const char *fmt, ...)
 {
     if (!err || err->status != 0)
         return 0;
-    err->status = status;
-    snprintf(err->type, sizeof err->type, "%s", type && *type ? type : "error");
-    snprintf(err->title, sizeof err->title, "%s", status_title(status));
+    err->type = type == API_PROBLEM_NONE ? API_PROBLEM_INTERNAL : type;
+    err->status = api_problem_status(err->type);
     snprintf(err->field, sizeof err->field, "%s", field ? field : "");
     va_list ap;
     va_start(ap, fmt);
@@ -87,17 +67,17 @@ int api_error_set(api_error_t *err, int status, const char *type, const char *fi
     return 0;
 }
 
-int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field_prefix)
+int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field)
 {
     if (!err || err->status != 0)
         return 0;
     if (!core || core->status == GD_OK)
-        return api_error_set(err, 500, "internal", NULL, "computation failed without a reason");
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "computation failed without a reason");
 
-    /* Core fields are relative ("links/1" or "/links/1"); join them to the
-     * endpoint's prefix with exactly one '/'. */
-    char field[API_FIELD_LEN] = "";
-    const char *prefix = field_prefix ? field_prefix : "";
+    /* Core names are relative ("links/1" or "/links/1"); join them to the
+     * member's pointer with exactly one '/'. */
+    char path[API_FIELD_LEN] = "";
+    const char *prefix = field ? field : "";
     const char *rel = core->field;
     if (*rel || *prefix) {
         size_t plen = strlen(prefix);
@@ -106,30 +86,11 @@ int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *fi
         while (*rel == '/')
             rel++;
         if (*rel)
-            snprintf(field, sizeof field, "%.*s/%s", (int)plen, prefix, rel);
+            snprintf(path, sizeof path, "%.*s/%s", (int)plen, prefix, rel);
         else
-            snprintf(field, sizeof field, "%.*s", (int)plen, prefix);
+            snprintf(path, sizeof path, "%.*s", (int)plen, prefix);
     }
-
     const char *text = core->text[0] ? core->text : gd_status_name(core->status);
-    switch (core->status) {
-    case GD_EINVAL:
-        return api_error_set(err, 422, "invalid_argument", field, "%s", text);
-    case GD_ENOCONV:
-        return api_error_set(err, 422, "did_not_converge", field, "%s", text);
-    case GD_ESINGULAR:
-        return api_error_set(err, 422, "singular", field, "%s", text);
-    case GD_ELIMIT:
-        /* The worker knows the deadline, this function does not: it turns a
-         * limit_exceeded that happened after the deadline into 504. */
-        return api_error_set(err, 422, "limit_exceeded", field, "%s", text);
-    case GD_ENOMEM:
-        return api_error_set(err, 500, "out_of_memory", field, "%s", text);
-    case GD_ECANCELLED:
-        /* Nobody reads a cancelled computation's answer; the server maps it. */
-        return api_error_set(err, 503, "cancelled", field, "%s", text);
-    case GD_OK:
-        break;
-    }
-    return api_error_set(err, 500, "internal", field, "%s", text);
+    return api_error_set(err, api_problem_from_core(core->status), path[0] ? path : NULL, "%s",
+                         text);
 }

@@ -17,7 +17,6 @@
 #include "minpert.h"
 #include "validate.h"
 
-#define UNPROCESSABLE 422
 
 static const char *const frame_names[] = {"middle", "com_mean", "minimum_perturbation", NULL};
 
@@ -46,14 +45,14 @@ static int parse_interval(const json_t *region, const char *name, const char *ba
     if (!api_get_vec(region, name, base, 0, 2, out, err))
         return 0;
     if (!(out[0] < out[1]))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must be [lo, hi] with lo < hi (an empty region has no frame)", path);
     if (!(out[1] - out[0] >= REGION_MIN_WIDTH))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must be at least %g rad wide (got %g)", path, REGION_MIN_WIDTH,
                              out[1] - out[0]);
     if (fabs(out[0]) > REGION_ABS_MAX || fabs(out[1]) > REGION_ABS_MAX)
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must lie within [-%g, %g] rad", path, REGION_ABS_MAX, REGION_ABS_MAX);
     return 1;
 }
@@ -78,10 +77,10 @@ int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_
     if (opts && json_is_null(opts))
         opts = NULL;
     if (opts && req->name != API_FRAME_MINIMUM_PERTURBATION)
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", "/frame_options",
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/frame_options",
                              "frame_options apply only to frame \"minimum_perturbation\"");
     if (canonical && json_object_set_new(canonical, "frame", json_string(frame_names[name])) != 0)
-        return api_error_set(err, 500, "internal", "", "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
     if (req->name != API_FRAME_MINIMUM_PERTURBATION)
         return 1;
 
@@ -113,7 +112,7 @@ int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_
         if (!o || json_object_set_new(canonical, "frame_options", o) != 0 ||
             json_object_set_new(canonical, "frame_algorithm",
                                 json_integer(GD_MINPERT_VERSION)) != 0)
-            return api_error_set(err, 500, "internal", "", "out of memory");
+            return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
     }
     return 1;
 }
@@ -141,7 +140,7 @@ static int resolve_minpert(const api_frame_req_t *req, const gd_model_t *model,
 {
     char *key = field_key(req, model);
     if (!key)
-        return api_error_set(err, 500, "internal", "", "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
     gd_minpert_field_t *field = NULL;
     gd_error_t ge;
     gd_error_init(&ge);
@@ -190,7 +189,7 @@ int api_frame_resolve(const api_frame_req_t *req, const gd_model_t *model, const
     case API_FRAME_MINIMUM_PERTURBATION:
         return resolve_minpert(req, model, ctx, out, err);
     }
-    return api_error_set(err, UNPROCESSABLE, "invalid_field", "/frame", "unknown frame");
+    return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/frame", "unknown frame");
 }
 
 void api_frame_release(api_frame_t *f)

@@ -11,7 +11,6 @@
 #include "gait_json.h"
 #include "validate.h"
 
-#define UNPROCESSABLE 422
 
 static const char *const gait_types[] = {"circle", "ellipse", "square", "fourier", "polyline", NULL};
 static const char *const directions[] = {"ccw", "cw", NULL};
@@ -33,10 +32,10 @@ static int parse_coeffs(const json_t *series, const char *name, const char *base
     if (!a || json_is_null(a))
         return 1;
     if (!json_is_array(a))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must be an array of numbers", path);
     if (json_array_size(a) > GD_GAIT_MAX_HARMONICS)
-        return api_error_set(err, UNPROCESSABLE, "too_large", path,
+        return api_error_set(err, API_PROBLEM_TOO_LARGE, path,
                              "%s has %zu harmonics; at most %d", path, json_array_size(a),
                              GD_GAIT_MAX_HARMONICS);
     for (size_t k = 0; k < json_array_size(a); k++) {
@@ -57,7 +56,7 @@ static int parse_series(const json_t *gait, const char *name, const char *base,
     api_path(path, sizeof path, base, name);
     const json_t *s = json_object_get(gait, name);
     if (!s || json_is_null(s))
-        return api_error_set(err, UNPROCESSABLE, "missing_field", path, "\"%s\" is required", name);
+        return api_error_set(err, API_PROBLEM_MISSING_FIELD, path, "\"%s\" is required", name);
     memset(fs, 0, sizeof *fs);
     return api_check_members(s, path, series_members, err) &&
            api_get_number(s, "a0", path, 0, -INFINITY, INFINITY, &fs->a0, err) &&
@@ -71,27 +70,27 @@ static int parse_points(const json_t *gait, const char *base, gd_gait_t *g, api_
     api_path(path, sizeof path, base, "points");
     const json_t *a = json_object_get(gait, "points");
     if (!a || json_is_null(a))
-        return api_error_set(err, UNPROCESSABLE, "missing_field", path, "\"points\" is required");
+        return api_error_set(err, API_PROBLEM_MISSING_FIELD, path, "\"points\" is required");
     if (!json_is_array(a))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must be an array of [phi1, phi2] pairs", path);
     size_t n = json_array_size(a);
     if (n < 3)
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s needs at least 3 points, got %zu", path, n);
     if (n > GD_GAIT_MAX_POINTS + 1)
-        return api_error_set(err, UNPROCESSABLE, "too_large", path,
+        return api_error_set(err, API_PROBLEM_TOO_LARGE, path,
                              "%s has %zu points; at most %d", path, n, GD_GAIT_MAX_POINTS);
     g->points = malloc(n * sizeof *g->points);
     if (!g->points)
-        return api_error_set(err, 500, "internal", path, "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, path, "out of memory");
     g->npoints = n;
     for (size_t i = 0; i < n; i++) {
         char ip[API_FIELD_LEN];
         api_path_index(ip, sizeof ip, path, i);
         const json_t *p = json_array_get(a, i);
         if (!json_is_array(p) || json_array_size(p) != 2)
-            return api_error_set(err, UNPROCESSABLE, "invalid_field", ip,
+            return api_error_set(err, API_PROBLEM_INVALID_FIELD, ip,
                                  "%s must be a [phi1, phi2] pair", ip);
         for (size_t k = 0; k < 2; k++) {
             char kp[API_FIELD_LEN];
@@ -110,7 +109,7 @@ int api_gait_parse_value(const json_t *gj, const char *path, gd_gait_t *g, json_
     if (canonical)
         *canonical = NULL;
     if (!json_is_object(gj))
-        return api_error_set(err, UNPROCESSABLE, "invalid_field", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must be a gait object with a \"type\"", path);
     int type = -1, dir = 0, interp = 0;
     if (!api_get_enum(gj, "type", path, 1, gait_types, &type, err))
@@ -164,7 +163,7 @@ int api_gait_parse_value(const json_t *gj, const char *path, gd_gait_t *g, json_
     }
     if (canonical && !(*canonical = api_gait_to_json(g))) {
         gd_gait_free(g);
-        return api_error_set(err, 500, "internal", path, "cannot encode the gait");
+        return api_error_set(err, API_PROBLEM_INTERNAL, path, "cannot encode the gait");
     }
     return 1;
 }
@@ -177,7 +176,7 @@ int api_gait_parse(const json_t *body, const char *name, gd_gait_t *out, json_t 
     const json_t *gj = json_is_object(body) ? json_object_get(body, name) : NULL;
     if (!gj || json_is_null(gj)) {
         memset(out, 0, sizeof *out);
-        return api_error_set(err, UNPROCESSABLE, "missing_field", path, "\"%s\" is required", name);
+        return api_error_set(err, API_PROBLEM_MISSING_FIELD, path, "\"%s\" is required", name);
     }
     return api_gait_parse_value(gj, path, out, canonical, err);
 }

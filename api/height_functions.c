@@ -67,14 +67,14 @@ static int parse_axis(const json_t *grid, const char *name, double def_lo, doubl
     char path[API_FIELD_LEN];
     if (!(ax->from < ax->to)) {
         api_path(path, sizeof path, base, "to");
-        return api_error_set(err, 422, "invalid_field", path, "%s must be greater than from", path);
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be greater than from", path);
     }
     api_path(path, sizeof path, base, "count");
     if (count > GD_HEIGHT_MAX_COUNT)
-        return api_error_set(err, 413, "grid_too_large", path,
+        return api_error_set(err, API_PROBLEM_GRID_TOO_LARGE, path,
                              "%s is %ld; at most %d nodes per axis", path, count, GD_HEIGHT_MAX_COUNT);
     if (count < GD_HEIGHT_MIN_COUNT)
-        return api_error_set(err, 422, "invalid_field", path, "%s must be at least %d", path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be at least %d", path,
                              GD_HEIGHT_MIN_COUNT);
     ax->count = (int)count;
     return 1;
@@ -92,7 +92,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
     if (!r || !canon) {
         free(r);
         json_decref(canon);
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     if (!api_model_parse(body, "model", &r->model, &r->model_json, err))
@@ -120,7 +120,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
         for (int d = 0; d < 2; d++) {
             double lo = r->frame.region[d][0], hi = r->frame.region[d][1];
             if (r->axis[d].from < lo - 1e-12 || r->axis[d].to > hi + 1e-12) {
-                api_error_set(err, 422, "outside_frame_region", d ? "/grid/phi2" : "/grid/phi1",
+                api_error_set(err, API_PROBLEM_OUTSIDE_FRAME_REGION, d ? "/grid/phi2" : "/grid/phi1",
                               "grid phi%d [%g, %g] leaves the minimum-perturbation region [%g, %g]; "
                               "widen frame_options.region or shrink the grid", d + 1,
                               r->axis[d].from, r->axis[d].to, lo, hi);
@@ -131,7 +131,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
     const json_t *comps = json_object_get(body, "components");
     if (comps && !json_is_null(comps)) {
         if (!json_is_array(comps) || json_array_size(comps) == 0) {
-            api_error_set(err, 422, "invalid_field", "/components",
+            api_error_set(err, API_PROBLEM_INVALID_FIELD, "/components",
                           "/components must be a non-empty array of \"x\", \"y\", \"theta\"");
             goto fail;
         }
@@ -144,7 +144,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
                 if (json_is_string(c) && strcmp(json_string_value(c), comp_names[q]) == 0)
                     idx = q;
             if (idx < 0 || (r->components & (1u << idx))) {
-                api_error_set(err, 422, "invalid_field", path, idx < 0 ?
+                api_error_set(err, API_PROBLEM_INVALID_FIELD, path, idx < 0 ?
                               "%s must be \"x\", \"y\" or \"theta\"" : "%s repeats a component", path);
                 goto fail;
             }
@@ -155,7 +155,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
     }
     int ncomp = (r->components & 1) + ((r->components >> 1) & 1) + ((r->components >> 2) & 1);
     if ((long)r->axis[0].count * r->axis[1].count * ncomp > MAX_VALUES) {
-        api_error_set(err, 413, "grid_too_large", "/grid",
+        api_error_set(err, API_PROBLEM_GRID_TOO_LARGE, "/grid",
                       "%d x %d nodes x %d components exceeds %ld values per answer",
                       r->axis[0].count, r->axis[1].count, ncomp, MAX_VALUES);
         goto fail;
@@ -187,7 +187,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
     json_decref(cl);
     json_decref(g);
     if (!ok) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     *canonical = canon;
@@ -326,7 +326,7 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         gd_zero_set_free(&z);
     }
     if (!ok)
-        api_error_set(err, 500, "internal", "", "could not encode the answer");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
     if (ok) {
         json_t *tol = json_pack("{s:o,s:f,s:f,s:s}", "junction_abs", tol_abs,
                                 "junction_rel_default", GD_JUNCTION_TOL_REL,
@@ -356,7 +356,7 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
             zl = NULL;
         }
         if (!ans)
-            api_error_set(err, 500, "internal", "", "could not encode the answer");
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
     }
     json_decref(height);
     json_decref(zl);

@@ -107,7 +107,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     (void)body;
     *canonical = json_object();
     if (!*canonical) {
-        api_error_set(err, 500, "out_of_memory", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     return &request;
@@ -122,7 +122,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
                             conventions(), "tolerances", "note", "no computation",
                             "version", MODELS_VERSION);
     if (!out)
-        api_error_set(err, 500, "internal", "", "could not build the model list");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not build the model list");
     return out;
 }
 

@@ -25,7 +25,6 @@
 #include "validate.h"
 
 #define OPTIMAL_GAIT_VERSION "optimal-gait-2"
-#define UNPROCESSABLE 422
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 #define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
 /* a constant's value as text, for the method descriptions */
@@ -97,7 +96,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     if (!r || !c) {
         free(r);
         json_decref(c);
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     gd_pmp_req_default(&r->pmp);
@@ -105,7 +104,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         goto fail;
     double l0 = r->model.links[0], l2 = r->model.links[2];
     if (fabs(l0 - l2) > 1e-12 * (l0 + l2)) {
-        api_error_set(err, UNPROCESSABLE, "invalid_field", "/model/links",
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, "/model/links",
                       "the symmetric quarter-gait construction needs equal outer links "
                       "(links[0] = links[2]); got %g and %g", l0, l2);
         goto fail;
@@ -132,12 +131,12 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     }
     if (!(r->pmp.phi1_0[0] > 0) || !(r->pmp.phi1_0[1] > r->pmp.phi1_0[0]) ||
         r->pmp.phi1_0[1] > GD_PMP_MAX_ANGLE) {
-        api_error_set(err, UNPROCESSABLE, "out_of_range", "/search/phi1_0",
+        api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/search/phi1_0",
                       "/search/phi1_0 must be [lo, hi] with 0 < lo < hi <= %g", GD_PMP_MAX_ANGLE);
         goto fail;
     }
     if (r->pmp.bound > 0 && !(r->pmp.phi1_0[1] < r->pmp.bound)) {
-        api_error_set(err, UNPROCESSABLE, "out_of_range", "/search/phi1_0",
+        api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/search/phi1_0",
                       "/search/phi1_0 must lie inside the bound: hi %g >= bound %g",
                       r->pmp.phi1_0[1], r->pmp.bound);
         goto fail;
@@ -158,7 +157,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         json_object_set_new(c, "tolerance", tolerance_json(&r->pmp)) != 0 ||
         json_object_set_new(c, "points", json_integer(r->pmp.points)) != 0 ||
         json_object_set_new(c, "compare_zero_level", json_boolean(r->compare)) != 0) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     *canonical = c;
@@ -475,7 +474,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     /* about 83 KB: on the heap, not a worker thread's stack */
     gd_pmp_result_t *res = malloc(sizeof *res);
     if (!res) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     gd_error_t ce;
@@ -587,7 +586,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         json_decref(scan);
         json_decref(out);
         out = NULL;
-        api_error_set(err, 500, "internal", "", "could not encode the answer");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
     }
 done:
     if (zl.have)

@@ -20,7 +20,6 @@
 #include "validate.h"
 
 #define SWEEP_VERSION "sweep-2"
-#define UNPROCESSABLE 422
 #define DEFAULT_PHASE 0.78539816339744831
 
 static const char *const members[] = {"model", "frame", "frame_options", "family", "direction",
@@ -88,7 +87,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         return NULL;
     sweep_req_t *r = calloc(1, sizeof *r);
     if (!r) {
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
     gd_sweep_req_t *s = &r->sweep;
@@ -107,12 +106,12 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         goto fail;
     if (family == GD_FAMILY_SQUARE && json_object_get(body, "phase") &&
         !json_is_null(json_object_get(body, "phase"))) {
-        api_error_set(err, UNPROCESSABLE, "invalid_field", "/phase",
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, "/phase",
                       "/phase applies to circles only; squares start at their first corner");
         goto fail;
     }
     if (!amps || json_is_null(amps)) {
-        api_error_set(err, UNPROCESSABLE, "missing_field", "/amplitudes",
+        api_error_set(err, API_PROBLEM_MISSING_FIELD, "/amplitudes",
                       "\"amplitudes\" is required: {\"from\", \"to\", \"count\"}");
         goto fail;
     }
@@ -124,17 +123,17 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         !api_displacement_parse_tolerance(body, &s->tol, err))
         goto fail;
     if (!(s->from > 0)) {
-        api_error_set(err, UNPROCESSABLE, "out_of_range", "/amplitudes/from",
+        api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/amplitudes/from",
                       "/amplitudes/from must be positive (zero amplitude is no gait)");
         goto fail;
     }
     if (!(s->to > 0)) {
-        api_error_set(err, UNPROCESSABLE, "out_of_range", "/amplitudes/to",
+        api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/amplitudes/to",
                       "/amplitudes/to must be positive (zero amplitude is no gait)");
         goto fail;
     }
     if (count > 1 && s->from == s->to) {
-        api_error_set(err, UNPROCESSABLE, "invalid_field", "/amplitudes/to",
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, "/amplitudes/to",
                       "/amplitudes/to must differ from /amplitudes/from when count > 1");
         goto fail;
     }
@@ -155,7 +154,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
                               : k ? "/amplitudes/to" : "/amplitudes/from";
             char path[API_FIELD_LEN];
             snprintf(path, sizeof path, "%s%.32s", field, strncmp(f, "center/", 7) == 0 ? f + 6 : "");
-            api_error_set(err, UNPROCESSABLE, "invalid_field", path, "%s", ce.text);
+            api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s", ce.text);
             goto fail;
         }
         gd_gait_free(&g);
@@ -164,7 +163,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     json_t *c = echo(r);
     if (!c || json_object_update(c, frame_c) != 0) {
         json_decref(c);
-        api_error_set(err, 500, "internal", "", "out of memory");
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
     }
     json_decref(frame_c);
@@ -179,7 +178,7 @@ fail:
 static int put(json_t *o, const char *key, json_t *v, api_error_t *err)
 {
     if (!v || json_object_set_new(o, key, v) != 0)
-        return api_error_set(err, 500, "internal", "", "cannot encode \"%s\" (non-finite value?)", key);
+        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "cannot encode \"%s\" (non-finite value?)", key);
     return 1;
 }
 
@@ -228,12 +227,12 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         if (!a || !x) {
             json_decref(a);
             json_decref(x);
-            api_error_set(err, 500, "internal", "", "non-finite extremum");
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "non-finite extremum");
             goto fail;
         }
         if (json_array_append_new(ex, json_pack("{s:o, s:o, s:s}", "amplitude", a, "x", x, "kind",
                                                 res.extrema[i].kind > 0 ? "max" : "min")) != 0) {
-            api_error_set(err, 500, "internal", "", "out of memory");
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
             goto fail;
         }
     }

@@ -11,8 +11,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#define UNPROCESSABLE 422
-#define BAD_FIELD "invalid_field"
 
 void api_path(char *buf, size_t len, const char *base, const char *name)
 {
@@ -44,7 +42,7 @@ int api_check_members(const json_t *obj, const char *base, const char *const *al
                       api_error_t *err)
 {
     if (!json_is_object(obj))
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, base && *base ? base : "",
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, base && *base ? base : "",
                              "%s must be a JSON object", base && *base ? base : "the body");
     const char *key;
     json_t *value;
@@ -58,7 +56,7 @@ int api_check_members(const json_t *obj, const char *base, const char *const *al
         if (!known) {
             char path[API_FIELD_LEN];
             api_path(path, sizeof path, base, key);
-            return api_error_set(err, UNPROCESSABLE, "unknown_member", path,
+            return api_error_set(err, API_PROBLEM_UNKNOWN_MEMBER, path,
                                  "unknown member \"%s\"", key);
         }
     }
@@ -75,7 +73,7 @@ static int member(const json_t *obj, const char *name, const char *base, int req
     if (*v && !json_is_null(*v))
         return 1;
     if (required) {
-        api_error_set(err, UNPROCESSABLE, "missing_field", path, "\"%s\" is required", name);
+        api_error_set(err, API_PROBLEM_MISSING_FIELD, path, "\"%s\" is required", name);
         return -1;
     }
     return 0;
@@ -84,10 +82,10 @@ static int member(const json_t *obj, const char *name, const char *base, int req
 int api_number_value(const json_t *v, const char *path, double *out, api_error_t *err)
 {
     if (!json_is_number(v))
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, path, "%s must be a number", path);
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be a number", path);
     double x = json_number_value(v);
     if (!isfinite(x))
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, path, "%s must be finite", path);
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be finite", path);
     *out = x;
     return 1;
 }
@@ -104,7 +102,7 @@ int api_get_number(const json_t *obj, const char *name, const char *base, int re
     if (!api_number_value(v, path, &x, err))
         return 0;
     if (!(x >= lo && x <= hi))
-        return api_error_set(err, UNPROCESSABLE, "out_of_range", path,
+        return api_error_set(err, API_PROBLEM_OUT_OF_RANGE, path,
                              "%s = %.17g is outside [%.17g, %.17g]", path, x, lo, hi);
     *out = x;
     return 1;
@@ -122,7 +120,7 @@ int api_get_int(const json_t *obj, const char *name, const char *base, int requi
     if (json_is_integer(v)) {
         json_int_t i = json_integer_value(v);
         if (i < lo || i > hi)
-            return api_error_set(err, UNPROCESSABLE, "out_of_range", path,
+            return api_error_set(err, API_PROBLEM_OUT_OF_RANGE, path,
                                  "%s = %lld is outside [%ld, %ld]", path, (long long)i, lo, hi);
         *out = (long)i;
         return 1;
@@ -130,9 +128,9 @@ int api_get_int(const json_t *obj, const char *name, const char *base, int requi
     if (!api_number_value(v, path, &x, err))
         return 0;
     if (x != floor(x))
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, path, "%s must be an integer", path);
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be an integer", path);
     if (!(x >= (double)lo && x <= (double)hi))
-        return api_error_set(err, UNPROCESSABLE, "out_of_range", path,
+        return api_error_set(err, API_PROBLEM_OUT_OF_RANGE, path,
                              "%s = %.17g is outside [%ld, %ld]", path, x, lo, hi);
     *out = (long)x;
     return 1;
@@ -147,7 +145,7 @@ int api_get_bool(const json_t *obj, const char *name, const char *base, int requ
     if (r <= 0)
         return r == 0;
     if (!json_is_boolean(v))
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, path, "%s must be true or false", path);
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be true or false", path);
     *out = json_is_true(v);
     return 1;
 }
@@ -171,7 +169,7 @@ int api_get_enum(const json_t *obj, const char *name, const char *base, int requ
             used += (size_t)snprintf(list + used, sizeof list - used, "%s\"%s\"", i ? ", " : "",
                                      choices[i]);
     }
-    return api_error_set(err, UNPROCESSABLE, BAD_FIELD, path, "%s must be one of %s", path, list);
+    return api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be one of %s", path, list);
 }
 
 int api_get_vec(const json_t *obj, const char *name, const char *base, int required,
@@ -183,11 +181,11 @@ int api_get_vec(const json_t *obj, const char *name, const char *base, int requi
     if (r <= 0)
         return r == 0;
     if (!json_is_array(v) || json_array_size(v) != n)
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, path,
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must be an array of %zu numbers", path, n);
     double tmp[16];
     if (n > sizeof tmp / sizeof tmp[0])
-        return api_error_set(err, 500, "internal", path, "vector too long");
+        return api_error_set(err, API_PROBLEM_INTERNAL, path, "vector too long");
     for (size_t i = 0; i < n; i++) {
         char ip[API_FIELD_LEN];
         api_path_index(ip, sizeof ip, path, i);
@@ -422,13 +420,13 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
     if (!obj || json_is_null(obj)) {
         const gd_model_desc_t *first = gd_model_at(0);
         join_names(list, sizeof list, 0, "|");
-        return api_error_set(err, UNPROCESSABLE, "missing_field", base,
+        return api_error_set(err, API_PROBLEM_MISSING_FIELD, base,
                              "\"%s\" is required: {\"preset\": \"%s\"} or "
                              "{\"type\": %s, ...}", name,
                              first && first->npresets ? first->presets[0].name : "", list);
     }
     if (!json_is_object(obj))
-        return api_error_set(err, UNPROCESSABLE, BAD_FIELD, base, "%s must be a JSON object", base);
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, base, "%s must be a JSON object", base);
 
     const gd_model_desc_t *preset_desc = NULL;
     const gd_model_preset_t *preset = NULL;
@@ -440,7 +438,7 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
             preset = gd_model_find_preset(json_string_value(pv), &preset_desc);
         if (!preset) {
             join_names(list, sizeof list, 1, ", ");
-            return api_error_set(err, UNPROCESSABLE, "unknown_preset", ppath,
+            return api_error_set(err, API_PROBLEM_UNKNOWN_PRESET, ppath,
                                  "unknown preset; known presets: %s", list);
         }
     }
@@ -454,7 +452,7 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
         if (type && type != preset_desc) {
             char tpath[API_FIELD_LEN];
             api_path(tpath, sizeof tpath, base, "type");
-            return api_error_set(err, UNPROCESSABLE, BAD_FIELD, tpath,
+            return api_error_set(err, API_PROBLEM_INVALID_FIELD, tpath,
                                  "type \"%s\" contradicts preset \"%s\"", type->name,
                                  preset->name);
         }
@@ -476,7 +474,7 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
             char ip[API_FIELD_LEN];
             api_path_index(ip, sizeof ip, lpath, (size_t)i);
             if (!(links[i] >= GD_LINK_MIN && links[i] <= GD_LINK_MAX))
-                return api_error_set(err, UNPROCESSABLE, "out_of_range", ip,
+                return api_error_set(err, API_PROBLEM_OUT_OF_RANGE, ip,
                                      "link length %s = %.17g is outside [%g, %g]", ip, links[i],
                                      GD_LINK_MIN, GD_LINK_MAX);
             m.links[i] = links[i];
@@ -503,7 +501,7 @@ int api_model_parse(const json_t *body, const char *name, gd_model_t *out,
     json_t *c = api_model_to_json(&m);
     if (!c || (preset && json_object_set_new(c, "preset", json_string(preset->name)) != 0)) {
         json_decref(c);
-        return api_error_set(err, 500, "internal", base, "out of memory");
+        return api_error_set(err, API_PROBLEM_INTERNAL, base, "out of memory");
     }
     *out = m;
     *canonical = c;

@@ -29,14 +29,16 @@ gd_status_t gd_error_set(gd_error_t *err, gd_status_t status, const char *field,
 
 const char *gd_status_name(gd_status_t status)
 {
-    switch (status) {
-    case GD_OK: return "ok";
-    case GD_EINVAL: return "invalid_argument";
-    case GD_ENOCONV: return "did_not_converge";
-    case GD_ESINGULAR: return "singular";
-    case GD_ELIMIT: return "limit_exceeded";
-    case GD_ENOMEM: return "out_of_memory";
-    case GD_ECANCELLED: return "cancelled";
-    }
-    return "unknown";
+    static const char *const names[] = {
+        [GD_OK] = "ok",
+        [GD_EINVAL] = "invalid argument",
+        [GD_ENOCONV] = "did not converge",
+        [GD_ESINGULAR] = "singular",
+        [GD_ELIMIT] = "limit exceeded",
+        [GD_ENOMEM] = "out of memory",
+        [GD_ECANCELLED] = "cancelled",
+    };
+    if ((int)status < 0 || (size_t)status >= sizeof names / sizeof names[0] || !names[status])
+        return "unknown";
+    return names[status];
 }

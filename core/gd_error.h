@@ -2,8 +2,10 @@
  *
  * Shaped like jansson's json_error_t: the caller owns a gd_error_t, the first
  * failure fills it and later ones leave it alone, so the message a client sees
- * names the root cause, not a consequence.  `field` is an optional JSON-pointer
- * style path ("/model/links/1") that api/ forwards into problem+json. */
+ * names the root cause, not a consequence.  `field` optionally names the
+ * argument of the failing function that is to blame, in that function's own
+ * terms ("links/1" of a model, "phi" of a shape), never a request member:
+ * api/ maps it to the request's JSON pointer. */
 #ifndef GD_ERROR_H
 #define GD_ERROR_H
 
@@ -37,7 +39,9 @@ void gd_error_init(gd_error_t *err);
 gd_status_t gd_error_set(gd_error_t *err, gd_status_t status, const char *field,
                          const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 
-/* Short stable name of a status ("ok", "invalid_argument", ...). */
+/* The status in words ("ok", "invalid argument", ...), for a message that
+ * has no text of its own.  Problem types and their HTTP statuses are api's
+ * (api/problem.h), not core's. */
 const char *gd_status_name(gd_status_t status);
 
 #endif

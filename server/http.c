@@ -262,9 +262,9 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
     int status = err->status ? err->status : 500;
     json_t *j = json_object();
     char type[128];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", err->type[0] ? err->type : "error");
+    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
     json_object_set_new(j, "type", json_string(type));
-    json_object_set_new(j, "title", json_string(err->title[0] ? err->title : "Error"));
+    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
     json_object_set_new(j, "status", json_integer(status));
     json_object_set_new(j, "detail", json_string(err->detail));
     if (err->field[0])
@@ -298,10 +298,10 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
     return r;
 }
 
-static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, int status, const char *type,
+static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_t type,
                                const char *h1, const char *v1, const char *fmt, ...)
-    __attribute__((format(printf, 7, 8)));
-static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, int status, const char *type,
+    __attribute__((format(printf, 6, 7)));
+static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_t type,
                                const char *h1, const char *v1, const char *fmt, ...)
 {
     api_error_t err;
@@ -311,7 +311,7 @@ static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, int status, 
     va_start(ap, fmt);
     vsnprintf(detail, sizeof detail, fmt, ap);
     va_end(ap);
-    api_error_set(&err, status, type, NULL, "%s", detail);
+    api_error_set(&err, type, NULL, "%s", detail);
     return send_problem(c, rq, &err, h1, v1);
 }
 
@@ -483,13 +483,13 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
     srv_job_state_t st = srv_job_state(j);
     rq->cache = "MISS";
     if (st == SRV_JOB_EXPIRED)
-        return problem(c, rq, 504, "deadline_exceeded", NULL, NULL,
+        return problem(c, rq, API_PROBLEM_DEADLINE_EXCEEDED, NULL, NULL,
                        "the computation did not finish within %ld ms", cfg.deadline_ms);
     if (st == SRV_JOB_CANCELLED)
-        return problem(c, rq, 503, "shutting_down", "Retry-After", "5",
+        return problem(c, rq, API_PROBLEM_SHUTTING_DOWN, "Retry-After", "5",
                        "the daemon is shutting down; the computation was cancelled");
     if (st != SRV_JOB_DONE)
-        return problem(c, rq, 500, "internal", NULL, NULL, "job resumed in state %d", (int)st);
+        return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "job resumed in state %d", (int)st);
     if (!j->body)
         return send_problem(c, rq, &j->err, NULL, NULL);
     char etag[68];
@@ -511,13 +511,13 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
         ep->free_req(req);
     if (!answer) {
         if (!err.status)
-            api_error_set(&err, 500, "internal", NULL, "the endpoint returned no answer");
+            api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "the endpoint returned no answer");
         return send_problem(c, rq, &err, NULL, NULL);
     }
     char *body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
     json_decref(answer);
     if (!body)
-        return problem(c, rq, 500, "internal", NULL, NULL, "could not encode the answer");
+        return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "could not encode the answer");
     char etag[68];
     quote_etag(key, etag);
     size_t len = strlen(body);
@@ -575,7 +575,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
         json_error_t jerr;
         body = json_loadb(rq->body ? rq->body : "", rq->len, JSON_REJECT_DUPLICATES, &jerr);
         if (!body)
-            return problem(c, rq, 400, "malformed_json", NULL, NULL,
+            return problem(c, rq, API_PROBLEM_MALFORMED_JSON, NULL, NULL,
                            "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
                            jerr.line, jerr.column);
     }
@@ -587,7 +587,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (!req) {
         json_decref(canonical);
         if (!err.status)
-            api_error_set(&err, 422, "invalid_request", NULL, "the request was rejected");
+            api_error_set(&err, API_PROBLEM_INVALID_REQUEST, NULL, "the request was rejected");
         return send_problem(c, rq, &err, NULL, NULL);
     }
     char key[65];
@@ -618,14 +618,14 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (!job) {
         if (ep->free_req)
             ep->free_req(req);
-        return problem(c, rq, 500, "internal", NULL, NULL, "out of memory");
+        return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "out of memory");
     }
     if (srv_pool_submit(job, on_before_enqueue) != 0) {
         srv_job_unref(job);
         if (__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
-            return problem(c, rq, 503, "shutting_down", "Retry-After", "5",
+            return problem(c, rq, API_PROBLEM_SHUTTING_DOWN, "Retry-After", "5",
                            "the daemon is shutting down");
-        return problem(c, rq, 503, "queue_full", "Retry-After", "1",
+        return problem(c, rq, API_PROBLEM_QUEUE_FULL, "Retry-After", "1",
                        "all %d workers are busy and the queue of %d is full; retry later",
                        cfg.workers, cfg.queue);
     }
@@ -694,7 +694,7 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
     }
     if (strcmp(method, "OPTIONS") == 0) {
         if (!known)
-            return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", path);
+            return problem(c, rq, API_PROBLEM_NOT_FOUND, NULL, NULL, "no resource at %s", path);
         char allow[64];
         allow_list(path, allow, sizeof allow);
         struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
@@ -712,14 +712,14 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
         return r;
     }
     if (is_v1(path) && !authorized(c))
-        return problem(c, rq, 401, "unauthorized", "WWW-Authenticate", "Bearer realm=\"gaitd\"",
+        return problem(c, rq, API_PROBLEM_UNAUTHORIZED, "WWW-Authenticate", "Bearer realm=\"gaitd\"",
                        "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>");
     if (!known)
-        return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", path);
+        return problem(c, rq, API_PROBLEM_NOT_FOUND, NULL, NULL, "no resource at %s", path);
     if (infra != INFRA_NONE && strcmp(lookup, "GET") != 0) {
         char allow[64];
         allow_list(path, allow, sizeof allow);
-        return problem(c, rq, 405, "method_not_allowed", "Allow", allow,
+        return problem(c, rq, API_PROBLEM_METHOD_NOT_ALLOWED, "Allow", allow,
                        "%s does not accept %s (allowed: %s)", path, method, allow);
     }
     if (infra == INFRA_HEALTHZ)
@@ -731,7 +731,7 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
     if (!ep) {
         char allow[64];
         allow_list(path, allow, sizeof allow);
-        return problem(c, rq, 405, "method_not_allowed", "Allow", allow,
+        return problem(c, rq, API_PROBLEM_METHOD_NOT_ALLOWED, "Allow", allow,
                        "%s does not accept %s (allowed: %s)", path, method, allow);
     }
     rq->ep = ep;
@@ -741,12 +741,12 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
         char *end = NULL;
         unsigned long long n = strtoull(cl, &end, 10);
         if (end != cl && n > (unsigned long long)cfg.max_body)
-            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+            return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body has %llu bytes; the limit is %ld", n, cfg.max_body);
     }
     if (strcmp(ep->method, "POST") == 0) {
         if (!json_content_type(hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)))
-            return problem(c, rq, 415, "unsupported_media_type", "Accept-Post", "application/json",
+            return problem(c, rq, API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, "Accept-Post", "application/json",
                            "the body must be application/json (got %s)",
                            hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE) ? hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)
                                                                 : "no Content-Type");
@@ -794,7 +794,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             return MHD_YES;
         }
         if (rq->too_large)
-            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+            return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body is larger than the limit of %ld bytes", cfg.max_body);
         rq->len = 0;
         return first_call(c, rq);
@@ -827,7 +827,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             return MHD_YES;
         }
         if (rq->too_large)
-            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+            return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body is larger than the limit of %ld bytes", cfg.max_body);
         return serve_endpoint(c, rq);
     case PH_WAIT:

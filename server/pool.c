@@ -140,19 +140,19 @@ static void run_job(srv_job_t *j)
             body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
             json_decref(answer);
             if (!body)
-                api_error_set(&err, 500, "internal", NULL, "could not encode the answer");
+                api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
         }
     }
     if (!body && err.status == 0)
-        api_error_set(&err, 500, "internal", NULL, "the endpoint returned no answer and no error");
+        api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "the endpoint returned no answer and no error");
     /* Core reports a passed deadline as limit_exceeded; api_error_from_core
      * cannot see the clock's relation to the deadline, the worker can. */
-    if (!body && strcmp(err.type, "limit_exceeded") == 0 && j->deadline > 0 &&
+    if (!body && err.type == API_PROBLEM_LIMIT_EXCEEDED && j->deadline > 0 &&
         srv_mono_time() >= j->deadline) {
         char detail[sizeof err.detail];
         snprintf(detail, sizeof detail, "%s", err.detail);
         api_error_init(&err);
-        api_error_set(&err, 504, "deadline_exceeded", NULL,
+        api_error_set(&err, API_PROBLEM_DEADLINE_EXCEEDED, NULL,
                       "the computation passed its deadline: %s", detail);
     }
 

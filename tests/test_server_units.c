@@ -116,21 +116,26 @@ static void test_api_error(void **state)
     api_error_t e;
     api_error_init(&e);
     assert_int_equal(e.status, 0);
-    assert_int_equal(api_error_set(&e, 422, "invalid_field", "/model/links/1", "bad %d", 7), 0);
-    assert_int_equal(api_error_set(&e, 400, "later", "/x", "ignored"), 0);
+    assert_int_equal(api_error_set(&e, API_PROBLEM_INVALID_FIELD, "/model/links/1", "bad %d", 7), 0);
+    assert_int_equal(api_error_set(&e, API_PROBLEM_MALFORMED_JSON, "/x", "ignored"), 0);
     assert_int_equal(e.status, 422);
-    assert_string_equal(e.type, "invalid_field");
+    assert_int_equal(e.type, API_PROBLEM_INVALID_FIELD);
+    assert_string_equal(api_problem_slug(e.type), "invalid_field");
     assert_string_equal(e.field, "/model/links/1");
     assert_string_equal(e.detail, "bad 7");
-    assert_string_equal(e.title, "Unprocessable Content");
+    assert_string_equal(api_problem_title(e.type), "Unprocessable Content");
 
     /* api/api.h: invalid_argument, did_not_converge, singular -> 422;
-     * nomem -> 500; limit_exceeded -> 422 here (the worker, which knows
-     * the deadline, turns it into 504). */
-    const struct { gd_status_t s; int http; const char *type; } map[] = {
-        { GD_EINVAL, 422, "invalid_argument" }, { GD_ENOCONV, 422, "did_not_converge" },
-        { GD_ESINGULAR, 422, "singular" }, { GD_ELIMIT, 422, "limit_exceeded" },
-        { GD_ENOMEM, 500, "out_of_memory" },
+     * nomem -> internal 500 (one type for every 500); limit_exceeded -> 422
+     * here (the worker, which knows the deadline, turns it into 504);
+     * cancelled -> 503. */
+    const struct { gd_status_t s; int http; api_problem_t type; } map[] = {
+        { GD_EINVAL, 422, API_PROBLEM_INVALID_ARGUMENT },
+        { GD_ENOCONV, 422, API_PROBLEM_DID_NOT_CONVERGE },
+        { GD_ESINGULAR, 422, API_PROBLEM_SINGULAR },
+        { GD_ELIMIT, 422, API_PROBLEM_LIMIT_EXCEEDED },
+        { GD_ENOMEM, 500, API_PROBLEM_INTERNAL },
+        { GD_ECANCELLED, 503, API_PROBLEM_CANCELLED },
     };
     for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
         gd_error_t g;
@@ -139,7 +144,7 @@ static void test_api_error(void **state)
         api_error_init(&e);
         api_error_from_core(&e, &g, "/model");
         assert_int_equal(e.status, map[i].http);
-        assert_string_equal(e.type, map[i].type);
+        assert_int_equal(e.type, map[i].type);
         assert_string_equal(e.field, "/model/links/1");
         char want[32];
         snprintf(want, sizeof want, "reason %zu", i);
@@ -159,6 +164,32 @@ static void test_api_error(void **state)
     api_error_init(&e);
     api_error_from_core(&e, &g, NULL);
     assert_string_equal(e.field, "");
+}
+
+/* The problem table (api/problem.c): every type has its own snake_case
+ * slug, a title, and an error status whose title it shares with every other
+ * type of that status (the reason phrase of RFC 9110). */
+static void test_problem_table(void **state)
+{
+    (void)state;
+    for (int t = API_PROBLEM_NONE + 1; t < API_PROBLEM_COUNT; t++) {
+        const char *slug = api_problem_slug((api_problem_t)t);
+        assert_non_null(slug);
+        assert_true(strlen(slug) > 0);
+        for (const char *p = slug; *p; p++)
+            assert_true((*p >= 'a' && *p <= 'z') || *p == '_');
+        int status = api_problem_status((api_problem_t)t);
+        assert_true(status >= 400 && status <= 599);
+        for (int u = API_PROBLEM_NONE + 1; u < t; u++) {
+            assert_string_not_equal(slug, api_problem_slug((api_problem_t)u));
+            if (api_problem_status((api_problem_t)u) == status)
+                assert_string_equal(api_problem_title((api_problem_t)t),
+                                    api_problem_title((api_problem_t)u));
+        }
+    }
+    /* out of the table reads as internal, never a NULL slug */
+    assert_string_equal(api_problem_slug(API_PROBLEM_COUNT), "internal");
+    assert_int_equal(api_problem_status((api_problem_t)-1), 500);
 }
 
 static void test_config(void **state)
@@ -251,6 +282,7 @@ int main(void)
         cmocka_unit_test(test_sha256_vectors),
         cmocka_unit_test(test_memlru),
         cmocka_unit_test(test_api_error),
+        cmocka_unit_test(test_problem_table),
         cmocka_unit_test(test_config),
         cmocka_unit_test(test_blob_store),
     };
