@@ -356,7 +356,7 @@ static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
 /* ---- fast text encoding -------------------------------------------------
  * json_t for 60,000 reals and jansson's "%.17g" dump cost ~10x the
  * computation (tests/bench/bench_connection.c).  This writes the same answer
- * as text directly, with the exact formatter api_format_double
+ * as text directly, with the exact formatter api_format_double17
  * (api/validate.h). */
 
 typedef struct {
@@ -412,7 +412,7 @@ static int text_matrices(text_t *t, const double *a, size_t n)
                     return 0;
                 if (c)
                     *o++ = ',';
-                o += api_format_double(v, o);
+                o += api_format_double17(v, o);
             }
             *o++ = ']';
         }
@@ -445,7 +445,7 @@ static int text_metrics(text_t *t, const double *g, size_t n)
                     return 0;
                 if (c)
                     *o++ = ',';
-                o += api_format_double(v, o);
+                o += api_format_double17(v, o);
             }
             *o++ = ']';
         }

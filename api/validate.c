@@ -264,7 +264,7 @@ static int digits17(double v, int d, uint64_t *n_out)
     return 1;
 }
 
-size_t api_format_double(double v, char *out)
+size_t api_format_double17(double v, char *out)
 {
     char *o = out;
     if (v == 0) {

@@ -66,5 +66,5 @@ json_t *api_real_array(const double *v, size_t n);
  * finite double (17 significant digits, correctly rounded, so it parses back
  * to the same double; always with a '.' or an exponent, like jansson's
  * reals).  out needs 32 bytes; returns the length (NUL-terminated). */
-size_t api_format_double(double v, char *out);
+size_t api_format_double17(double v, char *out);
 #endif

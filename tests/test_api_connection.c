@@ -338,7 +338,7 @@ static void test_format_double_roundtrip(void **state)
         } else {
             v = ((double)(x >> 11) / 9007199254740992.0 - 0.5) * pow(10, (double)(x % 29) - 12);
         }
-        size_t n = api_format_double(v, buf);
+        size_t n = api_format_double17(v, buf);
         assert_int_equal(n, strlen(buf));
         assert_true(n <= 30); /* the bound text_matrices reserves for */
         char *end;
@@ -351,7 +351,7 @@ static void test_format_double_roundtrip(void **state)
     const double cases[] = {0.0, -0.0, 1.0, 0.5, 0.1, 1e-11, 1e16, 1e17, 9.999999999999998e16,
                             7.0 / 27, -1.0 / 6, 5e-324, 1.7976931348623157e308};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        api_format_double(cases[i], buf);
+        api_format_double17(cases[i], buf);
         assert_true(strtod(buf, NULL) == cases[i]);
         assert_true(signbit(strtod(buf, NULL)) == signbit(cases[i]));
         /* a JSON number, as jansson reads it */
