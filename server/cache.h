@@ -6,8 +6,9 @@
  * WAL mode for files, busy_timeout, BEGIN IMMEDIATE for writes, a size cap
  * with least-recently-used eviction.  A hit never writes: the keys it read
  * are queued and a maintenance thread updates their access times in batches.
- * Any SQLite failure degrades to "no cache" (logged once, counted in
- * /metrics); the client never sees it. */
+ * Any SQLite failure degrades to "no cache" (logged, counted in /metrics,
+ * retried with backoff); the client never sees it.  Every row carries the
+ * SHA-256 of its key and body, checked on every read. */
 #ifndef SRV_CACHE_H
 #define SRV_CACHE_H
 
@@ -28,6 +29,9 @@ void srv_cache_put(const char *key, const char *body, size_t len);
 const char *srv_cache_mode(void);
 /* "ok", "degraded" or "off" */
 const char *srv_cache_state(void);
+/* Degraded: seconds until the next reopen attempt (>= 0) and why it failed
+ * (copied into reason); -1 when not degraded. */
+double srv_cache_retry_in(char *reason, size_t reason_len);
 
 /* api_ctx_t.blob_get / blob_put (store = the value of srv_blob_store()). */
 void *srv_blob_store(void);

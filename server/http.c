@@ -391,6 +391,12 @@ static enum MHD_Result serve_healthz(struct MHD_Connection *c, req_t *rq)
     json_t *ca = json_object();
     json_object_set_new(ca, "mode", json_string(srv_cache_mode()));
     json_object_set_new(ca, "state", json_string(srv_cache_state()));
+    char cache_reason[160];
+    double retry_in = srv_cache_retry_in(cache_reason, sizeof cache_reason);
+    if (retry_in >= 0) {
+        json_object_set_new(ca, "retry_in_s", json_real(retry_in));
+        json_object_set_new(ca, "reason", json_string(cache_reason));
+    }
     json_object_set_new(j, "cache", ca);
     char *body = json_dumps(j, JSON_COMPACT);
     json_decref(j);

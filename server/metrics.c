@@ -25,7 +25,7 @@ static long gauges[SRV_GAUGE_N];
 static const char *const counter_names[SRV_CTR_N][2] = {
     { "gaitd_cache_hits_total", "answers served from the cache (memory front or SQLite)" },
     { "gaitd_cache_misses_total", "cache lookups that found nothing (or cache off/degraded)" },
-    { "gaitd_cache_stores_total", "answers written to the cache" },
+    { "gaitd_cache_stores_total", "answers committed to the SQLite cache" },
     { "gaitd_cache_evictions_total", "answers evicted from the SQLite cache by the size cap" },
     { "gaitd_cache_errors_total", "SQLite cache failures survived by computing without cache" },
     { "gaitd_cache_front_hits_total", "cache hits answered from the in-memory front" },
@@ -36,6 +36,9 @@ static const char *const counter_names[SRV_CTR_N][2] = {
     { "gaitd_jobs_late_results_dropped_total", "results that arrived after their job's 504" },
     { "gaitd_blob_hits_total", "shared intermediate results found in the blob store" },
     { "gaitd_blob_misses_total", "shared intermediate results not found in the blob store" },
+    { "gaitd_cache_busy_total", "cache operations skipped because another process held the SQLite lock past the busy timeout (also in gaitd_cache_errors_total)" },
+    { "gaitd_cache_checksum_failures_total", "cache rows (answers or blobs) whose stored SHA-256 did not match; served as misses and recomputed" },
+    { "gaitd_cache_recoveries_total", "times a degraded cache was reopened by its retry" },
 };
 static const char *const gauge_names[SRV_GAUGE_N][2] = {
     { "gaitd_queue_depth", "jobs waiting in the queue" },

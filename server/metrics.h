@@ -25,6 +25,9 @@ typedef enum {
     SRV_CTR_JOBS_LATE_DROPPED,   /* results that arrived after their 504 */
     SRV_CTR_BLOB_HITS,
     SRV_CTR_BLOB_MISSES,
+    SRV_CTR_CACHE_BUSY,          /* of the errors, SQLite locks held past the busy timeout */
+    SRV_CTR_CACHE_CHECKSUM_FAILURES, /* cache rows whose stored SHA-256 did not match (misses) */
+    SRV_CTR_CACHE_RECOVERIES,    /* degraded cache reopened by a retry */
     SRV_CTR_N
 } srv_counter_t;
 
