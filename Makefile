@@ -27,6 +27,12 @@ ifeq ($(SAN),1)
 CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 LDFLAGS += -fsanitize=address,undefined
 endif
+# SAN=fuzz: the libFuzzer build (clang), see "Fuzzing" below.
+ifeq ($(SAN),fuzz)
+CFLAGS  += -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer \
+           -fno-sanitize-recover=undefined \
+           $(shell grep -q 'double deadline;' api/api.h && echo -DGAITD_FUZZ_CTX_DEADLINE)
+endif
 
 CORE_SRC    := $(wildcard core/*.c)
 # Vendored code (third_party/, each with its licence) is built into the library that uses it.
@@ -51,7 +57,7 @@ ifeq ($(SAN),1)
 TESTS := $(filter-out $(BUILD)/tests/test_dashboard_browser,$(TESTS))
 endif
 
-.PHONY: all deps deps-run deps-test deps-bench run test check check-san bench bench-run clean
+.PHONY: all deps deps-run deps-test deps-bench run test check check-san bench bench-run clean fuzz fuzz-build fuzz-replay
 # Keep intermediate objects (test and bench .o files) so rebuilds stay incremental.
 .SECONDARY:
 all: $(GAITD)
@@ -144,10 +150,11 @@ run: deps-run
 # line is the combined tally of both builds, "N passed, N failed", and the
 # exit status is non-zero if any test failed or a build did not compile.
 test: deps-test
-	@rm -f $(BUILD)/tally build-san/tally
+	@rm -f $(BUILD)/tally build-san/tally $(FUZZ_BUILD)/tally
 	@$(MAKE) --no-print-directory TALLY=no check; \
 	 $(MAKE) --no-print-directory TALLY=no check-san; \
-	 sh tests/run.sh --tally $(BUILD)/tally build-san/tally
+	 $(MAKE) --no-print-directory fuzz-replay; \
+	 sh tests/run.sh --tally $(BUILD)/tally build-san/tally $(FUZZ_BUILD)/tally
 
 # The npm test tools pinned by tests/tools/package-lock.json (the OpenAPI
 # linter of tests/test_openapi_lint.sh), for `make check` too; scripts/deps.sh
@@ -179,7 +186,31 @@ bench: deps-bench
 bench-run: $(GAITD) $(BENCHES) $(CEILING)
 	@sh tests/bench/run.sh $(BUILD) $(GAITD) $(BENCHES)
 
+# ---- Fuzzing: tests/fuzz/fuzz_api.c under libFuzzer + ASan + UBSan ----
+# `make test` replays the committed corpus once (fuzz-replay: every file run
+# once, no exploration); `make fuzz FUZZ_SECONDS=600` explores, new inputs
+# going to build-fuzz/corpus and crashes/slow inputs to build-fuzz/ (copy
+# the ones worth keeping into tests/fuzz/corpus).
+FUZZ_BUILD   := build-fuzz
+FUZZER       := $(FUZZ_BUILD)/fuzz/fuzz_api
+FUZZ_CORPUS  := tests/fuzz/corpus
+FUZZ_DICT    := tests/fuzz/api.dict
+FUZZ_SECONDS ?= 60
+$(BUILD)/fuzz/fuzz_api: $(call obj,tests/fuzz/fuzz_api.c server/cache_key.c server/sha256.c) $(API_LIB) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) -fsanitize=fuzzer,address,undefined -o $@ $^ $(LDLIBS)
+fuzz-build:
+	@$(MAKE) --no-print-directory BUILD=$(FUZZ_BUILD) BIN=$(FUZZ_BUILD)/bin CC=clang SAN=fuzz $(FUZZER)
+fuzz-replay: fuzz-build
+	@FUZZER=$(FUZZER) FUZZ_CORPUS=$(FUZZ_CORPUS) sh tests/run.sh $(FUZZ_BUILD) $(GAITD) fuzz tests/fuzz/replay.sh
+fuzz: deps-test
+	@$(MAKE) --no-print-directory fuzz-build
+	@mkdir -p $(FUZZ_BUILD)/corpus
+	ASAN_OPTIONS=detect_leaks=1 $(FUZZER) -dict=$(FUZZ_DICT) -max_total_time=$(FUZZ_SECONDS) \
+	  -timeout=30 -report_slow_units=1 -rss_limit_mb=4096 -artifact_prefix=$(FUZZ_BUILD)/ \
+	  $(FUZZ_BUILD)/corpus $(FUZZ_CORPUS)
+
 clean:
-	rm -rf build build-san bin
+	rm -rf build build-san build-fuzz bin
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

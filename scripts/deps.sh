@@ -47,6 +47,10 @@ profile_test() {
     want chromium             'test -x /usr/bin/chromium'
     want chromium-driver      'test -x /usr/bin/chromedriver'
     want python3-selenium     '/usr/bin/python3 -c "import selenium"'
+    # -- fuzz harness (tests/fuzz: make fuzz, and make test's corpus replay) --
+    want clang                'command -v clang'
+    want libclang-rt-14-dev   'ls /usr/lib/llvm-14/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a'
+    # -- end fuzz harness --
 }
 
 profile_bench() {

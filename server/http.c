@@ -20,10 +20,10 @@
 
 #include "api.h"
 #include "cache.h"
+#include "cache_key.h"
 #include "log.h"
 #include "metrics.h"
 #include "pool.h"
-#include "sha256.h"
 #include "static.h"
 
 /* PH_DEFER: a request without a declared JSON body is answered on the
@@ -424,33 +424,6 @@ static enum MHD_Result serve_openapi(struct MHD_Connection *c, req_t *rq)
 
 /* ---- endpoints ---- */
 
-static void cache_key(const api_endpoint_t *ep, const json_t *canonical, char key[65])
-{
-    key[0] = '\0';
-    if (!canonical)
-        return;
-    char *dump = json_dumps(canonical, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17) |
-                                           JSON_ENCODE_ANY);
-    if (!dump)
-        return;
-    srv_sha256_t s;
-    unsigned char d[32];
-    srv_sha256_init(&s);
-    srv_sha256_update(&s, ep->path, strlen(ep->path));
-    srv_sha256_update(&s, "\n", 1);
-    srv_sha256_update(&s, ep->version ? ep->version : "", strlen(ep->version ? ep->version : ""));
-    srv_sha256_update(&s, "\n", 1);
-    srv_sha256_update(&s, dump, strlen(dump));
-    srv_sha256_final(&s, d);
-    free(dump);
-    static const char hex[] = "0123456789abcdef";
-    for (int i = 0; i < 32; i++) {
-        key[2 * i] = hex[d[i] >> 4];
-        key[2 * i + 1] = hex[d[i] & 15];
-    }
-    key[64] = '\0';
-}
-
 static void quote_etag(const char *key, char out[68])
 {
     snprintf(out, 68, "\"%s\"", key);
@@ -597,7 +570,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
         return send_problem(c, rq, &err, NULL, NULL);
     }
     char key[65];
-    cache_key(ep, canonical, key);
+    srv_cache_key(ep, canonical, key);
     json_decref(canonical);
 
     if (!ep->compute)

@@ -1,5 +1,5 @@
 /* test_api_fuzz: deterministic, bounded robustness test of every POST
- * endpoint through the real daemon (tests/support/daemon.h).
+ * endpoint in api_endpoints[] through the real daemon (tests/support/daemon.h).
  *
  * The team rule under test: bad input always gets a clear error
  * (problem+json naming the field) and never a crash, a hang, a NaN in a 200
@@ -41,6 +41,7 @@
 
 #include <cmocka.h>
 
+#include "api.h"
 #include "daemon.h"
 
 #define MAX_BODY 4000000L
@@ -624,11 +625,35 @@ static void systematic(const char *endpoint)
     }
 }
 
-static void test_connection(void **state) { (void)state; systematic("/v1/connection"); }
-static void test_displacement(void **state) { (void)state; systematic("/v1/displacement"); }
-static void test_sweep(void **state) { (void)state; systematic("/v1/sweep"); }
-static void test_height_functions(void **state) { (void)state; systematic("/v1/height-functions"); }
-static void test_optimal_gait(void **state) { (void)state; systematic("/v1/optimal-gait"); }
+/* Every POST endpoint of api_endpoints[] (not a list kept here, so a new
+ * endpoint is fuzzed as soon as it is registered): it must have a seed
+ * body above, and every single mutation of its seeds is probed.  Every
+ * seed belongs to a registered endpoint. */
+static void test_every_endpoint(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N_SEEDS; i++) {
+        int known = 0;
+        if (!api_find("POST", seeds[i].path, &known))
+            fail_msg("seed %zu is for %s, which is not a registered POST endpoint", i, seeds[i].path);
+    }
+    size_t n_post = 0;
+    for (size_t e = 0; api_endpoints[e]; e++) {
+        const api_endpoint_t *ep = api_endpoints[e];
+        if (strcmp(ep->method, "POST") != 0)
+            continue;
+        n_post++;
+        size_t n_seeds = 0;
+        for (size_t i = 0; i < N_SEEDS; i++)
+            n_seeds += strcmp(seeds[i].path, ep->path) == 0;
+        if (n_seeds == 0)
+            fail_msg("POST %s has no seed body in tests/test_api_fuzz.c: add a valid, cheap request",
+                     ep->path);
+        fprintf(stderr, "fuzz: POST %s, %zu seeds\n", ep->path, n_seeds);
+        systematic(ep->path);
+    }
+    assert_true(n_post > 0);
+}
 
 /* Random stacks of 2..4 mutations (fixed seed, fixed count), the expensive
  * array mutations left out so the round stays cheap. */
@@ -669,8 +694,6 @@ static void test_random_combinations(void **state)
 static void test_raw_bodies(void **state)
 {
     (void)state;
-    static const char *const paths[] = {"/v1/connection", "/v1/displacement", "/v1/sweep",
-                                        "/v1/height-functions", "/v1/optimal-gait"};
     const size_t deep_n = 100000;
     char *deep = malloc(deep_n + 1);
     memset(deep, '[', deep_n);
@@ -717,13 +740,19 @@ static void test_raw_bodies(void **state)
         {"deep objects x 3000", deep_obj, dl},
         {"over --max-body", big, big_n},
     };
-    for (size_t p = 0; p < sizeof paths / sizeof paths[0]; p++)
+    size_t p = 0;
+    for (size_t e = 0; api_endpoints[e]; e++) {
+        if (strcmp(api_endpoints[e]->method, "POST") != 0)
+            continue;
         for (size_t i = 0; i < sizeof raw / sizeof raw[0]; i++) {
             /* the 4 MB body once is enough */
             if (raw[i].body == big && p > 0)
                 continue;
-            probe_raw(paths[p], raw[i].label, raw[i].body, raw[i].len, 0);
+            probe_raw(api_endpoints[e]->path, raw[i].label, raw[i].body, raw[i].len, 0);
         }
+        p++;
+    }
+    assert_true(p > 0);
     /* the over-limit body is a 413, not a 400 */
     td_response_t r;
     assert_int_equal(td_request_ex(&daemon_, "POST", "/v1/connection", json_ct, big, big_n, 60, &r),
@@ -816,11 +845,7 @@ int main(void)
         cmocka_unit_test(test_seeds_are_valid),
         cmocka_unit_test(test_raw_bodies),
         cmocka_unit_test(test_regressions),
-        cmocka_unit_test(test_connection),
-        cmocka_unit_test(test_displacement),
-        cmocka_unit_test(test_sweep),
-        cmocka_unit_test(test_height_functions),
-        cmocka_unit_test(test_optimal_gait),
+        cmocka_unit_test(test_every_endpoint),
         cmocka_unit_test(test_random_combinations),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
