@@ -972,8 +972,11 @@ static void unwritable_worker(int i, void *arg)
         load_worker(i - 1, &u->load);
         return;
     }
-    /* The clients are under way, storing and touching: make all three files immutable. */
-    usleep(300000);
+    /* Once the clients are well under way (60 of their 320 answers in),
+     * storing and touching: make all three files immutable. */
+    for (int t = 0; t < 6000 && __atomic_load_n(&u->load.misses, __ATOMIC_RELAXED) +
+                                        __atomic_load_n(&u->load.hits, __ATOMIC_RELAXED) < 60; t++)
+        usleep(5000);
     char p[300];
     const char *suffix[] = { "", "-wal", "-shm" };
     for (int k = 0; k < 3 && u->chattr_rc == 0; k++) {
@@ -1014,6 +1017,7 @@ static void test_unwritable_under_load(void **state)
         fail_msg("cannot make the cache file immutable (%s): this test needs root and a filesystem "
                  "supporting chattr +i (ext4, xfs, btrfs)", u.err);
     assert_int_equal(u.load.other, 0);
+    assert_int_equal(u.load.misses + u.load.hits, 4 * 40 * 2);
     /* Requests keep being answered, now without the cache. */
     for (int k = 0; k < 3; k++) {
         char *body = connection_body(10, 20000 + (unsigned)k, 0);
