@@ -136,6 +136,10 @@ static pthread_mutex_t write_mu = PTHREAD_MUTEX_INITIALIZER;
 #define RETRY_MAX_S 10.0
 static pthread_mutex_t state_mu = PTHREAD_MUTEX_INITIALIZER;
 static double retry_at, retry_delay = RETRY_MIN_S;
+/* The backoff is reset only after the cache stayed up this long, so a file
+ * that opens but fails on use is not retried every RETRY_MIN_S forever. */
+#define STABLE_S 60.0
+static double recovered_at;
 static char degrade_reason[160];
 
 /* Touched keys waiting for an access-time update (kind 0 answer, 1 blob). */
@@ -746,7 +750,7 @@ static void maybe_recover(void)
         srv_log("warn", "msg=\"cache still unavailable\" detail=\"%s\" retry_in_s=%g", msg, delay);
         return;
     }
-    retry_delay = RETRY_MIN_S;
+    recovered_at = srv_mono_time();
     degrade_reason[0] = '\0';
     pthread_mutex_unlock(&state_mu);
     __atomic_fetch_add(&sql_gen, 1, __ATOMIC_ACQ_REL);
@@ -790,6 +794,10 @@ static void *maint_main(void *arg)
         if (broken()) {
             maybe_recover();
         } else {
+            pthread_mutex_lock(&state_mu);
+            if (retry_delay > RETRY_MIN_S && srv_mono_time() - recovered_at > STABLE_S)
+                retry_delay = RETRY_MIN_S;
+            pthread_mutex_unlock(&state_mu);
             check_file();
             flush_touches();
             update_bytes_gauge();
