@@ -30,8 +30,7 @@ endif
 # SAN=fuzz: the libFuzzer build (clang), see "Fuzzing" below.
 ifeq ($(SAN),fuzz)
 CFLAGS  += -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer \
-           -fno-sanitize-recover=undefined \
-           $(shell grep -q 'double deadline;' api/api.h && echo -DGAITD_FUZZ_CTX_DEADLINE)
+           -fno-sanitize-recover=undefined
 endif
 
 CORE_SRC    := $(wildcard core/*.c)

@@ -111,9 +111,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     api_ctx_t ctx;
     memset(&ctx, 0, sizeof ctx);
     ctx.budget = &budget;
-#ifdef GAITD_FUZZ_CTX_DEADLINE /* api_ctx_t versions that also carry a bare deadline */
-    ctx.deadline = budget.deadline;
-#endif
     char *text = NULL;
     size_t len = 0;
     if (ep->run_text) {
