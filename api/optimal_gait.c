@@ -311,7 +311,8 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
                      "symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to "
                      "the bound, exact re-integration against the unperturbed loop in the same "
                      "representation (fourier: the series of the gait's vertices, smooth gaits; "
-                     "resampled_spline: " STRINGIFY(GD_PMP_CHECK_POINTS) " vertices; half_loop: linear gaits, the half closed by "
+                     "resampled_spline: " STRINGIFY(GD_PMP_CHECK_POINTS) " vertices; half_loop: "
+                     "linear gaits, the half closed by "
                      "the diagonal chord, which moves by exactly x/2); passed when no dx exceeds "
                      "tolerance");
 }

@@ -321,7 +321,7 @@ static int quarter_symmetric(const gd_model_t *model, const gd_frame_t *frame,
         return 1;
     /* the start point on the diagonal to rounding (pi/4 itself is inexact) */
     return gait->kind == GD_GAIT_CIRCLE &&
-           fabs(remainder(gait->phase - 0.78539816339744831, 3.14159265358979324)) <= 1e-15;
+           fabs(remainder(gait->phase - M_PI / 4, M_PI)) <= 1e-15;
 }
 
 static void mu_c(const double g[3], double out[3])

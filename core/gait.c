@@ -11,7 +11,7 @@
 
 #include "gait.h"
 
-#define TWO_PI 6.283185307179586
+#define TWO_PI (2 * M_PI)
 #define MAX_ABS_PHASE 1000.0
 /* Shortest polyline side, as a fraction of the loop's length: PMP's loops
  * keep vertices >= 1e-9 apart, and below ~1e-15 the chord-length knots

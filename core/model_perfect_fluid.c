@@ -8,6 +8,8 @@
  * is set by the minor axis and vice versa. */
 #include "model.h"
 
+#include <math.h>
+
 enum { ASPECT_RATIO, FLUID_DENSITY, BODY_DENSITY, NPARAMS };
 
 static const gd_model_param_t params[NPARAMS] = {
@@ -23,15 +25,14 @@ static const gd_model_param_t params[NPARAMS] = {
 
 static void tensors(const gd_model_t *model, double k[3][3])
 {
-    const double pi = 3.14159265358979323846;
     for (int i = 0; i < 3; i++) {
         double a = model->links[i] / 2, b = model->params[ASPECT_RATIO] * a;
-        double m = model->params[BODY_DENSITY] * pi * a * b;
+        double m = model->params[BODY_DENSITY] * M_PI * a * b;
         double inertia = m * (a * a + b * b) / 4;
         double d = a * a - b * b;
-        k[i][0] = m + pi * model->params[FLUID_DENSITY] * b * b;
-        k[i][1] = m + pi * model->params[FLUID_DENSITY] * a * a;
-        k[i][2] = inertia + pi * model->params[FLUID_DENSITY] * d * d / 8;
+        k[i][0] = m + M_PI * model->params[FLUID_DENSITY] * b * b;
+        k[i][1] = m + M_PI * model->params[FLUID_DENSITY] * a * a;
+        k[i][2] = inertia + M_PI * model->params[FLUID_DENSITY] * d * d / 8;
     }
 }
 

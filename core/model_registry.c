@@ -11,6 +11,7 @@
  * it is stored with release order, and read after an acquire load. */
 #include "model.h"
 
+#include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <string.h>
@@ -63,7 +64,7 @@ const gd_model_preset_t *gd_model_find_preset(const char *name, const gd_model_d
 }
 
 /* A default region reaches at most a full turn of each joint either way. */
-#define DEFAULT_HALF_WIDTH_MAX 6.283185307179586
+#define DEFAULT_HALF_WIDTH_MAX (2 * M_PI)
 
 static int name_ok(const char *s)
 {

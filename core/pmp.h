@@ -37,6 +37,8 @@
 #define GD_PMP_SCAN_RTOL        1e-7    /* the scan's CVODE rtol (signs only) */
 #define GD_PMP_PHI_TOL_DEFAULT  1e-10   /* Brent on phi1(0), rad */
 #define GD_PMP_PHI_TOL_FLOOR    1e-13
+#define GD_PMP_DEFAULT_PHI1_0_LO 0.1    /* default search range of phi1(0), rad */
+#define GD_PMP_DEFAULT_PHI1_0_HI 3.5
 #define GD_PMP_MAX_ANGLE        6.5     /* allowed region |phi_i| < this when unbounded */
 #define GD_PMP_MAX_LENGTH       40.0    /* path length of one quarter (|u| = 1: time) */
 #define GD_PMP_MAX_ARCS         24

@@ -44,8 +44,8 @@ void gd_pmp_req_default(gd_pmp_req_t *req)
 {
     memset(req, 0, sizeof *req);
     req->bound = 0;
-    req->phi1_0[0] = 0.1;
-    req->phi1_0[1] = 3.5;
+    req->phi1_0[0] = GD_PMP_DEFAULT_PHI1_0_LO;
+    req->phi1_0[1] = GD_PMP_DEFAULT_PHI1_0_HI;
     req->samples = GD_PMP_DEFAULT_SAMPLES;
     req->points = GD_PMP_DEFAULT_POINTS;
     req->rtol = GD_PMP_RTOL_DEFAULT;
@@ -167,6 +167,9 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Quarter times closer than this (relative to 1 + t_f) are one vertex. */
+#define ASSEMBLE_SAME_T 1e-9
+
 /* The full clockwise loop from the quarter; *n points, malloc'd. */
 static gd_status_t assemble(const gd_pmp_quarter_t *q, int points, double (**out)[2], size_t *n,
                             gd_error_t *err)
@@ -183,7 +186,7 @@ static gd_status_t assemble(const gd_pmp_quarter_t *q, int points, double (**out
         ts[nt++] = q->arcs[i].t_entry; /* kinks are vertices */
     qsort(ts, nt, sizeof *ts, cmp_double);
     size_t u = 0;
-    double tol = 1e-9 * (1 + q->t_f);
+    double tol = ASSEMBLE_SAME_T * (1 + q->t_f);
     for (size_t k = 0; k < nt; k++)
         if (u == 0 || ts[k] - ts[u - 1] > tol)
             ts[u++] = ts[k];
@@ -285,6 +288,14 @@ static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[
  *    bumps and the clipping are symmetric, so this holds for every
  *    perturbed loop too.  (A spline through the half would round the chord
  *    off.) */
+#define CHECK_BUMP 0.01        /* relative amplitude eps of the bumps */
+/* dx allowed above 0, relative to 1 + |x|: four times the exact
+ * integration's error bound of 1e-9 (1 + |g|) (displacement.h), for the
+ * two integrations a dx compares, with a margin */
+#define CHECK_NOISE 4e-9
+#define FOURIER_TAIL_MAX 1e-7  /* spectrum beyond the harmonics, relative to max |phi| */
+#define FOURIER_MATCH 1e-9     /* the series' x against the reported x, relative to 1 + |x| */
+
 typedef struct {
     const gd_model_t *model;
     const gd_disp_tol_t *tol;
@@ -379,7 +390,7 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
             dft_term(c, p, k, m, &a, &b);
             tail += a * a + b * b;
         }
-    if (!(sqrt(tail) < 1e-7 * rmax))
+    if (!(sqrt(tail) < FOURIER_TAIL_MAX * rmax))
         return GD_OK;
     c->harmonics = h;
     c->interp = GD_INTERP_SPLINE;
@@ -388,7 +399,7 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
     gd_status_t st = check_x(c, p, n, &x, err);
     if (st != GD_OK)
         return st;
-    if (fabs(x - sol->displacement[0]) < 1e-9 * (1 + fabs(sol->displacement[0]))) {
+    if (fabs(x - sol->displacement[0]) < FOURIER_MATCH * (1 + fabs(sol->displacement[0]))) {
         *x_base = x;
         *used = 1;
     } else {
@@ -402,7 +413,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                                gd_error_t *err)
 {
     gd_pmp_local_check_t *lc = &sol->local;
-    const double eps = 0.01;
+    const double eps = CHECK_BUMP;
     int cp = req->check_points > 0 ? req->check_points : GD_PMP_CHECK_POINTS;
     double (*base)[2] = sol->points;
     check_t c = {model, &req->disp_tol, gd_budget_quiet(budget), sol->interpolation, 1, 0,
@@ -436,8 +447,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     double (*pp)[2] = st == GD_OK ? malloc(c.n * sizeof *pp) : NULL;
     if (st == GD_OK && !pp)
         st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-    /* exact error below ~1e-9 (1 + |g|) per integration (displacement.h) */
-    lc->tolerance = 4e-9 * (1 + fabs(sol->displacement[0]));
+    lc->tolerance = CHECK_NOISE * (1 + fabs(sol->displacement[0]));
     lc->max_dx = -INFINITY;
     lc->passed = 1;
     int n = 0;
@@ -601,80 +611,301 @@ static int budget_stopped(const gd_budget_t *budget, gd_status_t rs, const char 
     return *st != GD_OK;
 }
 
+/* A status that ends the whole search rather than one start's attempt. */
+static int search_fatal(gd_status_t rs)
+{
+    return rs == GD_ELIMIT || rs == GD_ECANCELLED || rs == GD_ENOMEM;
+}
+
 #define MAX_POLES 16
 #define CORNER_EDGE_STEPS 16  /* bisections toward a failing neighbour (2^-16 of a grid step) */
+#define PMP_BRENT_MAX_ITER 200 /* Brent on the shooting residual and on D_theta's poles */
+#define PMP_POLE_XTOL 1e-12    /* rad: where D_theta vanishes on the diagonal */
+/* Two diagonal starts closer than this (rad) are one extremal: refined
+ * roots of the same sign change found from both goals or twice. */
+#define PMP_SAME_START 1e-7
+/* A scan residual above this many times the scan's rtol (scaled by
+ * 1 + |lambda3(0)|) keeps its sign at any tighter tolerance. */
+#define SCAN_SIGN_SURE 1e3
+/* The scan's atol relative to its rtol. */
+#define SCAN_ATOL_RATIO 1e-2
+/* The residual-jump test (residual_jumps): slope x tolerance with this
+ * margin, plus this many times rtol of integration noise. */
+#define JUMP_SLOPE_MARGIN 10
+#define JUMP_NOISE 1e3
+/* Outer links equal to this relative tolerance have the symmetries. */
+#define EQUAL_LINKS_RTOL 1e-12
 
-/* The corner family (bounded): the gait crosses the diagonal at the corner
- * (b, b) of the bounds and starts along phi1 = b; the unknown is how far
- * lambda3(0) exceeds its singular-start value Psi/D_theta at (b, b) (the
- * family continues the diagonal one at a = b).  Excess scanned on
- * s tau / (1 - tau), tau uniform, s = max(1, |Psi/D_theta|): lambda3 =
- * y - y(t_f) is bounded by the swimmer's y excursion, so the roots sit at an
- * excess near |Psi/D_theta|, which has a pole where D_theta(b, b) = 0 (b = pi
- * for Purcell and the perfect fluid).  An unscaled range (up to 24) missed
- * the perfect-fluid eta = 1/3 reversed gait at b = 3.1 .. 3.4 (root at an
- * excess of 31 for b = 3.2). */
-static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, shoot_t *sh,
-                                 int goal, const gd_budget_t *budget, root_t *roots, int *nroots,
-                                 int *found, gd_error_t *err)
+/* The scan only needs signs: a looser tolerance; the refinement
+ * re-evaluates its bracket at the requested one. */
+static void scan_tolerances(const gd_pmp_req_t *req, gd_pmp_opts_t *o)
 {
+    o->rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
+    o->atol = fmax(req->atol, GD_PMP_SCAN_RTOL * SCAN_ATOL_RATIO);
+}
+
+/* Whether a refined sign change of the residual on [lo, hi] (values flo,
+ * fhi, froot at the refined point) is a jump across zero rather than a
+ * root.  Continuous: |r| ~ slope x tolerance (+ integration noise) at the
+ * refined root; a jump across zero leaves |r| ~ half the jump, which the
+ * bracket's slope times the tolerance never reaches. */
+static int residual_jumps(const gd_pmp_req_t *req, double lo, double hi, double flo, double fhi,
+                          double froot)
+{
+    double slope = fabs(fhi - flo) / (hi - lo);
+    double allowed = JUMP_SLOPE_MARGIN * slope * req->phi_tol +
+                     JUMP_NOISE * req->rtol * (1 + fabs(flo) + fabs(fhi));
+    return fabs(froot) > allowed;
+}
+
+/* The search: what every step reads and writes. */
+typedef struct {
+    const gd_model_t *model;
+    const gd_pmp_req_t *req;
+    const gd_budget_t *budget;  /* the caller's: progress, and the check after a root finder */
+    gd_pmp_result_t *res;
+    gd_pmp_integrator_t *it;
+    gd_pmp_quarter_t *qs;       /* the scan's quarters (of the goal being searched) */
+    shoot_t sh;                 /* quarters for the root finders, with a quiet budget */
+    root_t roots[GD_PMP_MAX_SOLUTIONS];
+    int nroots;
+    double poles[MAX_POLES];    /* of lambda3(0), on the diagonal */
+    int npoles;
+} search_t;
+
+/* One goal of the search (a direction of the bounded case, or the only one). */
+typedef struct {
+    int index;                  /* 0 or 1: its rows of the scan arrays */
+    int goal;                   /* +1 / -1 (gd_pmp_opts_t.goal) */
+    int fgoal;                  /* as failures report it: 0 when unbounded */
+    double *r;                  /* scan residuals (NAN where the quarter failed) */
+    int *oc;                    /* scan outcomes */
+    gd_budget_t span;           /* this goal's part of the progress */
+    int found;                  /* sign changes refined to an extremal */
+} goal_t;
+
+static void add_root(search_t *s, goal_t *g, double a, int corner)
+{
+    g->found++;
+    if (s->nroots < GD_PMP_MAX_SOLUTIONS) {
+        s->roots[s->nroots].a = a;
+        s->roots[s->nroots].goal = g->goal;
+        s->roots[s->nroots].corner = corner;
+        s->nroots++;
+    }
+}
+
+/* ---- scan: one quarter per start on an even grid of phi1(0) ---- */
+
+static gd_status_t scan(search_t *s, goal_t *g, gd_error_t *err)
+{
+    const gd_pmp_req_t *req = s->req;
+    gd_pmp_result_t *res = s->res;
     int n = req->samples;
-    double *ex = malloc((size_t)n * sizeof *ex), *r = malloc((size_t)n * sizeof *r);
-    int *ok = malloc((size_t)n * sizeof *ok);
+    double lo = req->phi1_0[0], hi = req->phi1_0[1];
+    gd_pmp_opts_t scan_opts = s->sh.opts;
+    scan_tolerances(req, &scan_opts);
     gd_status_t st = GD_OK;
-    if (!ex || !r || !ok) {
-        free(ex);
-        free(r);
-        free(ok);
-        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    for (int i = 0; i < n && st == GD_OK; i++) {
+        double a = lo + (hi - lo) * i / (n - 1);
+        res->scan_phi[i] = a;
+        gd_budget_progress(&g->span, SCAN_SHARE * i / n, "scan");
+        st = gd_pmp_quarter(s->it, s->model, &scan_opts, a, 0, &s->sh.budget, &s->qs[i], err);
+        res->quarters++;
+        g->oc[i] = s->qs[i].outcome;
+        res->scan_lambda3_0[i] = s->qs[i].lambda3_0;
+        g->r[i] = s->qs[i].outcome == GD_PMP_OK ? s->qs[i].residual : NAN;
     }
-    double scale = 1;
-    {
-        gd_pmp_local_t l;
-        const double corner[2] = {req->bound, req->bound};
-        gd_status_t ls = gd_pmp_local(sh->model, corner, 0, 0, &l, err);
-        if (ls != GD_OK) {
-            free(ex);
-            free(r);
-            free(ok);
-            return ls;
-        }
-        double l3 = l.psi / l.curv[2];
-        if (isfinite(l3) && fabs(l3) > 1)
-            scale = fabs(l3);
+    return st;
+}
+
+/* Where D_theta changes sign between scanned starts: the poles of
+ * lambda3(0), each reported once (they do not depend on the goal). */
+static gd_status_t find_poles(search_t *s, gd_error_t *err)
+{
+    gd_pmp_result_t *res = s->res;
+    const double *phi = res->scan_phi;
+    gd_status_t st = GD_OK;
+    for (int i = 0; i + 1 < s->req->samples && s->npoles < MAX_POLES; i++) {
+        double d0 = s->qs[i].dtheta_0, d1 = s->qs[i + 1].dtheta_0;
+        if (!((d0 < 0 && d1 > 0) || (d0 > 0 && d1 < 0)))
+            continue;
+        gd_error_t e;
+        gd_error_init(&e);
+        double p = NAN;
+        gd_status_t ps = gd_root_brent(dtheta_fn, (void *)s->model, phi[i], phi[i + 1], d0, d1,
+                                       PMP_POLE_XTOL, PMP_BRENT_MAX_ITER, &s->sh.budget, &p,
+                                       NULL, &e);
+        if (budget_stopped(s->budget, ps, "the scan", err, &st))
+            return st;
+        if (ps != GD_OK)
+            p = 0.5 * (phi[i] + phi[i + 1]);
+        s->poles[s->npoles++] = p;
+        double w[2] = {p, p};
+        gd_pmp_failure_t *f = add_failure(res, GD_PMP_START_SINGULAR, 0, phi[i], phi[i + 1], w, 0);
+        if (f)
+            snprintf(f->message, sizeof f->message,
+                     "the rotational curvature D_theta vanishes on the diagonal at "
+                     "phi1(0) = %.8f: lambda3(0) = Psi/D_theta has a pole there and the "
+                     "residual changes sign through infinity (no extremal starts there)",
+                     p);
     }
-    gd_pmp_opts_t saved = sh->opts;
-    sh->opts.corner_start = 1;
-    sh->opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
-    sh->opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
-    int run_kind = -1, run_lo = 0;
+    return st;
+}
+
+/* ---- bracket and refine: sign changes of the scan's residual ---- */
+
+/* Whether scan interval [i, i + 1] brackets a sign change worth refining:
+ * both ends reach the anti-diagonal, the signs differ (a zero belongs to
+ * the bracket on its left) and no pole of lambda3(0) lies between. */
+static int is_bracket(const search_t *s, const goal_t *g, int i)
+{
+    const double *r = g->r, *phi = s->res->scan_phi;
+    if (g->oc[i] != GD_PMP_OK || g->oc[i + 1] != GD_PMP_OK)
+        return 0;
+    if (r[i] == 0 && i > 0)
+        return 0; /* taken as the right end of the previous bracket */
+    if ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0)
+        return 0;
+    for (int k = 0; k < s->npoles; k++)
+        if (s->poles[k] > phi[i] && s->poles[k] < phi[i + 1])
+            return 0; /* a sign change through the pole of lambda3(0), reported already */
+    return 1;
+}
+
+/* Refine the bracket [i, i + 1] at the requested tolerance: an extremal
+ * (a root), a failing start met on the way, or a jump (failures). */
+static gd_status_t refine_bracket(search_t *s, goal_t *g, int i, gd_error_t *err)
+{
+    const gd_pmp_req_t *req = s->req;
+    gd_pmp_result_t *res = s->res;
+    const double a0 = res->scan_phi[i], a1 = res->scan_phi[i + 1];
+    gd_error_t e;
+    gd_error_init(&e);
+    double root = NAN, froot = NAN;
+    s->sh.failed = 0;
+    /* a scan value far above the scan's integration error keeps its sign
+     * at the requested tolerance; only small ones are redone */
+    double fa = g->r[i], fb = g->r[i + 1];
+    gd_status_t rs = GD_OK, st = GD_OK;
+    if (!(fabs(fa) > SCAN_SIGN_SURE * GD_PMP_SCAN_RTOL * (1 + fabs(s->qs[i].lambda3_0))))
+        rs = residual_fn(&s->sh, a0, &fa, &e);
+    if (rs == GD_OK &&
+        !(fabs(fb) > SCAN_SIGN_SURE * GD_PMP_SCAN_RTOL * (1 + fabs(s->qs[i + 1].lambda3_0))))
+        rs = residual_fn(&s->sh, a1, &fb, &e);
+    if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
+        return GD_OK; /* the sign change was below the scan's accuracy */
+    gd_budget_progress(&g->span, SCAN_SHARE + BRACKET_SHARE * (i + 0.5) / (req->samples - 1),
+                       "refine");
+    if (rs == GD_OK)
+        rs = gd_root_brent(residual_fn, &s->sh, a0, a1, fa, fb, req->phi_tol, PMP_BRENT_MAX_ITER,
+                           &s->sh.budget, &root, &froot, &e);
+    if (budget_stopped(s->budget, rs, "the shooting", err, &st))
+        return st;
+    if (rs != GD_OK) {
+        gd_pmp_failure_t *f = add_failure(res, s->sh.failed ? s->sh.q.outcome : GD_PMP_INTEGRATOR,
+                                          g->fgoal, a0, a1, s->sh.failed ? s->sh.q.where : NULL,
+                                          NAN);
+        if (f)
+            snprintf(f->message, sizeof f->message,
+                     "%sthe residual changes sign on [%.4f, %.4f] but the refinement "
+                     "met a failing start: %.150s",
+                     goal_text(g->fgoal), a0, a1, e.text);
+        return GD_OK;
+    }
+    if (residual_jumps(req, a0, a1, fa, fb, froot)) {
+        double w[2] = {root, root};
+        gd_pmp_failure_t *f = add_failure(res, GD_PMP_DISCONTINUITY, g->fgoal, root, root, w,
+                                          froot);
+        if (f)
+            snprintf(f->message, sizeof f->message,
+                     "%sthe residual lambda3(t_f) jumps across zero at phi1(0) = %.10f "
+                     "(|lambda3(t_f)| = %.3g there): not an extremal",
+                     goal_text(g->fgoal), root, fabs(froot));
+        return GD_OK;
+    }
+    add_root(s, g, root, 0);
+    return GD_OK;
+}
+
+static gd_status_t bracket_and_refine(search_t *s, goal_t *g, gd_error_t *err)
+{
+    int n = s->req->samples;
+    gd_status_t st = GD_OK;
+    for (int i = 0; i + 1 < n && st == GD_OK; i++) {
+        gd_budget_progress(&g->span, SCAN_SHARE + BRACKET_SHARE * i / (n - 1), "bracket");
+        if (is_bracket(s, g, i))
+            st = refine_bracket(s, g, i, err);
+    }
+    gd_budget_progress(&g->span, SCAN_SHARE + BRACKET_SHARE, "refine");
+    return st;
+}
+
+/* ---- the corner family (bounded) ----
+ *
+ * The gait crosses the diagonal at the corner (b, b) of the bounds and
+ * starts along phi1 = b; the unknown is how far lambda3(0) exceeds its
+ * singular-start value Psi/D_theta at (b, b) (the family continues the
+ * diagonal one at a = b).  Excess scanned on s tau / (1 - tau), tau
+ * uniform, s = max(1, |Psi/D_theta|): lambda3 = y - y(t_f) is bounded by the
+ * swimmer's y excursion, so the roots sit at an excess near |Psi/D_theta|,
+ * which has a pole where D_theta(b, b) = 0 (b = pi for Purcell and the
+ * perfect fluid).  An unscaled range (up to 24) missed the perfect-fluid
+ * eta = 1/3 reversed gait at b = 3.1 .. 3.4 (root at an excess of 31 for
+ * b = 3.2). */
+
+typedef struct {
+    double *ex, *r;             /* scanned excesses and their residuals */
+    int *ok;                    /* the quarter reached the anti-diagonal */
+} corner_scan_t;
+
+/* s = max(1, |Psi/D_theta|) at (b, b) */
+static gd_status_t corner_scale(const search_t *s, double *scale, gd_error_t *err)
+{
+    gd_pmp_local_t l;
+    const double corner[2] = {s->req->bound, s->req->bound};
+    *scale = 1;
+    gd_status_t st = gd_pmp_local(s->model, corner, 0, 0, &l, err);
+    if (st != GD_OK)
+        return st;
+    double l3 = l.psi / l.curv[2];
+    if (isfinite(l3) && fabs(l3) > 1)
+        *scale = fabs(l3);
+    return GD_OK;
+}
+
+/* Scan the excess; contiguous failing excesses of one kind -> one failure
+ * record. */
+static gd_status_t corner_scan(search_t *s, goal_t *g, double scale, corner_scan_t *c,
+                               gd_error_t *err)
+{
+    const gd_pmp_req_t *req = s->req;
+    shoot_t *sh = &s->sh;
+    int n = req->samples, run_kind = -1, run_lo = 0;
     char run_msg[160] = "";
     double run_where[2] = {NAN, NAN};
-    for (int i = 0; i <= n && st == GD_OK; i++) {
+    for (int i = 0; i <= n; i++) {
         int kind = GD_PMP_OK;
         if (i < n) {
             double tau = (i + 1.0) / (n + 1.0);
-            ex[i] = scale * tau / (1 - tau);
+            c->ex[i] = scale * tau / (1 - tau);
             gd_error_t e;
             gd_error_init(&e);
             sh->failed = 0;
-            gd_status_t rs = residual_fn(sh, ex[i], &r[i], &e);
-            ok[i] = rs == GD_OK;
-            if (rs == GD_ELIMIT || rs == GD_ECANCELLED || rs == GD_ENOMEM) {
-                st = gd_error_set(err, rs, NULL, "%s", e.text);
-                break;
-            }
-            kind = ok[i] ? (int)GD_PMP_OK : (int)sh->q.outcome;
+            gd_status_t rs = residual_fn(sh, c->ex[i], &c->r[i], &e);
+            c->ok[i] = rs == GD_OK;
+            if (search_fatal(rs))
+                return gd_error_set(err, rs, NULL, "%s", e.text);
+            kind = c->ok[i] ? (int)GD_PMP_OK : (int)sh->q.outcome;
         }
-        /* contiguous failing excesses of one kind -> one failure record */
         if (run_kind >= 0 && kind != run_kind) {
-            gd_pmp_failure_t *f = add_failure(res, (gd_pmp_outcome_t)run_kind, goal, req->bound,
-                                              req->bound, run_where, ex[i - 1]);
+            gd_pmp_failure_t *f = add_failure(s->res, (gd_pmp_outcome_t)run_kind, g->goal,
+                                              req->bound, req->bound, run_where, c->ex[i - 1]);
             if (f)
                 snprintf(f->message, sizeof f->message,
                          "%scorner start at (b, b), lambda3(0) excess in [%.3g, %.3g] (%d "
                          "samples): %.150s",
-                         goal_text(goal), ex[run_lo], ex[i - 1], i - run_lo, run_msg);
+                         goal_text(g->goal), c->ex[run_lo], c->ex[i - 1], i - run_lo, run_msg);
             run_kind = -1;
         }
         if (i < n && kind != GD_PMP_OK && run_kind < 0) {
@@ -685,96 +916,321 @@ static gd_status_t corner_search(gd_pmp_result_t *res, const gd_pmp_req_t *req, 
             run_where[1] = sh->q.where[1];
         }
     }
-    for (int i = 0; i + 1 < n && st == GD_OK; i++) {
-        double lo = ex[i], hi = ex[i + 1];
-        if (ok[i] != ok[i + 1]) {
-            /* A failing neighbour (typically exit_outward: past the edge of
-             * the family the exit would reverse the other joint) can hide a
-             * root close to the edge (eta = 1/3, b = 3.2: 0.3 inside it, the
-             * grid step there is 5): bisect toward the edge, at the scan's
-             * tolerance, while the residual keeps the sign of the good end. */
-            double good = ok[i] ? ex[i] : ex[i + 1], bad = ok[i] ? ex[i + 1] : ex[i];
-            double fgood = ok[i] ? r[i] : r[i + 1];
-            int bracket = 0;
-            sh->opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
-            sh->opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
-            for (int k = 0; k < CORNER_EDGE_STEPS && !bracket; k++) {
-                double mid = 0.5 * (good + bad), fm = NAN;
-                gd_error_t e;
-                gd_error_init(&e);
-                sh->failed = 0;
-                gd_status_t rs = residual_fn(sh, mid, &fm, &e);
-                if (rs == GD_ELIMIT || rs == GD_ECANCELLED || rs == GD_ENOMEM) {
-                    st = gd_error_set(err, rs, NULL, "%s", e.text);
-                    break;
-                }
-                if (rs != GD_OK)
-                    bad = mid;
-                else if ((fm > 0) != (fgood > 0) || fm == 0)
-                    bracket = 1, lo = fmin(mid, good), hi = fmax(mid, good);
-                else
-                    good = mid, fgood = fm;
-            }
-            sh->opts.rtol = req->rtol;
-            sh->opts.atol = req->atol;
-            if (!bracket)
-                continue;
-        } else if (!ok[i] ||
-                   ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0)) {
-            continue;
-        }
+    return GD_OK;
+}
+
+/* A failing neighbour (typically exit_outward: past the edge of the family
+ * the exit would reverse the other joint) can hide a root close to the edge
+ * (eta = 1/3, b = 3.2: 0.3 inside it, the grid step there is 5): bisect
+ * toward the edge, at the scan's tolerance, while the residual keeps the
+ * sign of the good end.  *bracket = 1 with [*lo, *hi] when a sign change
+ * turned up. */
+static gd_status_t corner_edge_bracket(search_t *s, const corner_scan_t *c, int i, double *lo,
+                                       double *hi, int *bracket, gd_error_t *err)
+{
+    shoot_t *sh = &s->sh;
+    const int *ok = c->ok;
+    double good = ok[i] ? c->ex[i] : c->ex[i + 1], bad = ok[i] ? c->ex[i + 1] : c->ex[i];
+    double fgood = ok[i] ? c->r[i] : c->r[i + 1];
+    gd_status_t st = GD_OK;
+    *bracket = 0;
+    scan_tolerances(s->req, &sh->opts);
+    for (int k = 0; k < CORNER_EDGE_STEPS && !*bracket; k++) {
+        double mid = 0.5 * (good + bad), fm = NAN;
         gd_error_t e;
         gd_error_init(&e);
-        double fa = NAN, fb = NAN, root = NAN, froot = NAN;
-        gd_status_t rs = residual_fn(sh, lo, &fa, &e);
-        if (rs == GD_OK)
-            rs = residual_fn(sh, hi, &fb, &e);
-        if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
-            continue;
-        if (rs == GD_OK)
-            rs = gd_root_brent(residual_fn, sh, lo, hi, fa, fb, req->phi_tol, 200,
-                               &sh->budget, &root, &froot, &e);
-        if (budget_stopped(budget, rs, "the shooting", err, &st))
+        sh->failed = 0;
+        gd_status_t rs = residual_fn(sh, mid, &fm, &e);
+        if (search_fatal(rs)) {
+            st = gd_error_set(err, rs, NULL, "%s", e.text);
             break;
-        double slope = fabs(fb - fa) / (hi - lo);
-        if (rs != GD_OK ||
-            fabs(froot) > 10 * slope * req->phi_tol + 1e3 * req->rtol * (1 + fabs(fa) + fabs(fb))) {
-            double w[2] = {req->bound, req->bound};
-            gd_pmp_failure_t *f = add_failure(res, rs != GD_OK ? GD_PMP_INTEGRATOR
-                                                               : GD_PMP_DISCONTINUITY,
-                                              goal, req->bound, req->bound, w, froot);
-            if (f)
-                snprintf(f->message, sizeof f->message,
-                         "%scorner start at (b, b): the residual changes sign for a lambda3(0) "
-                         "excess in [%.4g, %.4g] but %.200s",
-                         goal_text(goal), lo, hi,
-                         rs != GD_OK ? e.text : "jumps there (not an extremal)");
-            continue;
         }
-        (*found)++;
-        if (*nroots < GD_PMP_MAX_SOLUTIONS) {
-            roots[*nroots].a = root;
-            roots[*nroots].goal = goal;
-            roots[*nroots].corner = 1;
-            (*nroots)++;
-        }
+        if (rs != GD_OK)
+            bad = mid;
+        else if ((fm > 0) != (fgood > 0) || fm == 0)
+            *bracket = 1, *lo = fmin(mid, good), *hi = fmax(mid, good);
+        else
+            good = mid, fgood = fm;
     }
-    sh->opts = saved;
-    free(ex);
-    free(r);
-    free(ok);
+    sh->opts.rtol = s->req->rtol;
+    sh->opts.atol = s->req->atol;
     return st;
 }
 
-gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
-                         const gd_budget_t *budget, gd_pmp_result_t *res, gd_error_t *err)
+/* Refine a corner bracket [lo, hi] at the requested tolerance. */
+static gd_status_t corner_refine(search_t *s, goal_t *g, double lo, double hi, gd_error_t *err)
 {
-    memset(res, 0, sizeof *res);
+    const gd_pmp_req_t *req = s->req;
+    shoot_t *sh = &s->sh;
+    gd_error_t e;
+    gd_error_init(&e);
+    double fa = NAN, fb = NAN, root = NAN, froot = NAN;
+    gd_status_t st = GD_OK, rs = residual_fn(sh, lo, &fa, &e);
+    if (rs == GD_OK)
+        rs = residual_fn(sh, hi, &fb, &e);
+    if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
+        return GD_OK;
+    if (rs == GD_OK)
+        rs = gd_root_brent(residual_fn, sh, lo, hi, fa, fb, req->phi_tol, PMP_BRENT_MAX_ITER,
+                           &sh->budget, &root, &froot, &e);
+    if (budget_stopped(s->budget, rs, "the shooting", err, &st))
+        return st;
+    if (rs != GD_OK || residual_jumps(req, lo, hi, fa, fb, froot)) {
+        double w[2] = {req->bound, req->bound};
+        gd_pmp_failure_t *f =
+            add_failure(s->res, rs != GD_OK ? GD_PMP_INTEGRATOR : GD_PMP_DISCONTINUITY, g->goal,
+                        req->bound, req->bound, w, froot);
+        if (f)
+            snprintf(f->message, sizeof f->message,
+                     "%scorner start at (b, b): the residual changes sign for a lambda3(0) "
+                     "excess in [%.4g, %.4g] but %.200s",
+                     goal_text(g->goal), lo, hi,
+                     rs != GD_OK ? e.text : "jumps there (not an extremal)");
+        return GD_OK;
+    }
+    add_root(s, g, root, 1);
+    return GD_OK;
+}
+
+static gd_status_t corner_search(search_t *s, goal_t *g, gd_error_t *err)
+{
+    const gd_pmp_req_t *req = s->req;
+    shoot_t *sh = &s->sh;
+    int n = req->samples;
+    corner_scan_t c = {malloc((size_t)n * sizeof *c.ex), malloc((size_t)n * sizeof *c.r),
+                       malloc((size_t)n * sizeof *c.ok)};
+    double scale = 1;
+    gd_status_t st = !c.ex || !c.r || !c.ok ? gd_error_set(err, GD_ENOMEM, NULL, "out of memory")
+                                            : corner_scale(s, &scale, err);
+    gd_pmp_opts_t saved = sh->opts;
+    sh->opts.corner_start = 1;
+    scan_tolerances(req, &sh->opts);
+    if (st == GD_OK)
+        st = corner_scan(s, g, scale, &c, err);
+    for (int i = 0; i + 1 < n && st == GD_OK; i++) {
+        double lo = c.ex[i], hi = c.ex[i + 1];
+        if (c.ok[i] != c.ok[i + 1]) {
+            int bracket = 0;
+            st = corner_edge_bracket(s, &c, i, &lo, &hi, &bracket, err);
+            if (st != GD_OK || !bracket)
+                continue;
+        } else if (!c.ok[i] ||
+                   ((c.r[i] > 0) == (c.r[i + 1] > 0) && c.r[i] != 0 && c.r[i + 1] != 0)) {
+            continue;
+        }
+        st = corner_refine(s, g, lo, hi, err);
+    }
+    sh->opts = saved;
+    free(c.ex);
+    free(c.r);
+    free(c.ok);
+    return st;
+}
+
+/* No extremal for this goal: say how close the scan came. */
+static void report_no_sign_change(search_t *s, const goal_t *g)
+{
+    int any_ok = 0;
+    double rmin = INFINITY, rmin_at = NAN;
+    for (int i = 0; i < s->req->samples; i++)
+        if (g->oc[i] == GD_PMP_OK) {
+            any_ok = 1;
+            if (fabs(g->r[i]) < rmin) {
+                rmin = fabs(g->r[i]);
+                rmin_at = s->res->scan_phi[i];
+            }
+        }
+    gd_pmp_failure_t *f = add_failure(s->res, GD_PMP_NO_SIGN_CHANGE, g->fgoal, s->req->phi1_0[0],
+                                      s->req->phi1_0[1], NULL, any_ok ? rmin : NAN);
+    if (!f)
+        return;
+    if (any_ok)
+        snprintf(f->message, sizeof f->message,
+                 "%sthe shooting residual lambda3(t_f) does not change sign between "
+                 "scanned starts that reach the anti-diagonal (smallest |lambda3(t_f)| "
+                 "= %.3g at phi1(0) = %.4f)",
+                 goal_text(g->fgoal), rmin, rmin_at);
+    else
+        snprintf(f->message, sizeof f->message,
+                 "%sno scanned start reaches the anti-diagonal as an extremal",
+                 goal_text(g->fgoal));
+}
+
+/* Scan, bracket and refine one goal (with the corner family when bounded). */
+static gd_status_t search_goal(search_t *s, int index, int ngoals, gd_error_t *err)
+{
+    int n = s->req->samples;
+    goal_t g = {.index = index, .goal = index == 0 ? 1 : -1};
+    g.fgoal = ngoals == 1 ? 0 : g.goal;
+    g.r = s->res->scan_residual + index * n;
+    g.oc = s->res->scan_outcome + index * n;
+    g.span = gd_budget_span(s->budget, SEARCH_SHARE * index / ngoals,
+                            SEARCH_SHARE * (index + 1) / ngoals);
+    s->sh.opts.goal = g.goal;
+    gd_status_t st = scan(s, &g, err);
+    if (st == GD_OK && index == 0)
+        st = find_poles(s, err);
+    if (st != GD_OK)
+        return st;
+    scan_failures(s->res, g.fgoal, s->res->scan_phi, g.oc, s->qs, n);
+    st = bracket_and_refine(s, &g, err);
+    if (st == GD_OK && s->req->bound > 0)
+        st = corner_search(s, &g, err);
+    if (st == GD_OK && !g.found)
+        report_no_sign_change(s, &g);
+    return st;
+}
+
+/* ---- collect: one solution per distinct root ---- */
+
+static int has_bound_arc(const gd_pmp_quarter_t *q)
+{
+    for (size_t k = 0; k < q->narcs; k++)
+        if (q->arcs[k].kind == GD_PMP_ARC_ON_BOUND)
+            return 1;
+    return 0;
+}
+
+/* A diagonal start within PMP_SAME_START of a solution without bound arcs
+ * (the first `upto` solutions): the same extremal whatever the goal. */
+static int same_singular_start(const gd_pmp_result_t *res, size_t upto, double a)
+{
+    for (size_t k = 0; k < upto; k++)
+        if (fabs(res->solutions[k].phi1_0 - a) < PMP_SAME_START &&
+            res->solutions[k].quarter.narcs == 1 && !res->solutions[k].quarter.corner_start)
+            return 1;
+    return 0;
+}
+
+/* A start within PMP_SAME_START of any solution before the last one. */
+static int same_start_before(const gd_pmp_result_t *res, double a)
+{
+    for (size_t k = 0; k + 1 < res->nsolutions; k++)
+        if (fabs(res->solutions[k].phi1_0 - a) < PMP_SAME_START)
+            return 1;
+    return 0;
+}
+
+static void drop_last_solution(gd_pmp_result_t *res)
+{
+    gd_pmp_solution_t *sol = &res->solutions[--res->nsolutions];
+    gd_pmp_quarter_free(&sol->quarter);
+    free(sol->points);
+}
+
+/* With bound arcs the sign of nu fixed the goal: an extremal whose x has
+ * the other sign satisfies the conditions of minimising x in the direction
+ * that makes it positive.  Recorded as a failure; 1 when rejected. */
+static int reject_other_sign(gd_pmp_result_t *res, const gd_pmp_solution_t *sol, int goal)
+{
+    double x1 = sol->quarter.z_f[6];
+    if (!has_bound_arc(&sol->quarter) || !(goal * x1 < 0))
+        return 0;
+    double w[2] = {sol->phi1_0, sol->phi1_0};
+    gd_pmp_failure_t *f = add_failure(res, GD_PMP_NU_NEGATIVE, goal, sol->phi1_0, sol->phi1_0, w,
+                                      x1);
+    if (f)
+        snprintf(f->message, sizeof f->message,
+                 "%san extremal%s from phi1(0) = %.8f has x of the other sign "
+                 "(quarter x %.3g): run so that x > 0 its bound multiplier is "
+                 "negative, a minimum-type arc, not a solution",
+                 goal_text(goal), sol->quarter.corner_start ? " with a corner start" : "",
+                 sol->phi1_0, x1);
+    return 1;
+}
+
+static gd_status_t collect_solutions(search_t *s, gd_error_t *err)
+{
+    gd_pmp_result_t *res = s->res;
+    gd_status_t st = GD_OK;
+    for (int i = 0; i < s->nroots && st == GD_OK; i++) {
+        const root_t *rt = &s->roots[i];
+        if (!rt->corner && same_singular_start(res, res->nsolutions, rt->a))
+            continue;
+        s->sh.opts.goal = rt->goal;
+        s->sh.opts.corner_start = rt->corner;
+        s->sh.opts.corner_excess = rt->corner ? rt->a : 0;
+        gd_pmp_solution_t *sol = &res->solutions[res->nsolutions];
+        gd_budget_t rb = gd_budget_span(s->budget, SEARCH_SHARE + SOLUTIONS_SHARE * i / s->nroots,
+                                        SEARCH_SHARE + SOLUTIONS_SHARE * (i + 1) / s->nroots);
+        st = build_solution(s->model, s->req, s->it, &s->sh.opts,
+                            rt->corner ? s->req->bound : rt->a, &rb, sol, &res->quarters, err);
+        s->sh.opts.corner_start = 0;
+        res->nsolutions++;
+        if (st != GD_OK)
+            break;
+        if (reject_other_sign(res, sol, rt->goal) ||
+            (sol->quarter.narcs == 1 && !sol->quarter.corner_start &&
+             same_start_before(res, sol->phi1_0)))
+            drop_last_solution(res);
+    }
+    return st;
+}
+
+/* ---- rank by displacement, largest first (stable) ---- */
+
+static void rank_solutions(gd_pmp_result_t *res)
+{
+    for (size_t i = 1; i < res->nsolutions; i++)
+        for (size_t k = i; k > 0 && res->solutions[k].displacement[0] >
+                                        res->solutions[k - 1].displacement[0];
+             k--) {
+            gd_pmp_solution_t t = res->solutions[k];
+            res->solutions[k] = res->solutions[k - 1];
+            res->solutions[k - 1] = t;
+        }
+}
+
+/* ---- compare: the best circle and square of each solution's direction ---- */
+
+static gd_status_t compare_best_gaits(search_t *s, gd_error_t *err)
+{
+    const gd_pmp_req_t *req = s->req;
+    gd_pmp_result_t *res = s->res;
+    /* the families are searched over the default range at least */
+    double amp_max = req->bound > 0 ? req->bound : fmax(GD_PMP_DEFAULT_PHI1_0_HI, req->phi1_0[1]);
+    int need[2] = {0, 0};
+    for (size_t i = 0; i < res->nsolutions; i++) {
+        need[res->solutions[i].direction] = 1;
+        res->solutions[i].best_index = (int)res->solutions[i].direction;
+    }
+    const double center[2] = {0, 0};
+    gd_status_t st = GD_OK;
+    for (int f = 0; f < 2 && st == GD_OK; f++) {
+        gd_family_t fam = f ? GD_FAMILY_SQUARE : GD_FAMILY_CIRCLE;
+        gd_best_gait_t b[2];
+        int have[2];
+        gd_budget_progress(s->budget,
+                           SEARCH_SHARE + SOLUTIONS_SHARE +
+                               (1 - SEARCH_SHARE - SOLUTIONS_SHARE) * f / 2,
+                           "compare");
+        st = gd_sweep_best_each(s->model, NULL, fam, center, amp_max, 1.0, BEST_GRID, need,
+                                &req->disp_tol, &s->sh.budget, b, have, err);
+        for (int d = 0; d < 2 && st == GD_OK; d++) {
+            if (!need[d])
+                continue;
+            *(f ? &res->best[d].square : &res->best[d].circle) = b[d];
+            *(f ? &res->best[d].have_square : &res->best[d].have_circle) = have[d];
+        }
+    }
+    for (int d = 0; d < 2; d++)
+        if (need[d]) {
+            res->best[d].direction = (gd_direction_t)d;
+            res->best[d].valid = st == GD_OK;
+        }
+    return st;
+}
+
+/* ---- the whole search ---- */
+
+static gd_status_t check_request(const gd_model_t *model, const gd_pmp_req_t *req,
+                                 gd_error_t *err)
+{
     gd_status_t st = gd_model_validate(model, err);
     if (st != GD_OK)
         return st;
     double l0 = model->links[0], l2 = model->links[2];
-    if (fabs(l0 - l2) > 1e-12 * (l0 + l2))
+    if (fabs(l0 - l2) > EQUAL_LINKS_RTOL * (l0 + l2))
         return gd_error_set(err, GD_EINVAL, "model/links",
                             "the quarter-gait construction needs equal outer links (%g != %g)",
                             l0, l2);
@@ -792,307 +1248,77 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
     if (req->points < GD_PMP_MIN_POINTS || req->points > GD_PMP_MAX_POINTS)
         return gd_error_set(err, GD_EINVAL, "points", "points must be in %d..%d",
                             GD_PMP_MIN_POINTS, GD_PMP_MAX_POINTS);
-    int n = req->samples;
-    res->nscan = n;
-    int ngoals = req->bound > 0 ? 2 : 1;
-    res->scan_phi = malloc((size_t)n * sizeof(double));
-    res->scan_residual = malloc((size_t)(n * ngoals) * sizeof(double));
-    res->scan_outcome = malloc((size_t)(n * ngoals) * sizeof(int));
-    res->scan_lambda3_0 = malloc((size_t)n * sizeof(double));
-    gd_pmp_quarter_t *qs = calloc((size_t)n, sizeof *qs);
-    gd_pmp_integrator_t *it = NULL;
+    return GD_OK;
+}
+
+/* The scan arrays of res, the scan's quarters and the integrator. */
+static gd_status_t search_init(search_t *s, int ngoals, gd_error_t *err)
+{
+    gd_pmp_result_t *res = s->res;
+    size_t n = (size_t)s->req->samples;
+    res->nscan = (int)n;
+    res->scan_phi = malloc(n * sizeof(double));
+    res->scan_residual = malloc(n * (size_t)ngoals * sizeof(double));
+    res->scan_outcome = malloc(n * (size_t)ngoals * sizeof(int));
+    res->scan_lambda3_0 = malloc(n * sizeof(double));
+    s->qs = calloc(n, sizeof *s->qs);
     if (!res->scan_phi || !res->scan_residual || !res->scan_outcome || !res->scan_lambda3_0 ||
-        !qs) {
-        free(qs);
-        gd_pmp_result_free(res);
+        !s->qs)
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-    }
-    if ((st = gd_pmp_integrator_new(&it, err)) != GD_OK) {
-        free(qs);
-        gd_pmp_result_free(res);
+    gd_status_t st = gd_pmp_integrator_new(&s->it, err);
+    if (st != GD_OK)
         return st;
-    }
-    root_t roots[GD_PMP_MAX_SOLUTIONS];
-    int nroots = 0;
-    double poles[MAX_POLES];
-    int npoles = 0;
-    shoot_t sh;
-    memset(&sh, 0, sizeof sh);
-    sh.it = it;
-    sh.model = model;
-    sh.budget = gd_budget_quiet(budget);
-    sh.count = &res->quarters;
-    sh.opts.bound = req->bound > 0 ? req->bound : 0;
-    sh.opts.rtol = req->rtol;
-    sh.opts.atol = req->atol;
-    sh.opts.max_angle = GD_PMP_MAX_ANGLE;
-    sh.opts.max_length = GD_PMP_MAX_LENGTH;
+    shoot_t *sh = &s->sh;
+    sh->it = s->it;
+    sh->model = s->model;
+    sh->budget = gd_budget_quiet(s->budget);
+    sh->count = &res->quarters;
+    sh->opts.bound = s->req->bound > 0 ? s->req->bound : 0;
+    sh->opts.rtol = s->req->rtol;
+    sh->opts.atol = s->req->atol;
+    sh->opts.max_angle = GD_PMP_MAX_ANGLE;
+    sh->opts.max_length = GD_PMP_MAX_LENGTH;
+    return GD_OK;
+}
 
-    for (int gi = 0; gi < ngoals && st == GD_OK; gi++) {
-        /* this goal's part of the search's progress */
-        gd_budget_t gb = gd_budget_span(budget, SEARCH_SHARE * gi / ngoals,
-                                        SEARCH_SHARE * (gi + 1) / ngoals);
-        int goal = gi == 0 ? 1 : -1;
-        int fgoal = ngoals == 1 ? 0 : goal;
-        sh.opts.goal = goal;
-        double *r = res->scan_residual + gi * n;
-        int *oc = res->scan_outcome + gi * n;
-        /* the scan only needs signs: a looser tolerance, the refinement
-         * re-evaluates its bracket at the requested one */
-        gd_pmp_opts_t scan_opts = sh.opts;
-        scan_opts.rtol = fmax(req->rtol, GD_PMP_SCAN_RTOL);
-        scan_opts.atol = fmax(req->atol, GD_PMP_SCAN_RTOL * 1e-2);
-        for (int i = 0; i < n && st == GD_OK; i++) {
-            double a = lo + (hi - lo) * i / (n - 1);
-            res->scan_phi[i] = a;
-            gd_budget_progress(&gb, SCAN_SHARE * i / n, "scan");
-            st = gd_pmp_quarter(it, model, &scan_opts, a, 0, &sh.budget, &qs[i], err);
-            res->quarters++;
-            oc[i] = qs[i].outcome;
-            res->scan_lambda3_0[i] = qs[i].lambda3_0;
-            r[i] = qs[i].outcome == GD_PMP_OK ? qs[i].residual : NAN;
-        }
-        if (st != GD_OK)
-            break;
-        if (gi == 0)
-            for (int i = 0; i + 1 < n && st == GD_OK && npoles < MAX_POLES; i++) {
-                double d0 = qs[i].dtheta_0, d1 = qs[i + 1].dtheta_0;
-                if (!((d0 < 0 && d1 > 0) || (d0 > 0 && d1 < 0)))
-                    continue;
-                gd_error_t e;
-                gd_error_init(&e);
-                double p = NAN;
-                gd_status_t ps = gd_root_brent(dtheta_fn, (void *)model, res->scan_phi[i],
-                                               res->scan_phi[i + 1], d0, d1, 1e-12, 200,
-                                               &sh.budget, &p, NULL, &e);
-                if (budget_stopped(budget, ps, "the scan", err, &st))
-                    break;
-                if (ps != GD_OK)
-                    p = 0.5 * (res->scan_phi[i] + res->scan_phi[i + 1]);
-                poles[npoles++] = p;
-                double w[2] = {p, p};
-                gd_pmp_failure_t *f = add_failure(res, GD_PMP_START_SINGULAR, 0, res->scan_phi[i],
-                                                  res->scan_phi[i + 1], w, 0);
-                if (f)
-                    snprintf(f->message, sizeof f->message,
-                             "the rotational curvature D_theta vanishes on the diagonal at "
-                             "phi1(0) = %.8f: lambda3(0) = Psi/D_theta has a pole there and the "
-                             "residual changes sign through infinity (no extremal starts there)",
-                             p);
-            }
-        if (st != GD_OK)
-            break;
-        scan_failures(res, fgoal, res->scan_phi, oc, qs, n);
-        int found = 0, any_ok = 0;
-        double rmin = INFINITY, rmin_at = NAN;
-        for (int i = 0; i < n; i++)
-            if (oc[i] == GD_PMP_OK) {
-                any_ok = 1;
-                if (fabs(r[i]) < rmin) {
-                    rmin = fabs(r[i]);
-                    rmin_at = res->scan_phi[i];
-                }
-            }
-        for (int i = 0; i + 1 < n && st == GD_OK; i++) {
-            gd_budget_progress(&gb, SCAN_SHARE + BRACKET_SHARE * i / (n - 1), "bracket");
-            if (oc[i] != GD_PMP_OK || oc[i + 1] != GD_PMP_OK)
-                continue;
-            if (r[i] == 0 && i > 0)
-                continue; /* taken as the right end of the previous bracket */
-            if ((r[i] > 0) == (r[i + 1] > 0) && r[i] != 0 && r[i + 1] != 0)
-                continue;
-            int pole = 0;
-            for (int k = 0; k < npoles; k++)
-                pole |= poles[k] > res->scan_phi[i] && poles[k] < res->scan_phi[i + 1];
-            if (pole)
-                continue; /* a sign change through the pole of lambda3(0), reported above */
-            gd_error_t e;
-            gd_error_init(&e);
-            double root = NAN, froot = NAN;
-            sh.failed = 0;
-            /* a scan value far above the scan's integration error keeps its
-             * sign at the requested tolerance; only small ones are redone */
-            double fa = r[i], fb = r[i + 1];
-            double sure = 1e3 * GD_PMP_SCAN_RTOL * (1 + fabs(qs[i].lambda3_0));
-            gd_status_t rs = GD_OK;
-            if (!(fabs(fa) > sure))
-                rs = residual_fn(&sh, res->scan_phi[i], &fa, &e);
-            sure = 1e3 * GD_PMP_SCAN_RTOL * (1 + fabs(qs[i + 1].lambda3_0));
-            if (rs == GD_OK && !(fabs(fb) > sure))
-                rs = residual_fn(&sh, res->scan_phi[i + 1], &fb, &e);
-            if (rs == GD_OK && (fa > 0) == (fb > 0) && fa != 0 && fb != 0)
-                continue; /* the sign change was below the scan's accuracy */
-            gd_budget_progress(&gb, SCAN_SHARE + BRACKET_SHARE * (i + 0.5) / (n - 1), "refine");
-            if (rs == GD_OK)
-                rs = gd_root_brent(residual_fn, &sh, res->scan_phi[i], res->scan_phi[i + 1], fa,
-                                   fb, req->phi_tol, 200, &sh.budget, &root, &froot, &e);
-            if (budget_stopped(budget, rs, "the shooting", err, &st))
-                break;
-            if (rs != GD_OK) {
-                gd_pmp_failure_t *f =
-                    add_failure(res, sh.failed ? sh.q.outcome : GD_PMP_INTEGRATOR, fgoal,
-                                res->scan_phi[i], res->scan_phi[i + 1],
-                                sh.failed ? sh.q.where : NULL, NAN);
-                if (f)
-                    snprintf(f->message, sizeof f->message,
-                             "%sthe residual changes sign on [%.4f, %.4f] but the refinement "
-                             "met a failing start: %.150s",
-                             goal_text(fgoal), res->scan_phi[i], res->scan_phi[i + 1], e.text);
-                continue;
-            }
-            /* continuous: |r| ~ slope x tolerance (+ integration noise) at the
-             * refined root; a jump across zero leaves |r| ~ half the jump,
-             * which the bracket's slope times the tolerance never reaches */
-            double a0 = res->scan_phi[i], a1 = res->scan_phi[i + 1];
-            double slope = fabs(fb - fa) / (a1 - a0);
-            double allowed = 10 * slope * req->phi_tol + 1e3 * req->rtol * (1 + fabs(fa) + fabs(fb));
-            if (fabs(froot) > allowed) {
-                double w[2] = {root, root};
-                gd_pmp_failure_t *f = add_failure(res, GD_PMP_DISCONTINUITY, fgoal, root, root,
-                                                  w, froot);
-                if (f)
-                    snprintf(f->message, sizeof f->message,
-                             "%sthe residual lambda3(t_f) jumps across zero at phi1(0) = %.10f "
-                             "(|lambda3(t_f)| = %.3g there): not an extremal",
-                             goal_text(fgoal), root, fabs(froot));
-                continue;
-            }
-            found++;
-            if (nroots < GD_PMP_MAX_SOLUTIONS) {
-                roots[nroots].a = root;
-                roots[nroots].goal = goal;
-                roots[nroots].corner = 0;
-                nroots++;
-            }
-        }
-        gd_budget_progress(&gb, SCAN_SHARE + BRACKET_SHARE, "refine");
-        if (st == GD_OK && req->bound > 0)
-            st = corner_search(res, req, &sh, goal, budget, roots, &nroots, &found, err);
-        if (st == GD_OK && !found) {
-            gd_pmp_failure_t *f = add_failure(res, GD_PMP_NO_SIGN_CHANGE, fgoal, lo, hi, NULL,
-                                              any_ok ? rmin : NAN);
-            if (f) {
-                if (any_ok)
-                    snprintf(f->message, sizeof f->message,
-                             "%sthe shooting residual lambda3(t_f) does not change sign between "
-                             "scanned starts that reach the anti-diagonal (smallest |lambda3(t_f)| "
-                             "= %.3g at phi1(0) = %.4f)",
-                             goal_text(fgoal), rmin, rmin_at);
-                else
-                    snprintf(f->message, sizeof f->message,
-                             "%sno scanned start reaches the anti-diagonal as an extremal",
-                             goal_text(fgoal));
-            }
-        }
-    }
-    for (int i = 0; i < n; i++)
-        gd_pmp_quarter_free(&qs[i]);
-    free(qs);
-    gd_pmp_quarter_free(&sh.q);
+static void free_scan_quarters(search_t *s)
+{
+    for (int i = 0; s->qs && i < s->req->samples; i++)
+        gd_pmp_quarter_free(&s->qs[i]);
+    free(s->qs);
+    s->qs = NULL;
+    gd_pmp_quarter_free(&s->sh.q);
+}
 
-    /* a root without bound arcs is one extremal whatever the goal */
-    for (int i = 0; i < nroots && st == GD_OK; i++) {
-        int dup = 0;
-        for (size_t k = 0; k < res->nsolutions && !roots[i].corner; k++)
-            if (fabs(res->solutions[k].phi1_0 - roots[i].a) < 1e-7 &&
-                res->solutions[k].quarter.narcs == 1 && !res->solutions[k].quarter.corner_start)
-                dup = 1;
-        if (dup)
-            continue;
-        sh.opts.goal = roots[i].goal;
-        sh.opts.corner_start = roots[i].corner;
-        sh.opts.corner_excess = roots[i].corner ? roots[i].a : 0;
-        gd_pmp_solution_t *sol = &res->solutions[res->nsolutions];
-        gd_budget_t rb = gd_budget_span(budget,
-                                        SEARCH_SHARE + SOLUTIONS_SHARE * i / nroots,
-                                        SEARCH_SHARE + SOLUTIONS_SHARE * (i + 1) / nroots);
-        st = build_solution(model, req, it, &sh.opts, roots[i].corner ? req->bound : roots[i].a,
-                            &rb, sol, &res->quarters, err);
-        sh.opts.corner_start = 0;
-        res->nsolutions++;
-        if (st == GD_OK) {
-            /* With bound arcs the sign of nu fixed the goal: an extremal
-             * whose x has the other sign satisfies the conditions of
-             * minimising x in the direction that makes it positive. */
-            int on_bound = 0;
-            for (size_t k = 0; k < sol->quarter.narcs; k++)
-                on_bound |= sol->quarter.arcs[k].kind == GD_PMP_ARC_ON_BOUND;
-            double x1 = sol->quarter.z_f[6];
-            if (on_bound && roots[i].goal * x1 < 0) {
-                double w[2] = {sol->phi1_0, sol->phi1_0};
-                gd_pmp_failure_t *f = add_failure(res, GD_PMP_NU_NEGATIVE, roots[i].goal,
-                                                  sol->phi1_0, sol->phi1_0, w, x1);
-                if (f)
-                    snprintf(f->message, sizeof f->message,
-                             "%san extremal%s from phi1(0) = %.8f has x of the other sign "
-                             "(quarter x %.3g): run so that x > 0 its bound multiplier is "
-                             "negative, a minimum-type arc, not a solution",
-                             goal_text(roots[i].goal),
-                             sol->quarter.corner_start ? " with a corner start" : "", sol->phi1_0,
-                             x1);
-                gd_pmp_quarter_free(&sol->quarter);
-                free(sol->points);
-                res->nsolutions--;
-                continue;
-            }
-        }
-        if (st == GD_OK && sol->quarter.narcs == 1 && !sol->quarter.corner_start) {
-            for (size_t k = 0; k + 1 < res->nsolutions; k++)
-                if (fabs(res->solutions[k].phi1_0 - sol->phi1_0) < 1e-7) {
-                    gd_pmp_quarter_free(&sol->quarter);
-                    free(sol->points);
-                    res->nsolutions--;
-                    break;
-                }
-        }
+gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
+                         const gd_budget_t *budget, gd_pmp_result_t *res, gd_error_t *err)
+{
+    memset(res, 0, sizeof *res);
+    gd_status_t st = check_request(model, req, err);
+    if (st != GD_OK)
+        return st;
+    search_t s;
+    memset(&s, 0, sizeof s);
+    s.model = model;
+    s.req = req;
+    s.budget = budget;
+    s.res = res;
+    int ngoals = req->bound > 0 ? 2 : 1;
+    st = search_init(&s, ngoals, err);
+    for (int gi = 0; gi < ngoals && st == GD_OK; gi++)
+        st = search_goal(&s, gi, ngoals, err);
+    free_scan_quarters(&s);
+    if (st == GD_OK)
+        st = collect_solutions(&s, err);
+    gd_pmp_integrator_free(s.it);
+    if (st == GD_OK) {
+        rank_solutions(res);
+        if (req->best_gaits && res->nsolutions > 0)
+            st = compare_best_gaits(&s, err);
     }
-    gd_pmp_integrator_free(it);
     if (st != GD_OK) {
         gd_pmp_result_free(res);
         return st;
-    }
-    /* rank by displacement, largest first */
-    for (size_t i = 1; i < res->nsolutions; i++)
-        for (size_t k = i; k > 0 && res->solutions[k].displacement[0] >
-                                        res->solutions[k - 1].displacement[0];
-             k--) {
-            gd_pmp_solution_t t = res->solutions[k];
-            res->solutions[k] = res->solutions[k - 1];
-            res->solutions[k - 1] = t;
-        }
-    if (req->best_gaits && res->nsolutions > 0) {
-        double amp_max = req->bound > 0 ? req->bound : fmax(3.5, hi);
-        int need[2] = {0, 0};
-        for (size_t i = 0; i < res->nsolutions; i++) {
-            need[res->solutions[i].direction] = 1;
-            res->solutions[i].best_index = (int)res->solutions[i].direction;
-        }
-        const double center[2] = {0, 0};
-        for (int f = 0; f < 2 && st == GD_OK; f++) {
-            gd_family_t fam = f ? GD_FAMILY_SQUARE : GD_FAMILY_CIRCLE;
-            gd_best_gait_t b[2];
-            int have[2];
-            gd_budget_progress(budget, SEARCH_SHARE + SOLUTIONS_SHARE +
-                                           (1 - SEARCH_SHARE - SOLUTIONS_SHARE) * f / 2,
-                               "compare");
-            st = gd_sweep_best_each(model, NULL, fam, center, amp_max, 1.0, BEST_GRID, need,
-                                    &req->disp_tol, &sh.budget, b, have, err);
-            for (int d = 0; d < 2 && st == GD_OK; d++) {
-                if (!need[d])
-                    continue;
-                *(f ? &res->best[d].square : &res->best[d].circle) = b[d];
-                *(f ? &res->best[d].have_square : &res->best[d].have_circle) = have[d];
-            }
-        }
-        for (int d = 0; d < 2; d++)
-            if (need[d]) {
-                res->best[d].direction = (gd_direction_t)d;
-                res->best[d].valid = st == GD_OK;
-            }
-        if (st != GD_OK) {
-            gd_pmp_result_free(res);
-            return st;
-        }
     }
     gd_budget_progress(budget, 1.0, "compare");
     return GD_OK;

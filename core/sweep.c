@@ -105,8 +105,8 @@ static gd_status_t refine_extremum(family_ctx_t *fc, int kind, double lo, double
              * neighbours): fall back to minimising -kind x on the bracket */
             double fmin;
             fc->sign = -kind;
-            st = gd_minimize_brent(fn_x, fc, lo, hi, FALLBACK_MIN_XTOL, MAX_BRENT_ITER, &fc->budget, &a,
-                                   &fmin, err);
+            st = gd_minimize_brent(fn_x, fc, lo, hi, FALLBACK_MIN_XTOL, MAX_BRENT_ITER,
+                                   &fc->budget, &a, &fmin, err);
         }
         if (st != GD_OK)
             return st;
@@ -271,7 +271,8 @@ static gd_status_t refine_max(family_ctx_t *fc, double lo, double hi, double *a,
      * points): maximise sign * x itself on the bracket */
     double fmin, sign = fc->sign;
     fc->sign = -sign;
-    st = gd_minimize_brent(fn_x, fc, lo, hi, FALLBACK_MIN_XTOL, MAX_BRENT_ITER, &fc->budget, a, &fmin, err);
+    st = gd_minimize_brent(fn_x, fc, lo, hi, FALLBACK_MIN_XTOL, MAX_BRENT_ITER, &fc->budget, a,
+                           &fmin, err);
     fc->sign = sign;
     return st;
 }

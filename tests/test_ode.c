@@ -1,0 +1,213 @@
+/* test_ode: the CVODE wrapper of core/internal/ode.h on problems with known
+ * solutions -- y' = -y (y = e^-t) and the harmonic oscillator
+ * y1' = y2, y2' = -y1 from (1, 0) (y1 = cos t, zeros at pi/2 + k pi) --
+ * and its rules: one step limit across restarts, root functions with
+ * directions, dense output, counters summed over restarts, and a failing
+ * right-hand side reported as a status with CVODE's own message. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "internal/ode.h"
+
+static int decay(double t, const double *y, double *yd, void *user)
+{
+    (void)t;
+    (void)user;
+    yd[0] = -y[0];
+    return 0;
+}
+
+static int oscillator(double t, const double *y, double *yd, void *user)
+{
+    (void)t;
+    (void)user;
+    yd[0] = y[1];
+    yd[1] = -y[0];
+    return 0;
+}
+
+static int first_component(double t, const double *y, double *g, void *user)
+{
+    (void)t;
+    (void)user;
+    g[0] = y[0];
+    return 0;
+}
+
+static int failing(double t, const double *y, double *yd, void *user)
+{
+    (void)t;
+    (void)y;
+    (void)yd;
+    (void)user;
+    return -1;
+}
+
+/* Solver for f from y0 at t = 0 with (rtol, atol) = (1e-10, 1e-12). */
+static gd_ode_t *start(gd_ode_rhs_fn f, int n, const double *y0)
+{
+    gd_ode_t *o = NULL;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_ode_new(&o, n, f, NULL, &e), GD_OK);
+    assert_int_equal(gd_ode_start(o, 0.0, y0, &e), GD_OK);
+    assert_int_equal(gd_ode_set_tolerances(o, 1e-10, 1e-12, &e), GD_OK);
+    return o;
+}
+
+/* The global error of a contracting problem stays within a small multiple
+ * of the local tolerance (rtol 1e-10); measured here: |y(2) - e^-2| =
+ * 2.1e-12 in 61 steps, and the same at t = 1.999 from the dense output.
+ * The bound 1e-9 = 10 rtol leaves that room and still fails by orders for a
+ * wrong right-hand side, tolerance or output time. */
+static void test_decay_matches_exp(void **state)
+{
+    (void)state;
+    const double y0 = 1;
+    gd_ode_t *o = start(decay, 1, &y0);
+    gd_error_t e;
+    gd_error_init(&e);
+    gd_ode_set_step_limit(o, 10000);
+    double t = 0;
+    gd_ode_event_t ev;
+    assert_int_equal(gd_ode_advance(o, 2.0, &t, &ev, &e), GD_OK);
+    assert_int_equal(ev, GD_ODE_REACHED);
+    assert_true(t == 2.0);
+    assert_true(fabs(gd_ode_state(o)[0] - exp(-2.0)) < 1e-9);
+    /* dense output inside the last step */
+    double tin = 0, y = 0;
+    long steps = gd_ode_num_steps(o);
+    assert_true(steps > 10 && gd_ode_num_rhs_evals(o) >= steps);
+    assert_int_equal(gd_ode_time(o, &tin, &e), GD_OK);
+    assert_true(tin >= 2.0);
+    assert_int_equal(gd_ode_dense(o, 1.999, &y, &e), GD_OK);
+    assert_true(fabs(y - exp(-1.999)) < 1e-9);
+    gd_ode_free(o);
+}
+
+static void test_step_limit_spans_restarts(void **state)
+{
+    (void)state;
+    const double y0[2] = {1, 0};
+    gd_ode_t *o = start(oscillator, 2, y0);
+    gd_error_t e;
+    gd_error_init(&e);
+    gd_ode_set_step_limit(o, 30);
+    assert_int_equal(gd_ode_steps_left(o), 30);
+    double t = 0;
+    for (int k = 0; k < 10; k++)
+        assert_int_equal(gd_ode_step(o, 100.0, &t, NULL, &e), GD_OK);
+    assert_int_equal(gd_ode_steps_left(o), 20);
+    long before = gd_ode_num_steps(o), rhs_before = gd_ode_num_rhs_evals(o);
+    /* a restart starts a new CVODE history; the limit and counters go on */
+    assert_int_equal(gd_ode_start(o, t, gd_ode_state(o), &e), GD_OK);
+    assert_int_equal(gd_ode_num_steps(o), before);
+    assert_int_equal(gd_ode_num_rhs_evals(o), rhs_before);
+    assert_int_equal(gd_ode_steps_left(o), 20);
+    /* 20 steps cannot reach t = 100 (the period 2 pi needs dozens) */
+    assert_int_equal(gd_ode_advance(o, 100.0, &t, NULL, &e), GD_ELIMIT);
+    assert_int_equal(e.status, GD_ELIMIT);
+    assert_non_null(strstr(e.text, "step limit of 30 steps"));
+    assert_int_equal(gd_ode_steps_left(o), 0);
+    assert_int_equal(gd_ode_num_steps(o), before + 20);
+    gd_error_init(&e);
+    assert_int_equal(gd_ode_step(o, 100.0, &t, NULL, &e), GD_ELIMIT);
+    gd_ode_free(o);
+}
+
+/* cos t falls through 0 at pi/2 and rises through 0 at 3 pi/2. */
+static void test_roots_with_direction(void **state)
+{
+    (void)state;
+    const double y0[2] = {1, 0};
+    for (int dir = -1; dir <= 1; dir += 2) {
+        gd_ode_t *o = start(oscillator, 2, y0);
+        gd_error_t e;
+        gd_error_init(&e);
+        assert_int_equal(gd_ode_set_roots(o, 1, first_component, &dir, &e), GD_OK);
+        gd_ode_set_step_limit(o, 10000);
+        double t = 0;
+        gd_ode_event_t ev;
+        assert_int_equal(gd_ode_advance(o, 10.0, &t, &ev, &e), GD_OK);
+        assert_int_equal(ev, GD_ODE_ROOT);
+        assert_true(fabs(t - (dir < 0 ? M_PI / 2 : 3 * M_PI / 2)) < 1e-8);
+        int found[1] = {0};
+        assert_int_equal(gd_ode_roots_found(o, found, &e), GD_OK);
+        assert_int_equal(found[0], dir);
+        gd_ode_free(o);
+    }
+}
+
+static void test_stop_time(void **state)
+{
+    (void)state;
+    const double y0 = 1;
+    gd_ode_t *o = start(decay, 1, &y0);
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_ode_set_stop_time(o, 0.75, &e), GD_OK);
+    double t = 0;
+    gd_ode_event_t ev = GD_ODE_REACHED;
+    while (ev != GD_ODE_STOP_TIME)
+        assert_int_equal(gd_ode_step(o, 5.0, &t, &ev, &e), GD_OK);
+    assert_true(t == 0.75);
+    assert_true(fabs(gd_ode_state(o)[0] - exp(-0.75)) < 1e-9);
+    gd_ode_free(o);
+}
+
+static void test_failing_rhs_is_a_status(void **state)
+{
+    (void)state;
+    const double y0 = 0;
+    gd_ode_t *o = start(failing, 1, &y0);
+    gd_error_t e;
+    gd_error_init(&e);
+    gd_ode_set_step_limit(o, 10000);
+    double t = 0;
+    assert_int_equal(gd_ode_advance(o, 1.0, &t, NULL, &e), GD_ENOCONV);
+    assert_true(gd_ode_last_flag(o) < 0);
+    assert_non_null(strstr(e.text, "integration failed (CVODE flag"));
+    /* CVODE's own words, captured instead of printed */
+    assert_true(strlen(gd_ode_last_message(o)) > 0);
+    assert_non_null(strstr(e.text, gd_ode_last_message(o)));
+    gd_ode_free(o);
+}
+
+static void test_bad_arguments(void **state)
+{
+    (void)state;
+    gd_ode_t *o = NULL;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_ode_new(&o, 0, decay, NULL, &e), GD_EINVAL);
+    assert_null(o);
+    const double y0 = 1;
+    o = start(decay, 1, &y0);
+    gd_error_init(&e);
+    int dir = 0;
+    assert_int_equal(gd_ode_set_roots(o, 0, first_component, &dir, &e), GD_EINVAL);
+    gd_error_init(&e);
+    /* negative tolerances are CVODE's CV_ILL_INPUT, reported, not printed */
+    assert_int_equal(gd_ode_set_tolerances(o, -1, 1e-12, &e), GD_ENOCONV);
+    assert_non_null(strstr(e.text, "setting the tolerances failed"));
+    gd_ode_free(o);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_decay_matches_exp),
+        cmocka_unit_test(test_step_limit_spans_restarts),
+        cmocka_unit_test(test_roots_with_direction),
+        cmocka_unit_test(test_stop_time),
+        cmocka_unit_test(test_failing_rhs_is_a_status),
+        cmocka_unit_test(test_bad_arguments),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
