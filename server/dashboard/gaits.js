@@ -283,6 +283,8 @@ export class GaitsView {
   }
 
   async runOptimal() {
+    this.wantOptimal = true;
+    this.ctx.saveURL();
     const req = { model: this.ctx.model() };
     const b = num("og-bound");
     if (b !== undefined) req.bound = b;
@@ -332,10 +334,29 @@ export class GaitsView {
     await this.redraw();
   }
 
-  activate() {
+  /* The map, and what a shared link showed: the gait's displacement and,
+   * when they were asked for, the optimal gaits. */
+  async activate() {
     this.fillForm(this.ctx.gait);
     if (this.stale) this.reset();
-    this.loadMap();
+    const first = !this.disp;
+    await this.loadMap();
+    if (first && !this.disp && this.ctx.gait.type !== "polyline") this.runDisplacement();
+    if (this.wantOptimal && !this.og) this.runOptimal();
+  }
+
+  urlState() {
+    const o = {};
+    if (this.wantOptimal) o.optimal = $("og-bound").value.trim() || "none";
+    return Object.keys(o).length ? o : null;
+  }
+
+  restore(q) {
+    const b = q.get("optimal");
+    if (b) {
+      this.wantOptimal = true;
+      $("og-bound").value = b === "none" ? "" : b;
+    }
   }
 
   /* The model or frame changed: earlier answers no longer apply. */
@@ -347,9 +368,11 @@ export class GaitsView {
     $("disp-table").tBodies[0].replaceChildren();
   }
 
-  modelChanged() {
+  async modelChanged() {
     this.reset();
-    this.loadMap();
+    await this.loadMap();
+    if (this.ctx.gait.type !== "polyline") this.runDisplacement();
+    if (this.wantOptimal) this.runOptimal();
   }
 
   exportData() {

@@ -5,7 +5,9 @@
  * junctions (saddles of H on the zero set).  The same traces are the
  * background of the gaits view (mapTraces). */
 import { call } from "./api.js";
-import { $, num, setIf, Job, draw, fmt } from "./util.js";
+import { $, num, setIf, Job, draw, fmt, formState, applyFormState } from "./util.js";
+
+const FORM_IDS = ["h-comp", "h-g1-from", "h-g1-to", "h-g1-count", "h-g2-from", "h-g2-to", "h-g2-count", "h-jtol", "h-zero"];
 
 export const COMP_LABEL = { x: "H_x", y: "H_y", theta: "H_θ" };
 const COMP_UNIT = { x: "link lengths / rad²", y: "link lengths / rad²", theta: "rad / rad²" };
@@ -88,7 +90,7 @@ export class HeightView {
     this.answer = null;
     this.stale = true;
     $("height-form").addEventListener("submit", (ev) => { ev.preventDefault(); this.run(); });
-    $("h-comp").addEventListener("change", () => { this.ctx.saveURL(); this.run(); });
+    $("h-comp").addEventListener("change", () => this.run());
   }
 
   component() { return $("h-comp").value; }
@@ -119,6 +121,7 @@ export class HeightView {
   scope() { return [this.section, this.ctx.panel]; }
 
   async run() {
+    this.ctx.saveURL();
     const req = this.buildRequest();
     this.stale = false;
     await this.job.run("computing " + COMP_LABEL[req.components[0]], (signal) =>
@@ -153,9 +156,9 @@ export class HeightView {
   activate() { if (this.stale || !this.answer) this.run(); }
   modelChanged() { this.run(); }
   exportData() { return { endpoint: "POST /v1/height-functions", request: this.request, answer: this.answer }; }
-  urlState() { return { component: this.component() }; }
-  restore(q) {
-    const c = q.get("component");
-    if (c && COMP_LABEL[c]) $("h-comp").value = c;
+  urlState() {
+    const o = formState(FORM_IDS);
+    return Object.keys(o).length ? { height: JSON.stringify(o) } : null;
   }
+  restore(q) { applyFormState(FORM_IDS, q.get("height")); }
 }

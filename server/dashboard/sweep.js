@@ -4,7 +4,9 @@
  * grid.  Clicking a point of a curve, or a feature's button, makes that
  * circle or square the current gait and shows it on the map. */
 import { call } from "./api.js";
-import { $, num, setIf, Job, draw, fmt } from "./util.js";
+import { $, num, setIf, Job, draw, fmt, formState, applyFormState } from "./util.js";
+
+const FORM_IDS = ["s-family", "s-dir", "s-from", "s-to", "s-count", "s-c1", "s-c2", "s-phase", "s-m-exact", "s-m-bvi", "s-m-cbvi"];
 
 const METHOD_STYLE = {
   exact: { name: "exact", color: "#1d4ed8", dash: "solid" },
@@ -54,6 +56,7 @@ export class SweepView {
   }
 
   async run() {
+    this.ctx.saveURL();
     const req = this.buildRequest();
     this.stale = false;
     await this.job.run("sweeping " + req.family + "s", (signal) => call("POST", "/v1/sweep", req, signal),
@@ -155,4 +158,9 @@ export class SweepView {
   activate() { if (this.stale || !this.answer) this.run(); }
   modelChanged() { this.run(); }
   exportData() { return { endpoint: "POST /v1/sweep", request: this.request, answer: this.answer }; }
+  urlState() {
+    const o = formState(FORM_IDS);
+    return Object.keys(o).length ? { sweep: JSON.stringify(o) } : null;
+  }
+  restore(q) { applyFormState(FORM_IDS, q.get("sweep")); }
 }

@@ -35,6 +35,7 @@ export class SwimmerView {
 
   async run() {
     this.setPlaying(false);
+    this.ctx.saveURL();
     const g = this.ctx.gait;
     $("swim-gait").textContent = this.ctx.gaitLabel || gaitName(g);
     const samples = num("swim-samples");
@@ -179,4 +180,6 @@ export class SwimmerView {
   activate() { if (this.stale || !this.answer) this.run(); }
   modelChanged() { this.run(); }
   exportData() { return { endpoint: "POST /v1/displacement", request: this.request, answer: this.answer }; }
+  urlState() { return $("swim-samples").value !== $("swim-samples").defaultValue ? { samples: $("swim-samples").value } : null; }
+  restore(q) { if (q.get("samples")) $("swim-samples").value = q.get("samples"); }
 }

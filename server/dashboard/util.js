@@ -22,6 +22,37 @@ export function setIf(obj, key, value) {
 
 export const fmt = (x, d = 6) => (typeof x === "number" ? (Math.abs(x) < 1e-13 ? "0" : x.toPrecision(d)) : "–");
 
+/* ---- form state for the URL ---- */
+
+/* The inputs among `ids` whose value differs from the page's default, as
+ * {id: value} (a link carries only what was changed). */
+export function formState(ids) {
+  const o = {};
+  for (const id of ids) {
+    const e = $(id);
+    if (e.type === "checkbox") {
+      if (e.checked !== e.defaultChecked) o[id] = e.checked;
+    } else if (e.tagName === "SELECT") {
+      const d = [...e.options].find((x) => x.defaultSelected) || e.options[0];
+      if (e.value !== d.value) o[id] = e.value;
+    } else if (e.value !== e.defaultValue) {
+      o[id] = e.value;
+    }
+  }
+  return o;
+}
+
+export function applyFormState(ids, text) {
+  if (!text) return;
+  const o = JSON.parse(text);
+  for (const id of ids) {
+    if (!(id in o)) continue;
+    const e = $(id);
+    if (e.type === "checkbox") e.checked = !!o[id];
+    else e.value = String(o[id]);
+  }
+}
+
 /* ---- errors next to fields ---- */
 
 export function clearFieldErrors(scope) {

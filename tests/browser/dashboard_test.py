@@ -310,6 +310,9 @@ def test_plain(drv, base, shots):
           and drv.find_element(By.ID, "frame").get_attribute("value") == "middle"
           and js(drv, "return window.gaitdDashboard.gait.type") == "circle",
           "the URL restores view, frame and gait")
+    check(drv.find_element(By.ID, "h-g2-count").get_attribute("value") == "31"
+          and drv.find_element(By.ID, "s-count").get_attribute("value") == "50",
+          "and the settings of the map and the sweep")
 
     # The API docs.
     drv.get(base + "/docs")
