@@ -233,7 +233,7 @@ export class GaitsView {
     const layout = mapLayout(answer, "Gaits over " + COMP_LABEL[comp] + " — " + this.ctx.modelLabel() + ", " +
       answer.frame.replace(/_/g, "-") + " frame");
     layout.dragmode = this.drawing ? false : "zoom";
-    layout.legend = { orientation: "h", x: 0, y: -0.13, yanchor: "top", font: { size: 11 }, bgcolor: "rgba(255,255,255,0.9)" };
+    layout.legend = { orientation: "h", x: 0, y: -0.11, yanchor: "top", font: { size: 11 }, bgcolor: "rgba(255,255,255,0.9)" };
     layout.margin = { l: 60, r: 10, t: 40, b: 40 };
     layout.showlegend = true;
     const traces = mapTraces(answer, comp, { opacity: 0.85 }).concat(this.overlayTraces());

@@ -167,7 +167,7 @@ export class Job {
       box.append(f);
     }
     box.hidden = false;
-    box.dataset.field = problem.field || "";
+    box.dataset.problemField = problem.field || "";
     showFieldError(scope, problem);
   }
 }

@@ -185,7 +185,7 @@ def test_plain(drv, base, shots):
     set_value(drv, "h-g1-count", "many")
     run_and_wait(drv, "h-run", "view-height")
     box = drv.find_element(By.CSS_SELECTOR, "#view-height .problem")
-    field = box.get_attribute("data-field")
+    field = box.get_attribute("data-problem-field")
     check(attr(drv, "view-height", "data-state") == "error" and box.is_displayed() and field == "/grid/phi1/count",
           "a non-numeric node count shows the problem (field %r): %r" % (field, box.text))
     msg = js(drv, """const e = document.querySelector('.field-error[data-field-for="/grid/phi1/count"]');
