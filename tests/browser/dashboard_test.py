@@ -127,9 +127,17 @@ def shot(drv, shots, name):
     print("     screenshot " + path)
 
 
-def page_base(drv):
-    """The page's model/frame part of a request, as the page builds it."""
-    return json.loads(js(drv, "return JSON.stringify(window.gaitdDashboard.base())"))
+def try_models(drv):
+    """Swagger UI's Try it out on GET /v1/models; the status shown."""
+    op = [e for e in drv.find_elements(By.CSS_SELECTOR, ".opblock.opblock-get")
+          if e.find_element(By.CSS_SELECTOR, ".opblock-summary-path").text.strip() == "/v1/models"][0]
+    op.find_element(By.CSS_SELECTOR, ".opblock-summary").click()
+    wait(drv, lambda d: op.find_elements(By.CSS_SELECTOR, ".try-out__btn"), "the Try it out button")
+    op.find_element(By.CSS_SELECTOR, ".try-out__btn").click()
+    wait(drv, lambda d: op.find_elements(By.CSS_SELECTOR, ".execute"), "the Execute button")
+    op.find_element(By.CSS_SELECTOR, ".execute").click()
+    wait(drv, lambda d: op.find_elements(By.CSS_SELECTOR, ".live-responses-table tbody .response-col_status"), "the live response")
+    return op.find_element(By.CSS_SELECTOR, ".live-responses-table tbody .response-col_status").text.strip()
 
 
 def test_plain(drv, base, shots):
@@ -319,6 +327,10 @@ def test_plain(drv, base, shots):
     wait(drv, lambda d: js(d, "return document.body.dataset.docsReady") == "1", "Swagger UI")
     wait(drv, lambda d: d.find_elements(By.CSS_SELECTOR, ".opblock"), "the operations of openapi.yaml")
     check(len(drv.find_elements(By.CSS_SELECTOR, ".opblock")) >= 6, "/docs lists the operations")
+    # "Try it out" on GET /v1/models reaches this daemon (relative server URL).
+    status = try_models(drv)
+    # 304 when the browser revalidates the catalogue the dashboard fetched before.
+    check(status[:3] in ("200", "304"), "/docs' Try it out gets an answer from GET /v1/models (%r)" % status)
     shot(drv, shots, "docs")
     errs = console_errors(drv)
     check(not errs, "no console errors in the whole session: %s" % errs)
@@ -347,6 +359,12 @@ def test_keyed(drv, keyed, key, shots):
     wait(drv, lambda d: js(d, "return document.body.dataset.modelsReady") in ("1", "error"), "the reload")
     check(js(drv, "return document.body.dataset.keyPrompt") is None and
           js(drv, "return document.body.dataset.modelsReady") == "1", "after a reload the key is not asked again")
+    # The docs send the key the dashboard stored.
+    drv.get(keyed + "/docs/")
+    wait(drv, lambda d: js(d, "return document.body.dataset.docsReady") == "1", "Swagger UI with a key")
+    wait(drv, lambda d: d.find_elements(By.CSS_SELECTOR, ".opblock"), "the keyed operations")
+    status = try_models(drv)
+    check(status[:3] in ("200", "304"), "/docs' Try it out sends the stored key (%r)" % status)
     errs = console_errors(drv, allow=("status of 401",))
     check(not errs, "no console errors other than the 401 answers: %s" % errs)
 
