@@ -18,6 +18,7 @@ typedef struct {
 static const problem_row_t problems[API_PROBLEM_COUNT] = {
     [API_PROBLEM_NONE] = {"error", "Error", 500},
     [API_PROBLEM_MALFORMED_JSON] = {"malformed_json", BAD_REQUEST, 400},
+    [API_PROBLEM_BAD_REQUEST] = {"bad_request", BAD_REQUEST, 400},
     [API_PROBLEM_UNAUTHORIZED] = {"unauthorized", "Unauthorized", 401},
     [API_PROBLEM_NOT_FOUND] = {"not_found", "Not Found", 404},
     [API_PROBLEM_METHOD_NOT_ALLOWED] = {"method_not_allowed", "Method Not Allowed", 405},

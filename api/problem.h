@@ -12,6 +12,7 @@ typedef enum {
     API_PROBLEM_NONE = 0,             /* no failure recorded */
     /* the HTTP request itself */
     API_PROBLEM_MALFORMED_JSON,       /* 400 */
+    API_PROBLEM_BAD_REQUEST,          /* 400: ambiguous framing, no Host */
     API_PROBLEM_UNAUTHORIZED,         /* 401 */
     API_PROBLEM_NOT_FOUND,            /* 404 */
     API_PROBLEM_METHOD_NOT_ALLOWED,   /* 405 */

@@ -55,6 +55,17 @@ static const opt_t opts[] = {
       "in-memory front of the answer cache (0 disables it)" },
     { "log-requests", "GAITD_LOG_REQUESTS", "1", OPT_BOOL, OFF(log_requests), 0, 0, 1,
       "one structured log line per request on stderr (1 or 0)" },
+    { "per-ip-connections", "GAITD_PER_IP_CONNECTIONS", "256", OPT_INT, OFF(per_ip_connections), 0,
+      0, 1000000, "connections one client address may hold at once (0: no limit); more are closed at accept" },
+    { "max-connections", "GAITD_MAX_CONNECTIONS", "4096", OPT_INT, OFF(max_connections), 0, 16,
+      1000000, "connections in all (lowered, with a warning, to fit the process's file limit)" },
+    { "header-timeout-ms", "GAITD_HEADER_TIMEOUT_MS", "10000", OPT_LONG, OFF(header_timeout_ms), 0,
+      100, 3600000.0, "time from connecting (or from the previous answer) to the end of the request headers; "
+      "later bytes do not extend it" },
+    { "min-body-rate", "GAITD_MIN_BODY_RATE", "1024", OPT_DBL, OFF(min_body_rate), 0, 0, 1e12,
+      "bytes per second a request body must average, judged from header-timeout-ms after its headers" },
+    { "max-json-values", "GAITD_MAX_JSON_VALUES", "400000", OPT_LONG, OFF(max_json_values), 0, 16,
+      1e9, "JSON values (arrays, objects, list elements) a body may hold; counted as it arrives (413 above)" },
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 

@@ -25,6 +25,11 @@ typedef struct {
     double blob_mem_mb;      /* memory part of the blob store */
     double front_mem_mb;     /* in-memory front of the answer cache */
     int log_requests;        /* one line per request on stderr */
+    int per_ip_connections;  /* connections one client address may hold (0 = no limit) */
+    int max_connections;     /* connections in all (lowered to fit the file limit) */
+    long header_timeout_ms;  /* from connect (or the previous answer) to the end of the headers */
+    double min_body_rate;    /* bytes/s a body must average once header_timeout_ms has passed */
+    long max_json_values;    /* arrays, objects and list elements a body may hold */
 } srv_config_t;
 
 /* Returns 0 when the daemon should run, 1 when --help/--version was printed

@@ -2,11 +2,14 @@
  *
  * The access handler is called once when the headers are in, then once per
  * body chunk, then once with no data; a suspended connection is called again
- * after its resume.  Per request state lives in req_t (MHD's con_cls). */
+ * after its resume.  Per request state lives in req_t (MHD's con_cls); per
+ * connection state (deadlines, the client-gone watch) in the srv_conn_t of
+ * server/watch.c (MHD's socket context). */
 #define _GNU_SOURCE
 #include "http.h"
 
 #include <arpa/inet.h>
+#include <ctype.h>
 #include <microhttpd.h>
 #include <netdb.h>
 #include <pthread.h>
@@ -15,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -25,6 +29,11 @@
 #include "metrics.h"
 #include "pool.h"
 #include "static.h"
+#include "watch.h"
+
+/* A request or answer this large makes the allocator give memory back to the
+ * system once it is done (malloc_trim on the watcher thread). */
+#define TRIM_AFTER_BYTES (1u << 20)
 
 /* PH_DEFER: a request without a declared JSON body is answered on the
  * second call: libmicrohttpd 0.9.75 closes the connection after a response
@@ -43,6 +52,10 @@ typedef struct {
     char *body;
     size_t len, cap;
     int too_large;
+    int too_many_values;      /* the body holds more than --max-json-values */
+    size_t n_values;          /* JSON value count of the body so far (see count_values) */
+    int in_string, escaped;   /* the counter's state between chunks */
+    srv_conn_t *conn;         /* the connection's watch slot (NULL when untracked) */
     srv_job_t *job;           /* the connection's reference */
     int suspended;            /* counted in n_suspended, not yet resumed and answered */
 } req_t;
@@ -429,15 +442,27 @@ static void quote_etag(const char *key, char out[68])
     snprintf(out, 68, "\"%s\"", key);
 }
 
+static srv_conn_t *conn_watch(struct MHD_Connection *c)
+{
+    const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+    return i ? (srv_conn_t *)i->socket_context : NULL;
+}
+
+/* The watcher polls a suspended connection's socket, since libmicrohttpd
+ * does not notice a client that hangs up while its connection is suspended;
+ * it stops before the resume, after which libmicrohttpd may close the
+ * socket (and the descriptor be reused). */
 static void on_before_enqueue(srv_job_t *job)
 {
     __atomic_fetch_add(&n_suspended, 1, __ATOMIC_ACQ_REL);
     srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, 1);
+    srv_watch_suspend(conn_watch(job->conn), job);
     MHD_suspend_connection(job->conn);
 }
 
 static void on_finish(srv_job_t *job)
 {
+    srv_watch_resume(conn_watch(job->conn));
     MHD_resume_connection(job->conn);
 }
 
@@ -467,6 +492,8 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
     if (st == SRV_JOB_CANCELLED)
         return problem(c, rq, API_PROBLEM_SHUTTING_DOWN, "Retry-After", "5",
                        "the daemon is shutting down; the computation was cancelled");
+    if (st == SRV_JOB_ABANDONED)
+        return MHD_NO; /* the client went away: close without an answer */
     if (st != SRV_JOB_DONE)
         return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "job resumed in state %d", (int)st);
     if (!j->body)
@@ -628,6 +655,133 @@ static int json_content_type(const char *ct)
     return *p == '\0' || *p == ';';
 }
 
+/* ---- strict framing ----
+ *
+ * Behind a proxy, a request whose length two parties can read differently
+ * (request smuggling) must be refused, not guessed: libmicrohttpd 0.9.75
+ * takes Transfer-Encoding over Content-Length, the first of two
+ * Content-Lengths, and reads a body of unknown length until the client
+ * closes for any Transfer-Encoding but chunked.  Every header is visible on
+ * the first handler call, so the checks are made there.  The missing Host
+ * of HTTP/1.1 is checked here too (rather than by MHD_OPTION_STRICT_FOR_CLIENT,
+ * whose 400 is an HTML page) so that every refusal is problem+json.
+ * libmicrohttpd cuts a header value at a NUL byte before gaitd sees it:
+ * "X-API-Key: k\0junk" reads as "k", which grants nothing the sender did
+ * not already send in full. */
+
+typedef struct {
+    int n_length, n_encoding, n_host;
+    int length_bad;           /* not a plain decimal, or two that differ */
+    unsigned long long length;
+    const char *encoding;
+} framing_t;
+
+static int trimmed_equal_ci(const char *v, const char *word)
+{
+    while (*v == ' ' || *v == '\t')
+        v++;
+    size_t n = value_len(v), wl = strlen(word);
+    return n == wl && strncasecmp(v, word, wl) == 0;
+}
+
+static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const char *key,
+                                    const char *value)
+{
+    (void)kind;
+    framing_t *f = cls;
+    if (!key)
+        return MHD_YES;
+    if (!value)
+        value = "";
+    if (strcasecmp(key, MHD_HTTP_HEADER_CONTENT_LENGTH) == 0) {
+        const char *p = value;
+        while (*p == ' ' || *p == '\t')
+            p++;
+        size_t n = value_len(p);
+        unsigned long long v = 0;
+        int ok = n > 0 && n <= 19;
+        for (size_t i = 0; ok && i < n; i++) {
+            if (!isdigit((unsigned char)p[i]))
+                ok = 0;
+            else
+                v = v * 10 + (unsigned)(p[i] - '0');
+        }
+        if (!ok || (f->n_length > 0 && v != f->length))
+            f->length_bad = 1;
+        f->length = v;
+        f->n_length++;
+    } else if (strcasecmp(key, MHD_HTTP_HEADER_TRANSFER_ENCODING) == 0) {
+        f->encoding = value;
+        f->n_encoding++;
+    } else if (strcasecmp(key, MHD_HTTP_HEADER_HOST) == 0) {
+        f->n_host++;
+    }
+    return MHD_YES;
+}
+
+/* 0 when the framing is unambiguous (*has_body says whether a body
+ * follows), else the refusal's reason with its text in why. */
+static int framing_problem(struct MHD_Connection *c, const char *version, int *has_body,
+                           char *why, size_t len)
+{
+    framing_t f;
+    memset(&f, 0, sizeof f);
+    MHD_get_connection_values(c, MHD_HEADER_KIND, framing_line, &f);
+    *has_body = f.n_encoding > 0 || (f.n_length > 0 && f.length > 0);
+    if (f.n_length > 0 && f.n_encoding > 0) {
+        snprintf(why, len, "the request has both Content-Length and Transfer-Encoding");
+        return 1 + SRV_REFUSE_BAD_FRAMING;
+    }
+    if (f.length_bad) {
+        snprintf(why, len, f.n_length > 1 ? "the request has Content-Length headers that differ"
+                                          : "Content-Length is not a decimal number of bytes");
+        return 1 + SRV_REFUSE_BAD_FRAMING;
+    }
+    if (f.n_encoding > 1 || (f.n_encoding == 1 && !trimmed_equal_ci(f.encoding, "chunked"))) {
+        snprintf(why, len, "the only Transfer-Encoding accepted is chunked, once");
+        return 1 + SRV_REFUSE_BAD_FRAMING;
+    }
+    if (f.n_host > 1) {
+        snprintf(why, len, "the request has more than one Host header");
+        return 1 + SRV_REFUSE_NO_HOST;
+    }
+    if (f.n_host == 0 && version && strcmp(version, MHD_HTTP_VERSION_1_1) == 0) {
+        snprintf(why, len, "an HTTP/1.1 request needs a Host header");
+        return 1 + SRV_REFUSE_NO_HOST;
+    }
+    return 0;
+}
+
+/* Counts the JSON values of a body as it arrives, so that a document too
+ * big to build is refused before jansson builds it (a body of a few million
+ * "[]," takes some 130 bytes of tree per 3 bytes of text).  Outside strings
+ * every '[', '{' and ',' counts one: that is at least half the values of the
+ * document (each container's first element is the only one not preceded by
+ * a comma), so the tree is bounded by twice the count. */
+static void count_values(req_t *rq, const char *p, size_t n)
+{
+    size_t count = rq->n_values;
+    int in_string = rq->in_string, escaped = rq->escaped;
+    for (size_t i = 0; i < n; i++) {
+        char ch = p[i];
+        if (in_string) {
+            if (escaped)
+                escaped = 0;
+            else if (ch == '\\')
+                escaped = 1;
+            else if (ch == '"')
+                in_string = 0;
+        } else if (ch == '"') {
+            in_string = 1;
+        } else if (ch == '[' || ch == '{' || ch == ',') {
+            count++;
+        }
+    }
+    rq->n_values = count;
+    rq->in_string = in_string;
+    rq->escaped = escaped;
+}
+
 /* First call: headers are in.  Route, authorise, check the body's type and
  * announced size; GET requests are answered right away. */
 static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
@@ -740,7 +894,6 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
                                size_t *upload_data_size, void **con_cls)
 {
     (void)cls;
-    (void)version;
     req_t *rq = *con_cls;
     if (!rq) {
         rq = calloc(1, sizeof *rq);
@@ -757,6 +910,17 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         for (char *p = rq->path; *p; p++)
             if (*p == '"' || (unsigned char)*p < 0x20 || *p == 0x7f)
                 *p = '?';
+        rq->conn = conn_watch(c);
+        int has_body = 0;
+        char why[128];
+        int bad = framing_problem(c, version, &has_body, why, sizeof why);
+        /* The request line and headers are in: the header deadline is met. */
+        srv_watch_headers_done(rq->conn, has_body && !bad);
+        if (bad) {
+            srv_metrics_refused((srv_refuse_reason_t)(bad - 1));
+            rq->route = srv_metrics_route_extra(SRV_ROUTE_OTHER);
+            return problem(c, rq, API_PROBLEM_BAD_REQUEST, NULL, NULL, "%s", why);
+        }
         if (strcmp(method, "POST") == 0)
             return first_call(c, rq);
         rq->phase = PH_DEFER;
@@ -766,12 +930,14 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     case PH_DEFER:
         /* A body on a GET is read and ignored, but still size-limited. */
         if (*upload_data_size) {
+            srv_watch_body_bytes(rq->conn, *upload_data_size);
             rq->len += *upload_data_size;
             *upload_data_size = 0;
             if (rq->len > (size_t)cfg.max_body)
                 rq->too_large = 1;
             return MHD_YES;
         }
+        srv_watch_request_read(rq->conn);
         if (rq->too_large)
             return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body is larger than the limit of %ld bytes", cfg.max_body);
@@ -781,10 +947,17 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         if (*upload_data_size) {
             size_t n = *upload_data_size;
             *upload_data_size = 0;
-            if (rq->too_large)
+            srv_watch_body_bytes(rq->conn, n);
+            if (rq->too_large || rq->too_many_values)
                 return MHD_YES;
-            if (rq->len + n > (size_t)cfg.max_body) {
+            count_values(rq, upload_data, n);
+            if (rq->n_values > (size_t)cfg.max_json_values)
+                rq->too_many_values = 1;
+            if (rq->len + n > (size_t)cfg.max_body)
                 rq->too_large = 1;
+            if (rq->too_large || rq->too_many_values) {
+                /* The rest is read and dropped, then refused (libmicrohttpd
+                 * 0.9.75 cannot answer before the body is read). */
                 free(rq->body);
                 rq->body = NULL;
                 rq->len = rq->cap = 0;
@@ -805,9 +978,16 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             rq->body[rq->len] = '\0';
             return MHD_YES;
         }
+        srv_watch_request_read(rq->conn);
         if (rq->too_large)
             return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body is larger than the limit of %ld bytes", cfg.max_body);
+        if (rq->too_many_values) {
+            srv_metrics_refused(SRV_REFUSE_TOO_MANY_VALUES);
+            return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
+                           "the body holds more than %ld JSON values (arrays, objects and list "
+                           "elements); that is the limit", cfg.max_json_values);
+        }
         return serve_endpoint(c, rq);
     case PH_WAIT:
         return answer_job(c, rq);
@@ -824,7 +1004,6 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
                       enum MHD_RequestTerminationCode toe)
 {
     (void)cls;
-    (void)c;
     req_t *rq = *con_cls;
     if (!rq)
         return;
@@ -837,11 +1016,64 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
                 toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
     }
     leave_suspended(rq);
+    if (rq->cap >= TRIM_AFTER_BYTES || rq->len >= TRIM_AFTER_BYTES || rq->too_large ||
+        rq->too_many_values || (rq->job && rq->job->body_len >= TRIM_AFTER_BYTES))
+        srv_watch_trim_soon();
     if (rq->job)
         srv_job_unref(rq->job);
     free(rq->body);
     free(rq);
+    /* Answered (or given up): the next request's header clock starts. */
+    srv_watch_request_done(conn_watch(c));
     __atomic_fetch_sub(&n_active, 1, __ATOMIC_ACQ_REL);
+}
+
+/* A connection's start and end: its slot in the watcher's table. */
+static void notify_connection(void *cls, struct MHD_Connection *c, void **socket_context,
+                              enum MHD_ConnectionNotificationCode code)
+{
+    (void)cls;
+    if (code == MHD_CONNECTION_NOTIFY_STARTED) {
+        const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+        *socket_context = i ? srv_watch_open((int)i->connect_fd) : NULL;
+    } else if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
+        srv_watch_close(*socket_context);
+        *socket_context = NULL;
+    }
+}
+
+/* Descriptors kept free of connections: listening sockets, epoll and
+ * inter-thread pipes, the cache's SQLite files, logs. */
+static long fd_reserve(const srv_config_t *c)
+{
+    return 64 + 4L * (c->http_threads + c->workers);
+}
+
+/* The connection limit: --max-connections, lowered to fit the file limit
+ * (raised toward its hard limit first), so that accept never fails for
+ * want of a descriptor while the daemon itself needs one. */
+static unsigned connection_limit(const srv_config_t *c)
+{
+    long want = (long)c->max_connections + fd_reserve(c);
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_NOFILE, &rl) != 0)
+        return (unsigned)c->max_connections;
+    if (rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur < (rlim_t)want) {
+        struct rlimit up = rl;
+        up.rlim_cur = rl.rlim_max == RLIM_INFINITY || rl.rlim_max > (rlim_t)want ? (rlim_t)want
+                                                                                 : rl.rlim_max;
+        if (setrlimit(RLIMIT_NOFILE, &up) == 0)
+            rl = up;
+    }
+    long limit = c->max_connections;
+    if (rl.rlim_cur != RLIM_INFINITY && (long)rl.rlim_cur - fd_reserve(c) < limit) {
+        limit = (long)rl.rlim_cur - fd_reserve(c);
+        if (limit < 16)
+            limit = 16;
+        srv_log("warn", "msg=\"--max-connections lowered to fit the file limit\" max_connections=%d "
+                "nofile=%ld effective=%ld", c->max_connections, (long)rl.rlim_cur, limit);
+    }
+    return (unsigned)limit;
 }
 
 static void mhd_log(void *cls, const char *fmt, va_list ap)
@@ -883,6 +1115,12 @@ int srv_http_start(const srv_config_t *c)
                 gai_strerror(gai));
         return -1;
     }
+    unsigned max_conns = connection_limit(&cfg);
+    if (srv_watch_start(max_conns + 16, cfg.header_timeout_ms / 1000.0, cfg.min_body_rate) != 0) {
+        srv_log("error", "msg=\"cannot start the connection watcher\"");
+        freeaddrinfo(ai);
+        return -1;
+    }
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ITC | MHD_USE_ERROR_LOG | MHD_USE_TURBO;
     if (ai->ai_family == AF_INET6)
@@ -892,8 +1130,10 @@ int srv_http_start(const srv_config_t *c)
                            MHD_OPTION_SOCK_ADDR, ai->ai_addr,
                            MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg.http_threads,
                            MHD_OPTION_NOTIFY_COMPLETED, completed, NULL,
+                           MHD_OPTION_NOTIFY_CONNECTION, notify_connection, NULL,
                            MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
-                           MHD_OPTION_CONNECTION_LIMIT, (unsigned)4096,
+                           MHD_OPTION_CONNECTION_LIMIT, max_conns,
+                           MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)cfg.per_ip_connections,
                            MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned)1024,
                            MHD_OPTION_END);
     freeaddrinfo(ai);
@@ -937,6 +1177,8 @@ void srv_http_stop(void)
     if (mhd)
         MHD_stop_daemon(mhd);
     mhd = NULL;
+    /* After MHD_stop_daemon: no connection is open, none will be. */
+    srv_watch_stop();
     for (size_t i = 0; memos && i < n_endpoints; i++) {
         if (memos[i].resp)
             MHD_destroy_response(memos[i].resp);

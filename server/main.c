@@ -5,6 +5,7 @@
  * orderly shutdown (stop accepting, let in-flight jobs finish within the
  * grace period or cancel them, resume every suspended connection, stop the
  * HTTP server, close the database, exit 0). */
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -37,6 +38,12 @@ int main(int argc, char **argv)
     sigaddset(&sigs, SIGINT);
     pthread_sigmask(SIG_BLOCK, &sigs, NULL);
     signal(SIGPIPE, SIG_IGN);
+
+    /* A fixed mmap threshold: every block from 1 MiB up (request bodies,
+     * big answers) is its own mapping, given back to the system when freed.
+     * glibc's default threshold grows to the largest block freed, after
+     * which 16 MB bodies came from the heap and kept it large for good. */
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
 
     srv_log_start();
     srv_metrics_init();

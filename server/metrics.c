@@ -31,7 +31,7 @@ static const char *const counter_names[SRV_CTR_N][2] = {
     { "gaitd_cache_front_hits_total", "cache hits answered from the in-memory front" },
     { "gaitd_jobs_submitted_total", "jobs handed to the worker pool" },
     { "gaitd_jobs_rejected_total", "jobs refused because the queue was full (503)" },
-    { "gaitd_jobs_expired_total", "jobs answered 504 because their deadline passed" },
+    { "gaitd_jobs_expired_total", "jobs answered 504 because their deadline passed (timer or worker)" },
     { "gaitd_jobs_cancelled_total", "jobs cancelled at shutdown (503)" },
     { "gaitd_jobs_late_results_dropped_total", "results that arrived after their job's 504" },
     { "gaitd_blob_hits_total", "shared intermediate results found in the blob store" },
@@ -47,6 +47,22 @@ static const char *const gauge_names[SRV_GAUGE_N][2] = {
     { "gaitd_cache_bytes", "bytes of answers in the SQLite cache (last known)" },
     { "gaitd_cache_degraded", "1 when the SQLite cache failed and the daemon runs without it" },
 };
+
+static unsigned long cancellations[SRV_CANCEL_N];
+static const char *const cancel_causes[SRV_CANCEL_N] = { "client_gone", "shutdown", "deadline" };
+static unsigned long conns_closed[SRV_CLOSE_N];
+static const char *const close_reasons[SRV_CLOSE_N] = { "header_deadline", "body_rate" };
+static unsigned long refused[SRV_REFUSE_N];
+static const char *const refuse_reasons[SRV_REFUSE_N] = { "bad_framing", "no_host",
+                                                          "too_many_values" };
+
+void srv_metrics_cancel(srv_cancel_cause_t c) { __atomic_fetch_add(&cancellations[c], 1, __ATOMIC_RELAXED); }
+unsigned long srv_metrics_cancellations(srv_cancel_cause_t c)
+{
+    return __atomic_load_n(&cancellations[c], __ATOMIC_RELAXED);
+}
+void srv_metrics_conn_closed(srv_close_reason_t r) { __atomic_fetch_add(&conns_closed[r], 1, __ATOMIC_RELAXED); }
+void srv_metrics_refused(srv_refuse_reason_t r) { __atomic_fetch_add(&refused[r], 1, __ATOMIC_RELAXED); }
 
 void srv_metrics_init(void)
 {
@@ -177,6 +193,21 @@ char *srv_metrics_render(size_t *len)
         sb_printf(&b, "# HELP %s %s.\n# TYPE %s gauge\n%s %ld\n", gauge_names[g][0],
                   gauge_names[g][1], gauge_names[g][0], gauge_names[g][0],
                   srv_metrics_gauge((srv_gauge_t)g));
+    sb_printf(&b, "# HELP gaitd_cancellations_total Computations stopped or dropped before their end, by cause.\n"
+                  "# TYPE gaitd_cancellations_total counter\n");
+    for (int c = 0; c < SRV_CANCEL_N; c++)
+        sb_printf(&b, "gaitd_cancellations_total{cause=\"%s\"} %lu\n", cancel_causes[c],
+                  srv_metrics_cancellations((srv_cancel_cause_t)c));
+    sb_printf(&b, "# HELP gaitd_connections_closed_total Connections shut down for not sending their request in time, by reason.\n"
+                  "# TYPE gaitd_connections_closed_total counter\n");
+    for (int r = 0; r < SRV_CLOSE_N; r++)
+        sb_printf(&b, "gaitd_connections_closed_total{reason=\"%s\"} %lu\n", close_reasons[r],
+                  __atomic_load_n(&conns_closed[r], __ATOMIC_RELAXED));
+    sb_printf(&b, "# HELP gaitd_requests_refused_total Requests refused for their framing or size before parsing, by reason.\n"
+                  "# TYPE gaitd_requests_refused_total counter\n");
+    for (int r = 0; r < SRV_REFUSE_N; r++)
+        sb_printf(&b, "gaitd_requests_refused_total{reason=\"%s\"} %lu\n", refuse_reasons[r],
+                  __atomic_load_n(&refused[r], __ATOMIC_RELAXED));
     if (b.oom) {
         free(b.p);
         return NULL;

@@ -20,7 +20,7 @@ typedef enum {
     SRV_CTR_FRONT_HITS,          /* of the hits, those from the in-memory front */
     SRV_CTR_JOBS_SUBMITTED,
     SRV_CTR_JOBS_REJECTED,       /* queue full (503) */
-    SRV_CTR_JOBS_EXPIRED,        /* answered 504 by the deadline timer */
+    SRV_CTR_JOBS_EXPIRED,        /* answered 504: by the deadline timer or a worker past it */
     SRV_CTR_JOBS_CANCELLED,      /* cancelled at shutdown */
     SRV_CTR_JOBS_LATE_DROPPED,   /* results that arrived after their 504 */
     SRV_CTR_BLOB_HITS,
@@ -44,6 +44,22 @@ void srv_metrics_add_gauge(srv_gauge_t g, long delta);
 void srv_metrics_set_gauge(srv_gauge_t g, long value);
 long srv_metrics_gauge(srv_gauge_t g);
 unsigned long srv_metrics_counter(srv_counter_t c);
+/* Computations stopped before their end (or dropped from the queue), by
+ * cause: gaitd_cancellations_total{cause="..."}. */
+typedef enum { SRV_CANCEL_CLIENT_GONE = 0, SRV_CANCEL_SHUTDOWN, SRV_CANCEL_DEADLINE,
+               SRV_CANCEL_N } srv_cancel_cause_t;
+void srv_metrics_cancel(srv_cancel_cause_t cause);
+unsigned long srv_metrics_cancellations(srv_cancel_cause_t cause);
+
+/* Connections and requests the server refused for their shape, by reason:
+ * gaitd_connections_closed_total{reason="..."} (the sweeper's deadlines) and
+ * gaitd_requests_refused_total{reason="..."} (strict HTTP, document size). */
+typedef enum { SRV_CLOSE_HEADER_DEADLINE = 0, SRV_CLOSE_BODY_RATE, SRV_CLOSE_N } srv_close_reason_t;
+void srv_metrics_conn_closed(srv_close_reason_t reason);
+typedef enum { SRV_REFUSE_BAD_FRAMING = 0, SRV_REFUSE_NO_HOST, SRV_REFUSE_TOO_MANY_VALUES,
+               SRV_REFUSE_N } srv_refuse_reason_t;
+void srv_metrics_refused(srv_refuse_reason_t reason);
+
 /* The whole text exposition (malloc'd, NUL-terminated). */
 char *srv_metrics_render(size_t *len);
 

@@ -1,4 +1,5 @@
-/* pool: bounded job queue, worker threads, deadline timer (see pool.h). */
+/* pool: bounded job queue, worker threads, deadline timer, cancellation
+ * (see pool.h). */
 #include "pool.h"
 
 #include <errno.h>
@@ -54,6 +55,7 @@ srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, dou
     if (!j)
         return NULL;
     j->refs = 1;
+    j->waiters = conn ? 1 : 0;
     j->state = SRV_JOB_QUEUED;
     j->ep = ep;
     j->req = req;
@@ -113,7 +115,9 @@ static void inflight_remove(srv_job_t *j)
     pthread_cond_broadcast(&idle_cv);
 }
 
-/* Under mu: move a live job to a final state; returns 1 when this call won. */
+/* Under mu: move a live job to a final state; returns 1 when this call won.
+ * Any final state but DONE means nobody will read what the worker is
+ * computing: the flag tells core to stop at its next budget check. */
 static int settle(srv_job_t *j, srv_job_state_t final)
 {
     if (j->state != SRV_JOB_QUEUED && j->state != SRV_JOB_RUNNING)
@@ -121,6 +125,8 @@ static int settle(srv_job_t *j, srv_job_state_t final)
     if (j->state == SRV_JOB_RUNNING)
         srv_metrics_add_gauge(SRV_GAUGE_JOBS_RUNNING, -1);
     j->state = final;
+    if (final != SRV_JOB_DONE)
+        atomic_store_explicit(&j->cancel, 1, memory_order_relaxed);
     inflight_remove(j);
     return 1;
 }
@@ -145,10 +151,12 @@ static void run_job(srv_job_t *j)
     }
     if (!body && err.status == 0)
         api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "the endpoint returned no answer and no error");
-    /* Core reports a passed deadline as limit_exceeded; api_error_from_core
-     * cannot see the clock's relation to the deadline, the worker can. */
-    if (!body && err.type == API_PROBLEM_LIMIT_EXCEEDED && j->deadline > 0 &&
-        srv_mono_time() >= j->deadline) {
+    /* A computation that failed once its deadline had passed failed because
+     * of it (core reports a passed deadline as limit_exceeded, and only the
+     * worker sees the clock's relation to the deadline): the answer is the
+     * 504 the timer would have given, and it is counted like the timer's. */
+    int expired = !body && j->deadline > 0 && srv_mono_time() >= j->deadline;
+    if (expired) {
         char detail[sizeof err.detail];
         snprintf(detail, sizeof detail, "%s", err.detail);
         api_error_init(&err);
@@ -158,6 +166,7 @@ static void run_job(srv_job_t *j)
 
     pthread_mutex_lock(&mu);
     int won = settle(j, SRV_JOB_DONE);
+    srv_job_state_t st = j->state;
     if (won) {
         j->body = body;
         j->body_len = body ? strlen(body) : 0;
@@ -165,11 +174,18 @@ static void run_job(srv_job_t *j)
     }
     pthread_mutex_unlock(&mu);
     if (won) {
+        if (expired) {
+            srv_metrics_inc(SRV_CTR_JOBS_EXPIRED);
+            srv_metrics_cancel(SRV_CANCEL_DEADLINE);
+        }
         if (body && j->key[0] && hooks.cache_put)
             hooks.cache_put(j->key, body, j->body_len);
         j->finish(j);
     } else {
-        srv_metrics_inc(SRV_CTR_JOBS_LATE_DROPPED);
+        /* Only a result that arrives after its 504 is "late"; a cancelled
+         * or abandoned job's was counted as a cancellation. */
+        if (st == SRV_JOB_EXPIRED)
+            srv_metrics_inc(SRV_CTR_JOBS_LATE_DROPPED);
         free(body);
     }
 }
@@ -229,6 +245,35 @@ static void queue_remove(srv_job_t *j)
     }
 }
 
+int srv_job_add_waiter(srv_job_t *job)
+{
+    pthread_mutex_lock(&mu);
+    int live = job->state == SRV_JOB_QUEUED || job->state == SRV_JOB_RUNNING;
+    if (live)
+        job->waiters++;
+    pthread_mutex_unlock(&mu);
+    return live;
+}
+
+void srv_pool_waiter_gone(srv_job_t *job)
+{
+    pthread_mutex_lock(&mu);
+    int won = 0;
+    if (job->waiters > 0 && --job->waiters == 0) {
+        if (job->state == SRV_JOB_QUEUED)
+            queue_remove(job);
+        won = settle(job, SRV_JOB_ABANDONED);
+    }
+    if (won)
+        job->refs++;
+    pthread_mutex_unlock(&mu);
+    if (!won)
+        return;
+    srv_metrics_cancel(SRV_CANCEL_CLIENT_GONE);
+    job->finish(job);
+    srv_job_unref(job);
+}
+
 /* Answers overdue jobs with 504: waits until the earliest deadline among the
  * in-flight jobs (or a change to the list), then settles what is overdue. */
 static void *timer_main(void *arg)
@@ -260,6 +305,7 @@ static void *timer_main(void *arg)
                 due = j->iprev;
                 j->iprev = NULL;
                 srv_metrics_inc(SRV_CTR_JOBS_EXPIRED);
+                srv_metrics_cancel(SRV_CANCEL_DEADLINE);
                 j->finish(j);
                 srv_job_unref(j);
             }
@@ -320,8 +366,10 @@ int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
         /* Shutdown began in between: the connection is suspended, so it
          * must be answered (503) rather than refused. */
         job->state = SRV_JOB_CANCELLED;
+        atomic_store_explicit(&job->cancel, 1, memory_order_relaxed);
         pthread_mutex_unlock(&mu);
         srv_metrics_inc(SRV_CTR_JOBS_CANCELLED);
+        srv_metrics_cancel(SRV_CANCEL_SHUTDOWN);
         job->finish(job);
         srv_job_unref(job);
         return 0;
@@ -375,10 +423,13 @@ void srv_pool_stop(double grace_s)
             break;
     }
     /* Cancel what is left: its connections are answered 503 now; a worker
-     * still computing one finishes and its result is dropped. */
+     * still computing one stops at its next budget check (settle sets the
+     * flag) and its result is dropped; queued ones never run. */
     srv_job_t *cancelled = NULL;
     while (inflight) {
         srv_job_t *j = inflight;
+        if (j->state == SRV_JOB_QUEUED)
+            queue_remove(j);
         settle(j, SRV_JOB_CANCELLED);
         j->refs++;
         j->iprev = cancelled;
@@ -393,6 +444,7 @@ void srv_pool_stop(double grace_s)
         cancelled = j->iprev;
         j->iprev = NULL;
         srv_metrics_inc(SRV_CTR_JOBS_CANCELLED);
+        srv_metrics_cancel(SRV_CANCEL_SHUTDOWN);
         j->finish(j);
         srv_job_unref(j);
     }

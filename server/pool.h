@@ -2,10 +2,22 @@
  *
  * A job is shared by the HTTP side (its suspended connection) and the pool
  * (queue, worker, timer), so it is reference-counted.  Exactly one of
- * "worker finished", "deadline passed" or "shutdown cancelled it" wins (the
- * state moves out of QUEUED/RUNNING once, under the pool lock) and calls
- * job->finish, which resumes the connection; a result that loses the race is
- * dropped. */
+ * "worker finished", "deadline passed", "shutdown cancelled it" or "its last
+ * waiter went away" wins (the state moves out of QUEUED/RUNNING once, under
+ * the pool lock) and calls job->finish, which resumes the connection; a
+ * result that loses the race is dropped.
+ *
+ * Cancellation reaches the computation through job->cancel, the flag of the
+ * budget run() gets: whoever settles a job the worker has not finished
+ * (deadline, shutdown, last waiter gone) sets it, so core stops at its next
+ * budget check instead of computing an answer nobody reads; a job still in
+ * the queue is taken out and never runs.
+ *
+ * Waiters: the clients reading a job's answer.  A job made for a connection
+ * starts with one; several clients may share one computation
+ * (srv_job_add_waiter), and it is cancelled only when the last of them has
+ * gone (srv_pool_waiter_gone).  Work nobody is connected to (waiters 0 from
+ * the start) is cancelled only by shutdown, its deadline or its owner. */
 #ifndef SRV_POOL_H
 #define SRV_POOL_H
 
@@ -19,12 +31,14 @@ typedef enum {
     SRV_JOB_RUNNING,
     SRV_JOB_DONE,        /* body or err set by the worker */
     SRV_JOB_EXPIRED,     /* the deadline passed first: 504 */
-    SRV_JOB_CANCELLED    /* shutdown: 503 */
+    SRV_JOB_CANCELLED,   /* shutdown: 503 */
+    SRV_JOB_ABANDONED    /* every waiter went away: no answer is sent */
 } srv_job_state_t;
 
 typedef struct srv_job srv_job_t;
 struct srv_job {
     int refs;                       /* under the pool lock */
+    int waiters;                    /* under the pool lock: clients reading the answer */
     srv_job_state_t state;          /* under the pool lock */
     const api_endpoint_t *ep;
     void *req;                      /* freed with ep->free_req when the job is */
@@ -53,13 +67,24 @@ typedef struct {
 } srv_pool_hooks_t;
 
 int srv_pool_start(int workers, int queue_cap, const srv_pool_hooks_t *hooks);
-/* New job with refs = 1 (the caller's). */
+/* New job with refs = 1 (the caller's) and one waiter when conn is set
+ * (none for work nobody is connected to). */
 srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, double deadline,
                        void (*finish)(srv_job_t *), void *conn);
 void srv_job_ref(srv_job_t *job);
 void srv_job_unref(srv_job_t *job);
 /* Reads the job's state under the pool lock. */
 srv_job_state_t srv_job_state(srv_job_t *job);
+/* One more client reads this job's answer; 0 when the job is already
+ * settled (the caller then needs its own answer). */
+int srv_job_add_waiter(srv_job_t *job);
+/* A client of the job went away (the HTTP side saw its socket close while
+ * suspended).  When it was the last waiter of a queued or running job, the
+ * job is settled ABANDONED: taken out of the queue, or its cancel flag set so
+ * the worker stops at the next budget check; job->finish is called (the
+ * connection must be resumed for libmicrohttpd to close it).  Counted in
+ * gaitd_cancellations_total{cause="client_gone"}. */
+void srv_pool_waiter_gone(srv_job_t *job);
 
 /* Enqueue (the pool takes its own reference).  `before_enqueue` runs once a
  * queue slot is reserved, before a worker can see the job (the HTTP side
@@ -74,9 +99,9 @@ size_t srv_pool_capacity(void);
 size_t srv_pool_inflight(void);
 
 /* Shutdown: wait up to grace_s for in-flight jobs to be answered, then cancel
- * the rest (their connections get 503), then stop and join the workers (a
- * worker in run() finishes its computation first, bounded by the job's
- * deadline) and the timer. */
+ * the rest (their connections get 503 and their cancel flags are set, so a
+ * worker in run() stops at its next budget check), then stop and join the
+ * workers and the timer. */
 void srv_pool_stop(double grace_s);
 
 #endif

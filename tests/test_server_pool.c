@@ -24,6 +24,8 @@
 #include "api.h"
 #include "daemon.h"
 
+/* Every test asserts this: a missing endpoint fails the test (a skip would
+ * let removing the endpoint pass). */
 static int have_connection(void)
 {
     int known = 0;
@@ -75,10 +77,7 @@ static void conc_client(int i, void *arg)
 static void test_concurrent_clients(void **state)
 {
     (void)state;
-    if (!have_connection()) {
-        skip();
-        return;
-    }
+    assert_true(have_connection());
     conc_t c;
     memset(&c, 0, sizeof c);
     td_daemon_t d;
@@ -136,10 +135,7 @@ static void slow_client(int i, void *arg)
 static void test_queue_full(void **state)
 {
     (void)state;
-    if (!have_connection()) {
-        skip();
-        return;
-    }
+    assert_true(have_connection());
     td_daemon_t d;
     /* One worker, a queue of one: with six slow jobs at once at most two
      * can be accepted while the first computes; the others must get 503. */
@@ -191,10 +187,7 @@ static void test_queue_full(void **state)
 static void test_deadline(void **state)
 {
     (void)state;
-    if (!have_connection()) {
-        skip();
-        return;
-    }
+    assert_true(have_connection());
     td_daemon_t d;
     /* 1 ms cannot fit 50,000 evaluations plus encoding 300,000 numbers. */
     assert_int_equal(td_daemon_start(&d, "--deadline-ms 1 --workers 1"), 0);
@@ -207,9 +200,12 @@ static void test_deadline(void **state)
     assert_int_equal(td_post_json(&d, "/v1/connection", body, &r), 0);
     json_decref(td_assert_problem(&r, 504, NULL));
     td_response_free(&r);
-    /* Either the timer answered (jobs_expired) or core noticed the
-     * deadline first and the worker turned limit_exceeded into 504. */
+    /* Either the timer answered or core noticed the deadline first and the
+     * worker turned limit_exceeded into 504; gaitd_jobs_expired_total counts
+     * both (it missed the worker's). */
     assert_true(td_metric(&d, "gaitd_requests_total{endpoint=\"connection\",status=\"504\"}") == 2);
+    assert_true(td_metric(&d, "gaitd_jobs_expired_total") == 2);
+    assert_true(td_metric(&d, "gaitd_cancellations_total{cause=\"deadline\"}") == 2);
     assert_true(td_metric(&d, "gaitd_cache_stores_total") == 0);
     /* The daemon still serves. */
     assert_int_equal(td_get(&d, "/healthz", &r), 0);
@@ -265,16 +261,14 @@ static long healthz_queue(const td_daemon_t *d, const char *member)
 static void test_expired_in_queue(void **state)
 {
     (void)state;
-    if (!have_connection()) {
-        skip();
-        return;
-    }
+    assert_true(have_connection());
     td_daemon_t d;
     assert_int_equal(td_daemon_start(&d, "--cache off --workers 1 --queue 16 --deadline-ms 100 "
                                          "--http-threads 4"), 0);
     queued_t q;
     memset(&q, 0, sizeof q);
     q.d = &d;
+    int n504 = 0;
     for (int round = 0; round < 3; round++) {
         for (int i = 0; i < N_QUEUED; i++)
             q.bodies[i] = shapes_body_ex(1, 900u + (unsigned)i,
@@ -282,8 +276,10 @@ static void test_expired_in_queue(void **state)
                                          "\"frame_options\":{\"grid\":201},");
         td_parallel(N_QUEUED, queued_client, &q);
         for (int i = 0; i < N_QUEUED; i++) {
-            if (q.r[i].status != 200)
+            if (q.r[i].status != 200) {
                 json_decref(td_assert_problem(&q.r[i], 504, NULL));
+                n504++;
+            }
             free(q.bodies[i]);
             td_response_free(&q.r[i]);
         }
@@ -292,6 +288,10 @@ static void test_expired_in_queue(void **state)
          * queue is empty now, whatever the worker is still finishing. */
         assert_int_equal(healthz_queue(&d, "depth"), 0);
     }
+    /* Every 504 a client saw is counted, whether the timer or the worker
+     * found the deadline passed. */
+    assert_true(n504 > 0);
+    assert_true(td_metric(&d, "gaitd_jobs_expired_total") == n504);
     char *small = shapes_body(5, 1);
     td_response_t r;
     assert_int_equal(td_post_json(&d, "/v1/connection", small, &r), 0);
@@ -343,10 +343,7 @@ static void post_and_hang_up(const td_daemon_t *d, const char *body, int nth)
 static void test_client_gone_while_queued(void **state)
 {
     (void)state;
-    if (!have_connection()) {
-        skip();
-        return;
-    }
+    assert_true(have_connection());
     td_daemon_t d;
     assert_int_equal(td_daemon_start(&d, "--cache off --workers 1"), 0);
     for (int i = 0; i < N_GONE; i++) {
@@ -418,10 +415,7 @@ static void shutdown_with(const char *flags, int expect_all_ok)
 static void test_shutdown_in_flight(void **state)
 {
     (void)state;
-    if (!have_connection()) {
-        skip();
-        return;
-    }
+    assert_true(have_connection());
     /* A grace period long enough for all four: every one is answered 200. */
     shutdown_with("--cache off --workers 1 --queue 8 --grace-ms 60000", 1);
     /* No grace: the running job may finish, queued ones are cancelled (503). */

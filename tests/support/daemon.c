@@ -12,6 +12,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -628,4 +629,149 @@ void td_parallel(int n, void (*fn)(int i, void *arg), void *arg)
             pthread_join(t[i], NULL);
     free(t);
     free(a);
+}
+
+/* ---- raw sockets ---- */
+
+int td_connect_from(const td_daemon_t *d, const char *source_ip)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0) {
+        fprintf(stderr, "td_connect_from: socket: %s\n", strerror(errno));
+        return -1;
+    }
+    if (source_ip) {
+        struct sockaddr_in src;
+        memset(&src, 0, sizeof src);
+        src.sin_family = AF_INET;
+        if (inet_pton(AF_INET, source_ip, &src.sin_addr) != 1 ||
+            bind(fd, (struct sockaddr *)&src, sizeof src) != 0) {
+            fprintf(stderr, "td_connect_from: bind %s: %s\n", source_ip, strerror(errno));
+            close(fd);
+            return -1;
+        }
+    }
+    struct sockaddr_in a;
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)d->port);
+    inet_pton(AF_INET, d->host[0] ? d->host : "127.0.0.1", &a.sin_addr);
+    if (connect(fd, (struct sockaddr *)&a, sizeof a) != 0) {
+        fprintf(stderr, "td_connect_from: connect: %s\n", strerror(errno));
+        close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+/* Parse "HTTP/1.1 400 Reason\r\nName: value\r\n...\r\n\r\n" at buf; returns
+ * the header block's length, or 0 while it is incomplete. */
+static size_t parse_raw_head(const char *buf, size_t len, td_response_t *out)
+{
+    const char *end = NULL;
+    for (size_t i = 0; i + 3 < len; i++)
+        if (memcmp(buf + i, "\r\n\r\n", 4) == 0) {
+            end = buf + i;
+            break;
+        }
+    if (!end)
+        return 0;
+    const char *line = buf;
+    const char *eol = memchr(line, '\r', (size_t)(end - line) + 1);
+    if (eol && eol - line > 12 && strncmp(line, "HTTP/", 5) == 0) {
+        const char *sp = memchr(line, ' ', (size_t)(eol - line));
+        out->status = sp ? strtol(sp + 1, NULL, 10) : 0;
+    }
+    while (eol && eol < end) {
+        line = eol + 2;
+        eol = memchr(line, '\r', (size_t)(end - line) + 1);
+        if (!eol)
+            break;
+        on_header((char *)line, 1, (size_t)(eol - line), out);
+    }
+    return (size_t)(end - buf) + 4;
+}
+
+int td_raw_request(const td_daemon_t *d, const char *source_ip, const char *raw, size_t len,
+                   double timeout_s, td_response_t *out)
+{
+    memset(out, 0, sizeof *out);
+    double t0 = now_s();
+    int fd = td_connect_from(d, source_ip);
+    if (fd < 0) {
+        snprintf(out->error, sizeof out->error, "connect failed");
+        return -1;
+    }
+    size_t sent = 0;
+    while (sent < len) {
+        ssize_t n = send(fd, raw + sent, len - sent, MSG_NOSIGNAL);
+        if (n <= 0)
+            break; /* the daemon may answer and close before taking it all */
+        sent += (size_t)n;
+    }
+    growbuf_t b = { NULL, 0, 0 };
+    size_t head = 0;
+    long want = -1;
+    int rc = -1;
+    for (;;) {
+        double left = t0 + timeout_s - now_s();
+        if (left <= 0) {
+            snprintf(out->error, sizeof out->error, "timeout");
+            break;
+        }
+        struct pollfd p = { fd, POLLIN, 0 };
+        if (poll(&p, 1, (int)(left * 1000) + 1) <= 0)
+            continue;
+        char chunk[16384];
+        ssize_t n = recv(fd, chunk, sizeof chunk, 0);
+        if (n > 0 && grow_append(&b, chunk, (size_t)n) != 0)
+            break;
+        if (!head && b.len && (head = parse_raw_head(b.data, b.len, out)) > 0) {
+            const char *cl = td_header(out, "Content-Length");
+            want = cl ? atol(cl) : -1;
+        }
+        if (head && want >= 0 && b.len - head >= (size_t)want) {
+            rc = 0;
+            break;
+        }
+        if (n <= 0) {
+            rc = head ? 0 : -1;
+            if (!head)
+                snprintf(out->error, sizeof out->error, "closed without an answer");
+            break;
+        }
+    }
+    close(fd);
+    if (head) {
+        size_t blen = b.len - head;
+        if (want >= 0 && blen > (size_t)want)
+            blen = (size_t)want;
+        out->body = malloc(blen + 1);
+        if (out->body) {
+            memcpy(out->body, b.data + head, blen);
+            out->body[blen] = '\0';
+            out->body_len = blen;
+        }
+    }
+    free(b.data);
+    out->seconds = now_s() - t0;
+    return rc;
+}
+
+long td_daemon_rss_kb(const td_daemon_t *d)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/proc/%d/status", (int)d->pid);
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    char line[256];
+    long kb = -1;
+    while (fgets(line, sizeof line, f))
+        if (strncmp(line, "VmRSS:", 6) == 0) {
+            kb = strtol(line + 6, NULL, 10);
+            break;
+        }
+    fclose(f);
+    return kb;
 }

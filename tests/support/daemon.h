@@ -111,6 +111,24 @@ json_t *td_post_ok(const td_daemon_t *d, const char *path, const char *json_text
  * before the value); -1 when the series is absent or /metrics fails. */
 double td_metric(const td_daemon_t *d, const char *series);
 
+/* ---- raw sockets (for what libcurl will not send) ---- */
+
+/* A TCP connection to d from the local address source_ip (e.g. "127.0.0.2",
+ * any address of 127/8 works on Linux loopback; NULL for the default).
+ * Returns the socket, or -1 (message on stderr). */
+int td_connect_from(const td_daemon_t *d, const char *source_ip);
+/* Sends raw (len bytes, as is) on a new connection from source_ip and reads
+ * one answer: status line, headers, and a body of Content-Length bytes (or
+ * up to the daemon's close), for at most timeout_s.  Returns 0 when a
+ * status line and the whole header block arrived, -1 otherwise (out->error
+ * says why: "timeout" when the daemon kept the connection open without
+ * answering).  Always initialises *out; free with td_response_free. */
+int td_raw_request(const td_daemon_t *d, const char *source_ip, const char *raw, size_t len,
+                   double timeout_s, td_response_t *out);
+/* The daemon's resident set size (VmRSS of /proc/PID/status) in kB; -1
+ * when unknown. */
+long td_daemon_rss_kb(const td_daemon_t *d);
+
 /* Run n copies of fn(i, arg) on n threads at once and join them. */
 void td_parallel(int n, void (*fn)(int i, void *arg), void *arg);
 

@@ -1,0 +1,269 @@
+/* watch: the connection table, the client-gone poller, the request deadline
+ * sweeper and the deferred malloc_trim, all on one thread (see watch.h). */
+#define _GNU_SOURCE
+#include "watch.h"
+
+#include <malloc.h>
+#include <poll.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "log.h"
+#include "metrics.h"
+
+/* How often the thread wakes up without an event: the latency of noticing a
+ * gone client or a passed request deadline. */
+#define TICK_MS 100
+/* malloc_trim walks every arena: at most this often. */
+#define TRIM_INTERVAL_S 0.2
+
+typedef enum { C_FREE = 0, C_HEADERS, C_BODY, C_READ, C_CLOSING } conn_phase_t;
+
+struct srv_conn {
+    unsigned gen;            /* bumped on every open: tells a reused slot apart */
+    int fd;
+    conn_phase_t phase;
+    double since;            /* C_HEADERS: start of the header clock; C_BODY: end of the headers */
+    size_t body_bytes;       /* atomic: body bytes received so far */
+    srv_job_t *job;          /* suspended waiting for it (one waiter), or NULL */
+    int gone;                /* the job was told this waiter went away */
+    srv_conn_t *next_free;
+};
+
+static pthread_mutex_t wmu = PTHREAD_MUTEX_INITIALIZER;
+static srv_conn_t *slots;
+static size_t n_slots, high_water;   /* slots[0..high_water) have been used */
+static srv_conn_t *free_list;
+static double header_timeout, min_rate;
+static int stopping;                 /* under wmu */
+static int trim_pending;             /* atomic */
+static pthread_t thread;
+static int started;
+
+static void *watch_main(void *arg);
+
+int srv_watch_start(size_t n, double header_timeout_s, double min_body_rate)
+{
+    slots = calloc(n ? n : 1, sizeof *slots);
+    if (!slots)
+        return -1;
+    n_slots = n;
+    high_water = 0;
+    free_list = NULL;
+    for (size_t i = n; i-- > 0;) {
+        slots[i].next_free = free_list;
+        free_list = &slots[i];
+    }
+    header_timeout = header_timeout_s;
+    min_rate = min_body_rate;
+    stopping = 0;
+    if (pthread_create(&thread, NULL, watch_main, NULL) != 0) {
+        free(slots);
+        slots = NULL;
+        return -1;
+    }
+    started = 1;
+    return 0;
+}
+
+void srv_watch_stop(void)
+{
+    if (!started)
+        return;
+    pthread_mutex_lock(&wmu);
+    stopping = 1;
+    pthread_mutex_unlock(&wmu);
+    pthread_join(thread, NULL);
+    started = 0;
+    free(slots);
+    slots = NULL;
+    n_slots = 0;
+}
+
+srv_conn_t *srv_watch_open(int fd)
+{
+    pthread_mutex_lock(&wmu);
+    srv_conn_t *c = free_list;
+    if (c) {
+        free_list = c->next_free;
+        c->next_free = NULL;
+        c->gen++;
+        c->fd = fd;
+        c->phase = C_HEADERS;
+        c->since = srv_mono_time();
+        __atomic_store_n(&c->body_bytes, 0, __ATOMIC_RELAXED);
+        c->job = NULL;
+        c->gone = 0;
+        size_t i = (size_t)(c - slots) + 1;
+        if (i > high_water)
+            high_water = i;
+    }
+    pthread_mutex_unlock(&wmu);
+    return c;
+}
+
+void srv_watch_close(srv_conn_t *c)
+{
+    if (!c)
+        return;
+    pthread_mutex_lock(&wmu);
+    c->phase = C_FREE;
+    c->fd = -1;
+    c->job = NULL;
+    c->next_free = free_list;
+    free_list = c;
+    pthread_mutex_unlock(&wmu);
+}
+
+static void set_phase(srv_conn_t *c, conn_phase_t p)
+{
+    if (!c)
+        return;
+    pthread_mutex_lock(&wmu);
+    /* A connection the sweeper shut down stays CLOSING until it is closed. */
+    if (c->phase != C_CLOSING && c->phase != C_FREE) {
+        c->phase = p;
+        c->since = srv_mono_time();
+    }
+    pthread_mutex_unlock(&wmu);
+}
+
+void srv_watch_headers_done(srv_conn_t *c, int has_body)
+{
+    set_phase(c, has_body ? C_BODY : C_READ);
+}
+
+void srv_watch_body_bytes(srv_conn_t *c, size_t n)
+{
+    if (c)
+        __atomic_fetch_add(&c->body_bytes, n, __ATOMIC_RELAXED);
+}
+
+void srv_watch_request_read(srv_conn_t *c) { set_phase(c, C_READ); }
+
+void srv_watch_request_done(srv_conn_t *c)
+{
+    if (c)
+        __atomic_store_n(&c->body_bytes, 0, __ATOMIC_RELAXED);
+    set_phase(c, C_HEADERS);
+}
+
+void srv_watch_suspend(srv_conn_t *c, srv_job_t *job)
+{
+    if (!c)
+        return;
+    pthread_mutex_lock(&wmu);
+    c->job = job;
+    c->gone = 0;
+    pthread_mutex_unlock(&wmu);
+}
+
+void srv_watch_resume(srv_conn_t *c)
+{
+    if (!c)
+        return;
+    pthread_mutex_lock(&wmu);
+    c->job = NULL;
+    pthread_mutex_unlock(&wmu);
+}
+
+void srv_watch_trim_soon(void) { __atomic_store_n(&trim_pending, 1, __ATOMIC_RELAXED); }
+
+/* Under wmu: shut down the sockets of connections past their request
+ * deadline.  The slot is in use, so libmicrohttpd has not closed (let alone
+ * reused) the descriptor yet. */
+static void sweep(double now)
+{
+    for (size_t i = 0; i < high_water; i++) {
+        srv_conn_t *c = &slots[i];
+        int why = -1;
+        if (c->phase == C_HEADERS && now - c->since > header_timeout) {
+            why = SRV_CLOSE_HEADER_DEADLINE;
+        } else if (c->phase == C_BODY) {
+            double elapsed = now - c->since;
+            size_t got = __atomic_load_n(&c->body_bytes, __ATOMIC_RELAXED);
+            if (elapsed > header_timeout && (double)got < min_rate * elapsed)
+                why = SRV_CLOSE_BODY_RATE;
+        }
+        if (why < 0)
+            continue;
+        shutdown(c->fd, SHUT_RDWR);
+        c->phase = C_CLOSING;
+        srv_metrics_conn_closed((srv_close_reason_t)why);
+    }
+}
+
+static void *watch_main(void *arg)
+{
+    (void)arg;
+    struct pollfd *pfd = calloc(n_slots ? n_slots : 1, sizeof *pfd);
+    size_t *idx = calloc(n_slots ? n_slots : 1, sizeof *idx);
+    unsigned *gen = calloc(n_slots ? n_slots : 1, sizeof *gen);
+    srv_job_t **gone = calloc(n_slots ? n_slots : 1, sizeof *gone);
+    if (!pfd || !idx || !gen || !gone) {
+        srv_log("error", "msg=\"connection watcher: out of memory; disconnects and request "
+                         "deadlines are not watched\"");
+        free(pfd);
+        free(idx);
+        free(gen);
+        free(gone);
+        return NULL;
+    }
+    double last_trim = 0;
+    pthread_mutex_lock(&wmu);
+    while (!stopping) {
+        size_t n = 0;
+        for (size_t i = 0; i < high_water; i++)
+            if (slots[i].job && !slots[i].gone) {
+                pfd[n].fd = slots[i].fd;
+                pfd[n].events = POLLRDHUP;
+                pfd[n].revents = 0;
+                idx[n] = i;
+                gen[n] = slots[i].gen;
+                n++;
+            }
+        pthread_mutex_unlock(&wmu);
+        if (n)
+            poll(pfd, n, TICK_MS);
+        else
+            usleep(TICK_MS * 1000);
+        pthread_mutex_lock(&wmu);
+        size_t n_gone = 0;
+        for (size_t k = 0; k < n; k++) {
+            if (!(pfd[k].revents & (POLLRDHUP | POLLHUP | POLLERR)))
+                continue;
+            srv_conn_t *c = &slots[idx[k]];
+            /* Same connection, still suspended on a job: the descriptor
+             * polled was this connection's. */
+            if (c->gen != gen[k] || !c->job || c->gone)
+                continue;
+            c->gone = 1;
+            srv_job_ref(c->job);
+            gone[n_gone++] = c->job;
+        }
+        double now = srv_mono_time();
+        sweep(now);
+        pthread_mutex_unlock(&wmu);
+        /* Outside the table lock: the pool calls job->finish, which resumes
+         * the connection (and takes this lock in srv_watch_resume). */
+        for (size_t k = 0; k < n_gone; k++) {
+            srv_pool_waiter_gone(gone[k]);
+            srv_job_unref(gone[k]);
+        }
+        if (__atomic_load_n(&trim_pending, __ATOMIC_RELAXED) && now - last_trim >= TRIM_INTERVAL_S) {
+            __atomic_store_n(&trim_pending, 0, __ATOMIC_RELAXED);
+            malloc_trim(0);
+            last_trim = now;
+        }
+        pthread_mutex_lock(&wmu);
+    }
+    pthread_mutex_unlock(&wmu);
+    free(pfd);
+    free(idx);
+    free(gen);
+    free(gone);
+    return NULL;
+}

@@ -1,0 +1,125 @@
+/* test_server_cancel: cancellation reaches the work of a client that went
+ * away, through the real daemon with one worker.
+ *
+ * - A queued job whose client hangs up leaves the queue at once and never
+ *   runs (while the job ahead of it is still computing).
+ * gaitd_cancellations_total{cause=...} counts each of them.  The long job
+ * is a perfect-fluid optimal-gait search with the most samples and the
+ * tightest tolerances the endpoint accepts (seconds of PMP shooting). */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "api.h"
+#include "daemon.h"
+
+/* Every test asserts this: a missing endpoint fails (a skip would let
+ * removing it pass). */
+static int have(const char *method, const char *path)
+{
+    int known = 0;
+    return api_find(method, path, &known) != NULL;
+}
+
+static const char *const long_gait =
+    "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"bound\":1.5,"
+    "\"search\":{\"samples\":400},"
+    "\"tolerance\":{\"rtol\":1e-13,\"atol\":1e-15,\"phi1_0\":1e-13}}";
+/* The same model and frame with a coarse search: computes (and stores in
+ * the blob store) the minimum-perturbation field the long request reuses,
+ * so that timing the long request measures its shooting alone. */
+static const char *const warm_gait =
+    "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"bound\":1.5,\"search\":{\"samples\":2}}";
+static const char *const small_connection =
+    "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0.25,-0.5]]}";
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Polls /metrics until series == value (up to timeout_s); returns the last value. */
+static double wait_metric(const td_daemon_t *d, const char *series, double value, double timeout_s)
+{
+    double until = now_s() + timeout_s, v = -1;
+    while ((v = td_metric(d, series)) != value && now_s() < until)
+        usleep(10000);
+    return v;
+}
+
+/* Opens a connection and sends a whole POST of body to path, without
+ * reading the answer; returns the socket. */
+static int post_raw(const td_daemon_t *d, const char *path, const char *body)
+{
+    int fd = td_connect_from(d, NULL);
+    assert_true(fd >= 0);
+    char head[256];
+    int hl = snprintf(head, sizeof head,
+                      "POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                      "Content-Length: %zu\r\n\r\n", path, strlen(body));
+    assert_int_equal(write(fd, head, (size_t)hl), hl);
+    assert_int_equal(write(fd, body, strlen(body)), (ssize_t)strlen(body));
+    return fd;
+}
+
+typedef struct {
+    const td_daemon_t *d;
+    const char *path, *body;
+    td_response_t r;
+} bg_post_t;
+
+static void *bg_post_main(void *p)
+{
+    bg_post_t *b = p;
+    td_post_json(b->d, b->path, b->body, &b->r);
+    return NULL;
+}
+
+static void test_queued_job_dropped(void **state)
+{
+    (void)state;
+    assert_true(have("POST", "/v1/optimal-gait"));
+    assert_true(have("POST", "/v1/connection"));
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--cache off --workers 1 --deadline-ms 600000"), 0);
+    json_decref(td_post_ok(&d, "/v1/optimal-gait", warm_gait, NULL));
+    bg_post_t first = { &d, "/v1/optimal-gait", long_gait, { 0 } };
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, bg_post_main, &first), 0);
+    assert_true(wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
+    /* A second job waits behind it; its client hangs up. */
+    int fd = post_raw(&d, "/v1/connection", small_connection);
+    assert_true(wait_metric(&d, "gaitd_queue_depth", 1, 30) == 1);
+    close(fd);
+    assert_true(wait_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}", 1, 30) == 1);
+    /* It left the queue while the first job still runs: it will never run. */
+    assert_true(td_metric(&d, "gaitd_queue_depth") == 0);
+    assert_true(td_metric(&d, "gaitd_jobs_running") == 1);
+    assert_true(td_metric(&d, "gaitd_connections_suspended") <= 1);
+    pthread_join(t, NULL);
+    assert_int_equal(first.r.status, 200);
+    td_response_free(&first.r);
+    assert_true(td_metric(&d, "gaitd_requests_total{endpoint=\"connection\",status=\"200\"}") < 0);
+    assert_true(td_metric(&d, "gaitd_jobs_late_results_dropped_total") == 0);
+    assert_true(wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_queued_job_dropped),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
