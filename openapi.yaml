@@ -40,6 +40,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Health"}
               example: {status: shutting_down, live: true, ready: false, version: 0.1.0, queue: {depth: 0, capacity: 64, workers: 2, running: 1}, cache: {mode: memory, state: ok}}
+        "400": {$ref: "#/components/responses/BadRequest"}
   /metrics:
     get:
       operationId: getMetrics
@@ -54,7 +55,9 @@ paths:
         gaitd_cache_evictions_total, gaitd_cache_errors_total, gaitd_cache_bytes,
         gaitd_cache_degraded, gaitd_jobs_submitted_total, gaitd_jobs_rejected_total,
         gaitd_jobs_expired_total, gaitd_jobs_cancelled_total,
-        gaitd_jobs_late_results_dropped_total, gaitd_blob_hits_total, gaitd_blob_misses_total.
+        gaitd_jobs_late_results_dropped_total, gaitd_blob_hits_total, gaitd_blob_misses_total,
+        gaitd_cancellations_total{cause}, gaitd_connections_closed_total{reason},
+        gaitd_requests_refused_total{reason}.
       responses:
         "200":
           description: Metrics.
@@ -65,6 +68,7 @@ paths:
                 # HELP gaitd_queue_depth Jobs waiting for a worker.
                 # TYPE gaitd_queue_depth gauge
                 gaitd_queue_depth 0
+        "400": {$ref: "#/components/responses/BadRequest"}
   /openapi.yaml:
     get:
       operationId: getOpenApiDocument
@@ -78,6 +82,7 @@ paths:
             application/yaml:
               schema: {type: string}
               example: "openapi: 3.0.3\n"
+        "400": {$ref: "#/components/responses/BadRequest"}
   # PATHS: connection and models
   /v1/models:
     get:
@@ -103,6 +108,7 @@ paths:
               examples:
                 purcell: {$ref: "#/components/examples/ModelCatalogueAnswer"}
         "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
   /v1/connection:
     post:
@@ -1050,7 +1056,12 @@ components:
         ETag: {$ref: "#/components/headers/ETag"}
         X-Cache: {$ref: "#/components/headers/X-Cache"}
     BadRequest:
-      description: The body is not valid JSON (detail gives line and column).
+      description: |
+        The body is not valid JSON (detail gives line and column), or the
+        request is ambiguous or incomplete HTTP: Content-Length together with
+        Transfer-Encoding, two Content-Lengths that differ, a Transfer-Encoding
+        other than one chunked, or an HTTP/1.1 request without exactly one Host
+        (type urn:gaitd:problem:bad_request).
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1074,7 +1085,9 @@ components:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
     PayloadTooLarge:
-      description: The body is larger than --max-body.
+      description: |
+        The body is larger than --max-body, or holds more than --max-json-values
+        JSON values (counted as it arrives, before it is parsed).
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
