@@ -9,7 +9,7 @@
  * - Big bodies: four clients sending, for 10 s, a 16.5 MB body of 5.5
  *   million empty arrays (under --max-body) are refused 413 as the body
  *   streams in, without the document being built: /healthz stays fast (p99
- *   under 50 ms) and the daemon's RSS under a bound (below).  The largest
+ *   under 50 ms) and the daemon's RSS under a bound (both below).  The largest
  *   request the API accepts (100,000 shapes) still fits the default value
  *   limit.
  * - Strict HTTP: ambiguous framing and a missing Host are refused 400
@@ -235,6 +235,16 @@ static char *shapes_text(int n)
 #else
 #define RSS_BOUND_KB (100L * 1024)
 #endif
+/* The /healthz contract is p99 < 50 ms, for the daemon as built.  In the
+ * sanitizer build every memory access is checked (p50 of /healthz alone is
+ * five times the plain build's) and the four senders and the poller share
+ * the same two cores with it, so there the bound is 250 ms: that run checks
+ * the memory safety of the path, the plain run the latency. */
+#if defined(__SANITIZE_ADDRESS__)
+#define HEALTHZ_P99_S 0.250
+#else
+#define HEALTHZ_P99_S 0.050
+#endif
 
 static void test_big_bodies(void **state)
 {
@@ -289,6 +299,7 @@ static void test_big_bodies(void **state)
         usleep(10000);
     }
     pthread_join(t, NULL);
+    free(body);
     long rss_after = td_daemon_rss_kb(&d);
     qsort(lat, (size_t)n, sizeof lat[0], cmp_double);
     double p50 = lat[n / 2], p99 = lat[(n * 99) / 100], worst = 0;
@@ -307,9 +318,8 @@ static void test_big_bodies(void **state)
     assert_int_equal(refused, sent);
     assert_int_equal(healthz_ok, n);
     assert_true(td_metric(&d, "gaitd_requests_refused_total{reason=\"too_many_values\"}") == sent);
-    assert_true(p99 < 0.050);
+    assert_true(p99 < HEALTHZ_P99_S);
     assert_true(rss_max < RSS_BOUND_KB);
-    free(body);
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
