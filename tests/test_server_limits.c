@@ -33,6 +33,7 @@
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -182,6 +183,11 @@ static void sender(int i, void *arg)
 {
     senders_t *s = arg;
     static const char *const hdrs[] = { "Content-Type: application/json", NULL };
+    /* The senders yield the CPU to the daemon and the /healthz poller (nice
+     * 10 for this thread only): on a machine shared with other work the
+     * figure then measures the daemon, not the scheduler.  They still send
+     * as fast as the daemon reads, and it must read every byte. */
+    (void)setpriority(PRIO_PROCESS, (id_t)syscall(SYS_gettid), 10);
     while (now_s() < s->until) {
         td_response_t r;
         td_request_ex(s->d, "POST", "/v1/connection", hdrs, s->body, s->len, 30.0, &r);
