@@ -73,12 +73,10 @@ static void middle_blocks(const gd_model_t *model, const double k[3][3], const d
         memcpy(out->mss[1], d[0], sizeof d[0]);
         memcpy(out->mss[2], d[1], sizeof d[1]);
     }
-    for (int link = 0; link < 3; link++) {
+    for (int link = 0; order >= 1 && link < 3; link++) {
         double ad[3][3], b[3][2];
         gd_three_link_jacobian(model->links, phi, link, ad, b);
         const double *kk = k[link];
-        if (order < 1)
-            continue;
         for (int d = 0; d < 2; d++) {
             double col[3] = {b[0][d], b[1][d], b[2][d]}, adv[3][3], dad[3][3];
             ad_of_twist(col, adv);
