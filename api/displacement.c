@@ -224,7 +224,7 @@ static const char *least_cost_name(gd_metric_meaning_t meaning)
 
 /* "costs" of the answer; ex is the exact displacement in the request's frame. */
 static json_t *costs_json(const disp_req_t *r, const api_frame_t *fr, const double ex[3],
-                          const api_ctx_t *ctx, api_error_t *err)
+                          const gd_budget_t *budget, api_error_t *err)
 {
     size_t n = r->samples >= 2 ? (size_t)r->samples : GD_COSTS_TIME_LAW_POINTS;
     double (*law)[2] = malloc(n * sizeof *law);
@@ -237,7 +237,7 @@ static json_t *costs_json(const disp_req_t *r, const api_frame_t *fr, const doub
     gd_error_init(&ce);
     json_t *out = NULL, *tl;
     if (gd_costs_of_gait(&r->model, &fr->frame, &r->gait, ex, &r->tol, r->period, n, law,
-                         ctx ? ctx->budget : NULL, &c, &ce) != GD_OK) {
+                         budget, &c, &ce) != GD_OK) {
         costs_error(err, &ce);
         goto done;
     }
@@ -288,7 +288,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     /* one span per method asked for, in the order they run */
     const gd_budget_t *budget = ctx ? ctx->budget : NULL;
     int want_exact = (r->methods & 1u) || r->samples > 0 || r->costs;
-    int nsteps = want_exact + !!(r->methods & 2u) + !!(r->methods & 4u), step = 0;
+    int nsteps = want_exact + !!(r->methods & 2u) + !!(r->methods & 4u) + !!r->costs, step = 0;
     gd_budget_t span;
     double ex[3] = {0}, bvi[3] = {0}, cb[3] = {0}, twist[3] = {0};
     gd_disp_stats_t stats = {0, 0, 0};
@@ -352,7 +352,9 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     if ((r->methods & 2u) && !put(out, "bvi", pose_json(bvi), err))
         goto fail;
     if (r->costs) {
-        json_t *cj = costs_json(r, &fr, ex, ctx, err);
+        /* the last span: the costs run after every method */
+        gd_budget_t costs_span = gd_budget_span(budget, (double)(nsteps - 1) / nsteps, 1.0);
+        json_t *cj = costs_json(r, &fr, ex, &costs_span, err);
         if (!cj || !put(out, "costs", cj, err))
             goto fail;
     }

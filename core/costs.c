@@ -167,6 +167,7 @@ gd_status_t gd_costs_lengths(const gd_curve_t *curve, gd_metric_fn metric, const
         st = gd_error_set(err, GD_EINVAL, "gait", "the gait has no metric length");
         goto done;
     }
+    gd_budget_progress(budget, 1.0, "costs");
     if (cumulative) {
         /* l at breakpoint b is the sum of the pieces before it */
         double run = 0;
@@ -208,13 +209,16 @@ gd_status_t gd_costs_of_gait(const gd_model_t *model, const gd_frame_t *frame,
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the time law");
     gd_curve_t curve = gd_curve_of_gait(gait);
     gd_lengths_t len;
+    /* lengths, then (without g_exact) the displacement: each its span */
+    gd_budget_t lb = gd_budget_span(budget, 0, g_exact ? 1.0 : 0.5);
+    gd_budget_t eb = gd_budget_span(budget, 0.5, 1.0);
     st = gd_costs_lengths(&curve, gd_metric_of_model, model, tol, time_law ? ntimes : 0, cum,
-                          budget, &len, err);
+                          &lb, &len, err);
     double g[3];
     if (st == GD_OK && g_exact)
         memcpy(g, g_exact, sizeof g);
     else if (st == GD_OK)
-        st = gd_displacement_exact(model, frame, gait, tol, budget, g, NULL, NULL, 0, err);
+        st = gd_displacement_exact(model, frame, gait, tol, &eb, g, NULL, NULL, 0, err);
     if (st == GD_OK) {
         out->metric_length = len.metric_length;
         out->coordinate_length = len.coordinate_length;

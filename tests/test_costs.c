@@ -464,6 +464,43 @@ static void test_cancelled_budget(void **state)
     gd_gait_free(&g);
 }
 
+typedef struct {
+    int n, monotone, saw_costs;
+    double last;
+} progress_t;
+
+static void on_progress(void *user, double fraction, const char *phase)
+{
+    progress_t *p = user;
+    if (fraction < p->last)
+        p->monotone = 0;
+    p->last = fraction;
+    p->n++;
+    if (strcmp(phase, "costs") == 0)
+        p->saw_costs = 1;
+}
+
+/* Lengths take the first half of the budget's span, the displacement the
+ * second: progress never goes back and ends at 1. */
+static void test_progress(void **state)
+{
+    (void)state;
+    gd_gait_t g;
+    circle(&g, 1, 0.2, 0, 0.3, GD_DIR_CCW);
+    progress_t p = {0, 1, 0, 0};
+    gd_budget_t b = gd_budget_deadline(0);
+    b.progress = on_progress;
+    b.progress_user = &p;
+    gd_costs_t c;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_costs_of_gait(&purcell, NULL, &g, NULL, NULL, 1, 0, NULL, &b, &c, &e),
+                     GD_OK);
+    assert_true(p.n >= 2 && p.monotone && p.saw_costs);
+    assert_true(p.last == 1.0);
+    gd_gait_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -476,6 +513,7 @@ int main(void)
         cmocka_unit_test(test_scaling_with_units),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_cancelled_budget),
+        cmocka_unit_test(test_progress),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
