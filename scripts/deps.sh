@@ -81,6 +81,15 @@ if [ -n "$missing" ]; then
     $SUDO apt-get install -y -q --no-install-recommends $pkgs
 fi
 
+# tests/test_docker.py reads Debian 12's package lists (apt-cache): make sure
+# they are there even when nothing had to be installed.
+if [ "$profile" = test ] && ! apt-cache madison libc6 2>/dev/null | grep -q bookworm; then
+    echo "deps (test): apt-get update for the package lists" >&2
+    SUDO=""
+    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO apt-get update -q
+fi
+
 # npm packages of the test profile, pinned by tests/tools/package-lock.json
 # and installed into tests/tools/node_modules (nothing global).
 if [ "$profile" = test ] && [ -f "$here/tests/tools/package-lock.json" ]; then
