@@ -1065,6 +1065,7 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:malformed_json", "title": "Bad Request", "status": 400, "detail": "the body is not valid JSON: unexpected token near end of file (line 1, column 9)", "instance": "/v1/connection"}
     Unauthorized:
       description: An API key is configured and the request has none or a wrong one.
       headers:
@@ -1072,11 +1073,13 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:unauthorized", "title": "Unauthorized", "status": 401, "detail": "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>", "instance": "/v1/models"}
     NotFound:
       description: No resource at this path.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:not_found", "title": "Not Found", "status": 404, "detail": "no resource at /v1/nothing", "instance": "/v1/nothing"}
     MethodNotAllowed:
       description: The path exists but not with this method; Allow lists its methods.
       headers:
@@ -1084,6 +1087,7 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:method_not_allowed", "title": "Method Not Allowed", "status": 405, "detail": "/v1/connection does not accept GET (allowed: POST, OPTIONS)", "instance": "/v1/connection"}
     PayloadTooLarge:
       description: |
         The body is larger than --max-body, or holds more than --max-json-values
@@ -1091,16 +1095,19 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:payload_too_large", "title": "Payload Too Large", "status": 413, "detail": "the body has 17000000 bytes; the limit is 16777216", "instance": "/v1/connection"}
     UnsupportedMediaType:
       description: A POST body that is not application/json.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:unsupported_media_type", "title": "Unsupported Media Type", "status": 415, "detail": "the body must be application/json (got text/plain)", "instance": "/v1/connection"}
     UnprocessableEntity:
       description: Valid JSON but a wrong, missing or out-of-range member ("field" names it), or a computation that cannot succeed for this input.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:invalid_field", "title": "Unprocessable Content", "status": 422, "detail": "/shapes/1/1 must be a number", "field": "/shapes/1/1", "instance": "/v1/connection"}
     ServiceUnavailable:
       description: Every worker is busy and the queue is full, or the daemon is shutting down.
       headers:
@@ -1108,11 +1115,13 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:queue_full", "title": "Service Unavailable", "status": 503, "detail": "all 2 workers are busy and the queue of 64 is full; retry later", "instance": "/v1/displacement"}
     GatewayTimeout:
       description: The computation did not finish within --deadline-ms.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:deadline_exceeded", "title": "Gateway Timeout", "status": 504, "detail": "the computation passed its deadline: the PMP shooting: deadline exceeded", "instance": "/v1/optimal-gait"}
   headers:
     # HEADERS: daemon
     ETag:
