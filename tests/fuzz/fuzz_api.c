@@ -11,8 +11,8 @@
  * -fsanitize=fuzzer,address,undefined; every finding is a crash, a leak, UB,
  * or one of the invariants below (abort):
  *   - an answer or a problem, never neither;
- *   - a problem has a 4xx/5xx status, a type and a title; a 422 names a
- *     field that is "" or a JSON pointer ("/...");
+ *   - a problem has a type, and the 4xx/5xx status of that type; a 422
+ *     names a field that is "" or a JSON pointer ("/...");
  *   - an answer is valid JSON (parsed back), has no NaN/Infinity (jansson
  *     refuses to encode them, the parse back refuses them in text) and a
  *     request that parsed has a 64-hex-digit cache key.
@@ -33,6 +33,7 @@
 #include "api.h"
 #include "budget.h"
 #include "cache_key.h"
+#include "problem.h"
 
 #define BUDGET_SECONDS 0.05
 
@@ -54,9 +55,10 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 
 static void check_problem(const api_error_t *err)
 {
-    if (err->status < 400 || err->status > 599 || !err->type[0] || !err->title[0]) {
-        fprintf(stderr, "bad problem: status %d type '%s' title '%s'\n", err->status, err->type,
-                err->title);
+    if (err->type == API_PROBLEM_NONE || err->type >= API_PROBLEM_COUNT || err->status < 400 ||
+        err->status > 599 || err->status != api_problem_status(err->type)) {
+        fprintf(stderr, "bad problem: type %d (%s) with status %d\n", (int)err->type,
+                api_problem_slug(err->type), err->status);
         abort();
     }
     if (err->status == 422 && err->field[0] && err->field[0] != '/') {
