@@ -19,7 +19,10 @@ static td_daemon_t daemon_;
 static int setup(void **state)
 {
     (void)state;
-    return td_daemon_start(&daemon_, "--workers 2");
+    /* The loop-as-gait request (a 308-point polyline, exact and cBVI in
+     * minimum-perturbation coordinates) takes seconds, tens of seconds under
+     * AddressSanitizer on a busy machine: the deadline is not what is tested. */
+    return td_daemon_start(&daemon_, "--workers 2 --deadline-ms 300000");
 }
 
 static int teardown(void **state)

@@ -445,6 +445,13 @@ int td_request_ex(const td_daemon_t *d, const char *method, const char *path,
     curl_easy_setopt(c, CURLOPT_WRITEDATA, &b);
     curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_header);
     curl_easy_setopt(c, CURLOPT_HEADERDATA, out);
+    /* Bodies over 1 MB go with "Expect: 100-continue".  libcurl's default
+     * wait for the answer is 1 s; on a loaded machine the daemon's early 413
+     * can come later, and a body sent meanwhile meets a closed connection
+     * (no answer at all).  Waiting as long as the request may take keeps the
+     * exchange what the test meant it to be. */
+    curl_easy_setopt(c, CURLOPT_EXPECT_100_TIMEOUT_MS,
+                     (long)((timeout_s > 0 ? timeout_s : 60.0) * 1000));
     if (strcmp(method, "HEAD") == 0)
         curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
     else if (strcmp(method, "GET") != 0)
