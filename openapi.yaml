@@ -27,15 +27,21 @@ paths:
       tags: [daemon]
       summary: Liveness and readiness
       description: Never needs the API key.  503 with "ready":false while shutting down.
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: The daemon is up and accepting work.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Health"}
               example: {status: ok, live: true, ready: true, version: 0.1.0, queue: {depth: 0, capacity: 64, workers: 2, running: 0}, cache: {mode: memory, state: ok}}
         "503":
           description: Shutting down (live, not ready).
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Health"}
@@ -58,9 +64,13 @@ paths:
         gaitd_jobs_late_results_dropped_total, gaitd_blob_hits_total, gaitd_blob_misses_total,
         gaitd_cancellations_total{cause}, gaitd_connections_closed_total{reason},
         gaitd_requests_refused_total{reason}.
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: Metrics.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             text/plain:
               schema: {type: string}
@@ -75,9 +85,13 @@ paths:
       security: []   # never needs the API key
       tags: [daemon]
       summary: This document, as built into the daemon
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: The OpenAPI document.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/yaml:
               schema: {type: string}
@@ -96,12 +110,14 @@ paths:
         l_outer / l_middle, and the sign and angle conventions of every answer.
       parameters:
         - {$ref: "#/components/parameters/IfNoneMatch"}
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: The model catalogue.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/ModelCatalogue"}
@@ -141,12 +157,15 @@ paths:
           application/json:
             schema: {$ref: "#/components/schemas/ConnectionRequest"}
             example: {"model": {"preset": "purcell"}, "shapes": [[0, 0], [0.5, -0.5]]}
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: A (and its derivatives) for every shape, in order.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/ConnectionResponse"}
@@ -200,12 +219,15 @@ paths:
           application/json:
             schema: {$ref: "#/components/schemas/DisplacementRequest"}
             example: {"model": {"preset": "purcell"}, "gait": {"type": "circle", "amplitude": 1, "phase": 0.7853981633974483}}
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: The methods asked for, their errors against exact, and the request echo.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/DisplacementResponse"}
@@ -238,12 +260,15 @@ paths:
           application/json:
             schema: {$ref: "#/components/schemas/SweepRequest"}
             example: {"model": {"preset": "purcell"}, "family": "circle", "amplitudes": {"from": 0.5, "to": 2.5, "count": 5}}
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: Per-amplitude results for each method, extrema and zero crossings.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/SweepResponse"}
@@ -283,12 +308,15 @@ paths:
           application/json:
             schema: {$ref: "#/components/schemas/HeightFunctionsRequest"}
             example: {"model": {"preset": "purcell"}, "components": ["x"], "grid": {"phi1": {"from": -2.5, "to": 2.5, "count": 5}, "phi2": {"from": -2.5, "to": 2.5, "count": 5}}}
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: The height functions.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
@@ -340,12 +368,15 @@ paths:
           application/json:
             schema: {$ref: "#/components/schemas/OptimalGaitRequest"}
             example: {"model": {"preset": "purcell"}, "bound": 3.2, "points": 16, "search": {"samples": 4}}
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
       responses:
         "200":
           description: Every extremal found and every failure met.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/OptimalGaitResponse"}
@@ -1055,6 +1086,7 @@ components:
       headers:
         ETag: {$ref: "#/components/headers/ETag"}
         X-Cache: {$ref: "#/components/headers/X-Cache"}
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
     BadRequest:
       description: |
         The body is not valid JSON (detail gives line and column), or the
@@ -1062,6 +1094,8 @@ components:
         Transfer-Encoding, two Content-Lengths that differ, a Transfer-Encoding
         other than one chunked, or an HTTP/1.1 request without exactly one Host
         (type urn:gaitd:problem:bad_request).
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1070,12 +1104,15 @@ components:
       description: An API key is configured and the request has none or a wrong one.
       headers:
         WWW-Authenticate: {schema: {type: string, example: "Bearer realm=\"gaitd\""}, description: "Bearer realm=\"gaitd\""}
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
           example: {"type": "urn:gaitd:problem:unauthorized", "title": "Unauthorized", "status": 401, "detail": "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>", "instance": "/v1/models"}
     NotFound:
       description: No resource at this path.
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1084,6 +1121,7 @@ components:
       description: The path exists but not with this method; Allow lists its methods.
       headers:
         Allow: {schema: {type: string, example: "POST, OPTIONS"}, description: the path's methods}
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1092,18 +1130,24 @@ components:
       description: |
         The body is larger than --max-body, or holds more than --max-json-values
         JSON values (counted as it arrives, before it is parsed).
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
           example: {"type": "urn:gaitd:problem:payload_too_large", "title": "Payload Too Large", "status": 413, "detail": "the body has 17000000 bytes; the limit is 16777216", "instance": "/v1/connection"}
     UnsupportedMediaType:
       description: A POST body that is not application/json.
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
           example: {"type": "urn:gaitd:problem:unsupported_media_type", "title": "Unsupported Media Type", "status": 415, "detail": "the body must be application/json (got text/plain)", "instance": "/v1/connection"}
     UnprocessableEntity:
       description: Valid JSON but a wrong, missing or out-of-range member ("field" names it), or a computation that cannot succeed for this input.
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1112,12 +1156,15 @@ components:
       description: Every worker is busy and the queue is full, or the daemon is shutting down.
       headers:
         Retry-After: {$ref: "#/components/headers/Retry-After"}
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
           example: {"type": "urn:gaitd:problem:queue_full", "title": "Service Unavailable", "status": 503, "detail": "all 2 workers are busy and the queue of 64 is full; retry later", "instance": "/v1/displacement"}
     GatewayTimeout:
       description: The computation did not finish within --deadline-ms.
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1130,13 +1177,29 @@ components:
         (GET: the path) and the body, in hex.  Equal requests get equal ETags.
       schema: {type: string, pattern: '^"[0-9a-f]{64}"$', example: '"1b838b47cdaeb512025636055a2303b63fa642a5c06b76744bfff004aec2a76d"'}
     X-Cache:
-      description: HIT when the answer came from the cache (memory or SQLite), MISS when it was computed for this request.
-      schema: {type: string, enum: [HIT, MISS]}
+      description: HIT when the answer came from the cache (memory or SQLite), MISS when it was computed for this request, BYPASS when the daemon runs with --cache off (computed, nothing looked up or stored).
+      schema: {type: string, enum: [HIT, MISS, BYPASS]}
+    X-Request-Id:
+      description: |
+        The request's id, also in every log line of the request (request_id=...):
+        the client's X-Request-Id when it sent a valid one (1 to 128 characters of
+        A-Z a-z 0-9 . _ ~ : -), else 32 lowercase hex digits (128 random bits) the
+        daemon made.
+      schema: {type: string, pattern: '^[A-Za-z0-9._~:-]{1,128}$', example: 0af7651916cd43dd8448eb211c80319c}
     Retry-After:
       description: Seconds after which the request may be retried.
       schema: {type: integer, minimum: 0, example: 1}
   parameters:
     # PARAMETERS: daemon
+    XRequestId:
+      name: X-Request-Id
+      in: header
+      required: false
+      description: |
+        An id of the client's choosing (1 to 128 characters of A-Z a-z 0-9 . _ ~ : -),
+        echoed in the answer's X-Request-Id and written in the request's log lines;
+        any other value is replaced by a generated id (never refused).
+      schema: {type: string, example: 0af7651916cd43dd8448eb211c80319c}
     IfNoneMatch:
       name: If-None-Match
       in: header

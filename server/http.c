@@ -14,11 +14,13 @@
 #include <netdb.h>
 #include <pthread.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/resource.h>
+#include <sys/random.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -34,6 +36,14 @@
 /* A request or answer this large makes the allocator give memory back to the
  * system once it is done (malloc_trim on the watcher thread). */
 #define TRIM_AFTER_BYTES (1u << 20)
+
+/* X-Request-Id: a client's id is kept when it has 1 to REQUEST_ID_MAX
+ * characters of [A-Za-z0-9._~:-] (a UUID, a W3C traceparent, a proxy's
+ * hex id all qualify; it goes into log lines and headers unquoted, so
+ * nothing else is accepted); otherwise the daemon makes one. */
+#define REQUEST_ID_MAX 128
+_Static_assert(REQUEST_ID_MAX + 64 + 32 <= sizeof ((srv_job_t *)0)->log_ctx,
+               "a job's log context holds the request's");
 
 /* PH_DEFER: a request without a declared JSON body is answered on the
  * second call: libmicrohttpd 0.9.75 closes the connection after a response
@@ -58,17 +68,21 @@ typedef struct {
     srv_conn_t *conn;         /* the connection's watch slot (NULL when untracked) */
     srv_job_t *job;           /* the connection's reference */
     int suspended;            /* counted in n_suspended, not yet resumed and answered */
+    const char *problem;      /* the problem type's slug of a 4xx/5xx answer, or NULL */
+    char request_id[REQUEST_ID_MAX + 1]; /* X-Request-Id: the client's if valid, else generated */
+    char client[64];          /* peer address and port */
+    char log_ctx[224];        /* "request_id=... client=..." for srv_log_context */
 } req_t;
 
 /* An inline GET endpoint's answer, computed once and then served from a
- * persistent buffer by a shared response object (the hot path). */
+ * persistent buffer (the hot path).  Each answer gets its own response
+ * object over that buffer, since it carries its own X-Request-Id. */
 typedef struct {
     pthread_mutex_t mu;
     int ready;
     char *body;
     size_t len;
     char etag[68];
-    struct MHD_Response *resp;
 } memo_t;
 
 static srv_config_t cfg;
@@ -79,8 +93,9 @@ static long n_active;              /* atomic: requests between first call and co
 static memo_t *memos;
 static size_t n_endpoints;
 
-static const char *const cors_allow_headers = "Authorization, X-API-Key, Content-Type, If-None-Match";
-static const char *const cors_expose_headers = "ETag, X-Cache, Retry-After";
+static const char *const cors_allow_headers =
+    "Authorization, X-API-Key, Content-Type, If-None-Match, X-Request-Id";
+static const char *const cors_expose_headers = "ETag, X-Cache, Retry-After, X-Request-Id";
 
 /* ---- small helpers ---- */
 
@@ -97,6 +112,63 @@ static size_t value_len(const char *v)
     while (n > 0 && (v[n - 1] == ' ' || v[n - 1] == '\t'))
         n--;
     return n;
+}
+
+static int valid_request_id(const char *v)
+{
+    size_t n = value_len(v);
+    if (n == 0 || n > REQUEST_ID_MAX)
+        return 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned char ch = (unsigned char)v[i];
+        if (!((ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
+              ch == '.' || ch == '_' || ch == '~' || ch == ':' || ch == '-'))
+            return 0;
+    }
+    return 1;
+}
+
+/* 128 random bits in hex.  Each thread keeps a xorshift128+ generator
+ * seeded from getrandom(): ids need to be unique, not secret, and this
+ * spares a system call per request. */
+static void new_request_id(char out[33])
+{
+    static __thread uint64_t s0, s1;
+    if (!s0 && !s1) {
+        uint64_t seed[2] = {0, 0};
+        if (getrandom(seed, sizeof seed, GRND_NONBLOCK) != (ssize_t)sizeof seed) {
+            seed[0] = (uint64_t)(srv_wall_time() * 1e9) ^ (uint64_t)(uintptr_t)&s0;
+            seed[1] = (uint64_t)pthread_self() * 0x9e3779b97f4a7c15ull;
+        }
+        s0 = seed[0] | 1;
+        s1 = seed[1];
+    }
+    for (int half = 0; half < 2; half++) {
+        uint64_t x = s0, y = s1;
+        s0 = y;
+        x ^= x << 23;
+        s1 = x ^ y ^ (x >> 17) ^ (y >> 26);
+        snprintf(out + 16 * half, 17, "%016llx", (unsigned long long)(s1 + y));
+    }
+}
+
+/* The peer as "a.b.c.d:port" or "[v6]:port" ("-" when unknown). */
+static void client_address(struct MHD_Connection *c, char *out, size_t len)
+{
+    const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+    char host[INET6_ADDRSTRLEN] = "";
+    const struct sockaddr *sa = i ? i->client_addr : NULL;
+    if (sa && sa->sa_family == AF_INET) {
+        const struct sockaddr_in *a = (const struct sockaddr_in *)sa;
+        inet_ntop(AF_INET, &a->sin_addr, host, sizeof host);
+        snprintf(out, len, "%s:%u", host, (unsigned)ntohs(a->sin_port));
+    } else if (sa && sa->sa_family == AF_INET6) {
+        const struct sockaddr_in6 *a = (const struct sockaddr_in6 *)sa;
+        inet_ntop(AF_INET6, &a->sin6_addr, host, sizeof host);
+        snprintf(out, len, "[%s]:%u", host, (unsigned)ntohs(a->sin6_port));
+    } else {
+        snprintf(out, len, "-");
+    }
 }
 
 /* The first la bytes of a equal b, in time independent of where they differ. */
@@ -210,6 +282,7 @@ static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
 {
     rq->status = status;
     rq->phase = PH_ANSWERED;
+    MHD_add_response_header(resp, "X-Request-Id", rq->request_id);
     /* Counted before the answer can reach the client, so a client that
      * reads /metrics right after its answer sees it counted. */
     srv_metrics_request(rq->route, status, srv_mono_time() - rq->t0);
@@ -259,6 +332,9 @@ static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status,
     if (etag)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
     if (xcache) {
+        /* --cache off: nothing is looked up or stored */
+        if (strcmp(srv_cache_mode(), "off") == 0)
+            xcache = "BYPASS";
         MHD_add_response_header(resp, "X-Cache", xcache);
         rq->cache = xcache;
     }
@@ -305,6 +381,7 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "application/problem+json");
     if (h1 && v1)
         MHD_add_response_header(resp, h1, v1);
+    rq->problem = api_problem_slug(err->type);
     add_common(c, resp);
     enum MHD_Result r = queue(c, rq, status, resp);
     MHD_destroy_response(resp);
@@ -532,22 +609,13 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
         memo_t *m = &memos[idx];
         pthread_mutex_lock(&m->mu);
         if (!m->ready) {
-            struct MHD_Response *r = MHD_create_response_from_buffer(len, body, MHD_RESPMEM_PERSISTENT);
-            if (r) {
-                MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
-                MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, etag);
-                MHD_add_response_header(r, "X-Cache", "HIT");
-                if (cors_varies())
-                    MHD_add_response_header(r, "Vary", "Origin");
-                m->resp = r;
-                m->body = body;
-                m->len = len;
-                snprintf(m->etag, sizeof m->etag, "%s", etag);
-                __atomic_store_n(&m->ready, 1, __ATOMIC_RELEASE);
-                pthread_mutex_unlock(&m->mu);
-                return send_buf(c, rq, 200, "application/json", body, len, MHD_RESPMEM_PERSISTENT,
-                                etag, "MISS");
-            }
+            m->body = body;
+            m->len = len;
+            snprintf(m->etag, sizeof m->etag, "%s", etag);
+            __atomic_store_n(&m->ready, 1, __ATOMIC_RELEASE);
+            pthread_mutex_unlock(&m->mu);
+            return send_buf(c, rq, 200, "application/json", body, len, MHD_RESPMEM_PERSISTENT,
+                            etag, "MISS");
         }
         pthread_mutex_unlock(&m->mu);
     }
@@ -568,9 +636,6 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
             memo_t *m = &memos[idx];
             if (etag_matches(c, m->etag))
                 return send_not_modified(c, rq, m->etag, "HIT");
-            rq->cache = "HIT";
-            if (!hdr(c, "Origin") && !__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
-                return queue(c, rq, 200, m->resp);
             return send_buf(c, rq, 200, "application/json", m->body, m->len, MHD_RESPMEM_PERSISTENT,
                             m->etag, "HIT");
         }
@@ -626,6 +691,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
             ep->free_req(req);
         return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "out of memory");
     }
+    snprintf(job->log_ctx, sizeof job->log_ctx, "%s", rq->log_ctx);
     if (srv_pool_submit(job, on_before_enqueue) != 0) {
         srv_job_unref(job);
         if (__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
@@ -889,6 +955,22 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
     return serve_endpoint(c, rq);
 }
 
+/* The request's id and client, for its headers and every log line. */
+static void start_trace(struct MHD_Connection *c, req_t *rq)
+{
+    const char *id = hdr(c, "X-Request-Id");
+    if (id && valid_request_id(id)) {
+        size_t n = value_len(id);
+        memcpy(rq->request_id, id, n);
+        rq->request_id[n] = '\0';
+    } else {
+        new_request_id(rq->request_id);
+    }
+    client_address(c, rq->client, sizeof rq->client);
+    snprintf(rq->log_ctx, sizeof rq->log_ctx, "request_id=%s client=%s", rq->request_id, rq->client);
+    srv_log_context(rq->log_ctx);
+}
+
 static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *url,
                                const char *method, const char *version, const char *upload_data,
                                size_t *upload_data_size, void **con_cls)
@@ -910,6 +992,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         for (char *p = rq->path; *p; p++)
             if (*p == '"' || (unsigned char)*p < 0x20 || *p == 0x7f)
                 *p = '?';
+        start_trace(c, rq);
         rq->conn = conn_watch(c);
         int has_body = 0;
         char why[128];
@@ -1000,6 +1083,27 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     return MHD_YES;
 }
 
+/* The handler with the request's log context set for what it logs (a new
+ * request's is set once its id is known). */
+static enum MHD_Result traced_handler(void *cls, struct MHD_Connection *c, const char *url,
+                                      const char *method, const char *version,
+                                      const char *upload_data, size_t *upload_data_size,
+                                      void **con_cls)
+{
+    const req_t *rq = *con_cls;
+    srv_log_context(rq ? rq->log_ctx : NULL);
+    enum MHD_Result r = handler(cls, c, url, method, version, upload_data, upload_data_size, con_cls);
+    srv_log_context(NULL);
+    return r;
+}
+
+/* Answers at info, 5xx at warn (the service was busy, stopping or slow) or
+ * error (500: a fault of the daemon). */
+static const char *answer_level(int status)
+{
+    return status == 500 ? "error" : status >= 500 ? "warn" : "info";
+}
+
 static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
                       enum MHD_RequestTerminationCode toe)
 {
@@ -1011,9 +1115,19 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     double dt = srv_mono_time() - rq->t0;
     if (cfg.log_requests) {
         long us = (long)(dt * 1e6 + 0.5);
-        srv_log_request("method=%s path=\"%s\" status=%d dur_ms=%ld.%03ld cache=%s%s", rq->method,
-                rq->path, rq->status, us / 1000, us % 1000, rq->cache,
-                toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
+        /* A 4xx/5xx made without send_problem (the embedded files' 404
+         * and 405) still names its type. */
+        const char *problem = rq->problem;
+        if (!problem && rq->status >= 400)
+            problem = api_problem_slug(rq->status == 404   ? API_PROBLEM_NOT_FOUND
+                                       : rq->status == 405 ? API_PROBLEM_METHOD_NOT_ALLOWED
+                                                           : API_PROBLEM_INTERNAL);
+        srv_log_request(answer_level(rq->status),
+                        "method=%s path=\"%s\" status=%d dur_ms=%ld.%03ld cache=%s%s%s request_id=%s "
+                        "client=%s%s", rq->method, rq->path, rq->status, us / 1000, us % 1000,
+                        rq->cache, problem ? " problem=" : "", problem ? problem : "",
+                        rq->request_id, rq->client,
+                        toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
     }
     leave_suspended(rq);
     if (rq->cap >= TRIM_AFTER_BYTES || rq->len >= TRIM_AFTER_BYTES || rq->too_large ||
@@ -1125,7 +1239,7 @@ int srv_http_start(const srv_config_t *c)
                      MHD_USE_ITC | MHD_USE_ERROR_LOG | MHD_USE_TURBO;
     if (ai->ai_family == AF_INET6)
         flags |= MHD_USE_IPv6;
-    mhd = MHD_start_daemon(flags, (uint16_t)cfg.port, NULL, NULL, handler, NULL,
+    mhd = MHD_start_daemon(flags, (uint16_t)cfg.port, NULL, NULL, traced_handler, NULL,
                            MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
                            MHD_OPTION_SOCK_ADDR, ai->ai_addr,
                            MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg.http_threads,
@@ -1180,8 +1294,6 @@ void srv_http_stop(void)
     /* After MHD_stop_daemon: no connection is open, none will be. */
     srv_watch_stop();
     for (size_t i = 0; memos && i < n_endpoints; i++) {
-        if (memos[i].resp)
-            MHD_destroy_response(memos[i].resp);
         free(memos[i].body);
         pthread_mutex_destroy(&memos[i].mu);
     }

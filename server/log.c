@@ -20,6 +20,12 @@ static char *buf = bufs[0];     /* filling, under mu */
 static size_t buf_len;
 static int running, stopping;
 static pthread_t flusher;
+static __thread const char *log_ctx;
+
+void srv_log_context(const char *ctx)
+{
+    log_ctx = ctx && ctx[0] ? ctx : NULL;
+}
 
 double srv_wall_time(void)
 {
@@ -99,6 +105,13 @@ void srv_log(const char *level, const char *fmt, ...)
     va_start(ap, fmt);
     size_t len = format_line(line, sizeof line, level, fmt, ap);
     va_end(ap);
+    if (log_ctx) {
+        /* " <context>" goes before the newline, cut to fit the line */
+        len--;
+        int m = snprintf(line + len, sizeof line - len - 1, " %s", log_ctx);
+        len += m < 0 ? 0 : (size_t)m > sizeof line - len - 2 ? sizeof line - len - 2 : (size_t)m;
+        line[len++] = '\n';
+    }
     pthread_mutex_lock(&mu);
     flush_locked();
     pthread_mutex_lock(&out_mu);
@@ -107,12 +120,12 @@ void srv_log(const char *level, const char *fmt, ...)
     pthread_mutex_unlock(&out_mu);
 }
 
-void srv_log_request(const char *fmt, ...)
+void srv_log_request(const char *level, const char *fmt, ...)
 {
     char line[1024];
     va_list ap;
     va_start(ap, fmt);
-    size_t len = format_line(line, sizeof line, "info", fmt, ap);
+    size_t len = format_line(line, sizeof line, level, fmt, ap);
     va_end(ap);
     pthread_mutex_lock(&mu);
     if (!running || buf_len + len > BUF_CAP)

@@ -134,6 +134,7 @@ static int settle(srv_job_t *j, srv_job_state_t final)
 static void run_job(srv_job_t *j)
 {
     api_ctx_t ctx = { hooks.store, hooks.blob_get, hooks.blob_put, &j->budget };
+    srv_log_context(j->log_ctx);
     api_error_t err;
     api_error_init(&err);
     char *body = NULL;
@@ -188,6 +189,7 @@ static void run_job(srv_job_t *j)
             srv_metrics_inc(SRV_CTR_JOBS_LATE_DROPPED);
         free(body);
     }
+    srv_log_context(NULL);
 }
 
 static void *worker_main(void *arg)

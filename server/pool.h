@@ -53,6 +53,7 @@ struct srv_job {
     /* Called once, outside the pool lock, when the state leaves QUEUED/RUNNING. */
     void (*finish)(srv_job_t *job);
     void *conn;                     /* the suspended MHD connection */
+    char log_ctx[224];              /* the request's log context, for the worker's log lines */
     srv_job_t *qnext;               /* queue link */
     srv_job_t *iprev, *inext;       /* in-flight list (deadline timer) */
 };

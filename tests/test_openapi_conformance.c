@@ -143,7 +143,7 @@ static void record(const td_daemon_t *d, const char *name, const char *method, c
     /* The headers the document must describe where they occur (the validator
      * checks each against its response's documented headers), and the names
      * of the request headers sent (documented parameters or credentials). */
-    static const char *const answer_headers[] = {"ETag", "X-Cache", "Retry-After",
+    static const char *const answer_headers[] = {"ETag", "X-Cache", "Retry-After", "X-Request-Id",
                                                  "WWW-Authenticate", "Allow"};
     json_t *hs = json_object();
     for (size_t i = 0; i < sizeof answer_headers / sizeof *answer_headers; i++) {

@@ -191,8 +191,9 @@ static void test_cache_off(void **state)
     assert_int_equal(td_daemon_start(&d, "--cache off"), 0);
     char *body = connection_body(10, 3, 0);
     td_response_t a, b;
-    post(&d, body, 200, "MISS", &a);
-    post(&d, body, 200, "MISS", &b);
+    /* Nothing is looked up or stored: both are BYPASS, computed each time. */
+    post(&d, body, 200, "BYPASS", &a);
+    post(&d, body, 200, "BYPASS", &b);
     assert_memory_equal(a.body, b.body, a.body_len);
     td_response_free(&a);
     td_response_free(&b);
@@ -817,7 +818,7 @@ static void test_old_schema_rows_are_misses(void **state)
     td_daemon_t d;
     td_response_t want, r;
     assert_int_equal(td_daemon_start(&d, "--cache off"), 0);
-    post(&d, body, 200, "MISS", &want);
+    post(&d, body, 200, "BYPASS", &want);
     assert_int_equal(td_daemon_stop(&d), 0);
     const char *etag = td_header(&want, "ETag");
     assert_non_null(etag);

@@ -1,0 +1,273 @@
+/* test_server_request_id: tracing through the real daemon.  Every answer
+ * carries X-Request-Id (the client's when it is 1 to 128 characters of
+ * [A-Za-z0-9._~:-], else 32 hex digits the daemon makes), every request log
+ * line carries request_id=, client= and, for 4xx/5xx, problem= with the
+ * answer's problem type; 5xx lines are level=warn or error; X-Cache is
+ * BYPASS with --cache off; CORS exposes X-Request-Id.  Expected values come
+ * from the contract the README documents (Logs, Request ids). */
+#define _GNU_SOURCE
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <ctype.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "daemon.h"
+
+static const char *const json_ct[] = { "Content-Type: application/json", NULL };
+
+static const char *const sweep_body =
+    "{\"model\":{\"preset\":\"purcell\"},\"family\":\"circle\","
+    "\"amplitudes\":{\"from\":0.1,\"to\":0.5,\"count\":3}}";
+
+static int is_generated_id(const char *id)
+{
+    if (!id || strlen(id) != 32)
+        return 0;
+    for (const char *p = id; *p; p++)
+        if (!isxdigit((unsigned char)*p) || isupper((unsigned char)*p))
+            return 0;
+    return 1;
+}
+
+/* The request log line carrying request_id=<id> (malloc'd copy), or NULL. */
+static char *log_line_of(const char *log, const char *id)
+{
+    char needle[200];
+    snprintf(needle, sizeof needle, " request_id=%s ", id);
+    const char *hit = strstr(log, needle);
+    while (hit && !strstr(hit, "\n"))
+        hit = NULL;
+    if (!hit)
+        return NULL;
+    const char *start = hit;
+    while (start > log && start[-1] != '\n')
+        start--;
+    const char *end = strchr(hit, '\n');
+    return strndup(start, (size_t)(end - start));
+}
+
+/* The daemon writes request lines in batches (every 100 ms) and removes
+ * its log when stopped: poll the log for the line (up to 10 s, then NULL). */
+static char *wait_log_line(const td_daemon_t *d, const char *id)
+{
+    for (int i = 0; i < 1000; i++) {
+        char *log = td_daemon_log(d);
+        char *line = log_line_of(log, id);
+        free(log);
+        if (line)
+            return line;
+        usleep(10000);
+    }
+    return NULL;
+}
+
+static void request_with_id(const td_daemon_t *d, const char *method, const char *path,
+                            const char *id, const char *body, td_response_t *r)
+{
+    char h[300];
+    snprintf(h, sizeof h, "X-Request-Id: %s", id);
+    const char *headers[] = { h, "Content-Type: application/json", NULL };
+    assert_int_equal(td_request(d, method, path, headers, body, r), 0);
+}
+
+static void test_client_id_kept(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--workers 1"), 0);
+    /* One id per kind of answer: inline GET, a computation in the pool, a
+     * 422, a 404, a preflight, a 405. */
+    struct {
+        const char *method, *path, *id, *body;
+        long status;
+        const char *problem;
+    } cases[] = {
+        { "GET", "/v1/models", "a", NULL, 200, NULL },
+        { "POST", "/v1/sweep", "0af7651916cd43dd8448eb211c80319c", NULL, 200, NULL },
+        { "POST", "/v1/sweep", "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01",
+          "{\"radius\":1}", 422, "unknown_member" },
+        { "GET", "/no/such/thing", "req.1_x~y:z", NULL, 404, "not_found" },
+        { "OPTIONS", "/v1/sweep", "Z-9", NULL, 204, NULL },
+        { "DELETE", "/v1/sweep", "trace:delete", NULL, 405, "method_not_allowed" },
+    };
+    size_t n = sizeof cases / sizeof *cases;
+    for (size_t i = 0; i < n; i++) {
+        td_response_t r;
+        const char *body = cases[i].body ? cases[i].body
+                           : strcmp(cases[i].method, "POST") == 0 ? sweep_body : NULL;
+        request_with_id(&d, cases[i].method, cases[i].path, cases[i].id, body, &r);
+        assert_int_equal(r.status, cases[i].status);
+        assert_non_null(td_header(&r, "X-Request-Id"));
+        assert_string_equal(td_header(&r, "X-Request-Id"), cases[i].id);
+        td_response_free(&r);
+    }
+    /* The longest accepted id: 128 characters. */
+    char longest[129];
+    memset(longest, 'k', 128);
+    longest[128] = '\0';
+    td_response_t r;
+    request_with_id(&d, "GET", "/healthz", longest, NULL, &r);
+    assert_string_equal(td_header(&r, "X-Request-Id"), longest);
+    td_response_free(&r);
+
+    for (size_t i = 0; i < n; i++) {
+        char *line = wait_log_line(&d, cases[i].id);
+        if (!line)
+            fprintf(stderr, "no log line with request_id=%s\n", cases[i].id);
+        assert_non_null(line);
+        char status[32];
+        snprintf(status, sizeof status, " status=%ld ", cases[i].status);
+        assert_non_null(strstr(line, status));
+        assert_non_null(strstr(line, " client=127.0.0.1:"));
+        assert_non_null(strstr(line, " level=info "));
+        if (cases[i].problem) {
+            char want[64];
+            snprintf(want, sizeof want, " problem=%s ", cases[i].problem);
+            assert_non_null(strstr(line, want));
+        } else {
+            assert_null(strstr(line, " problem="));
+        }
+        free(line);
+    }
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+static void test_invalid_ids_replaced(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--workers 1"), 0);
+    char too_long[130];
+    memset(too_long, 'k', 129);
+    too_long[129] = '\0';
+    const char *bad[] = { too_long, "has space", "quote\"d", "semi;colon", "slash/ed", "=" };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        td_response_t r;
+        request_with_id(&d, "GET", "/v1/models", bad[i], NULL, &r);
+        assert_int_equal(r.status, 200);
+        const char *id = td_header(&r, "X-Request-Id");
+        if (!is_generated_id(id))
+            fprintf(stderr, "sent %s, got X-Request-Id %s\n", bad[i], id ? id : "(none)");
+        assert_true(is_generated_id(id));
+        td_response_free(&r);
+    }
+    /* Without one: a generated id on every answer, a different one each
+     * time (128 random bits: a repeat among 200 has probability < 1e-34). */
+    enum { N = 200 };
+    static char ids[N][33];
+    for (int i = 0; i < N; i++) {
+        td_response_t r;
+        assert_int_equal(td_get(&d, i % 2 ? "/v1/models" : "/healthz", &r), 0);
+        const char *id = td_header(&r, "X-Request-Id");
+        assert_true(is_generated_id(id));
+        memcpy(ids[i], id, 33);
+        td_response_free(&r);
+    }
+    for (int i = 0; i < N; i++)
+        for (int j = i + 1; j < N; j++)
+            assert_string_not_equal(ids[i], ids[j]);
+    char *line = wait_log_line(&d, ids[N - 1]);
+    assert_non_null(line);
+    assert_non_null(strstr(line, "path=\"/v1/models\""));
+    free(line);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+/* A job past its deadline is a 504: its line is level=warn with the type. */
+static void test_5xx_logged_as_warning(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    /* A 1 ms deadline and a sweep of 400 amplitudes (some 0.1 s of work,
+     * measured 0.2 s): the deadline passes first. */
+    assert_int_equal(td_daemon_start(&d, "--workers 1 --deadline-ms 1 --cache off"), 0);
+    td_response_t r;
+    request_with_id(&d, "POST", "/v1/sweep", "slow-one",
+                    "{\"model\":{\"preset\":\"purcell\"},\"family\":\"circle\","
+                    "\"amplitudes\":{\"from\":0.01,\"to\":1.5,\"count\":400}}", &r);
+    if (r.status != 504)
+        fprintf(stderr, "expected 504, got %ld: %.300s\n", r.status, r.body);
+    assert_int_equal(r.status, 504);
+    assert_string_equal(td_header(&r, "X-Request-Id"), "slow-one");
+    json_t *p = td_assert_problem(&r, 504, NULL);
+    assert_string_equal(json_string_value(json_object_get(p, "type")),
+                        "urn:gaitd:problem:deadline_exceeded");
+    json_decref(p);
+    td_response_free(&r);
+    char *line = wait_log_line(&d, "slow-one");
+    assert_non_null(line);
+    assert_non_null(strstr(line, " level=warn "));
+    assert_non_null(strstr(line, " status=504 "));
+    assert_non_null(strstr(line, " problem=deadline_exceeded "));
+    free(line);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+static void test_cache_bypass(void **state)
+{
+    (void)state;
+    td_daemon_t off, on;
+    assert_int_equal(td_daemon_start(&off, "--workers 1 --cache off"), 0);
+    assert_int_equal(td_daemon_start(&on, "--workers 1"), 0);
+    for (int i = 0; i < 2; i++) {
+        td_response_t r;
+        assert_int_equal(td_request(&off, "POST", "/v1/sweep", json_ct, sweep_body, &r), 0);
+        assert_int_equal(r.status, 200);
+        assert_string_equal(td_header(&r, "X-Cache"), "BYPASS");
+        td_response_free(&r);
+        assert_int_equal(td_get(&off, "/v1/models", &r), 0);
+        assert_string_equal(td_header(&r, "X-Cache"), "BYPASS");
+        td_response_free(&r);
+        /* With the cache on: computed, then found. */
+        assert_int_equal(td_request(&on, "POST", "/v1/sweep", json_ct, sweep_body, &r), 0);
+        assert_int_equal(r.status, 200);
+        assert_string_equal(td_header(&r, "X-Cache"), i == 0 ? "MISS" : "HIT");
+        td_response_free(&r);
+    }
+    assert_int_equal(td_daemon_stop(&off), 0);
+    assert_int_equal(td_daemon_stop(&on), 0);
+}
+
+static void test_cors_exposes_request_id(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--workers 1 --cors-origins https://a.example"), 0);
+    static const char *const simple[] = { "Origin: https://a.example", NULL };
+    td_response_t r;
+    assert_int_equal(td_request(&d, "GET", "/v1/models", simple, NULL, &r), 0);
+    const char *ex = td_header(&r, "Access-Control-Expose-Headers");
+    assert_non_null(ex);
+    assert_non_null(strcasestr(ex, "X-Request-Id"));
+    td_response_free(&r);
+    static const char *const pre[] = { "Origin: https://a.example",
+                                       "Access-Control-Request-Method: POST",
+                                       "Access-Control-Request-Headers: content-type, x-request-id",
+                                       NULL };
+    assert_int_equal(td_request(&d, "OPTIONS", "/v1/sweep", pre, NULL, &r), 0);
+    assert_int_equal(r.status, 204);
+    const char *ah = td_header(&r, "Access-Control-Allow-Headers");
+    assert_non_null(ah);
+    assert_non_null(strcasestr(ah, "X-Request-Id"));
+    td_response_free(&r);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_client_id_kept),
+        cmocka_unit_test(test_invalid_ids_replaced),
+        cmocka_unit_test(test_5xx_logged_as_warning),
+        cmocka_unit_test(test_cache_bypass),
+        cmocka_unit_test(test_cors_exposes_request_id),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
