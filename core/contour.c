@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sparse.h"
+#include "internal/sparse.h"
 
 typedef struct {
     int nx, ny;

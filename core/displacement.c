@@ -30,7 +30,7 @@
 #include "displacement.h"
 #include "internal/ode.h"
 #include "internal/quadrature.h"
-#include "se2.h"
+#include "internal/se2.h"
 
 void gd_disp_tol_default(gd_disp_tol_t *tol)
 {

@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "curvature.h"
-#include "sparse.h"
+#include "internal/sparse.h"
 
 double gd_axis_node(const gd_axis_t *a, int i)
 {

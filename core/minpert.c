@@ -26,7 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sparse.h"
+#include "internal/sparse.h"
 
 #define GAUSS_PER_CELL 4
 

@@ -25,7 +25,7 @@
 #include <string.h>
 
 #include "pmp.h"
-#include "roots.h"
+#include "internal/roots.h"
 
 /* Progress of gd_pmp_solve: the search (scan and refinement of every goal),
  * then the solutions (quarter, re-integration, check), then the comparison

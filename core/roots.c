@@ -5,7 +5,7 @@
 #include <math.h>
 #include <stddef.h>
 
-#include "roots.h"
+#include "internal/roots.h"
 
 static gd_status_t eval_checked(gd_scalar_fn f, void *data, double x, double *fx, gd_error_t *err)
 {

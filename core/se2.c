@@ -1,7 +1,7 @@
 /* se2: SE(2) poses and twists (see se2.h).  The exponential is the exact
  * solution of dg/dt = g xi^ for constant xi, which the displacement and frame
  * code use to integrate body velocities (paper eq. full_connection). */
-#include "se2.h"
+#include "internal/se2.h"
 
 #include <math.h>
 

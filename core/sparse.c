@@ -1,7 +1,7 @@
 /* sparse: CSR matrices and Jacobi-preconditioned conjugate gradients
  * (core/sparse.h), used by core/minpert for the weak forms of its two
  * minimisation steps. */
-#include "sparse.h"
+#include "internal/sparse.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "roots.h"
+#include "internal/roots.h"
 #include "sweep.h"
 
 #define MAX_BRENT_ITER 200

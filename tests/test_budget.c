@@ -26,7 +26,7 @@
 #include "height.h"
 #include "minpert.h"
 #include "pmp.h"
-#include "roots.h"
+#include "internal/roots.h"
 #include "sweep.h"
 
 static gd_model_t purcell(void)

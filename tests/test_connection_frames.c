@@ -22,7 +22,7 @@
 #include <cmocka.h>
 
 #include "connection.h"
-#include "se2.h"
+#include "internal/se2.h"
 
 static const gd_model_t models[] = {
     {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}},

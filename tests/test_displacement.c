@@ -25,7 +25,7 @@
 #include <cmocka.h>
 
 #include "displacement.h"
-#include "roots.h"
+#include "internal/roots.h"
 
 #define TWO_PI 6.283185307179586
 

@@ -29,7 +29,7 @@
 #include "displacement.h"
 #include "gait.h"
 #include "pmp.h"
-#include "roots.h"
+#include "internal/roots.h"
 
 static gd_model_t purcell(void)
 {

@@ -12,7 +12,7 @@
 
 #include <cmocka.h>
 
-#include "se2.h"
+#include "internal/se2.h"
 
 static const gd_se2_t samples[] = {
     {0, 0, 0}, {1.5, -0.3, 0.7}, {-2, 4, -2.9}, {0.1, 0.2, 3.1}, {3, -1, 1e-6},

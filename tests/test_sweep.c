@@ -26,7 +26,7 @@
 
 #include <cmocka.h>
 
-#include "roots.h"
+#include "internal/roots.h"
 #include "sweep.h"
 
 static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},

@@ -24,7 +24,7 @@
 
 #include "internal/three_link.h"
 #include "model.h"
-#include "se2.h"
+#include "internal/se2.h"
 
 static const double shapes[][2] = {{0, 0}, {0.4, -0.3}, {1.2, 0.9}, {-2, 1.5}, {2.9, -2.7}};
 static const double links_set[][3] = {{1, 1, 1}, {0.6, 1.3, 0.9}, {1.0 / 3, 1, 1.0 / 3}};
