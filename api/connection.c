@@ -25,7 +25,9 @@
 #include "connection.h"
 #include "connection_text.h"
 #include "frame.h"
+#include "json_text.h"
 #include "metric.h"
+#include "encode.h"
 #include "validate.h"
 
 #define CONNECTION_VERSION "connection-1"
@@ -253,10 +255,7 @@ static json_t *compute(const conn_req_t *r, const api_ctx_t *ctx, double *vals, 
          json_object_set_new(out, "version", json_string(CONNECTION_VERSION)) == 0;
     model = tol = NULL;
     if (ok && r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
-        json_t *fo = json_pack("{s:{s:[f,f],s:[f,f]},s:I}", "region", "phi1",
-                               r->frame.region[0][0], r->frame.region[0][1], "phi2",
-                               r->frame.region[1][0], r->frame.region[1][1], "grid",
-                               (json_int_t)r->frame.grid);
+        json_t *fo = api_frame_options_json(&r->frame);
         ok = fo && json_object_set_new(out, "frame_options", fo) == 0;
     }
     if (!ok) {
@@ -357,57 +356,28 @@ static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
  * json_t for 60,000 reals and jansson's "%.17g" dump cost ~10x the
  * computation (tests/bench/bench_connection.c).  This writes the same answer
  * as text directly, with the exact formatter api_format_double17
- * (api/validate.h). */
+ * (api/encode.h). */
 
-typedef struct {
-    char *buf;
-    size_t len, cap;
-} text_t;
-
-static int text_reserve(text_t *t, size_t more)
-{
-    if (t->len + more + 1 <= t->cap)
-        return 1;
-    size_t cap = t->cap ? t->cap : 4096;
-    while (cap < t->len + more + 1)
-        cap *= 2;
-    char *b = realloc(t->buf, cap);
-    if (!b)
-        return 0;
-    t->buf = b;
-    t->cap = cap;
-    return 1;
-}
-
-static int text_put(text_t *t, const char *s, size_t n)
-{
-    if (!text_reserve(t, n))
-        return 0;
-    memcpy(t->buf + t->len, s, n);
-    t->len += n;
-    t->buf[t->len] = '\0';
-    return 1;
-}
-
-/* "[[a,b],[c,d],[e,f]]" of every shape; fails on a non-finite entry. */
-static int text_matrices(text_t *t, const double *a, size_t n)
+/* "[[[a,b],...],...]": n matrices of rows x 2 reals each, row-major one
+ * after the other; fails on a non-finite entry. */
+static int text_matrices(api_text_t *t, const double *a, size_t n, int rows)
 {
     /* a number takes at most 30 bytes ("-0." + 10 zeros + 17 digits), plus
-     * its separator; brackets and commas of one matrix take 12 */
-    if (!text_reserve(t, n * (6 * 31 + 12) + 2))
+     * its separator; the brackets and commas of one matrix at most 12 */
+    if (api_text_reserve(t, n * ((size_t)rows * 2 * 31 + 12) + 2) != 0)
         return 0;
-    char *o = t->buf + t->len;
+    char *o = t->data + t->len;
     *o++ = '[';
     for (size_t i = 0; i < n; i++) {
         if (i)
             *o++ = ',';
         *o++ = '[';
-        for (int r = 0; r < 3; r++) {
+        for (int r = 0; r < rows; r++) {
             if (r)
                 *o++ = ',';
             *o++ = '[';
             for (int c = 0; c < 2; c++) {
-                double v = a[i * 6 + (size_t)r * 2 + (size_t)c];
+                double v = a[(i * (size_t)rows + (size_t)r) * 2 + (size_t)c];
                 if (!isfinite(v))
                     return 0;
                 if (c)
@@ -420,40 +390,7 @@ static int text_matrices(text_t *t, const double *a, size_t n)
     }
     *o++ = ']';
     *o = '\0';
-    t->len = (size_t)(o - t->buf);
-    return 1;
-}
-
-/* "[[[a,b],[c,d]],...]" of every shape's metric; fails on a non-finite entry. */
-static int text_metrics(text_t *t, const double *g, size_t n)
-{
-    if (!text_reserve(t, n * (4 * 31 + 8) + 2))
-        return 0;
-    char *o = t->buf + t->len;
-    *o++ = '[';
-    for (size_t i = 0; i < n; i++) {
-        if (i)
-            *o++ = ',';
-        *o++ = '[';
-        for (int r = 0; r < 2; r++) {
-            if (r)
-                *o++ = ',';
-            *o++ = '[';
-            for (int c = 0; c < 2; c++) {
-                double v = g[i * 4 + (size_t)r * 2 + (size_t)c];
-                if (!isfinite(v))
-                    return 0;
-                if (c)
-                    *o++ = ',';
-                o += api_format_double17(v, o);
-            }
-            *o++ = ']';
-        }
-        *o++ = ']';
-    }
-    *o++ = ']';
-    *o = '\0';
-    t->len = (size_t)(o - t->buf);
+    t->len = (size_t)(o - t->data);
     return 1;
 }
 
@@ -465,33 +402,40 @@ char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *le
     if (!alloc_values(r, &vals, &gvals, err))
         return NULL;
     json_t *head = compute(r, ctx, vals, gvals, err);
-    text_t t = {0};
+    api_text_t t;
+    api_text_init(&t);
     int ok = head != NULL;
     char *h = ok ? json_dumps(head, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
     json_decref(head);
-    ok = ok && h && text_put(&t, h, strlen(h) - 1); /* without the closing brace */
+    if (ok && h)
+        api_text_append(&t, h, strlen(h) - 1); /* without the closing brace */
+    ok = ok && h && !t.failed;
     free(h);
     static const char *const names[3] = {",\"A\":", ",\"dA_dphi1\":", ",\"dA_dphi2\":"};
     for (int d = 0; ok && d < nd; d++) {
-        ok = text_put(&t, names[d], strlen(names[d]));
+        api_text_puts(&t, names[d]);
         /* matrices of derivative d are vals[d * 6 n ...] */
-        ok = ok && text_matrices(&t, vals + (size_t)d * 6 * r->n, r->n);
+        ok = text_matrices(&t, vals + (size_t)d * 6 * r->n, r->n, 3);
     }
     static const char *const gnames[3] = {",\"G\":", ",\"dG_dphi1\":", ",\"dG_dphi2\":"};
-    for (int d = 0; ok && r->metric && d < nd; d++)
-        ok = text_put(&t, gnames[d], strlen(gnames[d])) &&
-             text_metrics(&t, gvals + (size_t)d * 4 * r->n, r->n);
-    ok = ok && text_put(&t, "}", 1);
+    for (int d = 0; ok && r->metric && d < nd; d++) {
+        api_text_puts(&t, gnames[d]);
+        ok = text_matrices(&t, gvals + (size_t)d * 4 * r->n, r->n, 2);
+    }
+    api_text_puts(&t, "}");
+    ok = ok && !t.failed;
     free(vals);
     free(gvals);
     if (!ok) {
         if (err->status == 0)
             api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
-        free(t.buf);
+        api_text_free(&t);
         return NULL;
     }
-    *len = t.len;
-    return t.buf;
+    char *text = api_text_finish(&t, len);
+    if (!text)
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
+    return text;
 }
 
 const api_endpoint_t api_connection_endpoint = {

@@ -23,6 +23,7 @@
 #include "displacement_options.h"
 #include "frame.h"
 #include "gait_json.h"
+#include "encode.h"
 #include "validate.h"
 
 #define DISPLACEMENT_VERSION "displacement-2"
@@ -30,7 +31,6 @@
 static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
                                       "tolerance", "samples", "costs", "period", NULL};
 static const char *const tolerance_members[] = {"rtol", "atol", NULL};
-static const char *const method_names[] = {"exact", "bvi", "cbvi", NULL};
 
 typedef struct {
     gd_model_t model;
@@ -39,7 +39,7 @@ typedef struct {
     json_t *frame_options;       /* canonical frame_options (minimum_perturbation), or NULL */
     gd_gait_t gait;
     json_t *gait_json;
-    unsigned methods;            /* bit i = method_names[i] */
+    unsigned methods;            /* bit i = api_method_names[i] */
     gd_disp_tol_t tol;
     long samples;
     int costs;                   /* also the costs of the gait */
@@ -74,8 +74,8 @@ int api_displacement_parse_methods(const json_t *body, unsigned dflt, unsigned *
         char path[API_FIELD_LEN];
         api_path_index(path, sizeof path, "/methods", i);
         int found = -1;
-        for (int k = 0; method_names[k]; k++)
-            if (json_is_string(v) && strcmp(json_string_value(v), method_names[k]) == 0)
+        for (int k = 0; api_method_names[k]; k++)
+            if (json_is_string(v) && strcmp(json_string_value(v), api_method_names[k]) == 0)
                 found = k;
         if (found < 0)
             return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
@@ -111,17 +111,6 @@ json_t *api_displacement_tolerance_json(const gd_disp_tol_t *tol)
     return json_pack("{s:f, s:f, s:I, s:f, s:f}", "rtol", tol->rtol, "atol", tol->atol,
                      "max_steps", (json_int_t)tol->max_steps, "rtol_floor", GD_DISP_RTOL_FLOOR,
                      "atol_floor", GD_DISP_ATOL_FLOOR);
-}
-
-static json_t *methods_json(unsigned methods)
-{
-    json_t *a = json_array();
-    for (int k = 0; a && method_names[k]; k++)
-        if ((methods & (1u << k)) && json_array_append_new(a, json_string(method_names[k])) != 0) {
-            json_decref(a);
-            return NULL;
-        }
-    return a;
 }
 
 /* "costs" and "period"; into the canonical request only with costs. */
@@ -172,7 +161,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         goto fail;
     if (json_object_set(c, "model", r->model_json) != 0 ||
         json_object_set(c, "gait", r->gait_json) != 0 ||
-        json_object_set_new(c, "methods", methods_json(r->methods)) != 0 ||
+        json_object_set_new(c, "methods", api_methods_json(r->methods)) != 0 ||
         json_object_set_new(c, "tolerance", api_displacement_tolerance_json(&r->tol)) != 0 ||
         json_object_set_new(c, "samples", json_integer(r->samples)) != 0) {
         api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
@@ -184,25 +173,6 @@ fail:
     json_decref(c);
     free_req(r);
     return NULL;
-}
-
-static json_t *pose_json(const double g[3])
-{
-    json_t *x = api_real(g[0]), *y = api_real(g[1]), *t = api_real(g[2]);
-    if (!x || !y || !t) {
-        json_decref(x);
-        json_decref(y);
-        json_decref(t);
-        return NULL;
-    }
-    return json_pack("{s:o, s:o, s:o}", "x", x, "y", y, "theta", t);
-}
-
-static int put(json_t *o, const char *key, json_t *v, api_error_t *err)
-{
-    if (!v || json_object_set_new(o, key, v) != 0)
-        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "cannot encode \"%s\" (non-finite value?)", key);
-    return 1;
 }
 
 /* A failed cost computation: a metric that is not positive definite is the
@@ -332,51 +302,51 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         goto done;
     }
     out = json_object();
-    if (!out || !put(out, "model", json_incref(r->model_json), err) ||
-        !put(out, "frame", json_string(api_frame_name(r->frame.name)), err) ||
-        (r->frame_options && !put(out, "frame_options", json_incref(r->frame_options), err)) ||
-        !put(out, "gait", json_incref(r->gait_json), err) ||
-        !put(out, "methods", methods_json(r->methods), err) ||
-        !put(out, "tolerance", api_displacement_tolerance_json(&r->tol), err) ||
-        !put(out, "version", json_string(DISPLACEMENT_VERSION), err))
+    if (!out || !api_put(out, "model", json_incref(r->model_json), err) ||
+        !api_put(out, "frame", json_string(api_frame_name(r->frame.name)), err) ||
+        (r->frame_options && !api_put(out, "frame_options", json_incref(r->frame_options), err)) ||
+        !api_put(out, "gait", json_incref(r->gait_json), err) ||
+        !api_put(out, "methods", api_methods_json(r->methods), err) ||
+        !api_put(out, "tolerance", api_displacement_tolerance_json(&r->tol), err) ||
+        !api_put(out, "version", json_string(DISPLACEMENT_VERSION), err))
         goto fail;
     if (r->methods & 1u) {
-        if (!put(out, "exact", pose_json(ex), err) ||
-            !put(out, "stats", json_pack("{s:I, s:I, s:b}", "steps", (json_int_t)stats.steps,
+        if (!api_put(out, "exact", api_pose_json(ex), err) ||
+            !api_put(out, "stats", json_pack("{s:I, s:I, s:b}", "steps", (json_int_t)stats.steps,
                                          "rhs_evals", (json_int_t)stats.rhs_evals,
                                          "quarter_symmetry",
                                          gd_displacement_uses_quarter(&r->model, &fr.frame,
                                                                       &r->gait)), err))
             goto fail;
     }
-    if ((r->methods & 2u) && !put(out, "bvi", pose_json(bvi), err))
+    if ((r->methods & 2u) && !api_put(out, "bvi", api_pose_json(bvi), err))
         goto fail;
     if (r->costs) {
         /* the last span: the costs run after every method */
         gd_budget_t costs_span = gd_budget_span(budget, (double)(nsteps - 1) / nsteps, 1.0);
         json_t *cj = costs_json(r, &fr, ex, &costs_span, err);
-        if (!cj || !put(out, "costs", cj, err))
+        if (!cj || !api_put(out, "costs", cj, err))
             goto fail;
     }
-    if ((r->methods & 4u) && (!put(out, "cbvi", pose_json(cb), err) ||
-                              !put(out, "cbvi_twist", pose_json(twist), err)))
+    if ((r->methods & 4u) && (!api_put(out, "cbvi", api_pose_json(cb), err) ||
+                              !api_put(out, "cbvi_twist", api_pose_json(twist), err)))
         goto fail;
     if ((r->methods & 1u) && (r->methods & 6u)) {
         json_t *e = json_object();
-        if (!put(out, "error", e, err))
+        if (!api_put(out, "error", e, err))
             goto fail;
         for (int k = 1; k <= 2; k++) {
             if (!(r->methods & (1u << k)))
                 continue;
             const double *a = k == 1 ? bvi : cb;
             double d[3] = {a[0] - ex[0], a[1] - ex[1], a[2] - ex[2]};
-            if (!put(e, method_names[k], pose_json(d), err))
+            if (!api_put(e, api_method_names[k], api_pose_json(d), err))
                 goto fail;
         }
     }
     if (r->samples > 0) {
         json_t *a = json_array();
-        if (!put(out, "samples", a, err))
+        if (!api_put(out, "samples", a, err))
             goto fail;
         for (long i = 0; i < r->samples; i++) {
             const gd_disp_sample_t *s = &samples[i];
@@ -409,7 +379,7 @@ done:
     return out;
 }
 
-const api_endpoint_t api_endpoint_displacement = {
+const api_endpoint_t api_displacement_endpoint = {
     .method = "POST",
     .path = "/v1/displacement",
     .name = "displacement",

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "minpert.h"
+#include "encode.h"
 #include "validate.h"
 
 
@@ -55,14 +56,6 @@ static int parse_interval(const json_t *region, const char *name, const char *ba
         return api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                              "%s must lie within [-%g, %g] rad", path, REGION_ABS_MAX, REGION_ABS_MAX);
     return 1;
-}
-
-static json_t *frame_options_json(const api_frame_req_t *req)
-{
-    json_t *o = json_pack("{s:{s:[f,f],s:[f,f]},s:I}", "region", "phi1", req->region[0][0],
-                          req->region[0][1], "phi2", req->region[1][0], req->region[1][1], "grid",
-                          (json_int_t)req->grid);
-    return o;
 }
 
 int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_t default_name,
@@ -108,7 +101,7 @@ int api_frame_parse(const json_t *body, const gd_model_t *model, api_frame_name_
         /* The field's algorithm version goes into the cache key too, so an
          * answer cached by an older minimum-perturbation solver is never
          * served after an upgrade (endpoint versions do not carry it). */
-        json_t *o = frame_options_json(req);
+        json_t *o = api_frame_options_json(req);
         if (!o || json_object_set_new(canonical, "frame_options", o) != 0 ||
             json_object_set_new(canonical, "frame_algorithm",
                                 json_integer(GD_MINPERT_VERSION)) != 0)

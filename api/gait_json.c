@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "gait_json.h"
+#include "encode.h"
 #include "validate.h"
 
 

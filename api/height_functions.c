@@ -13,6 +13,7 @@
 #include "frame.h"
 #include "height.h"
 #include "minpert.h"
+#include "encode.h"
 #include "validate.h"
 
 /* The answer cache keys on this: it carries the minimum-perturbation
@@ -37,7 +38,7 @@ typedef struct {
     double junction_tol;     /* < 0: relative default */
 } hf_req_t;
 
-static void hf_free(void *p)
+static void free_req(void *p)
 {
     hf_req_t *r = p;
     if (!r)
@@ -80,7 +81,7 @@ static int parse_axis(const json_t *grid, const char *name, double def_lo, doubl
     return 1;
 }
 
-static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
+static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
 {
     *canonical = NULL;
     static const char *const members[] = {"model", "frame", "frame_options", "grid", "components",
@@ -194,7 +195,7 @@ static void *hf_parse(const json_t *body, json_t **canonical, api_error_t *err)
     return r;
 fail:
     json_decref(canon);
-    hf_free(r);
+    free_req(r);
     return NULL;
 }
 
@@ -270,7 +271,7 @@ static json_t *zero_set_json(const gd_zero_set_t *z)
     return out;
 }
 
-static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
+static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
 {
     const hf_req_t *r = p;
     api_frame_t fr;
@@ -339,10 +340,7 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
                               "version", VERSION) : NULL;
         height = NULL;
         if (ans && r->frame.name == API_FRAME_MINIMUM_PERTURBATION) {
-            json_t *fo = json_pack("{s:{s:[f,f],s:[f,f]},s:I}", "region", "phi1",
-                                   r->frame.region[0][0], r->frame.region[0][1], "phi2",
-                                   r->frame.region[1][0], r->frame.region[1][1], "grid",
-                                   (json_int_t)r->frame.grid);
+            json_t *fo = api_frame_options_json(&r->frame);
             if (!fo || json_object_set_new(ans, "frame_options", fo) != 0) {
                 json_decref(ans);
                 ans = NULL;
@@ -366,13 +364,13 @@ static json_t *hf_run(const void *p, const api_ctx_t *ctx, api_error_t *err)
     return ans;
 }
 
-const api_endpoint_t api_height_functions = {
+const api_endpoint_t api_height_functions_endpoint = {
     .method = "POST",
     .path = "/v1/height-functions",
     .name = "height_functions",
     .version = VERSION,
     .compute = 1,
-    .parse = hf_parse,
-    .run = hf_run,
-    .free_req = hf_free,
+    .parse = parse,
+    .run = run,
+    .free_req = free_req,
 };

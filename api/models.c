@@ -7,6 +7,7 @@
 
 #include "api.h"
 #include "connection.h"
+#include "encode.h"
 #include "validate.h"
 
 #define MODELS_VERSION "models-1"

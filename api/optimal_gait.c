@@ -22,6 +22,7 @@
 #include "gait_json.h"
 #include "height.h"
 #include "pmp.h"
+#include "encode.h"
 #include "validate.h"
 
 #define OPTIMAL_GAIT_VERSION "optimal-gait-2"
@@ -168,29 +169,7 @@ fail:
     return NULL;
 }
 
-/* ---- encoding helpers: never a NaN, null where a value does not exist ---- */
-
-static json_t *num(double v)
-{
-    return isfinite(v) ? json_real(v) : json_null();
-}
-
-static json_t *pair(const double v[2])
-{
-    if (!isfinite(v[0]) || !isfinite(v[1]))
-        return json_null();
-    return json_pack("[f,f]", v[0], v[1]);
-}
-
-static json_t *pose(const double g[3])
-{
-    return json_pack("{s:o, s:o, s:o}", "x", num(g[0]), "y", num(g[1]), "theta", num(g[2]));
-}
-
-static int set(json_t *o, const char *key, json_t *v)
-{
-    return v && json_object_set_new(o, key, v) == 0;
-}
+/* ---- encode: null where a value does not exist (api/encode.h) ---- */
 
 static const char *dir_name(gd_direction_t d)
 {
@@ -204,17 +183,17 @@ static json_t *arcs_json(const gd_pmp_quarter_t *q, double bound)
         const gd_pmp_arc_t *arc = &q->arcs[i];
         json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o}", "kind",
                               arc->kind == GD_PMP_ARC_SINGULAR ? "singular" : "on_bound",
-                              "t_entry", num(arc->t_entry), "t_exit", num(arc->t_exit), "entry",
-                              pair(arc->entry), "exit", pair(arc->exit));
+                              "t_entry", api_real_or_null(arc->t_entry), "t_exit", api_real_or_null(arc->t_exit), "entry",
+                              api_pair_or_null(arc->entry), "exit", api_pair_or_null(arc->exit));
         int ok = o != NULL;
         if (ok && arc->kind == GD_PMP_ARC_ON_BOUND)
-            ok = set(o, "joint", json_integer(arc->joint)) &&
-                 set(o, "bound_value", num(arc->side * bound)) &&
-                 set(o, "nu_min", num(arc->nu_min)) && set(o, "nu_max", num(arc->nu_max)) &&
-                 set(o, "nu_nonnegative", json_boolean(arc->nu_min >= -1e-9));
+            ok = api_set(o, "joint", json_integer(arc->joint)) &&
+                 api_set(o, "bound_value", api_real_or_null(arc->side * bound)) &&
+                 api_set(o, "nu_min", api_real_or_null(arc->nu_min)) && api_set(o, "nu_max", api_real_or_null(arc->nu_max)) &&
+                 api_set(o, "nu_nonnegative", json_boolean(arc->nu_min >= -1e-9));
         else if (ok)
-            ok = set(o, "tangent_min", num(arc->tangent_min)) &&
-                 set(o, "psi_max", num(arc->psi_max));
+            ok = api_set(o, "tangent_min", api_real_or_null(arc->tangent_min)) &&
+                 api_set(o, "psi_max", api_real_or_null(arc->psi_max));
         if (!ok || json_array_append_new(a, o) != 0) {
             json_decref(o);
             json_decref(a);
@@ -254,9 +233,9 @@ static json_t *best_json(const gd_best_gait_t *b, int have, double x)
 {
     if (!have)
         return json_null();
-    json_t *o = json_pack("{s:o, s:s, s:o, s:b, s:o}", "amplitude", num(b->amplitude),
-                          "direction", dir_name(b->direction), "displacement", pose(b->g),
-                          "at_amplitude_limit", b->at_bound, "pmp_margin", num(x - b->g[0]));
+    json_t *o = json_pack("{s:o, s:s, s:o, s:b, s:o}", "amplitude", api_real_or_null(b->amplitude),
+                          "direction", dir_name(b->direction), "displacement", api_pose_or_null(b->g),
+                          "at_amplitude_limit", b->at_bound, "pmp_margin", api_real_or_null(x - b->g[0]));
     return o;
 }
 
@@ -268,17 +247,17 @@ static json_t *checks_json(const gd_pmp_solution_t *s)
         if (q->arcs[i].kind == GD_PMP_ARC_ON_BOUND && q->arcs[i].nu_min < nu_min)
             nu_min = q->arcs[i].nu_min;
     json_t *o = json_object();
-    int ok = o && set(o, "residual_lambda3_tf", num(q->residual)) &&
-             set(o, "lambda3_0", num(q->lambda3_0)) &&
-             set(o, "lambda1_plus_lambda2_at_start", num(q->lambda_sum_0)) &&
-             set(o, "lambda1_minus_lambda2_at_end", num(q->lambda_diff_f)) &&
-             set(o, "end_at_corner", json_boolean(q->corner_end)) &&
-             set(o, "lambda3_minus_y_deviation", num(q->lambda3_y_dev)) &&
-             set(o, "costate_consistency", num(q->costate_dev)) &&
-             set(o, "end_crossing_angle", num(q->crossing_angle_f)) &&
-             set(o, "nu_min", num(nu_min)) &&
-             set(o, "displacement_agreement",
-                 num(fabs(s->displacement[0] - s->displacement_quarter[0])));
+    int ok = o && api_set(o, "residual_lambda3_tf", api_real_or_null(q->residual)) &&
+             api_set(o, "lambda3_0", api_real_or_null(q->lambda3_0)) &&
+             api_set(o, "lambda1_plus_lambda2_at_start", api_real_or_null(q->lambda_sum_0)) &&
+             api_set(o, "lambda1_minus_lambda2_at_end", api_real_or_null(q->lambda_diff_f)) &&
+             api_set(o, "end_at_corner", json_boolean(q->corner_end)) &&
+             api_set(o, "lambda3_minus_y_deviation", api_real_or_null(q->lambda3_y_dev)) &&
+             api_set(o, "costate_consistency", api_real_or_null(q->costate_dev)) &&
+             api_set(o, "end_crossing_angle", api_real_or_null(q->crossing_angle_f)) &&
+             api_set(o, "nu_min", api_real_or_null(nu_min)) &&
+             api_set(o, "displacement_agreement",
+                 api_real_or_null(fabs(s->displacement[0] - s->displacement_quarter[0])));
     if (!ok) {
         json_decref(o);
         return NULL;
@@ -291,7 +270,7 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
     json_t *p = json_array();
     for (int i = 0; p && lc->done && i < GD_PMP_NPERTURB; i++)
         if (json_array_append_new(p, json_pack("{s:i, s:o, s:o}", "mode", lc->p[i].mode, "eps",
-                                               num(lc->p[i].eps), "dx", num(lc->p[i].dx))) != 0) {
+                                               api_real_or_null(lc->p[i].eps), "dx", api_real_or_null(lc->p[i].dx))) != 0) {
             json_decref(p);
             return NULL;
         }
@@ -304,10 +283,10 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
                           ? reps[lc->representation]
                           : "polyline";
     return json_pack("{s:b, s:b, s:o, s:o, s:o, s:s, s:I, s:i, s:o, s:s}", "checked", lc->done,
-                     "passed", lc->done && lc->passed, "max_dx", num(lc->max_dx), "tolerance",
-                     num(lc->tolerance), "perturbations", p, "representation", rep, "points",
+                     "passed", lc->done && lc->passed, "max_dx", api_real_or_null(lc->max_dx), "tolerance",
+                     api_real_or_null(lc->tolerance), "perturbations", p, "representation", rep, "points",
                      (json_int_t)lc->npoints, "harmonics", lc->harmonics, "x_unperturbed",
-                     num(lc->x_base), "method",
+                     api_real_or_null(lc->x_base), "method",
                      "symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to "
                      "the bound, exact re-integration against the unperturbed loop in the same "
                      "representation (fourier: the series of the gait's vertices, smooth gaits; "
@@ -423,9 +402,9 @@ static json_t *solution_zero_level(const gd_pmp_solution_t *s, const zl_t *zl)
         return json_pack("{s:n, s:n, s:n, s:s}", "hausdorff", "curve_index", "closed", "note",
                          "no zero-level curve of H_x in the region");
     const gd_curve_t *c = &zl->z.curves[best_i];
-    return json_pack("{s:o, s:I, s:b, s:o}", "hausdorff", num(best), "curve_index",
+    return json_pack("{s:o, s:I, s:b, s:o}", "hausdorff", api_real_or_null(best), "curve_index",
                      (json_int_t)best_i, "closed", best_closed, "loop_integral",
-                     c->has_integral ? num(c->integral) : json_null());
+                     c->has_integral ? api_real_or_null(c->integral) : json_null());
 }
 
 static json_t *nearest_junction(const double where[2], const zl_t *zl)
@@ -442,22 +421,22 @@ static json_t *nearest_junction(const double where[2], const zl_t *zl)
         }
     }
     const gd_junction_t *j = &zl->z.junctions[bi];
-    return json_pack("{s:o, s:o, s:o}", "phi", pair(j->phi), "value", num(j->value), "distance",
-                     num(bd));
+    return json_pack("{s:o, s:o, s:o}", "phi", api_pair_or_null(j->phi), "value", api_real_or_null(j->value), "distance",
+                     api_real_or_null(bd));
 }
 
 static json_t *zero_set_summary(const zl_t *zl, const api_frame_req_t *fr)
 {
     json_t *j = json_array(), *c = json_array();
     for (size_t i = 0; j && i < zl->z.njunctions; i++)
-        json_array_append_new(j, json_pack("{s:o, s:o}", "phi", pair(zl->z.junctions[i].phi),
-                                           "value", num(zl->z.junctions[i].value)));
+        json_array_append_new(j, json_pack("{s:o, s:o}", "phi", api_pair_or_null(zl->z.junctions[i].phi),
+                                           "value", api_real_or_null(zl->z.junctions[i].value)));
     for (size_t i = 0; c && i < zl->z.ncurves; i++)
         json_array_append_new(c, json_pack("{s:I, s:b, s:o}", "points",
                                            (json_int_t)zl->z.curves[i].npoints, "closed",
                                            zl->z.curves[i].closed, "integral",
                                            zl->z.curves[i].has_integral
-                                               ? num(zl->z.curves[i].integral)
+                                               ? api_real_or_null(zl->z.curves[i].integral)
                                                : json_null()));
     return json_pack("{s:s, s:s, s:{s:[f,f], s:[f,f]}, s:i, s:o, s:o}", "component", "x", "frame",
                      api_frame_name(fr->name), "region", "phi1", zl->axis[0].from,
@@ -503,28 +482,28 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         const gd_pmp_solution_t *s = &res->solutions[i];
         const gd_pmp_best_t *b = s->best_index >= 0 ? &res->best[s->best_index] : NULL;
         json_t *o = json_object();
-        ok = o && set(o, "phi1_0", num(s->phi1_0)) &&
-             set(o, "start", json_string(s->quarter.corner_start ? "corner" : "diagonal")) &&
-             set(o, "corner_lambda3_excess",
-                 s->quarter.corner_start ? num(s->quarter.corner_excess) : json_null()) &&
-             set(o, "direction", json_string(dir_name(s->direction))) &&
-             set(o, "displacement", pose(s->displacement)) &&
-             set(o, "displacement_quarter", pose(s->displacement_quarter)) &&
-             set(o, "quarter", json_pack("{s:o, s:o, s:o, s:o, s:o}", "path_length",
-                                         num(s->quarter.t_f), "end",
-                                         pair(s->quarter.z_f), "x", num(s->quarter.z_f[6]),
-                                         "y", num(s->quarter.z_f[7]), "theta",
-                                         num(s->quarter.z_f[2]))) &&
-             set(o, "arcs", arcs_json(&s->quarter, r->pmp.bound)) &&
-             set(o, "points", points_json((const double (*)[2])s->points, s->npoints)) &&
-             set(o, "gait", gait_json(s)) && set(o, "path_length", num(s->path_length)) &&
-             set(o, "best_circle", b ? best_json(&b->circle, b->have_circle, s->displacement[0])
+        ok = o && api_set(o, "phi1_0", api_real_or_null(s->phi1_0)) &&
+             api_set(o, "start", json_string(s->quarter.corner_start ? "corner" : "diagonal")) &&
+             api_set(o, "corner_lambda3_excess",
+                 s->quarter.corner_start ? api_real_or_null(s->quarter.corner_excess) : json_null()) &&
+             api_set(o, "direction", json_string(dir_name(s->direction))) &&
+             api_set(o, "displacement", api_pose_or_null(s->displacement)) &&
+             api_set(o, "displacement_quarter", api_pose_or_null(s->displacement_quarter)) &&
+             api_set(o, "quarter", json_pack("{s:o, s:o, s:o, s:o, s:o}", "path_length",
+                                         api_real_or_null(s->quarter.t_f), "end",
+                                         api_pair_or_null(s->quarter.z_f), "x", api_real_or_null(s->quarter.z_f[6]),
+                                         "y", api_real_or_null(s->quarter.z_f[7]), "theta",
+                                         api_real_or_null(s->quarter.z_f[2]))) &&
+             api_set(o, "arcs", arcs_json(&s->quarter, r->pmp.bound)) &&
+             api_set(o, "points", points_json((const double (*)[2])s->points, s->npoints)) &&
+             api_set(o, "gait", gait_json(s)) && api_set(o, "path_length", api_real_or_null(s->path_length)) &&
+             api_set(o, "best_circle", b ? best_json(&b->circle, b->have_circle, s->displacement[0])
                                      : json_null()) &&
-             set(o, "best_square", b ? best_json(&b->square, b->have_square, s->displacement[0])
+             api_set(o, "best_square", b ? best_json(&b->square, b->have_square, s->displacement[0])
                                      : json_null()) &&
-             set(o, "checks", checks_json(s)) && set(o, "local_optimality", local_json(&s->local));
+             api_set(o, "checks", checks_json(s)) && api_set(o, "local_optimality", local_json(&s->local));
         if (ok && r->compare)
-            ok = set(o, "zero_level", solution_zero_level(s, &zl));
+            ok = api_set(o, "zero_level", solution_zero_level(s, &zl));
         ok = ok && json_array_append_new(sols, o) == 0;
         if (!ok)
             json_decref(o);
@@ -535,19 +514,19 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
                               gd_pmp_outcome_name(f->kind), "direction",
                               f->goal == 0 ? json_null()
                                            : json_string(f->goal > 0 ? "cw" : "ccw"),
-                              "phi1_0", pair(f->phi1_0), "location", pair(f->where), "value",
-                              num(f->value), "message", f->message);
+                              "phi1_0", api_pair_or_null(f->phi1_0), "location", api_pair_or_null(f->where), "value",
+                              api_real_or_null(f->value), "message", f->message);
         ok = o != NULL;
         if (ok)
-            ok = set(o, "closest_approach",
-                     isfinite(f->near[0]) ? json_pack("{s:o, s:o}", "phi", pair(f->near),
-                                                      "tangent_ratio", num(f->near_ratio))
+            ok = api_set(o, "closest_approach",
+                     isfinite(f->near[0]) ? json_pack("{s:o, s:o}", "phi", api_pair_or_null(f->near),
+                                                      "tangent_ratio", api_real_or_null(f->near_ratio))
                                           : json_null());
         /* the paper's explanation: junctions of the zero-level curve sit where
          * the singular direction is undefined, so match the arcs' closest
          * approach to A = B = 0 (else where they stopped) */
         if (ok && r->compare)
-            ok = set(o, "nearest_junction",
+            ok = api_set(o, "nearest_junction",
                      nearest_junction(isfinite(f->near[0]) ? f->near : f->where, &zl));
         ok = ok && json_array_append_new(fails, o) == 0;
         if (!ok)
@@ -557,30 +536,30 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     for (int g = 0; ok && g < ngoals; g++)
         for (int i = 0; ok && i < res->nscan; i++) {
             int oc = res->scan_outcome[g * res->nscan + i];
-            json_t *o = json_pack("{s:o, s:o, s:o, s:s, s:o}", "phi1_0", num(res->scan_phi[i]),
-                                  "lambda3_0", num(res->scan_lambda3_0[i]),
-                                  "residual", num(res->scan_residual[g * res->nscan + i]),
+            json_t *o = json_pack("{s:o, s:o, s:o, s:s, s:o}", "phi1_0", api_real_or_null(res->scan_phi[i]),
+                                  "lambda3_0", api_real_or_null(res->scan_lambda3_0[i]),
+                                  "residual", api_real_or_null(res->scan_residual[g * res->nscan + i]),
                                   "outcome", gd_pmp_outcome_name(oc), "direction",
                                   ngoals == 1 ? json_null() : json_string(g == 0 ? "cw" : "ccw"));
             ok = o && json_array_append_new(scan, o) == 0;
         }
     if (ok) {
-        ok = set(out, "solutions", sols) && set(out, "failures", fails) && set(out, "scan", scan);
+        ok = api_set(out, "solutions", sols) && api_set(out, "failures", fails) && api_set(out, "scan", scan);
         sols = fails = scan = NULL;
     }
     json_t *bj = r->pmp.bound > 0 ? json_real(r->pmp.bound) : json_null();
-    ok = ok && set(out, "model", json_incref(r->model_json)) &&
-         set(out, "frame", json_string(api_frame_name(r->frame.name))) &&
-         set(out, "displacement_frame", json_string("middle")) && set(out, "bound", bj) &&
-         set(out, "search", json_pack("{s:[f,f], s:i}", "phi1_0", r->pmp.phi1_0[0],
+    ok = ok && api_set(out, "model", json_incref(r->model_json)) &&
+         api_set(out, "frame", json_string(api_frame_name(r->frame.name))) &&
+         api_set(out, "displacement_frame", json_string("middle")) && api_set(out, "bound", bj) &&
+         api_set(out, "search", json_pack("{s:[f,f], s:i}", "phi1_0", r->pmp.phi1_0[0],
                                       r->pmp.phi1_0[1], "samples", r->pmp.samples)) &&
-         set(out, "tolerance", tolerance_json(&r->pmp)) &&
-         set(out, "points", json_integer(r->pmp.points)) &&
-         set(out, "compare_zero_level", json_boolean(r->compare)) &&
-         set(out, "quarters_integrated", json_integer(res->quarters)) &&
-         set(out, "version", json_string(OPTIMAL_GAIT_VERSION));
+         api_set(out, "tolerance", tolerance_json(&r->pmp)) &&
+         api_set(out, "points", json_integer(r->pmp.points)) &&
+         api_set(out, "compare_zero_level", json_boolean(r->compare)) &&
+         api_set(out, "quarters_integrated", json_integer(res->quarters)) &&
+         api_set(out, "version", json_string(OPTIMAL_GAIT_VERSION));
     if (ok && r->compare)
-        ok = set(out, "zero_level", zero_set_summary(&zl, &r->frame));
+        ok = api_set(out, "zero_level", zero_set_summary(&zl, &r->frame));
     if (!ok) {
         json_decref(sols);
         json_decref(fails);
@@ -598,7 +577,7 @@ done:
     return out;
 }
 
-const api_endpoint_t api_endpoint_optimal_gait = {
+const api_endpoint_t api_optimal_gait_endpoint = {
     .method = "POST",
     .path = "/v1/optimal-gait",
     .name = "optimal_gait",

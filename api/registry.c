@@ -4,23 +4,24 @@
 
 #include "api.h"
 
-/* Each endpoint file defines one of these; add a line per endpoint. */
+/* Each endpoint file defines one of these, named api_<name>_endpoint after
+ * its metrics name; add a line per endpoint. */
 /* ENDPOINT DECLARATIONS (one per line) */
 extern const api_endpoint_t api_models_endpoint;
 extern const api_endpoint_t api_connection_endpoint;
-extern const api_endpoint_t api_endpoint_displacement;
-extern const api_endpoint_t api_endpoint_sweep;
-extern const api_endpoint_t api_height_functions;
-extern const api_endpoint_t api_endpoint_optimal_gait;
+extern const api_endpoint_t api_displacement_endpoint;
+extern const api_endpoint_t api_sweep_endpoint;
+extern const api_endpoint_t api_height_functions_endpoint;
+extern const api_endpoint_t api_optimal_gait_endpoint;
 
 const api_endpoint_t *const api_endpoints[] = {
     /* ENDPOINT LIST (one per line) */
     &api_models_endpoint,
     &api_connection_endpoint,
-    &api_endpoint_displacement,
-    &api_endpoint_sweep,
-    &api_height_functions,
-    &api_endpoint_optimal_gait,
+    &api_displacement_endpoint,
+    &api_sweep_endpoint,
+    &api_height_functions_endpoint,
+    &api_optimal_gait_endpoint,
     NULL
 };
 

@@ -17,6 +17,7 @@
 #include "frame.h"
 #include "gait_json.h"
 #include "sweep.h"
+#include "encode.h"
 #include "validate.h"
 
 #define SWEEP_VERSION "sweep-2"
@@ -47,18 +48,6 @@ static void free_req(void *p)
     free(r);
 }
 
-static json_t *methods_json(unsigned methods)
-{
-    static const char *const names[] = {"exact", "bvi", "cbvi"};
-    json_t *a = json_array();
-    for (int k = 0; a && k < 3; k++)
-        if ((methods & (1u << k)) && json_array_append_new(a, json_string(names[k])) != 0) {
-            json_decref(a);
-            return NULL;
-        }
-    return a;
-}
-
 static json_t *echo(const sweep_req_t *r)
 {
     const gd_sweep_req_t *s = &r->sweep;
@@ -67,7 +56,7 @@ static json_t *echo(const sweep_req_t *r)
                           "family", families[s->family], "direction", directions[s->direction],
                           "center", s->center[0], s->center[1], "amplitudes", "from", s->from,
                           "to", s->to, "count", (json_int_t)s->count,
-                          "methods", methods_json(s->methods),
+                          "methods", api_methods_json(s->methods),
                           "tolerance", api_displacement_tolerance_json(&s->tol));
     if (o && r->frame_options && json_object_set(o, "frame_options", r->frame_options) != 0) {
         json_decref(o);
@@ -175,13 +164,6 @@ fail:
     return NULL;
 }
 
-static int put(json_t *o, const char *key, json_t *v, api_error_t *err)
-{
-    if (!v || json_object_set_new(o, key, v) != 0)
-        return api_error_set(err, API_PROBLEM_INTERNAL, NULL, "cannot encode \"%s\" (non-finite value?)", key);
-    return 1;
-}
-
 static json_t *series_json(double *const v[3], size_t n)
 {
     json_t *x = api_real_array(v[0], n), *y = api_real_array(v[1], n), *t = api_real_array(v[2], n);
@@ -212,15 +194,15 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         return NULL;
     }
     out = echo(r);
-    if (!out || !put(out, "version", json_string(SWEEP_VERSION), err) ||
-        !put(out, "amplitude", api_real_array(res.amplitude, res.count), err) ||
-        !put(out, "exact", series_json(res.exact, res.count), err) ||
-        ((r->sweep.methods & GD_METHOD_BVI) && !put(out, "bvi", series_json(res.bvi, res.count), err)) ||
-        ((r->sweep.methods & GD_METHOD_CBVI) && !put(out, "cbvi", series_json(res.cbvi, res.count), err)) ||
-        !put(out, "zero_crossings", api_real_array(res.zeros, res.nzeros), err))
+    if (!out || !api_put(out, "version", json_string(SWEEP_VERSION), err) ||
+        !api_put(out, "amplitude", api_real_array(res.amplitude, res.count), err) ||
+        !api_put(out, "exact", series_json(res.exact, res.count), err) ||
+        ((r->sweep.methods & GD_METHOD_BVI) && !api_put(out, "bvi", series_json(res.bvi, res.count), err)) ||
+        ((r->sweep.methods & GD_METHOD_CBVI) && !api_put(out, "cbvi", series_json(res.cbvi, res.count), err)) ||
+        !api_put(out, "zero_crossings", api_real_array(res.zeros, res.nzeros), err))
         goto fail;
     json_t *ex = json_array();
-    if (!put(out, "extrema", ex, err))
+    if (!api_put(out, "extrema", ex, err))
         goto fail;
     for (size_t i = 0; i < res.nextrema; i++) {
         json_t *a = api_real(res.extrema[i].amplitude), *x = api_real(res.extrema[i].x);
@@ -246,7 +228,7 @@ done:
     return out;
 }
 
-const api_endpoint_t api_endpoint_sweep = {
+const api_endpoint_t api_sweep_endpoint = {
     .method = "POST",
     .path = "/v1/sweep",
     .name = "sweep",

@@ -58,13 +58,4 @@ int api_model_preset(size_t i, const char **name, gd_model_t *model);
 /* The same model as JSON (type, links, every parameter in table order). */
 json_t *api_model_to_json(const gd_model_t *model);
 
-/* Encode helpers that never emit NaN: a non-finite value makes them return
- * NULL, and callers turn that into a 500/422 instead of a bad 200. */
-json_t *api_real(double v);
-json_t *api_real_array(const double *v, size_t n);
-/* For endpoints that write their JSON text directly: the exact text of a
- * finite double (17 significant digits, correctly rounded, so it parses back
- * to the same double; always with a '.' or an exponent, like jansson's
- * reals).  out needs 32 bytes; returns the length (NUL-terminated). */
-size_t api_format_double17(double v, char *out);
 #endif

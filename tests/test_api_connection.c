@@ -19,6 +19,7 @@
 
 #include "connection.h"
 #include "connection_text.h"
+#include "encode.h"
 #include "validate.h"
 #include "daemon.h"
 
