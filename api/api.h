@@ -83,6 +83,15 @@ typedef struct api_endpoint {
     char *(*run_text)(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err);
 } api_endpoint_t;
 
+/* The descriptor of a POST endpoint computed in the worker pool, in an
+ * endpoint file whose static functions are parse, run and free_req: defines
+ * api_<name>_endpoint with the metrics label "<name>".  Further members
+ * (.run_text = ...) may follow the version. */
+#define API_COMPUTE_ENDPOINT(name_, path_, version_, ...)                                      \
+    const api_endpoint_t api_##name_##_endpoint = {                                             \
+        .method = "POST", .path = path_, .name = #name_, .version = version_, .compute = 1,     \
+        .parse = parse, .run = run, .free_req = free_req, __VA_ARGS__}
+
 /* NULL-terminated list of every endpoint (api/registry.c). */
 extern const api_endpoint_t *const api_endpoints[];
 

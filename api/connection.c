@@ -124,15 +124,10 @@ static int parse_shapes(const json_t *body, conn_req_t *r, json_t *canonical, ap
 static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
 {
     *canonical = NULL;
-    if (!api_check_members(body, "", members, err))
+    json_t *c, *model = NULL;
+    conn_req_t *r = api_request_new(body, members, sizeof *r, &c, err);
+    if (!r)
         return NULL;
-    conn_req_t *r = calloc(1, sizeof *r);
-    json_t *c = json_object();
-    json_t *model = NULL;
-    if (!r || !c) {
-        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
-        goto fail;
-    }
     if (!api_model_parse(body, "model", &r->model, &model, err))
         goto fail;
     const char *preset = json_string_value(json_object_get(model, "preset"));
@@ -438,14 +433,4 @@ char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *le
     return text;
 }
 
-const api_endpoint_t api_connection_endpoint = {
-    .method = "POST",
-    .path = "/v1/connection",
-    .name = "connection",
-    .version = CONNECTION_VERSION,
-    .compute = 1,
-    .parse = parse,
-    .run = run,
-    .free_req = free_req,
-    .run_text = api_connection_run_text,
-};
+API_COMPUTE_ENDPOINT(connection, "/v1/connection", CONNECTION_VERSION, .run_text = api_connection_run_text);

@@ -134,16 +134,10 @@ static int parse_costs(const json_t *body, disp_req_t *r, json_t *canonical, api
 static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
 {
     *canonical = NULL;
-    if (!api_check_members(body, "", members, err))
+    json_t *c;
+    disp_req_t *r = api_request_new(body, members, sizeof *r, &c, err);
+    if (!r)
         return NULL;
-    disp_req_t *r = calloc(1, sizeof *r);
-    json_t *c = json_object();
-    if (!r || !c) {
-        free(r);
-        json_decref(c);
-        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
-        return NULL;
-    }
     if (!api_model_parse(body, "model", &r->model, &r->model_json, err) ||
         !api_frame_parse(body, &r->model, API_FRAME_MIDDLE, &r->frame, c, err) ||
         !api_gait_parse(body, "gait", &r->gait, &r->gait_json, err) ||
@@ -379,13 +373,4 @@ done:
     return out;
 }
 
-const api_endpoint_t api_displacement_endpoint = {
-    .method = "POST",
-    .path = "/v1/displacement",
-    .name = "displacement",
-    .version = DISPLACEMENT_VERSION,
-    .compute = 1,
-    .parse = parse,
-    .run = run,
-    .free_req = free_req,
-};
+API_COMPUTE_ENDPOINT(displacement, "/v1/displacement", DISPLACEMENT_VERSION);

@@ -129,16 +129,20 @@ size_t api_format_double17(double v, char *out)
     return (size_t)(o - out);
 }
 
-json_t *api_pose_json(const double g[3])
+json_t *api_xytheta_json(json_t *x, json_t *y, json_t *theta)
 {
-    json_t *x = api_real(g[0]), *y = api_real(g[1]), *t = api_real(g[2]);
-    if (!x || !y || !t) {
+    if (!x || !y || !theta) {
         json_decref(x);
         json_decref(y);
-        json_decref(t);
+        json_decref(theta);
         return NULL;
     }
-    return json_pack("{s:o, s:o, s:o}", "x", x, "y", y, "theta", t);
+    return json_pack("{s:o, s:o, s:o}", "x", x, "y", y, "theta", theta);
+}
+
+json_t *api_pose_json(const double g[3])
+{
+    return api_xytheta_json(api_real(g[0]), api_real(g[1]), api_real(g[2]));
 }
 
 json_t *api_real_or_null(double v)

@@ -19,6 +19,9 @@ json_t *api_real(double v);
 json_t *api_real_array(const double *v, size_t n);
 /* {"x", "y", "theta"} of an SE(2) displacement, NULL on a non-finite entry. */
 json_t *api_pose_json(const double g[3]);
+/* {"x": x, "y": y, "theta": theta}, taking over the three references; NULL
+ * (all three released) when any is NULL. */
+json_t *api_xytheta_json(json_t *x, json_t *y, json_t *theta);
 
 /* A finite real, else null; [a, b] of two finite reals, else null;
  * {"x", "y", "theta"} with null for each non-finite entry. */

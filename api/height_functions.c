@@ -86,16 +86,10 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     *canonical = NULL;
     static const char *const members[] = {"model", "frame", "frame_options", "grid", "components",
                                           "zero_level", "junction_tolerance", NULL};
-    if (!api_check_members(body, "", members, err))
+    json_t *canon;
+    hf_req_t *r = api_request_new(body, members, sizeof *r, &canon, err);
+    if (!r)
         return NULL;
-    hf_req_t *r = calloc(1, sizeof *r);
-    json_t *canon = json_object();
-    if (!r || !canon) {
-        free(r);
-        json_decref(canon);
-        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
-        return NULL;
-    }
     if (!api_model_parse(body, "model", &r->model, &r->model_json, err))
         goto fail;
     if (!api_frame_parse(body, &r->model, API_FRAME_MIDDLE, &r->frame, canon, err))
@@ -364,13 +358,4 @@ static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
     return ans;
 }
 
-const api_endpoint_t api_height_functions_endpoint = {
-    .method = "POST",
-    .path = "/v1/height-functions",
-    .name = "height_functions",
-    .version = VERSION,
-    .compute = 1,
-    .parse = parse,
-    .run = run,
-    .free_req = free_req,
-};
+API_COMPUTE_ENDPOINT(height_functions, "/v1/height-functions", VERSION);

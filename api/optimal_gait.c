@@ -90,16 +90,10 @@ static json_t *tolerance_json(const gd_pmp_req_t *q)
 static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
 {
     *canonical = NULL;
-    if (!api_check_members(body, "", members, err))
+    json_t *c;
+    og_req_t *r = api_request_new(body, members, sizeof *r, &c, err);
+    if (!r)
         return NULL;
-    og_req_t *r = calloc(1, sizeof *r);
-    json_t *c = json_object();
-    if (!r || !c) {
-        free(r);
-        json_decref(c);
-        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
-        return NULL;
-    }
     gd_pmp_req_default(&r->pmp);
     if (!api_model_parse(body, "model", &r->model, &r->model_json, err))
         goto fail;
@@ -577,13 +571,4 @@ done:
     return out;
 }
 
-const api_endpoint_t api_optimal_gait_endpoint = {
-    .method = "POST",
-    .path = "/v1/optimal-gait",
-    .name = "optimal_gait",
-    .version = OPTIMAL_GAIT_VERSION,
-    .compute = 1,
-    .parse = parse,
-    .run = run,
-    .free_req = free_req,
-};
+API_COMPUTE_ENDPOINT(optimal_gait, "/v1/optimal-gait", OPTIMAL_GAIT_VERSION);

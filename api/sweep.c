@@ -166,14 +166,8 @@ fail:
 
 static json_t *series_json(double *const v[3], size_t n)
 {
-    json_t *x = api_real_array(v[0], n), *y = api_real_array(v[1], n), *t = api_real_array(v[2], n);
-    if (!x || !y || !t) {
-        json_decref(x);
-        json_decref(y);
-        json_decref(t);
-        return NULL;
-    }
-    return json_pack("{s:o, s:o, s:o}", "x", x, "y", y, "theta", t);
+    return api_xytheta_json(api_real_array(v[0], n), api_real_array(v[1], n),
+                            api_real_array(v[2], n));
 }
 
 static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
@@ -228,13 +222,4 @@ done:
     return out;
 }
 
-const api_endpoint_t api_sweep_endpoint = {
-    .method = "POST",
-    .path = "/v1/sweep",
-    .name = "sweep",
-    .version = SWEEP_VERSION,
-    .compute = 1,
-    .parse = parse,
-    .run = run,
-    .free_req = free_req,
-};
+API_COMPUTE_ENDPOINT(sweep, "/v1/sweep", SWEEP_VERSION);

@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "encode.h"
@@ -67,6 +68,24 @@ int api_check_members(const json_t *obj, const char *base, const char *const *al
 
 /* Shared start of every getter: 1 and *v set when present, 0 when absent
  * (and not required), -1 on failure. */
+void *api_request_new(const json_t *body, const char *const *members, size_t size,
+                      json_t **canonical, api_error_t *err)
+{
+    *canonical = NULL;
+    if (!api_check_members(body, "", members, err))
+        return NULL;
+    void *r = calloc(1, size);
+    json_t *c = json_object();
+    if (!r || !c) {
+        free(r);
+        json_decref(c);
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
+        return NULL;
+    }
+    *canonical = c;
+    return r;
+}
+
 static int member(const json_t *obj, const char *name, const char *base, int required,
                   json_t **v, char *path, size_t path_len, api_error_t *err)
 {

@@ -25,6 +25,12 @@ void api_path_index(char *buf, size_t len, const char *base, size_t index);
 int api_check_members(const json_t *obj, const char *base, const char *const *allowed,
                       api_error_t *err);
 
+/* The start of every POST endpoint's parse: the body must be an object of
+ * only `members`; returns a zeroed request of `size` bytes (free() it) and
+ * an empty canonical object in *canonical, or NULL with err filled. */
+void *api_request_new(const json_t *body, const char *const *members, size_t size,
+                      json_t **canonical, api_error_t *err);
+
 /* Finite number (integer or real) within [lo, hi]. */
 int api_get_number(const json_t *obj, const char *name, const char *base, int required,
                    double lo, double hi, double *out, api_error_t *err);
