@@ -44,6 +44,23 @@ int api_error_set(api_error_t *err, api_problem_t type, const char *field, const
  * appended to it ("/model/links/1").  NULL: no member is to blame. */
 int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *field);
 
+/* One argument of a core call and the request member it was passed as:
+ * {"phi1_0", "/search/phi1_0"}.  Lists end with {NULL, NULL}. */
+typedef struct {
+    const char *arg;
+    const char *member;
+} api_arg_member_t;
+/* The request member a core failure is to blame on: the member of the
+ * argument that core names (the first segment of its name; the rest is
+ * appended: "region/phi1" with {"region", "/frame_options/region"} is
+ * "/frame_options/region/phi1"), else `blame`, the member the call
+ * computes for.  Writes into buf (API_FIELD_LEN) and returns it. */
+const char *api_core_member(char *buf, const gd_error_t *core, const api_arg_member_t *args,
+                            const char *blame);
+/* api_error_from_core naming api_core_member(core, args, blame). */
+int api_error_from_core_at(api_error_t *err, const gd_error_t *core,
+                           const api_arg_member_t *args, const char *blame);
+
 /* What a worker gives run(). */
 typedef struct api_ctx {
     /* Process-wide store for expensive intermediate products that several

@@ -163,21 +163,15 @@ fail:
     return NULL;
 }
 
-/* A core failure at shape i: core names the shape "phi", frame inputs
- * "frame..." (relative to the body) and model parameters relative to the
- * model (a metric that is not positive definite names nothing: the model). */
-static void shape_error(api_error_t *err, gd_error_t *ce, size_t i)
+/* A core failure at shape i: core names the shape "phi" and the frame's
+ * inputs; anything else is the model's (a metric that is not positive
+ * definite names nothing: the model). */
+static void shape_error(api_error_t *err, const gd_error_t *ce, size_t i)
 {
-    char prefix[API_FIELD_LEN];
-    api_path_index(prefix, sizeof prefix, "/shapes", i);
-    const char *base = "/model";
-    if (strcmp(ce->field, "phi") == 0) {
-        ce->field[0] = '\0';
-        base = prefix;
-    } else if (strncmp(ce->field, "frame", 5) == 0 || strncmp(ce->field, "/frame", 6) == 0) {
-        base = "";
-    }
-    api_error_from_core(err, ce, base);
+    char shape[API_FIELD_LEN];
+    api_path_index(shape, sizeof shape, "/shapes", i);
+    const api_arg_member_t args[] = {{"phi", shape}, API_FRAME_ARGS, {NULL, NULL}};
+    api_error_from_core_at(err, ce, args, "/model");
 }
 
 /* Evaluate every shape into vals (derivative d of shape i at

@@ -173,10 +173,10 @@ fail:
  * model's fault, anything else the gait's. */
 static void costs_error(api_error_t *err, const gd_error_t *ce)
 {
-    const char *at = ce->field[0] ? "" : "/gait";
-    if (!ce->field[0] && (ce->status == GD_ESINGULAR || ce->status == GD_EINVAL))
-        at = "/model";
-    api_error_from_core(err, ce, at);
+    static const api_arg_member_t args[] = {{"gait", "/gait"}, {"phi", "/gait"},
+                                            {"period", "/period"}, API_FRAME_ARGS, {NULL, NULL}};
+    int models = ce->status == GD_ESINGULAR || ce->status == GD_EINVAL;
+    api_error_from_core_at(err, ce, args, models ? "/model" : "/gait");
 }
 
 /* The member of the least cost: what phidot^T G phidot means for the model
@@ -291,8 +291,10 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     }
     if (st != GD_OK) {
         /* Every integration failure comes from the gait (the model and
-         * frame were validated in parse): name it when core names nothing. */
-        api_error_from_core(err, &ce, ce.field[0] ? "" : "/gait");
+         * frame were validated in parse) unless core names another argument. */
+        static const api_arg_member_t args[] = {{"gait", "/gait"}, {"samples", "/samples"},
+                                                API_FRAME_ARGS, {NULL, NULL}};
+        api_error_from_core_at(err, &ce, args, "/gait");
         goto done;
     }
     out = json_object();

@@ -94,3 +94,32 @@ int api_error_from_core(api_error_t *err, const gd_error_t *core, const char *fi
     return api_error_set(err, api_problem_from_core(core->status), path[0] ? path : NULL, "%s",
                          text);
 }
+
+const char *api_core_member(char *buf, const gd_error_t *core, const api_arg_member_t *args,
+                            const char *blame)
+{
+    const char *name = core ? core->field : "";
+    while (*name == '/')
+        name++;
+    size_t seg = strcspn(name, "/");
+    for (size_t i = 0; seg > 0 && args && args[i].arg; i++)
+        if (strlen(args[i].arg) == seg && strncmp(args[i].arg, name, seg) == 0) {
+            snprintf(buf, API_FIELD_LEN, "%s%s", args[i].member, name + seg);
+            return buf;
+        }
+    snprintf(buf, API_FIELD_LEN, "%s", blame ? blame : "");
+    return buf;
+}
+
+int api_error_from_core_at(api_error_t *err, const gd_error_t *core,
+                           const api_arg_member_t *args, const char *blame)
+{
+    if (!err || err->status != 0)
+        return 0;
+    char member[API_FIELD_LEN];
+    api_core_member(member, core, args, blame);
+    /* the member is complete: core's own name is not appended again */
+    gd_error_t named = core ? *core : (gd_error_t){0};
+    named.field[0] = '\0';
+    return api_error_from_core(err, core ? &named : NULL, member[0] ? member : NULL);
+}

@@ -36,6 +36,11 @@ typedef struct {
     void *owned;           /* field data kept alive for frame.beta_data */
 } api_frame_t;
 
+/* The core arguments a frame contributes to a computation and the request
+ * members they come from, for api_arg_member_t lists (api/api.h): a shape
+ * outside the minimum-perturbation field names its "region". */
+#define API_FRAME_ARGS {"region", "/frame_options/region"}, {"frame", "/frame"}
+
 int api_frame_resolve(const api_frame_req_t *req, const gd_model_t *model, const api_ctx_t *ctx,
                       api_frame_t *out, api_error_t *err);
 void api_frame_release(api_frame_t *f);

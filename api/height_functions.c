@@ -286,7 +286,9 @@ static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
                                     &ge);
     if (st != GD_OK) {
         /* a value that cannot be computed is a node of the requested grid */
-        api_error_from_core(err, &ge, ge.field[0] ? "" : "/grid");
+        static const api_arg_member_t args[] = {{"axis", "/grid"}, {"components", "/components"},
+                                                API_FRAME_ARGS, {NULL, NULL}};
+        api_error_from_core_at(err, &ge, args, "/grid");
         api_frame_release(&fr);
         return NULL;
     }
@@ -311,7 +313,9 @@ static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         gd_zero_set_t z;
         st = gd_zero_level(grid.H[c], r->axis, &o, &z, &ge);
         if (st != GD_OK) {
-            api_error_from_core(err, &ge, ge.field[0] ? "" : "/zero_level");
+            static const api_arg_member_t args[] = {{"grid", "/grid"}, API_FRAME_ARGS,
+                                                    {NULL, NULL}};
+            api_error_from_core_at(err, &ge, args, "/zero_level");
             ok = 0;
             break;
         }

@@ -326,6 +326,13 @@ static double hausdorff(const double (*p)[2], size_t np, const double (*q)[2], s
     return fmax(one_way(p, np, q, nq, qclosed), one_way(q, nq, p, np, 1));
 }
 
+/* The arguments of gd_pmp_solve and of the zero-level comparison, and the
+ * members they come from. */
+static const api_arg_member_t solve_args[] = {
+    {"links", "/model/links"}, {"type", "/model/type"}, {"phi1_0", "/search/phi1_0"},
+    {"samples", "/search/samples"}, {"points", "/points"}, {NULL, NULL}};
+static const api_arg_member_t zero_level_args[] = {API_FRAME_ARGS, {NULL, NULL}};
+
 typedef struct {
     gd_zero_set_t z;
     int have;
@@ -360,7 +367,7 @@ static int zero_level(const og_req_t *r, const api_frame_t *fr, const gd_pmp_res
     gd_status_t st = gd_height_grid(&r->model, &fr->frame, zl->axis, 1u << GD_HX, &span, &grid,
                                     &ge);
     if (st != GD_OK)
-        return api_error_from_core(err, &ge, "");
+        return api_error_from_core_at(err, &ge, zero_level_args, "/compare_zero_level");
     gd_height_fn_t hfn = {.model = &r->model, .frame = &fr->frame, .component = GD_HX};
     span = gd_budget_span(budget, 0.5, 1.0);
     gd_contour_opts_t o = {.fn = gd_height_point, .data = &hfn, .junction_tol = -1,
@@ -368,7 +375,7 @@ static int zero_level(const og_req_t *r, const api_frame_t *fr, const gd_pmp_res
     st = gd_zero_level(grid.H[GD_HX], zl->axis, &o, &zl->z, &ge);
     gd_height_grid_free(&grid);
     if (st != GD_OK)
-        return api_error_from_core(err, &ge, "");
+        return api_error_from_core_at(err, &ge, zero_level_args, "/compare_zero_level");
     zl->have = 1;
     return 1;
 }
@@ -456,7 +463,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     gd_status_t st = gd_pmp_solve(&r->model, &r->pmp, &solve_span, res, &ce);
     if (st != GD_OK) {
         free(res);
-        api_error_from_core(err, &ce, "");
+        api_error_from_core_at(err, &ce, solve_args, "/search");
         return NULL;
     }
     api_frame_t fr;

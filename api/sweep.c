@@ -29,6 +29,12 @@ static const char *const members[] = {"model", "frame", "frame_options", "family
 static const char *const amplitude_members[] = {"from", "to", "count", NULL};
 static const char *const families[] = {"circle", "square", NULL};
 static const char *const directions[] = {"ccw", "cw", NULL};
+/* The arguments of the family's gaits and of gd_sweep_run, and the members
+ * they come from. */
+static const api_arg_member_t sweep_args[] = {
+    {"family", "/family"},        {"direction", "/direction"}, {"center", "/center"},
+    {"phase", "/phase"},          {"count", "/amplitudes/count"}, {"from", "/amplitudes/from"},
+    {"to", "/amplitudes/to"},     API_FRAME_ARGS,              {NULL, NULL}};
 
 typedef struct {
     gd_model_t model;
@@ -137,12 +143,8 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         gd_error_init(&ce);
         if (gd_family_gait(s->family, k ? s->to : s->from, s->center, s->phase, s->direction, &g,
                            &ce) != GD_OK) {
-            const char *f = ce.field;
-            const char *field = strncmp(f, "center", 6) == 0 ? "/center"
-                              : strcmp(f, "phase") == 0 ? "/phase"
-                              : k ? "/amplitudes/to" : "/amplitudes/from";
             char path[API_FIELD_LEN];
-            snprintf(path, sizeof path, "%s%.32s", field, strncmp(f, "center/", 7) == 0 ? f + 6 : "");
+            api_core_member(path, &ce, sweep_args, k ? "/amplitudes/to" : "/amplitudes/from");
             api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s", ce.text);
             goto fail;
         }
@@ -183,7 +185,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     if (gd_sweep_run(&r->model, &fr.frame, &r->sweep, ctx ? ctx->budget : NULL, &res, &ce) !=
         GD_OK) {
         /* a failed integration belongs to the swept family: name it */
-        api_error_from_core(err, &ce, ce.field[0] ? "" : "/amplitudes");
+        api_error_from_core_at(err, &ce, sweep_args, "/amplitudes");
         api_frame_release(&fr);
         return NULL;
     }

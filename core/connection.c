@@ -57,7 +57,7 @@ static gd_status_t middle_value(const gd_model_t *m, const double k[3][3], const
     gd_lu3_t lu;
     double s = moment_scale(m);
     if (!factor_scaled(mbb, s, &lu))
-        return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix at phi = (%g, %g)",
+        return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
     for (int c = 0; c < 2; c++) {
         double rhs[3] = {-mbs[0][c], -mbs[1][c], -mbs[2][c]}, x[3];
@@ -131,7 +131,7 @@ static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], cons
     gd_lu3_t lu;
     double sc = moment_scale(m);
     if (!factor_scaled(m0, sc, &lu))
-        return gd_error_set(err, GD_ESINGULAR, "", "singular body matrix at phi = (%g, %g)",
+        return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
     for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
         int a1 = gd_jet_pow1[p], a2 = gd_jet_pow2[p];

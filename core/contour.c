@@ -110,7 +110,7 @@ static gd_status_t marching(const lattice_t *L, const double *F, segment_t **seg
     size_t cap = 256, n = 0;
     segment_t *s = malloc(cap * sizeof *s);
     if (!s)
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory in marching squares");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory in marching squares");
     for (int j = 0; j < L->ny - 1; j++)
         for (int i = 0; i < L->nx - 1; i++) {
             /* corners counter-clockwise from (i,j); "positive" is F >= 0 */
@@ -160,7 +160,7 @@ static gd_status_t marching(const lattice_t *L, const double *F, segment_t **seg
                     segment_t *t = realloc(s, cap * sizeof *s);
                     if (!t) {
                         free(s);
-                        return gd_error_set(err, GD_ENOMEM, "", "out of memory in marching squares");
+                        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory in marching squares");
                     }
                     s = t;
                 }
@@ -183,7 +183,7 @@ static gd_status_t curve_push(gd_curve_t *c, size_t *cap, const double p[2], gd_
         size_t nc = *cap ? 2 * *cap : 16;
         double (*t)[2] = realloc(c->points, nc * sizeof *t);
         if (!t)
-            return gd_error_set(err, GD_ENOMEM, "", "out of memory stitching curves");
+            return gd_error_set(err, GD_ENOMEM, NULL, "out of memory stitching curves");
         c->points = t;
         *cap = nc;
     }
@@ -205,7 +205,7 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
     unsigned char *have = calloc(nedges, 1);
     gd_status_t st = GD_OK;
     if (!adj || !used || !pt || !have)
-        st = gd_error_set(err, GD_ENOMEM, "", "out of memory stitching curves");
+        st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory stitching curves");
     const size_t NONE = (size_t)-1;
     for (size_t e = 0; st == GD_OK && e < 2 * nedges; e++)
         adj[e] = NONE;
@@ -242,7 +242,7 @@ static gd_status_t stitch(const lattice_t *L, const double *F, const segment_t *
                 size_t nc = curve_cap ? 2 * curve_cap : 8;
                 gd_curve_t *t = realloc(z->curves, nc * sizeof *t);
                 if (!t) {
-                    st = gd_error_set(err, GD_ENOMEM, "", "out of memory stitching curves");
+                    st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory stitching curves");
                     break;
                 }
                 z->curves = t;
@@ -318,7 +318,7 @@ static gd_status_t junctions(const lattice_t *L, const double *F, const gd_conto
     if (!gx || !gy) {
         free(gx);
         free(gy);
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory seeding junctions");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory seeding junctions");
     }
     for (int j = 0; j < ny; j++)
         for (int i = 0; i < nx; i++) {
@@ -391,7 +391,7 @@ static gd_status_t junctions(const lattice_t *L, const double *F, const gd_conto
                 size_t nc = cap ? 2 * cap : 4;
                 gd_junction_t *t = realloc(z->junctions, nc * sizeof *t);
                 if (!t) {
-                    st = gd_error_set(err, GD_ENOMEM, "", "out of memory listing junctions");
+                    st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory listing junctions");
                     break;
                 }
                 z->junctions = t;
@@ -518,7 +518,7 @@ gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t a
         free(cross);
         free(dir);
         free(buf);
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory for a loop integral");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for a loop integral");
     }
     double (*bufb)[2] = buf + bufn;
     for (size_t k = 0; k < n; k++) {
@@ -605,7 +605,7 @@ gd_status_t gd_loop_integral(const double (*pts)[2], size_t n, const gd_axis_t a
     free(buf);
     if (st == GD_OK) {
         if (!isfinite(total))
-            return gd_error_set(err, GD_ESINGULAR, "", "loop integral is not finite");
+            return gd_error_set(err, GD_ESINGULAR, NULL, "loop integral is not finite");
         *integral = total;
     }
     return st;

@@ -70,14 +70,14 @@ static gd_status_t length_integrand(void *data, size_t piece, double s, double o
     double quad = g[0][0] * d[0] * d[0] + (g[0][1] + g[1][0]) * d[0] * d[1] + g[1][1] * d[1] * d[1];
     double size = (fabs(g[0][0]) + fabs(g[1][1])) * (d[0] * d[0] + d[1] * d[1]);
     if (quad < -1e-12 * size)
-        return gd_error_set(err, GD_ESINGULAR, "",
+        return gd_error_set(err, GD_ESINGULAR, NULL,
                             "the metric at phi = (%g, %g) is not positive definite", phi[0],
                             phi[1]);
     out[0] = sqrt(fmax(quad, 0.0)) * q->inv_sigma;
     out[1] = hypot(d[0], d[1]);
     out[2] = 0;
     if (!isfinite(out[0]) || !isfinite(out[1]))
-        return gd_error_set(err, GD_EINVAL, "", "metric or gait velocity is not finite at "
+        return gd_error_set(err, GD_EINVAL, NULL, "metric or gait velocity is not finite at "
                             "phi = (%g, %g)", phi[0], phi[1]);
     return GD_OK;
 }
@@ -101,7 +101,7 @@ static gd_status_t metric_scale(const gd_curve_t *curve, gd_metric_fn metric, co
     double mean = 0.5 * (g[0][0] + g[1][1]), rad = hypot(0.5 * (g[0][0] - g[1][1]), g[0][1]);
     *sigma = sqrt(mean + rad);
     if (!(*sigma > 0) || !isfinite(*sigma))
-        return gd_error_set(err, GD_ESINGULAR, "",
+        return gd_error_set(err, GD_ESINGULAR, NULL,
                             "the metric at phi = (%g, %g) is not positive definite", phi[0],
                             phi[1]);
     return GD_OK;
@@ -114,7 +114,7 @@ gd_status_t gd_costs_lengths(const gd_curve_t *curve, gd_metric_fn metric, const
     if (!curve || curve->nseg == 0 || !curve->eval)
         return gd_error_set(err, GD_EINVAL, "gait", "no curve to measure");
     if (cumulative && ncum < 2)
-        return gd_error_set(err, GD_EINVAL, "", "cumulative lengths need at least 2 points");
+        return gd_error_set(err, GD_EINVAL, NULL, "cumulative lengths need at least 2 points");
     if (!cumulative)
         ncum = 0;
     gd_status_t st = gd_budget_check(budget, "metric length", err);
@@ -199,7 +199,7 @@ gd_status_t gd_costs_of_gait(const gd_model_t *model, const gd_frame_t *frame,
     if (!(period > 0) || !isfinite(period))
         return gd_error_set(err, GD_EINVAL, "period", "period must be a positive number");
     if (time_law && (ntimes < 2 || ntimes > GD_COSTS_TIME_LAW_MAX))
-        return gd_error_set(err, GD_EINVAL, "", "time law needs 2..%d points",
+        return gd_error_set(err, GD_EINVAL, NULL, "time law needs 2..%d points",
                             GD_COSTS_TIME_LAW_MAX);
     gd_status_t st = gd_model_validate(model, err);
     if (st != GD_OK)

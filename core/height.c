@@ -42,9 +42,9 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
                            const gd_budget_t *budget, gd_height_grid_t *out, gd_error_t *err)
 {
     memset(out, 0, sizeof *out);
-    gd_status_t st = check_axis(&axis[0], "grid/phi1", err);
+    gd_status_t st = check_axis(&axis[0], "axis/phi1", err);
     if (st == GD_OK)
-        st = check_axis(&axis[1], "grid/phi2", err);
+        st = check_axis(&axis[1], "axis/phi2", err);
     if (st == GD_OK && (components & 7u) == 0)
         st = gd_error_set(err, GD_EINVAL, "components", "no height component requested");
     if (st != GD_OK)
@@ -75,7 +75,7 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
             for (int c = 0; c < 3; c++)
                 if (out->H[c]) {
                     if (!isfinite(cv.H[c])) {
-                        st = gd_error_set(err, GD_ESINGULAR, "", "height function not finite at "
+                        st = gd_error_set(err, GD_ESINGULAR, NULL, "height function not finite at "
                                           "(%.6g, %.6g)", phi[0], phi[1]);
                         break;
                     }
@@ -97,7 +97,7 @@ gd_status_t gd_height_point(const void *data, const double phi[2], int order, do
 {
     const gd_height_fn_t *h = data;
     if (order < 0 || order > 2 || h->component < 0 || h->component > 2)
-        return gd_error_set(err, GD_EINVAL, "", "height point: bad order or component");
+        return gd_error_set(err, GD_EINVAL, NULL, "height point: bad order or component");
     gd_curv_t cv;
     gd_status_t st = gd_curvature_eval(h->model, h->frame, phi, order, &cv, err);
     if (st != GD_OK)

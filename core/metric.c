@@ -293,7 +293,7 @@ gd_status_t gd_metric_schur(const gd_metric_blocks_t *bl, const double phi[2], g
 {
     double l[3][3], dscale[3], a[3][2];
     if (!cholesky_scaled(bl->mbb[0], l, dscale))
-        return gd_error_set(err, GD_ESINGULAR, "",
+        return gd_error_set(err, GD_ESINGULAR, NULL,
                             "the body block M_bb of the model's matrix M is not positive "
                             "definite at phi = (%g, %g): its link tensors are not a "
                             "dissipation or a kinetic energy", phi[0], phi[1]);
@@ -336,10 +336,10 @@ gd_status_t gd_metric_schur(const gd_metric_blocks_t *bl, const double phi[2], g
     double mean = 0.5 * (g00 + g11), rad = hypot(0.5 * (g00 - g11), g01);
     double lmax = mean + rad, lmin = mean - rad;
     if (!isfinite(lmax) || !isfinite(lmin))
-        return gd_error_set(err, GD_EINVAL, "", "the metric G at phi = (%g, %g) is not finite",
+        return gd_error_set(err, GD_EINVAL, NULL, "the metric G at phi = (%g, %g) is not finite",
                             phi[0], phi[1]);
     if (!(lmax > 0) || !(lmin > GD_METRIC_EIG_RATIO_MIN * lmax))
-        return gd_error_set(err, GD_ESINGULAR, "",
+        return gd_error_set(err, GD_ESINGULAR, NULL,
                             "the metric G at phi = (%g, %g) is not positive definite "
                             "(eigenvalues %.6g, %.6g): the model's link tensors are not a "
                             "dissipation or a kinetic energy", phi[0], phi[1], lmin, lmax);

@@ -75,7 +75,7 @@ static gd_status_t q1_pattern(gd_csr_t *m, int n, int blocks, gd_error_t *err)
     if (!rowptr || !col) {
         free(rowptr);
         free(col);
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory for the finite-element pattern");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the finite-element pattern");
     }
     size_t nz = 0;
     for (int b = 0; b < blocks; b++)
@@ -139,7 +139,7 @@ static gd_status_t spline_fit_2d(const double *F, int n, double *C, gd_error_t *
     if (!tmp || !work) {
         free(tmp);
         free(work);
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory for spline coefficients");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for spline coefficients");
     }
     for (int j = 0; j < n; j++)
         spline_fit_1d(F + (size_t)j * n, 1, n, tmp + (size_t)j * w, 1, work);
@@ -183,10 +183,9 @@ static gd_status_t locate(const gd_minpert_field_t *f, const double phi[2], int 
         double lo = f->region[d][0], hi = f->region[d][1];
         double slack = 1e-9 * (hi - lo);
         if (!isfinite(phi[d]) || phi[d] < lo - slack || phi[d] > hi + slack)
-            return gd_error_set(err, GD_EINVAL, d == 0 ? "frame_options/region/phi1"
-                                                       : "frame_options/region/phi2",
+            return gd_error_set(err, GD_EINVAL, d == 0 ? "region/phi1" : "region/phi2",
                                 "shape (%.6g, %.6g) is outside the minimum-perturbation region "
-                                "[%.6g, %.6g] x [%.6g, %.6g]; widen frame_options.region",
+                                "[%.6g, %.6g] x [%.6g, %.6g]; widen the field's region",
                                 phi[0], phi[1], f->region[0][0], f->region[0][1],
                                 f->region[1][0], f->region[1][1]);
         double h = (hi - lo) / (f->n - 1);
@@ -230,7 +229,7 @@ gd_status_t gd_minpert_beta(const void *data, const double phi[2], int order, gd
 {
     const gd_minpert_field_t *f = data;
     if (!f || !out || !phi)
-        return gd_error_set(err, GD_EINVAL, "", "minimum-perturbation field missing");
+        return gd_error_set(err, GD_EINVAL, NULL, "minimum-perturbation field missing");
     if (order < 0 || order > 3)
         return gd_error_set(err, GD_EINVAL, "order", "beta derivative order %d not in 0..3", order);
     int cell[2];
@@ -320,7 +319,7 @@ static gd_status_t solve_rotation(const mesh_t *m, double *b, const gd_budget_t 
     gd_status_t st = q1_pattern(&K, n, 1, err);
     double *rhs = calloc(N, sizeof *rhs);
     if (st == GD_OK && !rhs)
-        st = gd_error_set(err, GD_ENOMEM, "", "out of memory for the rotation system");
+        st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the rotation system");
     double wq = 0.25 * m->h[0] * m->h[1];
     for (int cj = 0; st == GD_OK && cj < n - 1; cj++)
         for (int ci = 0; ci < n - 1; ci++) {
@@ -368,7 +367,7 @@ static gd_status_t solve_translation(const mesh_t *m, const double *b, double *u
     gd_status_t st = q1_pattern(&K, n, 2, err);
     double *rhs = calloc(2 * N, sizeof *rhs);
     if (st == GD_OK && !rhs)
-        st = gd_error_set(err, GD_ENOMEM, "", "out of memory for the translation system");
+        st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the translation system");
     double wq = 0.25 * m->h[0] * m->h[1];
     for (int cj = 0; st == GD_OK && cj < n - 1; cj++)
         for (int ci = 0; ci < n - 1; ci++) {
@@ -452,7 +451,7 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
     double *b = malloc(N * sizeof *b), *uv = malloc(2 * N * sizeof *uv);
     gd_minpert_field_t *f = field_alloc(n);
     if (!m.A || !b || !uv || !f)
-        st = gd_error_set(err, GD_ENOMEM, "", "out of memory for a %d x %d minimum-perturbation grid", n, n);
+        st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory for a %d x %d minimum-perturbation grid", n, n);
 
     for (int cj = 0; st == GD_OK && cj < n - 1; cj++) {
         st = check_budget(budget, err);
@@ -502,7 +501,7 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
             f->node[1][i] = sb * uv[i] + cb * uv[N + i];
             f->node[2][i] = b[i];
             if (!isfinite(f->node[0][i]) || !isfinite(f->node[1][i]) || !isfinite(b[i])) {
-                st = gd_error_set(err, GD_ENOCONV, "", "minimum-perturbation solve produced a "
+                st = gd_error_set(err, GD_ENOCONV, NULL, "minimum-perturbation solve produced a "
                                   "non-finite frame");
                 break;
             }
@@ -547,7 +546,7 @@ gd_status_t gd_minpert_to_blob(const gd_minpert_field_t *f, void **blob, size_t 
     size_t L = blob_len(f->n);
     unsigned char *p = malloc(L);
     if (!p)
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory serialising a frame field");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory serialising a frame field");
     blob_header_t h = {.magic = BLOB_MAGIC, .version = GD_MINPERT_VERSION, .n = f->n};
     memcpy(h.region, f->region, sizeof h.region);
     for (int i = 0; i < 2; i++) {
@@ -573,15 +572,15 @@ gd_status_t gd_minpert_from_blob(const void *blob, size_t len, gd_minpert_field_
     *out = NULL;
     blob_header_t h;
     if (!blob || len < sizeof h)
-        return gd_error_set(err, GD_EINVAL, "", "frame blob too short");
+        return gd_error_set(err, GD_EINVAL, NULL, "frame blob too short");
     memcpy(&h, blob, sizeof h);
     if (h.magic != BLOB_MAGIC || h.version != GD_MINPERT_VERSION)
-        return gd_error_set(err, GD_EINVAL, "", "frame blob has the wrong magic or version");
+        return gd_error_set(err, GD_EINVAL, NULL, "frame blob has the wrong magic or version");
     if (h.n < GD_MINPERT_GRID_MIN || h.n > GD_MINPERT_GRID_MAX || len != blob_len(h.n))
-        return gd_error_set(err, GD_EINVAL, "", "frame blob has an inconsistent size");
+        return gd_error_set(err, GD_EINVAL, NULL, "frame blob has an inconsistent size");
     gd_minpert_field_t *f = field_alloc(h.n);
     if (!f)
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory reading a frame blob");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory reading a frame blob");
     memcpy(f->region, h.region, sizeof f->region);
     for (int i = 0; i < 2; i++) {
         f->cg_iterations[i] = h.cg_iterations[i];
@@ -604,7 +603,7 @@ gd_status_t gd_minpert_from_blob(const void *blob, size_t len, gd_minpert_field_
         ok &= isfinite(f->region[d][0]) && isfinite(f->region[d][1]) && f->region[d][1] > f->region[d][0];
     if (!ok) {
         gd_minpert_free(f);
-        return gd_error_set(err, GD_EINVAL, "", "frame blob holds non-finite values");
+        return gd_error_set(err, GD_EINVAL, NULL, "frame blob holds non-finite values");
     }
     *out = f;
     return GD_OK;

@@ -17,7 +17,7 @@ static int in_range(double v, double lo, double hi)
 gd_status_t gd_model_validate(const gd_model_t *m, gd_error_t *err)
 {
     if (!m)
-        return gd_error_set(err, GD_EINVAL, "", "no model");
+        return gd_error_set(err, GD_EINVAL, NULL, "no model");
     const gd_model_desc_t *d = m->desc;
     if (!d || !d->tensors || d->nparams > GD_MODEL_MAX_PARAMS)
         return gd_error_set(err, GD_EINVAL, "/type", "unknown model");

@@ -74,14 +74,14 @@ static int name_ok(const char *s)
 static gd_status_t check_desc(const gd_model_desc_t *d, gd_error_t *err)
 {
     if (!d || !name_ok(d->name) || !d->tensors)
-        return gd_error_set(err, GD_EINVAL, "", "a model needs a name and a tensor function");
+        return gd_error_set(err, GD_EINVAL, NULL, "a model needs a name and a tensor function");
     if (gd_model_find(d->name))
-        return gd_error_set(err, GD_EINVAL, "", "model \"%s\" is already known", d->name);
+        return gd_error_set(err, GD_EINVAL, NULL, "model \"%s\" is already known", d->name);
     if (d->nparams > GD_MODEL_MAX_PARAMS || (d->nparams && !d->params))
-        return gd_error_set(err, GD_EINVAL, "", "model \"%s\": at most %d parameters", d->name,
+        return gd_error_set(err, GD_EINVAL, NULL, "model \"%s\": at most %d parameters", d->name,
                             GD_MODEL_MAX_PARAMS);
     if (!(d->default_half_width > 0 && d->default_half_width <= DEFAULT_HALF_WIDTH_MAX))
-        return gd_error_set(err, GD_EINVAL, "", "model \"%s\": default_half_width outside (0, %g]",
+        return gd_error_set(err, GD_EINVAL, NULL, "model \"%s\": default_half_width outside (0, %g]",
                             d->name, DEFAULT_HALF_WIDTH_MAX);
     for (size_t i = 0; i < d->nparams; i++) {
         const gd_model_param_t *p = &d->params[i];
@@ -92,7 +92,7 @@ static gd_status_t check_desc(const gd_model_desc_t *d, gd_error_t *err)
             (src > 0 && d->params[src - 1].default_same_as != 0) ||
             !strcmp(p->name, "links") || !strcmp(p->name, "type") || !strcmp(p->name, "preset") ||
             gd_model_param_index(d, p->name) != (int)i)
-            return gd_error_set(err, GD_EINVAL, "", "model \"%s\": parameter %zu is inconsistent",
+            return gd_error_set(err, GD_EINVAL, NULL, "model \"%s\": parameter %zu is inconsistent",
                                 d->name, i);
     }
     for (size_t j = 0; j < d->npresets; j++) {
@@ -101,7 +101,7 @@ static gd_status_t check_desc(const gd_model_desc_t *d, gd_error_t *err)
         gd_error_init(&perr);
         if (!name_ok(d->presets[j].name) || gd_model_find_preset(d->presets[j].name, NULL) ||
             gd_model_validate(&m, &perr) != GD_OK)
-            return gd_error_set(err, GD_EINVAL, "", "model \"%s\": preset %zu is invalid or taken",
+            return gd_error_set(err, GD_EINVAL, NULL, "model \"%s\": preset %zu is invalid or taken",
                                 d->name, j);
     }
     return GD_OK;
@@ -113,7 +113,7 @@ gd_status_t gd_model_register(const gd_model_desc_t *desc, gd_error_t *err)
     gd_status_t st = check_desc(desc, err);
     size_t n = atomic_load_explicit(&nregistered, memory_order_relaxed);
     if (st == GD_OK && NBUILTIN + n >= GD_MODEL_MAX_COUNT)
-        st = gd_error_set(err, GD_ELIMIT, "", "at most %d models can be known",
+        st = gd_error_set(err, GD_ELIMIT, NULL, "at most %d models can be known",
                           GD_MODEL_MAX_COUNT);
     if (st == GD_OK) {
         registered[n] = desc;

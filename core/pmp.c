@@ -560,9 +560,9 @@ static gd_status_t quarter_start(quarter_run_t *r, double a, double z[NZ], int *
     }
     q->phi1_0 = a;
     if (!isfinite(a) || !(a > 0))
-        return gd_error_set(err, GD_EINVAL, "search/phi1_0", "start %g must be positive", a);
+        return gd_error_set(err, GD_EINVAL, "phi1_0", "start %g must be positive", a);
     if (!corner && opts->bound > 0 && !(a < opts->bound))
-        return gd_error_set(err, GD_EINVAL, "search/phi1_0",
+        return gd_error_set(err, GD_EINVAL, "phi1_0",
                             "start %g is not inside the bound %g", a, opts->bound);
     it->model = r->model;
     it->bound = opts->bound;

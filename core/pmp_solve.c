@@ -1231,19 +1231,19 @@ static gd_status_t check_request(const gd_model_t *model, const gd_pmp_req_t *re
         return st;
     double l0 = model->links[0], l2 = model->links[2];
     if (fabs(l0 - l2) > EQUAL_LINKS_RTOL * (l0 + l2))
-        return gd_error_set(err, GD_EINVAL, "model/links",
+        return gd_error_set(err, GD_EINVAL, "links",
                             "the quarter-gait construction needs equal outer links (%g != %g)",
                             l0, l2);
     double lo = req->phi1_0[0], hi = req->phi1_0[1];
     if (!(lo > 0) || !(hi > lo) || !isfinite(hi))
-        return gd_error_set(err, GD_EINVAL, "search/phi1_0",
+        return gd_error_set(err, GD_EINVAL, "phi1_0",
                             "search range must satisfy 0 < lo < hi");
     if (req->bound > 0 && !(hi < req->bound))
-        return gd_error_set(err, GD_EINVAL, "search/phi1_0",
+        return gd_error_set(err, GD_EINVAL, "phi1_0",
                             "search range must lie inside the bound (hi %g >= bound %g)", hi,
                             req->bound);
     if (req->samples < GD_PMP_MIN_SAMPLES || req->samples > GD_PMP_MAX_SAMPLES)
-        return gd_error_set(err, GD_EINVAL, "search/samples", "samples must be in %d..%d",
+        return gd_error_set(err, GD_EINVAL, "samples", "samples must be in %d..%d",
                             GD_PMP_MIN_SAMPLES, GD_PMP_MAX_SAMPLES);
     if (req->points < GD_PMP_MIN_POINTS || req->points > GD_PMP_MAX_POINTS)
         return gd_error_set(err, GD_EINVAL, "points", "points must be in %d..%d",

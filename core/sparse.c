@@ -14,7 +14,7 @@ gd_status_t gd_csr_init(gd_csr_t *m, size_t n, size_t *rowptr, size_t *col, gd_e
     m->col = col;
     m->val = calloc(rowptr[n] ? rowptr[n] : 1, sizeof *m->val);
     if (!m->val)
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory for a %zu-row sparse matrix", n);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for a %zu-row sparse matrix", n);
     return GD_OK;
 }
 
@@ -70,7 +70,7 @@ gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_
     *rel_residual = 0;
     double *work = malloc(4 * (n ? n : 1) * sizeof *work);
     if (!work)
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory for conjugate gradients");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for conjugate gradients");
     double *r = work, *z = work + n, *p = work + 2 * n, *q = work + 3 * n;
     gd_status_t st = GD_OK;
     /* Jacobi preconditioner: the stiffness diagonals vary with |A_theta|^2
@@ -79,7 +79,7 @@ gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_
     double *dinv = malloc((n ? n : 1) * sizeof *dinv);
     if (!dinv) {
         free(work);
-        return gd_error_set(err, GD_ENOMEM, "", "out of memory for conjugate gradients");
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for conjugate gradients");
     }
     for (size_t i = 0; i < n; i++) {
         double d = 0;
@@ -108,7 +108,7 @@ gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_
         if (rn <= opts->rel_tol)
             break;
         if (it >= opts->max_iter) {
-            st = gd_error_set(err, GD_ENOCONV, "", "conjugate gradients stopped after %zu "
+            st = gd_error_set(err, GD_ENOCONV, NULL, "conjugate gradients stopped after %zu "
                               "iterations at relative residual %.3g", it, rn);
             break;
         }
@@ -118,7 +118,7 @@ gd_status_t gd_cg_solve(const gd_csr_t *m, const double *b, double *x, const gd_
         gd_csr_mul(m, p, q);
         double pq = dot(p, q, n);
         if (!(pq > 0) || !isfinite(pq)) {
-            st = gd_error_set(err, GD_ESINGULAR, "", "conjugate gradients broke down "
+            st = gd_error_set(err, GD_ESINGULAR, NULL, "conjugate gradients broke down "
                               "(p.Ap = %.3g): the system is not positive definite", pq);
             break;
         }

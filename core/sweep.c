@@ -150,13 +150,13 @@ gd_status_t gd_sweep_run(const gd_model_t *model, const gd_frame_t *frame,
     if (req->family != GD_FAMILY_CIRCLE && req->family != GD_FAMILY_SQUARE)
         return gd_error_set(err, GD_EINVAL, "family", "must be circle or square");
     if (req->count < 1 || req->count > GD_SWEEP_MAX_COUNT)
-        return gd_error_set(err, GD_EINVAL, "amplitudes/count", "must be 1..%d", GD_SWEEP_MAX_COUNT);
+        return gd_error_set(err, GD_EINVAL, "count", "must be 1..%d", GD_SWEEP_MAX_COUNT);
     if (!isfinite(req->from) || !(req->from > 0) || req->from > GD_GAIT_MAX_ABS_PHI)
-        return gd_error_set(err, GD_EINVAL, "amplitudes/from", "must be in (0, %g]", GD_GAIT_MAX_ABS_PHI);
+        return gd_error_set(err, GD_EINVAL, "from", "must be in (0, %g]", GD_GAIT_MAX_ABS_PHI);
     if (!isfinite(req->to) || !(req->to > 0) || req->to > GD_GAIT_MAX_ABS_PHI)
-        return gd_error_set(err, GD_EINVAL, "amplitudes/to", "must be in (0, %g]", GD_GAIT_MAX_ABS_PHI);
+        return gd_error_set(err, GD_EINVAL, "to", "must be in (0, %g]", GD_GAIT_MAX_ABS_PHI);
     if (req->count > 1 && req->from == req->to)
-        return gd_error_set(err, GD_EINVAL, "amplitudes/to", "must differ from \"from\" when count > 1");
+        return gd_error_set(err, GD_EINVAL, "to", "must differ from \"from\" when count > 1");
     size_t n = req->count;
     unsigned methods = req->methods | GD_METHOD_EXACT;
     res->count = n;

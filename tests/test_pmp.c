@@ -770,26 +770,26 @@ static void test_bad_inputs(void **state)
     gd_pmp_req_default(&r);
     gd_error_init(&e);
     assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "model/links");
+    assert_string_equal(e.field, "links");
 
     m = purcell();
     r.phi1_0[0] = 2;
     r.phi1_0[1] = 1;
     gd_error_init(&e);
     assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "search/phi1_0");
+    assert_string_equal(e.field, "phi1_0");
 
     gd_pmp_req_default(&r);
     r.bound = 3;
     gd_error_init(&e); /* hi 3.5 outside the bound */
     assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "search/phi1_0");
+    assert_string_equal(e.field, "phi1_0");
 
     gd_pmp_req_default(&r);
     r.samples = 1;
     gd_error_init(&e);
     assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "search/samples");
+    assert_string_equal(e.field, "samples");
 
     gd_pmp_req_default(&r);
     gd_error_init(&e); /* a deadline already passed */

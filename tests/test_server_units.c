@@ -192,6 +192,38 @@ static void test_problem_table(void **state)
     assert_int_equal(api_problem_status((api_problem_t)-1), 500);
 }
 
+/* api_core_member: core's argument names become the request's members. */
+static void test_core_member(void **state)
+{
+    (void)state;
+    static const api_arg_member_t args[] = {{"region", "/frame_options/region"},
+                                            {"phi1_0", "/search/phi1_0"}, {NULL, NULL}};
+    char buf[API_FIELD_LEN];
+    gd_error_t g;
+    gd_error_init(&g);
+    gd_error_set(&g, GD_EINVAL, "region/phi2", "outside");
+    assert_string_equal(api_core_member(buf, &g, args, "/gait"), "/frame_options/region/phi2");
+    gd_error_init(&g);
+    gd_error_set(&g, GD_EINVAL, "phi1_0", "x");
+    assert_string_equal(api_core_member(buf, &g, args, "/gait"), "/search/phi1_0");
+    /* a name that only starts like a listed one is not that one */
+    gd_error_init(&g);
+    gd_error_set(&g, GD_EINVAL, "regions", "x");
+    assert_string_equal(api_core_member(buf, &g, args, "/gait"), "/gait");
+    gd_error_init(&g);
+    gd_error_set(&g, GD_ENOCONV, NULL, "x");
+    assert_string_equal(api_core_member(buf, &g, args, "/gait"), "/gait");
+    api_error_t e;
+    api_error_init(&e);
+    gd_error_init(&g);
+    gd_error_set(&g, GD_EINVAL, "region/phi1", "outside");
+    api_error_from_core_at(&e, &g, args, "/shapes/3");
+    assert_int_equal(e.status, 422);
+    assert_int_equal(e.type, API_PROBLEM_INVALID_ARGUMENT);
+    assert_string_equal(e.field, "/frame_options/region/phi1");
+    assert_string_equal(e.detail, "outside");
+}
+
 static void test_config(void **state)
 {
     (void)state;
@@ -283,6 +315,7 @@ int main(void)
         cmocka_unit_test(test_memlru),
         cmocka_unit_test(test_api_error),
         cmocka_unit_test(test_problem_table),
+        cmocka_unit_test(test_core_member),
         cmocka_unit_test(test_config),
         cmocka_unit_test(test_blob_store),
     };

@@ -226,7 +226,7 @@ static void test_sweep_validation(void **state)
     gd_error_t e;
     gd_error_init(&e);
     assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "amplitudes/count");
+    assert_string_equal(e.field, "count");
     r.count = GD_SWEEP_MAX_COUNT + 1;
     gd_error_init(&e);
     assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
@@ -234,11 +234,11 @@ static void test_sweep_validation(void **state)
     r.from = 0;
     gd_error_init(&e);
     assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "amplitudes/from");
+    assert_string_equal(e.field, "from");
     r.from = 1;
     gd_error_init(&e);
     assert_int_equal(gd_sweep_run(&purcell, NULL, &r, NULL, &res, &e), GD_EINVAL);
-    assert_string_equal(e.field, "amplitudes/to");
+    assert_string_equal(e.field, "to");
     r.from = 0.1;
     gd_error_init(&e);
     gd_budget_t passed = gd_budget_deadline(gd_clock_now() - 1); /* already passed */
