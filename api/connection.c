@@ -49,9 +49,8 @@ typedef struct {
 static void free_req(void *p)
 {
     conn_req_t *r = p;
-    if (!r)
-        return;
-    free(r->shapes);
+    if (r)
+        free(r->shapes);
     free(r);
 }
 

@@ -41,9 +41,8 @@ typedef struct {
 static void free_req(void *p)
 {
     hf_req_t *r = p;
-    if (!r)
-        return;
-    json_decref(r->model_json);
+    if (r)
+        json_decref(r->model_json);
     free(r);
 }
 

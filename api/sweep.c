@@ -47,10 +47,10 @@ typedef struct {
 static void free_req(void *p)
 {
     sweep_req_t *r = p;
-    if (!r)
-        return;
-    json_decref(r->model_json);
-    json_decref(r->frame_options);
+    if (r) {
+        json_decref(r->model_json);
+        json_decref(r->frame_options);
+    }
     free(r);
 }
 
