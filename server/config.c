@@ -66,6 +66,17 @@ static const opt_t opts[] = {
       "bytes per second a request body must average, judged from header-timeout-ms after its headers" },
     { "max-json-values", "GAITD_MAX_JSON_VALUES", "400000", OPT_LONG, OFF(max_json_values), 0, 16,
       1e9, "JSON values (arrays, objects, list elements) a body may hold; counted as it arrives (413 above)" },
+    { "jobs-db", "GAITD_JOBS_DB", "", OPT_STR, OFF(jobs_db), SZ(jobs_db), 0, 0,
+      "where asynchronous jobs (/v1/jobs) live: a SQLite file or :memory: (default: the cache "
+      "file when --cache is a file, else :memory:)" },
+    { "jobs-workers", "GAITD_JOBS_WORKERS", "0", OPT_INT, OFF(jobs_workers), 0, 0, 256,
+      "workers the items of asynchronous jobs may use at once (0: max(1, workers - 1))" },
+    { "jobs-ttl-s", "GAITD_JOBS_TTL_S", "604800", OPT_LONG, OFF(jobs_ttl_s), 0, 1, 3.1536e8,
+      "seconds a finished job and its results are kept after it ends" },
+    { "jobs-max", "GAITD_JOBS_MAX", "16", OPT_INT, OFF(jobs_max), 0, 1, 100000,
+      "queued or running asynchronous jobs at once; one more is refused 503" },
+    { "jobs-max-items", "GAITD_JOBS_MAX_ITEMS", "10000", OPT_LONG, OFF(jobs_max_items), 0, 1, 1e6,
+      "items (combinations) of one job; a larger study is refused 422" },
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 

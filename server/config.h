@@ -30,6 +30,11 @@ typedef struct {
     long header_timeout_ms;  /* from connect (or the previous answer) to the end of the headers */
     double min_body_rate;    /* bytes/s a body must average once header_timeout_ms has passed */
     long max_json_values;    /* arrays, objects and list elements a body may hold */
+    char jobs_db[1024];      /* asynchronous jobs: SQLite file, ":memory:", "" = default */
+    int jobs_workers;        /* workers job items may use; 0 = max(1, workers - 1) */
+    long jobs_ttl_s;         /* finished jobs are deleted this long after they end */
+    int jobs_max;            /* queued or running jobs at once (503 beyond) */
+    long jobs_max_items;     /* items of one job (422 beyond) */
 } srv_config_t;
 
 /* Returns 0 when the daemon should run, 1 when --help/--version was printed

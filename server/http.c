@@ -27,6 +27,7 @@
 #include "api.h"
 #include "cache.h"
 #include "cache_key.h"
+#include "jobs.h"
 #include "log.h"
 #include "metrics.h"
 #include "pool.h"
@@ -72,6 +73,7 @@ typedef struct {
     char request_id[REQUEST_ID_MAX + 1]; /* X-Request-Id: the client's if valid, else generated */
     char client[64];          /* peer address and port */
     char log_ctx[224];        /* "request_id=... client=..." for srv_log_context */
+    int jobs;                 /* a /v1/jobs route (server/jobs.c) */
 } req_t;
 
 /* An inline GET endpoint's answer, computed once and then served from a
@@ -94,8 +96,9 @@ static memo_t *memos;
 static size_t n_endpoints;
 
 static const char *const cors_allow_headers =
-    "Authorization, X-API-Key, Content-Type, If-None-Match, X-Request-Id";
-static const char *const cors_expose_headers = "ETag, X-Cache, Retry-After, X-Request-Id";
+    "Authorization, X-API-Key, Content-Type, If-None-Match, X-Request-Id, Prefer";
+static const char *const cors_expose_headers =
+    "ETag, X-Cache, Retry-After, X-Request-Id, Location, Preference-Applied";
 
 /* ---- small helpers ---- */
 
@@ -488,6 +491,10 @@ static enum MHD_Result serve_healthz(struct MHD_Connection *c, req_t *rq)
         json_object_set_new(ca, "reason", json_string(cache_reason));
     }
     json_object_set_new(j, "cache", ca);
+    json_t *jb = json_object();
+    json_object_set_new(jb, "store", json_string(srv_jobs_store_mode()));
+    json_object_set_new(jb, "persistent", json_boolean(strcmp(srv_jobs_store_mode(), "file") == 0));
+    json_object_set_new(j, "jobs", jb);
     char *body = json_dumps(j, JSON_COMPACT);
     json_decref(j);
     if (!body)
@@ -623,11 +630,163 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
                     key[0] ? etag : NULL, "MISS");
 }
 
+static int json_content_type(const char *ct);
+
+/* ---- asynchronous jobs (server/jobs.c) ---- */
+
+static enum MHD_Result prefer_line(void *cls, enum MHD_ValueKind kind, const char *key,
+                                   const char *value)
+{
+    (void)kind;
+    int *found = cls;
+    if (!key || !value || strcasecmp(key, "Prefer") != 0)
+        return MHD_YES;
+    /* A list of preferences, each token[=value][; parameters] (RFC 7240). */
+    for (const char *p = value; *p;) {
+        while (*p == ' ' || *p == '\t' || *p == ',')
+            p++;
+        size_t n = strcspn(p, " \t,;=");
+        if (n == 13 && strncasecmp(p, "respond-async", 13) == 0)
+            *found = 1;
+        p += strcspn(p, ",");
+    }
+    return MHD_YES;
+}
+
+static int prefers_respond_async(struct MHD_Connection *c)
+{
+    int found = 0;
+    MHD_get_connection_values(c, MHD_HEADER_KIND, prefer_line, &found);
+    return found;
+}
+
+static const char *query_arg(void *cls, const char *name)
+{
+    return MHD_lookup_connection_value(cls, MHD_GET_ARGUMENT_KIND, name);
+}
+
+static void stream_suspend(void *conn) { MHD_suspend_connection(conn); }
+static void stream_resume(void *conn) { MHD_resume_connection(conn); }
+
+static ssize_t stream_reader(void *cls, uint64_t pos, char *buf, size_t max)
+{
+    (void)pos;
+    ssize_t n = srv_jobs_stream_read(cls, buf, max);
+    return n < 0 ? (ssize_t)MHD_CONTENT_READER_END_OF_STREAM : n;
+}
+
+static void stream_free(void *cls) { srv_jobs_stream_free(cls); }
+
+static enum MHD_Result send_jobs_reply(struct MHD_Connection *c, req_t *rq, srv_jobs_reply_t *out)
+{
+    struct MHD_Response *resp;
+    if (out->stream) {
+        /* NDJSON results: lines are read as items finish; the reader
+         * suspends the connection while nothing is ready. */
+        srv_jobs_stream_bind(out->stream, stream_suspend, stream_resume, c);
+        resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16384, stream_reader, out->stream,
+                                                 stream_free);
+        if (!resp) {
+            srv_jobs_stream_free(out->stream);
+            return MHD_NO;
+        }
+    } else if (out->status == 204) {
+        resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
+    } else if (!out->body) {
+        return problem(c, rq, 500, "internal", NULL, NULL, "could not encode the answer");
+    } else {
+        resp = MHD_create_response_from_buffer(out->len, out->body, MHD_RESPMEM_MUST_FREE);
+        if (!resp)
+            free(out->body);
+    }
+    if (!resp)
+        return MHD_NO;
+    if (out->content_type && out->status != 204)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, out->content_type);
+    if (out->location[0])
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_LOCATION, out->location);
+    if (out->preference_applied)
+        MHD_add_response_header(resp, "Preference-Applied", "respond-async");
+    if (out->retry_after)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, out->retry_after);
+    if (out->allow)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, out->allow);
+    add_common(c, resp);
+    enum MHD_Result r = queue(c, rq, out->status, resp);
+    MHD_destroy_response(resp);
+    return r;
+}
+
+static enum MHD_Result serve_jobs(struct MHD_Connection *c, req_t *rq)
+{
+    srv_jobs_reply_t out;
+    srv_jobs_handle(rq->method, rq->path, hdr(c, MHD_HTTP_HEADER_ACCEPT), query_arg, c, rq->body,
+                    rq->len, &out);
+    return send_jobs_reply(c, rq, &out);
+}
+
+/* A compute request with Prefer: respond-async becomes a one-item job. */
+static enum MHD_Result serve_async_request(struct MHD_Connection *c, req_t *rq)
+{
+    srv_jobs_reply_t out;
+    srv_jobs_submit_request(rq->ep, rq->path, rq->body, rq->len, &out);
+    return send_jobs_reply(c, rq, &out);
+}
+
+/* First call of a /v1/jobs route: the same OPTIONS, API key, size and
+ * content-type rules as every /v1 route. */
+static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
+{
+    rq->jobs = 1;
+    rq->route = srv_metrics_route_extra(SRV_ROUTE_JOBS);
+    const char *allow = srv_jobs_allow(rq->path);
+    if (strcmp(rq->method, "OPTIONS") == 0) {
+        if (!allow)
+            return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", rq->path);
+        struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
+        if (!resp)
+            return MHD_NO;
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, allow);
+        if (cors_origin(c)) {
+            MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
+            MHD_add_response_header(resp, "Access-Control-Allow-Headers", cors_allow_headers);
+            MHD_add_response_header(resp, "Access-Control-Max-Age", "600");
+        }
+        add_common(c, resp);
+        enum MHD_Result r = queue(c, rq, 204, resp);
+        MHD_destroy_response(resp);
+        return r;
+    }
+    if (!authorized(c))
+        return problem(c, rq, 401, "unauthorized", "WWW-Authenticate", "Bearer realm=\"gaitd\"",
+                       "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>");
+    if (strcmp(rq->method, "POST") != 0 || !allow)
+        return serve_jobs(c, rq);
+    const char *cl = hdr(c, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    if (cl) {
+        char *end = NULL;
+        unsigned long long n = strtoull(cl, &end, 10);
+        if (end != cl && n > (unsigned long long)cfg.max_body)
+            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+                           "the body has %llu bytes; the limit is %ld", n, cfg.max_body);
+    }
+    if (strcmp(allow, "GET, HEAD, POST, OPTIONS") == 0 &&
+        !json_content_type(hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)))
+        return problem(c, rq, 415, "unsupported_media_type", "Accept-Post", "application/json",
+                       "the body must be application/json (got %s)",
+                       hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE) ? hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)
+                                                            : "no Content-Type");
+    rq->phase = PH_BODY;
+    return MHD_YES;
+}
+
 /* Parse, key, look up, then answer, run inline, or hand to the pool. */
 static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
 {
     const api_endpoint_t *ep = rq->ep;
     int is_get = strcmp(ep->method, "GET") == 0;
+    if (ep->compute && !is_get && prefers_respond_async(c))
+        return serve_async_request(c, rq);
 
     /* Hot path: an inline GET answer already computed. */
     if (is_get && !ep->compute) {
@@ -854,6 +1013,8 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
 {
     const char *path = rq->path;
     const char *method = rq->method;
+    if (srv_jobs_route(path))
+        return jobs_first_call(c, rq);
     infra_t infra = infra_route(path);
     int known = 0;
     const char *lookup = strcmp(method, "HEAD") == 0 ? "GET" : method;
@@ -1071,7 +1232,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
                            "the body holds more than %ld JSON values (arrays, objects and list "
                            "elements); that is the limit", cfg.max_json_values);
         }
-        return serve_endpoint(c, rq);
+        return rq->jobs ? serve_jobs(c, rq) : serve_endpoint(c, rq);
     case PH_WAIT:
         return answer_job(c, rq);
     case PH_NEW:

@@ -15,6 +15,7 @@
 #include "cache.h"
 #include "config.h"
 #include "http.h"
+#include "jobs.h"
 #include "log.h"
 #include "metrics.h"
 #include "pool.h"
@@ -56,8 +57,11 @@ int main(int argc, char **argv)
         srv_log_stop();
         return 1;
     }
+    srv_jobs_open(&cfg);
     if (srv_http_start(&cfg) != 0) {
+        srv_jobs_stop();
         srv_pool_stop(0);
+        srv_jobs_close();
         srv_http_stop();
         srv_cache_close();
         srv_log_stop();
@@ -77,12 +81,16 @@ int main(int argc, char **argv)
             srv_pool_inflight(), cfg.grace_ms);
 
     srv_http_quiesce();
+    /* Asynchronous jobs are not waited for: their running items are
+     * cancelled and the jobs recorded as interrupted. */
+    srv_jobs_stop();
     srv_pool_stop(cfg.grace_ms / 1000.0);
     /* Every job is answered or cancelled and its connection resumed; let
      * those answers go out before the server stops. */
     if (!srv_http_wait_idle(5.0))
         srv_log("warn", "msg=\"some requests were still being answered at shutdown\"");
     srv_http_stop();
+    srv_jobs_close();
     srv_cache_close();
     srv_log("info", "msg=\"stopped\"");
     srv_log_stop();

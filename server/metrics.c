@@ -8,7 +8,7 @@
 #include <string.h>
 
 #define MAX_ROUTES 64
-static const int status_codes[] = { 200, 204, 304, 400, 401, 404, 405, 413, 415, 422,
+static const int status_codes[] = { 200, 202, 204, 304, 400, 401, 404, 405, 413, 415, 422,
                                     431, 500, 503, 504, 0 /* other */ };
 #define N_STATUS (sizeof status_codes / sizeof status_codes[0])
 static const double buckets[] = { 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
@@ -39,6 +39,9 @@ static const char *const counter_names[SRV_CTR_N][2] = {
     { "gaitd_cache_busy_total", "cache operations skipped because another process held the SQLite lock past the busy timeout (also in gaitd_cache_errors_total)" },
     { "gaitd_cache_checksum_failures_total", "cache rows (answers or blobs) whose stored SHA-256 did not match; served as misses and recomputed" },
     { "gaitd_cache_recoveries_total", "times a degraded cache was reopened by its retry" },
+    { "gaitd_tasks_waited_total", "interactive computations queued because every worker was busy" },
+    { "gaitd_job_items_computed_total", "items of asynchronous jobs (/v1/jobs) computed by a worker" },
+    { "gaitd_job_items_cached_total", "items of asynchronous jobs (/v1/jobs) answered from the cache" },
 };
 static const char *const gauge_names[SRV_GAUGE_N][2] = {
     { "gaitd_queue_depth", "jobs waiting in the queue" },
@@ -85,7 +88,8 @@ size_t srv_metrics_route_extra(int which) { return n_api + (size_t)which; }
 
 static const char *route_name(size_t r)
 {
-    static const char *const extra[SRV_ROUTE_N_EXTRA] = { "healthz", "metrics", "openapi", "other" };
+    static const char *const extra[SRV_ROUTE_N_EXTRA] = { "healthz", "metrics", "openapi", "other",
+                                                                     "jobs" };
     if (r < n_api)
         return api_endpoints[r]->name;
     return extra[r - n_api];

@@ -9,7 +9,8 @@
 #include "api.h"
 
 /* Route labels beyond the api endpoints (indexes after api_endpoints[]). */
-enum { SRV_ROUTE_HEALTHZ = 0, SRV_ROUTE_METRICS, SRV_ROUTE_OPENAPI, SRV_ROUTE_OTHER, SRV_ROUTE_N_EXTRA };
+enum { SRV_ROUTE_HEALTHZ = 0, SRV_ROUTE_METRICS, SRV_ROUTE_OPENAPI, SRV_ROUTE_OTHER, SRV_ROUTE_JOBS,
+       SRV_ROUTE_N_EXTRA };
 
 typedef enum {
     SRV_CTR_CACHE_HITS = 0,      /* answers served from the cache (memory or SQLite) */
@@ -28,6 +29,9 @@ typedef enum {
     SRV_CTR_CACHE_BUSY,          /* of the errors, SQLite locks held past the busy timeout */
     SRV_CTR_CACHE_CHECKSUM_FAILURES, /* cache rows whose stored SHA-256 did not match (misses) */
     SRV_CTR_CACHE_RECOVERIES,    /* degraded cache reopened by a retry */
+    SRV_CTR_TASKS_WAITED,        /* interactive computations that found every worker busy */
+    SRV_CTR_JOB_ITEMS_COMPUTED,  /* items of asynchronous jobs run by a worker */
+    SRV_CTR_JOB_ITEMS_CACHED,    /* items of asynchronous jobs answered from the cache */
     SRV_CTR_N
 } srv_counter_t;
 

@@ -17,6 +17,8 @@ static pthread_cond_t work_cv;     /* queue not empty, or stopping */
 static pthread_cond_t timer_cv;    /* in-flight list changed, or stopping */
 static pthread_cond_t idle_cv;     /* an in-flight job finished */
 static srv_job_t *q_head, *q_tail;
+static srv_job_t *bg_head, *bg_tail; /* background queue: items of asynchronous jobs */
+static int n_busy;                 /* workers between taking a job and settling it */
 static size_t q_len, q_cap, q_reserved;
 static srv_job_t *inflight;        /* jobs whose finish has not been called */
 static size_t n_inflight;
@@ -115,6 +117,17 @@ static void inflight_remove(srv_job_t *j)
     pthread_cond_broadcast(&idle_cv);
 }
 
+/* Under mu. */
+static void inflight_add(srv_job_t *j)
+{
+    j->iprev = NULL;
+    j->inext = inflight;
+    if (inflight)
+        inflight->iprev = j;
+    inflight = j;
+    n_inflight++;
+}
+
 /* Under mu: move a live job to a final state; returns 1 when this call won.
  * Any final state but DONE means nobody will read what the worker is
  * computing: the flag tells core to stop at its next budget check. */
@@ -166,6 +179,7 @@ static void run_job(srv_job_t *j)
     }
 
     pthread_mutex_lock(&mu);
+    n_busy--;
     int won = settle(j, SRV_JOB_DONE);
     srv_job_state_t st = j->state;
     if (won) {
@@ -179,7 +193,9 @@ static void run_job(srv_job_t *j)
             srv_metrics_inc(SRV_CTR_JOBS_EXPIRED);
             srv_metrics_cancel(SRV_CANCEL_DEADLINE);
         }
-        if (body && j->key[0] && hooks.cache_put)
+        /* A cancelled computation's answer is not kept (a job item
+         * DELETEd while it ran). */
+        if (body && j->key[0] && hooks.cache_put && !atomic_load(&j->cancel))
             hooks.cache_put(j->key, body, j->body_len);
         j->finish(j);
     } else {
@@ -197,23 +213,33 @@ static void *worker_main(void *arg)
     (void)arg;
     for (;;) {
         pthread_mutex_lock(&mu);
-        while (!q_head && !stopping)
+        while (!q_head && !bg_head && !stopping)
             pthread_cond_wait(&work_cv, &mu);
-        if (!q_head) {
+        if (!q_head && !bg_head) {
             pthread_mutex_unlock(&mu);
             return NULL;
         }
-        srv_job_t *j = q_head;
-        q_head = j->qnext;
-        if (!q_head)
-            q_tail = NULL;
+        srv_job_t *j;
+        if (q_head) {
+            /* Interactive jobs first: the background queue waits. */
+            j = q_head;
+            q_head = j->qnext;
+            if (!q_head)
+                q_tail = NULL;
+            q_len--;
+            srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
+        } else {
+            j = bg_head;
+            bg_head = j->qnext;
+            if (!bg_head)
+                bg_tail = NULL;
+        }
         j->qnext = NULL;
-        q_len--;
-        srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
         int live = j->state == SRV_JOB_QUEUED;
         if (live) {
             j->state = SRV_JOB_RUNNING;
             srv_metrics_add_gauge(SRV_GAUGE_JOBS_RUNNING, 1);
+            n_busy++;
         }
         pthread_mutex_unlock(&mu);
         if (live)
@@ -229,20 +255,24 @@ static void *worker_main(void *arg)
  * the worker was still finishing an overdue one. */
 static void queue_remove(srv_job_t *j)
 {
+    srv_job_t **head = j->background ? &bg_head : &q_head;
+    srv_job_t **tail = j->background ? &bg_tail : &q_tail;
     srv_job_t *prev = NULL;
-    for (srv_job_t *q = q_head; q; prev = q, q = q->qnext) {
+    for (srv_job_t *q = *head; q; prev = q, q = q->qnext) {
         if (q != j)
             continue;
         if (prev)
             prev->qnext = j->qnext;
         else
-            q_head = j->qnext;
-        if (q_tail == j)
-            q_tail = prev;
+            *head = j->qnext;
+        if (*tail == j)
+            *tail = prev;
         j->qnext = NULL;
-        q_len--;
         j->refs--;
-        srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
+        if (!j->background) {
+            q_len--;
+            srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
+        }
         return;
     }
 }
@@ -376,6 +406,10 @@ int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
         srv_job_unref(job);
         return 0;
     }
+    /* Every worker busy: this interactive job waits in the queue (counted,
+     * so a test can tell it never waited behind background items). */
+    if (n_busy >= n_threads)
+        srv_metrics_inc(SRV_CTR_TASKS_WAITED);
     job->qnext = NULL;
     if (q_tail)
         q_tail->qnext = job;
@@ -383,12 +417,7 @@ int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
         q_head = job;
     q_tail = job;
     q_len++;
-    job->iprev = NULL;
-    job->inext = inflight;
-    if (inflight)
-        inflight->iprev = job;
-    inflight = job;
-    n_inflight++;
+    inflight_add(job);
     srv_metrics_set_gauge(SRV_GAUGE_QUEUE_DEPTH, (long)q_len);
     srv_metrics_inc(SRV_CTR_JOBS_SUBMITTED);
     pthread_cond_signal(&work_cv);
@@ -396,6 +425,30 @@ int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
     pthread_mutex_unlock(&mu);
     return 0;
 }
+
+int srv_pool_submit_background(srv_job_t *job)
+{
+    pthread_mutex_lock(&mu);
+    if (!accepting) {
+        pthread_mutex_unlock(&mu);
+        return -1;
+    }
+    job->background = 1;
+    job->refs++;
+    job->qnext = NULL;
+    if (bg_tail)
+        bg_tail->qnext = job;
+    else
+        bg_head = job;
+    bg_tail = job;
+    inflight_add(job);
+    pthread_cond_signal(&work_cv);
+    pthread_cond_signal(&timer_cv);
+    pthread_mutex_unlock(&mu);
+    return 0;
+}
+
+int srv_pool_workers(void) { return n_threads; }
 
 size_t srv_pool_depth(void)
 {

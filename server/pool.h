@@ -45,6 +45,7 @@ struct srv_job {
     char key[65];                   /* cache key ("" = do not store) */
     double deadline;                /* CLOCK_MONOTONIC seconds */
     atomic_int cancel;              /* set when nobody will read the answer */
+    int background;                 /* an item of an asynchronous job (srv_pool_submit_background) */
     gd_budget_t budget;             /* deadline + &cancel, what run() gets */
     /* Result, valid once state is DONE. */
     char *body;
@@ -94,6 +95,16 @@ void srv_pool_waiter_gone(srv_job_t *job);
  * once), or -1 when the queue is full or the pool is stopping (then
  * before_enqueue was not called). */
 int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *));
+/* Enqueue an item of an asynchronous job (server/jobs.c) on the background
+ * queue: a worker takes it only when no interactive job is queued, so an
+ * interactive request never waits behind items as long as the caller keeps
+ * fewer items in flight than there are workers.  No connection, no
+ * before_enqueue; the queue bound does not apply (the caller bounds its
+ * items).  Returns 0 (job->finish will be called exactly once) or -1 when
+ * the pool is stopping. */
+int srv_pool_submit_background(srv_job_t *job);
+/* Worker threads. */
+int srv_pool_workers(void);
 size_t srv_pool_depth(void);
 size_t srv_pool_capacity(void);
 /* Jobs submitted and not yet finished (queued or running, not yet answered). */
