@@ -159,6 +159,7 @@ paths:
             example: {"model": {"preset": "purcell"}, "shapes": [[0, 0], [0.5, -0.5]]}
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
+        - {$ref: "#/components/parameters/Prefer"}
       responses:
         "200":
           description: A (and its derivatives) for every shape, in order.
@@ -171,6 +172,7 @@ paths:
               schema: {$ref: "#/components/schemas/ConnectionResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/ConnectionAnswer"}
+        "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -221,6 +223,7 @@ paths:
             example: {"model": {"preset": "purcell"}, "gait": {"type": "circle", "amplitude": 1, "phase": 0.7853981633974483}}
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
+        - {$ref: "#/components/parameters/Prefer"}
       responses:
         "200":
           description: The methods asked for, their errors against exact, and the request echo.
@@ -233,6 +236,7 @@ paths:
               schema: {$ref: "#/components/schemas/DisplacementResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/DisplacementAnswer"}
+        "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -262,6 +266,7 @@ paths:
             example: {"model": {"preset": "purcell"}, "family": "circle", "amplitudes": {"from": 0.5, "to": 2.5, "count": 5}}
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
+        - {$ref: "#/components/parameters/Prefer"}
       responses:
         "200":
           description: Per-amplitude results for each method, extrema and zero crossings.
@@ -274,6 +279,7 @@ paths:
               schema: {$ref: "#/components/schemas/SweepResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/SweepAnswer"}
+        "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -310,6 +316,7 @@ paths:
             example: {"model": {"preset": "purcell"}, "components": ["x"], "grid": {"phi1": {"from": -2.5, "to": 2.5, "count": 5}, "phi2": {"from": -2.5, "to": 2.5, "count": 5}}}
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
+        - {$ref: "#/components/parameters/Prefer"}
       responses:
         "200":
           description: The height functions.
@@ -322,6 +329,7 @@ paths:
               schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
               examples:
                 purcell: {$ref: "#/components/examples/HeightFunctionsAnswer"}
+        "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -370,6 +378,7 @@ paths:
             example: {"model": {"preset": "purcell"}, "bound": 3.2, "points": 16, "search": {"samples": 4}}
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
+        - {$ref: "#/components/parameters/Prefer"}
       responses:
         "200":
           description: Every extremal found and every failure met.
@@ -382,6 +391,7 @@ paths:
               schema: {$ref: "#/components/schemas/OptimalGaitResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/OptimalGaitAnswer"}
+        "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
@@ -389,6 +399,161 @@ paths:
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
         "503": {$ref: "#/components/responses/ServiceUnavailable"}
         "504": {$ref: "#/components/responses/GatewayTimeout"}
+  # PATHS: jobs
+  /v1/jobs:
+    post:
+      operationId: createJob
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
+      tags: [jobs]
+      summary: Start a parameter study as an asynchronous job
+      description: |
+        A study varies members of one ordinary request to a compute endpoint
+        (any of POST /v1/connection, /v1/displacement, /v1/sweep,
+        /v1/height-functions, /v1/optimal-gait).  Each entry of `vary` names a
+        JSON pointer into `request` (a missing object member is created, an
+        array element must exist) and either explicit `values` or a range
+        `from`, `to`, `count` with `scale` linear (default) or log.  `combine`
+        "grid" (default: every combination, the first pointer changing
+        slowest) or "zip" (the i-th values together; lists of one length).
+        Every combination is validated by the endpoint before the job exists:
+        one invalid combination refuses the whole study with a 422 naming the
+        item ("item", "params", "field" = "/study/request" + the member).  At
+        most --jobs-max-items items (default 10000; 422 too_many_items beyond)
+        and --jobs-max queued or running jobs (default 16; 503 too_many_jobs
+        beyond).  Items already in the answer cache are answered at once (a
+        repeated study is finished in its 202); the others run on at most
+        --jobs-workers workers (default max(1, workers - 1)), after any
+        interactive request, each with the --deadline-ms budget.  Any compute
+        endpoint also accepts `Prefer: respond-async` and then answers 202
+        with a job of one item (kind "request") and `Preference-Applied:
+        respond-async`.
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/JobStudyRequest"}
+            example: {"study": {"endpoint": "/v1/optimal-gait", "request": {"model": {"preset": "purcell"}}, "vary": [{"pointer": "/model/drag_ratio", "from": 1.1, "to": 10, "count": 20, "scale": "log"}]}}
+      responses:
+        "202": {$ref: "#/components/responses/JobAccepted"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {$ref: "#/components/responses/PayloadTooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/UnprocessableEntity"}
+        "503": {$ref: "#/components/responses/ServiceUnavailable"}
+    get:
+      operationId: listJobs
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
+      tags: [jobs]
+      summary: List jobs, newest first
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
+        - {name: limit, in: query, required: false, description: "Jobs per page (1..100)", schema: {type: integer, minimum: 1, maximum: 100, default: 20}}
+        - {name: offset, in: query, required: false, description: "Jobs skipped (newest first)", schema: {type: integer, minimum: 0, default: 0}}
+      responses:
+        "200":
+          description: One page of jobs; `next` is the link of the next page (null on the last).
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/JobList"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /v1/jobs/{id}:
+    parameters:
+      - {name: id, in: path, required: true, description: "The job's id (Location of its 202)", schema: {type: string}}
+    get:
+      operationId: getJob
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
+      tags: [jobs]
+      summary: A job's status and progress
+      description: |
+        `progress.fraction` is (finished items + the running items' own
+        fractions, reported by their computations) / items; it never
+        decreases and is 1 when the job succeeded.  `eta_s` extrapolates the
+        elapsed time (null until there is progress).  Finished jobs are kept
+        --jobs-ttl-s seconds (default 7 days) after they end (`expires`).
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
+      responses:
+        "200":
+          description: The job.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    delete:
+      operationId: deleteJob
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
+      tags: [jobs]
+      summary: Cancel a queued or running job, or delete a finished one
+      description: |
+        A queued or running job becomes cancelled (200, the job): no further
+        item starts, and a running item stops at its computation's next
+        budget check; nothing of a cancelled item is cached.  A finished job
+        (succeeded, failed or cancelled) is deleted with its results (204).
+        A job is cancelled only by DELETE, shutdown or expiry, never because
+        the client that created it went away.
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
+      responses:
+        "200":
+          description: The job, now cancelled.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "204":
+          description: The finished job and its results were deleted.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/jobs/{id}/results:
+    parameters:
+      - {name: id, in: path, required: true, description: "The job's id", schema: {type: string}}
+    get:
+      operationId: getJobResults
+      security: [{bearerAuth: []}, {apiKeyHeader: []}]
+      tags: [jobs]
+      summary: The items of a job with their answers or problems
+      description: |
+        By Accept: application/json (default) all items in index order;
+        application/x-ndjson one item per line in the order items finish,
+        streamed while the job runs (the answer ends when the job has
+        finished); text/csv one row per item in index order: the varied
+        pointers' values, then one column per `fields` pointer into the
+        item's answer (empty when absent), then the item's status.  The
+        results are served as CSV whatever other endpoints do with text/csv.
+      parameters:
+        - {$ref: "#/components/parameters/XRequestId"}
+        - name: fields
+          in: query
+          required: false
+          description: Comma-separated JSON pointers into each item's answer (CSV only), e.g. /solutions/0/phi1_0,/solutions/0/displacement/x
+          schema: {type: string}
+      responses:
+        "200":
+          description: The items.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/JobResults"}
+            application/x-ndjson:
+              schema: {type: string, description: "One JobItem (JSON) per line"}
+            text/csv:
+              schema: {type: string, description: "RFC 4180, header line first, CRLF line ends"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
 components:
   schemas:
     # SCHEMAS: daemon
@@ -414,6 +579,9 @@ components:
         detail: {type: string, example: "must be a number in [1e-06, 1000000]"}
         field: {type: string, description: JSON pointer of the offending member, example: "/model/links/1"}
         instance: {type: string, description: The request path, example: "/v1/connection"}
+        item: {type: integer, description: "POST /v1/jobs: index of the invalid combination"}
+        params: {type: object, additionalProperties: true, description: "POST /v1/jobs: its varied values"}
+        item_field: {type: string, description: "POST /v1/jobs: the offending member inside the item's request"}
     Health:
       type: object
       required: [status, live, ready, version, queue, cache]
@@ -434,6 +602,12 @@ components:
           properties:
             mode: {type: string, enum: [file, memory, "off"]}
             state: {type: string, enum: [ok, degraded, "off"]}
+        jobs:
+          type: object
+          description: Where asynchronous jobs live; memory means they are lost at exit.
+          properties:
+            store: {type: string, enum: [file, memory]}
+            persistent: {type: boolean}
     # SCHEMAS: connection and models
     Model:
       description: |
@@ -1079,6 +1253,95 @@ components:
             junctions: {type: array, items: {type: object, required: [phi, value], properties: {phi: {type: array, nullable: true, items: {type: number}, minItems: 2, maxItems: 2}, value: {type: number, nullable: true}}}}
         quarters_integrated: {type: integer}
         version: {type: string}
+    # SCHEMAS: jobs
+    JobStudyRequest:
+      type: object
+      required: [study]
+      additionalProperties: false
+      properties:
+        study:
+          type: object
+          required: [endpoint, request]
+          additionalProperties: false
+          properties:
+            endpoint: {type: string, example: /v1/optimal-gait}
+            request: {type: object, description: "An ordinary request to `endpoint`"}
+            vary:
+              type: array
+              items:
+                type: object
+                required: [pointer]
+                additionalProperties: false
+                properties:
+                  pointer: {type: string, pattern: "^/", example: /model/drag_ratio}
+                  values: {type: array, minItems: 1, items: {}}
+                  from: {type: number}
+                  to: {type: number}
+                  count: {type: integer, minimum: 1}
+                  scale: {type: string, enum: [linear, log], default: linear}
+            combine: {type: string, enum: [grid, zip], default: grid}
+    Job:
+      type: object
+      required: [id, kind, status, endpoint, request, varied, progress, items, created, started, finished, expires, reason, self, results]
+      properties:
+        id: {type: string, pattern: "^[0-9a-f]{32}$"}
+        kind: {type: string, enum: [study, request], description: "request: made by Prefer: respond-async"}
+        status: {type: string, enum: [queued, running, succeeded, failed, cancelled], description: "failed: interrupted by a restart (reason says so) or every item failed"}
+        endpoint: {type: string}
+        request: {type: object, additionalProperties: true, description: "The study as posted ({endpoint, request} for kind request)"}
+        varied: {type: array, items: {type: string}, description: "The varied pointers, in column order"}
+        progress:
+          type: object
+          required: [done, total, fraction, phase, eta_s]
+          properties:
+            done: {type: integer}
+            total: {type: integer}
+            fraction: {type: number, minimum: 0, maximum: 1}
+            phase: {type: string, nullable: true, description: "The running item's phase (scan, refine, ...), or running"}
+            eta_s: {type: number, nullable: true}
+        items:
+          type: object
+          required: [succeeded, failed, cancelled, cached]
+          properties:
+            succeeded: {type: integer}
+            failed: {type: integer}
+            cancelled: {type: integer}
+            cached: {type: integer, description: "Items answered from the answer cache"}
+        created: {type: string, format: date-time}
+        started: {type: string, format: date-time, nullable: true}
+        finished: {type: string, format: date-time, nullable: true}
+        expires: {type: string, format: date-time, nullable: true}
+        reason: {type: string, nullable: true}
+        self: {type: string}
+        results: {type: string, description: "Link of the job's results"}
+    JobList:
+      type: object
+      required: [jobs, total, offset, limit, next]
+      properties:
+        jobs: {type: array, items: {$ref: "#/components/schemas/Job"}}
+        total: {type: integer}
+        offset: {type: integer}
+        limit: {type: integer}
+        next: {type: string, nullable: true}
+    JobItem:
+      type: object
+      required: [index, params, status, cached, answer]
+      properties:
+        index: {type: integer}
+        params: {type: object, additionalProperties: true, description: "Varied pointer -> value"}
+        status: {type: string, enum: [pending, running, succeeded, failed, cancelled]}
+        cached: {type: boolean}
+        answer: {type: object, nullable: true, additionalProperties: true, description: "The endpoint's answer, exactly as a direct request gets it"}
+        problem: {$ref: "#/components/schemas/Problem"}
+    JobResults:
+      type: object
+      required: [id, status, endpoint, varied, items]
+      properties:
+        id: {type: string}
+        status: {type: string, enum: [queued, running, succeeded, failed, cancelled]}
+        endpoint: {type: string}
+        varied: {type: array, items: {type: string}}
+        items: {type: array, items: {$ref: "#/components/schemas/JobItem"}}
   responses:
     # RESPONSES: daemon
     NotModified:
@@ -1169,6 +1432,16 @@ components:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
           example: {"type": "urn:gaitd:problem:deadline_exceeded", "title": "Gateway Timeout", "status": 504, "detail": "the computation passed its deadline: the PMP shooting: deadline exceeded", "instance": "/v1/optimal-gait"}
+    # RESPONSES: jobs
+    JobAccepted:
+      description: The job was created; Location is its URL.  With Prefer respond-async, Preference-Applied says so.
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+        Location: {$ref: "#/components/headers/Location"}
+        Preference-Applied: {$ref: "#/components/headers/Preference-Applied"}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Job"}
   headers:
     # HEADERS: daemon
     ETag:
@@ -1189,6 +1462,13 @@ components:
     Retry-After:
       description: Seconds after which the request may be retried.
       schema: {type: integer, minimum: 0, example: 1}
+    # HEADERS: jobs
+    Location:
+      description: The URL of the new job, /v1/jobs/{id}.
+      schema: {type: string, pattern: "^/v1/jobs/[0-9a-f]{32}$", example: /v1/jobs/b3f55aa5ae621fb9b08d5b86c56589c3}
+    Preference-Applied:
+      description: respond-async when Prefer respond-async made the answer a job (RFC 7240).
+      schema: {type: string, enum: [respond-async]}
   parameters:
     # PARAMETERS: daemon
     XRequestId:
@@ -1206,6 +1486,13 @@ components:
       required: false
       description: An ETag of an earlier answer (or a list, or *); a match is a 304 without a body.
       schema: {type: string, example: '"cf7b3bb9f9b69fc8f90dcc391caf74e9c4a22a04ee76b5bab4140a6b5553f63f"'}
+    # PARAMETERS: jobs
+    Prefer:
+      name: Prefer
+      in: header
+      required: false
+      description: respond-async (RFC 7240) makes the request a job of one item, answered 202 (POST /v1/jobs); without it nothing changes.
+      schema: {type: string, example: respond-async}
   securitySchemes:
     # Only when the daemon runs with --api-key / GAITD_API_KEY; without one every
     # request is served.  Either scheme carries the same key.

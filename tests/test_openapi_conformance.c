@@ -144,7 +144,8 @@ static void record(const td_daemon_t *d, const char *name, const char *method, c
      * checks each against its response's documented headers), and the names
      * of the request headers sent (documented parameters or credentials). */
     static const char *const answer_headers[] = {"ETag", "X-Cache", "Retry-After", "X-Request-Id",
-                                                 "WWW-Authenticate", "Allow"};
+                                                 "WWW-Authenticate", "Allow", "Location",
+                                                 "Preference-Applied"};
     json_t *hs = json_object();
     for (size_t i = 0; i < sizeof answer_headers / sizeof *answer_headers; i++) {
         const char *v = td_header(r, answer_headers[i]);
@@ -461,6 +462,119 @@ static void test_not_found(void **state)
     exchange_on(&daemon_, "healthz-405", "POST", "/healthz", NULL, "application/json", "{}", 405, 0);
 }
 
+/* ---- asynchronous jobs ---- */
+
+/* Send and record like exchange_on; returns the answer's "id" (malloc'd) or NULL. */
+static char *exchange_id(const char *name, const char *method, const char *path,
+                         const char *const *headers, const char *body, long want, int check)
+{
+    td_response_t r;
+    assert_int_equal(td_request(&daemon_, method, path, headers, body, &r), 0);
+    if (r.status != want)
+        print_message("%s: %s %s answered %ld, want %ld: %.400s\n", name, method, path, r.status,
+                      want, r.body ? r.body : "");
+    assert_int_equal(r.status, want);
+    const char *ct = NULL;
+    const char *others[8];
+    size_t n = 0;
+    for (size_t i = 0; headers && headers[i]; i++) {
+        if (strncmp(headers[i], "Content-Type: ", 14) == 0)
+            ct = headers[i] + 14;
+        else if (n < 7)
+            others[n++] = headers[i];
+    }
+    others[n] = NULL;
+    record(&daemon_, name, method, path, others, &r, ct, body, check);
+    json_t *j = td_json(&r);
+    char *id = j && json_is_string(json_object_get(j, "id"))
+                   ? strdup(json_string_value(json_object_get(j, "id"))) : NULL;
+    json_decref(j);
+    td_response_free(&r);
+    return id;
+}
+
+static void wait_job_finished(const char *id)
+{
+    char path[128];
+    snprintf(path, sizeof path, "/v1/jobs/%s", id);
+    for (int i = 0; i < 6000; i++) {
+        td_response_t r;
+        assert_int_equal(td_get(&daemon_, path, &r), 0);
+        json_t *j = td_json(&r);
+        td_response_free(&r);
+        const char *st = json_string_value(json_object_get(j, "status"));
+        int done = st && (strcmp(st, "succeeded") == 0 || strcmp(st, "failed") == 0 ||
+                          strcmp(st, "cancelled") == 0);
+        json_decref(j);
+        if (done)
+            return;
+        usleep(20000);
+    }
+    fail_msg("job %s did not finish", id);
+}
+
+static void test_jobs(void **state)
+{
+    (void)state;
+    const char *json_ct[] = { "Content-Type: application/json", NULL };
+    char *id = exchange_id("jobs-post", "POST", "/v1/jobs", json_ct,
+        "{\"study\": {\"endpoint\": \"/v1/connection\", \"request\": {\"model\": {\"preset\": \"purcell\"}, "
+        "\"shapes\": [[0.2, 0.1]]}, \"vary\": [{\"pointer\": \"/model/drag_ratio\", \"from\": 1, \"to\": 4, "
+        "\"count\": 3, \"scale\": \"log\"}, {\"pointer\": \"/shapes/0/1\", \"values\": [0.1, 0.2]}], "
+        "\"combine\": \"grid\"}}", 202, REQ_VALID);
+    assert_non_null(id);
+    wait_job_finished(id);
+    char path[192];
+    snprintf(path, sizeof path, "/v1/jobs/%s", id);
+    free(exchange_id("jobs-get", "GET", path, NULL, NULL, 200, 0));
+    free(exchange_id("jobs-list", "GET", "/v1/jobs?limit=5", NULL, NULL, 200, 0));
+    snprintf(path, sizeof path, "/v1/jobs/%s/results", id);
+    free(exchange_id("jobs-results", "GET", path, NULL, NULL, 200, 0));
+    const char *nd[] = { "Accept: application/x-ndjson", NULL };
+    free(exchange_id("jobs-results-ndjson", "GET", path, nd, NULL, 200, 0));
+    const char *csv[] = { "Accept: text/csv", NULL };
+    snprintf(path, sizeof path, "/v1/jobs/%s/results?fields=/A/0/0/0", id);
+    free(exchange_id("jobs-results-csv", "GET", path, csv, NULL, 200, 0));
+    snprintf(path, sizeof path, "/v1/jobs/%s/results?fields=A", id);
+    free(exchange_id("jobs-results-400", "GET", path, csv, NULL, 400, 0));
+    free(exchange_id("jobs-list-400", "GET", "/v1/jobs?limit=1000", NULL, NULL, 400, 0));
+    snprintf(path, sizeof path, "/v1/jobs/%s", id);
+    free(exchange_id("jobs-delete-finished", "DELETE", path, NULL, NULL, 204, 0));
+    free(exchange_id("jobs-get-404", "GET", path, NULL, NULL, 404, 0));
+    free(exchange_id("jobs-results-404", "GET", "/v1/jobs/0123/results", NULL, NULL, 404, 0));
+    free(exchange_id("jobs-delete-404", "DELETE", "/v1/jobs/0123", NULL, NULL, 404, 0));
+    free(id);
+
+    /* A running job: DELETE cancels it (200, the job). */
+    id = exchange_id("jobs-post-slow", "POST", "/v1/jobs", json_ct,
+        "{\"study\": {\"endpoint\": \"/v1/optimal-gait\", \"request\": {\"model\": {\"preset\": \"purcell\"}, "
+        "\"search\": {\"samples\": 400}}, \"vary\": [{\"pointer\": \"/model/drag_ratio\", \"values\": "
+        "[2.5, 3.5, 4.5, 5.5]}]}}", 202, REQ_VALID);
+    assert_non_null(id);
+    snprintf(path, sizeof path, "/v1/jobs/%s", id);
+    free(exchange_id("jobs-delete-running", "DELETE", path, NULL, NULL, 200, 0));
+    free(id);
+
+    /* Refusals. */
+    free(exchange_id("jobs-422", "POST", "/v1/jobs", json_ct,
+                     "{\"study\": {\"endpoint\": \"/v1/connection\"}}", 422, REQ_INVALID));
+    free(exchange_id("jobs-422-item", "POST", "/v1/jobs", json_ct,
+        "{\"study\": {\"endpoint\": \"/v1/optimal-gait\", \"request\": {\"model\": {\"preset\": \"purcell\"}}, "
+        "\"vary\": [{\"pointer\": \"/model/drag_ratio\", \"values\": [2, -1]}]}}", 422, REQ_UNCHECKED));
+    free(exchange_id("jobs-400", "POST", "/v1/jobs", json_ct, "{\"study\":", 400, 0));
+    const char *text_ct[] = { "Content-Type: text/plain", NULL };
+    free(exchange_id("jobs-415", "POST", "/v1/jobs", text_ct, "{}", 415, 0));
+    free(exchange_id("jobs-405", "PUT", "/v1/jobs", json_ct, "{}", 405, 0));
+    free(exchange_id("jobs-item-405", "POST", "/v1/jobs/0123", json_ct, "{}", 405, 0));
+
+    /* Prefer: respond-async on a compute endpoint. */
+    const char *async[] = { "Content-Type: application/json", "Prefer: respond-async", NULL };
+    id = exchange_id("connection-async", "POST", "/v1/connection", async,
+                     "{\"model\": {\"preset\": \"purcell\"}, \"shapes\": [[0.3, -0.3]]}", 202, REQ_VALID);
+    assert_non_null(id);
+    free(id);
+}
+
 /* Run the validator on dir against doc (NULL: the document under test);
  * returns its exit status, its output in *out (malloc'd). */
 static int run_validator_doc(const char *doc, const char *dir, int partial, char **out)
@@ -566,6 +680,7 @@ static void bad_etag(json_t *ex, json_t *b)
     (void)b;
     json_object_set_new(json_object_get(ex, "headers"), "ETag", json_string("W/\"abc\""));
 }
+static void drop_progress(json_t *ex, json_t *b) { (void)ex; json_object_del(b, "progress"); }
 static void bad_request(json_t *ex, json_t *b)
 {
     (void)b;
@@ -593,6 +708,8 @@ static void test_validator_rejects_mutations(void **state)
         {"healthz", "neg-undocumented-header", cache_header},
         {"models", "neg-bad-etag", bad_etag},
         {"connection-middle", "neg-bad-request", bad_request},
+        {"jobs-get", "neg-drop-progress", drop_progress},
+        {"jobs-list", "neg-jobs-extra-member", extra_member},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         char neg[300];
@@ -690,6 +807,7 @@ int main(void)
         cmocka_unit_test(test_height_functions),
         cmocka_unit_test(test_optimal_gait),
         cmocka_unit_test(test_not_found),
+        cmocka_unit_test(test_jobs),
         cmocka_unit_test(test_validate),
         cmocka_unit_test(test_validator_rejects_mutations),
         cmocka_unit_test(test_validator_rejects_broken_documents),

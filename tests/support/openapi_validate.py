@@ -334,7 +334,10 @@ def check_headers(chk, ex, op, response, where):
             if n not in credential_headers:
                 fails.append("%s: request header %s is a credential no security requirement of "
                              "the operation names" % (where, name))
-        elif n != "content-type" and n not in header_params:
+        elif n not in ("content-type", "accept") and n not in header_params:
+            # Content-Type and Accept are described by the media types of the
+            # request body and the responses (OpenAPI 3.0 ignores them as
+            # header parameters).
             fails.append("%s: request header %s is not a documented parameter" % (where, name))
     open_op = security == [] or {} in security
     sent_key = any(n.lower() in CREDENTIAL_HEADERS for n in ex.get("request_headers") or [])
@@ -346,6 +349,19 @@ def check_headers(chk, ex, op, response, where):
     return fails
 
 
+def find_path(paths, path):
+    """The documented path template matching path ("/v1/jobs/{id}"), and its item."""
+    if path in paths:
+        return path, paths[path]
+    segs = path.split("/")
+    for tmpl, item in paths.items():
+        t = tmpl.split("/")
+        if len(t) == len(segs) and all(a == b or (a.startswith("{") and a.endswith("}") and b)
+                                       for a, b in zip(t, segs)):
+            return tmpl, item
+    return path, None
+
+
 def check_exchange(chk, ex, exercised):
     spec = chk.spec
     name = ex.get("name", "?")
@@ -355,7 +371,7 @@ def check_exchange(chk, ex, exercised):
     ct = ex.get("content_type")
     fails = []
     paths = spec.get("paths", {})
-    item = paths.get(path)
+    path, item = find_path(paths, path)
     response = None
     op = None
     if item is None:
@@ -547,8 +563,34 @@ def at(v, path):
 
 
 def wrong_value(v):
-    """A value of a JSON type other than v's."""
+    """A value of a JSON type other than v's (for null: an object no typed
+    member accepts, since strings, numbers and arrays refuse it and closed
+    objects refuse its member)."""
+    if v is None:
+        return {"wrong-type": [12345]}
     return 12345 if isinstance(v, str) else "wrong-type"
+
+
+def free_form(spec, schema, path):
+    """True when path (keys and indices) leads into a part of schema documented
+    as any JSON (an object with additionalProperties: true and no properties,
+    or {}): e.g. a job's copy of the request, or an item's answer."""
+    s = schema
+    for p in path:
+        s = resolve(spec, s) if isinstance(s, dict) else s
+        if not isinstance(s, dict):
+            return False
+        if s == {} or (s.get("additionalProperties") is True and "properties" not in s):
+            return True
+        if isinstance(p, int) and "items" in s:
+            s = s["items"]
+        elif isinstance(p, str) and p in (s.get("properties") or {}):
+            s = s["properties"][p]
+        else:
+            return False
+    s = resolve(spec, s) if isinstance(s, dict) else s
+    return isinstance(s, dict) and (s == {} or (s.get("additionalProperties") is True
+                                                and "properties" not in s))
 
 
 def check_mutations(chk, exchanges):
@@ -562,19 +604,22 @@ def check_mutations(chk, exchanges):
     for ex in exchanges:
         if str(ex["status"]) != "200" or not is_json(ex.get("content_type")):
             continue
-        op = resolve(chk.spec, chk.spec["paths"][ex["path"]][ex["method"].lower()])
+        tmpl, item = find_path(chk.spec["paths"], ex["path"].split("?")[0])
+        op = resolve(chk.spec, item[ex["method"].lower()])
         media = None
         for k, m in resolve(chk.spec, op["responses"]["200"])["content"].items():
             if media_base(k) == media_base(ex.get("content_type")):
                 media = m
         body = truncate(json.loads(ex["body"]))
-        key = (ex["method"], ex["path"])
+        key = (ex["method"], tmpl)
         presence.setdefault(key, []).append(set(body) if isinstance(body, dict) else set())
         for path in member_paths(body):
             folded = (key, tuple("[]" if isinstance(p, int) else p for p in path))
             if folded in seen:
                 continue
             seen.add(folded)
+            if free_form(chk.spec, media["schema"], path[:-1]):
+                continue
             mutated = copy.deepcopy(body)
             parent = at(mutated, path[:-1])
             parent[path[-1]] = wrong_value(parent[path[-1]])
