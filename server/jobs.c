@@ -330,10 +330,56 @@ static const char *const schema_sql =
     " vals TEXT NOT NULL, state INTEGER NOT NULL, cached INTEGER NOT NULL, ord INTEGER NOT NULL,"
     " answer TEXT, problem TEXT, PRIMARY KEY(job, idx));";
 
+/* The store is opened for each batch of writes and closed after it (under
+ * mu): an idle daemon holds no connection to the file, so another process
+ * may lock it (the cache's connections behave the same way). */
+static char db_path[1024];
+static int db_on;            /* a file store is configured and working */
+static int db_depth;         /* nesting of db_acquire */
+
 static void db_fail(const char *what)
 {
     srv_log("error", "msg=\"jobs store failed; jobs stay in memory from now on\" op=%s sqlite=\"%s\"",
             what, db ? sqlite3_errmsg(db) : "");
+    db_on = 0;
+}
+
+/* A write that found the file busy past busy_timeout is skipped (logged):
+ * the store stays on for the next write. */
+static void db_step_failed(int rc, const char *what)
+{
+    int prim = rc & 0xff;
+    if (prim == SQLITE_BUSY || prim == SQLITE_LOCKED)
+        srv_log("warn", "msg=\"jobs store busy; one write skipped\" op=%s", what);
+    else
+        db_fail(what);
+}
+
+/* Under mu: 0 with db open, -1 when there is no store. */
+static int db_acquire(void)
+{
+    if (!db_on)
+        return -1;
+    if (db_depth++ > 0)
+        return db ? 0 : -1;
+    if (sqlite3_open_v2(db_path, &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                        NULL) != SQLITE_OK) {
+        db_fail("open");
+        sqlite3_close_v2(db);
+        db = NULL;
+        db_depth--;
+        return -1;
+    }
+    sqlite3_extended_result_codes(db, 1);
+    sqlite3_busy_timeout(db, 2000);
+    sqlite3_exec(db, "PRAGMA synchronous=NORMAL", NULL, NULL, NULL);
+    return 0;
+}
+
+static void db_release(void)
+{
+    if (db_depth == 0 || --db_depth > 0)
+        return;
     if (db)
         sqlite3_close_v2(db);
     db = NULL;
@@ -341,10 +387,11 @@ static void db_fail(const char *what)
 
 static int db_exec(const char *sql)
 {
-    if (!db)
+    if (!db_on || !db)
         return -1;
-    if (sqlite3_exec(db, sql, NULL, NULL, NULL) != SQLITE_OK) {
-        db_fail("exec");
+    int rc = sqlite3_exec(db, sql, NULL, NULL, NULL);
+    if (rc != SQLITE_OK) {
+        db_step_failed(rc, "exec");
         return -1;
     }
     return 0;
@@ -361,7 +408,7 @@ static void bind_text(sqlite3_stmt *st, int i, const char *t)
 /* Under mu: the job's row (insert or replace). */
 static void db_put_job(const job_t *j)
 {
-    if (!db)
+    if (db_acquire() != 0)
         return;
     sqlite3_stmt *st = NULL;
     if (sqlite3_prepare_v2(db,
@@ -370,6 +417,7 @@ static void db_put_job(const job_t *j)
                            " VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
                            -1, &st, NULL) != SQLITE_OK) {
         db_fail("prepare job");
+        db_release();
         return;
     }
     char *req = json_dumps(j->request, JSON_COMPACT | JSON_REAL_PRECISION(17));
@@ -391,13 +439,14 @@ static void db_put_job(const job_t *j)
     free(req);
     free(ptr);
     if (rc != SQLITE_DONE)
-        db_fail("put job");
+        db_step_failed(rc, "put job");
+    db_release();
 }
 
 /* Under mu: one item's row; ord is its place in the finishing order (-1 = not finished). */
 static void db_put_item(const job_t *j, const item_t *it, long ord)
 {
-    if (!db)
+    if (db_acquire() != 0)
         return;
     sqlite3_stmt *st = NULL;
     if (sqlite3_prepare_v2(db,
@@ -405,6 +454,7 @@ static void db_put_item(const job_t *j, const item_t *it, long ord)
                            " answer, problem) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
                            -1, &st, NULL) != SQLITE_OK) {
         db_fail("prepare item");
+        db_release();
         return;
     }
     char *vals = json_dumps(it->values, JSON_COMPACT | JSON_REAL_PRECISION(17));
@@ -420,27 +470,29 @@ static void db_put_item(const job_t *j, const item_t *it, long ord)
     sqlite3_finalize(st);
     free(vals);
     if (rc != SQLITE_DONE)
-        db_fail("put item");
+        db_step_failed(rc, "put item");
+    db_release();
 }
 
 static void db_delete_job(const char *id)
 {
-    if (!db)
+    if (db_acquire() != 0)
         return;
     sqlite3_stmt *st = NULL;
     const char *sql[2] = { "DELETE FROM gaitd_job_items WHERE job = ?1",
                            "DELETE FROM gaitd_jobs WHERE id = ?1" };
-    for (int k = 0; k < 2 && db; k++) {
+    for (int k = 0; k < 2 && db_on; k++) {
         if (sqlite3_prepare_v2(db, sql[k], -1, &st, NULL) != SQLITE_OK) {
             db_fail("prepare delete");
-            return;
+            break;
         }
         bind_text(st, 1, id);
         int rc = sqlite3_step(st);
         sqlite3_finalize(st);
         if (rc != SQLITE_DONE)
-            db_fail("delete");
+            db_step_failed(rc, "delete");
     }
+    db_release();
 }
 
 /* ---- job objects ---- */
@@ -1378,6 +1430,7 @@ static void create_job(expansion_t *x, json_t *request, int async_request, srv_j
     j->listed = 1;
     j->next = jobs_head;
     jobs_head = j;
+    int batch = db_acquire() == 0;
     db_exec("BEGIN");
     db_put_job(j);
     for (size_t i = 0; i < j->n_items; i++) {
@@ -1400,6 +1453,8 @@ static void create_job(expansion_t *x, json_t *request, int async_request, srv_j
     maybe_complete(j);
     db_put_job(j);
     db_exec("COMMIT");
+    if (batch)
+        db_release();
     pump();
     json_t *o = job_json(j);
     snprintf(out->location, sizeof out->location, "/v1/jobs/%s", j->id);
@@ -1705,7 +1760,7 @@ not_allowed:
 
 /* ---- lifecycle ---- */
 
-const char *srv_jobs_store_mode(void) { return db ? "file" : "memory"; }
+const char *srv_jobs_store_mode(void) { return db_on ? "file" : "memory"; }
 
 /* Loads every stored job; those that were queued or running are failed. */
 static void load_all(void)
@@ -1826,7 +1881,7 @@ static void load_all(void)
         j->next = jobs_head;
         jobs_head = j;
         n_loaded++;
-        if (!db)
+        if (!db_on)
             break;
     }
     sqlite3_finalize(st);
@@ -1849,21 +1904,22 @@ void srv_jobs_open(const srv_config_t *c)
         srv_log("info", "msg=\"jobs in memory: they are lost at exit\" jobs_workers=%d", share);
         return;
     }
-    if (sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                        NULL) != SQLITE_OK) {
-        db_fail("open");
-        return;
-    }
-    sqlite3_busy_timeout(db, 5000);
-    sqlite3_exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL", NULL, NULL, NULL);
-    if (db_exec(schema_sql) != 0)
-        return;
+    snprintf(db_path, sizeof db_path, "%s", path);
+    db_on = 1;
     pthread_mutex_lock(&mu);
-    db_exec("BEGIN");
-    load_all();
-    expire_old();
-    db_exec("COMMIT");
+    if (db_acquire() == 0) {
+        sqlite3_exec(db, "PRAGMA journal_mode=WAL", NULL, NULL, NULL);
+        if (db_exec(schema_sql) == 0) {
+            db_exec("BEGIN");
+            load_all();
+            expire_old();
+            db_exec("COMMIT");
+        }
+        db_release();
+    }
     pthread_mutex_unlock(&mu);
+    if (!db_on)
+        return;
     srv_log("info", "msg=\"jobs store open\" path=\"%s\" jobs_workers=%d", path, share);
 }
 
@@ -1907,9 +1963,11 @@ void srv_jobs_close(void)
         j->listed = 0;
         job_unref(j);
     }
+    db_depth = 0;
     if (db)
         sqlite3_close_v2(db);
     db = NULL;
+    db_on = 0;
     opened = 0;
     pthread_mutex_unlock(&mu);
 }
