@@ -985,7 +985,8 @@ static void csv_value(sbuf_t *b, const json_t *v)
         snprintf(num, sizeof num, "%lld", (long long)json_integer_value(v));
         sb_str(b, num);
     } else if (json_is_real(v)) {
-        api_format_double(json_real_value(v), num);
+        /* 17 significant digits: the cell parses back to the same double. */
+        snprintf(num, sizeof num, "%.17g", json_real_value(v));
         sb_str(b, num);
     } else if (json_is_string(v)) {
         csv_field(b, json_string_value(v));
