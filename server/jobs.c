@@ -759,7 +759,7 @@ static void item_progress(void *user, double fraction, const char *phase)
 {
     srv_job_t *task = user;
     pthread_mutex_lock(&mu);
-    item_t *it = task->conn;
+    item_t *it = task->item;
     if (it && it->state == IT_RUNNING) {
         if (fraction > it->fraction)
             it->fraction = fraction > 1.0 ? 1.0 : fraction;
@@ -783,10 +783,11 @@ static void pump(void)
         if (it->state != IT_PENDING)
             continue;
         double deadline = gd_clock_now() + (double)cfg.deadline_ms / 1000.0;
-        srv_job_t *task = srv_job_new(pick->ep, it->req, it->key, deadline, item_finish, it);
+        srv_job_t *task = srv_job_new(pick->ep, it->req, it->key, deadline, item_finish, NULL);
         if (!task)
             return;
         it->req = NULL;        /* the task frees it */
+        task->item = it;
         task->budget.progress = item_progress;
         task->budget.progress_user = task;
         it->task = task;
@@ -817,8 +818,8 @@ static void pump(void)
 static void item_finish(srv_job_t *task)
 {
     pthread_mutex_lock(&mu);
-    item_t *it = task->conn;
-    task->conn = NULL;
+    item_t *it = task->item;
+    task->item = NULL;
     job_t *j = it->job;
     srv_job_state_t ps = srv_job_state(task);
     items_inflight--;

@@ -46,6 +46,7 @@ struct srv_job {
     double deadline;                /* CLOCK_MONOTONIC seconds */
     atomic_int cancel;              /* set when nobody will read the answer */
     int background;                 /* an item of an asynchronous job (srv_pool_submit_background) */
+    void *item;                     /* background: server/jobs.c's item (conn is NULL) */
     gd_budget_t budget;             /* deadline + &cancel, what run() gets */
     /* Result, valid once state is DONE. */
     char *body;
