@@ -19,6 +19,7 @@ static const problem_row_t problems[API_PROBLEM_COUNT] = {
     [API_PROBLEM_NONE] = {"error", "Error", 500},
     [API_PROBLEM_MALFORMED_JSON] = {"malformed_json", BAD_REQUEST, 400},
     [API_PROBLEM_BAD_REQUEST] = {"bad_request", BAD_REQUEST, 400},
+    [API_PROBLEM_INVALID_QUERY] = {"invalid_query", BAD_REQUEST, 400},
     [API_PROBLEM_UNAUTHORIZED] = {"unauthorized", "Unauthorized", 401},
     [API_PROBLEM_NOT_FOUND] = {"not_found", "Not Found", 404},
     [API_PROBLEM_METHOD_NOT_ALLOWED] = {"method_not_allowed", "Method Not Allowed", 405},
@@ -34,6 +35,8 @@ static const problem_row_t problems[API_PROBLEM_COUNT] = {
     [API_PROBLEM_TOO_LARGE] = {"too_large", UNPROCESSABLE, 422},
     [API_PROBLEM_TOO_MANY_SHAPES] = {"too_many_shapes", UNPROCESSABLE, 422},
     [API_PROBLEM_OUTSIDE_FRAME_REGION] = {"outside_frame_region", UNPROCESSABLE, 422},
+    [API_PROBLEM_INVALID_STUDY_ITEM] = {"invalid_study_item", UNPROCESSABLE, 422},
+    [API_PROBLEM_TOO_MANY_ITEMS] = {"too_many_items", UNPROCESSABLE, 422},
     [API_PROBLEM_INVALID_ARGUMENT] = {"invalid_argument", UNPROCESSABLE, 422},
     [API_PROBLEM_DID_NOT_CONVERGE] = {"did_not_converge", UNPROCESSABLE, 422},
     [API_PROBLEM_SINGULAR] = {"singular", UNPROCESSABLE, 422},
@@ -44,6 +47,7 @@ static const problem_row_t problems[API_PROBLEM_COUNT] = {
     [API_PROBLEM_CANCELLED] = {"cancelled", UNAVAILABLE, 503},
     [API_PROBLEM_QUEUE_FULL] = {"queue_full", UNAVAILABLE, 503},
     [API_PROBLEM_SHUTTING_DOWN] = {"shutting_down", UNAVAILABLE, 503},
+    [API_PROBLEM_TOO_MANY_JOBS] = {"too_many_jobs", UNAVAILABLE, 503},
     [API_PROBLEM_DEADLINE_EXCEEDED] = {"deadline_exceeded", "Gateway Timeout", 504},
 };
 

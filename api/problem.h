@@ -13,6 +13,7 @@ typedef enum {
     /* the HTTP request itself */
     API_PROBLEM_MALFORMED_JSON,       /* 400 */
     API_PROBLEM_BAD_REQUEST,          /* 400: ambiguous framing, no Host */
+    API_PROBLEM_INVALID_QUERY,        /* 400: a query parameter (/v1/jobs ?limit=, ?fields=) */
     API_PROBLEM_UNAUTHORIZED,         /* 401 */
     API_PROBLEM_NOT_FOUND,            /* 404 */
     API_PROBLEM_METHOD_NOT_ALLOWED,   /* 405 */
@@ -29,6 +30,8 @@ typedef enum {
     API_PROBLEM_TOO_LARGE,
     API_PROBLEM_TOO_MANY_SHAPES,
     API_PROBLEM_OUTSIDE_FRAME_REGION,
+    API_PROBLEM_INVALID_STUDY_ITEM,   /* POST /v1/jobs: one combination is not a valid request */
+    API_PROBLEM_TOO_MANY_ITEMS,       /* POST /v1/jobs: more items than --jobs-max-items */
     /* what core reports (422) */
     API_PROBLEM_INVALID_ARGUMENT,
     API_PROBLEM_DID_NOT_CONVERGE,
@@ -39,6 +42,7 @@ typedef enum {
     API_PROBLEM_CANCELLED,            /* 503 */
     API_PROBLEM_QUEUE_FULL,           /* 503 */
     API_PROBLEM_SHUTTING_DOWN,        /* 503 */
+    API_PROBLEM_TOO_MANY_JOBS,        /* 503: --jobs-max jobs queued or running */
     API_PROBLEM_DEADLINE_EXCEEDED,    /* 504 */
     API_PROBLEM_COUNT
 } api_problem_t;

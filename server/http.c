@@ -693,7 +693,7 @@ static enum MHD_Result send_jobs_reply(struct MHD_Connection *c, req_t *rq, srv_
     } else if (out->status == 204) {
         resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
     } else if (!out->body) {
-        return problem(c, rq, 500, "internal", NULL, NULL, "could not encode the answer");
+        return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "could not encode the answer");
     } else {
         resp = MHD_create_response_from_buffer(out->len, out->body, MHD_RESPMEM_MUST_FREE);
         if (!resp)
@@ -742,7 +742,7 @@ static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
     const char *allow = srv_jobs_allow(rq->path);
     if (strcmp(rq->method, "OPTIONS") == 0) {
         if (!allow)
-            return problem(c, rq, 404, "not_found", NULL, NULL, "no resource at %s", rq->path);
+            return problem(c, rq, API_PROBLEM_NOT_FOUND, NULL, NULL, "no resource at %s", rq->path);
         struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
         if (!resp)
             return MHD_NO;
@@ -758,7 +758,7 @@ static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
         return r;
     }
     if (!authorized(c))
-        return problem(c, rq, 401, "unauthorized", "WWW-Authenticate", "Bearer realm=\"gaitd\"",
+        return problem(c, rq, API_PROBLEM_UNAUTHORIZED, "WWW-Authenticate", "Bearer realm=\"gaitd\"",
                        "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>");
     if (strcmp(rq->method, "POST") != 0 || !allow)
         return serve_jobs(c, rq);
@@ -767,12 +767,12 @@ static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
         char *end = NULL;
         unsigned long long n = strtoull(cl, &end, 10);
         if (end != cl && n > (unsigned long long)cfg.max_body)
-            return problem(c, rq, 413, "payload_too_large", NULL, NULL,
+            return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body has %llu bytes; the limit is %ld", n, cfg.max_body);
     }
     if (strcmp(allow, "GET, HEAD, POST, OPTIONS") == 0 &&
         !json_content_type(hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)))
-        return problem(c, rq, 415, "unsupported_media_type", "Accept-Post", "application/json",
+        return problem(c, rq, API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, "Accept-Post", "application/json",
                        "the body must be application/json (got %s)",
                        hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE) ? hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)
                                                             : "no Content-Type");

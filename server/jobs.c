@@ -148,12 +148,12 @@ static void reply_json(srv_jobs_reply_t *out, int status, json_t *j)
 static void reply_problem(srv_jobs_reply_t *out, const api_error_t *err, const char *instance,
                           json_t *extra)
 {
-    int status = err->status ? err->status : 500;
+    int status = api_problem_status(err->type);
     json_t *j = json_object();
     char type[128];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", err->type[0] ? err->type : "error");
+    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
     json_object_set_new(j, "type", json_string(type));
-    json_object_set_new(j, "title", json_string(err->title[0] ? err->title : "Error"));
+    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
     json_object_set_new(j, "status", json_integer(status));
     json_object_set_new(j, "detail", json_string(err->detail));
     if (err->field[0])
@@ -169,9 +169,9 @@ static void reply_problem(srv_jobs_reply_t *out, const api_error_t *err, const c
     out->content_type = "application/problem+json";
 }
 
-static void problem(srv_jobs_reply_t *out, const char *instance, int status, const char *type,
-                    const char *field, const char *fmt, ...) __attribute__((format(printf, 6, 7)));
-static void problem(srv_jobs_reply_t *out, const char *instance, int status, const char *type,
+static void problem(srv_jobs_reply_t *out, const char *instance, api_problem_t type,
+                    const char *field, const char *fmt, ...) __attribute__((format(printf, 5, 6)));
+static void problem(srv_jobs_reply_t *out, const char *instance, api_problem_t type,
                     const char *field, const char *fmt, ...)
 {
     api_error_t err;
@@ -181,7 +181,7 @@ static void problem(srv_jobs_reply_t *out, const char *instance, int status, con
     va_start(ap, fmt);
     vsnprintf(detail, sizeof detail, fmt, ap);
     va_end(ap);
-    api_error_set(&err, status, type, field, "%s", detail);
+    api_error_set(&err, type, field, "%s", detail);
     reply_problem(out, &err, instance, NULL);
 }
 
@@ -190,10 +190,10 @@ static char *problem_text(const api_error_t *err)
 {
     json_t *j = json_object();
     char type[128];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", err->type[0] ? err->type : "error");
+    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
     json_object_set_new(j, "type", json_string(type));
-    json_object_set_new(j, "title", json_string(err->title[0] ? err->title : "Error"));
-    json_object_set_new(j, "status", json_integer(err->status ? err->status : 500));
+    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
+    json_object_set_new(j, "status", json_integer(api_problem_status(err->type)));
     json_object_set_new(j, "detail", json_string(err->detail));
     if (err->field[0])
         json_object_set_new(j, "field", json_string(err->field));
@@ -833,7 +833,7 @@ static void item_finish(srv_job_t *task)
         task->body = NULL;
         srv_metrics_inc(SRV_CTR_JOB_ITEMS_COMPUTED);
         item_done(j, it, IT_SUCCEEDED);
-    } else if (ps == SRV_JOB_DONE && strcmp(task->err.type, "cancelled") == 0) {
+    } else if (ps == SRV_JOB_DONE && task->err.type == API_PROBLEM_CANCELLED) {
         item_done(j, it, IT_CANCELLED);
     } else if (ps == SRV_JOB_DONE) {
         it->problem = problem_text(&task->err);
@@ -844,7 +844,7 @@ static void item_finish(srv_job_t *task)
         atomic_store(&task->cancel, 1);
         api_error_t err;
         api_error_init(&err);
-        api_error_set(&err, 504, "deadline_exceeded", NULL,
+        api_error_set(&err, API_PROBLEM_DEADLINE_EXCEEDED, NULL,
                       "the item did not finish within %ld ms (--deadline-ms)", cfg.deadline_ms);
         it->problem = problem_text(&err);
         item_done(j, it, IT_FAILED);
@@ -1013,7 +1013,7 @@ static void results_csv(job_t *j, const char *fields, srv_jobs_reply_t *out, con
             char f[512];
             if (n == 0 || n >= sizeof f || p[0] != '/') {
                 json_decref(fl);
-                problem(out, instance, 400, "invalid_fields", NULL,
+                problem(out, instance, API_PROBLEM_INVALID_QUERY, NULL,
                         "?fields= is a comma-separated list of JSON pointers into each item's answer, "
                         "each starting with '/' (e.g. /solutions/0/displacement/x)");
                 return;
@@ -1056,7 +1056,7 @@ static void results_csv(job_t *j, const char *fields, srv_jobs_reply_t *out, con
     json_decref(fl);
     if (b.oom) {
         free(b.p);
-        problem(out, instance, 500, "out_of_memory", NULL, "out of memory while writing the CSV");
+        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory while writing the CSV");
         return;
     }
     out->status = 200;
@@ -1119,7 +1119,7 @@ static json_t *vary_values(const json_t *v, size_t k, long max_items, api_error_
     char base[64];
     snprintf(base, sizeof base, "/study/vary/%zu", k);
     if (!json_is_object(v)) {
-        api_error_set(err, 422, "invalid_field", base, "%s must be an object", base);
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, base, "%s must be an object", base);
         return NULL;
     }
     if (!api_check_members(v, base, vary_members, err))
@@ -1128,7 +1128,7 @@ static json_t *vary_values(const json_t *v, size_t k, long max_items, api_error_
     char path[96];
     snprintf(path, sizeof path, "%s/pointer", base);
     if (!json_is_string(ptr) || json_string_value(ptr)[0] != '/') {
-        api_error_set(err, 422, "invalid_field", path,
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
                       "%s must be a JSON pointer into the request, e.g. \"/model/drag_ratio\"", path);
         return NULL;
     }
@@ -1136,18 +1136,18 @@ static json_t *vary_values(const json_t *v, size_t k, long max_items, api_error_
     int ranged = json_object_get(v, "from") || json_object_get(v, "to") || json_object_get(v, "count") ||
                  json_object_get(v, "scale");
     if (values && ranged) {
-        api_error_set(err, 422, "invalid_field", base,
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, base,
                       "%s has both values and from/to/count: give one of them", base);
         return NULL;
     }
     if (values) {
         snprintf(path, sizeof path, "%s/values", base);
         if (!json_is_array(values) || json_array_size(values) == 0) {
-            api_error_set(err, 422, "invalid_field", path, "%s must be a non-empty array", path);
+            api_error_set(err, API_PROBLEM_INVALID_FIELD, path, "%s must be a non-empty array", path);
             return NULL;
         }
         if ((long)json_array_size(values) > max_items) {
-            api_error_set(err, 422, "too_many_items", path, "%s has %zu values; a job has at most %ld items",
+            api_error_set(err, API_PROBLEM_TOO_MANY_ITEMS, path, "%s has %zu values; a job has at most %ld items",
                           path, json_array_size(values), max_items);
             return NULL;
         }
@@ -1164,7 +1164,7 @@ static json_t *vary_values(const json_t *v, size_t k, long max_items, api_error_
         return NULL;
     if (scale == 1 && (from <= 0 || to <= 0)) {
         snprintf(path, sizeof path, "%s/from", base);
-        api_error_set(err, 422, "out_of_range", path, "a log scale needs from > 0 and to > 0");
+        api_error_set(err, API_PROBLEM_OUT_OF_RANGE, path, "a log scale needs from > 0 and to > 0");
         return NULL;
     }
     json_t *arr = json_array();
@@ -1215,13 +1215,13 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
     memset(x, 0, sizeof *x);
     const json_t *epj = json_object_get(study, "endpoint");
     if (!json_is_string(epj)) {
-        problem(out, instance, 422, "invalid_field", "/study/endpoint",
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, "/study/endpoint",
                 "/study/endpoint must be the path of a compute endpoint, e.g. \"/v1/optimal-gait\"");
         return -1;
     }
     x->ep = compute_endpoint(json_string_value(epj));
     if (!x->ep) {
-        problem(out, instance, 422, "invalid_field", "/study/endpoint",
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, "/study/endpoint",
                 "/study/endpoint: %s is not a compute endpoint (POST /v1/connection, /v1/displacement, "
                 "/v1/sweep, /v1/height-functions, /v1/optimal-gait, ...)",
                 json_string_value(epj));
@@ -1229,14 +1229,14 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
     }
     const json_t *request = json_object_get(study, "request");
     if (!json_is_object(request)) {
-        problem(out, instance, 422, "invalid_field", "/study/request",
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, "/study/request",
                 "/study/request must be an object: the request to %s that the study varies",
                 x->ep->path);
         return -1;
     }
     const json_t *vary = json_object_get(study, "vary");
     if (vary && !json_is_null(vary) && !json_is_array(vary)) {
-        problem(out, instance, 422, "invalid_field", "/study/vary", "/study/vary must be an array");
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, "/study/vary", "/study/vary must be an array");
         return -1;
     }
     static const char *const combines[] = { "grid", "zip", NULL };
@@ -1249,7 +1249,7 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
     json_t **lists = calloc(nv ? nv : 1, sizeof *lists);
     x->pointers = json_array();
     if (!lists)
-        return problem(out, instance, 500, "out_of_memory", NULL, "out of memory"), -1;
+        return problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory"), -1;
     int rc = -1;
     size_t n = 1;
     for (size_t k = 0; k < nv; k++) {
@@ -1263,14 +1263,14 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
             if (strcmp(json_string_value(json_array_get(x->pointers, q)), ptr) == 0) {
                 char f[64];
                 snprintf(f, sizeof f, "/study/vary/%zu/pointer", k);
-                problem(out, instance, 422, "invalid_field", f, "%s: %s is varied twice", f, ptr);
+                problem(out, instance, API_PROBLEM_INVALID_FIELD, f, "%s: %s is varied twice", f, ptr);
                 goto done;
             }
         json_array_append_new(x->pointers, json_string(ptr));
         size_t len = json_array_size(lists[k]);
         if (zip) {
             if (k > 0 && len != n) {
-                problem(out, instance, 422, "invalid_field", "/study/combine",
+                problem(out, instance, API_PROBLEM_INVALID_FIELD, "/study/combine",
                         "combine \"zip\" needs lists of one length: /study/vary/%zu has %zu values, "
                         "/study/vary/0 has %zu", k, len, n);
                 goto done;
@@ -1278,7 +1278,7 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
             n = len;
         } else {
             if (n > (size_t)cfg.jobs_max_items / len + 1 || n * len > (size_t)cfg.jobs_max_items) {
-                problem(out, instance, 422, "too_many_items", "/study/vary",
+                problem(out, instance, API_PROBLEM_TOO_MANY_ITEMS, "/study/vary",
                         "the grid of /study/vary has more than %ld combinations (--jobs-max-items)",
                         cfg.jobs_max_items);
                 goto done;
@@ -1289,7 +1289,7 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
     x->n = n;
     x->items = calloc(n, sizeof *x->items);
     if (!x->items) {
-        problem(out, instance, 500, "out_of_memory", NULL, "out of memory");
+        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto done;
     }
     for (size_t i = 0; i < n; i++) {
@@ -1324,7 +1324,7 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
             char f[64];
             snprintf(f, sizeof f, "/study/vary/%d/pointer", bad_ptr);
             json_t *extra = json_pack("{s:I, s:o}", "item", (json_int_t)i, "params", params);
-            api_error_set(&err, 422, "invalid_study_item", f,
+            api_error_set(&err, API_PROBLEM_INVALID_STUDY_ITEM, f,
                           "item %zu: %s does not name a place in /study/request (a missing object "
                           "member is created, an array element must exist)",
                           i, json_string_value(json_array_get(x->pointers, bad_ptr)));
@@ -1338,10 +1338,10 @@ static int expand(const json_t *study, expansion_t *x, srv_jobs_reply_t *out, co
         json_decref(item);
         if (!it->req) {
             json_decref(canonical);
-            if (!ierr.status)
-                api_error_set(&ierr, 422, "invalid_request", NULL, "the request was rejected");
+            if (ierr.type == API_PROBLEM_NONE)
+                api_error_set(&ierr, API_PROBLEM_INVALID_REQUEST, NULL, "the request was rejected");
             char *pj = json_dumps(params, JSON_COMPACT | JSON_REAL_PRECISION(17));
-            api_error_set(&err, ierr.status, "invalid_study_item", "", "item %zu (%s) is not a valid "
+            api_error_set(&err, API_PROBLEM_INVALID_STUDY_ITEM, NULL, "item %zu (%s) is not a valid "
                           "request to %s: %s%s%s", i, pj ? pj : "", x->ep->path,
                           ierr.field[0] ? ierr.field : "", ierr.field[0] ? ": " : "", ierr.detail);
             free(pj);
@@ -1373,7 +1373,7 @@ static void create_job(expansion_t *x, json_t *request, int async_request, srv_j
     if (!j) {
         expansion_free(x);
         json_decref(request);
-        problem(out, instance, 500, "out_of_memory", NULL, "out of memory");
+        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return;
     }
     j->ep = x->ep;
@@ -1413,10 +1413,10 @@ static void create_job(expansion_t *x, json_t *request, int async_request, srv_j
         j->ep = x->ep;
         job_free(j);
         if (down) {
-            problem(out, instance, 503, "shutting_down", NULL, "the daemon is shutting down");
+            problem(out, instance, API_PROBLEM_SHUTTING_DOWN, NULL, "the daemon is shutting down");
             out->retry_after = "5";
         } else {
-            problem(out, instance, 503, "too_many_jobs", NULL,
+            problem(out, instance, API_PROBLEM_TOO_MANY_JOBS, NULL,
                     "%zu jobs are queued or running, the limit (--jobs-max) is %d; retry when one "
                     "has finished", active, cfg.jobs_max);
             out->retry_after = "5";
@@ -1469,7 +1469,7 @@ static json_t *load_body(const char *body, size_t len, srv_jobs_reply_t *out, co
     json_error_t jerr;
     json_t *j = json_loadb(body ? body : "", len, JSON_REJECT_DUPLICATES, &jerr);
     if (!j)
-        problem(out, instance, 400, "malformed_json", NULL,
+        problem(out, instance, API_PROBLEM_MALFORMED_JSON, NULL,
                 "the body is not valid JSON: %s (line %d, column %d)", jerr.text, jerr.line, jerr.column);
     return j;
 }
@@ -1484,7 +1484,7 @@ static void post_study(const char *body, size_t len, srv_jobs_reply_t *out)
     api_error_init(&err);
     if (!json_is_object(doc)) {
         json_decref(doc);
-        problem(out, instance, 422, "invalid_field", "", "the body must be an object {\"study\": {...}}");
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, NULL, "the body must be an object {\"study\": {...}}");
         return;
     }
     if (!api_check_members(doc, "", top_members, &err)) {
@@ -1495,7 +1495,7 @@ static void post_study(const char *body, size_t len, srv_jobs_reply_t *out)
     json_t *study = json_object_get(doc, "study");
     if (!json_is_object(study)) {
         json_decref(doc);
-        problem(out, instance, 422, "invalid_field", "/study",
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, "/study",
                 "/study is required: {\"endpoint\", \"request\", \"vary\", \"combine\"}");
         return;
     }
@@ -1533,7 +1533,7 @@ void srv_jobs_submit_request(const api_endpoint_t *ep, const char *path, const c
     if (!study || !x.items) {
         json_decref(study);
         expansion_free(&x);
-        problem(out, path, 500, "out_of_memory", NULL, "out of memory");
+        problem(out, path, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return;
     }
     json_t *canonical = NULL;
@@ -1545,8 +1545,8 @@ void srv_jobs_submit_request(const api_endpoint_t *ep, const char *path, const c
         json_decref(canonical);
         json_decref(study);
         expansion_free(&x);
-        if (!err.status)
-            api_error_set(&err, 422, "invalid_request", NULL, "the request was rejected");
+        if (err.type == API_PROBLEM_NONE)
+            api_error_set(&err, API_PROBLEM_INVALID_REQUEST, NULL, "the request was rejected");
         reply_problem(out, &err, path, NULL);
         return;
     }
@@ -1634,7 +1634,7 @@ static void list_jobs(srv_jobs_arg_fn arg, void *cls, srv_jobs_reply_t *out)
     long limit = arg_long(arg, cls, "limit", 20, 1, 100, &bad);
     long offset = arg_long(arg, cls, "offset", 0, 0, 1000000000L, &bad);
     if (bad) {
-        problem(out, "/v1/jobs", 400, "invalid_query", NULL,
+        problem(out, "/v1/jobs", API_PROBLEM_INVALID_QUERY, NULL,
                 "?limit= is an integer in [1, 100] (default 20), ?offset= an integer >= 0");
         return;
     }
@@ -1690,7 +1690,7 @@ void srv_jobs_handle(const char *method, const char *path, const char *accept,
     int get = strcmp(method, "GET") == 0 || strcmp(method, "HEAD") == 0;
     const char *allow = srv_jobs_allow(path);
     if (shape < 0) {
-        problem(out, path, 404, "not_found", NULL, "no resource at %s", path);
+        problem(out, path, API_PROBLEM_NOT_FOUND, NULL, "no resource at %s", path);
         return;
     }
     if (shape == 0) {
@@ -1710,7 +1710,7 @@ void srv_jobs_handle(const char *method, const char *path, const char *accept,
     job_t *j = shape == 3 ? NULL : find_job(id);
     if (!j) {
         pthread_mutex_unlock(&mu);
-        problem(out, path, 404, "not_found", NULL, "no job %s (it never existed, was deleted or expired)",
+        problem(out, path, API_PROBLEM_NOT_FOUND, NULL, "no job %s (it never existed, was deleted or expired)",
                 shape == 3 ? "with that id" : id);
         return;
     }
@@ -1737,7 +1737,7 @@ void srv_jobs_handle(const char *method, const char *path, const char *accept,
         srv_jobs_stream_t *s = calloc(1, sizeof *s);
         if (!s) {
             pthread_mutex_unlock(&mu);
-            problem(out, path, 500, "out_of_memory", NULL, "out of memory");
+            problem(out, path, API_PROBLEM_INTERNAL, NULL, "out of memory");
             return;
         }
         s->job = j;
@@ -1755,7 +1755,7 @@ void srv_jobs_handle(const char *method, const char *path, const char *accept,
     pthread_mutex_unlock(&mu);
     return;
 not_allowed:
-    problem(out, path, 405, "method_not_allowed", NULL, "%s does not accept %s (allowed: %s)", path,
+    problem(out, path, API_PROBLEM_METHOD_NOT_ALLOWED, NULL, "%s does not accept %s (allowed: %s)", path,
             method, allow);
     out->allow = allow;
 }
