@@ -267,11 +267,32 @@ static void check_alive(void)
 static const char *const json_ct[] = {"Content-Type: application/json", NULL};
 
 /* Send, check, re-send a 4xx and check it is the same 4xx again. */
+/* A body over --max-body is answered 413 as soon as its headers are read,
+ * and the daemon then closes the connection (RFC 9110 15.5.14).  A client
+ * that has already started sending the body (libcurl does when the answer
+ * to its Expect: 100-continue is slow, as on a loaded machine) may see its
+ * send fail before it reads the 413: a property of HTTP, not of the daemon.
+ * Such exchanges are repeated (up to 5 times) until an answer is read; the
+ * answer must still be the 413. */
+static int request_oversized(const char *path, const char *body, size_t body_len,
+                             td_response_t *r)
+{
+    int rc = -1;
+    for (int attempt = 0; attempt < 5 && rc != 0; attempt++) {
+        if (attempt)
+            td_response_free(r);
+        rc = td_request_ex(&daemon_, "POST", path, json_ct, body, body_len, 60, r);
+    }
+    return rc;
+}
+
 static void probe_raw(const char *path, const char *label, const char *body, size_t body_len,
                       int need_field)
 {
     td_response_t r;
-    int rc = td_request_ex(&daemon_, "POST", path, json_ct, body, body_len, 60, &r);
+    int rc = body_len > (size_t)MAX_BODY
+                 ? request_oversized(path, body, body_len, &r)
+                 : td_request_ex(&daemon_, "POST", path, json_ct, body, body_len, 60, &r);
     n_requests++;
     if (rc != 0)
         r.status = 0;
@@ -297,7 +318,9 @@ static void probe_raw(const char *path, const char *label, const char *body, siz
     }
     if (r.status >= 400 && r.status < 500) {
         td_response_t again;
-        rc = td_request_ex(&daemon_, "POST", path, json_ct, body, body_len, 60, &again);
+        rc = body_len > (size_t)MAX_BODY
+                 ? request_oversized(path, body, body_len, &again)
+                 : td_request_ex(&daemon_, "POST", path, json_ct, body, body_len, 60, &again);
         n_requests++;
         if (rc != 0)
             again.status = 0;
@@ -755,8 +778,7 @@ static void test_raw_bodies(void **state)
     assert_true(p > 0);
     /* the over-limit body is a 413, not a 400 */
     td_response_t r;
-    assert_int_equal(td_request_ex(&daemon_, "POST", "/v1/connection", json_ct, big, big_n, 60, &r),
-                     0);
+    assert_int_equal(request_oversized("/v1/connection", big, big_n, &r), 0);
     json_decref(td_assert_problem(&r, 413, NULL));
     td_response_free(&r);
     /* ... also when it comes chunked, without a Content-Length to check
