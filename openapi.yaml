@@ -961,7 +961,7 @@ components:
           properties:
             from: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}
             to: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100}
-            count: {type: integer, minimum: 1, maximum: 2000, description: "evenly spaced, both ends included; from != to unless count is 1"}
+            count: {type: integer, minimum: 1, maximum: 2000, description: "evenly spaced, both ends included; from < to unless count is 1 (from > to is a 422 naming /amplitudes/from: amplitudes are swept upward)"}
         methods: {allOf: [{$ref: "#/components/schemas/DisplacementMethods"}], default: [exact], description: "exact is always computed and echoed (the extrema and zero crossings are of the exact x)"}
         tolerance: {$ref: "#/components/schemas/DisplacementTolerance"}
     PoseSeries:
@@ -1022,7 +1022,7 @@ components:
       properties:
         from: {type: number, minimum: -100, maximum: 100}
         to: {type: number, minimum: -100, maximum: 100, description: greater than from}
-        count: {type: integer, minimum: 3, maximum: 1001, default: 101}
+        count: {type: integer, minimum: 2, maximum: 1001, default: 101}
     HeightFunctionsRequest:
       type: object
       additionalProperties: false
@@ -1103,7 +1103,7 @@ components:
           type: object
           additionalProperties: false
           properties:
-            phi1_0: {type: array, items: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 6.5}, minItems: 2, maxItems: 2, description: "[lo, hi], 0 < lo < hi (< bound)"}
+            phi1_0: {type: array, items: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 6.5}, minItems: 2, maxItems: 2, description: "[lo, hi], 0 < lo < hi <= bound; hi = bound reads as up to the bound: the interior scan ends at b - min(0.01, 0.1 b) and the start on the bound is the corner family (the answer echoes the range scanned)"}
             samples: {type: integer, minimum: 2, maximum: 400, default: 24}
         tolerance:
           type: object

@@ -129,11 +129,24 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
                       "/search/phi1_0 must be [lo, hi] with 0 < lo < hi <= %g", GD_PMP_MAX_ANGLE);
         goto fail;
     }
-    if (r->pmp.bound > 0 && !(r->pmp.phi1_0[1] < r->pmp.bound)) {
+    if (r->pmp.bound > 0 && r->pmp.phi1_0[1] > r->pmp.bound) {
         api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/search/phi1_0",
-                      "/search/phi1_0 must lie inside the bound: hi %g >= bound %g",
+                      "/search/phi1_0 must lie within the bound: hi %g > bound %g",
                       r->pmp.phi1_0[1], r->pmp.bound);
         goto fail;
+    }
+    if (r->pmp.bound > 0 && r->pmp.phi1_0[1] == r->pmp.bound) {
+        /* "Up to the bound": the start on the bound itself is the corner
+         * family, searched whenever there is a bound; the scan of interior
+         * starts ends the default's margin inside it (the canonical request,
+         * hence the answer's echo and the cache key, shows that range). */
+        r->pmp.phi1_0[1] = r->pmp.bound - fmin(0.01, 0.1 * r->pmp.bound);
+        if (!(r->pmp.phi1_0[1] > r->pmp.phi1_0[0])) {
+            api_error_set(err, API_PROBLEM_OUT_OF_RANGE, "/search/phi1_0",
+                          "/search/phi1_0 = [%g, bound]: the scan of interior starts ends at "
+                          "%g, so lo must be below that", r->pmp.phi1_0[0], r->pmp.phi1_0[1]);
+            goto fail;
+        }
     }
     long points = r->pmp.points;
     if (!parse_tolerance(body, &r->pmp, err) ||

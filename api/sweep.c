@@ -127,6 +127,15 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
                       "/amplitudes/to must be positive (zero amplitude is no gait)");
         goto fail;
     }
+    /* A reversed range is refused rather than reversed: the series, its
+     * extrema and zero crossings are in increasing amplitude, and an answer
+     * ordered otherwise than asked would need its own reading. */
+    if (s->from > s->to) {
+        api_error_set(err, API_PROBLEM_INVALID_FIELD, "/amplitudes/from",
+                      "/amplitudes/from (%g) is above /amplitudes/to (%g): amplitudes are swept "
+                      "upward; swap them", s->from, s->to);
+        goto fail;
+    }
     if (count > 1 && s->from == s->to) {
         api_error_set(err, API_PROBLEM_INVALID_FIELD, "/amplitudes/to",
                       "/amplitudes/to must differ from /amplitudes/from when count > 1");

@@ -6,11 +6,13 @@
  * reals in canonical JSON so that 1 and 1.0 give the same cache key. */
 #include "validate.h"
 
+#include <ctype.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "encode.h"
 
@@ -41,6 +43,92 @@ void api_path_index(char *buf, size_t len, const char *base, size_t index)
     snprintf(buf, len, "%.*s/%zu", keep, base ? base : "", index);
 }
 
+/* ---- unknown members: the nearest valid name ----------------------------
+ * A member a client misspelt or named from habit gets a suggestion: a name
+ * people naturally send for a member (a circle's "radius" is its
+ * "amplitude"), else the valid member at the smallest edit distance when
+ * that distance is small for the name's length, else the list of the valid
+ * members at that place. */
+
+/* Names clients send for a member that has another name here: suggested
+ * only where the target is a valid member. */
+static const char *const synonyms[][2] = {
+    {"radius", "amplitude"}, {"r", "amplitude"},        {"size", "amplitude"},
+    {"half_side", "half_width"}, {"side", "half_width"}, {"start", "from"},
+    {"begin", "from"},       {"end", "to"},             {"stop", "to"},
+    {"n", "count"},          {"num", "count"},          {"steps", "count"},
+    {"cnt", "count"},
+    {"number", "count"},     {"model_type", "type"},    {"kind", "type"},
+    {"shape", "type"},       {"alpha", "aspect_ratio"}, {"rho", "fluid_density"},
+};
+
+/* Levenshtein distance, ASCII case folded; names longer than 63 count as far. */
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b);
+    if (la > 63 || lb > 63)
+        return SIZE_MAX;
+    size_t row[64];
+    for (size_t j = 0; j <= lb; j++)
+        row[j] = j;
+    for (size_t i = 1; i <= la; i++) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= lb; j++) {
+            size_t up = row[j];
+            int same = tolower((unsigned char)a[i - 1]) == tolower((unsigned char)b[j - 1]);
+            size_t best = diag + (same ? 0 : 1);
+            if (up + 1 < best)
+                best = up + 1;
+            if (row[j - 1] + 1 < best)
+                best = row[j - 1] + 1;
+            diag = up;
+            row[j] = best;
+        }
+    }
+    return row[lb];
+}
+
+const char *api_nearest_member(const char *key, const char *const *allowed)
+{
+    for (size_t s = 0; s < sizeof synonyms / sizeof *synonyms; s++)
+        if (strcasecmp(key, synonyms[s][0]) == 0)
+            for (size_t i = 0; allowed && allowed[i]; i++)
+                if (strcmp(allowed[i], synonyms[s][1]) == 0)
+                    return allowed[i];
+    size_t len = strlen(key);
+    /* one edit in a short name, two up to 6 characters, three beyond */
+    size_t limit = len <= 3 ? 1 : len <= 6 ? 2 : 3;
+    const char *best = NULL;
+    size_t best_d = SIZE_MAX;
+    for (size_t i = 0; allowed && allowed[i]; i++) {
+        size_t d = edit_distance(key, allowed[i]);
+        if (d < best_d) {
+            best_d = d;
+            best = allowed[i];
+        }
+    }
+    return best && best_d <= limit ? best : NULL;
+}
+
+int api_unknown_member(const char *key, const char *base, const char *const *allowed,
+                       api_error_t *err)
+{
+    char path[API_FIELD_LEN];
+    api_path(path, sizeof path, base, key);
+    const char *near = api_nearest_member(key, allowed);
+    if (near)
+        return api_error_set(err, API_PROBLEM_UNKNOWN_MEMBER, path,
+                             "unknown member \"%s\"; did you mean %s?", key, near);
+    char list[384];
+    size_t used = 0;
+    list[0] = '\0';
+    for (size_t i = 0; allowed && allowed[i] && used < sizeof list; i++)
+        used += (size_t)snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "", allowed[i]);
+    return api_error_set(err, API_PROBLEM_UNKNOWN_MEMBER, path,
+                         "unknown member \"%s\"; the members here are %s", key, list);
+}
+
 int api_check_members(const json_t *obj, const char *base, const char *const *allowed,
                       api_error_t *err)
 {
@@ -56,12 +144,8 @@ int api_check_members(const json_t *obj, const char *base, const char *const *al
                 known = 1;
                 break;
             }
-        if (!known) {
-            char path[API_FIELD_LEN];
-            api_path(path, sizeof path, base, key);
-            return api_error_set(err, API_PROBLEM_UNKNOWN_MEMBER, path,
-                                 "unknown member \"%s\"", key);
-        }
+        if (!known)
+            return api_unknown_member(key, base, allowed, err);
     }
     return 1;
 }
@@ -286,6 +370,27 @@ static int check_model_members(const json_t *obj, const char *base, const gd_mod
     const char *allowed[GD_MODEL_MAX_PARAMS + 4] = {"preset", "type", "links"};
     for (size_t i = 0; i < d->nparams; i++)
         allowed[3 + i] = d->params[i].name;
+    /* A parameter of another model type (aspect_ratio on a Purcell model)
+     * says whose it is, from the descriptors' parameter tables. */
+    const char *key;
+    json_t *value;
+    json_object_foreach((json_t *)obj, key, value) {
+        int known = 0;
+        for (size_t i = 0; allowed[i]; i++)
+            known |= strcmp(allowed[i], key) == 0;
+        if (known)
+            continue;
+        const gd_model_desc_t *o;
+        for (size_t t = 0; (o = gd_model_at(t)) != NULL; t++)
+            for (size_t i = 0; o != d && i < o->nparams; i++)
+                if (strcmp(o->params[i].name, key) == 0) {
+                    char path[API_FIELD_LEN];
+                    api_path(path, sizeof path, base, key);
+                    return api_error_set(err, API_PROBLEM_UNKNOWN_MEMBER, path,
+                                         "unknown member \"%s\": %s belongs to %s, and this "
+                                         "model is %s", key, key, o->name, d->name);
+                }
+    }
     return api_check_members(obj, base, allowed, err);
 }
 

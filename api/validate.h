@@ -20,8 +20,17 @@
 void api_path(char *buf, size_t len, const char *base, const char *name);
 void api_path_index(char *buf, size_t len, const char *base, size_t index);
 
+/* The 422 for an unknown member `key` of the object at `base`: a suggestion
+ * (api_nearest_member) when there is one, else the list of the members
+ * allowed there.  Returns 0. */
+int api_unknown_member(const char *key, const char *base, const char *const *allowed,
+                       api_error_t *err);
+/* The allowed member a client most likely meant by `key` (a name people
+ * send for it, or the nearest by edit distance when that is close), or NULL. */
+const char *api_nearest_member(const char *key, const char *const *allowed);
 /* The body must be a JSON object whose members are all in `allowed`
- * (NULL-terminated); an unknown member is a 422 naming it (catches typos). */
+ * (NULL-terminated); an unknown member is a 422 naming it (catches typos,
+ * with a suggestion: api_unknown_member). */
 int api_check_members(const json_t *obj, const char *base, const char *const *allowed,
                       api_error_t *err);
 

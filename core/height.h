@@ -14,7 +14,7 @@
 #include "gd_error.h"
 
 #define GD_HEIGHT_MAX_COUNT 1001   /* nodes per axis */
-#define GD_HEIGHT_MIN_COUNT 3
+#define GD_HEIGHT_MIN_COUNT 2
 
 typedef struct {
     double from, to;               /* from < to */

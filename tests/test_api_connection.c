@@ -221,6 +221,64 @@ static void test_cache(void **state)
     td_response_free(&c);
 }
 
+/* The 422's detail for an unknown member says what was probably meant:
+ * a name people send for a member, a near spelling, a parameter of the
+ * other model type, else the members allowed there. */
+static void expect_suggestion(const char *path, const char *body, const char *field,
+                              const char *detail)
+{
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, path, body, &r), 0);
+    json_t *p = td_assert_problem(&r, 422, field);
+    const char *d = json_string_value(json_object_get(p, "detail"));
+    if (!d || !strstr(d, detail))
+        fprintf(stderr, "detail \"%s\" lacks \"%s\"\n", d ? d : "(none)", detail);
+    assert_non_null(d);
+    assert_non_null(strstr(d, detail));
+    assert_string_equal(json_string_value(json_object_get(p, "type")), "urn:gaitd:problem:unknown_member");
+    json_decref(p);
+    td_response_free(&r);
+}
+
+static void test_unknown_member_suggestions(void **state)
+{
+    (void)state;
+    expect_suggestion("/v1/displacement",
+                      "{\"model\": {\"preset\": \"purcell\"}, \"gait\": {\"type\": \"circle\", \"radius\": 1}}",
+                      "/gait/radius", "did you mean amplitude?");
+    expect_suggestion("/v1/connection",
+                      "{\"model\": {\"preset\": \"purcell\", \"aspect_ratio\": 0.2}, \"shapes\": [[0, 0]]}",
+                      "/model/aspect_ratio", "aspect_ratio belongs to perfect_fluid");
+    expect_suggestion("/v1/connection",
+                      "{\"model\": {\"type\": \"perfect_fluid\", \"drag_ratio\": 2}, \"shapes\": [[0, 0]]}",
+                      "/model/drag_ratio", "drag_ratio belongs to purcell");
+    expect_suggestion("/v1/connection",
+                      "{\"model\": {\"preset\": \"purcell\", \"dragratio\": 2}, \"shapes\": [[0, 0]]}",
+                      "/model/dragratio", "did you mean drag_ratio?");
+    expect_suggestion("/v1/connection", "{\"model\": {\"preset\": \"purcell\"}, \"shape\": [[0, 0]]}",
+                      "/shape", "did you mean shapes?");
+    expect_suggestion("/v1/sweep",
+                      "{\"model\": {\"preset\": \"purcell\"}, \"family\": \"circle\", "
+                      "\"amplitudes\": {\"start\": 0.1, \"to\": 1, \"count\": 3}}",
+                      "/amplitudes/start", "did you mean from?");
+    expect_suggestion("/v1/height-functions",
+                      "{\"model\": {\"preset\": \"purcell\"}, \"grid\": {\"phi1\": {\"cnt\": 3}}}",
+                      "/grid/phi1/cnt", "did you mean count?");
+    /* nothing near: the members allowed there */
+    expect_suggestion("/v1/connection", "{\"model\": {\"preset\": \"purcell\"}, \"shapes\": [[0, 0]], \"zzz\": 1}",
+                      "/zzz", "the members here are model, frame, frame_options, shapes, derivatives, metric");
+    /* a synonym is offered only where its target is a member: a square has
+     * no amplitude */
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/displacement",
+                                  "{\"model\": {\"preset\": \"purcell\"}, \"gait\": {\"type\": \"square\", \"radius\": 1}}",
+                                  &r), 0);
+    json_t *p = td_assert_problem(&r, 422, "/gait/radius");
+    assert_null(strstr(json_string_value(json_object_get(p, "detail")), "amplitude"));
+    json_decref(p);
+    td_response_free(&r);
+}
+
 static void test_bad_models(void **state)
 {
     (void)state;
@@ -512,6 +570,7 @@ int main(void)
         cmocka_unit_test(test_preset_with_override),
         cmocka_unit_test(test_cache),
         cmocka_unit_test(test_bad_models),
+        cmocka_unit_test(test_unknown_member_suggestions),
         cmocka_unit_test(test_bad_requests),
         cmocka_unit_test(test_shape_limit),
         cmocka_unit_test(test_format_double_roundtrip),

@@ -335,6 +335,9 @@ static void test_bad_sweep_inputs(void **state)
     expect_problem(P, "{" PURCELL ", \"family\": \"circle\", \"amplitudes\": {\"from\": 0.1, \"to\": 1, \"count\": 2001}}", 422, "/amplitudes/count");
     expect_problem(P, "{" PURCELL ", \"family\": \"circle\", \"amplitudes\": {\"from\": 0, \"to\": 1, \"count\": 5}}", 422, "/amplitudes/from");
     expect_problem(P, "{" PURCELL ", \"family\": \"circle\", \"amplitudes\": {\"from\": 1, \"to\": 1, \"count\": 5}}", 422, "/amplitudes/to");
+    /* reversed: refused, naming from (amplitudes are swept upward) */
+    expect_problem(P, "{" PURCELL ", \"family\": \"circle\", \"amplitudes\": {\"from\": 1, \"to\": 0.5, \"count\": 5}}", 422, "/amplitudes/from");
+    expect_problem(P, "{" PURCELL ", \"family\": \"square\", \"amplitudes\": {\"from\": 0.5, \"to\": 0.2, \"count\": 1}}", 422, "/amplitudes/from");
     expect_problem(P, "{" PURCELL ", \"family\": \"circle\", \"amplitudes\": {\"from\": 1, \"to\": 2, \"count\": 5, \"step\": 1}}", 422, "/amplitudes/step");
     expect_problem(P, "{" PURCELL ", \"family\": \"square\", \"phase\": 0, " AMPS "}", 422, "/phase");
     expect_problem(P, "{" PURCELL ", \"family\": \"circle\", \"center\": [200, 0], " AMPS "}", 422, "/center/0");

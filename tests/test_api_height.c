@@ -70,6 +70,35 @@ static void test_layout_and_values(void **state)
     json_decref(j);
 }
 
+/* The smallest grid, 2 x 2 (one cell): its four nodes are the corners of
+ * the box, so each value equals core's H at that corner (as on any grid,
+ * see test_layout_and_values), and the zero levels are still traced. */
+static void test_two_by_two(void **state)
+{
+    (void)state;
+    json_t *j = post_ok("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":2,"
+                        "\"count\":2},\"phi2\":{\"from\":-0.5,\"to\":1.5,\"count\":2}}}");
+    json_t *p1 = json_object_get(j, "phi1"), *p2 = json_object_get(j, "phi2");
+    assert_int_equal(json_array_size(p1), 2);
+    assert_int_equal(json_array_size(p2), 2);
+    assert_non_null(json_object_get(j, "zero_level"));
+    json_t *hy = json_object_get(json_object_get(j, "height"), "y");
+    assert_int_equal(json_array_size(hy), 2);
+    gd_model_t m = {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}};
+    for (int jj = 0; jj < 2; jj++)
+        for (int i = 0; i < 2; i++) {
+            double phi[2] = {i ? 2 : -1, jj ? 1.5 : -0.5};
+            assert_true(json_real_value(json_array_get(p1, i)) == phi[0]);
+            assert_true(json_real_value(json_array_get(p2, jj)) == phi[1]);
+            gd_curv_t cv;
+            gd_error_t err;
+            gd_error_init(&err);
+            assert_int_equal(gd_curvature_eval(&m, NULL, phi, 0, &cv, &err), GD_OK);
+            assert_true(fabs(json_real_value(json_array_get(json_array_get(hy, jj), i)) - cv.H[1]) < 1e-13);
+        }
+    json_decref(j);
+}
+
 /* Minimum-perturbation frame on the default region: the closed loop of
  * H_x around the origin with its integral (-0.313, test_height.c), the
  * frame_options echoed with defaults; the second request for another grid
@@ -169,7 +198,7 @@ static void test_bad_inputs(void **state)
     (void)state;
     expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":1002}}}",
                    413, "/grid/phi1/count");
-    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":2}}}",
+    expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-1,\"to\":1,\"count\":1}}}",
                    422, "/grid/phi1/count");
     expect_problem("{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":1,\"to\":-1}}}",
                    422, "/grid/phi1/to");
@@ -202,6 +231,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_layout_and_values),
+        cmocka_unit_test(test_two_by_two),
         cmocka_unit_test(test_minpert_zero_level),
         cmocka_unit_test(test_loop_as_gait),
         cmocka_unit_test(test_bad_inputs),

@@ -133,6 +133,50 @@ static void test_purcell_bounded(void **state)
     json_decref(j);
 }
 
+/* "search": {"phi1_0": [lo, b]} with "bound": b reads as "up to the bound":
+ * the interior scan ends at b - min(0.01, 0.1 b), the margin the default
+ * range keeps (README, optimal gait), and the start on the bound is the
+ * corner family; so it is the same request as [lo, b - 0.01] for b = 1 (the
+ * same answer, byte for byte), and beyond the bound is still a 422. */
+static void test_search_up_to_the_bound(void **state)
+{
+    (void)state;
+    td_response_t a, b;
+    json_t *ja = td_post_ok(&daemon_, "/v1/optimal-gait",
+                            "{\"model\": {\"preset\": \"purcell\"}, \"bound\": 1.0, "
+                            "\"search\": {\"phi1_0\": [0.05, 1.0], \"samples\": 8}, \"points\": 64}", &a);
+    json_t *jb = td_post_ok(&daemon_, "/v1/optimal-gait",
+                            "{\"model\": {\"preset\": \"purcell\"}, \"bound\": 1.0, "
+                            "\"search\": {\"phi1_0\": [0.05, 0.99], \"samples\": 8}, \"points\": 64}", &b);
+    assert_int_equal(a.body_len, b.body_len);
+    assert_memory_equal(a.body, b.body, a.body_len);
+    assert_string_equal(td_header(&a, "ETag"), td_header(&b, "ETag"));
+    /* the corner family is searched: the bounded cw optimum starts there */
+    json_t *sols = json_object_get(ja, "solutions");
+    assert_true(json_array_size(sols) >= 1);
+    int corner = 0;
+    for (size_t i = 0; i < json_array_size(sols); i++)
+        corner |= strcmp(json_string_value(json_object_get(json_array_get(sols, i), "start")),
+                         "corner") == 0;
+    assert_true(corner);
+    json_decref(ja);
+    json_decref(jb);
+    td_response_free(&a);
+    td_response_free(&b);
+    /* hi = b with lo past the scan's end, and hi beyond b: refused */
+    td_response_t r;
+    assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait",
+                                  "{\"model\": {\"preset\": \"purcell\"}, \"bound\": 1.0, "
+                                  "\"search\": {\"phi1_0\": [0.995, 1.0]}}", &r), 0);
+    json_decref(td_assert_problem(&r, 422, "/search/phi1_0"));
+    td_response_free(&r);
+    assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait",
+                                  "{\"model\": {\"preset\": \"purcell\"}, \"bound\": 1.0, "
+                                  "\"search\": {\"phi1_0\": [0.05, 1.0000001]}}", &r), 0);
+    json_decref(td_assert_problem(&r, 422, "/search/phi1_0"));
+    td_response_free(&r);
+}
+
 static void expect_422(const char *body, const char *field)
 {
     td_response_t r;
@@ -216,6 +260,7 @@ int main(void)
         cmocka_unit_test(test_purcell_forward),
         cmocka_unit_test(test_purcell_bounded),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_search_up_to_the_bound),
         cmocka_unit_test(test_no_solution_is_200),
         cmocka_unit_test(test_tiny_bound),
     };
