@@ -170,11 +170,8 @@ gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,
     gd_status_t st = gd_model_validate(model, err);
     if (st != GD_OK)
         return st;
-    if (order < 0 || order > GD_MAX_ORDER)
-        return gd_error_set(err, GD_EINVAL, "order", "derivative order %d outside 0..%d", order,
-                            GD_MAX_ORDER);
-    if (!isfinite(phi[0]) || !isfinite(phi[1]))
-        return gd_error_set(err, GD_EINVAL, "phi", "shape is not finite");
+    if ((st = gd_eval_point_check(order, phi, err)) != GD_OK)
+        return st;
     gd_frame_kind_t kind = frame ? frame->kind : GD_FRAME_MIDDLE;
     double k[3][3];
     gd_model_tensors(model, k);

@@ -87,14 +87,22 @@ static gd_status_t custom_beta(const gd_frame_t *frame, const double phi[2], int
     return GD_OK;
 }
 
-gd_status_t gd_frame_beta(const gd_model_t *model, const gd_frame_t *frame, const double phi[2],
-                          int order, gd_beta_t *out, gd_error_t *err)
+gd_status_t gd_eval_point_check(int order, const double phi[2], gd_error_t *err)
 {
     if (order < 0 || order > GD_MAX_ORDER)
         return gd_error_set(err, GD_EINVAL, "order", "derivative order %d outside 0..%d", order,
                             GD_MAX_ORDER);
     if (!isfinite(phi[0]) || !isfinite(phi[1]))
         return gd_error_set(err, GD_EINVAL, "phi", "shape is not finite");
+    return GD_OK;
+}
+
+gd_status_t gd_frame_beta(const gd_model_t *model, const gd_frame_t *frame, const double phi[2],
+                          int order, gd_beta_t *out, gd_error_t *err)
+{
+    gd_status_t st = gd_eval_point_check(order, phi, err);
+    if (st != GD_OK)
+        return st;
     gd_frame_kind_t kind = frame ? frame->kind : GD_FRAME_MIDDLE;
     if (kind == GD_FRAME_CUSTOM)
         return custom_beta(frame, phi, order, out, err);

@@ -261,18 +261,26 @@ static void state_rates(const gd_pmp_integrator_t *it, const double *z, const gd
     dz[Z_Y] = dz[Z_L3];
 }
 
+/* The local quantities at z for a CVODE callback, which can only return
+ * -1: the first failure's record is kept for the caller of the integrator. */
+static int local_for_cvode(gd_pmp_integrator_t *it, const double *z, gd_pmp_local_t *l)
+{
+    gd_error_t e;
+    gd_error_init(&e);
+    if (local_cached(it, z, l, &e) == GD_OK)
+        return 0;
+    if (!it->rhs_failed)
+        it->rhs_err = e;
+    it->rhs_failed = 1;
+    return -1;
+}
+
 static int rhs(double t, const double *z, double *dz, void *data)
 {
     gd_pmp_integrator_t *it = data;
     gd_pmp_local_t l;
-    gd_error_t e;
-    gd_error_init(&e);
-    if (local_cached(it, z, &l, &e) != GD_OK) {
-        if (!it->rhs_failed)
-            it->rhs_err = e;
-        it->rhs_failed = 1;
+    if (local_for_cvode(it, z, &l) != 0)
         return -1;
-    }
     if (it->mode == MODE_SINGULAR && hypot(l.a, l.b) == 0)
         return 1;
     double u[2], nu;
@@ -294,14 +302,8 @@ static int roots(double t, const double *z, double *gout, void *data)
         gout[SING_PHI2_LOW] = z[Z_PHI2] + it->lim;
     } else {
         gd_pmp_local_t l;
-        gd_error_t e;
-        gd_error_init(&e);
-        if (local_cached(it, z, &l, &e) != GD_OK) {
-            if (!it->rhs_failed)
-                it->rhs_err = e;
-            it->rhs_failed = 1;
+        if (local_for_cvode(it, z, &l) != 0)
             return -1;
-        }
         int i = 2 - it->joint; /* index of the moving joint */
         gout[BOUND_PSI] = l.psi;
         gout[BOUND_OTHER_JOINT] = z[i] - it->eps * it->bound;

@@ -11,6 +11,11 @@
 /* beta = (x, y, theta) and db[k] = dbeta/dphi_k, all as jets exact to
  * `order`.  Closed-form frames reach order 3; a custom frame needs its
  * beta_fn to supply order + 1 (so at most order 2). */
+/* The arguments every evaluation at a shape shares (connection, frame):
+ * a derivative order in 0..GD_MAX_ORDER and a finite shape.  GD_EINVAL
+ * naming "order" or "phi" otherwise. */
+gd_status_t gd_eval_point_check(int order, const double phi[2], gd_error_t *err);
+
 gd_status_t gd_frame_jets(const gd_model_t *model, const gd_frame_t *frame, const double phi[2],
                           int order, gd_jet_t b[3], gd_jet_t db[2][3], gd_error_t *err);
 
