@@ -30,6 +30,11 @@ typedef struct {
 } api_error_t;
 
 void api_error_init(api_error_t *err);
+/* The RFC 9457 problem object of err with HTTP status `status`: type
+ * ("urn:gaitd:problem:<slug>"), title, status, detail and, when err names
+ * one, field.  The caller adds "instance" (and anything else) itself.
+ * New reference; NULL when out of memory. */
+json_t *api_problem_json(const api_error_t *err, int status);
 /* Returns 0 so parsers can `return api_error_set(...)` where they return int.
  * field is the request member's JSON pointer, or NULL when no member is to
  * blame. */

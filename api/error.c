@@ -123,3 +123,19 @@ int api_error_from_core_at(api_error_t *err, const gd_error_t *core,
     named.field[0] = '\0';
     return api_error_from_core(err, core ? &named : NULL, member[0] ? member : NULL);
 }
+
+json_t *api_problem_json(const api_error_t *err, int status)
+{
+    json_t *j = json_object();
+    if (!j)
+        return NULL;
+    char type[128];
+    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
+    json_object_set_new(j, "type", json_string(type));
+    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
+    json_object_set_new(j, "status", json_integer(status));
+    json_object_set_new(j, "detail", json_string(err->detail));
+    if (err->field[0])
+        json_object_set_new(j, "field", json_string(err->field));
+    return j;
+}

@@ -352,15 +352,9 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
                                     const char *h1, const char *v1)
 {
     int status = err->status ? err->status : 500;
-    json_t *j = json_object();
-    char type[128];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
-    json_object_set_new(j, "type", json_string(type));
-    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
-    json_object_set_new(j, "status", json_integer(status));
-    json_object_set_new(j, "detail", json_string(err->detail));
-    if (err->field[0])
-        json_object_set_new(j, "field", json_string(err->field));
+    json_t *j = api_problem_json(err, status);
+    if (!j)
+        return MHD_NO;
     json_t *instance = json_string(rq->path);
     if (!instance) {
         /* not valid UTF-8 (e.g. "%ff" in the path): keep the ASCII, mark the rest */
@@ -410,7 +404,7 @@ static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_
 
 /* One If-None-Match field value (a list) matches the ETag (RFC 9110
  * 13.1.2, weak comparison). */
-static int inm_list_matches(const char *inm, const char *etag)
+int srv_inm_list_matches(const char *inm, const char *etag)
 {
     size_t el = strlen(etag);
     const char *p = inm;
@@ -445,7 +439,7 @@ static enum MHD_Result inm_line(void *cls, enum MHD_ValueKind kind, const char *
     (void)kind;
     inm_t *m = cls;
     if (key && value && strcasecmp(key, MHD_HTTP_HEADER_IF_NONE_MATCH) == 0 &&
-        inm_list_matches(value, m->etag))
+        srv_inm_list_matches(value, m->etag))
         m->match = 1;
     return MHD_YES;
 }
@@ -733,6 +727,25 @@ static enum MHD_Result serve_async_request(struct MHD_Connection *c, req_t *rq)
     return send_jobs_reply(c, rq, &out);
 }
 
+/* The answer to OPTIONS on a known resource: 204 with Allow and, for an
+ * allowed origin, the CORS preflight headers. */
+static enum MHD_Result send_preflight(struct MHD_Connection *c, req_t *rq, const char *allow)
+{
+    struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
+    if (!resp)
+        return MHD_NO;
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, allow);
+    if (cors_origin(c)) {
+        MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
+        MHD_add_response_header(resp, "Access-Control-Allow-Headers", cors_allow_headers);
+        MHD_add_response_header(resp, "Access-Control-Max-Age", "600");
+    }
+    add_common(c, resp);
+    enum MHD_Result r = queue(c, rq, 204, resp);
+    MHD_destroy_response(resp);
+    return r;
+}
+
 /* First call of a /v1/jobs route: the same OPTIONS, API key, size and
  * content-type rules as every /v1 route. */
 static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
@@ -743,19 +756,7 @@ static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
     if (strcmp(rq->method, "OPTIONS") == 0) {
         if (!allow)
             return problem(c, rq, API_PROBLEM_NOT_FOUND, NULL, NULL, "no resource at %s", rq->path);
-        struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
-        if (!resp)
-            return MHD_NO;
-        MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, allow);
-        if (cors_origin(c)) {
-            MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
-            MHD_add_response_header(resp, "Access-Control-Allow-Headers", cors_allow_headers);
-            MHD_add_response_header(resp, "Access-Control-Max-Age", "600");
-        }
-        add_common(c, resp);
-        enum MHD_Result r = queue(c, rq, 204, resp);
-        MHD_destroy_response(resp);
-        return r;
+        return send_preflight(c, rq, allow);
     }
     if (!authorized(c))
         return problem(c, rq, API_PROBLEM_UNAUTHORIZED, "WWW-Authenticate", "Bearer realm=\"gaitd\"",
@@ -1057,19 +1058,7 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
             return problem(c, rq, API_PROBLEM_NOT_FOUND, NULL, NULL, "no resource at %s", path);
         char allow[64];
         allow_list(path, allow, sizeof allow);
-        struct MHD_Response *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
-        if (!resp)
-            return MHD_NO;
-        MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, allow);
-        if (cors_origin(c)) {
-            MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
-            MHD_add_response_header(resp, "Access-Control-Allow-Headers", cors_allow_headers);
-            MHD_add_response_header(resp, "Access-Control-Max-Age", "600");
-        }
-        add_common(c, resp);
-        enum MHD_Result r = queue(c, rq, 204, resp);
-        MHD_destroy_response(resp);
-        return r;
+        return send_preflight(c, rq, allow);
     }
     if (is_v1(path) && !authorized(c))
         return problem(c, rq, API_PROBLEM_UNAUTHORIZED, "WWW-Authenticate", "Bearer realm=\"gaitd\"",

@@ -11,6 +11,9 @@ extern const unsigned char srv_openapi_yaml[];
 extern const unsigned long srv_openapi_yaml_len;
 
 int srv_http_start(const srv_config_t *cfg);
+/* Whether one If-None-Match field value (a list, or "*") matches `etag`
+ * under RFC 9110's weak comparison; inm must not be NULL. */
+int srv_inm_list_matches(const char *inm, const char *etag);
 int srv_http_port(void);
 /* Stop accepting new connections (MHD_quiesce_daemon); existing ones go on. */
 void srv_http_quiesce(void);

@@ -149,15 +149,12 @@ static void reply_problem(srv_jobs_reply_t *out, const api_error_t *err, const c
                           json_t *extra)
 {
     int status = api_problem_status(err->type);
-    json_t *j = json_object();
-    char type[128];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
-    json_object_set_new(j, "type", json_string(type));
-    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
-    json_object_set_new(j, "status", json_integer(status));
-    json_object_set_new(j, "detail", json_string(err->detail));
-    if (err->field[0])
-        json_object_set_new(j, "field", json_string(err->field));
+    json_t *j = api_problem_json(err, status);
+    if (!j) {
+        json_decref(extra);
+        reply_json(out, 500, NULL);
+        return;
+    }
     if (instance) {
         json_t *in = json_string(instance);
         json_object_set_new(j, "instance", in ? in : json_string("/v1/jobs"));
@@ -188,15 +185,9 @@ static void problem(srv_jobs_reply_t *out, const char *instance, api_problem_t t
 /* The problem object of a failed item (kept as its result). */
 static char *problem_text(const api_error_t *err)
 {
-    json_t *j = json_object();
-    char type[128];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", api_problem_slug(err->type));
-    json_object_set_new(j, "type", json_string(type));
-    json_object_set_new(j, "title", json_string(api_problem_title(err->type)));
-    json_object_set_new(j, "status", json_integer(api_problem_status(err->type)));
-    json_object_set_new(j, "detail", json_string(err->detail));
-    if (err->field[0])
-        json_object_set_new(j, "field", json_string(err->field));
+    json_t *j = api_problem_json(err, api_problem_status(err->type));
+    if (!j)
+        return NULL;
     char *t = json_dumps(j, JSON_COMPACT);
     json_decref(j);
     return t;

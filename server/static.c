@@ -5,6 +5,7 @@
  * the caller adds per-request headers (CORS, Connection: close). */
 #define _GNU_SOURCE
 #include "static.h"
+#include "http.h"
 
 #include <jansson.h>
 #include <microhttpd.h>
@@ -103,33 +104,6 @@ int srv_static_accepts_gzip(const char *ae)
     return 0;
 }
 
-/* Whether an If-None-Match value lists `etag` (weak comparison) or is "*". */
-static int inm_matches(const char *inm, const char *etag)
-{
-    if (!inm)
-        return 0;
-    size_t el = strlen(etag);
-    const char *p = inm;
-    while (*p) {
-        while (*p == ' ' || *p == '\t' || *p == ',')
-            p++;
-        if (*p == '*')
-            return 1;
-        if (strncmp(p, "W/", 2) == 0)
-            p += 2;
-        const char *e = p;
-        while (*e && *e != ',')
-            e++;
-        const char *t = e;
-        while (t > p && (t[-1] == ' ' || t[-1] == '\t'))
-            t--;
-        if ((size_t)(t - p) == el && strncmp(p, etag, el) == 0)
-            return 1;
-        p = e;
-    }
-    return 0;
-}
-
 static struct MHD_Response *problem_response(const char *path, int status, const char *slug,
                                              const char *title, const char *detail)
 {
@@ -213,8 +187,8 @@ int srv_static_answer(struct MHD_Connection *c, const char *method, const char *
                                     : "no-cache";
     int status = 200;
     /* If-None-Match may be split over several lines; browsers send one. */
-    if (inm_matches(MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH),
-                    etag)) {
+    const char *inm = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH);
+    if (inm && srv_inm_list_matches(inm, etag)) {
         *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
         status = 304;
     } else {
