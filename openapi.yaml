@@ -727,7 +727,7 @@ components:
         dG_dphi1: {type: array, items: {$ref: "#/components/schemas/Metric2x2"}, description: "metric and derivatives: true only"}
         dG_dphi2: {type: array, items: {$ref: "#/components/schemas/Metric2x2"}, description: "metric and derivatives: true only"}
         tolerances: {allOf: [{$ref: "#/components/schemas/Tolerances"}], required: [method, note], description: "method: exact (middle and com_mean: values and derivatives exact up to rounding), or exact connection with a grid-based frame (minimum_perturbation)"}
-        version: {type: string, example: connection-1}
+        version: {type: string, example: connection-2}
     ModelParameter:
       type: object
       required: [name, unit, default, range, description]
@@ -937,7 +937,7 @@ components:
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: displacement-2}
+        version: {type: string, example: displacement-3}
     DisplacementToleranceUsed:
       type: object
       required: [rtol, atol, max_steps, rtol_floor, atol_floor]
@@ -999,7 +999,7 @@ components:
         amplitudes: {type: object, required: [from, to, count], properties: {from: {type: number}, to: {type: number}, count: {type: integer}}}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: sweep-2}
+        version: {type: string, example: sweep-3}
     # SCHEMAS: height functions
     FrameOptions:
       type: object
@@ -1593,7 +1593,7 @@ components:
             of the link centres with the length-weighted mean link angle (not exactly the centre of mass for perfect-fluid
             links)', units: 'lengths in the caller''s unit, angles in radians'}
         tolerances: {note: no computation}
-        version: models-1
+        version: models-2
     ConnectionAnswer:
       summary: The answer to the request example
       value:
@@ -1606,7 +1606,7 @@ components:
         frame: middle
         tolerances: {method: exact, note: direct 3x3 solve; derivatives by Leibniz's rule and truncated Taylor arithmetic;
             exact up to double-precision rounding}
-        version: connection-1
+        version: connection-2
         A:
         - - [0.0, 0.0]
           - [-0.16666666666666666, -0.16666666666666666]
@@ -1632,7 +1632,7 @@ components:
           phase: 0.7853981633974483
         methods: [exact, bvi, cbvi]
         tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
-        version: displacement-2
+        version: displacement-3
         exact: {x: -0.15384247295197784, y: 0.0, theta: 0.0}
         stats: {steps: 84, rhs_evals: 106, quarter_symmetry: true}
         bvi: {x: -0.4007940712533533, y: 4.85722573273506e-17, theta: 1.6653345369377348e-16}
@@ -1658,7 +1658,7 @@ components:
         methods: [exact]
         tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
         phase: 0.7853981633974483
-        version: sweep-2
+        version: sweep-3
         amplitude: [0.5, 1.0, 1.5, 2.0, 2.5]
         exact:
           x: [-0.045899908699915094, -0.15384247295197784, -0.24135414958482165, -0.19712749368203789, 0.03905330363686898]
@@ -1691,7 +1691,7 @@ components:
           junction_rel_default: 0.05
           vertex_edge_tol: 1.0e-13
           integral_rule: 'O(h^4): cubic rule on grid values inside, degree-5 rule on polygon-clipped cells'
-        version: height-functions/1-minpert2
+        version: height-functions/2-minpert2
         zero_level:
           x:
             curves:
@@ -1911,4 +1911,4 @@ components:
         points: 16
         compare_zero_level: false
         quarters_integrated: 24
-        version: optimal-gait-2
+        version: optimal-gait-3

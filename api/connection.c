@@ -30,7 +30,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define CONNECTION_VERSION "connection-1"
+#define CONNECTION_VERSION "connection-2"
 #define API_CONNECTION_MAX_SHAPES 100000
 
 static const char *const members[] = {"model", "frame", "frame_options", "shapes", "derivatives",
@@ -341,18 +341,17 @@ static json_t *run(const void *vreq, const api_ctx_t *ctx, api_error_t *err)
 }
 
 /* ---- fast text encoding -------------------------------------------------
- * json_t for 60,000 reals and jansson's "%.17g" dump cost ~10x the
- * computation (tests/bench/bench_connection.c).  This writes the same answer
- * as text directly, with the exact formatter api_format_double17
- * (api/encode.h). */
+ * json_t for 60,000 reals and a dump of it cost ~10x the computation
+ * (tests/bench/bench_connection.c).  This writes the same answer as text
+ * directly, each number in its shortest round-trip form (api/json_text.h). */
 
 /* "[[[a,b],...],...]": n matrices of rows x 2 reals each, row-major one
  * after the other; fails on a non-finite entry. */
 static int text_matrices(api_text_t *t, const double *a, size_t n, int rows)
 {
-    /* a number takes at most 30 bytes ("-0." + 10 zeros + 17 digits), plus
-     * its separator; the brackets and commas of one matrix at most 12 */
-    if (api_text_reserve(t, n * ((size_t)rows * 2 * 31 + 12) + 2) != 0)
+    /* a number takes at most API_DOUBLE_TEXT_MAX bytes, plus its separator;
+     * the brackets and commas of one matrix at most 12 */
+    if (api_text_reserve(t, n * ((size_t)rows * 2 * (API_DOUBLE_TEXT_MAX + 1) + 12) + 2) != 0)
         return 0;
     char *o = t->data + t->len;
     *o++ = '[';
@@ -370,7 +369,7 @@ static int text_matrices(api_text_t *t, const double *a, size_t n, int rows)
                     return 0;
                 if (c)
                     *o++ = ',';
-                o += api_format_double17(v, o);
+                o += api_format_double(v, o);
             }
             *o++ = ']';
         }
@@ -393,10 +392,11 @@ char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *le
     api_text_t t;
     api_text_init(&t);
     int ok = head != NULL;
-    char *h = ok ? json_dumps(head, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    size_t hl = 0;
+    char *h = ok ? api_json_dump(head, &hl) : NULL;
     json_decref(head);
     if (ok && h)
-        api_text_append(&t, h, strlen(h) - 1); /* without the closing brace */
+        api_text_append(&t, h, hl - 1); /* without the closing brace */
     ok = ok && h && !t.failed;
     free(h);
     static const char *const names[3] = {",\"A\":", ",\"dA_dphi1\":", ",\"dA_dphi2\":"};

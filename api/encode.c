@@ -2,7 +2,6 @@
 #include "encode.h"
 
 #include <math.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -26,107 +25,6 @@ json_t *api_real_array(const double *v, size_t n)
         }
     }
     return a;
-}
-
-/* ---- exact number text -------------------------------------------------
- * 17 significant digits, correctly rounded (so the text parses back to the
- * same double), by integer arithmetic for the common magnitudes; ~4x faster
- * than snprintf("%.17g") and ~10x faster than building and dumping json_t. */
-
-/* v > 0 normal, 1e-11 <= v < 1e17: N = round-half-even(v 10^k), k = 16 - d,
- * from v = m 2^e exactly: v 10^k = m 5^k 2^(e+k), m 5^k < 2^53 * 5^27 < 2^116. */
-static int digits17(double v, int d, uint64_t *n_out)
-{
-    int k = 16 - d;
-    if (k < 0 || k > 27)
-        return 0;
-    uint64_t bits;
-    memcpy(&bits, &v, sizeof bits);
-    int be = (int)((bits >> 52) & 0x7ff);
-    if (be == 0 || be == 0x7ff)
-        return 0;
-    uint64_t m = (bits & ((1ULL << 52) - 1)) | (1ULL << 52);
-    int e = be - 1075;
-    static const uint64_t pow5[28] = {
-        1ULL, 5ULL, 25ULL, 125ULL, 625ULL, 3125ULL, 15625ULL, 78125ULL, 390625ULL, 1953125ULL,
-        9765625ULL, 48828125ULL, 244140625ULL, 1220703125ULL, 6103515625ULL, 30517578125ULL,
-        152587890625ULL, 762939453125ULL, 3814697265625ULL, 19073486328125ULL,
-        95367431640625ULL, 476837158203125ULL, 2384185791015625ULL, 11920928955078125ULL,
-        59604644775390625ULL, 298023223876953125ULL, 1490116119384765625ULL,
-        7450580596923828125ULL};
-    unsigned __int128 p = (unsigned __int128)m * pow5[k];
-    int s = e + k;
-    unsigned __int128 n;
-    if (s >= 0) {
-        if (s > 10)
-            return 0;
-        n = p << s;
-    } else {
-        int sh = -s;
-        if (sh >= 120)
-            return 0;
-        n = p >> sh;
-        unsigned __int128 rem = p - (n << sh), half = (unsigned __int128)1 << (sh - 1);
-        if (rem > half || (rem == half && (n & 1)))
-            n++;
-    }
-    if (n >> 64)
-        return 0;
-    *n_out = (uint64_t)n;
-    return 1;
-}
-
-size_t api_format_double17(double v, char *out)
-{
-    char *o = out;
-    if (v == 0) {
-        const char *z = signbit(v) ? "-0.0" : "0.0";
-        size_t zl = strlen(z);
-        memcpy(o, z, zl + 1);
-        return zl;
-    }
-    double a = fabs(v);
-    int d = (int)floor(log10(a));
-    uint64_t n = 0;
-    int ok = a >= 1e-11 && a < 1e17 && digits17(a, d, &n);
-    if (ok && n >= 100000000000000000ULL)
-        ok = digits17(a, ++d, &n);
-    else if (ok && n < 10000000000000000ULL)
-        ok = digits17(a, --d, &n);
-    if (!ok || n < 10000000000000000ULL || n >= 100000000000000000ULL) {
-        int len = snprintf(out, 32, "%.17g", v);
-        if (!strpbrk(out, ".en"))
-            memcpy(out + len, ".0", 3), len += 2;
-        return (size_t)len;
-    }
-    char dig[17];
-    for (int i = 16; i >= 0; i--) {
-        dig[i] = (char)('0' + n % 10);
-        n /= 10;
-    }
-    int last = 16;
-    while (last > 0 && dig[last] == '0')
-        last--;
-    if (v < 0)
-        *o++ = '-';
-    if (d >= 0) {
-        for (int i = 0; i <= d; i++)
-            *o++ = dig[i];
-        *o++ = '.';
-        if (last <= d)
-            *o++ = '0';
-        for (int i = d + 1; i <= last; i++)
-            *o++ = dig[i];
-    } else {
-        *o++ = '0';
-        *o++ = '.';
-        for (int i = 0; i < -d - 1; i++)
-            *o++ = '0';
-        for (int i = 0; i <= last; i++)
-            *o++ = dig[i];
-    }
-    *o = '\0';
-    return (size_t)(o - out);
 }
 
 json_t *api_xytheta_json(json_t *x, json_t *y, json_t *theta)

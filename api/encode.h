@@ -46,10 +46,4 @@ int api_put(json_t *o, const char *key, json_t *v, api_error_t *err);
 /* The same without an error: 1 when set. */
 int api_set(json_t *o, const char *key, json_t *v);
 
-/* For endpoints that write their JSON text directly: the exact text of a
- * finite double (17 significant digits, correctly rounded, so it parses back
- * to the same double; always with a '.' or an exponent, like jansson's
- * reals).  out needs 32 bytes; returns the length (NUL-terminated). */
-size_t api_format_double17(double v, char *out);
-
 #endif

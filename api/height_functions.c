@@ -20,7 +20,7 @@
  * algorithm version so a changed frame never serves stale answers. */
 #define STR2(x) #x
 #define STR(x) STR2(x)
-#define VERSION "height-functions/1-minpert" STR(GD_MINPERT_VERSION)
+#define VERSION "height-functions/2-minpert" STR(GD_MINPERT_VERSION)
 #define DEFAULT_COUNT 101
 /* Values in one answer: 1001 x 1001 for one component (3 x 8 bytes of JSON
  * text per value is ~24 MB); beyond it 413. */

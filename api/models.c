@@ -10,7 +10,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define MODELS_VERSION "models-1"
+#define MODELS_VERSION "models-2"
 
 static json_t *param(const char *name, const char *unit, json_t *dflt, double lo, double hi,
                      const char *description)

@@ -25,7 +25,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define OPTIMAL_GAIT_VERSION "optimal-gait-2"
+#define OPTIMAL_GAIT_VERSION "optimal-gait-3"
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 #define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
 /* a constant's value as text, for the method descriptions */

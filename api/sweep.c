@@ -20,7 +20,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define SWEEP_VERSION "sweep-2"
+#define SWEEP_VERSION "sweep-3"
 #define DEFAULT_PHASE 0.78539816339744831
 
 static const char *const members[] = {"model", "frame", "frame_options", "family", "direction",

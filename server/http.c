@@ -27,6 +27,7 @@
 #include "api.h"
 #include "cache.h"
 #include "cache_key.h"
+#include "json_text.h"
 #include "jobs.h"
 #include "log.h"
 #include "metrics.h"
@@ -366,7 +367,7 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
         instance = json_string(safe);
     }
     json_object_set_new(j, "instance", instance);
-    char *body = json_dumps(j, JSON_COMPACT);
+    char *body = api_json_dump(j, NULL);
     json_decref(j);
     if (!body)
         return MHD_NO;
@@ -489,7 +490,7 @@ static enum MHD_Result serve_healthz(struct MHD_Connection *c, req_t *rq)
     json_object_set_new(jb, "store", json_string(srv_jobs_store_mode()));
     json_object_set_new(jb, "persistent", json_boolean(strcmp(srv_jobs_store_mode(), "file") == 0));
     json_object_set_new(j, "jobs", jb);
-    char *body = json_dumps(j, JSON_COMPACT);
+    char *body = api_json_dump(j, NULL);
     json_decref(j);
     if (!body)
         return MHD_NO;
@@ -598,7 +599,7 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
             api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "the endpoint returned no answer");
         return send_problem(c, rq, &err, NULL, NULL);
     }
-    char *body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    char *body = api_json_dump(answer, NULL);
     json_decref(answer);
     if (!body)
         return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "could not encode the answer");

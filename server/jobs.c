@@ -26,6 +26,7 @@
 
 #include "cache.h"
 #include "cache_key.h"
+#include "json_text.h"
 #include "log.h"
 #include "metrics.h"
 #include "pool.h"
@@ -136,7 +137,7 @@ static void reply_json(srv_jobs_reply_t *out, int status, json_t *j)
 {
     out->status = status;
     out->content_type = "application/json";
-    out->body = json_dumps(j, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    out->body = api_json_dump(j, NULL);
     out->len = out->body ? strlen(out->body) : 0;
     json_decref(j);
     if (!out->body)
@@ -188,7 +189,7 @@ static char *problem_text(const api_error_t *err)
     json_t *j = api_problem_json(err, api_problem_status(err->type));
     if (!j)
         return NULL;
-    char *t = json_dumps(j, JSON_COMPACT);
+    char *t = api_json_dump(j, NULL);
     json_decref(j);
     return t;
 }
@@ -669,7 +670,7 @@ static char *item_text(job_t *j, item_t *it)
     json_object_set_new(o, "cached", json_boolean(it->cached));
     /* The answer is already JSON text: splice it in rather than parse it. */
     json_object_set_new(o, "answer", json_null());
-    char *head = json_dumps(o, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    char *head = api_json_dump(o, NULL);
     json_decref(o);
     if (!head)
         return NULL;
@@ -977,15 +978,15 @@ static void csv_value(sbuf_t *b, const json_t *v)
         snprintf(num, sizeof num, "%lld", (long long)json_integer_value(v));
         sb_str(b, num);
     } else if (json_is_real(v)) {
-        /* 17 significant digits: the cell parses back to the same double. */
-        snprintf(num, sizeof num, "%.17g", json_real_value(v));
+        /* shortest round-trip form: the cell parses back to the same double */
+        api_format_double(json_real_value(v), num);
         sb_str(b, num);
     } else if (json_is_string(v)) {
         csv_field(b, json_string_value(v));
     } else if (json_is_boolean(v)) {
         sb_str(b, json_is_true(v) ? "true" : "false");
     } else {
-        char *t = json_dumps(v, JSON_COMPACT | JSON_ENCODE_ANY | JSON_REAL_PRECISION(17));
+        char *t = api_json_dump(v, NULL);
         if (t)
             csv_field(b, t);
         free(t);
@@ -1065,7 +1066,7 @@ static void results_json(job_t *j, srv_jobs_reply_t *out)
     json_object_set_new(head, "status", json_string(job_status_name[j->status]));
     json_object_set_new(head, "endpoint", json_string(j->endpoint));
     json_object_set_new(head, "varied", json_incref(j->pointers));
-    char *h = json_dumps(head, JSON_COMPACT);
+    char *h = api_json_dump(head, NULL);
     json_decref(head);
     if (!h) {
         out->status = 500;

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "json_text.h"
 #include "log.h"
 #include "metrics.h"
 
@@ -157,7 +158,7 @@ static void run_job(srv_job_t *j)
     } else {
         json_t *answer = j->ep->run(j->req, &ctx, &err);
         if (answer) {
-            body = json_dumps(answer, JSON_COMPACT | JSON_REAL_PRECISION(17));
+            body = api_json_dump(answer, NULL);
             json_decref(answer);
             if (!body)
                 api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");

@@ -6,6 +6,7 @@
 #define _GNU_SOURCE
 #include "static.h"
 #include "http.h"
+#include "json_text.h"
 
 #include <jansson.h>
 #include <microhttpd.h>
@@ -122,7 +123,7 @@ static struct MHD_Response *problem_response(const char *path, int status, const
         json_decref(inst);
         json_decref(det);
     }
-    char *body = j ? json_dumps(j, JSON_COMPACT | JSON_PRESERVE_ORDER) : NULL;
+    char *body = j ? api_json_dump(j, NULL) : NULL;
     json_decref(j);
     if (!body)
         return NULL;

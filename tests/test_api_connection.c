@@ -377,51 +377,6 @@ static void test_shape_limit(void **state)
     }
 }
 
-/* The fast text encoder (api/connection_text.h) must give text that parses
- * back to exactly the same doubles: random bit patterns over the whole range
- * and random magnitudes where the integer path is used (1e-11 .. 1e17). */
-static void test_format_double_roundtrip(void **state)
-{
-    (void)state;
-    uint64_t x = 0x9e3779b97f4a7c15ULL;
-    char buf[40];
-    for (long i = 0; i < 400000; i++) {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        double v;
-        if (i % 2) {
-            memcpy(&v, &x, sizeof v);
-            if (!isfinite(v))
-                continue;
-        } else {
-            v = ((double)(x >> 11) / 9007199254740992.0 - 0.5) * pow(10, (double)(x % 29) - 12);
-        }
-        size_t n = api_format_double17(v, buf);
-        assert_int_equal(n, strlen(buf));
-        assert_true(n <= 30); /* the bound text_matrices reserves for */
-        char *end;
-        double back = strtod(buf, &end);
-        assert_true(*end == '\0');
-        if (back != v)
-            fail_msg("%.17g formatted as %s", v, buf);
-    }
-    /* the boundaries of the integer path and exact small cases */
-    const double cases[] = {0.0, -0.0, 1.0, 0.5, 0.1, 1e-11, 1e16, 1e17, 9.999999999999998e16,
-                            7.0 / 27, -1.0 / 6, 5e-324, 1.7976931348623157e308};
-    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        api_format_double17(cases[i], buf);
-        assert_true(strtod(buf, NULL) == cases[i]);
-        assert_true(signbit(strtod(buf, NULL)) == signbit(cases[i]));
-        /* a JSON number, as jansson reads it */
-        json_error_t je;
-        json_t *j = json_loads(buf, JSON_DECODE_ANY, &je);
-        assert_non_null(j);
-        assert_true(json_number_value(j) == cases[i]);
-        json_decref(j);
-    }
-}
-
 /* run_text and run (the json_t path the server uses) answer the same JSON. */
 static void test_text_path_equals_json_path(void **state)
 {
@@ -573,7 +528,6 @@ int main(void)
         cmocka_unit_test(test_unknown_member_suggestions),
         cmocka_unit_test(test_bad_requests),
         cmocka_unit_test(test_shape_limit),
-        cmocka_unit_test(test_format_double_roundtrip),
         cmocka_unit_test(test_text_path_equals_json_path),
         cmocka_unit_test(test_listed_ranges_are_enforced),
         cmocka_unit_test(test_deadline),

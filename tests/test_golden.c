@@ -12,8 +12,9 @@
  * re-records that endpoint's entries in the same commit:
  *     GAITD_GOLDEN_RECORD=1 build/tests/test_golden
  * rewrites answers.json from the running build; the commit says why the
- * numbers moved.  Recording mode still fails (so it cannot be left on by
- * accident in CI).
+ * numbers moved (tests/tools/golden_numbers_compare.py OLD NEW checks that
+ * two recordings differ only in number spelling).  Recording mode still
+ * fails (so it cannot be left on by accident in CI).
  *
  * The corpus is found beside $GAITD_OPENAPI (tests/run.sh sets it) or under
  * the working directory. */

@@ -773,7 +773,7 @@ static void test_validator_rejects_broken_documents(void **state)
          "does not list 'circle', its mapping key"},
         {"enum: [cw, ccw, null], description: \"bounded", "enum: [cw, ccw], description: \"bounded",
          "does not list null"},
-        {"\n        version: connection-1\n", "\n        version: 12\n", "12 is not of type 'string'"},
+        {"\n        version: connection-2\n", "\n        version: 12\n", "12 is not of type 'string'"},
         {"description: \"ascending, opposite signs\"}", "description: ascending, opposite signs}",
          "'opposite signs' is not an OpenAPI 3.0 schema keyword"},
         {"      headers:\n        ETag: {$ref: \"#/components/headers/ETag\"}\n", "      headers:\n",
