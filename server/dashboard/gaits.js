@@ -33,6 +33,16 @@ function parsePoints(text) {
   return { points: pts };
 }
 
+/* Where a plot's axes are: the element's box in the viewport, and for each
+ * axis its pixel offset and length inside the element and the range it
+ * spans (linear axes: a pixel maps to range[0] + (p - offset) / length *
+ * (range[1] - range[0]), the y axis counted from the top). */
+export function plotGeometry(gd) {
+  const fl = gd._fullLayout, r = gd.getBoundingClientRect();
+  const axis = (a) => ({ offset: a._offset, length: a._length, range: [a.range[0], a.range[1]] });
+  return { left: r.left, top: r.top, width: r.width, height: r.height, x: axis(fl.xaxis), y: axis(fl.yaxis) };
+}
+
 export class GaitsView {
   constructor(ctx) {
     this.ctx = ctx;
@@ -128,20 +138,32 @@ export class GaitsView {
     if (this.plot.data) Plotly.relayout(this.plot, { dragmode: on ? false : "zoom" });
   }
 
-  /* A click on the map adds a point at the pointer's exact position. */
+  /* A click on the map adds a point at the pointer's exact position.  The
+   * plot's geometry can change between clicks (a legend entry, a table
+   * beside it, a window resize), so each click is converted with the
+   * geometry of that moment, and the click, that geometry and the point are
+   * kept in data-last-click: whoever clicked can check the conversion
+   * against the very layout it was made with. */
   bindClicks() {
     if (this.clickBound) return;
     this.clickBound = true;
+    this.plot.on("plotly_afterplot", () => { this.plot.dataset.layout = JSON.stringify(plotGeometry(this.plot)); });
+    this.plot.dataset.layout = JSON.stringify(plotGeometry(this.plot));
     this.plot.on("plotly_click", (d) => {
       if (!this.drawing || !d.event) return;
       const fl = this.plot._fullLayout;
       const xa = fl.xaxis, ya = fl.yaxis;
-      const rect = this.plot.getBoundingClientRect();
-      const x = xa.p2l(d.event.clientX - rect.left - xa._offset);
-      const y = ya.p2l(d.event.clientY - rect.top - ya._offset);
+      const geometry = plotGeometry(this.plot);
+      const x = xa.p2l(d.event.clientX - geometry.left - xa._offset);
+      const y = ya.p2l(d.event.clientY - geometry.top - ya._offset);
       if (!Number.isFinite(x) || !Number.isFinite(y)) return;
       const ta = $("g-points");
-      ta.value = (ta.value.trim() ? ta.value.trim() + "\n" : "") + x.toFixed(4) + ", " + y.toFixed(4);
+      const text = x.toFixed(4) + ", " + y.toFixed(4);
+      ta.value = (ta.value.trim() ? ta.value.trim() + "\n" : "") + text;
+      this.clicks = (this.clicks || 0) + 1;
+      this.plot.dataset.lastClick = JSON.stringify({
+        n: this.clicks, client: [d.event.clientX, d.event.clientY], point: [x, y], text, layout: geometry,
+      });
       this.formChanged();
       /* From the third point on, compute once the clicking pauses (the cBVI
        * of a polyline can take seconds; no need to run one per click). */

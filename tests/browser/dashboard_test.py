@@ -140,6 +140,22 @@ def try_models(drv):
     return op.find_element(By.CSS_SELECTOR, ".live-responses-table tbody .response-col_status").text.strip()
 
 
+def geo_pixel(geo, p1, p2):
+    """The pixel (from the plot element's top-left) of data point (p1, p2)
+    in a geometry the page published (plotGeometry in gaits.js): linear axes,
+    y counted from the top."""
+    x, y = geo["x"], geo["y"]
+    return (x["offset"] + (p1 - x["range"][0]) / (x["range"][1] - x["range"][0]) * x["length"],
+            y["offset"] + (y["range"][1] - p2) / (y["range"][1] - y["range"][0]) * y["length"])
+
+
+def geo_data(geo, px, py):
+    """The data point at pixel (px, py) of the plot element: geo_pixel's inverse."""
+    x, y = geo["x"], geo["y"]
+    return (x["range"][0] + (px - x["offset"]) / x["length"] * (x["range"][1] - x["range"][0]),
+            y["range"][1] - (py - y["offset"]) / y["length"] * (y["range"][1] - y["range"][0]))
+
+
 def test_plain(drv, base, shots):
     drv.get(base + "/")
     path = urllib.parse.urlsplit(drv.current_url).path
@@ -218,23 +234,43 @@ def test_plain(drv, base, shots):
     drv.find_element(By.ID, "g-clear").click()
     check(drv.find_element(By.ID, "g-draw").get_attribute("aria-pressed") == "true", "drawing mode is on")
     targets = [(1.5, 1.0), (-1.0, 1.5), (-1.5, -1.0), (1.0, -1.5)]
+    # The plot's geometry may change between reading it and the click (a
+    # legend entry after the first point, the displacement table after the
+    # third): the page converts each click with the geometry of that moment
+    # and records both in data-last-click.  Each click is aimed with the
+    # geometry the page last published (data-layout); the point must be the
+    # aimed pixel's data coordinates in the geometry the page used, computed
+    # here independently of Plotly.  Unshifted, that is the target itself.
+    clicked, shifted = [], 0
     for k, (p1, p2) in enumerate(targets):
-        off = js(drv, """
-            const gd = document.getElementById('gait-plot'), fl = gd._fullLayout, r = gd.getBoundingClientRect();
-            return [fl.xaxis._offset + fl.xaxis.l2p(arguments[0]) - r.width / 2,
-                    fl.yaxis._offset + fl.yaxis.l2p(arguments[1]) - r.height / 2];""", p1, p2)
-        ActionChains(drv).move_to_element_with_offset(drv.find_element(By.ID, "gait-plot"),
-                                                      int(round(off[0])), int(round(off[1]))).click().perform()
-        wait(drv, lambda d: len([l for l in d.find_element(By.ID, "g-points").get_attribute("value").split("\n") if l.strip()]) == k + 1,
+        geo = json.loads(attr(drv, "gait-plot", "data-layout"))
+        px, py = geo_pixel(geo, p1, p2)
+        off = (int(round(px - geo["width"] / 2)), int(round(py - geo["height"] / 2)))
+        ActionChains(drv).move_to_element_with_offset(drv.find_element(By.ID, "gait-plot"), off[0], off[1]).click().perform()
+        wait(drv, lambda d: len([l for l in d.find_element(By.ID, "g-points").get_attribute("value").split("\n") if l.strip()]) == k + 1
+             and json.loads(attr(d, "gait-plot", "data-last-click") or '{"n": 0}')["n"] == k + 1,
              "point %d added by the click" % (k + 1))
+        rec = json.loads(attr(drv, "gait-plot", "data-last-click"))
+        used = rec["layout"]
+        shifted += used != geo
+        # Selenium aims at the element's centre (as it is at the click) plus the offset.
+        aimed = (used["width"] / 2 + off[0], used["height"] / 2 + off[1])
+        got = (rec["client"][0] - used["left"], rec["client"][1] - used["top"])
+        want = geo_data(used, aimed[0], aimed[1])
+        clicked.append((rec, aimed, got, want, (p1, p2) if used == geo else want))
     wait(drv, lambda d: attr(d, "gait-form", "data-state") in ("ready", "error")
          and len(json.loads(attr(d, "disp-table", "data-request") or '{"gait":{"points":[]}}')["gait"].get("points", [])) == 4,
          "the displacement of the 4-point polyline")
     sent = json.loads(attr(drv, "disp-table", "data-request"))
     pts = sent["gait"]["points"]
     check(sent["gait"]["type"] == "polyline" and len(pts) == 4, "the page sent the clicked polyline")
-    check(all(abs(p[0] - t[0]) < 0.05 and abs(p[1] - t[1]) < 0.05 for p, t in zip(pts, targets)),
-          "the clicked points land where clicked: %s" % pts)
+    check(all(abs(g[0] - a[0]) <= 1 and abs(g[1] - a[1]) <= 1 for _, a, g, _, _ in clicked),
+          "each click reached the page at the pixel aimed at: %s" % [(c[1], c[2]) for c in clicked])
+    check(all(abs(p[0] - t[0]) < 0.05 and abs(p[1] - t[1]) < 0.05 and abs(p[0] - w[0]) < 0.05 and abs(p[1] - w[1]) < 0.05
+              and [float(v) for v in rec["text"].split(",")] == p
+              for p, (rec, _, _, w, t) in zip(pts, clicked)),
+          "the clicked points land where clicked: %s (%d of 4 clicks on a shifted layout; aimed at %s)"
+          % (pts, shifted, [c[4] for c in clicked]))
     st, disp = api(base, "POST", "/v1/displacement", {
         "model": {"preset": "purcell"}, "frame": "minimum_perturbation",
         "frame_options": {"region": {"phi1": [-4, 4], "phi2": [-4, 4]}},
