@@ -781,7 +781,7 @@ components:
         amplitude: {type: number, minimum: 0, exclusiveMinimum: true, maximum: 100, description: "radius r: phi = c + r (cos(2 pi s + phase), sin(2 pi s + phase)) for ccw"}
         center: {$ref: "#/components/schemas/Point2"}
         direction: {$ref: "#/components/schemas/Direction"}
-        phase: {type: number, default: 0, minimum: -1000, maximum: 1000}
+        phase: {type: number, default: 0.7853981633974483, minimum: -1000, maximum: 1000, description: "start angle; default pi/4, the diagonal, as on /v1/sweep"}
     EllipseGait:
       type: object
       required: [type, radii]
@@ -792,7 +792,7 @@ components:
         rotation: {type: number, default: 0, minimum: -1000, maximum: 1000, description: "angle of the first axis from phi1"}
         center: {$ref: "#/components/schemas/Point2"}
         direction: {$ref: "#/components/schemas/Direction"}
-        phase: {type: number, default: 0, minimum: -1000, maximum: 1000}
+        phase: {type: number, default: 0.7853981633974483, minimum: -1000, maximum: 1000, description: "start angle; default pi/4, the diagonal, as on /v1/sweep"}
     SquareGait:
       type: object
       required: [type, half_width]
@@ -937,7 +937,7 @@ components:
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: displacement-3}
+        version: {type: string, example: displacement-4}
     DisplacementToleranceUsed:
       type: object
       required: [rtol, atol, max_steps, rtol_floor, atol_floor]
@@ -1632,7 +1632,7 @@ components:
           phase: 0.7853981633974483
         methods: [exact, bvi, cbvi]
         tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
-        version: displacement-3
+        version: displacement-4
         exact: {x: -0.15384247295197784, y: 0.0, theta: 0.0}
         stats: {steps: 84, rhs_evals: 106, quarter_symmetry: true}
         bvi: {x: -0.4007940712533533, y: 4.85722573273506e-17, theta: 1.6653345369377348e-16}

@@ -116,6 +116,8 @@ int api_gait_parse_value(const json_t *gj, const char *path, gd_gait_t *g, json_
     if (!api_get_enum(gj, "type", path, 1, gait_types, &type, err))
         return 0;
     g->kind = (gd_gait_kind_t)type;
+    if (g->kind == GD_GAIT_CIRCLE || g->kind == GD_GAIT_ELLIPSE)
+        g->phase = API_GAIT_DEFAULT_PHASE;
     int ok = 1;
     switch (g->kind) {
     case GD_GAIT_CIRCLE:

@@ -5,8 +5,8 @@
  *   {"type": "square", "half_width", "center", "direction"}
  *   {"type": "fourier", "phi1": {"a0", "cos", "sin"}, "phi2": {...}}
  *   {"type": "polyline", "points": [[phi1, phi2], ...], "interpolation": "linear"|"spline"}
- * Defaults: center [0, 0], direction "ccw", phase 0, rotation 0, a0 0,
- * cos/sin [], interpolation "linear". */
+ * Defaults: center [0, 0], direction "ccw", phase API_GAIT_DEFAULT_PHASE,
+ * rotation 0, a0 0, cos/sin [], interpolation "linear". */
 #ifndef API_GAIT_JSON_H
 #define API_GAIT_JSON_H
 
@@ -14,6 +14,12 @@
 
 #include "api.h"
 #include "gait.h"
+
+/* The start angle of circles and ellipses when "phase" is absent, on
+ * /v1/displacement and /v1/sweep alike: pi/4, the diagonal phi1 = phi2 for a
+ * centred circle, where the cycle's net y and theta vanish by the swimmer's
+ * front-back symmetry (README, "Defaults"). */
+#define API_GAIT_DEFAULT_PHASE 0.78539816339744831
 
 /* Parse and validate body member `name` ("gait") into *out (prepared; free
  * with gd_gait_free).  Errors are 422 naming the field ("/gait/points/3").

@@ -21,7 +21,6 @@
 #include "validate.h"
 
 #define SWEEP_VERSION "sweep-3"
-#define DEFAULT_PHASE 0.78539816339744831
 
 static const char *const members[] = {"model", "frame", "frame_options", "family", "direction",
                                       "center", "phase", "amplitudes", "methods", "tolerance",
@@ -88,7 +87,7 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     gd_sweep_req_t *s = &r->sweep;
     int family = 0, dir = 0;
     long count = 0;
-    s->phase = DEFAULT_PHASE;
+    s->phase = API_GAIT_DEFAULT_PHASE;
     const json_t *amps = json_object_get(body, "amplitudes");
     json_t *frame_c = json_object();
     if (!frame_c ||

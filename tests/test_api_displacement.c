@@ -64,7 +64,7 @@ static double getnum(const json_t *o, const char *a, const char *b)
 
 static void check_common(const json_t *j, const char *frame)
 {
-    assert_string_equal(json_string_value(json_object_get(j, "version")), "displacement-3");
+    assert_string_equal(json_string_value(json_object_get(j, "version")), "displacement-4");
     assert_string_equal(json_string_value(json_object_get(j, "frame")), frame);
     assert_true(json_is_object(json_object_get(j, "model")));
     assert_true(json_is_object(json_object_get(j, "gait")));
@@ -322,6 +322,48 @@ static void test_gait_json_round_trip(void **state)
     }
 }
 
+/* One default per concept: a circle without "phase" is the same gait on
+ * /v1/displacement and /v1/sweep (both start at pi/4, the diagonal), so x
+ * agrees to the integration tolerance (rtol 1e-11 on |x| ~ 0.15; the sweep
+ * integrates dx/da alongside, so its steps differ) and equals the explicit
+ * phase pi/4 answer exactly; on the diagonal the centred circle's y and theta
+ * vanish.  An ellipse with equal radii and no phase is the same circle. */
+static void test_circle_default_phase_same_on_both_endpoints(void **state)
+{
+    (void)state;
+    td_response_t r;
+    json_t *d = post_ok("/v1/displacement", "{" PURCELL ", \"methods\": [\"exact\"],"
+                        " \"gait\": {\"type\": \"circle\", \"amplitude\": 1}}", &r);
+    td_response_free(&r);
+    assert_true(json_number_value(json_object_get(json_object_get(d, "gait"), "phase")) == M_PI / 4);
+    double xd = getnum(d, "exact", "x");
+    assert_true(fabs(getnum(d, "exact", "y")) < 1e-12);
+    assert_true(fabs(getnum(d, "exact", "theta")) < 1e-12);
+    json_t *s = post_ok("/v1/sweep", "{" PURCELL ", \"family\": \"circle\","
+                        " \"amplitudes\": {\"from\": 1, \"to\": 1, \"count\": 1}}", &r);
+    td_response_free(&r);
+    const json_t *xs = json_object_get(json_object_get(s, "exact"), "x");
+    assert_int_equal(json_array_size(xs), 1);
+    double xsw = json_number_value(json_array_get(xs, 0));
+    if (!(fabs(xd - xsw) < 1e-9))
+        fail_msg("default circle: displacement x = %.17g, sweep x = %.17g", xd, xsw);
+    json_t *e = post_ok("/v1/displacement", "{" PURCELL ", \"methods\": [\"exact\"],"
+                        " \"gait\": {\"type\": \"circle\", \"amplitude\": 1,"
+                        " \"phase\": 0.7853981633974483}}", &r);
+    td_response_free(&r);
+    assert_true(getnum(e, "exact", "x") == xd);
+    json_t *el = post_ok("/v1/displacement", "{" PURCELL ", \"methods\": [\"exact\"],"
+                         " \"gait\": {\"type\": \"ellipse\", \"radii\": [1, 1]}}", &r);
+    td_response_free(&r);
+    assert_true(json_number_value(json_object_get(json_object_get(el, "gait"), "phase")) == M_PI / 4);
+    if (!(fabs(getnum(el, "exact", "x") - xd) < 1e-9))
+        fail_msg("ellipse [1, 1]: x = %.17g, circle x = %.17g", getnum(el, "exact", "x"), xd);
+    json_decref(el);
+    json_decref(e);
+    json_decref(s);
+    json_decref(d);
+}
+
 static void test_bad_sweep_inputs(void **state)
 {
     (void)state;
@@ -371,6 +413,7 @@ int main(void)
         cmocka_unit_test(test_bad_displacement_inputs),
         cmocka_unit_test(test_tolerance_floor_reported),
         cmocka_unit_test(test_sweep),
+        cmocka_unit_test(test_circle_default_phase_same_on_both_endpoints),
         cmocka_unit_test(test_bad_sweep_inputs),
         cmocka_unit_test(test_gait_json_round_trip),
         cmocka_unit_test(test_deadline_gives_504),
