@@ -58,7 +58,7 @@ profile_bench() {
     # bench binaries link the test support library (cmocka, libcurl)
     want libcmocka-dev        'pkg-config --exists cmocka'
     want libcurl4-openssl-dev 'pkg-config --exists libcurl'
-    # tests/bench/http_models.sh
+    # tests/bench/http_ceiling.sh
     want curl                 'command -v curl'
     want wrk                  'command -v wrk'
 }

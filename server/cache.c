@@ -639,11 +639,20 @@ static int setup_db(char *msg, size_t msglen)
 
 /* ---- maintenance ---- */
 
+/* A hit queues its key for an access-time update.  A key hit many times
+ * in one tick (the usual case: a popular answer) is queued once, so the
+ * tick's write transaction stays short; a :memory: database has no WAL and
+ * every hit that reaches SQLite waits for that transaction to end. */
 static void touch(const char *key, int kind)
 {
     if (mode == MODE_OFF || broken())
         return;
     pthread_mutex_lock(&touch_mu);
+    if (n_touch > 0 && touch_kind[n_touch - 1] == (unsigned char)kind &&
+        memcmp(touch_keys[n_touch - 1], key, 64) == 0) {
+        pthread_mutex_unlock(&touch_mu);
+        return;
+    }
     if (n_touch < TOUCH_CAP) {
         memcpy(touch_keys[n_touch], key, 64);
         touch_keys[n_touch][64] = '\0';
@@ -660,6 +669,17 @@ static int step_done(sqlite3_stmt *st)
     return rc == SQLITE_DONE || rc == SQLITE_ROW ? SQLITE_OK : rc;
 }
 
+/* qsort order of queued touches (maintenance thread only). */
+static char (*touch_sort_keys)[65];
+static unsigned char *touch_sort_kinds;
+static int touch_order(const void *a, const void *b)
+{
+    size_t i = *(const size_t *)a, j = *(const size_t *)b;
+    if (touch_sort_kinds[i] != touch_sort_kinds[j])
+        return touch_sort_kinds[i] < touch_sort_kinds[j] ? -1 : 1;
+    return memcmp(touch_sort_keys[i], touch_sort_keys[j], 64);
+}
+
 static void flush_touches(void)
 {
     static char keys[TOUCH_CAP][65];
@@ -672,6 +692,27 @@ static void flush_touches(void)
     pthread_mutex_unlock(&touch_mu);
     if (!n)
         return;
+    /* Keys hit in turn were queued once per turn: update each row once. */
+    static size_t order[TOUCH_CAP];
+    for (size_t i = 0; i < n; i++)
+        order[i] = i;
+    touch_sort_keys = keys;
+    touch_sort_kinds = kinds;
+    qsort(order, n, sizeof order[0], touch_order);
+    size_t u = 0;
+    static char ukeys[TOUCH_CAP][65];
+    static unsigned char ukinds[TOUCH_CAP];
+    for (size_t i = 0; i < n; i++) {
+        size_t o = order[i];
+        if (u > 0 && ukinds[u - 1] == kinds[o] && memcmp(ukeys[u - 1], keys[o], 64) == 0)
+            continue;
+        memcpy(ukeys[u], keys[o], 65);
+        ukinds[u] = kinds[o];
+        u++;
+    }
+    memcpy(keys, ukeys, u * sizeof keys[0]);
+    memcpy(kinds, ukinds, u);
+    n = u;
     dbconn_t *c = conn_acquire();
     if (!c)
         return;

@@ -32,12 +32,17 @@
 #include "log.h"
 #include "metrics.h"
 #include "pool.h"
+#include "request_memo.h"
 #include "static.h"
 #include "watch.h"
 
 /* A request or answer this large makes the allocator give memory back to the
  * system once it is done (malloc_trim on the watcher thread). */
 #define TRIM_AFTER_BYTES (1u << 20)
+
+/* Request bodies remembered with their cache keys (server/request_memo.h):
+ * 4 MiB holds some 20000 small requests. */
+#define REQUEST_MEMO_BYTES (4u << 20)
 
 /* X-Request-Id: a client's id is kept when it has 1 to REQUEST_ID_MAX
  * characters of [A-Za-z0-9._~:-] (a UUID, a W3C traceparent, a proxy's
@@ -76,6 +81,9 @@ typedef struct {
     char log_ctx[224];        /* "request_id=... client=..." for srv_log_context */
     int jobs;                 /* a /v1/jobs route (server/jobs.c) */
 } req_t;
+_Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
+                   sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
+               "the log context holds the request id and the client");
 
 /* An inline GET endpoint's answer, computed once and then served from a
  * persistent buffer (the hot path).  Each answer gets its own response
@@ -147,13 +155,32 @@ static void new_request_id(char out[33])
         s0 = seed[0] | 1;
         s1 = seed[1];
     }
+    static const char hex[] = "0123456789abcdef";
     for (int half = 0; half < 2; half++) {
         uint64_t x = s0, y = s1;
         s0 = y;
         x ^= x << 23;
         s1 = x ^ y ^ (x >> 17) ^ (y >> 26);
-        snprintf(out + 16 * half, 17, "%016llx", (unsigned long long)(s1 + y));
+        uint64_t r = s1 + y;
+        for (int i = 15; i >= 0; i--, r >>= 4)
+            out[16 * half + i] = hex[r & 15];
     }
+    out[32] = '\0';
+}
+
+/* Decimal text of v at p; returns the end (a cache hit formats a request's
+ * trace fields without printf). */
+static char *put_uint(char *p, unsigned v)
+{
+    char tmp[10];
+    int n = 0;
+    do {
+        tmp[n++] = (char)('0' + v % 10);
+        v /= 10;
+    } while (v);
+    while (n)
+        *p++ = tmp[--n];
+    return p;
 }
 
 /* The peer as "a.b.c.d:port" or "[v6]:port" ("-" when unknown). */
@@ -162,10 +189,16 @@ static void client_address(struct MHD_Connection *c, char *out, size_t len)
     const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
     char host[INET6_ADDRSTRLEN] = "";
     const struct sockaddr *sa = i ? i->client_addr : NULL;
-    if (sa && sa->sa_family == AF_INET) {
+    if (sa && sa->sa_family == AF_INET && len >= sizeof "255.255.255.255:65535") {
         const struct sockaddr_in *a = (const struct sockaddr_in *)sa;
-        inet_ntop(AF_INET, &a->sin_addr, host, sizeof host);
-        snprintf(out, len, "%s:%u", host, (unsigned)ntohs(a->sin_port));
+        const unsigned char *b = (const unsigned char *)&a->sin_addr;
+        char *p = out;
+        for (int i = 0; i < 4; i++) {
+            p = put_uint(p, b[i]);
+            *p++ = i < 3 ? '.' : ':';
+        }
+        p = put_uint(p, (unsigned)ntohs(a->sin_port));
+        *p = '\0';
     } else if (sa && sa->sa_family == AF_INET6) {
         const struct sockaddr_in6 *a = (const struct sockaddr_in6 *)sa;
         inet_ntop(AF_INET6, &a->sin6_addr, host, sizeof host);
@@ -518,7 +551,11 @@ static enum MHD_Result serve_openapi(struct MHD_Connection *c, req_t *rq)
 
 static void quote_etag(const char *key, char out[68])
 {
-    snprintf(out, 68, "\"%s\"", key);
+    size_t n = strnlen(key, 65);
+    out[0] = '"';
+    memcpy(out + 1, key, n);
+    out[n + 1] = '"';
+    out[n + 2] = '\0';
 }
 
 static srv_conn_t *conn_watch(struct MHD_Connection *c)
@@ -802,6 +839,22 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
         }
     }
 
+    /* Hot path of a compute endpoint: a body seen before has its key
+     * (server/request_memo.h), so a hit skips parse and validation. */
+    char key[65];
+    int looked_up = 0;
+    if (ep->compute && !is_get && srv_request_memo_get(ep, rq->body, rq->len, key)) {
+        char *cached = NULL;
+        size_t clen = 0;
+        if (srv_cache_get(key, &cached, &clen)) {
+            char etag[68];
+            quote_etag(key, etag);
+            return send_buf(c, rq, 200, "application/json", cached, clen, MHD_RESPMEM_MUST_FREE, etag,
+                            "HIT");
+        }
+        looked_up = 1; /* a miss, counted once: computed below */
+    }
+
     json_t *body = NULL;
     if (!is_get) {
         json_error_t jerr;
@@ -822,9 +875,10 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
             api_error_set(&err, API_PROBLEM_INVALID_REQUEST, NULL, "the request was rejected");
         return send_problem(c, rq, &err, NULL, NULL);
     }
-    char key[65];
     srv_cache_key(ep, canonical, key);
     json_decref(canonical);
+    if (ep->compute && !is_get && !looked_up)
+        srv_request_memo_put(ep, rq->body, rq->len, key);
 
     if (!ep->compute)
         return run_inline(c, rq, ep, req, key, is_get);
@@ -839,7 +893,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     }
     char *cached = NULL;
     size_t clen = 0;
-    if (key[0] && srv_cache_get(key, &cached, &clen)) {
+    if (key[0] && !looked_up && srv_cache_get(key, &cached, &clen)) {
         if (ep->free_req)
             ep->free_req(req);
         return send_buf(c, rq, 200, "application/json", cached, clen, MHD_RESPMEM_MUST_FREE, etag, "HIT");
@@ -1118,7 +1172,13 @@ static void start_trace(struct MHD_Connection *c, req_t *rq)
         new_request_id(rq->request_id);
     }
     client_address(c, rq->client, sizeof rq->client);
-    snprintf(rq->log_ctx, sizeof rq->log_ctx, "request_id=%s client=%s", rq->request_id, rq->client);
+    /* "request_id=%s client=%s": both fit (see the _Static_assert after req_t) */
+    char *p = rq->log_ctx;
+    size_t il = strlen(rq->request_id), cl = strlen(rq->client);
+    memcpy(p, "request_id=", 11);
+    memcpy(p + 11, rq->request_id, il);
+    memcpy(p + 11 + il, " client=", 8);
+    memcpy(p + 19 + il, rq->client, cl + 1);
     srv_log_context(rq->log_ctx);
 }
 
@@ -1366,6 +1426,7 @@ int srv_http_start(const srv_config_t *c)
         return -1;
     for (size_t i = 0; i < n_endpoints; i++)
         pthread_mutex_init(&memos[i].mu, NULL);
+    srv_request_memo_open(strcmp(cfg.cache, "off") == 0 ? 0 : REQUEST_MEMO_BYTES);
 
     struct addrinfo hints, *ai = NULL;
     memset(&hints, 0, sizeof hints);
@@ -1450,4 +1511,5 @@ void srv_http_stop(void)
     }
     free(memos);
     memos = NULL;
+    srv_request_memo_close();
 }

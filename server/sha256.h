@@ -17,6 +17,9 @@ void srv_sha256_init(srv_sha256_t *s);
 void srv_sha256_update(srv_sha256_t *s, const void *data, size_t len);
 void srv_sha256_final(srv_sha256_t *s, unsigned char out[32]);
 /* Digest of data as 64 lowercase hex digits plus NUL. */
+/* Nonzero: hash with the portable rounds even where the processor has SHA
+ * instructions (the tests check both ways give the standard's digests). */
+extern int srv_sha256_portable_only;
 void srv_sha256_hex(const void *data, size_t len, char out[65]);
 
 #endif

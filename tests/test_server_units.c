@@ -19,9 +19,8 @@
 #include "memlru.h"
 #include "sha256.h"
 
-static void test_sha256_vectors(void **state)
+static void sha256_vectors(void)
 {
-    (void)state;
     char hex[65];
     /* FIPS 180-4 examples (NIST CSRC "SHA256.pdf") and the empty message. */
     srv_sha256_hex("abc", 3, hex);
@@ -50,6 +49,18 @@ static void test_sha256_vectors(void **state)
         snprintf(b, sizeof b, "%02x", d[i]);
         assert_memory_equal(b, expect + 2 * i, 2);
     }
+}
+
+/* Both ways of hashing a block: the processor's SHA instructions where it
+ * has them, and the portable rounds. */
+static void test_sha256_vectors(void **state)
+{
+    (void)state;
+    srv_sha256_portable_only = 0;
+    sha256_vectors();
+    srv_sha256_portable_only = 1;
+    sha256_vectors();
+    srv_sha256_portable_only = 0;
 }
 
 static void test_memlru(void **state)
