@@ -22,7 +22,7 @@ TEST_LIBS  := $(shell pkg-config --libs cmocka libcurl 2>/dev/null)
 WARN    := -Wall -Wextra -Werror -Wno-unused-parameter
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=gnu11 -pthread $(WARN) -Icore -Iapi -Iserver -Itests/support -Ithird_party $(PKG_CFLAGS) -MMD -MP
-LDLIBS  := $(PKG_LIBS) $(SUNDIALS_LIBS) -lm -pthread
+LDLIBS  := $(PKG_LIBS) $(SUNDIALS_LIBS) -lnlopt -lm -pthread
 ifeq ($(SAN),1)
 CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 LDFLAGS += -fsanitize=address,undefined

@@ -370,6 +370,19 @@ paths:
         the Hausdorff distance to the nearest zero-level curve of H_x in
         `frame` (default minimum_perturbation) and each failure the nearest
         junction.
+
+        "objective": "efficiency" finds the gait of largest x per metric
+        length L (the metric G of /v1/costs) by two methods: "direct",
+        NLopt SLSQP over doubly symmetric polar Fourier loops with the exact
+        objective (spectral quadrature of the reconstruction) and its exact
+        adjoint gradient, harmonics added until converged; "pmp", Newton on
+        phi1(0), lambda1(0) = -lambda2(0), lambda3(0) and rho against
+        H(0) = 0, lambda3(T) = 0, lambda1(T) = lambda2(T) and x/T = rho
+        (u = G^-1 w / sqrt(w^T G^-1 w), time = metric length), seeded from
+        the direct optimum; "both" (default) reports each and their
+        agreement.  The answer adds the most efficient circle and square,
+        the displacement optimum's efficiency and a local check.
+        "objective": "pareto" returns `count` gaits of the front.
       requestBody:
         required: true
         content:
@@ -388,7 +401,11 @@ paths:
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
           content:
             application/json:
-              schema: {$ref: "#/components/schemas/OptimalGaitResponse"}
+              schema:
+                oneOf:
+                  - {$ref: "#/components/schemas/OptimalGaitResponse"}
+                  - {$ref: "#/components/schemas/OptimalGaitEfficiencyResponse"}
+                  - {$ref: "#/components/schemas/OptimalGaitParetoResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/OptimalGaitAnswer"}
         "202": {$ref: "#/components/responses/JobAccepted"}
@@ -1118,6 +1135,106 @@ components:
         compare_zero_level: {type: boolean, default: false}
         frame: {type: string, enum: [middle, com_mean, minimum_perturbation], default: minimum_perturbation, description: "frame of the zero-level comparison only"}
         frame_options: {allOf: [{$ref: "#/components/schemas/FrameOptions"}], description: "minimum_perturbation only (422 with another frame)"}
+        objective: {type: string, enum: [displacement, efficiency, pareto], default: displacement, description: "displacement: the PMP above (its answer does not mention the member); efficiency: largest x per metric length L; pareto: the front max x under L <= L0. search, tolerance, compare_zero_level, frame and frame_options apply to displacement only (422 naming them otherwise)"}
+        method: {type: string, enum: [pmp, direct, both], default: both, description: "efficiency and pareto only (422 with displacement): the PMP shooting (seeded from the direct optimum), the direct NLopt optimisation over Fourier gaits, or both with their agreement"}
+        count: {type: integer, minimum: 2, maximum: 64, default: 8, description: "pareto only (422 otherwise): points of the front"}
+    OptimalGaitEfficiencyResponse:
+      type: object
+      description: "objective efficiency. efficiency, x, length and phi1_0 are the PMP's when it ran, else the direct method's; points and gait are the direct Fourier loop (x > 0 in `direction`), exact its re-integration as /v1/displacement computes it."
+      required: [objective, method, model, bound, bound_active, efficiency, x, length, phi1_0, direction, points, gait, exact, direct, pmp, agreement, comparison, local_optimality, version]
+      properties:
+        objective: {type: string, enum: [efficiency]}
+        method: {type: string, enum: [pmp, direct, both]}
+        model: {$ref: "#/components/schemas/ModelEcho"}
+        bound: {type: number, nullable: true}
+        bound_active: {type: boolean, description: "the unbounded optimum leaves |phi_j| <= bound: the direct method is rerun with the bound at its nodes, and pmp is null"}
+        displacement_frame: {type: string, enum: [middle]}
+        efficiency: {type: number}
+        x: {type: number}
+        length: {type: number, description: "metric length L"}
+        phi1_0: {type: number, description: "where the gait crosses the diagonal phi1 = phi2"}
+        direction: {type: string, enum: [cw, ccw]}
+        points: {type: array, items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}}
+        gait: {type: object, description: "the polyline gait object /v1/displacement accepts"}
+        exact: {type: object, required: [x, length, efficiency], properties: {x: {type: number}, length: {type: number}, efficiency: {type: number}, method: {type: string}}}
+        direct:
+          type: object
+          nullable: true
+          description: "null for method pmp (its seed is in `seed`)"
+          properties:
+            efficiency: {type: number}
+            x: {type: number}
+            length: {type: number}
+            phi1_0: {type: number}
+            family: {type: string, enum: [symmetric, general]}
+            harmonics: {type: integer}
+            harmonics_needed: {type: integer, description: "the count one more harmonic step no longer changes (efficiency 1e-10 relative, phi1(0) 1e-7)"}
+            nodes: {type: integer}
+            coefficients: {type: array, items: {type: number}, description: "r(psi) = sum_m a_m cos(2 m psi), phi = r (cos psi e_u + sin psi e_v), e_u = (1, 1)/sqrt 2, e_v = (1, -1)/sqrt 2"}
+            evaluations: {type: integer}
+            net_rotation: {type: number}
+            max_abs_phi: {type: number}
+            optimiser: {type: string}
+        seed: {type: object, description: "method pmp: the direct optimum the shooting started from"}
+        pmp:
+          type: object
+          nullable: true
+          properties:
+            efficiency: {type: number, description: "rho"}
+            x: {type: number}
+            length: {type: number}
+            phi1_0: {type: number}
+            lambda1_0: {type: number, description: "lambda1(0) = -lambda2(0)"}
+            lambda3_0: {type: number}
+            quarter_end: {type: array, items: {type: number}}
+            residuals: {type: object, properties: {hamiltonian_0: {type: number}, lambda3_tf: {type: number}, lambda1_minus_lambda2_tf: {type: number}, x_over_t_minus_rho: {type: number}}}
+            hamiltonian_tf: {type: number}
+            max_residual: {type: number}
+            newton_iterations: {type: integer}
+            integrations: {type: integer}
+        pmp_note: {type: string}
+        agreement:
+          type: object
+          nullable: true
+          description: "method both: |rho - efficiency_direct| / efficiency_direct and |phi1_0 difference|, passed when within tolerance (1e-6, 1e-5)"
+          properties:
+            efficiency_relative: {type: number}
+            phi1_0: {type: number}
+            x_relative: {type: number}
+            tolerance: {type: object, properties: {efficiency_relative: {type: number}, phi1_0: {type: number}}}
+            passed: {type: boolean}
+        comparison:
+          type: object
+          required: [best_circle, best_square, displacement_optimum]
+          properties:
+            best_circle: {type: object, properties: {amplitude: {type: number}, efficiency: {type: number}}}
+            best_square: {type: object, properties: {half_width: {type: number, nullable: true}, efficiency: {type: number, nullable: true}}}
+            displacement_optimum: {type: object, nullable: true, properties: {phi1_0: {type: number}, x: {type: number}, length: {type: number}, efficiency: {type: number}, method: {type: string}}}
+        local_optimality:
+          type: object
+          required: [passed, max_d_efficiency, tolerance, perturbations]
+          properties:
+            passed: {type: boolean}
+            max_d_efficiency: {type: number}
+            tolerance: {type: number}
+            perturbations: {type: array, items: {type: object}}
+            method: {type: string}
+        version: {type: string}
+    OptimalGaitParetoResponse:
+      type: object
+      description: "objective pareto: count gaits maximising x under L <= max_length, max_length from the efficiency optimum's L to the displacement optimum's (direct method, symmetric family); pmp_checks: two interior points by the fixed-length PMP (eta the multiplier of the length constraint)"
+      required: [objective, method, model, bound, count, front, pmp_checks, monotone, ends, version]
+      properties:
+        objective: {type: string, enum: [pareto]}
+        method: {type: string, enum: [pmp, direct, both]}
+        model: {$ref: "#/components/schemas/ModelEcho"}
+        bound: {type: number, nullable: true}
+        count: {type: integer}
+        front: {type: array, items: {type: object, required: [max_length, x, length, efficiency, phi1_0], properties: {max_length: {type: number}, x: {type: number}, length: {type: number}, efficiency: {type: number}, phi1_0: {type: number}, harmonics: {type: integer}, coefficients: {type: array, items: {type: number}}}}}
+        pmp_checks: {type: array, items: {type: object, properties: {index: {type: integer}, multiplier: {type: number}, x_pmp: {type: number}, length_pmp: {type: number}, phi1_0_pmp: {type: number}, x_relative_difference: {type: number}}}}
+        monotone: {type: boolean}
+        ends: {type: object}
+        version: {type: string}
     OptimalGaitArc:
       type: object
       required: [kind, t_entry, t_exit, entry, exit]

@@ -21,6 +21,7 @@
 #include "frame.h"
 #include "gait_json.h"
 #include "height.h"
+#include "optimal_gait_efficiency.h"
 #include "pmp.h"
 #include "encode.h"
 #include "validate.h"
@@ -32,13 +33,19 @@
 #define STRINGIFY_(x) #x
 #define STRINGIFY(x) STRINGIFY_(x)
 
-static const char *const members[] = {"model", "bound", "search", "tolerance", "points",
-                                      "compare_zero_level", "frame", "frame_options", NULL};
+static const char *const members[] = {"model", "objective", "bound", "search", "tolerance",
+                                      "points", "compare_zero_level", "frame", "frame_options",
+                                      NULL};
+/* "objective": displacement (this file, the default: its canonical request
+ * and answer do not mention the member) | efficiency | pareto
+ * (api/optimal_gait_efficiency.c) */
+static const char *const objectives[] = {"displacement", "efficiency", "pareto", NULL};
 static const char *const search_members[] = {"phi1_0", "samples", NULL};
 static const char *const tolerance_members[] = {"rtol", "atol", "phi1_0", "displacement_rtol",
                                                 "displacement_atol", NULL};
 
 typedef struct {
+    int kind;               /* API_OG_KIND_DISPLACEMENT (calloc'd: 0) */
     gd_model_t model;
     json_t *model_json;
     gd_pmp_req_t pmp;
@@ -48,6 +55,10 @@ typedef struct {
 
 static void free_req(void *p)
 {
+    if (p && *(const int *)p == API_OG_KIND_EFFICIENCY) {
+        api_og_efficiency_free(p);
+        return;
+    }
     og_req_t *r = p;
     if (r)
         json_decref(r->model_json);
@@ -89,6 +100,20 @@ static json_t *tolerance_json(const gd_pmp_req_t *q)
 static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
 {
     *canonical = NULL;
+    int objective = 0;
+    if (json_is_object(body) && !api_get_enum(body, "objective", "", 0, objectives, &objective, err))
+        return NULL;
+    if (objective != 0)
+        return api_og_efficiency_parse(body, objectives[objective], canonical, err);
+    for (size_t i = 0; json_is_object(body) && api_og_efficiency_only_members[i]; i++)
+        if (json_object_get(body, api_og_efficiency_only_members[i])) {
+            char path[64];
+            api_path(path, sizeof path, "", api_og_efficiency_only_members[i]);
+            api_error_set(err, API_PROBLEM_INVALID_FIELD, path,
+                          "%s applies to the efficiency and pareto objectives only, not "
+                          "\"displacement\"", path);
+            return NULL;
+        }
     json_t *c;
     og_req_t *r = api_request_new(body, members, sizeof *r, &c, err);
     if (!r)
@@ -459,6 +484,8 @@ static json_t *zero_set_summary(const zl_t *zl, const api_frame_req_t *fr)
 
 static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
 {
+    if (*(const int *)req == API_OG_KIND_EFFICIENCY)
+        return api_og_efficiency_run(req, ctx, OPTIMAL_GAIT_VERSION, err);
     const og_req_t *r = req;
     /* the solve, then (when asked) the zero-level comparison */
     const gd_budget_t *budget = ctx ? ctx->budget : NULL;

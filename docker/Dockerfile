@@ -16,7 +16,7 @@ RUN make clean && make -j2 all
 FROM debian:12-slim
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libmicrohttpd12 libjansson4 libsqlite3-0 libsundials-cvode6 \
+      libmicrohttpd12 libjansson4 libsqlite3-0 libsundials-cvode6 libnlopt0 \
       curl \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --home /var/lib/gaitd --create-home gaitd

@@ -27,6 +27,8 @@ profile_run() {
     want libjansson-dev      'pkg-config --exists jansson'
     want libsqlite3-dev      'pkg-config --exists sqlite3'
     want libsundials-dev     'test -f /usr/include/cvode/cvode.h && test -f /usr/include/sunlinsol/sunlinsol_dense.h'
+    # direct optimisation of gaits (core/gait_direct.c)
+    want libnlopt-dev        'test -f /usr/include/nlopt.h'
 }
 
 profile_test() {
