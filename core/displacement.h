@@ -79,6 +79,26 @@ gd_status_t gd_displacement_exact_full(const gd_model_t *model, const gd_frame_t
                                        const gd_budget_t *budget, double g[3],
                                        gd_disp_stats_t *stats, gd_error_t *err);
 
+/* A smooth arc of a loop in its own parameter t in [t0, t1] (t0 < t1; any
+ * parametrisation, the reconstruction is rate independent): eval writes
+ * phi(t) and dphi/dt. */
+typedef void (*gd_disp_curve_fn)(const void *data, double t, double phi[2], double dphi[2]);
+typedef struct {
+    double t0, t1;
+    gd_disp_curve_fn eval;
+    const void *data;
+} gd_disp_arc_t;
+
+/* Exact g at the end of the arcs taken in order (each starting where the
+ * last ended; a closed loop when the last ends at the first's start), from
+ * the identity, integrated arc by arc with CVODE restarted only at the
+ * junctions (core/displacement_arcs.c); tolerances, budget and stats as
+ * gd_displacement_exact. */
+gd_status_t gd_displacement_exact_arcs(const gd_model_t *model, const gd_frame_t *frame,
+                                       const gd_disp_arc_t *arcs, size_t narcs,
+                                       const gd_disp_tol_t *tol, const gd_budget_t *budget,
+                                       double g[3], gd_disp_stats_t *stats, gd_error_t *err);
+
 /* 1 when exact (and exact_da) integrate a quarter of the cycle and assemble
  * g(1) = (4 x1, 0, 0) by the swimmer's symmetries: middle frame, equal rear
  * and front links, a circle centred at the origin starting on the diagonal

@@ -214,7 +214,7 @@ typedef struct {
     double phi1_0;              /* = bound for a corner start */
     int goal;                   /* the quarter's goal (+1 / -1, see gd_pmp_opts_t) */
     gd_direction_t direction;   /* traversal that makes x > 0 */
-    double displacement[3];     /* exact re-integration of the polyline gait */
+    double displacement[3];     /* exact re-integration along the extremal's own arcs */
     double displacement_quarter[3]; /* from the quarter: (4 x_q, 0, 0) */
     gd_pmp_quarter_t quarter;   /* arcs, checks, dense record */
     double (*points)[2];        /* the full gait in its direction, starting at (a, a) */

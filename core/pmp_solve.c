@@ -18,7 +18,8 @@
  * over all loops: lambda3 of the full problem differs by y1, and an
  * asymmetric bump gains y1 D_theta S at first order while also rotating
  * the swimmer.)  The quarter's number is displacement_quarter; the loop is
- * always re-integrated by core/displacement (displacement). */
+ * always re-integrated along its own arcs by core/displacement_arcs
+ * (displacement; see "the loop as the quarter's own smooth arcs" below). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -265,6 +266,262 @@ static gd_status_t exact_of_points(const gd_model_t *model, const double (*pts)[
     return st;
 }
 
+/* ---- the loop as the quarter's own smooth arcs ----
+ *
+ * The quarter's dense record holds every CVODE step (state and control
+ * u = phi', |u| = 1) and, at each arc junction, the junction twice (with the
+ * old and the new arc's control).  Between junctions the extremal is smooth,
+ * so each arc is the cubic Hermite interpolant of its own samples (values
+ * and slopes at the steps: error O(h^4) in the step h, ~1e-12 at the
+ * steps the shooting's rtol takes) and the loop is the quarter's arcs and
+ * their three symmetry images (assembly above), in order:
+ *   Q1 = the arcs forward, Q2 = S1 Q1 backwards, Q3 = -Q1, Q4 = P Q1
+ * backwards (S1 phi = (-phi2, -phi1), P phi = (phi2, phi1)); the
+ * counter-clockwise loop is the same sequence reversed.  The exact
+ * integrator restarts only at these 4 narcs junctions (where the gait has
+ * its only kinks), not at every vertex of a polyline, and integrates the
+ * curve the extremal itself follows, with no chord error. */
+typedef struct cheb_arc cheb_arc_t;
+typedef struct {
+    const gd_pmp_sample_t *s;   /* the quarter's dense record */
+    size_t lo, hi;              /* this arc's samples, lo < hi */
+    const cheb_arc_t *cheb;     /* its Chebyshev series, NULL: the Hermite curve */
+    double m[2][2];             /* the symmetry image */
+    int reversed;               /* backwards: quarter time t_lo + t_hi - t */
+} loop_arc_t;
+static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2]);
+
+/* Cubic Hermite value and slope at t on samples lo..hi (t ascending). */
+static void arc_hermite(const gd_pmp_sample_t *smp, size_t lo, size_t hi, double t, double p[2],
+                        double dp[2])
+{
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (smp[mid].t <= t)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const gd_pmp_sample_t *a = &smp[lo], *b = &smp[hi];
+    double h = b->t - a->t;
+    double s = h > 0 ? (t - a->t) / h : 0;
+    s = fmin(1, fmax(0, s));
+    double s2 = s * s, s3 = s2 * s;
+    double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+           h11 = s3 - s2;
+    /* d/dt = (1/h) d/ds */
+    double d00 = 6 * s2 - 6 * s, d10 = 3 * s2 - 4 * s + 1, d01 = -6 * s2 + 6 * s,
+           d11 = 3 * s2 - 2 * s;
+    for (int k = 0; k < 2; k++) {
+        p[k] = h00 * a->z[k] + h10 * h * a->u[k] + h01 * b->z[k] + h11 * h * b->u[k];
+        dp[k] = h > 0 ? (d00 * a->z[k] + d01 * b->z[k]) / h + d10 * a->u[k] + d11 * b->u[k]
+                      : a->u[k];
+    }
+}
+
+static void loop_arc_eval(const void *data, double t, double phi[2], double dphi[2])
+{
+    const loop_arc_t *a = data;
+    double tq = a->reversed ? a->s[a->lo].t + a->s[a->hi].t - t : t;
+    double p[2], dp[2], sg = a->reversed ? -1 : 1;
+    if (a->cheb)
+        cheb_eval(a->cheb, tq, p, dp);
+    else
+        arc_hermite(a->s, a->lo, a->hi, tq, p, dp);
+    for (int k = 0; k < 2; k++) {
+        phi[k] = a->m[k][0] * p[0] + a->m[k][1] * p[1];
+        dphi[k] = sg * (a->m[k][0] * dp[0] + a->m[k][1] * dp[1]);
+    }
+}
+
+/* Chebyshev series of one quarter arc: phi(t) = sum c_k T_k(x), x the
+ * arc's time mapped to [-1, 1]; dc the series of dphi/dx. */
+#define CHEB_MAX 256
+static double clenshaw(const double *c, int n, double x)
+{
+    double b1 = 0, b2 = 0;
+    for (int k = n - 1; k >= 1; k--) {
+        double b0 = 2 * x * b1 - b2 + c[k];
+        b2 = b1;
+        b1 = b0;
+    }
+    return x * b1 - b2 + c[0];
+}
+
+struct cheb_arc {
+    double t0, t1;
+    int n;                      /* coefficients per coordinate */
+    double c[2][CHEB_MAX + 1], dc[2][CHEB_MAX + 1];
+};
+
+static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2])
+{
+    double x = (2 * t - ca->t0 - ca->t1) / (ca->t1 - ca->t0);
+    x = fmin(1, fmax(-1, x));
+    for (int d = 0; d < 2; d++) {
+        p[d] = clenshaw(ca->c[d], ca->n, x);
+        dp[d] = clenshaw(ca->dc[d], ca->n, x) * 2 / (ca->t1 - ca->t0);
+    }
+}
+
+/* Interpolate the arc's Hermite curve at n + 1 Chebyshev points (x_j =
+ * cos(pi j / n), ends included so the junctions stay where they are);
+ * *tail: the largest of the last four coefficients, relative to
+ * 1 + max |phi|. */
+static void cheb_fit(const gd_pmp_sample_t *smp, size_t lo, size_t hi, int n, cheb_arc_t *ca,
+                     double *tail)
+{
+    double f[2][CHEB_MAX + 1], cs[2 * CHEB_MAX];
+    double t0 = smp[lo].t, t1 = smp[hi].t, fmaxv = 0;
+    ca->t0 = t0;
+    ca->t1 = t1;
+    ca->n = n + 1;
+    for (int j = 0; j < 2 * n; j++)
+        cs[j] = cos(M_PI * j / n);
+    for (int j = 0; j <= n; j++) {
+        double t = j == 0 ? t1 : j == n ? t0 : 0.5 * (t0 + t1) + 0.5 * (t1 - t0) * cs[j];
+        double p[2], dp[2];
+        arc_hermite(smp, lo, hi, t, p, dp);
+        f[0][j] = p[0];
+        f[1][j] = p[1];
+        fmaxv = fmax(fmaxv, fmax(fabs(p[0]), fabs(p[1])));
+    }
+    for (int d = 0; d < 2; d++) {
+        for (int k = 0; k <= n; k++) {
+            double sum = 0.5 * (f[d][0] + (k % 2 ? -f[d][n] : f[d][n]));
+            for (int j = 1, kj = k; j < n; j++, kj = (kj + k) % (2 * n))
+                sum += f[d][j] * cs[kj];
+            ca->c[d][k] = 2 * sum / n;
+        }
+        ca->c[d][0] *= 0.5;
+        ca->c[d][n] *= 0.5;
+        /* the derivative's series: d_{k-1} = d_{k+1} + 2 k c_k, d_0 halved */
+        ca->dc[d][n] = 0;
+        ca->dc[d][n - 1] = 2 * n * ca->c[d][n];
+        for (int k = n - 1; k >= 1; k--)
+            ca->dc[d][k - 1] = (k + 1 <= n ? ca->dc[d][k + 1] : 0) + 2 * k * ca->c[d][k];
+        ca->dc[d][0] *= 0.5;
+    }
+    double tl = 0;
+    for (int d = 0; d < 2; d++)
+        for (int k = n - 3; k <= n; k++)
+            tl = fmax(tl, fabs(ca->c[d][k]));
+    *tail = tl / (1 + fmaxv);
+}
+
+/* The arc as a Chebyshev series, degree 16, 32, ... CHEB_MAX until its tail
+ * is below CHEB_TAIL: the arc is analytic, so its coefficients fall
+ * geometrically (default Purcell extremal, path length 2.8: 2e-4, 1e-6,
+ * 2e-10, 3e-11 at 16 ... 128) down to the Hermite values' own error (~3e-11
+ * there, where they level off).  0 when even CHEB_MAX leaves more than
+ * CHEB_TAIL_MAX: the arc is then integrated on its Hermite curve. */
+#define CHEB_TAIL 1e-10
+#define CHEB_TAIL_MAX 1e-8
+static int cheb_arc(const gd_pmp_sample_t *smp, size_t lo, size_t hi, cheb_arc_t *ca)
+{
+    double tail = INFINITY;
+    for (int deg = 16; deg <= CHEB_MAX; deg *= 2) {
+        cheb_fit(smp, lo, hi, deg, ca, &tail);
+        if (tail < CHEB_TAIL)
+            return 1;
+    }
+    return tail < CHEB_TAIL_MAX;
+}
+
+/* The sample range of each of the quarter's arcs: a junction is a repeated
+ * time; arcs without length (none in practice) get lo = hi. */
+static gd_status_t arc_ranges(const gd_pmp_quarter_t *q, size_t *lo, size_t *hi,
+                              gd_error_t *err)
+{
+    size_t k = 0;
+    lo[0] = 0;
+    for (size_t i = 1; i < q->nsamples; i++) {
+        if (q->samples[i].t != q->samples[i - 1].t)
+            continue;
+        if (k + 1 >= q->narcs)
+            return gd_error_set(err, GD_ENOCONV, NULL,
+                                "the quarter's record has more junctions than its %zu arcs",
+                                q->narcs);
+        hi[k++] = i - 1;
+        lo[k] = i;
+    }
+    hi[k] = q->nsamples - 1;
+    if (k + 1 != q->narcs)
+        return gd_error_set(err, GD_ENOCONV, NULL,
+                            "the quarter's record has %zu arcs, its arcs list %zu", k + 1,
+                            q->narcs);
+    return GD_OK;
+}
+
+/* Exact displacement of the loop in direction dir, integrated along the
+ * quarter's arcs and their images (see above). */
+static gd_status_t exact_of_arcs(const gd_model_t *model, const gd_pmp_quarter_t *q,
+                                 gd_direction_t dir, const gd_disp_tol_t *tol,
+                                 const gd_budget_t *budget, double g[3], gd_error_t *err)
+{
+    size_t na = q->narcs, lo[GD_PMP_MAX_ARCS], hi[GD_PMP_MAX_ARCS];
+    if (na == 0 || na > GD_PMP_MAX_ARCS || q->nsamples < 2)
+        return gd_error_set(err, GD_ENOCONV, NULL, "the quarter has no dense record");
+    gd_status_t st = arc_ranges(q, lo, hi, err);
+    if (st != GD_OK)
+        return st;
+    static const double maps[4][2][2] = {
+        {{1, 0}, {0, 1}}, {{0, -1}, {-1, 0}}, {{-1, 0}, {0, -1}}, {{0, 1}, {1, 0}}};
+    loop_arc_t *la = malloc(4 * na * sizeof *la);
+    gd_disp_arc_t *da = malloc(4 * na * sizeof *da);
+    if (!la || !da) {
+        free(la);
+        free(da);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
+    cheb_arc_t *cheb = malloc(na * sizeof *cheb);
+    if (!cheb) {
+        free(la);
+        free(da);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    }
+    int use_cheb[GD_PMP_MAX_ARCS];
+    for (size_t k = 0; k < na; k++)
+        use_cheb[k] = q->samples[hi[k]].t > q->samples[lo[k]].t &&
+                      cheb_arc(q->samples, lo[k], hi[k], &cheb[k]);
+    size_t n = 0;
+    for (int piece = 0; piece < 4; piece++) {
+        int backwards = piece % 2; /* Q2 and Q4 run the quarter backwards */
+        for (size_t j = 0; j < na; j++) {
+            size_t k = backwards ? na - 1 - j : j;
+            if (!(q->samples[hi[k]].t > q->samples[lo[k]].t))
+                continue;
+            loop_arc_t *a = &la[n];
+            a->s = q->samples;
+            a->lo = lo[k];
+            a->hi = hi[k];
+            a->cheb = use_cheb[k] ? &cheb[k] : NULL;
+            memcpy(a->m, maps[piece], sizeof a->m);
+            a->reversed = backwards;
+            da[n] = (gd_disp_arc_t){q->samples[lo[k]].t, q->samples[hi[k]].t, loop_arc_eval, a};
+            n++;
+        }
+    }
+    if (dir == GD_DIR_CCW) {
+        /* the same loop backwards: arcs in reverse order, each reversed */
+        for (size_t i = 0, j = n - 1; i < j; i++, j--) {
+            loop_arc_t t = la[i];
+            la[i] = la[j];
+            la[j] = t;
+        }
+        for (size_t i = 0; i < n; i++) {
+            la[i].reversed = !la[i].reversed;
+            da[i] = (gd_disp_arc_t){q->samples[la[i].lo].t, q->samples[la[i].hi].t,
+                                    loop_arc_eval, &la[i]};
+        }
+    }
+    st = gd_displacement_exact_arcs(model, NULL, da, n, tol, budget, g, NULL, err);
+    free(cheb);
+    free(la);
+    free(da);
+    return st;
+}
+
 /* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
  * bound: they keep the loop's symmetry and its start on the diagonal.  Each
  * dx compares two loops of the same representation, so its errors cancel
@@ -440,8 +697,9 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
         c.scale = 2;
         lc->representation = GD_PMP_CHECK_HALF_LOOP;
     }
-    if (st == GD_OK && (lc->representation == GD_PMP_CHECK_RESAMPLED ||
-                        lc->representation == GD_PMP_CHECK_HALF_LOOP))
+    /* the base x in the bumps' own representation (the reported
+     * displacement follows the arcs themselves, not the polyline) */
+    if (st == GD_OK && !fourier)
         st = check_x(&c, (const double (*)[2])base, c.n, &lc->x_base, err);
     lc->npoints = c.n;
     double (*pp)[2] = st == GD_OK ? malloc(c.n * sizeof *pp) : NULL;
@@ -529,8 +787,7 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
     if ((st = loop_points(q, req->points, sol->direction, &sol->points, &sol->npoints, err)) !=
         GD_OK)
         return st;
-    st = exact_of_points(model, (const double (*)[2])sol->points, sol->npoints,
-                         sol->interpolation, &req->disp_tol, &quiet, sol->displacement, err);
+    st = exact_of_arcs(model, q, sol->direction, &req->disp_tol, &quiet, sol->displacement, err);
     if (st != GD_OK)
         return st;
     gd_budget_t check = gd_budget_span(budget, REINTEGRATE_SHARE, 1.0);

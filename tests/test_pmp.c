@@ -380,9 +380,9 @@ static void test_purcell_bounded(void **state)
     for (size_t i = 0; i < rev->quarter.narcs; i++)
         for (int k = 0; k < 2; k++)
             assert_true(fabs(rev->quarter.arcs[i].exit[k]) <= 3.2 + 1e-12);
-    /* linear polyline (kinks at the bound) of ~520 points: measured
-     * agreement 1.1e-8 */
-    assert_true(fabs(rev->displacement[0] - rev->displacement_quarter[0]) < 1e-6);
+    /* re-integrated along the arcs: measured agreement 6e-11
+     * (test_reintegration_along_arcs) */
+    assert_true(fabs(rev->displacement[0] - rev->displacement_quarter[0]) < 5e-10);
     assert_true(fabs(rev->displacement[1]) < 1e-7 && fabs(rev->displacement[2]) < 1e-7);
     assert_true(fabs(rev->quarter.residual) < 1e-9);
     assert_true(rev->quarter.lambda3_y_dev < 1e-9);
@@ -394,6 +394,63 @@ static void test_purcell_bounded(void **state)
     assert_true(rev->displacement[0] - b->circle.g[0] > 0.3);
     assert_true(rev->displacement[0] - b->square.g[0] > 0.05);
     gd_pmp_result_free(&res);
+}
+
+/* The reported displacement re-integrates the extremal's own arcs (the
+ * quarter's dense record, Chebyshev series per arc, CVODE restarted only at
+ * the arc junctions: pmp_solve.c), so it agrees with the extremal's 4 x1 to
+ * the two integrations' accuracy, where the 512-vertex polyline it replaced
+ * was 1.0e-8 below at b = 3.2 and 8.3e-9 at b = 3.1 (its chord error, the
+ * same at any tolerance).  Convergence study (Purcell, x of the bounded
+ * reversed gait; PMP rtol / displacement rtol, atol 1e-2 of each):
+ *   b = 3.1: 4 x1 = 0.8998187116672 at 1e-10, 0.8998187114006 at 1e-12;
+ *            the re-integration 0.8998187113845 (defaults: 1e-10 / 1e-11),
+ *            0.8998187113931 (1e-12 / 1e-12)
+ *   b = 3.2: 4 x1 = 0.9367465961127 at 1e-10, 0.9367465962395 at 1e-12;
+ *            the re-integration 0.9367465961736 (defaults),
+ *            0.9367465962225 (1e-12 / 1e-12).
+ * So at the defaults the gap (measured 6.1e-11 at 3.2, 2.8e-10 at 3.1) is
+ * mostly the extremal's own x at rtol 1e-10 (2.7e-10 from its converged
+ * value at 3.1), and it shrinks with the tolerances (7.5e-12 at 3.1,
+ * 1.7e-11 at 3.2, at 1e-12), which a chord error would not.  Asserted:
+ * below 5e-10 at the defaults, below 3e-11 at 1e-12; y and theta of the
+ * closed loop vanish. */
+static void test_reintegration_along_arcs(void **state)
+{
+    (void)state;
+    gd_model_t m = purcell();
+    const double bounds[2] = {3.1, 3.2};
+    for (int tight = 0; tight < 2; tight++)
+        for (int k = 0; k < 2; k++) {
+            gd_pmp_req_t r;
+            gd_pmp_req_default(&r);
+            r.bound = bounds[k];
+            r.phi1_0[1] = bounds[k] - 0.01;
+            r.local_check = 0;
+            r.best_gaits = 0;
+            if (tight) {
+                r.rtol = 1e-12;
+                r.atol = 1e-14;
+                r.disp_tol.rtol = 1e-12;
+                r.disp_tol.atol = 1e-14;
+            }
+            gd_pmp_result_t res;
+            gd_error_t e;
+            gd_error_init(&e);
+            assert_int_equal(gd_pmp_solve(&m, &r, NULL, &res, &e), GD_OK);
+            assert_int_equal(res.nsolutions, 2);
+            int reversed = 0;
+            for (size_t i = 0; i < res.nsolutions; i++) {
+                const gd_pmp_solution_t *s = &res.solutions[i];
+                double gap = fabs(s->displacement[0] - s->displacement_quarter[0]);
+                assert_true(gap < (tight ? 3e-11 : 5e-10));
+                assert_true(fabs(s->displacement[1]) < 1e-9);
+                assert_true(fabs(s->displacement[2]) < 1e-9);
+                reversed += s->direction == GD_DIR_CCW && s->quarter.narcs > 1;
+            }
+            assert_int_equal(reversed, 1); /* the arcs with bound junctions, run ccw */
+            gd_pmp_result_free(&res);
+        }
 }
 
 /* Bounds that cut the forward gait (b < 1.41): the optimum crosses the
@@ -698,8 +755,12 @@ static void test_local_check_half_loop(void **state)
     assert_int_equal(lc[0].representation, GD_PMP_CHECK_HALF_LOOP);
     assert_int_equal(lc[1].representation, GD_PMP_CHECK_POLYLINE);
     assert_true(lc[0].done && lc[0].passed && lc[1].done && lc[1].passed);
-    assert_true(fabs(lc[0].x_base - x[0]) < 1e-9);
-    assert_true(lc[1].x_base == x[1]);
+    /* both checks' x in their own (polyline) representation: within 1e-9
+     * of each other; the reported x follows the arcs, the polyline's chord
+     * error is 1e-8 (measured 1.03e-8) */
+    assert_true(fabs(lc[0].x_base - lc[1].x_base) < 1e-9);
+    assert_true(fabs(lc[1].x_base - x[1]) < 3e-8);
+    assert_true(x[0] == x[1]);
     for (int i = 0; i < GD_PMP_NPERTURB; i++)
         assert_true(fabs(lc[0].p[i].dx - lc[1].p[i].dx) < 1e-9);
 }
@@ -814,6 +875,7 @@ int main(void)
         cmocka_unit_test(test_purcell_forward),
         cmocka_unit_test(test_fourier_cross_check),
         cmocka_unit_test(test_purcell_bounded),
+        cmocka_unit_test(test_reintegration_along_arcs),
         cmocka_unit_test(test_purcell_corner_start),
         cmocka_unit_test(test_perfect_fluid_forward),
         cmocka_unit_test(test_perfect_fluid_bounded_reversed),
