@@ -360,8 +360,17 @@ paths:
         with a bound) and every sign change is refined by Brent: each root is a
         solution, ranked by displacement x (largest first).  The full gait is
         assembled from the quarter by the equal-outer-link symmetries (so it
-        needs links[0] = links[2]) and re-integrated exactly; x > 0 in the
-        reported direction (cw: the forward gait; ccw: the reversed gait).
+        needs links[0] = links[2]) and re-integrated exactly along the
+        extremal's own smooth arcs (the quarter's dense record and its
+        symmetry images, the integrator restarted only at the arc junctions,
+        where the gait has its only kinks; `displacement`, within ~1e-10 of
+        the quarter's `displacement_quarter` at the default tolerances); x > 0
+        in the reported direction (cw: the forward gait; ccw: the reversed
+        gait).  The best circle and square of the comparison depend on the
+        model, the amplitude limit (the bound, or the larger of 3.5 and the
+        search's upper end), the directions and the displacement tolerances
+        only: they are computed once per such key and kept in the daemon's
+        store, so later requests with that key pay only for the shooting.
         A range without a solution is a 200 whose `failures` say why (arc
         returned to the diagonal, left the region |phi| < 6.5, A^2 + B^2 -> 0,
         multiplier negative, residual without sign change or jumping).
@@ -1259,7 +1268,7 @@ components:
         start: {type: string, enum: [diagonal, corner], description: "singular arc from (phi1_0, phi1_0), or along phi1 = b from the corner (b, b)"}
         corner_lambda3_excess: {type: number, nullable: true, description: "corner start: lambda3(0) beyond its singular value (the shooting unknown)"}
         direction: {type: string, enum: [cw, ccw], description: "traversal with x > 0"}
-        displacement: {allOf: [{$ref: "#/components/schemas/Pose"}], description: "exact re-integration of `gait` {x, y, theta}, middle frame, from (phi1_0, phi1_0)"}
+        displacement: {allOf: [{$ref: "#/components/schemas/Pose"}], description: "exact re-integration of the gait {x, y, theta} along the extremal's own arcs (not the `points` polyline, whose chord error is up to ~1e-8 at 512 points), middle frame, from (phi1_0, phi1_0)"}
         displacement_quarter: {allOf: [{$ref: "#/components/schemas/Pose"}], description: "(4 x_quarter, 0, 0) from the symmetry"}
         quarter: {type: object, required: [path_length, end, x, y, theta], description: "the quarter gait: its length, end point on the anti-diagonal and displacement", properties: {path_length: {type: number}, end: {type: array, items: {type: number}, minItems: 2, maxItems: 2}, x: {type: number}, y: {type: number}, theta: {type: number}}}
         arcs: {type: array, items: {$ref: "#/components/schemas/OptimalGaitArc"}}
@@ -2028,4 +2037,4 @@ components:
         points: 16
         compare_zero_level: false
         quarters_integrated: 24
-        version: optimal-gait-3
+        version: optimal-gait-4

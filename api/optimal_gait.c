@@ -13,6 +13,7 @@
  *     "displacement_frame": "middle", "bound", "search", "tolerance",
  *     "points", "compare_zero_level", "version"} */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -26,9 +27,10 @@
 #include "encode.h"
 #include "validate.h"
 
-#define OPTIMAL_GAIT_VERSION "optimal-gait-3"
+#define OPTIMAL_GAIT_VERSION "optimal-gait-4"
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 #define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
+#define SEARCH_SHARE 0.9      /* of the solve's progress before the best circle and square */
 /* a constant's value as text, for the method descriptions */
 #define STRINGIFY_(x) #x
 #define STRINGIFY(x) STRINGIFY_(x)
@@ -370,6 +372,66 @@ static const api_arg_member_t solve_args[] = {
     {"samples", "/search/samples"}, {"points", "/points"}, {NULL, NULL}};
 static const api_arg_member_t zero_level_args[] = {API_FRAME_ARGS, {NULL, NULL}};
 
+/* ---- the best circle and square, kept in the blob store ----
+ *
+ * They depend on the model, the amplitude limit, the directions of the
+ * solutions and the displacement tolerances only (core/pmp.h), so they are
+ * computed once per such key and kept in the process-wide store, as the
+ * minimum-perturbation field is (api/frame.c): a later request with the
+ * same key pays only for the shooting.  A damaged or stale blob is
+ * recomputed, not an error. */
+
+static char *best_key(const og_req_t *r, const int need[2])
+{
+    json_t *m = api_model_to_json(&r->model);
+    char *mj = m ? json_dumps(m, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    json_decref(m);
+    if (!mj)
+        return NULL;
+    size_t len = strlen(mj) + 256;
+    char *key = malloc(len);
+    if (key)
+        snprintf(key, len, "pmp-best/v%d|%s|limit %.17g|ccw %d cw %d|rtol %.17g atol %.17g|%ld",
+                 GD_PMP_BEST_VERSION, mj, gd_pmp_best_limit(&r->pmp), need[GD_DIR_CCW],
+                 need[GD_DIR_CW], r->pmp.disp_tol.rtol, r->pmp.disp_tol.atol,
+                 r->pmp.disp_tol.max_steps);
+    free(mj);
+    return key;
+}
+
+static int attach_best_gaits(const og_req_t *r, const api_ctx_t *ctx, gd_pmp_result_t *res,
+                             const gd_budget_t *budget, api_error_t *err)
+{
+    int need[2];
+    gd_pmp_best_needed(res, need);
+    char *key = best_key(r, need);
+    gd_pmp_best_t best[2];
+    gd_error_t ge;
+    gd_error_init(&ge);
+    int have = 0;
+    void *blob = NULL;
+    size_t len = 0;
+    if (key && ctx && ctx->blob_get && ctx->blob_get(ctx->store, key, &blob, &len) == 1)
+        have = gd_pmp_best_from_blob(blob, len, best, &ge) == GD_OK;
+    free(blob);
+    blob = NULL;
+    gd_error_init(&ge);
+    if (!have) {
+        gd_status_t st = gd_pmp_best_compute(&r->model, &r->pmp, need, budget, best, &ge);
+        if (st != GD_OK) {
+            free(key);
+            return api_error_from_core_at(err, &ge, solve_args, "/search");
+        }
+        if (key && ctx && ctx->blob_put && gd_pmp_best_to_blob(best, &blob, &len, &ge) == GD_OK)
+            ctx->blob_put(ctx->store, key, blob, len);
+        free(blob);
+    }
+    free(key);
+    gd_pmp_best_attach(res, best);
+    gd_budget_progress(budget, 1.0, "compare");
+    return 1;
+}
+
 typedef struct {
     gd_zero_set_t z;
     int have;
@@ -499,7 +561,12 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     }
     gd_error_t ce;
     gd_error_init(&ce);
-    gd_status_t st = gd_pmp_solve(&r->model, &r->pmp, &solve_span, res, &ce);
+    /* the shooting, then the best circle and square (kept, see above) */
+    gd_pmp_req_t shoot = r->pmp;
+    shoot.best_gaits = 0;
+    gd_budget_t search_span = gd_budget_span(&solve_span, 0.0, SEARCH_SHARE);
+    gd_budget_t best_span = gd_budget_span(&solve_span, SEARCH_SHARE, 1.0);
+    gd_status_t st = gd_pmp_solve(&r->model, &shoot, &search_span, res, &ce);
     if (st != GD_OK) {
         free(res);
         api_error_from_core_at(err, &ce, solve_args, "/search");
@@ -510,6 +577,9 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     zl_t zl;
     memset(&zl, 0, sizeof zl);
     json_t *out = NULL;
+    if (r->pmp.best_gaits && res->nsolutions > 0 &&
+        !attach_best_gaits(r, ctx, res, &best_span, err))
+        goto done;
     if (r->compare) {
         if (!api_frame_resolve(&r->frame, &r->model, ctx, &fr, err) ||
             !zero_level(r, &fr, res, &compare_span, &zl, err))

@@ -257,6 +257,33 @@ typedef struct {
     long quarters;              /* quarter integrations done */
 } gd_pmp_result_t;
 
+/* ---- the comparison with the best circle and square (pmp_best.c) ----
+ * The best centred circle and square of a direction depend on the model,
+ * gd_pmp_best_limit(req) (the amplitude limit: the bound, or the larger of
+ * GD_PMP_DEFAULT_PHI1_0_HI and the search's upper end), the directions
+ * asked for and req->disp_tol only, never on the shooting: a caller may
+ * compute them once per such key (and GD_PMP_BEST_VERSION), keep them and
+ * attach them to later results.  gd_pmp_solve with req->best_gaits does
+ * compute + attach itself. */
+#define GD_PMP_BEST_VERSION 1
+double gd_pmp_best_limit(const gd_pmp_req_t *req);
+/* need[GD_DIR_CCW], need[GD_DIR_CW]: 1 for the directions of res's solutions. */
+void gd_pmp_best_needed(const gd_pmp_result_t *res, int need[2]);
+/* best[d] for the directions with need[d] (valid = 1), progress in phase
+ * "compare". */
+gd_status_t gd_pmp_best_compute(const gd_model_t *model, const gd_pmp_req_t *req,
+                                const int need[2], const gd_budget_t *budget,
+                                gd_pmp_best_t best[2], gd_error_t *err);
+/* res->best = best, and each solution's best_index (its direction when
+ * that entry is valid, else -1). */
+void gd_pmp_best_attach(gd_pmp_result_t *res, const gd_pmp_best_t best[2]);
+/* Byte form (magic, GD_PMP_BEST_VERSION, host layout) and back; from_blob
+ * refuses another size, version or a non-finite or out-of-range field. */
+gd_status_t gd_pmp_best_to_blob(const gd_pmp_best_t best[2], void **blob, size_t *len,
+                                gd_error_t *err);
+gd_status_t gd_pmp_best_from_blob(const void *blob, size_t len, gd_pmp_best_t best[2],
+                                  gd_error_t *err);
+
 /* Scan, refine, assemble, re-integrate, check.  budget (NULL = none) is
  * checked before every integration step of every quarter and inside the
  * re-integrations; progress is reported in phases "scan", "bracket",

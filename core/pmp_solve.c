@@ -796,14 +796,6 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
     return GD_OK;
 }
 
-/* Best circle and square for the comparison, per direction
- * (gd_sweep_best_each, core/sweep.h).  A centred circle started at phase
- * pi/4 and a centred square started at its corner (a, a) are symmetric
- * loops in the sense of the assembly above, so each moves by a pure
- * translation (x, 0, 0) and the clockwise member, the same curve backwards,
- * by its inverse (measured: x_cw + x_ccw ~ 5e-11, the integrator's noise):
- * one scan brackets the best member of both directions. */
-#define BEST_GRID 16          /* x(a) extrema are ~1 rad apart: >= 4 points between */
 
 /* Contiguous scan samples with the same failure -> one failure record. */
 static void scan_failures(gd_pmp_result_t *res, int goal, const double *phi, const int *outc,
@@ -1438,43 +1430,18 @@ static void rank_solutions(gd_pmp_result_t *res)
         }
 }
 
-/* ---- compare: the best circle and square of each solution's direction ---- */
+/* ---- compare: the best circle and square of each solution's direction
+ * (pmp_best.c) ---- */
 
 static gd_status_t compare_best_gaits(search_t *s, gd_error_t *err)
 {
-    const gd_pmp_req_t *req = s->req;
-    gd_pmp_result_t *res = s->res;
-    /* the families are searched over the default range at least */
-    double amp_max = req->bound > 0 ? req->bound : fmax(GD_PMP_DEFAULT_PHI1_0_HI, req->phi1_0[1]);
-    int need[2] = {0, 0};
-    for (size_t i = 0; i < res->nsolutions; i++) {
-        need[res->solutions[i].direction] = 1;
-        res->solutions[i].best_index = (int)res->solutions[i].direction;
-    }
-    const double center[2] = {0, 0};
-    gd_status_t st = GD_OK;
-    for (int f = 0; f < 2 && st == GD_OK; f++) {
-        gd_family_t fam = f ? GD_FAMILY_SQUARE : GD_FAMILY_CIRCLE;
-        gd_best_gait_t b[2];
-        int have[2];
-        gd_budget_progress(s->budget,
-                           SEARCH_SHARE + SOLUTIONS_SHARE +
-                               (1 - SEARCH_SHARE - SOLUTIONS_SHARE) * f / 2,
-                           "compare");
-        st = gd_sweep_best_each(s->model, NULL, fam, center, amp_max, 1.0, BEST_GRID, need,
-                                &req->disp_tol, &s->sh.budget, b, have, err);
-        for (int d = 0; d < 2 && st == GD_OK; d++) {
-            if (!need[d])
-                continue;
-            *(f ? &res->best[d].square : &res->best[d].circle) = b[d];
-            *(f ? &res->best[d].have_square : &res->best[d].have_circle) = have[d];
-        }
-    }
-    for (int d = 0; d < 2; d++)
-        if (need[d]) {
-            res->best[d].direction = (gd_direction_t)d;
-            res->best[d].valid = st == GD_OK;
-        }
+    int need[2];
+    gd_pmp_best_t best[2];
+    gd_pmp_best_needed(s->res, need);
+    gd_budget_t span = gd_budget_span(s->budget, SEARCH_SHARE + SOLUTIONS_SHARE, 1.0);
+    gd_status_t st = gd_pmp_best_compute(s->model, s->req, need, &span, best, err);
+    if (st == GD_OK)
+        gd_pmp_best_attach(s->res, best);
     return st;
 }
 

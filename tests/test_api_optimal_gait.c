@@ -254,6 +254,44 @@ static void test_tiny_bound(void **state)
     json_decref(j);
 }
 
+/* The best circle and square depend on the model, the amplitude limit, the
+ * directions and the displacement tolerances only: kept in the blob store,
+ * a request that differs in anything else (here the reported polyline's
+ * points) reuses them and reports the same numbers; another displacement
+ * tolerance is another key. */
+static void test_best_gaits_stored(void **state)
+{
+    (void)state;
+    const char *bodies[3] = {
+        "{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"phi1_0\": [1, 2], \"samples\": 3},"
+        " \"points\": 64}",
+        "{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"phi1_0\": [1, 2], \"samples\": 3},"
+        " \"points\": 96}",
+        "{\"model\": {\"preset\": \"purcell\"}, \"search\": {\"phi1_0\": [1, 2], \"samples\": 3},"
+        " \"points\": 64, \"tolerance\": {\"displacement_rtol\": 1e-10}}"};
+    double circle[3], square[3], hits[4], misses[4];
+    for (int k = 0; k < 3; k++) {
+        hits[k] = td_metric(&daemon_, "gaitd_blob_hits_total");
+        misses[k] = td_metric(&daemon_, "gaitd_blob_misses_total");
+        json_t *j = post_ok(bodies[k]);
+        json_t *s = json_array_get(json_object_get(j, "solutions"), 0);
+        assert_non_null(s);
+        circle[k] = num(json_object_get(json_object_get(s, "best_circle"), "displacement"), "x");
+        square[k] = num(json_object_get(json_object_get(s, "best_square"), "displacement"), "x");
+        assert_true(json_is_true(json_object_get(json_object_get(s, "local_optimality"), "passed")));
+        json_decref(j);
+    }
+    hits[3] = td_metric(&daemon_, "gaitd_blob_hits_total");
+    misses[3] = td_metric(&daemon_, "gaitd_blob_misses_total");
+    /* the second request found the first one's best gaits ... */
+    assert_true(hits[2] >= hits[1] + 1);
+    assert_true(circle[1] == circle[0] && square[1] == square[0]);
+    /* ... the third, another tolerance, did not (a miss, then computed: the
+     * same best gaits to that tolerance's accuracy) */
+    assert_true(misses[3] >= misses[2] + 1);
+    assert_true(fabs(circle[2] - circle[0]) < 1e-8 && fabs(square[2] - square[0]) < 1e-8);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -263,6 +301,7 @@ int main(void)
         cmocka_unit_test(test_search_up_to_the_bound),
         cmocka_unit_test(test_no_solution_is_200),
         cmocka_unit_test(test_tiny_bound),
+        cmocka_unit_test(test_best_gaits_stored),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

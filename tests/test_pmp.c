@@ -453,6 +453,60 @@ static void test_reintegration_along_arcs(void **state)
         }
 }
 
+/* The comparison computed apart (gd_pmp_best_compute), kept as a blob and
+ * attached to a result solved without it gives exactly what the solve
+ * computes itself; damaged blobs are refused. */
+static void test_best_gaits_kept(void **state)
+{
+    (void)state;
+    gd_model_t m = purcell();
+    gd_pmp_req_t r;
+    gd_pmp_req_default(&r);
+    r.phi1_0[0] = 1;
+    r.phi1_0[1] = 2;
+    r.samples = 3;
+    r.local_check = 0;
+    gd_pmp_result_t whole, part;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &whole, &e), GD_OK);
+    r.best_gaits = 0;
+    assert_int_equal(gd_pmp_solve(&m, &r, NULL, &part, &e), GD_OK);
+    assert_int_equal(part.nsolutions, 1);
+    assert_int_equal(part.solutions[0].best_index, -1);
+    int need[2];
+    gd_pmp_best_needed(&part, need);
+    assert_int_equal(need[GD_DIR_CW], 1);
+    assert_int_equal(need[GD_DIR_CCW], 0);
+    assert_true(gd_pmp_best_limit(&r) == GD_PMP_DEFAULT_PHI1_0_HI);
+    gd_pmp_best_t best[2], back[2];
+    assert_int_equal(gd_pmp_best_compute(&m, &r, need, NULL, best, &e), GD_OK);
+    void *blob;
+    size_t len;
+    assert_int_equal(gd_pmp_best_to_blob(best, &blob, &len, &e), GD_OK);
+    assert_int_equal(gd_pmp_best_from_blob(blob, len, back, &e), GD_OK);
+    gd_pmp_best_attach(&part, back);
+    assert_int_equal(part.solutions[0].best_index, whole.solutions[0].best_index);
+    const gd_pmp_best_t *a = &whole.best[GD_DIR_CW], *b = &part.best[GD_DIR_CW];
+    assert_true(a->valid && b->valid && b->have_circle == a->have_circle &&
+                b->have_square == a->have_square);
+    assert_memory_equal(&a->circle, &b->circle, sizeof a->circle);
+    assert_memory_equal(&a->square, &b->square, sizeof a->square);
+    assert_false(part.best[GD_DIR_CCW].valid);
+    /* refused: short, another version, a non-finite number */
+    unsigned char *p = blob;
+    assert_int_not_equal(gd_pmp_best_from_blob(blob, len - 1, back, &e), GD_OK);
+    p[4] ^= 0xff;
+    assert_int_not_equal(gd_pmp_best_from_blob(blob, len, back, &e), GD_OK);
+    p[4] ^= 0xff;
+    double nan_ = NAN;
+    memcpy(p + len - sizeof nan_, &nan_, sizeof nan_);
+    assert_int_not_equal(gd_pmp_best_from_blob(blob, len, back, &e), GD_OK);
+    free(blob);
+    gd_pmp_result_free(&whole);
+    gd_pmp_result_free(&part);
+}
+
 /* Bounds that cut the forward gait (b < 1.41): the optimum crosses the
  * diagonal at the corner (b, b) and starts along the bound. */
 static void test_purcell_corner_start(void **state)
@@ -876,6 +930,7 @@ int main(void)
         cmocka_unit_test(test_fourier_cross_check),
         cmocka_unit_test(test_purcell_bounded),
         cmocka_unit_test(test_reintegration_along_arcs),
+        cmocka_unit_test(test_best_gaits_kept),
         cmocka_unit_test(test_purcell_corner_start),
         cmocka_unit_test(test_perfect_fluid_forward),
         cmocka_unit_test(test_perfect_fluid_bounded_reversed),
