@@ -28,6 +28,7 @@
 
 #include "curvature.h"
 #include "displacement.h"
+#include "internal/cbvi_fourier.h"
 #include "internal/ode.h"
 #include "internal/quadrature.h"
 #include "internal/se2.h"
@@ -633,13 +634,53 @@ static double phi2_variation(const gd_gait_t *gait)
     return v;
 }
 
-gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
-                                          const gd_gait_t *gait, double bracket_sign,
-                                          const gd_disp_tol_t *tol_in, const gd_budget_t *budget,
-                                          double integral[3], gd_error_t *err)
+/* The larger side of the gait's bounding box (vertices for polylines, 256
+ * samples a segment otherwise: a cost estimate, not geometry). */
+static double gait_extent(const gd_gait_t *gait)
 {
-    if (!gait || !gait->prepared)
-        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    if (gait->kind == GD_GAIT_POLYLINE) {
+        for (size_t i = 0; i < gait->npoints; i++)
+            for (int k = 0; k < 2; k++) {
+                lo[k] = fmin(lo[k], gait->points[i][k]);
+                hi[k] = fmax(hi[k], gait->points[i][k]);
+            }
+    } else {
+        for (size_t seg = 0; seg < gait->nseg; seg++) {
+            double s0, s1;
+            gd_gait_segment_range(gait, seg, &s0, &s1);
+            for (int j = 0; j <= 256; j++) {
+                double ph[3][2];
+                gd_gait_eval(gait, seg, s0 + (s1 - s0) * j / 256.0, 0, ph);
+                for (int k = 0; k < 2; k++) {
+                    lo[k] = fmin(lo[k], ph[0][k]);
+                    hi[k] = fmax(hi[k], ph[0][k]);
+                }
+            }
+        }
+    }
+    return fmax(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
+/* The Green quadrature below (Gauss-Kronrod inside Gauss-Kronrod) costs
+ * about the square of the number of DA oscillations the loop spans:
+ * measured for Purcell's centred circle, 3.5 ms at amplitude 1, 38 ms at 3,
+ * 640 ms at 6 and 1.8 s at 20 (one core).  The Fourier method
+ * (core/cbvi_fourier.c) costs 5 to 10 ms at every size, so it takes every
+ * loop wider than GD_CBVI_DIRECT_CHEAP_EXTENT in the frames where it
+ * applies; the direct quadrature keeps the small ones (where it is the
+ * cheaper and the answers of smaller loops stay what they were) and the
+ * frames the series cannot represent (minimum_perturbation), up to
+ * GD_CBVI_DIRECT_MAX_EXTENT, beyond which it is refused at once rather
+ * than left to run into the deadline. */
+#define GD_CBVI_DIRECT_CHEAP_EXTENT 2.5
+#define GD_CBVI_DIRECT_MAX_EXTENT (2 * M_PI)
+
+static gd_status_t area_integral_direct(const gd_model_t *model, const gd_frame_t *frame,
+                                        const gd_gait_t *gait, double bracket_sign,
+                                        const gd_disp_tol_t *tol_in, const gd_budget_t *budget,
+                                        double integral[3], gd_error_t *err)
+{
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
     double ref[2];
@@ -656,6 +697,49 @@ gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_fram
     free(lo);
     free(hi);
     return st;
+}
+
+gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
+                                          const gd_gait_t *gait, double bracket_sign,
+                                          const gd_disp_tol_t *tol, const gd_budget_t *budget,
+                                          double integral[3], gd_error_t *err)
+{
+    if (!gait || !gait->prepared)
+        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
+    double extent = gait_extent(gait);
+    gd_error_t fourier_err;
+    gd_error_init(&fourier_err);
+    int tried_fourier = 0;
+    if (bracket_sign == 1.0 && gd_cbvi_fourier_applies(frame) &&
+        extent > GD_CBVI_DIRECT_CHEAP_EXTENT) {
+        gd_status_t st = gd_cbvi_fourier_area_integral(model, frame, gait, tol, budget, integral,
+                                                       NULL, &fourier_err);
+        if (st == GD_OK)
+            return GD_OK;
+        /* a deadline, a cancellation or a failure of the model is final;
+         * a series too slow or too coarse for this gait leaves the direct
+         * quadrature, when it is affordable */
+        if (!(st == GD_ENOCONV || st == GD_ELIMIT) ||
+            gd_budget_check(budget, "cBVI area integral", err) != GD_OK) {
+            gd_error_set(err, st, fourier_err.field, "%s", fourier_err.text);
+            return st;
+        }
+        tried_fourier = 1;
+    }
+    if (extent > GD_CBVI_DIRECT_MAX_EXTENT) {
+        const char *name = frame && frame->name ? frame->name : "middle";
+        if (tried_fourier)
+            return gd_error_set(err, GD_ELIMIT, NULL,
+                                "%s; the direct quadrature is not tried on a loop %.3g rad "
+                                "wide (at most %.3g)",
+                                fourier_err.text, extent, GD_CBVI_DIRECT_MAX_EXTENT);
+        return gd_error_set(err, GD_ELIMIT, NULL,
+                            "cBVI: in the %s frame the area integral is a direct quadrature, "
+                            "whose cost grows with the square of the loop's size: a loop %.3g "
+                            "rad wide would take minutes (at most %.3g rad)",
+                            name, extent, GD_CBVI_DIRECT_MAX_EXTENT);
+    }
+    return area_integral_direct(model, frame, gait, bracket_sign, tol, budget, integral, err);
 }
 
 gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,
