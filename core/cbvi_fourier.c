@@ -54,8 +54,8 @@
  * L^2/(4 pi), Banchoff and Pohl): with geometric decay everything beyond
  * the band (the truncation and the aliases) is smaller still.  The
  * tolerance is max(atol, rtol max_r |I_r|) like the direct quadrature's;
- * modes whose bound is below tol/(64 n_modes) are left out of the
- * boundary sums.  A model whose DA is not resolved by 128 x 128 modes
+ * the smallest modes, whose bounds add up to at most tol/8, are left
+ * out of the boundary sums.  A model whose DA is not resolved by 128 x 128 modes
  * (nearly colliding links) is GD_ENOCONV for the caller to handle.
  * Agreement with the direct Green quadrature of core/displacement.c is
  * measured in tests/test_displacement_cbvi.c. */
@@ -366,7 +366,15 @@ typedef struct {
     double kappa[2];           /* frequency: k - s (x-y series) or k (theta) */
     cplx c;                    /* coefficient */
     int series;                /* 0: x + i y, 1: theta */
+    double bound;              /* |c| times the bound of |S(kappa)| */
+    double w1[2], w2[2];       /* c kappa_j / |kappa|^2 (re, im), the boundary integrand's */
 } fourier_mode_t;
+
+static int cmp_bound(const void *a, const void *b)
+{
+    double x = ((const fourier_mode_t *)a)->bound, y = ((const fourier_mode_t *)b)->bound;
+    return (x > y) - (x < y);
+}
 
 /* A bound of |S(kappa)|: the closed forms' envelopes (|sin x / x| <=
  * min(1, 1/|x|), |J1(x)| sqrt(x) <= 0.8251 for x > 0, measured on a 1e-3 grid
@@ -439,18 +447,29 @@ static gd_status_t boundary_integrand(void *data, size_t piece, double s, double
     double ph[3][2];
     gd_gait_eval(b->sh->gait, b->piece_seg[piece], s, 1, ph);
     exp_rows(b, ph[0]);
-    cplx acc[2] = {0, 0}, mean[2] = {0, 0};
+    /* acc1 = sum c kappa1/|kappa|^2 e, acc2 likewise with kappa2, in real
+     * arithmetic (this loop is the whole cost) */
+    double a1r[2] = {0, 0}, a1i[2] = {0, 0}, a2r[2] = {0, 0}, a2i[2] = {0, 0};
+    cplx acc[2], mean[2] = {0, 0};
+    int h = b->n / 2;
     for (size_t m = 0; m < b->nmodes; m++) {
         const fourier_mode_t *md = &b->modes[m];
-        double k1 = md->kappa[0], k2 = md->kappa[1], kk = k1 * k1 + k2 * k2;
-        if (kk == 0) {
+        int sr = md->series;
+        if (md->kappa[0] == 0 && md->kappa[1] == 0) {
             /* S(0) = oint phi1 dphi2 */
-            mean[md->series] += md->c * ph[0][0] * ph[1][1];
+            mean[sr] += md->c * ph[0][0] * ph[1][1];
             continue;
         }
-        cplx e = b->ex[md->series][0][md->k1 + b->n / 2] * b->ex[md->series][1][md->k2 + b->n / 2];
-        acc[md->series] += md->c * e * ((k1 * ph[1][1] - k2 * ph[1][0]) / kk);
+        const double *x = (const double *)&b->ex[sr][0][md->k1 + h];
+        const double *y = (const double *)&b->ex[sr][1][md->k2 + h];
+        double er = x[0] * y[0] - x[1] * y[1], ei = x[0] * y[1] + x[1] * y[0];
+        a1r[sr] += er * md->w1[0] - ei * md->w1[1];
+        a1i[sr] += er * md->w1[1] + ei * md->w1[0];
+        a2r[sr] += er * md->w2[0] - ei * md->w2[1];
+        a2i[sr] += er * md->w2[1] + ei * md->w2[0];
     }
+    for (int sr = 0; sr < 2; sr++)
+        acc[sr] = (a1r[sr] + I * a1i[sr]) * ph[1][1] - (a2r[sr] + I * a2i[sr]) * ph[1][0];
     /* the 1/i of S */
     acc[0] = -I * acc[0] + mean[0];
     acc[1] = -I * acc[1] + mean[1];
@@ -614,8 +633,8 @@ static double band_bound(const shape_t *sh, const cplx *gc, const cplx *tc, int 
     return e;
 }
 
-/* The boundary sum of a polyline or smooth gait over the modes whose bound
- * is at least tol/(64 n_modes); *dropped: the bound of the others. */
+/* The boundary sum of a polyline or smooth gait over all modes but the
+ * smallest, whose bounds add up to at most tol / 8 (*dropped). */
 static gd_status_t boundary_total(const shape_t *sh, const cplx *gc, const cplx *tc, int n,
                                   const double shift[2], double tol, const gd_budget_t *budget,
                                   double total[3], double *dropped, gd_error_t *err)
@@ -635,24 +654,39 @@ static gd_status_t boundary_total(const shape_t *sh, const cplx *gc, const cplx 
         st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
         goto done;
     }
-    *dropped = 0;
+    /* every mode with its bound, then the smallest ones left out while
+     * their bounds add up to at most tol / 8 */
     for (int sr = 0; sr < 2; sr++)
         for (int k2 = -n / 2 + 1; k2 < n / 2; k2++)
             for (int k1 = -n / 2 + 1; k1 < n / 2; k1++) {
                 size_t at = (size_t)(k2 + n / 2) * (size_t)n + (size_t)(k1 + n / 2);
-                fourier_mode_t md = {k1, k2, {k1, k2}, sr == 0 ? gc[at] : tc[at], sr};
+                fourier_mode_t md = {k1, k2, {k1, k2}, sr == 0 ? gc[at] : tc[at], sr, 0, {0, 0}, {0, 0}};
                 if (sr == 0) {
                     md.kappa[0] -= shift[0];
                     md.kappa[1] -= shift[1];
                 }
-                double bound = cabs(md.c) * s_bound(sh, md.kappa);
-                if (bound < tol / (64.0 * (double)nall)) {
-                    *dropped += bound;
-                    continue;
-                }
-                kmax = fmax(kmax, hypot(md.kappa[0], md.kappa[1]));
+                md.bound = cabs(md.c) * s_bound(sh, md.kappa);
                 modes[nm++] = md;
             }
+    qsort(modes, nm, sizeof *modes, cmp_bound);
+    size_t first = 0;
+    *dropped = 0;
+    while (first < nm && *dropped + modes[first].bound <= tol / 8)
+        *dropped += modes[first++].bound;
+    memmove(modes, modes + first, (nm - first) * sizeof *modes);
+    nm -= first;
+    for (size_t k = 0; k < nm; k++) {
+        fourier_mode_t *md = &modes[k];
+        double kk = md->kappa[0] * md->kappa[0] + md->kappa[1] * md->kappa[1];
+        kmax = fmax(kmax, sqrt(kk));
+        if (kk > 0) {
+            cplx w1 = md->c * md->kappa[0] / kk, w2 = md->c * md->kappa[1] / kk;
+            md->w1[0] = creal(w1);
+            md->w1[1] = cimag(w1);
+            md->w2[0] = creal(w2);
+            md->w2[1] = cimag(w2);
+        }
+    }
     b.sh = sh;
     b.modes = modes;
     b.nmodes = nm;

@@ -676,11 +676,14 @@ static double gait_extent(const gd_gait_t *gait)
 #define GD_CBVI_DIRECT_CHEAP_EXTENT 2.5
 #define GD_CBVI_DIRECT_MAX_EXTENT (2 * M_PI)
 
-static gd_status_t area_integral_direct(const gd_model_t *model, const gd_frame_t *frame,
-                                        const gd_gait_t *gait, double bracket_sign,
-                                        const gd_disp_tol_t *tol_in, const gd_budget_t *budget,
-                                        double integral[3], gd_error_t *err)
+gd_status_t gd_displacement_area_integral_green(const gd_model_t *model, const gd_frame_t *frame,
+                                                const gd_gait_t *gait, double bracket_sign,
+                                                const gd_disp_tol_t *tol_in,
+                                                const gd_budget_t *budget, double integral[3],
+                                                gd_error_t *err)
 {
+    if (!gait || !gait->prepared)
+        return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
     double ref[2];
@@ -739,7 +742,8 @@ gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_fram
                             "rad wide would take minutes (at most %.3g rad)",
                             name, extent, GD_CBVI_DIRECT_MAX_EXTENT);
     }
-    return area_integral_direct(model, frame, gait, bracket_sign, tol, budget, integral, err);
+    return gd_displacement_area_integral_green(model, frame, gait, bracket_sign, tol, budget,
+                                               integral, err);
 }
 
 gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,

@@ -121,13 +121,26 @@ gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame
                                 const gd_budget_t *budget, double bvi[3], gd_error_t *err);
 
 /* Winding-number-weighted area integral of dA + bracket_sign [A1, A2]
- * (bracket_sign +1: DA; 0: dA, which Stokes equates to the BVI), by Green's
- * theorem on a potential, error below about atol + rtol |result| (see
- * displacement.c). */
+ * (bracket_sign +1: DA; 0: dA, which Stokes equates to the BVI), error
+ * below about atol + rtol |result|.  Loops wider than 2.5 rad in the middle
+ * and com_mean frames take the Fourier series of DA (core/cbvi_fourier.c,
+ * cost independent of the loop's size); the rest, the direct Green
+ * quadrature below, up to 2 pi rad wide: wider ones are GD_ELIMIT at once,
+ * naming the method (see displacement.c). */
 gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
                                           const gd_gait_t *gait, double bracket_sign,
                                           const gd_disp_tol_t *tol, const gd_budget_t *budget,
                                           double integral[3], gd_error_t *err);
+
+/* The direct Green quadrature at any size (oint P dphi2 with P the inner
+ * Gauss-Kronrod integral of DA from the reference line): the reference the
+ * Fourier method is tested against.  Its cost grows with the square of the
+ * loop's size. */
+gd_status_t gd_displacement_area_integral_green(const gd_model_t *model, const gd_frame_t *frame,
+                                                const gd_gait_t *gait, double bracket_sign,
+                                                const gd_disp_tol_t *tol,
+                                                const gd_budget_t *budget, double integral[3],
+                                                gd_error_t *err);
 
 /* cBVI: twist = iint DA (may be NULL), g = exp(twist) in SE(2). */
 gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *frame,

@@ -17,9 +17,10 @@
  * (middle) to 1.7 us (com_mean) each: 128 x 128 is 20 to 28 ms). */
 #define GD_CBVI_FOURIER_MAX_N 128
 
-/* Most (point x mode) products a gait's boundary sum may take (about 2.5 ns
- * each: 50 ms). */
-#define GD_CBVI_FOURIER_MAX_WORK 2e7
+/* Most (point x mode) products a smooth gait's boundary sum (or a
+ * polyline's segment x mode terms) may take: measured about 25 ms of CPU at
+ * this limit, a spline heptagon of amplitude 1; amplitude 3 is over it. */
+#define GD_CBVI_FOURIER_MAX_WORK 8e6
 
 /* 1 when the frame's DA is 2 pi periodic up to a rotation linear in phi
  * (the middle and com_mean frames), so the method applies. */
