@@ -23,6 +23,7 @@
  *   for (atol/2, rtol/2) and the inner for atol / (4 (1 + V2)) and rtol/4,
  *   V2 = oint |dphi2|, so the total error is below about atol + rtol |I|. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -32,6 +33,7 @@
 #include "internal/ode.h"
 #include "internal/quadrature.h"
 #include "internal/se2.h"
+#include "minpert.h"
 
 void gd_disp_tol_default(gd_disp_tol_t *tol)
 {
@@ -78,6 +80,24 @@ void gd_disp_se2_inverse(const double a[3], double out[3])
     out[2] = r.theta;
 }
 
+/* A deadline, cancellation or limit met inside a shared piece (the
+ * quadrature, the integrator) names the method that was running, so a 504
+ * or 422 says which of exact, BVI and cBVI ran out of time. */
+static gd_status_t name_method(gd_status_t st, const char *method, gd_error_t *err)
+{
+    /* a message already naming it ("cBVI: ...", "exact integration: ...")
+     * starts with the method's first word */
+    size_t tag = strcspn(method, " ");
+    if ((st != GD_ELIMIT && st != GD_ECANCELLED) || !err ||
+        (strncmp(err->text, method, tag) == 0 && (err->text[tag] == ' ' || err->text[tag] == ':')))
+        return st;
+    char text[GD_ERROR_TEXT_LEN], field[GD_ERROR_FIELD_LEN];
+    snprintf(text, sizeof text, "%s", err->text);
+    snprintf(field, sizeof field, "%s", err->field);
+    gd_error_init(err);
+    return gd_error_set(err, st, field, "%s: %s", method, text);
+}
+
 /* ------------------------------------------------------------------ exact */
 
 typedef struct {
@@ -100,7 +120,7 @@ static int reconstruction_rhs(double s, const double *y, double *yd, void *user)
      * ever smaller steps against the edge (~10^5 evaluations). */
     if (d->status != GD_OK)
         return -1;
-    if ((d->status = gd_budget_check(d->budget, "integration", d->err)) != GD_OK)
+    if ((d->status = gd_budget_check(d->budget, "exact integration", d->err)) != GD_OK)
         return -1;
     double ph[3][2];
     gd_gait_eval(d->gait, d->seg, s, 1, ph);
@@ -238,7 +258,7 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             break;
         int last = s1 >= s_end;
         s1 = fmin(s1, s_end);
-        if ((st = gd_budget_check(budget, "integration", err)) != GD_OK)
+        if ((st = gd_budget_check(budget, "exact integration", err)) != GD_OK)
             goto done;
         gd_budget_progress(budget, s0 / s_end, "exact");
         if (s1 <= s0)
@@ -443,7 +463,7 @@ static gd_status_t exact_cycle(const gd_model_t *model, const gd_frame_t *frame,
     free(map);
     free(ts);
     free(ys);
-    return st;
+    return name_method(st, "exact integration", err);
 }
 
 gd_status_t gd_displacement_exact(const gd_model_t *model, const gd_frame_t *frame,
@@ -524,7 +544,139 @@ typedef struct {
     double bracket_sign;
     double r1;                 /* reference line phi1 = r1 of the potential */
     double inner_atol, inner_rtol;
+    /* knot lines phi_k = knot_lo[k] + i knot_h[k], i < knot_n, of a
+     * piecewise-polynomial frame (knot_n = 0: none) */
+    double knot_lo[2], knot_h[2];
+    int knot_n;
+    const size_t *piece_seg;   /* outer piece -> gait segment (NULL: the same) */
 } quad_data_t;
+
+/* The minimum-perturbation frame's beta is a tensor cubic B-spline on its
+ * grid (core/minpert.h): C2 across the grid lines, a jump in the third
+ * derivative there, across which Gauss-Kronrod converges only
+ * algebraically (every inner integral crossed up to 200 of them and
+ * bisected at each: 17.7 s for a circle of amplitude 3 on the default
+ * 41-node grid over +-6 rad, 0.23 s on a 5-node one).  The inner integrals
+ * are split at the phi1 grid lines instead, and the outer one where the
+ * gait crosses a grid line of either angle (P is C3 across phi1 lines, C2
+ * across phi2 ones): smooth piece by piece (3.8 s with the inner split
+ * alone, %%OUTER%% with both). */
+static void frame_knots(const gd_frame_t *frame, quad_data_t *q)
+{
+    q->knot_n = 0;
+    if (!frame || frame->kind != GD_FRAME_CUSTOM || frame->beta_fn != gd_minpert_beta ||
+        !frame->beta_data)
+        return;
+    const gd_minpert_field_t *f = frame->beta_data;
+    for (int k = 0; k < 2; k++) {
+        q->knot_lo[k] = f->region[k][0];
+        q->knot_h[k] = (f->region[k][1] - f->region[k][0]) / (f->n - 1);
+    }
+    q->knot_n = f->n;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The cell index of phi_k on the knot grid */
+static long knot_cell(const quad_data_t *q, int k, double v)
+{
+    return (long)floor((v - q->knot_lo[k]) / q->knot_h[k]);
+}
+
+/* The outer pieces: every segment cut where phi1 or phi2 crosses a knot
+ * line (found on 256 samples a segment, then by bisection to rounding). */
+static gd_status_t knot_pieces(const gd_gait_t *gait, const quad_data_t *q, double **lo,
+                               double **hi, size_t **seg_of, size_t *np, gd_error_t *err)
+{
+    enum { SAMPLES = 256 };
+    size_t cap = gait->nseg + 64, n = 0, ncut = 0, cut_cap = 64;
+    *lo = malloc(cap * sizeof **lo);
+    *hi = malloc(cap * sizeof **hi);
+    *seg_of = malloc(cap * sizeof **seg_of);
+    double *cuts = malloc(cut_cap * sizeof *cuts);
+    if (!*lo || !*hi || !*seg_of || !cuts)
+        goto oom;
+    for (size_t seg = 0; seg < gait->nseg; seg++) {
+        double s0, s1, ph[3][2], sp = 0;
+        long prev[2] = {0, 0};
+        gd_gait_segment_range(gait, seg, &s0, &s1);
+        ncut = 0;
+        for (int j = 0; j <= SAMPLES; j++) {
+            double sj = s0 + (s1 - s0) * j / SAMPLES;
+            gd_gait_eval(gait, seg, sj, 0, ph);
+            for (int k = 0; k < 2; k++) {
+                long c = knot_cell(q, k, ph[0][k]);
+                if (j > 0 && c != prev[k]) {
+                    /* each line between the two cells: bisect for it */
+                    for (long line = (c > prev[k] ? prev[k] + 1 : c + 1);
+                         line <= (c > prev[k] ? c : prev[k]); line++) {
+                        double x = q->knot_lo[k] + (double)line * q->knot_h[k], a = sp, b = sj;
+                        gd_gait_eval(gait, seg, a, 0, ph);
+                        double fa = ph[0][k] - x;
+                        for (int it = 0; it < 60 && b - a > 1e-15; it++) {
+                            double m = 0.5 * (a + b);
+                            gd_gait_eval(gait, seg, m, 0, ph);
+                            if ((ph[0][k] - x > 0) == (fa > 0))
+                                a = m;
+                            else
+                                b = m;
+                        }
+                        if (ncut == cut_cap) {
+                            double *grown = realloc(cuts, 2 * cut_cap * sizeof *cuts);
+                            if (!grown)
+                                goto oom;
+                            cuts = grown;
+                            cut_cap *= 2;
+                        }
+                        cuts[ncut++] = 0.5 * (a + b);
+                    }
+                    gd_gait_eval(gait, seg, sj, 0, ph);
+                }
+                prev[k] = c;
+            }
+            sp = sj;
+        }
+        qsort(cuts, ncut, sizeof *cuts, cmp_double);
+        double start = s0;
+        for (size_t c = 0; c <= ncut; c++) {
+            double end = c < ncut ? cuts[c] : s1;
+            if (end - start <= 1e-13 * (s1 - s0) && c < ncut)
+                continue;
+            if (n == cap) {
+                cap *= 2;
+                double *l2 = realloc(*lo, cap * sizeof **lo), *h2 = NULL;
+                size_t *g2 = NULL;
+                if (l2)
+                    *lo = l2;
+                if (l2 && (h2 = realloc(*hi, cap * sizeof **hi)))
+                    *hi = h2;
+                if (h2 && (g2 = realloc(*seg_of, cap * sizeof **seg_of)))
+                    *seg_of = g2;
+                if (!g2)
+                    goto oom;
+            }
+            (*lo)[n] = start;
+            (*hi)[n] = end;
+            (*seg_of)[n++] = seg;
+            start = end;
+        }
+    }
+    free(cuts);
+    *np = n;
+    return GD_OK;
+oom:
+    free(cuts);
+    free(*lo);
+    free(*hi);
+    free(*seg_of);
+    *lo = *hi = NULL;
+    *seg_of = NULL;
+    return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+}
 
 static gd_status_t bvi_integrand(void *data, size_t seg, double s, double out[3], gd_error_t *err)
 {
@@ -554,7 +706,8 @@ gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame
         return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
-    quad_data_t q = {model, frame, gait, budget, 0, 0, 0, 0};
+    quad_data_t q = {model, frame, gait, budget, 0, 0, 0, 0, {0, 0}, {0, 0}, 0, NULL};
+    gd_budget_progress(budget, 0.0, "bvi");
     double *lo, *hi;
     gd_status_t st = gait_pieces(gait, &lo, &hi, err);
     if (st != GD_OK)
@@ -565,7 +718,7 @@ gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame
         gd_budget_progress(budget, 1.0, "bvi");
     free(lo);
     free(hi);
-    return st;
+    return name_method(st, "BVI quadrature", err);
 }
 
 /* ------------------------------------------------------ area integral */
@@ -596,17 +749,33 @@ static gd_status_t green_integrand(void *data, size_t seg, double s, double out[
     /* Each outer node runs a whole inner quadrature, and the inner one only
      * looks at the clock when it refines: on large loops (many periods of DA
      * inside) one outer step can take seconds, so look here too. */
-    gd_status_t st = gd_budget_check(q->budget, "quadrature", err);
+    gd_status_t st = gd_budget_check(q->budget, "cBVI area integral", err);
     if (st != GD_OK)
         return st;
     double ph[3][2];
-    gd_gait_eval(q->gait, seg, s, 1, ph);
+    gd_gait_eval(q->gait, q->piece_seg ? q->piece_seg[seg] : seg, s, 1, ph);
     memset(out, 0, 3 * sizeof *out);
     if (ph[1][1] == 0 || ph[0][0] == q->r1)
         return GD_OK;
     inner_data_t in = {q, ph[0][1]};
     double a = fmin(q->r1, ph[0][0]), b = fmax(q->r1, ph[0][0]), P[3];
-    st = gd_quad_gk_pieces(inner_integrand, &in, 1, &a, &b, 1, q->inner_atol, q->inner_rtol,
+    double lo[GD_MINPERT_GRID_MAX + 1], hi[GD_MINPERT_GRID_MAX + 1];
+    size_t np = 0;
+    lo[0] = a;
+    if (q->knot_n > 0) {
+        /* the knots strictly inside (a, b) */
+        long first = (long)ceil((a - q->knot_lo[0]) / q->knot_h[0]);
+        long last = (long)floor((b - q->knot_lo[0]) / q->knot_h[0]);
+        for (long i = first < 0 ? 0 : first; i <= last && i < q->knot_n; i++) {
+            double x = q->knot_lo[0] + (double)i * q->knot_h[0];
+            if (x > lo[np] && x < b) {
+                hi[np] = x;
+                lo[++np] = x;
+            }
+        }
+    }
+    hi[np++] = b;
+    st = gd_quad_gk_pieces(inner_integrand, &in, np, lo, hi, 1, q->inner_atol, q->inner_rtol,
                            q->budget, P, NULL, NULL, err);
     if (st != GD_OK)
         return st;
@@ -690,15 +859,20 @@ gd_status_t gd_displacement_area_integral_green(const gd_model_t *model, const g
     gd_gait_reference_point(gait, ref);
     double v2 = phi2_variation(gait);
     quad_data_t q = {model, frame, gait, budget, bracket_sign, ref[0],
-                     tol.atol / (4 * (1 + v2)), tol.rtol / 4};
+                     tol.atol / (4 * (1 + v2)), tol.rtol / 4, {0, 0}, {0, 0}, 0, NULL};
+    frame_knots(frame, &q);
     double *lo, *hi;
-    gd_status_t st = gait_pieces(gait, &lo, &hi, err);
+    size_t *seg_of = NULL, np = gait->nseg;
+    gd_status_t st = q.knot_n > 0 ? knot_pieces(gait, &q, &lo, &hi, &seg_of, &np, err)
+                                  : gait_pieces(gait, &lo, &hi, err);
     if (st != GD_OK)
         return st;
-    st = gd_quad_gk_pieces(green_integrand, &q, gait->nseg, lo, hi, pieces_split(gait),
+    q.piece_seg = seg_of;
+    st = gd_quad_gk_pieces(green_integrand, &q, np, lo, hi, seg_of ? 1 : pieces_split(gait),
                            tol.atol / 2, tol.rtol / 2, budget, integral, NULL, NULL, err);
     free(lo);
     free(hi);
+    free(seg_of);
     return st;
 }
 
@@ -755,7 +929,7 @@ gd_status_t gd_displacement_cbvi(const gd_model_t *model, const gd_frame_t *fram
     gd_budget_progress(budget, 0.0, "cbvi");
     gd_status_t st = gd_displacement_area_integral(model, frame, gait, 1.0, tol, budget, I, err);
     if (st != GD_OK)
-        return st;
+        return name_method(st, "cBVI area integral", err);
     gd_budget_progress(budget, 1.0, "cbvi");
     if (twist)
         memcpy(twist, I, sizeof I);

@@ -602,9 +602,15 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
     srv_job_t *j = rq->job;
     srv_job_state_t st = srv_job_state(j);
     rq->cache = "MISS";
-    if (st == SRV_JOB_EXPIRED)
+    if (st == SRV_JOB_EXPIRED) {
+        const char *running = srv_phase_words(srv_job_phase(j));
+        if (running)
+            return problem(c, rq, API_PROBLEM_DEADLINE_EXCEEDED, NULL, NULL,
+                           "the computation did not finish within %ld ms (running: %s)",
+                           cfg.deadline_ms, running);
         return problem(c, rq, API_PROBLEM_DEADLINE_EXCEEDED, NULL, NULL,
                        "the computation did not finish within %ld ms", cfg.deadline_ms);
+    }
     if (st == SRV_JOB_CANCELLED)
         return problem(c, rq, API_PROBLEM_SHUTTING_DOWN, "Retry-After", "5",
                        "the daemon is shutting down; the computation was cancelled");

@@ -836,8 +836,14 @@ static void item_finish(srv_job_t *task)
         atomic_store(&task->cancel, 1);
         api_error_t err;
         api_error_init(&err);
-        api_error_set(&err, API_PROBLEM_DEADLINE_EXCEEDED, NULL,
-                      "the item did not finish within %ld ms (--deadline-ms)", cfg.deadline_ms);
+        const char *running = srv_phase_words(it->phase);
+        if (running)
+            api_error_set(&err, API_PROBLEM_DEADLINE_EXCEEDED, NULL,
+                          "the item did not finish within %ld ms (--deadline-ms; running: %s)",
+                          cfg.deadline_ms, running);
+        else
+            api_error_set(&err, API_PROBLEM_DEADLINE_EXCEEDED, NULL,
+                          "the item did not finish within %ld ms (--deadline-ms)", cfg.deadline_ms);
         it->problem = problem_text(&err);
         item_done(j, it, IT_FAILED);
     } else {

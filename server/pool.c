@@ -51,6 +51,32 @@ static struct timespec mono_ts(double t)
     return ts;
 }
 
+/* The budget's progress callback of a job nobody else watches: the phase
+ * only (background items install their own, server/jobs.c). */
+static void record_phase(void *user, double fraction, const char *phase)
+{
+    (void)fraction;
+    srv_job_t *j = user;
+    if (phase)
+        atomic_store_explicit(&j->phase, phase, memory_order_relaxed);
+}
+
+const char *srv_job_phase(srv_job_t *job)
+{
+    return atomic_load_explicit(&job->phase, memory_order_relaxed);
+}
+
+const char *srv_phase_words(const char *phase)
+{
+    static const char *const words[][2] = {
+        {"exact", "exact integration"}, {"bvi", "BVI quadrature"}, {"cbvi", "cBVI area integral"},
+    };
+    for (size_t i = 0; phase && i < sizeof words / sizeof words[0]; i++)
+        if (strcmp(phase, words[i][0]) == 0)
+            return words[i][1];
+    return phase;
+}
+
 srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, double deadline,
                        void (*finish)(srv_job_t *), void *conn)
 {
@@ -68,6 +94,9 @@ srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, dou
     atomic_init(&j->cancel, 0);
     j->budget = gd_budget_deadline(deadline);
     j->budget.cancel = &j->cancel;
+    atomic_init(&j->phase, NULL);
+    j->budget.progress = record_phase;
+    j->budget.progress_user = j;
     j->finish = finish;
     j->conn = conn;
     api_error_init(&j->err);

@@ -48,6 +48,10 @@ struct srv_job {
     int background;                 /* an item of an asynchronous job (srv_pool_submit_background) */
     void *item;                     /* background: server/jobs.c's item (conn is NULL) */
     gd_budget_t budget;             /* deadline + &cancel, what run() gets */
+    /* The last progress phase core reported (a static string such as
+     * "exact" or "cbvi"; NULL before any), so an answer given when the
+     * deadline passes can say what was running. */
+    _Atomic(const char *) phase;
     /* Result, valid once state is DONE. */
     char *body;
     size_t body_len;
@@ -76,6 +80,12 @@ srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, dou
                        void (*finish)(srv_job_t *), void *conn);
 void srv_job_ref(srv_job_t *job);
 void srv_job_unref(srv_job_t *job);
+/* The method a progress phase stands for, in words ("exact" -> "exact
+ * integration", "cbvi" -> "cBVI area integral", ...; other phases as
+ * they are), for deadline messages; NULL stays NULL. */
+const char *srv_phase_words(const char *phase);
+/* The last phase the job's computation reported (NULL: none yet). */
+const char *srv_job_phase(srv_job_t *job);
 /* Reads the job's state under the pool lock. */
 srv_job_state_t srv_job_state(srv_job_t *job);
 /* One more client reads this job's answer; 0 when the job is already
