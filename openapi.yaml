@@ -195,6 +195,13 @@ paths:
         winding-number-weighted area integral of DA = dA + [A1, A2] (the bracket sign
         for xi = +A phidot; the paper's dA - [A1, A2] is for xi = -A phidot).  Every
         method works in every frame; "error" is each approximation minus exact.
+        cBVI of loops wider than 2.5 rad in the middle and com_mean frames is summed
+        from the Fourier series of DA on the torus of joint angles (closed forms for
+        circles, ellipses, squares and linear polylines): its cost does not grow with
+        the amplitude.  Where only the direct area quadrature applies (the
+        minimum-perturbation frame, a smooth gait too long for the series' boundary
+        sum), a loop wider than 2 pi is a 422 limit_exceeded naming cBVI.  A 504's
+        detail names the method that was running.
         Computed in the worker pool and cached.
 
         With "costs": true the answer also carries what the gait costs under the

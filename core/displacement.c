@@ -831,6 +831,27 @@ static double gait_extent(const gd_gait_t *gait)
     return fmax(hi[0] - lo[0], hi[1] - lo[1]);
 }
 
+/* DA at 64 points a segment (and every polyline vertex): the first failure
+ * (a point outside a grid frame's region) or GD_OK. */
+static gd_status_t probe_gait(const gd_model_t *model, const gd_frame_t *frame,
+                              const gd_gait_t *gait, gd_error_t *err)
+{
+    gd_curv_t cv;
+    gd_status_t st = GD_OK;
+    for (size_t i = 0; st == GD_OK && gait->kind == GD_GAIT_POLYLINE && i < gait->npoints; i++)
+        st = gd_curvature_eval(model, frame, gait->points[i], 0, &cv, err);
+    for (size_t seg = 0; st == GD_OK && seg < gait->nseg; seg++) {
+        double s0, s1;
+        gd_gait_segment_range(gait, seg, &s0, &s1);
+        for (int j = 0; st == GD_OK && j < 64; j++) {
+            double ph[3][2];
+            gd_gait_eval(gait, seg, s0 + (s1 - s0) * j / 64.0, 0, ph);
+            st = gd_curvature_eval(model, frame, ph[0], 0, &cv, err);
+        }
+    }
+    return st;
+}
+
 /* The Green quadrature below (Gauss-Kronrod inside Gauss-Kronrod) costs
  * about the square of the number of DA oscillations the loop spans:
  * measured for Purcell's centred circle, 3.5 ms at amplitude 1, 38 ms at 3,
@@ -904,6 +925,11 @@ gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_fram
         tried_fourier = 1;
     }
     if (extent > GD_CBVI_DIRECT_MAX_EXTENT) {
+        /* a loop that leaves the frame's region fails for that reason
+         * (outside the region), not for its size */
+        gd_status_t st = probe_gait(model, frame, gait, err);
+        if (st != GD_OK)
+            return st;
         const char *name = frame && frame->name ? frame->name : "middle";
         if (tried_fourier)
             return gd_error_set(err, GD_ELIMIT, NULL,

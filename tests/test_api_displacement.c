@@ -142,6 +142,77 @@ static void test_matches_core(void **state)
     td_response_free(&r);
 }
 
+/* cBVI of loops of any size (core/cbvi_fourier.c): circles of amplitude 20
+ * and 60, a square and an ellipse of 60 answer 200 with core's doubles
+ * (compared exactly with the in-process call); a loop wider than 2 pi where
+ * only the direct quadrature applies (minimum perturbation over +-6 rad)
+ * and a spline loop too long for the Fourier boundary sum are 422s naming
+ * cBVI and the gait. */
+static void test_cbvi_large_loops(void **state)
+{
+    (void)state;
+    const double amps[2] = {20, 60};
+    for (int k = 0; k < 2; k++) {
+        char body[256];
+        snprintf(body, sizeof body,
+                 "{" PURCELL ", \"methods\": [\"cbvi\"], \"gait\": {\"type\": \"circle\","
+                 " \"amplitude\": %g, \"phase\": 0.7853981633974483}}", amps[k]);
+        td_response_t r;
+        json_t *j = post_ok("/v1/displacement", body, &r);
+        gd_gait_t g;
+        gd_error_t e;
+        gd_error_init(&e);
+        double c[2] = {0, 0}, tw[3], cb[3];
+        assert_int_equal(gd_gait_circle(&g, amps[k], c, M_PI / 4, GD_DIR_CCW, &e), GD_OK);
+        assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, NULL, tw, cb, &e), GD_OK);
+        assert_true(getnum(j, "cbvi", "x") == cb[0] && getnum(j, "cbvi", "y") == cb[1] &&
+                    getnum(j, "cbvi", "theta") == cb[2]);
+        assert_true(getnum(j, "cbvi_twist", "x") == tw[0]);
+        /* the mean of DA times the area dominates: x grows like a^2 */
+        assert_true(fabs(tw[0]) > 0.02 * amps[k] * amps[k]);
+        gd_gait_free(&g);
+        json_decref(j);
+        td_response_free(&r);
+    }
+    const char *bodies[2] = {
+        "{" PURCELL ", \"frame\": \"com_mean\", \"methods\": [\"cbvi\"],"
+        " \"gait\": {\"type\": \"square\", \"half_width\": 60, \"center\": [0.3, -0.2]}}",
+        "{\"model\": {\"preset\": \"perfect_fluid_eta_1_3\"}, \"methods\": [\"bvi\", \"cbvi\"],"
+        " \"gait\": {\"type\": \"ellipse\", \"radii\": [60, 30], \"rotation\": 0.3,"
+        " \"direction\": \"cw\"}}"};
+    for (int k = 0; k < 2; k++) {
+        td_response_t r;
+        json_t *j = post_ok("/v1/displacement", bodies[k], &r);
+        double th = getnum(j, "cbvi_twist", "theta");
+        getnum(j, "cbvi", "x");
+        getnum(j, "cbvi", "y");
+        /* Stokes: the theta of the area integral is the BVI's */
+        if (k == 1)
+            assert_true(fabs(th - getnum(j, "bvi", "theta")) < 1e-9 * (1 + fabs(th)));
+        json_decref(j);
+        td_response_free(&r);
+    }
+    const char *refused[2] = {
+        "{" PURCELL ", \"frame\": \"minimum_perturbation\", \"frame_options\": {\"region\":"
+        " {\"phi1\": [-6, 6], \"phi2\": [-6, 6]}}, \"methods\": [\"cbvi\"],"
+        " \"gait\": {\"type\": \"circle\", \"amplitude\": 3.5}}",
+        "{" PURCELL ", \"frame\": \"com_mean\", \"methods\": [\"cbvi\"], \"gait\":"
+        " {\"type\": \"polyline\", \"interpolation\": \"spline\", \"points\": [[20, 0],"
+        " [12, 16], [-5, 19], [-18, 8], [-18, -8], [-5, -19], [12, -16]]}}"};
+    for (int k = 0; k < 2; k++) {
+        td_response_t r;
+        assert_int_equal(td_post_json(&daemon_, "/v1/displacement", refused[k], &r), 0);
+        json_t *p = td_assert_problem(&r, 422, "/gait");
+        const char *detail = json_string_value(json_object_get(p, "detail"));
+        assert_non_null(detail);
+        if (!strstr(detail, "cBVI"))
+            fail_msg("detail \"%s\" does not name cBVI", detail);
+        assert_non_null(strstr(json_string_value(json_object_get(p, "type")), "limit_exceeded"));
+        json_decref(p);
+        td_response_free(&r);
+    }
+}
+
 static void test_cache_and_equivalent_inputs(void **state)
 {
     (void)state;
@@ -409,6 +480,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_gait_type),
         cmocka_unit_test(test_matches_core),
+        cmocka_unit_test(test_cbvi_large_loops),
         cmocka_unit_test(test_cache_and_equivalent_inputs),
         cmocka_unit_test(test_bad_displacement_inputs),
         cmocka_unit_test(test_tolerance_floor_reported),
