@@ -10,6 +10,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "internal/conn_outer.h"
 #include "internal/frame_jets.h"
 #include "internal/linalg3.h"
 #include "internal/three_link.h"
@@ -108,22 +109,38 @@ static void outer_derivs(const double ad[3][3], const double dad[3][3], const do
     }
 }
 
-static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], const double phi[2],
-                                 int order, double a[GD_NDERIV][3][2], gd_error_t *err)
+void gd_connection_outer_jet(const gd_model_t *m, const double k[3][3], int link, double angle,
+                             int order, gd_outer_jet_t *out)
+{
+    double lr = m->links[0], lm = m->links[1], lf = m->links[2];
+    double c = cos(angle), s = sin(angle);
+    out->order = order;
+    if (link == GD_LINK_REAR) {
+        const double adr[3][3] = {{c, -s, lm / 2 * s}, {s, c, -(lr / 2 + lm / 2 * c)}, {0, 0, 1}};
+        const double dadr[3][3] = {{-s, -c, lm / 2 * c}, {c, -s, lm / 2 * s}, {0, 0, 0}};
+        const double cr[3][3] = {{0, 0, 0}, {0, 0, -lr / 2}, {0, 0, 1}};
+        const double br[3] = {0, lr / 2, -1};
+        outer_derivs(adr, dadr, cr, k[0], br, order, out->m, out->b);
+    } else {
+        const double adf[3][3] = {{c, s, lm / 2 * s}, {-s, c, lf / 2 + lm / 2 * c}, {0, 0, 1}};
+        const double dadf[3][3] = {{-s, c, lm / 2 * c}, {-c, -s, -lm / 2 * s}, {0, 0, 0}};
+        const double cf[3][3] = {{0, 0, 0}, {0, 0, lf / 2}, {0, 0, 1}};
+        const double bf[3] = {0, lf / 2, 1};
+        outer_derivs(adf, dadf, cf, k[2], bf, order, out->m, out->b);
+    }
+}
+
+/* curl_only (order 1): only the partials DA needs at order 0, dA2/dphi1
+ * and dA1/dphi2; each (partial, column) is its own solve, so skipping the
+ * other two changes no bit of these. */
+static gd_status_t middle_from_outer(const gd_model_t *m, const double k[3][3],
+                                     const gd_outer_jet_t *rear, const gd_outer_jet_t *front,
+                                     const double phi[2], int order, int curl_only,
+                                     double a[GD_NDERIV][3][2], gd_error_t *err)
 {
     static const int binom[4][4] = {{1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}};
-    double lr = m->links[0], lm = m->links[1], lf = m->links[2];
-    double c1 = cos(phi[0]), s1 = sin(phi[0]), c2 = cos(phi[1]), s2 = sin(phi[1]);
-    const double adr[3][3] = {{c1, -s1, lm / 2 * s1}, {s1, c1, -(lr / 2 + lm / 2 * c1)}, {0, 0, 1}};
-    const double dadr[3][3] = {{-s1, -c1, lm / 2 * c1}, {c1, -s1, lm / 2 * s1}, {0, 0, 0}};
-    const double cr[3][3] = {{0, 0, 0}, {0, 0, -lr / 2}, {0, 0, 1}};
-    const double adf[3][3] = {{c2, s2, lm / 2 * s2}, {-s2, c2, lf / 2 + lm / 2 * c2}, {0, 0, 1}};
-    const double dadf[3][3] = {{-s2, c2, lm / 2 * c2}, {-c2, -s2, -lm / 2 * s2}, {0, 0, 0}};
-    const double cf[3][3] = {{0, 0, 0}, {0, 0, lf / 2}, {0, 0, 1}};
-    const double br[3] = {0, lr / 2, -1}, bf[3] = {0, lf / 2, 1};
-    double mr[4][3][3], mf[4][3][3], vr[4][3], vf[4][3];
-    outer_derivs(adr, dadr, cr, k[0], br, order, mr, vr);
-    outer_derivs(adf, dadf, cf, k[2], bf, order, mf, vf);
+    const double (*mr)[3][3] = rear->m, (*mf)[3][3] = front->m;
+    const double (*vr)[3] = rear->b, (*vf)[3] = front->b;
     double m0[3][3];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
@@ -136,6 +153,8 @@ static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], cons
     for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
         int a1 = gd_jet_pow1[p], a2 = gd_jet_pow2[p];
         for (int c = 0; c < 2; c++) {
+            if (curl_only && p > 0 && c != a1)
+                continue;
             double rhs[3], x[3];
             for (int i = 0; i < 3; i++) {
                 /* d^a of column c of B: b_r depends on phi1 only, b_f on phi2 only */
@@ -162,6 +181,35 @@ static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], cons
         }
     }
     return GD_OK;
+}
+
+gd_status_t gd_connection_middle_from_outer(const gd_model_t *m, const double k[3][3],
+                                            const gd_outer_jet_t *rear,
+                                            const gd_outer_jet_t *front, const double phi[2],
+                                            int order, double a[GD_NDERIV][3][2],
+                                            gd_error_t *err)
+{
+    return middle_from_outer(m, k, rear, front, phi, order, 0, a, err);
+}
+
+gd_status_t gd_connection_middle_curl(const gd_model_t *m, const double k[3][3],
+                                      const gd_outer_jet_t *rear, const gd_outer_jet_t *front,
+                                      const double phi[2], double a[GD_NDERIV][3][2],
+                                      gd_error_t *err)
+{
+    return middle_from_outer(m, k, rear, front, phi, 1, 1, a, err);
+}
+
+/* The outer links' parts at phi1 and phi2, then the solve: the same
+ * operations, in the same order, as a grid that tabulates the parts once per
+ * node of each axis (core/height.c), so both give the same bits. */
+static gd_status_t middle_derivs(const gd_model_t *m, const double k[3][3], const double phi[2],
+                                 int order, double a[GD_NDERIV][3][2], gd_error_t *err)
+{
+    gd_outer_jet_t rear, front;
+    gd_connection_outer_jet(m, k, GD_LINK_REAR, phi[0], order, &rear);
+    gd_connection_outer_jet(m, k, GD_LINK_FRONT, phi[1], order, &front);
+    return gd_connection_middle_from_outer(m, k, &rear, &front, phi, order, a, err);
 }
 
 gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "curvature.h"
+#include "internal/curvature_parts.h"
 
 typedef struct {
     double v, g[2], h[3];      /* value, d/dphi1, d/dphi2, d11, d12, d22 */
@@ -120,32 +121,68 @@ static void pj_bracket(const pj_t a[3], const pj_t b[3], pj_t out[3])
     memset(&out[2], 0, sizeof out[2]);
 }
 
-gd_status_t gd_curvature_eval_signed(const gd_model_t *model, const gd_frame_t *frame,
-                                     const double phi[2], int order, double bracket_sign,
-                                     gd_curv_t *out, gd_error_t *err)
+/* Order 0 on plain doubles: the value parts of the jet arithmetic below,
+ * operation for operation (pj_add's a + sb b, pj_mul's a b, the bracket's
+ * zero theta row), so the bits are those of the jet path; a grid of values
+ * (core/height.c) spends most of its time here. */
+static gd_status_t curvature_value(const gd_model_t *model, const gd_frame_t *frame,
+                                   const double phi[2], double bracket_sign, int covariant,
+                                   const gd_conn_t *conn, gd_curv_t *out, gd_error_t *err)
 {
-    if (order < 0 || order > GD_CURV_MAX_ORDER)
-        return gd_error_set(err, GD_EINVAL, NULL, "curvature order must be 0..%d",
-                            GD_CURV_MAX_ORDER);
-    int middle = !frame || frame->kind == GD_FRAME_MIDDLE;
-    /* The full curvature (bracket_sign +1) is covariant, so it is built in the
-     * middle frame and moved by Ad(beta^-1); dA alone (or any other bracket
-     * weight) is not, so it is taken from the frame's own connection A'. */
-    int covariant = !middle && bracket_sign == 1.0;
-    gd_conn_t conn;
-    memset(&conn, 0, sizeof conn);
-    gd_status_t st = gd_connection_eval(model, covariant ? NULL : frame, phi, order + 1, &conn, err);
-    if (st != GD_OK)
-        return st;
+    const double (*A)[2] = conn->A[0];
+    double br[3] = {A[1][0] * A[2][1] + -1.0 * (A[2][0] * A[1][1]),
+                    A[2][0] * A[0][1] + -1.0 * (A[0][0] * A[2][1]), 0};
+    double da[3], H[3];
+    for (int r = 0; r < 3; r++) {
+        /* row-wise curl: dA2/dphi1 - dA1/dphi2 */
+        double curl = conn->A[1][r][1] + -1.0 * conn->A[2][r][0];
+        da[r] = curl + bracket_sign * br[r];
+    }
+    if (!covariant) {
+        memcpy(H, da, sizeof H);
+    } else {
+        gd_beta_t beta;
+        memset(&beta, 0, sizeof beta);
+        gd_status_t st = gd_frame_beta(model, frame, phi, 0, &beta, err);
+        if (st != GD_OK)
+            return st;
+        double px = beta.b[GD_D0][0], py = beta.b[GD_D0][1], th = beta.b[GD_D0][2];
+        double c = cos(th), s = sin(th);
+        double wx = da[0] + -1.0 * (da[2] * py);
+        double wy = da[1] + 1.0 * (da[2] * px);
+        H[0] = c * wx + 1.0 * (s * wy);
+        H[1] = c * wy + -1.0 * (s * wx);
+        H[2] = da[2];
+    }
+    memset(out, 0, sizeof *out);
+    for (int r = 0; r < 3; r++) {
+        out->H[r] = H[r];
+        if (!isfinite(out->H[r]))
+            return gd_error_set(err, GD_ESINGULAR, NULL,
+                                "curvature is not finite at (%.6g, %.6g)", phi[0], phi[1]);
+    }
+    return GD_OK;
+}
+
+/* DA from a connection already evaluated to order + 1: in `frame` itself
+ * (covariant 0) or in the middle frame, then moved by Ad(beta^-1) (1). */
+static gd_status_t curvature_from_conn(const gd_model_t *model, const gd_frame_t *frame,
+                                       const double phi[2], int order, double bracket_sign,
+                                       int covariant, const gd_conn_t *conn, gd_curv_t *out,
+                                       gd_error_t *err)
+{
+    gd_status_t st;
+    if (order == 0)
+        return curvature_value(model, frame, phi, bracket_sign, covariant, conn, out, err);
     pj_t a1[3], a2[3], br[3], da[3];
     for (int r = 0; r < 3; r++) {
-        a1[r] = conn_jet(&conn, r, 0, 0, 0, order);
-        a2[r] = conn_jet(&conn, r, 1, 0, 0, order);
+        a1[r] = conn_jet(conn, r, 0, 0, 0, order);
+        a2[r] = conn_jet(conn, r, 1, 0, 0, order);
     }
     pj_bracket(a1, a2, br);
     for (int r = 0; r < 3; r++) {
         /* row-wise curl: dA2/dphi1 - dA1/dphi2 */
-        pj_t curl = pj_add(conn_jet(&conn, r, 1, 1, 0, order), conn_jet(&conn, r, 0, 0, 1, order), -1);
+        pj_t curl = pj_add(conn_jet(conn, r, 1, 1, 0, order), conn_jet(conn, r, 0, 0, 1, order), -1);
         da[r] = pj_add(curl, br[r], bracket_sign);
     }
     pj_t H[3];
@@ -181,6 +218,34 @@ gd_status_t gd_curvature_eval_signed(const gd_model_t *model, const gd_frame_t *
                                 "curvature is not finite at (%.6g, %.6g)", phi[0], phi[1]);
     }
     return GD_OK;
+}
+
+gd_status_t gd_curvature_eval_signed(const gd_model_t *model, const gd_frame_t *frame,
+                                     const double phi[2], int order, double bracket_sign,
+                                     gd_curv_t *out, gd_error_t *err)
+{
+    if (order < 0 || order > GD_CURV_MAX_ORDER)
+        return gd_error_set(err, GD_EINVAL, NULL, "curvature order must be 0..%d",
+                            GD_CURV_MAX_ORDER);
+    int middle = !frame || frame->kind == GD_FRAME_MIDDLE;
+    /* The full curvature (bracket_sign +1) is covariant, so it is built in the
+     * middle frame and moved by Ad(beta^-1); dA alone (or any other bracket
+     * weight) is not, so it is taken from the frame's own connection A'. */
+    int covariant = !middle && bracket_sign == 1.0;
+    gd_conn_t conn;
+    memset(&conn, 0, sizeof conn);
+    gd_status_t st = gd_connection_eval(model, covariant ? NULL : frame, phi, order + 1, &conn, err);
+    if (st != GD_OK)
+        return st;
+    return curvature_from_conn(model, frame, phi, order, bracket_sign, covariant, &conn, out, err);
+}
+
+gd_status_t gd_curvature_from_middle(const gd_model_t *model, const gd_frame_t *frame,
+                                     const double phi[2], int order, const gd_conn_t *middle,
+                                     gd_curv_t *out, gd_error_t *err)
+{
+    int covariant = frame && frame->kind != GD_FRAME_MIDDLE;
+    return curvature_from_conn(model, frame, phi, order, 1.0, covariant, middle, out, err);
 }
 
 gd_status_t gd_curvature_eval(const gd_model_t *model, const gd_frame_t *frame,

@@ -8,7 +8,10 @@
 #include <string.h>
 
 #include "curvature.h"
+#include "internal/conn_outer.h"
+#include "internal/curvature_parts.h"
 #include "internal/sparse.h"
+#include "internal/three_link.h"
 
 double gd_axis_node(const gd_axis_t *a, int i)
 {
@@ -61,6 +64,29 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
                                     nx, ny);
             }
         }
+    /* The connection's outer-link parts depend on one joint angle each
+     * (internal/conn_outer.h): tabulated once per axis node, so a node of
+     * the plane costs one LU and the four solves of A and the two partials
+     * DA needs (the curl's), then DA. */
+    if ((st = gd_model_validate(model, err)) != GD_OK) {
+        gd_height_grid_free(out);
+        return st;
+    }
+    double k[3][3];
+    gd_model_tensors(model, k);
+    gd_outer_jet_t *rear = malloc(nx * sizeof *rear), *front = malloc(ny * sizeof *front);
+    if (!rear || !front) {
+        free(rear);
+        free(front);
+        gd_height_grid_free(out);
+        return gd_error_set(err, GD_ENOMEM, "grid", "out of memory for a %zu x %zu grid", nx, ny);
+    }
+    for (size_t i = 0; i < nx; i++)
+        gd_connection_outer_jet(model, k, GD_LINK_REAR, gd_axis_node(&axis[0], (int)i), 1,
+                                &rear[i]);
+    for (size_t j = 0; j < ny; j++)
+        gd_connection_outer_jet(model, k, GD_LINK_FRONT, gd_axis_node(&axis[1], (int)j), 1,
+                                &front[j]);
     for (size_t j = 0; j < ny && st == GD_OK; j++) {
         if ((st = gd_budget_check(budget, "computing height functions", err)) != GD_OK)
             break;
@@ -68,8 +94,12 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
         double phi[2] = {0, gd_axis_node(&axis[1], (int)j)};
         for (size_t i = 0; i < nx; i++) {
             phi[0] = gd_axis_node(&axis[0], (int)i);
+            gd_conn_t conn;
+            conn.order = 1;
             gd_curv_t cv;
-            st = gd_curvature_eval(model, frame, phi, 0, &cv, err);
+            st = gd_connection_middle_curl(model, k, &rear[i], &front[j], phi, conn.A, err);
+            if (st == GD_OK)
+                st = gd_curvature_from_middle(model, frame, phi, 0, &conn, &cv, err);
             if (st != GD_OK)
                 break;
             for (int c = 0; c < 3; c++)
@@ -85,6 +115,8 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
                 break;
         }
     }
+    free(rear);
+    free(front);
     if (st != GD_OK)
         gd_height_grid_free(out);
     else

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -47,6 +48,51 @@ static void fd_curvature(const gd_model_t *m, const gd_frame_t *fr, const double
         double d2A1 = (c[2].A[GD_D0][r][0] - c[3].A[GD_D0][r][0]) / (2 * h);
         out[r] = d1A2 - d2A1 + br[r];
     }
+}
+
+/* The grid tabulates the outer links' parts once per axis node and solves
+ * only what DA needs; gd_curvature_eval evaluates the whole connection at
+ * each shape.  Both are the same operations on the same doubles, so every
+ * grid value must equal the point evaluation bit for bit (and the order-0
+ * value path must equal the value of the order-1 jet path), for both models,
+ * unequal outer links (no symmetry to lean on), the middle and com_mean
+ * frames and a skewed, unsymmetric grid. */
+static void test_grid_equals_point_evaluation(void **state)
+{
+    (void)state;
+    const gd_model_t skew = {.desc = &gd_model_purcell, .links = {0.7, 1.3, 1.1},
+                             .params = {1, 2.5}};
+    const gd_model_t *models[] = {&purcell, &fluid3, &skew};
+    const gd_frame_t frames[] = {{.kind = GD_FRAME_MIDDLE}, {.kind = GD_FRAME_COM_MEAN}};
+    gd_axis_t ax[2] = {{-2.9, 2.3, 23}, {-1.7, 3.1, 19}};
+    gd_error_t err;
+    gd_error_init(&err);
+    long compared = 0;
+    for (size_t m = 0; m < sizeof models / sizeof *models; m++)
+        for (size_t f = 0; f < sizeof frames / sizeof *frames; f++) {
+            gd_height_grid_t g;
+            assert_int_equal(gd_height_grid(models[m], &frames[f], ax, 7, NULL, &g, &err), GD_OK);
+            for (int j = 0; j < ax[1].count; j++)
+                for (int i = 0; i < ax[0].count; i++) {
+                    double phi[2] = {gd_axis_node(&ax[0], i), gd_axis_node(&ax[1], j)};
+                    gd_curv_t c0, c1;
+                    assert_int_equal(gd_curvature_eval(models[m], &frames[f], phi, 0, &c0, &err),
+                                     GD_OK);
+                    assert_int_equal(gd_curvature_eval(models[m], &frames[f], phi, 1, &c1, &err),
+                                     GD_OK);
+                    for (int c = 0; c < 3; c++) {
+                        double v = g.H[c][(size_t)j * (size_t)ax[0].count + (size_t)i];
+                        if (memcmp(&v, &c0.H[c], sizeof v) != 0 ||
+                            memcmp(&c0.H[c], &c1.H[c], sizeof v) != 0)
+                            fail_msg("model %zu frame %zu H[%d] at (%g, %g): grid %.17g, point "
+                                     "%.17g, order 1 %.17g", m, f, c, phi[0], phi[1], v,
+                                     c0.H[c], c1.H[c]);
+                        compared++;
+                    }
+                }
+            gd_height_grid_free(&g);
+        }
+    assert_int_equal(compared, 3L * 2 * 23 * 19 * 3);
 }
 
 /* Grid values (exact derivatives) vs central differences: the difference
@@ -353,6 +399,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_grid_vs_fd),
+        cmocka_unit_test(test_grid_equals_point_evaluation),
         cmocka_unit_test(test_stokes),
         cmocka_unit_test(test_purcell_topology),
         cmocka_unit_test(test_fluid_topology),
