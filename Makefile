@@ -35,7 +35,7 @@ endif
 
 CORE_SRC    := $(wildcard core/*.c)
 # Vendored code (third_party/, each with its licence) is built into the library that uses it.
-API_SRC     := $(wildcard api/*.c) third_party/ryu/d2s.c
+API_SRC     := $(wildcard api/*.c)
 SERVER_SRC  := $(filter-out server/main.c,$(wildcard server/*.c))
 SUPPORT_SRC := $(wildcard tests/support/*.c)
 TEST_SRC    := $(wildcard tests/test_*.c)

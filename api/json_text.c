@@ -1,18 +1,36 @@
 /* json_text: shortest round-trip numbers and compact JSON text for answers
- * (see json_text.h).  Ryu gives the shortest decimal digits as
- * "d.dddE[-]x"; rewriting that into JSON costs a few dozen nanoseconds and
- * keeps the vendored code untouched. */
+ * (see json_text.h).  Ryu's d2d gives the shortest decimal mantissa and
+ * exponent; the JSON text is written from them directly.  d2d is static in
+ * the vendored d2s.c, so this file includes d2s.c (unmodified) rather than
+ * linking it: going through its "d.dddE[-]x" text and rewriting it cost
+ * about twice the conversion itself. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "json_text.h"
-#include "ryu/ryu.h"
+#include "ryu/d2s.c"
 
 /* Decimal exponents written in fixed notation, as "%.17g" chooses. */
 #define FIXED_EXP_MIN (-4)
 #define FIXED_EXP_MAX 16
+
+/* Writes e (|e| < 1000) in decimal; returns the length. */
+static size_t put_exponent(char *o, int e)
+{
+    size_t n = 0;
+    if (e < 0) {
+        o[n++] = '-';
+        e = -e;
+    }
+    if (e >= 100)
+        o[n++] = (char)('0' + e / 100);
+    if (e >= 10)
+        o[n++] = (char)('0' + e / 10 % 10);
+    o[n++] = (char)('0' + e % 10);
+    return n;
+}
 
 size_t api_format_double(double x, char *out)
 {
@@ -20,54 +38,85 @@ size_t api_format_double(double x, char *out)
         memcpy(out, "null", 5);
         return 4;
     }
-    char sci[32];
-    int n = d2s_buffered_n(x, sci);
-    sci[n] = '\0';
-    /* sci: [-]D[.DDD]E[-]X */
-    const char *p = sci;
-    size_t o = 0;
-    if (*p == '-') {
-        out[o++] = '-';
-        p++;
+    /* Ryu's own first steps (d2s_buffered_n), stopping at the decimal
+     * mantissa and exponent instead of its "D.DDDE-X" text */
+    const uint64_t bits = double_to_bits(x);
+    const uint64_t ieee_mantissa = bits & ((1ull << DOUBLE_MANTISSA_BITS) - 1);
+    const uint32_t ieee_exponent =
+        (uint32_t)((bits >> DOUBLE_MANTISSA_BITS) & ((1u << DOUBLE_EXPONENT_BITS) - 1));
+    char *o = out;
+    if (bits >> 63)
+        *o++ = '-';
+    if (ieee_exponent == 0 && ieee_mantissa == 0) {
+        memcpy(o, "0.0", 4);
+        return (size_t)(o + 3 - out);
     }
-    char digits[20];
-    int nd = 0;
-    for (; *p && *p != 'E'; p++)
-        if (*p != '.')
-            digits[nd++] = *p;
-    int exp10 = *p == 'E' ? atoi(p + 1) : 0;
-    /* Ryu writes zero as 0E0; so does this path ("0.0"). */
-    if (exp10 < FIXED_EXP_MIN || exp10 > FIXED_EXP_MAX) {
-        out[o++] = digits[0];
-        if (nd > 1) {
-            out[o++] = '.';
-            memcpy(out + o, digits + 1, (size_t)(nd - 1));
-            o += (size_t)(nd - 1);
+    floating_decimal_64 v;
+    if (d2d_small_int(ieee_mantissa, ieee_exponent, &v)) {
+        for (;;) {
+            const uint64_t q = div10(v.mantissa);
+            if ((uint32_t)v.mantissa - 10 * (uint32_t)q != 0)
+                break;
+            v.mantissa = q;
+            ++v.exponent;
         }
-        o += (size_t)sprintf(out + o, "e%d", exp10);
-        return o;
-    }
-    if (exp10 < 0) {
-        out[o++] = '0';
-        out[o++] = '.';
-        for (int z = -1; z > exp10; z--)
-            out[o++] = '0';
-        memcpy(out + o, digits, (size_t)nd);
-        o += (size_t)nd;
     } else {
-        int before = exp10 + 1; /* digits before the point */
-        for (int i = 0; i < before; i++)
-            out[o++] = i < nd ? digits[i] : '0';
-        out[o++] = '.';
-        if (nd > before) {
-            memcpy(out + o, digits + before, (size_t)(nd - before));
-            o += (size_t)(nd - before);
-        } else {
-            out[o++] = '0';
-        }
+        v = d2d(ieee_mantissa, ieee_exponent);
     }
-    out[o] = '\0';
-    return o;
+    int nd = (int)decimalLength17(v.mantissa);
+    char dig[18];
+    uint64_t q = v.mantissa;
+    int i = nd;
+    for (; q >= 100; q /= 100) {
+        /* two digits at a time, from Ryu's table of "00".."99" */
+        i -= 2;
+        memcpy(dig + i, DIGIT_TABLE + 2 * (q % 100), 2);
+    }
+    if (q >= 10) {
+        i -= 2;
+        memcpy(dig + i, DIGIT_TABLE + 2 * q, 2);
+    } else {
+        dig[--i] = (char)('0' + q);
+    }
+    const char *rest = dig + 1; /* the digits after the first */
+    size_t nrest = (size_t)(nd - 1);
+    int exp10 = v.exponent + nd - 1;
+    if (exp10 < FIXED_EXP_MIN || exp10 > FIXED_EXP_MAX) {
+        *o++ = dig[0];
+        if (nrest) {
+            *o++ = '.';
+            memcpy(o, rest, nrest);
+            o += nrest;
+        }
+        *o++ = 'e';
+        o += put_exponent(o, exp10);
+    } else if (exp10 < 0) {
+        /* 0.000DDD: at most three zeros after the point */
+        memcpy(o, "0.000", 5);
+        o += 1 - exp10;
+        *o++ = dig[0];
+        memcpy(o, rest, nrest);
+        o += nrest;
+    } else if ((size_t)exp10 < nrest) {
+        /* D DDD . DDD */
+        *o++ = dig[0];
+        memcpy(o, rest, (size_t)exp10);
+        o += exp10;
+        *o++ = '.';
+        memcpy(o, rest + exp10, nrest - (size_t)exp10);
+        o += nrest - (size_t)exp10;
+    } else {
+        /* all digits before the point, zeros to fill, ".0" */
+        *o++ = dig[0];
+        memcpy(o, rest, nrest);
+        o += nrest;
+        for (size_t z = nrest; z < (size_t)exp10; z++)
+            *o++ = '0';
+        *o++ = '.';
+        *o++ = '0';
+    }
+    *o = '\0';
+    return (size_t)(o - out);
 }
 
 void api_text_init(api_text_t *t)
