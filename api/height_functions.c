@@ -14,6 +14,7 @@
 #include "height.h"
 #include "minpert.h"
 #include "encode.h"
+#include "json_text.h"
 #include "validate.h"
 
 /* The answer cache keys on this: it carries the minimum-perturbation
@@ -264,7 +265,74 @@ static json_t *zero_set_json(const gd_zero_set_t *z)
     return out;
 }
 
-static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
+/* The grid's values written straight into the answer text (the run_text
+ * path): {"x": [[...], ...], ...} in the order the json_t path uses, each
+ * row's numbers written into one reserved stretch, the budget checked every
+ * few rows so that a deadline ends the encoding too. */
+typedef struct {
+    const gd_height_grid_t *grid;
+    const gd_budget_t *budget;
+    api_error_t *err;
+} height_text_t;
+
+#define ENCODE_CHECK_ROWS 16
+
+static int write_height(api_text_t *t, const void *data)
+{
+    const height_text_t *h = data;
+    const gd_height_grid_t *g = h->grid;
+    size_t nx = (size_t)g->axis[0].count, ny = (size_t)g->axis[1].count;
+    api_text_append(t, "{", 1);
+    int first = 1;
+    for (int c = 0; c < 3; c++) {
+        if (!g->H[c])
+            continue;
+        if (!first)
+            api_text_append(t, ",", 1);
+        first = 0;
+        api_text_string(t, comp_names[c], strlen(comp_names[c]));
+        api_text_append(t, ":[", 2);
+        for (size_t j = 0; j < ny; j++) {
+            if (j % ENCODE_CHECK_ROWS == 0) {
+                gd_error_t ge;
+                gd_error_init(&ge);
+                if (gd_budget_check(h->budget, "encoding height functions", &ge) != GD_OK) {
+                    api_error_from_core(h->err, &ge, NULL);
+                    return 0;
+                }
+            }
+            if (api_text_reserve(t, nx * (API_DOUBLE_TEXT_MAX + 1) + 4) != 0)
+                return 0;
+            char *o = t->data + t->len;
+            if (j)
+                *o++ = ',';
+            *o++ = '[';
+            const double *row = g->H[c] + j * nx;
+            for (size_t i = 0; i < nx; i++) {
+                if (!isfinite(row[i])) {
+                    api_error_set(h->err, API_PROBLEM_INTERNAL, NULL,
+                                  "could not encode the answer (non-finite value?)");
+                    return 0;
+                }
+                if (i)
+                    *o++ = ',';
+                o += api_format_double(row[i], o);
+            }
+            *o++ = ']';
+            *o = '\0';
+            t->len = (size_t)(o - t->data);
+        }
+        api_text_append(t, "]", 1);
+    }
+    api_text_append(t, "}", 1);
+    return !t->failed;
+}
+
+/* The answer.  With height_at (the run_text path) "height" is that
+ * placeholder and the grid is handed to the caller in *grid_out to be
+ * written by write_height; without it the grid goes into json_t. */
+static json_t *run_answer(const void *p, const api_ctx_t *ctx, json_t *height_at,
+                          gd_height_grid_t *grid_out, api_error_t *err)
 {
     const hf_req_t *r = p;
     api_frame_t fr;
@@ -292,15 +360,17 @@ static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
         return NULL;
     }
     int ok = 1;
-    height = json_object();
+    height = height_at ? json_incref(height_at) : json_object();
     zl = r->zero_level ? json_object() : NULL;
     tol_abs = json_object();
     ok = height && tol_abs && (!r->zero_level || zl);
     for (int c = 0, k = 0; ok && c < 3; c++) {
         if (!grid.H[c])
             continue;
-        json_t *g = grid_json(grid.H[c], r->axis);
-        ok = g && json_object_set_new(height, comp_names[c], g) == 0;
+        if (!height_at) {
+            json_t *g = grid_json(grid.H[c], r->axis);
+            ok = g && json_object_set_new(height, comp_names[c], g) == 0;
+        }
         if (!ok || !r->zero_level)
             continue;
         gd_height_fn_t hfn = {.model = &r->model, .frame = &fr.frame, .component = c};
@@ -356,9 +426,54 @@ static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
     json_decref(height);
     json_decref(zl);
     json_decref(tol_abs);
-    gd_height_grid_free(&grid);
+    if (ans && grid_out)
+        *grid_out = grid;
+    else
+        gd_height_grid_free(&grid);
     api_frame_release(&fr);
     return ans;
 }
 
-API_COMPUTE_ENDPOINT(height_functions, "/v1/height-functions", VERSION);
+static json_t *run(const void *p, const api_ctx_t *ctx, api_error_t *err)
+{
+    return run_answer(p, ctx, NULL, NULL, err);
+}
+
+/* The same answer as run(), byte for byte, without json_t for the grid:
+ * a 201 x 201 three-component grid is 121,203 numbers, 2.5 MB of text. */
+static char *run_text(const void *p, const api_ctx_t *ctx, size_t *len, api_error_t *err)
+{
+    json_t *height_at = json_object();
+    if (!height_at) {
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
+        return NULL;
+    }
+    gd_height_grid_t grid;
+    memset(&grid, 0, sizeof grid);
+    json_t *ans = run_answer(p, ctx, height_at, &grid, err);
+    char *text = NULL;
+    if (ans) {
+        api_text_t t;
+        api_text_init(&t);
+        size_t nx = (size_t)grid.axis[0].count, ny = (size_t)grid.axis[1].count, nc = 0;
+        for (int c = 0; c < 3; c++)
+            nc += grid.H[c] != NULL;
+        /* the grid's text, about 20 bytes a number, plus the rest */
+        api_text_reserve(&t, nc * nx * ny * 20 + 4096);
+        height_text_t h = {&grid, ctx ? ctx->budget : NULL, err};
+        api_text_splice_t sp = {height_at, write_height, &h};
+        int ok = api_text_json_splice(&t, ans, &sp, 1);
+        if (ok)
+            text = api_text_finish(&t, len);
+        else
+            api_text_free(&t);
+        if (!text && err->status == 0)
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
+    }
+    json_decref(ans);
+    json_decref(height_at);
+    gd_height_grid_free(&grid);
+    return text;
+}
+
+API_COMPUTE_ENDPOINT(height_functions, "/v1/height-functions", VERSION, .run_text = run_text);

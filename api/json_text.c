@@ -207,8 +207,11 @@ void api_text_string(api_text_t *t, const char *s, size_t n)
     api_text_append(t, "\"", 1);
 }
 
-void api_text_json(api_text_t *t, const json_t *json)
+static int text_json(api_text_t *t, const json_t *json, const api_text_splice_t *sp, size_t nsp)
 {
+    for (size_t k = 0; k < nsp; k++)
+        if (json == sp[k].at)
+            return sp[k].write(t, sp[k].data);
     switch (json_typeof(json)) {
     case JSON_OBJECT: {
         api_text_append(t, "{", 1);
@@ -222,7 +225,8 @@ void api_text_json(api_text_t *t, const json_t *json)
             first = 0;
             api_text_string(t, key, klen);
             api_text_append(t, ":", 1);
-            api_text_json(t, v);
+            if (!text_json(t, v, sp, nsp))
+                return 0;
         }
         api_text_append(t, "}", 1);
         break;
@@ -233,7 +237,8 @@ void api_text_json(api_text_t *t, const json_t *json)
         for (size_t i = 0; i < n; i++) {
             if (i)
                 api_text_append(t, ",", 1);
-            api_text_json(t, json_array_get(json, i));
+            if (!text_json(t, json_array_get(json, i), sp, nsp))
+                return 0;
         }
         api_text_append(t, "]", 1);
         break;
@@ -257,6 +262,18 @@ void api_text_json(api_text_t *t, const json_t *json)
         api_text_append(t, "null", 4);
         break;
     }
+    return 1;
+}
+
+void api_text_json(api_text_t *t, const json_t *json)
+{
+    text_json(t, json, NULL, 0);
+}
+
+int api_text_json_splice(api_text_t *t, const json_t *json, const api_text_splice_t *splices,
+                         size_t n)
+{
+    return text_json(t, json, splices, n);
 }
 
 char *api_text_finish(api_text_t *t, size_t *len)

@@ -44,6 +44,20 @@ void api_text_int(api_text_t *t, long long v);
 void api_text_string(api_text_t *t, const char *s, size_t n);
 /* Appends json compactly, members in their stored order. */
 void api_text_json(api_text_t *t, const json_t *json);
+/* A value written by a function instead of from json_t: large arrays
+ * (grids, samples, point lists) go straight into the text, never through
+ * json_t.  `at` is a placeholder value in the document, matched by
+ * identity (a fresh json_object() is unique); write appends the value's
+ * JSON text and returns 1, or 0 to stop (it records why itself). */
+typedef struct {
+    const json_t *at;
+    int (*write)(api_text_t *t, const void *data);
+    const void *data;
+} api_text_splice_t;
+/* api_text_json with the n placeholders written by their functions; 0 when
+ * one of them returned 0. */
+int api_text_json_splice(api_text_t *t, const json_t *json, const api_text_splice_t *splices,
+                         size_t n);
 /* Hands over the NUL-terminated text (caller frees) and its length; NULL
  * (and the buffer freed) when an allocation failed. */
 char *api_text_finish(api_text_t *t, size_t *len);

@@ -48,6 +48,16 @@ static void solve_scaled(const gd_lu3_t *lu, double s, const double b[3], double
     x[2] *= s;
 }
 
+/* Two solves of solve_scaled at once (gd_lu3_solve2). */
+static void solve_scaled2(const gd_lu3_t *lu, double s, const double b0[3], const double b1[3],
+                          double x0[3], double x1[3])
+{
+    double c0[3] = {b0[0], b0[1], b0[2] * s}, c1[3] = {b1[0], b1[1], b1[2] * s};
+    gd_lu3_solve2(lu, c0, c1, x0, x1);
+    x0[2] *= s;
+    x1[2] *= s;
+}
+
 /* Middle-frame A at order 0: M_bb is symmetric positive definite for valid
  * parameters, but the pivot test still guards against a degenerate input. */
 static gd_status_t middle_value(const gd_model_t *m, const double k[3][3], const double phi[2],
@@ -150,35 +160,49 @@ static gd_status_t middle_from_outer(const gd_model_t *m, const double k[3][3],
     if (!factor_scaled(m0, sc, &lu))
         return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
-    for (int p = 0; p < GD_NDERIV_OF_ORDER(order); p++) {
-        int a1 = gd_jet_pow1[p], a2 = gd_jet_pow2[p];
-        for (int c = 0; c < 2; c++) {
-            if (curl_only && p > 0 && c != a1)
-                continue;
-            double rhs[3], x[3];
-            for (int i = 0; i < 3; i++) {
-                /* d^a of column c of B: b_r depends on phi1 only, b_f on phi2 only */
-                double v = 0;
-                if (c == 0 && a2 == 0)
-                    v = vr[a1][i];
-                else if (c == 1 && a1 == 0)
-                    v = vf[a2][i];
-                for (int q = 1; q <= a1; q++) {
-                    const double *prev = &a[gd_jet_index(a1 - q, a2)][0][c];
-                    for (int j = 0; j < 3; j++)
-                        v += binom[a1][q] * mr[q][i][j] * prev[2 * j];
+    /* By total degree n: the right-hand sides of degree n use only lower
+     * degrees, so they are built first and solved two at a time (their
+     * divisions overlap; each solve is gd_lu3_solve's operations). */
+    for (int n = 0; n <= order; n++) {
+        double rhs[2 * (GD_MAX_ORDER + 1)][3], x[2 * (GD_MAX_ORDER + 1)][3];
+        int pc[2 * (GD_MAX_ORDER + 1)][2], cnt = 0;
+        for (int p = n * (n + 1) / 2; p < (n + 1) * (n + 2) / 2; p++) {
+            int a1 = gd_jet_pow1[p], a2 = gd_jet_pow2[p];
+            for (int c = 0; c < 2; c++) {
+                if (curl_only && p > 0 && c != a1)
+                    continue;
+                for (int i = 0; i < 3; i++) {
+                    /* d^a of column c of B: b_r depends on phi1 only, b_f on phi2 only */
+                    double v = 0;
+                    if (c == 0 && a2 == 0)
+                        v = vr[a1][i];
+                    else if (c == 1 && a1 == 0)
+                        v = vf[a2][i];
+                    for (int q = 1; q <= a1; q++) {
+                        const double *prev = &a[gd_jet_index(a1 - q, a2)][0][c];
+                        for (int j = 0; j < 3; j++)
+                            v += binom[a1][q] * mr[q][i][j] * prev[2 * j];
+                    }
+                    for (int q = 1; q <= a2; q++) {
+                        const double *prev = &a[gd_jet_index(a1, a2 - q)][0][c];
+                        for (int j = 0; j < 3; j++)
+                            v += binom[a2][q] * mf[q][i][j] * prev[2 * j];
+                    }
+                    rhs[cnt][i] = -v;
                 }
-                for (int q = 1; q <= a2; q++) {
-                    const double *prev = &a[gd_jet_index(a1, a2 - q)][0][c];
-                    for (int j = 0; j < 3; j++)
-                        v += binom[a2][q] * mf[q][i][j] * prev[2 * j];
-                }
-                rhs[i] = -v;
+                pc[cnt][0] = p;
+                pc[cnt][1] = c;
+                cnt++;
             }
-            solve_scaled(&lu, sc, rhs, x);
-            for (int i = 0; i < 3; i++)
-                a[p][i][c] = x[i];
         }
+        int q = 0;
+        for (; q + 1 < cnt; q += 2)
+            solve_scaled2(&lu, sc, rhs[q], rhs[q + 1], x[q], x[q + 1]);
+        if (q < cnt)
+            solve_scaled(&lu, sc, rhs[q], x[q]);
+        for (q = 0; q < cnt; q++)
+            for (int i = 0; i < 3; i++)
+                a[pc[q][0]][i][pc[q][1]] = x[q][i];
     }
     return GD_OK;
 }

@@ -61,3 +61,38 @@ void gd_lu3_solve(const gd_lu3_t *lu, const double b[3], double x[3])
         x[i] = s / lu->lu[i][i];
     }
 }
+
+void gd_lu3_solve2(const gd_lu3_t *lu, const double b0[3], const double b1[3], double x0[3],
+                   double x1[3])
+{
+    const double (*m)[3] = lu->lu;
+    const int *pm = lu->perm;
+    /* forward: y_i = b[perm i] - sum_{j < i} L_ij y_j, in gd_lu3_solve's order */
+    double y0 = b0[pm[0]], z0 = b1[pm[0]];
+    double y1 = b0[pm[1]], z1 = b1[pm[1]];
+    y1 -= m[1][0] * y0;
+    z1 -= m[1][0] * z0;
+    double y2 = b0[pm[2]], z2 = b1[pm[2]];
+    y2 -= m[2][0] * y0;
+    z2 -= m[2][0] * z0;
+    y2 -= m[2][1] * y1;
+    z2 -= m[2][1] * z1;
+    /* backward: x_i = (y_i - sum_{j > i} U_ij x_j) / U_ii */
+    double a2 = y2 / m[2][2], c2 = z2 / m[2][2];
+    double s1 = y1, t1 = z1;
+    s1 -= m[1][2] * a2;
+    t1 -= m[1][2] * c2;
+    double a1 = s1 / m[1][1], c1 = t1 / m[1][1];
+    double s0 = y0, t0 = z0;
+    s0 -= m[0][1] * a1;
+    t0 -= m[0][1] * c1;
+    s0 -= m[0][2] * a2;
+    t0 -= m[0][2] * c2;
+    double a0 = s0 / m[0][0], c0 = t0 / m[0][0];
+    x0[0] = a0;
+    x0[1] = a1;
+    x0[2] = a2;
+    x1[0] = c0;
+    x1[1] = c1;
+    x1[2] = c2;
+}

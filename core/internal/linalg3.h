@@ -16,5 +16,9 @@ typedef struct {
 
 int gd_lu3_factor(const double m[3][3], gd_lu3_t *lu);
 void gd_lu3_solve(const gd_lu3_t *lu, const double b[3], double x[3]);
+/* Two independent solves with the same factors, interleaved so that their
+ * divisions overlap; each is gd_lu3_solve's operations exactly. */
+void gd_lu3_solve2(const gd_lu3_t *lu, const double b0[3], const double b1[3], double x0[3],
+                   double x1[3]);
 
 #endif
