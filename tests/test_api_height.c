@@ -6,15 +6,20 @@
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
 
+#include "api.h"
 #include "curvature.h"
 #include "daemon.h"
+#include "json_text.h"
 
 static td_daemon_t daemon_;
+/* the endpoint itself, for the in-process checks (api/registry.c lists it) */
+extern const api_endpoint_t api_height_functions_endpoint;
 
 static int setup(void **state)
 {
@@ -227,6 +232,100 @@ static void test_bad_inputs(void **state)
     expect_problem("{\"model\":{\"preset\":\"purcell\"},\"extra\":1}", 422, "/extra");
 }
 
+/* The server answers from run_text (the grid written straight into the
+ * text); it must be run()'s answer byte for byte, as api_json_dump writes it:
+ * middle frame without zero level, a single component in com_mean, and the
+ * minimum-perturbation frame with zero-level curves and junctions. */
+static void test_text_path_equals_json_path(void **state)
+{
+    (void)state;
+    const api_endpoint_t *ep = &api_height_functions_endpoint;
+    assert_non_null(ep->run_text);
+    const char *bodies[] = {
+        "{\"model\": {\"preset\": \"purcell\"}, \"zero_level\": false,"
+        " \"grid\": {\"phi1\": {\"from\": -2.5, \"to\": 2.5, \"count\": 31},"
+        " \"phi2\": {\"from\": -1, \"to\": 2, \"count\": 17}}}",
+        "{\"model\": {\"preset\": \"perfect_fluid_eta_1_3\"}, \"frame\": \"com_mean\","
+        " \"components\": [\"theta\"], \"zero_level\": false,"
+        " \"grid\": {\"phi1\": {\"from\": -3, \"to\": 3, \"count\": 9},"
+        " \"phi2\": {\"from\": -3, \"to\": 3, \"count\": 12}}}",
+        "{\"model\": {\"preset\": \"purcell\"}, \"frame\": \"minimum_perturbation\","
+        " \"frame_options\": {\"grid\": 21},"
+        " \"grid\": {\"phi1\": {\"from\": -2.5, \"to\": 2.5, \"count\": 41},"
+        " \"phi2\": {\"from\": -2.5, \"to\": 2.5, \"count\": 41}}}"};
+    for (size_t b = 0; b < sizeof bodies / sizeof bodies[0]; b++) {
+        json_error_t je;
+        json_t *body = json_loads(bodies[b], 0, &je);
+        assert_non_null(body);
+        json_t *canon = NULL;
+        api_error_t e;
+        api_error_init(&e);
+        void *req = ep->parse(body, &canon, &e);
+        if (!req)
+            fail_msg("body %zu: %s %s", b, e.field, e.detail);
+        api_ctx_t ctx = {0};
+        json_t *a = ep->run(req, &ctx, &e);
+        assert_non_null(a);
+        size_t dlen = 0, tlen = 0;
+        char *dump = api_json_dump(a, &dlen);
+        char *text = ep->run_text(req, &ctx, &tlen, &e);
+        assert_non_null(dump);
+        assert_non_null(text);
+        assert_int_equal(tlen, strlen(text));
+        if (dlen != tlen || memcmp(dump, text, dlen) != 0)
+            fail_msg("body %zu: run_text (%zu bytes) differs from run()'s dump (%zu bytes)", b,
+                     tlen, dlen);
+        free(text);
+        free(dump);
+        json_decref(a);
+        json_decref(canon);
+        json_decref(body);
+        ep->free_req(req);
+    }
+}
+
+/* The computation checks its budget while it encodes too: a cancellation
+ * raised once the grid is done (its progress reaches 1 in phase "grid") stops
+ * the encoding of a 1001 x 1001 answer, which answers cancelled (503) and
+ * no text, instead of writing ~20 MB nobody will read. */
+static void cancel_after_grid(void *user, double fraction, const char *phase)
+{
+    if (fraction >= 1.0 && strcmp(phase, "grid") == 0)
+        atomic_store((atomic_int *)user, 1);
+}
+
+static void test_encoding_checks_the_budget(void **state)
+{
+    (void)state;
+    const api_endpoint_t *ep = &api_height_functions_endpoint;
+    json_error_t je;
+    json_t *body = json_loads("{\"model\": {\"preset\": \"purcell\"}, \"components\": [\"x\"],"
+                              " \"zero_level\": false,"
+                              " \"grid\": {\"phi1\": {\"from\": -2, \"to\": 2, \"count\": 1001},"
+                              " \"phi2\": {\"from\": -2, \"to\": 2, \"count\": 1001}}}", 0, &je);
+    assert_non_null(body);
+    json_t *canon = NULL;
+    api_error_t e;
+    api_error_init(&e);
+    void *req = ep->parse(body, &canon, &e);
+    assert_non_null(req);
+    atomic_int cancel = 0;
+    gd_budget_t budget = gd_budget_deadline(0);
+    budget.cancel = &cancel;
+    budget.progress = cancel_after_grid;
+    budget.progress_user = &cancel;
+    api_ctx_t ctx = {.budget = &budget};
+    size_t len = 0;
+    char *text = ep->run_text(req, &ctx, &len, &e);
+    assert_null(text);
+    assert_int_equal(atomic_load(&cancel), 1);
+    assert_int_equal(e.status, 503);
+    assert_non_null(strstr(e.detail, "encoding height functions"));
+    json_decref(canon);
+    json_decref(body);
+    ep->free_req(req);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -235,6 +334,8 @@ int main(void)
         cmocka_unit_test(test_minpert_zero_level),
         cmocka_unit_test(test_loop_as_gait),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_text_path_equals_json_path),
+        cmocka_unit_test(test_encoding_checks_the_budget),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
