@@ -293,4 +293,21 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
                          const gd_budget_t *budget, gd_pmp_result_t *res, gd_error_t *err);
 void gd_pmp_result_free(gd_pmp_result_t *res);
 
+/* ---- for callers that find the roots themselves (core/continuation.c) ----
+ * gd_pmp_shoot: the quarter of one family for its shooting unknown: the
+ * diagonal start phi1(0) = unknown, or with opts->corner_start the corner
+ * start (b, b) with corner_excess = unknown; the residual is q->residual
+ * when q->outcome is GD_PMP_OK (no dense record).  gd_pmp_solution_at: the
+ * solution gd_pmp_solve builds for a refined root (assembly,
+ * re-integration, the local check when req->local_check); free with
+ * gd_pmp_solution_free. */
+gd_status_t gd_pmp_shoot(gd_pmp_integrator_t *it, const gd_model_t *model,
+                         const gd_pmp_opts_t *opts, double unknown, const gd_budget_t *budget,
+                         gd_pmp_quarter_t *q, gd_error_t *err);
+gd_status_t gd_pmp_solution_at(const gd_model_t *model, const gd_pmp_req_t *req,
+                               const gd_pmp_opts_t *opts, double unknown,
+                               const gd_budget_t *budget, gd_pmp_solution_t *sol,
+                               gd_error_t *err);
+void gd_pmp_solution_free(gd_pmp_solution_t *sol);
+
 #endif

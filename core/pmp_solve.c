@@ -1547,3 +1547,47 @@ gd_status_t gd_pmp_solve(const gd_model_t *model, const gd_pmp_req_t *req,
     gd_budget_progress(budget, 1.0, "compare");
     return GD_OK;
 }
+
+/* ---- one family's residual and one solution, for callers that find the
+ * roots themselves (core/continuation.c) ---- */
+
+gd_status_t gd_pmp_shoot(gd_pmp_integrator_t *it, const gd_model_t *model,
+                         const gd_pmp_opts_t *opts, double unknown, const gd_budget_t *budget,
+                         gd_pmp_quarter_t *q, gd_error_t *err)
+{
+    gd_pmp_opts_t o = *opts;
+    if (o.corner_start)
+        o.corner_excess = unknown;
+    return gd_pmp_quarter(it, model, &o, o.corner_start ? o.bound : unknown, 0, budget, q, err);
+}
+
+gd_status_t gd_pmp_solution_at(const gd_model_t *model, const gd_pmp_req_t *req,
+                               const gd_pmp_opts_t *opts, double unknown,
+                               const gd_budget_t *budget, gd_pmp_solution_t *sol,
+                               gd_error_t *err)
+{
+    gd_pmp_integrator_t *it = NULL;
+    gd_status_t st = gd_pmp_integrator_new(&it, err);
+    if (st != GD_OK)
+        return st;
+    gd_pmp_opts_t o = *opts;
+    if (o.corner_start)
+        o.corner_excess = unknown;
+    long count = 0;
+    st = build_solution(model, req, it, &o, o.corner_start ? o.bound : unknown, budget, sol,
+                        &count, err);
+    gd_pmp_integrator_free(it);
+    if (st != GD_OK)
+        gd_pmp_solution_free(sol);
+    return st;
+}
+
+void gd_pmp_solution_free(gd_pmp_solution_t *sol)
+{
+    if (!sol)
+        return;
+    gd_pmp_quarter_free(&sol->quarter);
+    free(sol->points);
+    sol->points = NULL;
+    sol->npoints = 0;
+}
