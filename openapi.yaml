@@ -460,13 +460,30 @@ paths:
         endpoint also accepts `Prefer: respond-async` and then answers 202
         with a job of one item (kind "request") and `Preference-Applied:
         respond-async`.
+
+        `{"continuation": {...}}` instead starts a continuation (kind
+        "continuation"): the branches of PMP extremals of an optimal-gait
+        `request` followed over one `parameter` (`bound`, Purcell's
+        `drag_ratio`, the perfect fluid's `aspect_ratio`, or `eta`, the
+        outer/middle link ratio with the middle link kept) from `from` to
+        `to` by pseudo-arclength continuation on (shooting unknown,
+        parameter), steps at most `max_step` (default a twentieth of the
+        range), the shooting residual rescanned at every `max_step` of the
+        parameter for new branches.  Folds, branch ends (with the quarter's
+        failure as cause) and arc-sequence changes are located by bisection
+        to 1e-7 in the parameter.  One item, run with the --deadline-ms
+        budget; every accepted point and event is streamed as an NDJSON
+        line while it runs; DELETE cancels it like any job.
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
       requestBody:
         required: true
         content:
           application/json:
-            schema: {$ref: "#/components/schemas/JobStudyRequest"}
+            schema:
+              oneOf:
+                - {$ref: "#/components/schemas/JobStudyRequest"}
+                - {$ref: "#/components/schemas/JobContinuationRequest"}
             example: {"study": {"endpoint": "/v1/optimal-gait", "request": {"model": {"preset": "purcell"}}, "vary": [{"pointer": "/model/drag_ratio", "from": 1.1, "to": 10, "count": 20, "scale": "log"}]}}
       responses:
         "202": {$ref: "#/components/responses/JobAccepted"}
@@ -565,6 +582,11 @@ paths:
         pointers' values, then one column per `fields` pointer into the
         item's answer (empty when absent), then the item's status.  The
         results are served as CSV whatever other endpoints do with text/csv.
+        A continuation has one item whose answer is a ContinuationAnswer;
+        its NDJSON is one ContinuationPoint or ContinuationEvent per line
+        as they are accepted, and its CSV one row per point (branch,
+        family, goal, parameter, phi1_0, lambda3_0, corner_lambda3_excess,
+        x, direction, arcs, on_grid).
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
         - name: fields
@@ -1413,12 +1435,83 @@ components:
                   count: {type: integer, minimum: 1}
                   scale: {type: string, enum: [linear, log], default: linear}
             combine: {type: string, enum: [grid, zip], default: grid}
+    JobContinuationRequest:
+      type: object
+      required: [continuation]
+      additionalProperties: false
+      properties:
+        continuation:
+          type: object
+          required: [request, parameter]
+          additionalProperties: false
+          properties:
+            request: {type: object, description: "A POST /v1/optimal-gait request (its bound is ignored when the bound is the parameter)"}
+            parameter:
+              type: object
+              required: [name, from, to]
+              additionalProperties: false
+              properties:
+                name: {type: string, enum: [bound, drag_ratio, aspect_ratio, eta]}
+                from: {type: number}
+                to: {type: number, description: "!= from; either direction"}
+            max_step: {type: number, description: "Largest step along a branch in (unknown, parameter), and the rescan spacing; (to - from) / 2000 .. |to - from|, default |to - from| / 20"}
+            local_check: {type: boolean, default: false, description: "Build each point's gait and run the local optimality check of /v1/optimal-gait (x is then the exact re-integration)"}
+            max_points: {type: integer, minimum: 1, maximum: 20000, default: 20000}
+    ContinuationPoint:
+      type: object
+      required: [type, branch, family, goal, parameter, phi1_0, lambda3_0, x, direction, arcs, jacobian, on_grid]
+      properties:
+        type: {type: string, enum: [point]}
+        branch: {type: integer}
+        family: {type: string, enum: [diagonal, corner], description: "The shooting family: start on the diagonal (unknown phi1(0)) or at the corner (b, b) (unknown its lambda3(0) excess)"}
+        goal: {type: string, enum: [cw, ccw], description: "The quarter's goal (see /v1/optimal-gait)"}
+        parameter: {type: number}
+        phi1_0: {type: number, description: "b on the corner family"}
+        lambda3_0: {type: number}
+        corner_lambda3_excess: {type: number, nullable: true}
+        x: {type: number, description: "X: 4 |x| of the quarter (the re-integrated x with local_check)"}
+        direction: {type: string, enum: [cw, ccw]}
+        arcs: {type: string, description: "Arc sequence: S singular, B<j><+|-> on the bound phi_j = +-b, 'corner' start / end"}
+        jacobian: {type: object, properties: {r_u: {type: number}, r_p: {type: number}}, description: "The monitored Jacobian of the residual lambda3(t_f)"}
+        tangent: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        step: {type: number}
+        corrector_iterations: {type: integer}
+        on_grid: {type: boolean, description: "Solved exactly at a rescan value of the parameter"}
+        local_optimality: {type: object, nullable: true, additionalProperties: true}
+    ContinuationEvent:
+      type: object
+      required: [type, kind, branch, parameter, bracket, cause, message]
+      properties:
+        type: {type: string, enum: [event]}
+        kind: {type: string, enum: [fold, end, arc_sequence, new_branch]}
+        branch: {type: integer}
+        parameter: {type: number}
+        bracket: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        unknown: {type: number}
+        cause: {type: string, description: "end: left_region, returned_to_diagonal, nu_negative, exit_outward, tangent_undefined, reached_corner, unknown_reached_zero, other_sign, corrector_failed, ..."}
+        before: {type: string}
+        after: {type: string}
+        message: {type: string}
+    ContinuationAnswer:
+      type: object
+      required: [parameter, max_step, branches, events, points, version]
+      properties:
+        parameter: {type: object, additionalProperties: true}
+        max_step: {type: number}
+        model: {type: object, additionalProperties: true}
+        branches: {type: array, items: {type: object, additionalProperties: true}}
+        events: {type: array, items: {$ref: "#/components/schemas/ContinuationEvent"}}
+        points: {type: array, items: {$ref: "#/components/schemas/ContinuationPoint"}}
+        rescans: {type: integer}
+        quarters_integrated: {type: integer}
+        truncated: {type: boolean}
+        version: {type: string}
     Job:
       type: object
       required: [id, kind, status, endpoint, request, varied, progress, items, created, started, finished, expires, reason, self, results]
       properties:
         id: {type: string, pattern: "^[0-9a-f]{32}$"}
-        kind: {type: string, enum: [study, request], description: "request: made by Prefer: respond-async"}
+        kind: {type: string, enum: [study, request, continuation], description: "request: made by Prefer: respond-async; continuation: {\"continuation\": ...}"}
         status: {type: string, enum: [queued, running, succeeded, failed, cancelled], description: "failed: interrupted by a restart (reason says so) or every item failed"}
         endpoint: {type: string}
         request: {type: object, additionalProperties: true, description: "The study as posted ({endpoint, request} for kind request)"}
@@ -2044,4 +2137,4 @@ components:
         points: 16
         compare_zero_level: false
         quarters_integrated: 24
-        version: optimal-gait-4
+        version: optimal-gait-5

@@ -24,10 +24,11 @@
 #include "height.h"
 #include "optimal_gait_efficiency.h"
 #include "pmp.h"
+#include "optimal_gait.h"
 #include "encode.h"
 #include "validate.h"
 
-#define OPTIMAL_GAIT_VERSION "optimal-gait-4"
+#define OPTIMAL_GAIT_VERSION "optimal-gait-5"
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 #define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
 #define SEARCH_SHARE 0.9      /* of the solve's progress before the best circle and square */
@@ -688,3 +689,12 @@ done:
 }
 
 API_COMPUTE_ENDPOINT(optimal_gait, "/v1/optimal-gait", OPTIMAL_GAIT_VERSION);
+
+void api_optimal_gait_problem(const void *req, gd_model_t *model, json_t **model_json,
+                              gd_pmp_req_t *pmp)
+{
+    const og_req_t *r = req;
+    *model = r->model;
+    *model_json = json_incref(r->model_json);
+    *pmp = r->pmp;
+}

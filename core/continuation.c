@@ -117,6 +117,8 @@ typedef struct {
     size_t ncross, capcross, cappoints;
     int branch;                /* being followed */
     double s;                  /* its arclength */
+    char synthetic_sig[GD_CONT_SIG_LEN]; /* the synthetic residual's arc sequence */
+    double last_fold[2];       /* (u, p) of the branch's last fold reported */
 } cont_t;
 
 /* ---- the residual ---- */
@@ -143,6 +145,18 @@ static gd_status_t eval(cont_t *c, fam_t f, double u, double p, int scan, double
     gd_status_t st = gd_cont_apply(req->param, p, &m, &pr, err);
     if (st != GD_OK)
         return st;
+    if (req->synthetic) {
+        memset(&c->q, 0, sizeof c->q);
+        c->res->quarters++;
+        char sig[GD_CONT_SIG_LEN] = "";
+        int fail = req->synthetic(req->user, f.family, u, p, r, sig);
+        if (fail) {
+            *r = NAN;
+            *cause = GD_PMP_LEFT_REGION;
+        }
+        snprintf(c->synthetic_sig, sizeof c->synthetic_sig, "%s", sig);
+        return GD_OK;
+    }
     if (!(u > 0)) {
         *cause = CAUSE_NONPOSITIVE;
         return GD_OK;
@@ -238,7 +252,10 @@ static gd_status_t jacobian(cont_t *c, fam_t f, state_t *y, int *cause, gd_error
     }
     y->ju = (ru - r0) / du;
     y->jp = (rp - r0) / dp;
-    signature(&c->q, y->sig);
+    if (c->req->synthetic)
+        snprintf(y->sig, sizeof y->sig, "%s", c->synthetic_sig);
+    else
+        signature(&c->q, y->sig);
     y->lambda3_0 = c->q.lambda3_0;
     y->x1 = c->q.z_f[6];
     return GD_OK;
@@ -571,7 +588,8 @@ static gd_status_t locate_fold(cont_t *c, fam_t f, const state_t *y, double h, s
 
 /* The first change of the arc sequence inside (0, h]. */
 static gd_status_t locate_sequence(cont_t *c, fam_t f, const state_t *y, double h,
-                                   state_t *before, state_t *after, gd_error_t *err)
+                                   state_t *before, state_t *after, double bracket[2],
+                                   gd_error_t *err)
 {
     double s0 = 0, s1 = h;
     *before = *y;
@@ -591,6 +609,10 @@ static gd_status_t locate_sequence(cont_t *c, fam_t f, const state_t *y, double 
                 *after = z;
         }
     }
+    /* the bracket in p: the last point with the old sequence and the
+     * predicted p of the first trial without it */
+    bracket[0] = before->p;
+    bracket[1] = before->p + (s1 - s0) * before->tp;
     return GD_OK;
 }
 
@@ -628,7 +650,16 @@ static gd_status_t locate_end(cont_t *c, fam_t f, const state_t *y, double h, st
 
 static int in_range(const cont_t *c, double p)
 {
-    return p >= c->pmin - 1e-12 * (1 + fabs(c->pmin)) && p <= c->pmax + 1e-12 * (1 + fabs(c->pmax));
+    return p >= c->pmin && p <= c->pmax;
+}
+
+/* A point whose parameter is a grid value was emitted by cross_grid. */
+static int on_grid_value(const cont_t *c, double p)
+{
+    for (int k = 0; k < c->ngrid; k++)
+        if (c->grid[k] == p)
+            return 1;
+    return 0;
 }
 
 static gd_status_t follow(cont_t *c, fam_t f, state_t y, char end[48], gd_error_t *err)
@@ -638,6 +669,7 @@ static gd_status_t follow(cont_t *c, fam_t f, state_t y, char end[48], gd_error_
     int halvings = 0, slow_ends = 0, last_cause = 0;
     gd_status_t st = GD_OK;
     c->s = 0;
+    c->last_fold[0] = c->last_fold[1] = NAN;
     double sdir = 1;
     for (;;) {
         if ((st = gd_budget_check(c->budget, "the continuation", err)) != GD_OK)
@@ -707,23 +739,31 @@ static gd_status_t follow(cont_t *c, fam_t f, state_t y, char end[48], gd_error_
             double br[2];
             if ((st = locate_fold(c, f, &y, h, &fold, br, err)) != GD_OK)
                 return st;
+            /* noise at the fold can flip the tangent twice more: one fold */
+            int again = fabs(fold.p - c->last_fold[1]) < 10 * GD_CONT_EVENT_TOL &&
+                        fabs(fold.u - c->last_fold[0]) < 1e-4 * (1 + fabs(fold.u));
+            c->last_fold[0] = fold.u;
+            c->last_fold[1] = fold.p;
             char msg[256];
             snprintf(msg, sizeof msg,
                      "fold at %s = %.10g (unknown %.10g): two extremals of the family meet; "
                      "followed around it",
                      gd_cont_param_name(req->param), fold.p, fold.u);
-            emit_event(c, GD_CONT_EV_FOLD, fold.p, br[0], br[1], fold.u, "", fold.sig, fold.sig,
-                       msg);
+            if (!again)
+                emit_event(c, GD_CONT_EV_FOLD, fold.p, br[0], br[1], fold.u, "", fold.sig,
+                           fold.sig, msg);
         }
         if (strcmp(Y.sig, y.sig) != 0) {
             state_t before, after = Y;
-            if ((st = locate_sequence(c, f, &y, h, &before, &after, err)) != GD_OK)
+            double br[2];
+            if ((st = locate_sequence(c, f, &y, h, &before, &after, br, err)) != GD_OK)
                 return st;
             char msg[256];
-            snprintf(msg, sizeof msg, "arc sequence %s -> %s at %s = %.10g", before.sig,
-                     after.sig, gd_cont_param_name(req->param), 0.5 * (before.p + after.p));
-            emit_event(c, GD_CONT_EV_ARC_SEQUENCE, 0.5 * (before.p + after.p), before.p, after.p,
-                       before.u, "", before.sig, after.sig, msg);
+            double at = 0.5 * (br[0] + br[1]);
+            snprintf(msg, sizeof msg, "arc sequence %.90s -> %.90s at %s = %.10g", before.sig,
+                     after.sig, gd_cont_param_name(req->param), at);
+            emit_event(c, GD_CONT_EV_ARC_SEQUENCE, at, br[0], br[1], before.u, "", before.sig,
+                       after.sig, msg);
         }
         if ((st = cross_grid(c, f, &y, &Y, err)) != GD_OK)
             return st;
@@ -732,7 +772,7 @@ static gd_status_t follow(cont_t *c, fam_t f, state_t y, char end[48], gd_error_
             return GD_OK;
         }
         c->s += sdir * h;
-        if ((st = emit_point(c, f, &Y, h, 0, err)) != GD_OK)
+        if (!on_grid_value(c, Y.p) && (st = emit_point(c, f, &Y, h, 0, err)) != GD_OK)
             return st;
         y = Y;
         halvings = 0;
@@ -948,6 +988,20 @@ static gd_status_t follow_seed(cont_t *c, int k, const seed_t *sd, gd_error_t *e
     return st;
 }
 
+/* A seed at an accepted point of a branch of its family and goal: a
+ * branch that ended on the grid value without crossing it. */
+static int near_point(const cont_t *c, fam_t f, double u, double p)
+{
+    for (size_t i = 0; i < c->res->npoints; i++) {
+        const gd_cont_point_t *q = &c->res->points[i];
+        if (q->family == (gd_cont_family_t)f.family && q->goal == f.goal &&
+            fabs(q->parameter - p) < 10 * GD_CONT_EVENT_TOL &&
+            fabs(q->unknown - u) < 1e-5 * (1 + fabs(u)))
+            return 1;
+    }
+    return 0;
+}
+
 gd_status_t gd_continuation(const gd_cont_req_t *req, const gd_budget_t *budget,
                             gd_cont_result_t *res, gd_error_t *err)
 {
@@ -992,7 +1046,8 @@ gd_status_t gd_continuation(const gd_cont_req_t *req, const gd_budget_t *budget,
             st = eval(&c, seeds.s[i].f, seeds.s[i].u, c.grid[k], 0, &rr, &cause, err);
             if (st != GD_OK)
                 break;
-            if (cause || is_known(&c, k, seeds.s[i].f, seeds.s[i].u, !has_bound_arc(&c.q)))
+            if (cause || is_known(&c, k, seeds.s[i].f, seeds.s[i].u, !has_bound_arc(&c.q)) ||
+                near_point(&c, seeds.s[i].f, seeds.s[i].u, c.grid[k]))
                 continue;
             gd_budget_progress(budget, (k + 0.5) / c.ngrid, "follow");
             st = follow_seed(&c, k, &seeds.s[i], err);

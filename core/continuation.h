@@ -139,6 +139,11 @@ typedef struct {
     void (*on_point)(void *user, const gd_cont_point_t *pt);
     void (*on_event)(void *user, const gd_cont_event_t *ev);
     void *user;
+    /* tests: a residual R(u, p) of a known shape instead of the shooting
+     * (the model is not used); returns non-zero where the "quarter" fails
+     * (reported as left_region) and may write an arc sequence into sig */
+    int (*synthetic)(void *user, int family, double u, double p, double *r,
+                     char sig[GD_CONT_SIG_LEN]);
 } gd_cont_req_t;
 
 typedef struct {

@@ -1214,6 +1214,9 @@ static gd_status_t corner_refine(search_t *s, goal_t *g, double lo, double hi, g
     gd_error_t e;
     gd_error_init(&e);
     double fa = NAN, fb = NAN, root = NAN, froot = NAN;
+    /* the scan ran at its looser tolerance: refine at the requested one */
+    sh->opts.rtol = req->rtol;
+    sh->opts.atol = req->atol;
     gd_status_t st = GD_OK, rs = residual_fn(sh, lo, &fa, &e);
     if (rs == GD_OK)
         rs = residual_fn(sh, hi, &fb, &e);

@@ -26,6 +26,7 @@
 
 #include "cache.h"
 #include "cache_key.h"
+#include "continuation_api.h"
 #include "json_text.h"
 #include "log.h"
 #include "metrics.h"
@@ -76,6 +77,10 @@ struct job {
     long long seq;
     job_status_t status;
     int async_request;       /* made by Prefer: respond-async */
+    int continuation;        /* a continuation: one item, its points and events streamed */
+    char **lines;            /* continuation: the JSON lines so far (points, events) */
+    char *line_types;        /* continuation: 'p' point, 'e' event, per line */
+    size_t n_lines, cap_lines;
     const api_endpoint_t *ep;
     char endpoint[128];
     json_t *request;         /* the study as posted (or {endpoint, request}) */
@@ -506,6 +511,10 @@ static void job_free(job_t *j)
     free(j->order);
     json_decref(j->request);
     json_decref(j->pointers);
+    for (size_t i = 0; i < j->n_lines; i++)
+        free(j->lines[i]);
+    free(j->lines);
+    free(j->line_types);
     free(j);
 }
 
@@ -616,7 +625,9 @@ static json_t *job_json(job_t *j)
     json_t *o = json_object();
     char link[96];
     json_object_set_new(o, "id", json_string(j->id));
-    json_object_set_new(o, "kind", json_string(j->async_request ? "request" : "study"));
+    json_object_set_new(o, "kind", json_string(j->continuation    ? "continuation"
+                                               : j->async_request ? "request"
+                                                                  : "study"));
     json_object_set_new(o, "status", json_string(job_status_name[j->status]));
     json_object_set_new(o, "endpoint", json_string(j->endpoint));
     json_object_set_new(o, "request", json_incref(j->request));
@@ -760,6 +771,37 @@ static void item_progress(void *user, double fraction, const char *phase)
     pthread_mutex_unlock(&mu);
 }
 
+/* A continuation's sink, on the worker: the line joins its job's lines
+ * (under mu; dropped once the item was cut from its task, see
+ * item_progress) and wakes its NDJSON streams. */
+static void continuation_line(void *user, const char *type, const char *line)
+{
+    srv_job_t *task = user;
+    pthread_mutex_lock(&mu);
+    item_t *it = task->item;
+    if (it && it->state == IT_RUNNING) {
+        job_t *j = it->job;
+        if (j->n_lines == j->cap_lines) {
+            size_t cap = j->cap_lines ? 2 * j->cap_lines : 64;
+            char **nl = realloc(j->lines, cap * sizeof *nl);
+            char *nt = nl ? realloc(j->line_types, cap) : NULL;
+            if (nl)
+                j->lines = nl;
+            if (nt) {
+                j->line_types = nt;
+                j->cap_lines = cap;
+            }
+        }
+        char *copy = j->n_lines < j->cap_lines ? strdup(line) : NULL;
+        if (copy) {
+            j->line_types[j->n_lines] = type[0];
+            j->lines[j->n_lines++] = copy;
+            wake_streams(j);
+        }
+    }
+    pthread_mutex_unlock(&mu);
+}
+
 /* Under mu: hand pending items to the pool while fewer than `share` run,
  * oldest job first. */
 static void pump(void)
@@ -778,6 +820,8 @@ static void pump(void)
         srv_job_t *task = srv_job_new(pick->ep, it->req, it->key, deadline, item_finish, NULL);
         if (!task)
             return;
+        if (pick->continuation)
+            api_continuation_set_sink(it->req, continuation_line, task);
         it->req = NULL;        /* the task frees it */
         task->item = it;
         task->budget.progress = item_progress;
@@ -872,7 +916,19 @@ ssize_t srv_jobs_stream_read(srv_jobs_stream_t *s, char *buf, size_t max)
 {
     pthread_mutex_lock(&mu);
     job_t *j = s->job;
-    if (s->buf_pos >= s->buf_len && s->next < j->n_order) {
+    if (j->continuation && s->buf_pos >= s->buf_len && s->next < j->n_lines) {
+        /* a continuation streams its points and events as they come */
+        free(s->buf);
+        const char *l = j->lines[s->next++];
+        size_t n = strlen(l);
+        s->buf = malloc(n + 2);
+        s->buf_len = s->buf ? n : 0;
+        s->buf_pos = 0;
+        if (s->buf) {
+            memcpy(s->buf, l, n);
+            s->buf[s->buf_len++] = '\n';
+        }
+    } else if (!j->continuation && s->buf_pos >= s->buf_len && s->next < j->n_order) {
         free(s->buf);
         s->buf = item_text(j, &j->items[j->order[s->next++]]);
         s->buf_len = s->buf ? strlen(s->buf) : 0;
@@ -999,9 +1055,61 @@ static void csv_value(sbuf_t *b, const json_t *v)
     }
 }
 
+/* Under mu: a continuation's points as CSV rows (the lines while it runs,
+ * the answer's points once it is finished and reloaded). */
+static void continuation_csv(job_t *j, srv_jobs_reply_t *out, const char *instance)
+{
+    static const char *const cols[] = { "branch", "family", "goal", "parameter", "phi1_0",
+                                        "lambda3_0", "corner_lambda3_excess", "x", "direction",
+                                        "arcs", "on_grid", NULL };
+    sbuf_t b = { 0 };
+    for (size_t k = 0; cols[k]; k++) {
+        sb_str(&b, k ? "," : "");
+        sb_str(&b, cols[k]);
+    }
+    sb_str(&b, "\r\n");
+    json_t *ans = NULL, *pts = NULL;
+    size_t n = j->n_lines;
+    if (n == 0 && j->n_items > 0 && j->items[0].answer) {
+        ans = json_loads(j->items[0].answer, 0, NULL);
+        pts = json_object_get(ans, "points");
+        n = json_array_size(pts);
+    }
+    for (size_t i = 0; i < n; i++) {
+        json_t *p = NULL;
+        if (pts) {
+            p = json_incref(json_array_get(pts, i));
+        } else if (j->line_types[i] == 'p') {
+            p = json_loads(j->lines[i], 0, NULL);
+        }
+        if (!p)
+            continue;
+        for (size_t k = 0; cols[k]; k++) {
+            sb_str(&b, k ? "," : "");
+            csv_value(&b, json_object_get(p, cols[k]));
+        }
+        sb_str(&b, "\r\n");
+        json_decref(p);
+    }
+    json_decref(ans);
+    if (b.oom) {
+        free(b.p);
+        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory while writing the CSV");
+        return;
+    }
+    out->status = 200;
+    out->content_type = "text/csv; charset=utf-8; header=present";
+    out->body = b.p;
+    out->len = b.len;
+}
+
 /* Under mu. */
 static void results_csv(job_t *j, const char *fields, srv_jobs_reply_t *out, const char *instance)
 {
+    if (j->continuation) {
+        continuation_csv(j, out, instance);
+        return;
+    }
     json_t *fl = json_array();
     if (fields && *fields) {
         const char *p = fields;
@@ -1107,7 +1215,7 @@ static void results_json(job_t *j, srv_jobs_reply_t *out)
 
 /* ---- studies ---- */
 
-static const char *const top_members[] = { "study", NULL };
+static const char *const top_members[] = { "study", "continuation", NULL };
 static const char *const study_members[] = { "endpoint", "request", "vary", "combine", NULL };
 static const char *const vary_members[] = { "pointer", "values", "from", "to", "count", "scale", NULL };
 
@@ -1182,6 +1290,7 @@ typedef struct {
     json_t *pointers;
     size_t n;
     item_t *items;          /* values, req, key filled */
+    int continuation;       /* one item: a continuation (api/continuation.c) */
 } expansion_t;
 
 static void expansion_free(expansion_t *x)
@@ -1380,6 +1489,7 @@ static void create_job(expansion_t *x, json_t *request, int async_request, srv_j
     j->pointers = x->pointers;
     x->pointers = NULL;
     j->async_request = async_request;
+    j->continuation = x->continuation;
     for (size_t i = 0; i < x->n; i++) {
         item_t *it = &j->items[i];
         it->values = x->items[i].values;
@@ -1472,6 +1582,47 @@ static json_t *load_body(const char *body, size_t len, srv_jobs_reply_t *out, co
     return j;
 }
 
+/* {"continuation": {...}}: a job of one item, run by api/continuation.c,
+ * whose points and events are streamed as they are accepted.  Takes doc. */
+static void post_continuation(json_t *doc, srv_jobs_reply_t *out)
+{
+    const char *instance = "/v1/jobs";
+    api_error_t err;
+    api_error_init(&err);
+    if (json_object_size(doc) != 1) {
+        json_decref(doc);
+        problem(out, instance, API_PROBLEM_INVALID_FIELD, NULL,
+                "the body is either {\"study\": {...}} or {\"continuation\": {...}}");
+        return;
+    }
+    json_t *c = json_object_get(doc, "continuation");
+    void *req = api_continuation_parse(c, &err);
+    if (!req) {
+        json_decref(doc);
+        reply_problem(out, &err, instance, NULL);
+        return;
+    }
+    expansion_t x;
+    memset(&x, 0, sizeof x);
+    x.ep = &api_continuation_endpoint;
+    x.pointers = json_array();
+    x.n = 1;
+    x.continuation = 1;
+    x.items = calloc(1, sizeof *x.items);
+    if (!x.items || !x.pointers) {
+        api_continuation_free(req);
+        expansion_free(&x);
+        json_decref(doc);
+        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    x.items[0].values = json_array();
+    x.items[0].req = req;
+    json_t *request = json_incref(c);
+    json_decref(doc);
+    create_job(&x, request, 0, out, instance);
+}
+
 static void post_study(const char *body, size_t len, srv_jobs_reply_t *out)
 {
     const char *instance = "/v1/jobs";
@@ -1488,6 +1639,10 @@ static void post_study(const char *body, size_t len, srv_jobs_reply_t *out)
     if (!api_check_members(doc, "", top_members, &err)) {
         json_decref(doc);
         reply_problem(out, &err, instance, NULL);
+        return;
+    }
+    if (json_object_get(doc, "continuation")) {
+        post_continuation(doc, out);
         return;
     }
     json_t *study = json_object_get(doc, "study");
@@ -1801,6 +1956,9 @@ static void load_all(void)
             j->request = json_object();
         if (!j->pointers)
             j->pointers = json_array();
+        /* a continuation's request has its parameter where a study has vary */
+        j->continuation = json_object_get(j->request, "parameter") != NULL &&
+                          json_object_get(j->request, "vary") == NULL;
         j->created = sqlite3_column_double(st, 8);
         j->started = sqlite3_column_double(st, 9);
         j->finished = sqlite3_column_double(st, 10);
