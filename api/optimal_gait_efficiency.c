@@ -179,6 +179,15 @@ static void free_loop(loop_t *lp)
     gd_gait_free(&lp->gait);
 }
 
+static json_t *history_json(const gd_direct_result_t *d)
+{
+    json_t *a = json_array();
+    for (int i = 0; a && i < d->nhistory; i++)
+        json_array_append_new(a, json_pack("{s:i, s:o}", "harmonics", d->history_harmonics[i],
+                                           "objective", api_real_or_null(d->history[i])));
+    return a;
+}
+
 static json_t *direct_json(const gd_direct_result_t *d)
 {
     json_t *o = json_object();
@@ -191,6 +200,8 @@ static json_t *direct_json(const gd_direct_result_t *d)
                                                   : "general")) &&
              api_set(o, "harmonics", json_integer(d->harmonics)) &&
              api_set(o, "harmonics_needed", json_integer(d->harmonics_needed)) &&
+             api_set(o, "converged", json_boolean(d->harmonics_needed < d->harmonics)) &&
+             api_set(o, "refinement", history_json(d)) &&
              api_set(o, "nodes", json_integer(d->rep.nodes)) &&
              api_set(o, "coefficients",
                      api_real_array(d->coeffs, (size_t)gd_direct_ncoeffs(&d->rep))) &&
@@ -230,20 +241,24 @@ static json_t *check_json(const gd_direct_check_t *c)
     for (int i = 0; a && i < c->nperturb; i++) {
         const gd_direct_perturb_t *p = &c->p[i];
         json_array_append_new(
-            a, json_pack("{s:s, s:i, s:o, s:o, s:o, s:o}", "kind",
+            a, json_pack("{s:s, s:i, s:o, s:o, s:o, s:o, s:b}", "kind",
                          p->symmetric ? "symmetric" : "asymmetric_zero_rotation", "mode", p->mode,
                          "basis", p->symmetric ? json_string("cos(2 m psi)")
                                                : json_string(p->sine ? "sin(k psi)" : "cos(k psi)"),
                          "eps", api_real_or_null(p->eps), "net_rotation", api_real_or_null(p->theta),
-                         "d_efficiency", api_real_or_null(p->d_efficiency)));
+                         "d_efficiency", api_real_or_null(p->d_efficiency), "feasible",
+                         p->feasible));
     }
-    return json_pack("{s:b, s:o, s:o, s:o, s:s}", "passed", c->passed, "max_d_efficiency",
+    return json_pack("{s:b, s:b, s:i, s:o, s:o, s:o, s:s}", "checked", c->checked, "passed",
+                     c->passed, "feasible",
+                     c->nfeasible, "max_d_efficiency",
                      api_real_or_null(c->max_d_efficiency), "tolerance",
                      api_real_or_null(c->tolerance), "perturbations", a ? a : json_null(),
                      "method",
                      "radial bumps a_0 eps cos(2 m psi), m = 1..4, both signs, and asymmetric "
                      "a_0 eps cos/sin(k psi), k = 1, 3, corrected to zero net rotation, each "
-                     "integrated exactly (spectral quadrature of the reconstruction)");
+                     "integrated exactly (spectral quadrature of the reconstruction); with an "
+                     "active bound only those within it count");
 }
 
 /* The displacement optimum of today's PMP (no check, no best gaits) and
@@ -373,7 +388,7 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
     span = gd_budget_span(budget, 0.5, 0.6);
     if (gd_direct_optimise(&r->model, &cq, &span, &circle, &ce) != GD_OK ||
         gd_direct_best_square(&r->model, s->direct.sign, &span, &sq_h, &sq_eff, &ce) != GD_OK ||
-        gd_direct_local_check(&r->model, &s->direct, &span, &check, &ce) != GD_OK) {
+        gd_direct_local_check(&r->model, &s->direct, bound_active ? r->bound : 0, &span, &check, &ce) != GD_OK) {
         core_fail(err, &ce);
         goto done;
     }

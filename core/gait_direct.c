@@ -49,6 +49,26 @@ static void basis(const gd_direct_rep_t *rep, int m, double psi, double *b, doub
     }
 }
 
+/* The same at node j of n, from the table of cos, sin (2 pi l / n):
+ * cos(k psi_j) = tab[2 ((k j) mod n)] (no trigonometric call per term). */
+static void basis_node(const gd_direct_rep_t *rep, int m, int j, int n, const double *tab,
+                       double *b, double *db)
+{
+    int k = rep->family == GD_DIRECT_SYMMETRIC ? 2 * m : (m + 1) / 2;
+    int at = (int)(((long)k * j) % n);
+    double c = tab[2 * at], sn = tab[2 * at + 1];
+    if (rep->family == GD_DIRECT_SYMMETRIC || m % 2 == 1) {
+        *b = c;
+        *db = -k * sn;
+    } else if (m == 0) {
+        *b = 1;
+        *db = 0;
+    } else {
+        *b = sn;
+        *db = k * c;
+    }
+}
+
 /* c(psi) = cos psi e_u + sin psi e_v and its rotation c_perp = dc/dpsi. */
 static void frame_at(double psi, double c[2], double cp[2])
 {
@@ -134,9 +154,21 @@ gd_status_t gd_direct_eval(const gd_model_t *model, const gd_direct_rep_t *rep,
     for (int j = 0; j < n; j++) {
         node_t *v = &nd[j];
         v->psi = delta * j;
-        double phi[2];
-        gd_direct_shape(rep, coeffs, v->psi, phi, v->dphi);
-        frame_at(v->psi, v->c, v->cp);
+        double phi[2], r = 0, dr = 0;
+        for (int m = 0; m < nc; m++) {
+            double bm, dbm;
+            basis_node(rep, m, j, n, tab, &bm, &dbm);
+            r += coeffs[m] * bm;
+            dr += coeffs[m] * dbm;
+        }
+        v->c[0] = SQRT1_2 * (tab[2 * j] + tab[2 * j + 1]);
+        v->c[1] = SQRT1_2 * (tab[2 * j] - tab[2 * j + 1]);
+        v->cp[0] = SQRT1_2 * (tab[2 * j] - tab[2 * j + 1]);
+        v->cp[1] = -SQRT1_2 * (tab[2 * j] + tab[2 * j + 1]);
+        for (int i = 0; i < 2; i++) {
+            phi[i] = r * v->c[i];
+            v->dphi[i] = dr * v->c[i] + r * v->cp[i];
+        }
         gd_conn_t cn;
         gd_metric_t mt;
         st = gd_connection_eval(model, NULL, phi, grad ? 1 : 0, &cn, err);
@@ -285,7 +317,7 @@ gd_status_t gd_direct_eval(const gd_model_t *model, const gd_direct_rep_t *rep,
         double bl = fl_u[0] * v->c[0] + fl_u[1] * v->c[1];
         for (int m = 0; m < nc; m++) {
             double bm, dbm;
-            basis(rep, m, v->psi, &bm, &dbm);
+            basis_node(rep, m, j, n, tab, &bm, &dbm);
             out->dx[m] += ax * bm + bx * dbm;
             out->dtheta[m] += at * bm + bt * dbm;
             out->dlength[m] += al * bm + bl * dbm;
@@ -444,7 +476,7 @@ static gd_status_t run_once(const gd_model_t *model, const gd_direct_req_t *req,
         nlopt_add_equality_constraint(o.opt, theta_constraint, &o, 1e-13);
     if (req->objective == GD_DIRECT_MAX_X_LENGTH)
         nlopt_add_inequality_constraint(o.opt, length_constraint, &o, 1e-13);
-    int nbound_nodes = 64;
+    int nbound_nodes = rep->nodes; /* the objective's own nodes */
     if (req->bound > 0)
         nlopt_add_inequality_mconstraint(o.opt, (unsigned)(4 * nbound_nodes), bound_constraint,
                                          &o, NULL);
@@ -552,8 +584,10 @@ gd_status_t gd_direct_optimise(const gd_model_t *model, const gd_direct_req_t *r
         res->nlopt_result = code;
         res->harmonics = k;
         res->harmonics_needed = k;
-        if (k - 1 < GD_DIRECT_MAX_HARMONICS + 1)
-            res->history[k - 1] = f;
+        if (res->nhistory < GD_DIRECT_MAX_HARMONICS + 1) {
+            res->history_harmonics[res->nhistory] = k;
+            res->history[res->nhistory++] = f;
+        }
         double phi[2], d[2];
         gd_direct_shape(&rep, coeffs, 0, phi, d);
         gd_budget_progress(budget, (double)(k - k0 + 1) / (k1 - k0 + 1), "direct");
@@ -578,7 +612,7 @@ gd_status_t gd_direct_optimise(const gd_model_t *model, const gd_direct_req_t *r
 static gd_direct_rep_t general_of(const gd_direct_result_t *opt, int k, const double *sym,
                                   double *c)
 {
-    gd_direct_rep_t rep = {.family = GD_DIRECT_GENERAL, .harmonics = k, .nodes = 2 * opt->rep.nodes};
+    gd_direct_rep_t rep = {.family = GD_DIRECT_GENERAL, .harmonics = k, .nodes = opt->rep.nodes};
     memset(c, 0, GD_DIRECT_MAX_COEFFS * sizeof *c);
     for (int m = 0; m < opt->rep.harmonics; m++) {
         int at = m == 0 ? 0 : 4 * m - 1; /* cos(2 m psi) */
@@ -588,11 +622,39 @@ static gd_direct_rep_t general_of(const gd_direct_result_t *opt, int k, const do
     return rep;
 }
 
+/* max |phi_j| over 4 n points of the loop <= level (level <= 0: no bound) */
+static int within_bound(const gd_direct_rep_t *rep, const double *c, double level)
+{
+    if (!(level > 0))
+        return 1;
+    int n = 4 * rep->nodes;
+    for (int i = 0; i < n; i++) {
+        double phi[2], d[2];
+        gd_direct_shape(rep, c, 2 * M_PI * i / n, phi, d);
+        if (fabs(phi[0]) > level || fabs(phi[1]) > level)
+            return 0;
+    }
+    return 1;
+}
+
 gd_status_t gd_direct_local_check(const gd_model_t *model, const gd_direct_result_t *opt,
-                                  const gd_budget_t *budget, gd_direct_check_t *out,
-                                  gd_error_t *err)
+                                  double bound, const gd_budget_t *budget,
+                                  gd_direct_check_t *out, gd_error_t *err)
 {
     memset(out, 0, sizeof *out);
+    /* a perturbation is feasible when it stays within the bound as well as
+     * the optimum does (whose Fourier loop may exceed it between nodes) */
+    double bound_level = 0;
+    if (bound > 0) {
+        double worst = 0;
+        int n = 4 * opt->rep.nodes;
+        for (int i = 0; i < n; i++) {
+            double phi[2], d[2];
+            gd_direct_shape(&opt->rep, opt->coeffs, 2 * M_PI * i / n, phi, d);
+            worst = fmax(worst, fmax(fabs(phi[0]), fabs(phi[1])));
+        }
+        bound_level = fmax(bound, worst);
+    }
     double e0 = opt->efficiency;
     /* rounding of x / L at the optimum, the objective being spectrally exact */
     out->tolerance = 1e-12 * (1 + e0);
@@ -617,6 +679,7 @@ gd_status_t gd_direct_local_check(const gd_model_t *model, const gd_direct_resul
             p->symmetric = 1;
             p->mode = m;
             p->eps = eps;
+            p->feasible = within_bound(&rep, c, bound_level);
             p->theta = ev.theta;
             p->d_efficiency = fabs(ev.x) / ev.length - e0;
         }
@@ -658,6 +721,7 @@ gd_status_t gd_direct_local_check(const gd_model_t *model, const gd_direct_resul
             return st;
         gd_direct_perturb_t *p = &out->p[out->nperturb++];
         p->symmetric = 0;
+        p->feasible = within_bound(&grep, c, bound_level);
         p->mode = k;
         p->sine = sine;
         p->eps = GD_DIRECT_PERTURB_EPS;
@@ -666,10 +730,15 @@ gd_status_t gd_direct_local_check(const gd_model_t *model, const gd_direct_resul
     }
     out->passed = 1;
     for (int i = 0; i < out->nperturb; i++) {
+        if (!out->p[i].feasible)
+            continue;
+        out->nfeasible++;
         out->max_d_efficiency = fmax(out->max_d_efficiency, out->p[i].d_efficiency);
         if (out->p[i].d_efficiency > out->tolerance)
             out->passed = 0;
     }
+    out->checked = out->nfeasible > 0;
+    out->passed = out->passed && out->checked;
     return GD_OK;
 }
 

@@ -111,7 +111,9 @@ typedef struct {
     double phi1_0;              /* r(0)/sqrt 2: where the loop crosses the diagonal */
     int harmonics;              /* of the reported optimum */
     int harmonics_needed;       /* refining: the count one more harmonic no longer changes */
-    double history[GD_DIRECT_MAX_HARMONICS + 1]; /* objective per harmonic count 1..harmonics */
+    int nhistory;               /* the refinement: objective per harmonic count run */
+    int history_harmonics[GD_DIRECT_MAX_HARMONICS + 1];
+    double history[GD_DIRECT_MAX_HARMONICS + 1];
     long evaluations;           /* objective and gradient evaluations, all counts */
     int nlopt_result;           /* NLopt's return code of the last run */
     double max_abs_phi;         /* max |phi_j| over the nodes (bounds) */
@@ -145,24 +147,27 @@ typedef struct {
     double eps;              /* bump amplitude relative to a_0 */
     double theta;            /* net rotation of the perturbed loop (asymmetric: ~0) */
     double d_efficiency;     /* efficiency(perturbed) - efficiency(optimum) */
+    int feasible;            /* within the bound (always without one) */
 } gd_direct_perturb_t;
 
 typedef struct {
-    int passed;
+    int checked;             /* some perturbation was feasible */
+    int passed;              /* checked, and no feasible one raised the efficiency */
     double tolerance;        /* d_efficiency allowed above 0 */
     double max_d_efficiency;
-    int nperturb;
+    int nperturb, nfeasible;
     gd_direct_perturb_t p[GD_DIRECT_NPERTURB];
 } gd_direct_check_t;
 
 /* Symmetric radial bumps a_0 eps cos(2 m psi), m = 1..4, both signs, and
  * asymmetric ones a_0 eps cos(k psi) / sin(k psi), k = 1, 3, corrected to
  * zero net rotation by Newton along the gradient of theta(2 pi), each
- * evaluated by the exact objective of gd_direct_eval (general family,
- * 2 x nodes). */
+ * evaluated by the exact objective of gd_direct_eval (general family).
+ * bound > 0: perturbations leaving |phi_j| <= bound (or the optimum's own
+ * maximum, if larger) are marked infeasible and do not count. */
 gd_status_t gd_direct_local_check(const gd_model_t *model, const gd_direct_result_t *opt,
-                                  const gd_budget_t *budget, gd_direct_check_t *out,
-                                  gd_error_t *err);
+                                  double bound, const gd_budget_t *budget,
+                                  gd_direct_check_t *out, gd_error_t *err);
 
 /* The general family's optimum (zero net rotation) with `harmonics`,
  * started from the symmetric optimum `sym`. */

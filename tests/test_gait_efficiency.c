@@ -205,7 +205,7 @@ static void test_pmp_and_direct_agree(void **state)
 
         /* perturbations do not raise it */
         gd_direct_check_t ck;
-        assert_int_equal(gd_direct_local_check(models[mi], &d, NULL, &ck, &e), GD_OK);
+        assert_int_equal(gd_direct_local_check(models[mi], &d, 0, NULL, &ck, &e), GD_OK);
         assert_true(ck.passed);
         assert_int_equal(ck.nperturb, GD_DIRECT_NPERTURB);
         for (int i = 0; i < ck.nperturb; i++) {

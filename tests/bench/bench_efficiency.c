@@ -6,10 +6,14 @@
  *  - the full default answer of POST /v1/optimal-gait {"objective":
  *    "efficiency"} (both methods, exact re-integration, best circle and
  *    square, displacement optimum, local check), in process;
- *  - the front of 8 points ("objective": "pareto", "count": 8). */
+ *  - the front of 8 points ("objective": "pareto", "count": 8).
+ * Each row gives wall time and this process's CPU time (all single
+ * threaded): on a machine shared with other jobs the wall time includes
+ * their share of the cores, the CPU time does not. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "api.h"
 #include "budget.h"
@@ -27,14 +31,24 @@ static int cmp(const void *a, const void *b)
 static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
                                    .params = {1, 2}};
 
-static void report(const char *name, double *t, double goal_ms)
+static double cpu_now(void)
 {
-    qsort(t, REPS, sizeof t[0], cmp);
-    printf("efficiency %-40s median %8.2f ms  (min %.2f, %d runs)  goal < %.0f ms\n", name,
-           1e3 * t[REPS / 2], 1e3 * t[0], REPS, goal_ms);
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static double endpoint(const char *body_text)
+/* t: wall times, c: CPU times of the REPS runs */
+static void report(const char *name, double *t, double *c, double goal_ms)
+{
+    qsort(t, REPS, sizeof t[0], cmp);
+    qsort(c, REPS, sizeof c[0], cmp);
+    printf("efficiency %-36s median %8.2f ms wall, %8.2f ms cpu  (min %.2f / %.2f, %d runs)  "
+           "goal < %.0f ms\n",
+           name, 1e3 * t[REPS / 2], 1e3 * c[REPS / 2], 1e3 * t[0], 1e3 * c[0], REPS, goal_ms);
+}
+
+static double endpoint(const char *body_text, double *cpu)
 {
     const api_endpoint_t *ep = api_find("POST", "/v1/optimal-gait", NULL);
     json_error_t jerr;
@@ -42,10 +56,11 @@ static double endpoint(const char *body_text)
     json_t *canonical = NULL;
     api_error_t err;
     api_error_init(&err);
-    double t0 = gd_clock_now();
+    double t0 = gd_clock_now(), c0 = cpu_now();
     void *req = ep->parse(body, &canonical, &err);
     json_t *out = req ? ep->run(req, NULL, &err) : NULL;
     double t = gd_clock_now() - t0;
+    *cpu = cpu_now() - c0;
     if (!out)
         printf("error: %s\n", err.detail);
     json_decref(out);
@@ -58,24 +73,26 @@ static double endpoint(const char *body_text)
 
 int main(void)
 {
-    double td[REPS], tp[REPS], tf[REPS], tr[REPS];
+    double td[REPS], tp[REPS], tf[REPS], tr[REPS], cd[REPS], cp[REPS], cf[REPS], cr[REPS];
     gd_error_t e;
     gd_error_init(&e);
     gd_direct_result_t d;
     for (int i = 0; i < REPS; i++) {
         gd_direct_req_t q;
         gd_direct_req_default(&q);
-        double t0 = gd_clock_now();
+        double t0 = gd_clock_now(), c0 = cpu_now();
         if (gd_direct_optimise(&purcell, &q, NULL, &d, &e) != GD_OK) {
             printf("error: %s\n", e.text);
             return 0;
         }
         td[i] = gd_clock_now() - t0;
+        cd[i] = cpu_now() - c0;
         double phi[2], tan[2];
         gd_direct_shape(&d.rep, d.coeffs, 0, phi, tan);
         gd_pmpe_unknowns_t seed;
         gd_pmpe_result_t p;
         t0 = gd_clock_now();
+        c0 = cpu_now();
         if (gd_pmpe_seed(&purcell, phi[0], tan, d.eval.y_quarter, d.efficiency, d.sign, &seed,
                          &e) != GD_OK ||
             gd_pmpe_solve(&purcell, &seed, d.sign, NULL, &p, &e) != GD_OK) {
@@ -83,15 +100,18 @@ int main(void)
             return 0;
         }
         tp[i] = gd_clock_now() - t0;
+        cp[i] = cpu_now() - c0;
     }
-    report("direct (Purcell, cold)", td, 100);
-    report("pmp shooting (Purcell, seeded)", tp, 100);
+    report("direct (Purcell, cold)", td, cd, 100);
+    report("pmp shooting (Purcell, seeded)", tp, cp, 100);
     for (int i = 0; i < REPS; i++)
-        tf[i] = endpoint("{\"model\": {\"preset\": \"purcell\"}, \"objective\": \"efficiency\"}");
-    report("full default answer (Purcell)", tf, 300);
+        tf[i] = endpoint("{\"model\": {\"preset\": \"purcell\"}, \"objective\": \"efficiency\"}",
+                         &cf[i]);
+    report("full default answer (Purcell)", tf, cf, 300);
     for (int i = 0; i < REPS; i++)
         tr[i] = endpoint("{\"model\": {\"preset\": \"purcell\"}, \"objective\": \"pareto\", "
-                         "\"count\": 8}");
-    report("front of 8 (Purcell)", tr, 1000);
+                         "\"count\": 8}",
+                         &cr[i]);
+    report("front of 8 (Purcell)", tr, cr, 1000);
     return 0;
 }
