@@ -1207,6 +1207,8 @@ components:
             family: {type: string, enum: [symmetric, general]}
             harmonics: {type: integer}
             harmonics_needed: {type: integer, description: "the count one more harmonic step no longer changes (efficiency 1e-10 relative, phi1(0) 1e-7)"}
+            converged: {type: boolean, description: "harmonics_needed < harmonics (false when the cap of 24 was reached, e.g. with an active bound)"}
+            refinement: {type: array, items: {type: object, properties: {harmonics: {type: integer}, objective: {type: number}}}, description: "the optimum's objective per harmonic count run"}
             nodes: {type: integer}
             coefficients: {type: array, items: {type: number}, description: "r(psi) = sum_m a_m cos(2 m psi), phi = r (cos psi e_u + sin psi e_v), e_u = (1, 1)/sqrt 2, e_v = (1, -1)/sqrt 2"}
             evaluations: {type: integer}
@@ -1252,8 +1254,10 @@ components:
           type: object
           required: [passed, max_d_efficiency, tolerance, perturbations]
           properties:
+            checked: {type: boolean, description: "some perturbation stayed within the bound"}
             passed: {type: boolean}
-            max_d_efficiency: {type: number}
+            feasible: {type: integer}
+            max_d_efficiency: {type: number, nullable: true}
             tolerance: {type: number}
             perturbations: {type: array, items: {type: object}}
             method: {type: string}

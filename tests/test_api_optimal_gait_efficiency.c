@@ -94,6 +94,38 @@ static void test_both_methods_agree(void **state)
     }
 }
 
+/* A bound that cuts the optimum (Purcell's reaches |phi1| = 1.437): the
+ * direct method keeps every node within it, loses efficiency, still beats
+ * the best circle within the bound, and serves no PMP. */
+static void test_bound_that_cuts(void **state)
+{
+    (void)state;
+    json_t *j = td_post_ok(&daemon_, "/v1/optimal-gait",
+                           "{\"model\": {\"preset\": \"purcell\"}, \"objective\": "
+                           "\"efficiency\", \"bound\": 1.2, \"points\": 64}", NULL);
+    assert_non_null(j);
+    assert_true(json_is_true(json_object_get(j, "bound_active")));
+    assert_true(json_is_null(json_object_get(j, "pmp")));
+    assert_true(json_is_null(json_object_get(j, "agreement")));
+    assert_true(num(j, "direct/max_abs_phi") <= 1.2 + 1e-9);
+    double eff = num(j, "efficiency");
+    assert_true(eff < 0.0641980130);               /* the unbounded optimum */
+    assert_true(eff > num(j, "comparison/best_circle/efficiency"));
+    assert_true(num(j, "comparison/best_circle/amplitude") <= 1.2 * sqrt(2) + 1e-9);
+    const json_t *pts = json_object_get(j, "points");
+    for (size_t i = 0; i < json_array_size(pts); i++)
+        for (size_t k = 0; k < 2; k++)
+            assert_true(fabs(json_number_value(json_array_get(json_array_get(pts, i), k))) <=
+                        1.2 + 1e-6);
+    /* algebraic convergence: the efficiency still grows with the harmonics */
+    const json_t *ref = json_object_get(json_object_get(j, "direct"), "refinement");
+    assert_true(json_array_size(ref) >= 3);
+    for (size_t i = 1; i < json_array_size(ref); i++)
+        assert_true(num(json_array_get(ref, i), "objective") >=
+                    num(json_array_get(ref, i - 1), "objective"));
+    json_decref(j);
+}
+
 static void test_pareto_front(void **state)
 {
     (void)state;
@@ -171,6 +203,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_both_methods_agree),
+        cmocka_unit_test(test_bound_that_cuts),
         cmocka_unit_test(test_pareto_front),
         cmocka_unit_test(test_members_of_another_objective),
         cmocka_unit_test(test_displacement_default_unchanged),
