@@ -992,7 +992,7 @@ components:
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: displacement-5}
+        version: {type: string, example: displacement-6}
     DisplacementToleranceUsed:
       type: object
       required: [rtol, atol, max_steps, rtol_floor, atol_floor]
@@ -1054,7 +1054,7 @@ components:
         amplitudes: {type: object, required: [from, to, count], properties: {from: {type: number}, to: {type: number}, count: {type: integer}}}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: sweep-4}
+        version: {type: string, example: sweep-5}
     # SCHEMAS: height functions
     FrameOptions:
       type: object
@@ -1862,7 +1862,7 @@ components:
           phase: 0.7853981633974483
         methods: [exact, bvi, cbvi]
         tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
-        version: displacement-5
+        version: displacement-6
         exact: {x: -0.15384247295197784, y: 0.0, theta: 0.0}
         stats: {steps: 84, rhs_evals: 106, quarter_symmetry: true}
         bvi: {x: -0.4007940712533533, y: 4.85722573273506e-17, theta: 1.6653345369377348e-16}
@@ -1888,7 +1888,7 @@ components:
         methods: [exact]
         tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
         phase: 0.7853981633974483
-        version: sweep-4
+        version: sweep-5
         amplitude: [0.5, 1.0, 1.5, 2.0, 2.5]
         exact:
           x: [-0.045899908699915094, -0.15384247295197784, -0.24135414958482165, -0.19712749368203789, 0.03905330363686898]

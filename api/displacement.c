@@ -26,7 +26,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define DISPLACEMENT_VERSION "displacement-5"
+#define DISPLACEMENT_VERSION "displacement-6"
 
 static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
                                       "tolerance", "samples", "costs", "period", NULL};

@@ -20,7 +20,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define SWEEP_VERSION "sweep-4"
+#define SWEEP_VERSION "sweep-5"
 
 static const char *const members[] = {"model", "frame", "frame_options", "family", "direction",
                                       "center", "phase", "amplitudes", "methods", "tolerance",

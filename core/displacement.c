@@ -549,6 +549,7 @@ typedef struct {
     double knot_lo[2], knot_h[2];
     int knot_n;
     const size_t *piece_seg;   /* outer piece -> gait segment (NULL: the same) */
+    struct knot_rows *rows;    /* the tables of P on the knot grid (knot_n > 0) */
 } quad_data_t;
 
 /* The minimum-perturbation frame's beta is a tensor cubic B-spline on its
@@ -560,7 +561,9 @@ typedef struct {
  * are split at the phi1 grid lines instead, and the outer one where the
  * gait crosses a grid line of either angle (P is C3 across phi1 lines, C2
  * across phi2 ones): smooth piece by piece (3.8 s with the inner split
- * alone, %%OUTER%% with both). */
+ * alone, 1.0 s with both; on grids finer than ROWS_MAX_GRID_STEP the
+ * potential's row tables below take it to 0.35 s, and the 308-vertex
+ * zero-level loop of tests/test_api_height.c from 12-19 s to 0.35 s). */
 static void frame_knots(const gd_frame_t *frame, quad_data_t *q)
 {
     q->knot_n = 0;
@@ -706,7 +709,7 @@ gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame
         return gd_error_set(err, GD_EINVAL, "gait", "gait is not prepared");
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
-    quad_data_t q = {model, frame, gait, budget, 0, 0, 0, 0, {0, 0}, {0, 0}, 0, NULL};
+    quad_data_t q = {model, frame, gait, budget, 0, 0, 0, 0, {0, 0}, {0, 0}, 0, NULL, NULL};
     gd_budget_progress(budget, 0.0, "bvi");
     double *lo, *hi;
     gd_status_t st = gait_pieces(gait, &lo, &hi, err);
@@ -742,6 +745,235 @@ static gd_status_t inner_integrand(void *data, size_t seg, double t, double out[
     return GD_OK;
 }
 
+/* ---- the potential on a grid frame's rows ----
+ *
+ * On a grid frame the potential P(phi1, phi2) = int_{r1}^{phi1} DA(t, phi2) dt
+ * is tabulated instead of integrated afresh at every outer node.  The grid
+ * is refined to cells at most ROW_MAX_WIDTH wide (f = ceil(h / 0.25) fine
+ * cells a grid cell, every grid line a fine line), on which DA is smooth.
+ * For every fine row [y_j, y_j + h2] and its ROW_NODES Chebyshev nodes y_q,
+ * C(x_i, y_q) = int_{r1}^{x_i} DA(t, y_q) dt at every fine line x_i, by
+ * CELL_NODES-point Gauss-Legendre a cell, cumulatively from r1; then
+ *   P(phi1, phi2) = C(x_i*, phi2) + int_{x_i*}^{phi1} DA(t, phi2) dt,
+ * x_i* the fine line nearest phi1 on r1's side, C interpolated in phi2
+ * (barycentric, the row's Chebyshev nodes: C is smooth inside a row, C2
+ * across grid lines) and the last partial cell by Gauss-Legendre.  Rows
+ * are filled the first time the gait enters them.  Accuracy, against the
+ * adaptive quadrature at (rtol, atol) = (1e-13, 1e-15), circles of radius 2
+ * and 3 on grids of 5, 11 and 41 nodes: within 2e-14 with 8 nodes and
+ * cells of 0.125 rad (cells of 0.25 rad left 1.5e-13 in theta: too
+ * coarse).  The cost is ROW_NODES x CELL_NODES samples per fine cell of the
+ * gait's bounding box, once, plus CELL_NODES per outer node. */
+#define ROW_MAX_WIDTH 0.125
+/* Coarser grids keep the adaptive inner integrals (split at their few
+ * lines), cheaper there than tabulating every fine row of the box. */
+#define ROWS_MAX_GRID_STEP 0.5
+#define ROW_NODES 8
+#define CELL_NODES 8
+
+static const double gl_x[CELL_NODES] = {
+    -0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
+    0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
+static const double gl_w[CELL_NODES] = {
+    0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
+    0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+
+typedef struct knot_rows {
+    double lo[2], h[2];        /* fine lines lo + i h */
+    long i0, ni;               /* fine phi1 lines i0 .. i0 + ni - 1 in the table */
+    long j0, nj;               /* fine rows j0 .. j0 + nj - 1 */
+    long cr;                   /* r1's fine cell */
+    double node[ROW_NODES], bw[ROW_NODES]; /* Chebyshev nodes on [-1, 1], barycentric weights */
+    double (*C)[3];            /* [((row * ROW_NODES) + node) * ni + (i - i0)] */
+    unsigned char *filled;     /* per row */
+} knot_rows_t;
+
+/* int_a^b DA(t, phi2) dt (oriented) by Gauss-Legendre */
+static gd_status_t gl_line(const quad_data_t *q, double a, double b, double phi2, double out[3],
+                           gd_error_t *err)
+{
+    inner_data_t in = {q, phi2};
+    double c = 0.5 * (a + b), h = 0.5 * (b - a), v[3];
+    out[0] = out[1] = out[2] = 0;
+    if (h == 0)
+        return GD_OK;
+    for (int k = 0; k < CELL_NODES; k++) {
+        gd_status_t st = inner_integrand(&in, 0, c + h * gl_x[k], v, err);
+        if (st != GD_OK)
+            return st;
+        for (int r = 0; r < 3; r++)
+            out[r] += gl_w[k] * h * v[r];
+    }
+    return GD_OK;
+}
+
+static double fine_line(const knot_rows_t *kr, int axis, long i)
+{
+    return kr->lo[axis] + (double)i * kr->h[axis];
+}
+
+/* The table over the gait's bounding box (one fine cell of margin). */
+static gd_status_t rows_new(const quad_data_t *q, const gd_gait_t *gait, knot_rows_t **out,
+                            gd_error_t *err)
+{
+    double bb[2][2] = {{INFINITY, -INFINITY}, {INFINITY, -INFINITY}};
+    for (size_t seg = 0; seg < gait->nseg; seg++) {
+        double s0, s1;
+        gd_gait_segment_range(gait, seg, &s0, &s1);
+        for (int j = 0; j <= 256; j++) {
+            double ph[3][2];
+            gd_gait_eval(gait, seg, s0 + (s1 - s0) * j / 256.0, 0, ph);
+            for (int k = 0; k < 2; k++) {
+                bb[k][0] = fmin(bb[k][0], ph[0][k]);
+                bb[k][1] = fmax(bb[k][1], ph[0][k]);
+            }
+        }
+    }
+    knot_rows_t *kr = calloc(1, sizeof *kr);
+    if (!kr)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    long lim[2];
+    for (int k = 0; k < 2; k++) {
+        long f = (long)ceil(q->knot_h[k] / ROW_MAX_WIDTH - 1e-12);
+        if (f < 1)
+            f = 1;
+        kr->lo[k] = q->knot_lo[k];
+        kr->h[k] = q->knot_h[k] / (double)f;
+        lim[k] = (long)(q->knot_n - 1) * f;   /* the last fine line */
+    }
+    long a = (long)floor((fmin(bb[0][0], q->r1) - kr->lo[0]) / kr->h[0]) - 1;
+    long b = (long)ceil((fmax(bb[0][1], q->r1) - kr->lo[0]) / kr->h[0]) + 1;
+    a = a < 0 ? 0 : a;
+    b = b > lim[0] ? lim[0] : b;
+    kr->i0 = a;
+    kr->ni = b - a + 1;
+    long c = (long)floor((bb[1][0] - kr->lo[1]) / kr->h[1]) - 1;
+    long d = (long)ceil((bb[1][1] - kr->lo[1]) / kr->h[1]) + 1;
+    c = c < 0 ? 0 : c;
+    d = d > lim[1] ? lim[1] : d;
+    kr->j0 = c;
+    kr->nj = d - c > 0 ? d - c : 1;
+    kr->cr = (long)floor((q->r1 - kr->lo[0]) / kr->h[0]);
+    if (kr->cr >= lim[0])
+        kr->cr = lim[0] - 1;
+    for (int k = 0; k < ROW_NODES; k++) {
+        double t = (2 * k + 1) * M_PI / (2 * ROW_NODES);
+        kr->node[k] = cos(t);
+        kr->bw[k] = (k % 2 ? -1 : 1) * sin(t);
+    }
+    kr->C = malloc((size_t)kr->nj * ROW_NODES * (size_t)kr->ni * sizeof *kr->C);
+    kr->filled = calloc((size_t)kr->nj, 1);
+    if (!kr->C || !kr->filled) {
+        free(kr->C);
+        free(kr->filled);
+        free(kr);
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the potential's rows");
+    }
+    *out = kr;
+    return GD_OK;
+}
+
+static void rows_free(knot_rows_t *kr)
+{
+    if (!kr)
+        return;
+    free(kr->C);
+    free(kr->filled);
+    free(kr);
+}
+
+/* C at every fine line of the table, on the row's Chebyshev nodes */
+static gd_status_t rows_fill(const quad_data_t *q, knot_rows_t *kr, long row, gd_error_t *err)
+{
+    gd_status_t st = gd_budget_check(q->budget, "cBVI area integral", err);
+    if (st != GD_OK)
+        return st;
+    double yc = fine_line(kr, 1, kr->j0 + row) + 0.5 * kr->h[1];
+    for (int n = 0; n < ROW_NODES; n++) {
+        double y = yc + 0.5 * kr->h[1] * kr->node[n], v[3];
+        double (*C)[3] = kr->C + ((size_t)row * ROW_NODES + (size_t)n) * (size_t)kr->ni;
+        double acc[3];
+        /* right of r1 */
+        long i = kr->cr + 1;
+        if ((st = gl_line(q, q->r1, fine_line(kr, 0, i), y, acc, err)) != GD_OK)
+            return st;
+        for (; i < kr->i0 + kr->ni; i++) {
+            if (i > kr->cr + 1) {
+                if ((st = gl_line(q, fine_line(kr, 0, i - 1), fine_line(kr, 0, i), y, v, err)) != GD_OK)
+                    return st;
+                for (int r = 0; r < 3; r++)
+                    acc[r] += v[r];
+            }
+            if (i >= kr->i0)
+                memcpy(C[i - kr->i0], acc, sizeof acc);
+        }
+        /* left of r1 */
+        i = kr->cr;
+        if ((st = gl_line(q, q->r1, fine_line(kr, 0, i), y, acc, err)) != GD_OK)
+            return st;
+        for (; i >= kr->i0; i--) {
+            if (i < kr->cr) {
+                if ((st = gl_line(q, fine_line(kr, 0, i + 1), fine_line(kr, 0, i), y, v, err)) != GD_OK)
+                    return st;
+                for (int r = 0; r < 3; r++)
+                    acc[r] += v[r];
+            }
+            if (i < kr->i0 + kr->ni)
+                memcpy(C[i - kr->i0], acc, sizeof acc);
+        }
+    }
+    kr->filled[row] = 1;
+    return GD_OK;
+}
+
+/* P(phi) = int_{r1}^{phi1} DA(t, phi2) dt from the table */
+static gd_status_t rows_potential(const quad_data_t *q, const double phi[2], double P[3],
+                                  gd_error_t *err)
+{
+    knot_rows_t *kr = q->rows;
+    long c = (long)floor((phi[0] - kr->lo[0]) / kr->h[0]);
+    if (c == kr->cr)
+        return gl_line(q, q->r1, phi[0], phi[1], P, err);
+    long line = c > kr->cr ? c : c + 1;
+    long row = (long)floor((phi[1] - kr->lo[1]) / kr->h[1]) - kr->j0;
+    if (line < kr->i0 || line >= kr->i0 + kr->ni || row < 0 || row >= kr->nj) {
+        /* off the table (rounding at its edge): the adaptive way */
+        inner_data_t in = {q, phi[1]};
+        double a = fmin(q->r1, phi[0]), b = fmax(q->r1, phi[0]);
+        gd_status_t st = gd_quad_gk_pieces(inner_integrand, &in, 1, &a, &b, 1, q->inner_atol,
+                                           q->inner_rtol, q->budget, P, NULL, NULL, err);
+        if (st == GD_OK && phi[0] < q->r1)
+            for (int r = 0; r < 3; r++)
+                P[r] = -P[r];
+        return st;
+    }
+    gd_status_t st;
+    if (!kr->filled[row] && (st = rows_fill(q, kr, row, err)) != GD_OK)
+        return st;
+    /* barycentric interpolation in phi2 over the row's nodes */
+    double u = 2 * (phi[1] - fine_line(kr, 1, kr->j0 + row)) / kr->h[1] - 1, num[3] = {0, 0, 0}, den = 0;
+    for (int n = 0; n < ROW_NODES; n++) {
+        const double *Cn = kr->C[((size_t)row * ROW_NODES + (size_t)n) * (size_t)kr->ni +
+                                 (size_t)(line - kr->i0)];
+        double d = u - kr->node[n];
+        if (d == 0) {
+            memcpy(num, Cn, sizeof num);
+            den = 1;
+            break;
+        }
+        double w = kr->bw[n] / d;
+        for (int r = 0; r < 3; r++)
+            num[r] += w * Cn[r];
+        den += w;
+    }
+    double tail[3];
+    if ((st = gl_line(q, fine_line(kr, 0, line), phi[0], phi[1], tail, err)) != GD_OK)
+        return st;
+    for (int r = 0; r < 3; r++)
+        P[r] = num[r] / den + tail[r];
+    return GD_OK;
+}
+
 /* P(phi(s)) phi2'(s), P = int_{r1}^{phi1} DA(t, phi2) dt */
 static gd_status_t green_integrand(void *data, size_t seg, double s, double out[3], gd_error_t *err)
 {
@@ -757,6 +989,14 @@ static gd_status_t green_integrand(void *data, size_t seg, double s, double out[
     memset(out, 0, 3 * sizeof *out);
     if (ph[1][1] == 0 || ph[0][0] == q->r1)
         return GD_OK;
+    if (q->rows) {
+        double P[3];
+        if ((st = rows_potential(q, ph[0], P, err)) != GD_OK)
+            return st;
+        for (int r = 0; r < 3; r++)
+            out[r] = P[r] * ph[1][1];
+        return GD_OK;
+    }
     inner_data_t in = {q, ph[0][1]};
     double a = fmin(q->r1, ph[0][0]), b = fmax(q->r1, ph[0][0]), P[3];
     double lo[GD_MINPERT_GRID_MAX + 1], hi[GD_MINPERT_GRID_MAX + 1];
@@ -880,7 +1120,7 @@ gd_status_t gd_displacement_area_integral_green(const gd_model_t *model, const g
     gd_gait_reference_point(gait, ref);
     double v2 = phi2_variation(gait);
     quad_data_t q = {model, frame, gait, budget, bracket_sign, ref[0],
-                     tol.atol / (4 * (1 + v2)), tol.rtol / 4, {0, 0}, {0, 0}, 0, NULL};
+                     tol.atol / (4 * (1 + v2)), tol.rtol / 4, {0, 0}, {0, 0}, 0, NULL, NULL};
     frame_knots(frame, &q);
     double *lo, *hi;
     size_t *seg_of = NULL, np = gait->nseg;
@@ -889,8 +1129,12 @@ gd_status_t gd_displacement_area_integral_green(const gd_model_t *model, const g
     if (st != GD_OK)
         return st;
     q.piece_seg = seg_of;
-    st = gd_quad_gk_pieces(green_integrand, &q, np, lo, hi, seg_of ? 1 : pieces_split(gait),
-                           tol.atol / 2, tol.rtol / 2, budget, integral, NULL, NULL, err);
+    if (q.knot_n > 0 && q.knot_h[0] <= ROWS_MAX_GRID_STEP && q.knot_h[1] <= ROWS_MAX_GRID_STEP)
+        st = rows_new(&q, gait, &q.rows, err);
+    if (st == GD_OK)
+        st = gd_quad_gk_pieces(green_integrand, &q, np, lo, hi, seg_of ? 1 : pieces_split(gait),
+                               tol.atol / 2, tol.rtol / 2, budget, integral, NULL, NULL, err);
+    rows_free(q.rows);
     free(lo);
     free(hi);
     free(seg_of);

@@ -64,7 +64,7 @@ static double getnum(const json_t *o, const char *a, const char *b)
 
 static void check_common(const json_t *j, const char *frame)
 {
-    assert_string_equal(json_string_value(json_object_get(j, "version")), "displacement-5");
+    assert_string_equal(json_string_value(json_object_get(j, "version")), "displacement-6");
     assert_string_equal(json_string_value(json_object_get(j, "frame")), frame);
     assert_true(json_is_object(json_object_get(j, "model")));
     assert_true(json_is_object(json_object_get(j, "gait")));
@@ -323,7 +323,7 @@ static void test_sweep(void **state)
     json_t *j = post_ok("/v1/sweep",
                         "{" PURCELL ", \"family\": \"circle\", \"methods\": [\"exact\", \"bvi\"],"
                         " \"amplitudes\": {\"from\": 0.1, \"to\": 5, \"count\": 30}}", &r);
-    assert_string_equal(json_string_value(json_object_get(j, "version")), "sweep-4");
+    assert_string_equal(json_string_value(json_object_get(j, "version")), "sweep-5");
     assert_true(json_number_value(json_object_get(j, "phase")) == M_PI / 4);
     assert_int_equal(json_array_size(json_object_get(j, "amplitude")), 30);
     assert_int_equal(json_array_size(json_object_get(json_object_get(j, "exact"), "x")), 30);

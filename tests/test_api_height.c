@@ -24,10 +24,7 @@ extern const api_endpoint_t api_height_functions_endpoint;
 static int setup(void **state)
 {
     (void)state;
-    /* The loop-as-gait request (a 308-point polyline, exact and cBVI in
-     * minimum-perturbation coordinates) takes seconds, tens of seconds under
-     * AddressSanitizer on a busy machine: the deadline is not what is tested. */
-    return td_daemon_start(&daemon_, "--workers 2 --deadline-ms 300000");
+    return td_daemon_start(&daemon_, "--workers 2");
 }
 
 static int teardown(void **state)

@@ -28,6 +28,13 @@
  *   within 2.6e-14 (1 + |I|).
  * - Winding numbers: a doubly traversed circle (a Fourier gait, the
  *   Gauss-Kronrod boundary sum) gives twice the closed form's integral.
+ * - The minimum-perturbation frame's row tables (core/displacement.c, grids
+ *   finer than 0.5 rad): Stokes in that frame, the area integral of dA'
+ *   alone (bracket 0) equals the frame's BVI, a line integral that shares
+ *   no code with the tables, for a circle and the spline heptagon on the
+ *   default 41-node grid over +-2.5 rad, both at (rtol, atol) = (1e-13,
+ *   1e-15): measured within 2.3e-14 (asserted 4e-13 |I|); and the theta of
+ *   DA' (frame independent) equals the middle frame's at the defaults.
  * - Limits: loops wider than 2 pi in a frame the series cannot represent
  *   (a custom frame), a spline too long for the boundary sum, a model whose
  *   DA the series does not resolve: GD_ELIMIT naming cBVI, at once (no
@@ -43,6 +50,7 @@
 
 #include "displacement.h"
 #include "internal/cbvi_fourier.h"
+#include "minpert.h"
 
 static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1}, .params = {1, 2}};
 static const gd_model_t purcell_asym = {.desc = &gd_model_purcell, .links = {0.7, 1, 1.4},
@@ -50,6 +58,8 @@ static const gd_model_t purcell_asym = {.desc = &gd_model_purcell, .links = {0.7
 static const gd_model_t fluid = {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3},
                                  .params = {0.2, 1, 1}};
 static const gd_frame_t com = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
+
+static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
 
 static double max3(const double v[3])
 {
@@ -237,6 +247,41 @@ static void test_winding_number(void **state)
     gd_gait_free(&twice);
 }
 
+static void test_grid_frame_rows(void **state)
+{
+    (void)state;
+    gd_error_t e;
+    gd_error_init(&e);
+    const double region[2][2] = {{-2.5, 2.5}, {-2.5, 2.5}};
+    gd_minpert_field_t *field;
+    assert_int_equal(gd_minpert_solve(&purcell, region, 41, NULL, &field, &e), GD_OK);
+    gd_frame_t mp = gd_minpert_frame(field);
+    double worst = 0;
+    for (int k = 0; k < 2; k++) {
+        gd_gait_t g;
+        const double c[2] = {0.2, -0.1};
+        if (k == 0)
+            assert_int_equal(gd_gait_circle(&g, 1.8, c, 0.3, GD_DIR_CCW, &e), GD_OK);
+        else
+            make_gait(4, 1.5, &g);
+        double curl[3], line[3], full[3], mid[3];
+        assert_int_equal(gd_displacement_area_integral(&purcell, &mp, &g, 0.0, &tight, NULL, curl, &e), GD_OK);
+        assert_int_equal(gd_displacement_bvi(&purcell, &mp, &g, &tight, NULL, line, &e), GD_OK);
+        assert_int_equal(gd_displacement_area_integral(&purcell, &mp, &g, 1.0, NULL, NULL, full, &e), GD_OK);
+        assert_int_equal(gd_displacement_area_integral_green(&purcell, NULL, &g, 1.0, NULL, NULL, mid, &e), GD_OK);
+        for (int r = 0; r < 3; r++) {
+            worst = fmax(worst, fabs(curl[r] - line[r]));
+            assert_true(fabs(curl[r] - line[r]) <= 4 * fmax(1e-15, 1e-13 * max3(line)));
+        }
+        worst = fmax(worst, fabs(full[2] - mid[2]));
+        assert_true(fabs(full[2] - mid[2]) <= 2 * (stated(full) + stated(mid)));
+        assert_true(max3(line) > 0.05);
+        gd_gait_free(&g);
+    }
+    print_message("grid frame: largest difference %.3g\n", worst);
+    gd_minpert_free(field);
+}
+
 static gd_status_t identity_beta(const void *data, const double phi[2], int order,
                                  gd_beta_t *out, gd_error_t *err)
 {
@@ -303,6 +348,7 @@ int main(void)
         cmocka_unit_test(test_whole_cells),
         cmocka_unit_test(test_theta_is_bvi),
         cmocka_unit_test(test_winding_number),
+        cmocka_unit_test(test_grid_frame_rows),
         cmocka_unit_test(test_limits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
