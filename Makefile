@@ -11,7 +11,7 @@ BIN   ?= bin
 SAN   ?= 0
 CC    ?= gcc
 
-PKG_MODULES := libmicrohttpd jansson sqlite3
+PKG_MODULES := libmicrohttpd jansson sqlite3 zlib
 SUNDIALS_LIBS := -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense \
                  -lsundials_sunlinsoldense -lsundials_sunnonlinsolfixedpoint
 

@@ -111,6 +111,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/IfNoneMatch"}
         - {$ref: "#/components/parameters/XRequestId"}
+        - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
           description: The model catalogue.
@@ -118,6 +119,8 @@ paths:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+            Content-Encoding: {$ref: "#/components/headers/Content-Encoding"}
+            Vary: {$ref: "#/components/headers/Vary"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/ModelCatalogue"}
@@ -160,6 +163,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
         - {$ref: "#/components/parameters/Prefer"}
+        - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
           description: A (and its derivatives) for every shape, in order.
@@ -167,6 +171,8 @@ paths:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+            Content-Encoding: {$ref: "#/components/headers/Content-Encoding"}
+            Vary: {$ref: "#/components/headers/Vary"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/ConnectionResponse"}
@@ -231,6 +237,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
         - {$ref: "#/components/parameters/Prefer"}
+        - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
           description: The methods asked for, their errors against exact, and the request echo.
@@ -238,6 +245,8 @@ paths:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+            Content-Encoding: {$ref: "#/components/headers/Content-Encoding"}
+            Vary: {$ref: "#/components/headers/Vary"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/DisplacementResponse"}
@@ -274,6 +283,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
         - {$ref: "#/components/parameters/Prefer"}
+        - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
           description: Per-amplitude results for each method, extrema and zero crossings.
@@ -281,6 +291,8 @@ paths:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+            Content-Encoding: {$ref: "#/components/headers/Content-Encoding"}
+            Vary: {$ref: "#/components/headers/Vary"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/SweepResponse"}
@@ -324,6 +336,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
         - {$ref: "#/components/parameters/Prefer"}
+        - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
           description: The height functions.
@@ -331,6 +344,8 @@ paths:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+            Content-Encoding: {$ref: "#/components/headers/Content-Encoding"}
+            Vary: {$ref: "#/components/headers/Vary"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
@@ -408,6 +423,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
         - {$ref: "#/components/parameters/Prefer"}
+        - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
           description: Every extremal found and every failure met.
@@ -415,6 +431,8 @@ paths:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
             X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+            Content-Encoding: {$ref: "#/components/headers/Content-Encoding"}
+            Vary: {$ref: "#/components/headers/Vary"}
           content:
             application/json:
               schema:
@@ -1575,11 +1593,12 @@ components:
   responses:
     # RESPONSES: daemon
     NotModified:
-      description: If-None-Match named this answer's ETag (GET and HEAD only).
+      description: If-None-Match named this answer's ETag (GET and HEAD only; the gzip form's ETag when gzip is accepted).
       headers:
         ETag: {$ref: "#/components/headers/ETag"}
         X-Cache: {$ref: "#/components/headers/X-Cache"}
         X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+        Vary: {$ref: "#/components/headers/Vary"}
     BadRequest:
       description: |
         The body is not valid JSON (detail gives line and column), or the
@@ -1678,7 +1697,9 @@ components:
       description: |
         Strong validator of the answer body: the SHA-256 of the canonical request
         (GET: the path) and the body, in hex.  Equal requests get equal ETags.
-      schema: {type: string, pattern: '^"[0-9a-f]{64}"$', example: '"1b838b47cdaeb512025636055a2303b63fa642a5c06b76744bfff004aec2a76d"'}
+        The gzip form of an answer (Content-Encoding: gzip) has its own ETag,
+        the plain one with -gz before the closing quote.
+      schema: {type: string, pattern: '^"[0-9a-f]{64}(-gz)?"$', example: '"1b838b47cdaeb512025636055a2303b63fa642a5c06b76744bfff004aec2a76d"'}
     X-Cache:
       description: HIT when the answer came from the cache (memory or SQLite), MISS when it was computed for this request, BYPASS when the daemon runs with --cache off (computed, nothing looked up or stored).
       schema: {type: string, enum: [HIT, MISS, BYPASS]}
@@ -1689,6 +1710,15 @@ components:
         A-Z a-z 0-9 . _ ~ : -), else 32 lowercase hex digits (128 random bits) the
         daemon made.
       schema: {type: string, pattern: '^[A-Za-z0-9._~:-]{1,128}$', example: 0af7651916cd43dd8448eb211c80319c}
+    Content-Encoding:
+      description: |
+        gzip when the answer is sent compressed: answers of at least 2048 bytes to
+        a request whose Accept-Encoding allows gzip (zlib level 1; the compressed
+        form is made once and cached beside the plain one).  Absent otherwise.
+      schema: {type: string, enum: [gzip]}
+    Vary:
+      description: Accept-Encoding on every answer of at least 2048 bytes (compressed or not), since its form depends on that header; Origin too when --cors-origins lists origins.
+      schema: {type: string, example: Accept-Encoding}
     Retry-After:
       description: Seconds after which the request may be retried.
       schema: {type: integer, minimum: 0, example: 1}
@@ -1716,6 +1746,12 @@ components:
       required: false
       description: An ETag of an earlier answer (or a list, or *); a match is a 304 without a body.
       schema: {type: string, example: '"cf7b3bb9f9b69fc8f90dcc391caf74e9c4a22a04ee76b5bab4140a6b5553f63f"'}
+    AcceptEncoding:
+      name: Accept-Encoding
+      in: header
+      required: false
+      description: gzip (or x-gzip, or *, with a q-value above 0) to receive an answer of at least 2048 bytes compressed (Content-Encoding gzip); smaller answers and requests without it get the plain body.
+      schema: {type: string, example: gzip}
     # PARAMETERS: jobs
     Prefer:
       name: Prefer

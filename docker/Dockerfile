@@ -2,7 +2,7 @@
 #   docker build -f docker/Dockerfile -t gaitd .
 #   docker compose -f docker/compose.yaml up --build
 # The build stage installs what `make all` needs through scripts/deps.sh run
-# (the same list as `make run`); the runtime stage only the shared libraries
+# (the same list as `make run`, zlib1g-dev among it); the runtime stage only the shared libraries
 # `ldd bin/gaitd` names (their own dependencies come with them) and curl for
 # the healthcheck.  tests/test_docker.sh checks both lists against Debian 12
 # and ldd.
@@ -16,7 +16,7 @@ RUN make clean && make -j2 all
 FROM debian:12-slim
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libmicrohttpd12 libjansson4 libsqlite3-0 libsundials-cvode6 libnlopt0 \
+      libmicrohttpd12 libjansson4 libsqlite3-0 libsundials-cvode6 libnlopt0 zlib1g \
       curl \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --home /var/lib/gaitd --create-home gaitd

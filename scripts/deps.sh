@@ -29,6 +29,8 @@ profile_run() {
     want libsundials-dev     'test -f /usr/include/cvode/cvode.h && test -f /usr/include/sunlinsol/sunlinsol_dense.h'
     # direct optimisation of gaits (core/gait_direct.c)
     want libnlopt-dev        'test -f /usr/include/nlopt.h'
+    # Content-Encoding: gzip of large answers (server/gzip.c)
+    want zlib1g-dev          'pkg-config --exists zlib'
 }
 
 profile_test() {

@@ -1046,7 +1046,13 @@ static int evict(dbconn_t *c)
     return SQLITE_OK;
 }
 
+static void sql_put_counted(int kind, const char *key, const void *data, size_t len, int count);
 static void sql_put(int kind, const char *key, const void *data, size_t len)
+{
+    sql_put_counted(kind, key, data, len, 1);
+}
+
+static void sql_put_counted(int kind, const char *key, const void *data, size_t len, int count)
 {
     if ((double)len > cap_bytes)
         return;
@@ -1083,7 +1089,7 @@ static void sql_put(int kind, const char *key, const void *data, size_t len)
         fail(c->db, rc, kind ? "blob-put" : "put");
     conn_release(c);
     /* Counted once committed (a write fault seen at release degraded it). */
-    if (rc == SQLITE_OK && !kind && !broken())
+    if (rc == SQLITE_OK && !kind && count && !broken())
         srv_metrics_inc(SRV_CTR_CACHE_STORES);
 }
 
@@ -1113,6 +1119,45 @@ void srv_cache_put(const char *key, const char *body, size_t len)
         return;
     srv_memlru_put(front, key, body, len);
     sql_put(0, key, body, len);
+}
+
+/* A variant's row: an answer row under the SHA-256 of "key\nvariant", so it
+ * is evicted, checksummed and touched like any answer. */
+static void variant_key(const char *key, const char *variant, char out[65])
+{
+    char text[160];
+    int n = snprintf(text, sizeof text, "%s\n%s", key, variant);
+    srv_sha256_hex(text, n > 0 && (size_t)n < sizeof text ? (size_t)n : 0, out);
+}
+
+int srv_cache_get_variant(const char *key, const char *variant, char **body, size_t *len)
+{
+    if (mode == MODE_OFF)
+        return 0;
+    char vk[65];
+    variant_key(key, variant, vk);
+    void *d = NULL;
+    if (srv_memlru_get(front, vk, &d, len)) {
+        *body = d;
+        touch(vk, 0);
+        return 1;
+    }
+    if (sql_get(0, vk, &d, len)) {
+        *body = d;
+        srv_memlru_put(front, vk, d, *len);
+        return 1;
+    }
+    return 0;
+}
+
+void srv_cache_put_variant(const char *key, const char *variant, const char *body, size_t len)
+{
+    if (mode == MODE_OFF)
+        return;
+    char vk[65];
+    variant_key(key, variant, vk);
+    srv_memlru_put(front, vk, body, len);
+    sql_put_counted(0, vk, body, len, 0);
 }
 
 const char *srv_cache_mode(void)

@@ -24,6 +24,11 @@ void srv_cache_close(void);
 /* 1 and a malloc'd NUL-terminated copy on a hit; 0 on a miss. */
 int srv_cache_get(const char *key, char **body, size_t *len);
 void srv_cache_put(const char *key, const char *body, size_t len);
+/* Another representation of the answer under key (variant "gzip": its
+ * compressed form), stored beside it and evicted like any answer; not
+ * counted as a hit, miss or store of its own. */
+int srv_cache_get_variant(const char *key, const char *variant, char **body, size_t *len);
+void srv_cache_put_variant(const char *key, const char *variant, const char *body, size_t len);
 
 /* "file", "memory" or "off" */
 const char *srv_cache_mode(void);

@@ -27,6 +27,7 @@
 #include "api.h"
 #include "cache.h"
 #include "cache_key.h"
+#include "gzip.h"
 #include "json_text.h"
 #include "jobs.h"
 #include "log.h"
@@ -94,6 +95,10 @@ typedef struct {
     char *body;
     size_t len;
     char etag[68];
+    int gz_ready;              /* atomic: gz, gz_len and gz_etag are set */
+    char *gz;                  /* the gzip form, made on the first request that accepts it */
+    size_t gz_len;
+    char gz_etag[80];
 } memo_t;
 
 static srv_config_t cfg;
@@ -337,8 +342,16 @@ static int cors_varies(void)
 
 static void add_cors(struct MHD_Connection *c, struct MHD_Response *resp)
 {
-    if (cors_varies())
-        MHD_add_response_header(resp, "Vary", "Origin");
+    if (cors_varies()) {
+        /* One Vary field: an answer that varies by encoding too lists both. */
+        const char *v = MHD_get_response_header(resp, MHD_HTTP_HEADER_VARY);
+        if (v && strcmp(v, MHD_HTTP_HEADER_ACCEPT_ENCODING) == 0) {
+            MHD_del_response_header(resp, MHD_HTTP_HEADER_VARY, MHD_HTTP_HEADER_ACCEPT_ENCODING);
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Accept-Encoding, Origin");
+        } else {
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
+        }
+    }
     const char *o = cors_origin(c);
     if (!o)
         return;
@@ -353,10 +366,13 @@ static void add_common(struct MHD_Connection *c, struct MHD_Response *resp)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONNECTION, "close");
 }
 
-/* Send a body (copied by MHD unless persistent) with a content type. */
-static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
-                                const char *body, size_t len, enum MHD_ResponseMemoryMode mm,
-                                const char *etag, const char *xcache)
+/* Send a body (copied by MHD unless persistent) with a content type;
+ * encoding names its Content-Encoding (NULL: identity), vary_encoding adds
+ * Vary: Accept-Encoding (an answer sent compressed to some clients). */
+static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
+                                   const char *body, size_t len, enum MHD_ResponseMemoryMode mm,
+                                   const char *etag, const char *xcache, const char *encoding,
+                                   int vary_encoding)
 {
     struct MHD_Response *resp = MHD_create_response_from_buffer(len, (void *)body, mm);
     if (!resp) {
@@ -366,6 +382,10 @@ static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status,
     }
     if (ctype)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
+    if (encoding)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_ENCODING, encoding);
+    if (vary_encoding)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, MHD_HTTP_HEADER_ACCEPT_ENCODING);
     if (etag)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
     if (xcache) {
@@ -379,6 +399,13 @@ static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status,
     enum MHD_Result r = queue(c, rq, status, resp);
     MHD_destroy_response(resp);
     return r;
+}
+
+static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
+                                const char *body, size_t len, enum MHD_ResponseMemoryMode mm,
+                                const char *etag, const char *xcache)
+{
+    return send_buf_ex(c, rq, status, ctype, body, len, mm, etag, xcache, NULL, 0);
 }
 
 /* The problem+json answer for err (RFC 9457), with optional extra headers. */
@@ -595,6 +622,66 @@ static void leave_suspended(req_t *rq)
     srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, -1);
 }
 
+/* A computed answer (JSON, ETag from its key) in the form the client
+ * accepts (server/gzip.h): from SRV_GZIP_MIN_BYTES up, gzip when
+ * Accept-Encoding allows it -- the stored gzip form, else compressed now and
+ * stored beside the plain answer -- with Vary: Accept-Encoding either way. */
+static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const char *body, size_t len,
+                                   enum MHD_ResponseMemoryMode mm, const char *key, const char *xcache)
+{
+    char etag[68];
+    quote_etag(key, etag);
+    const char *tag = key[0] ? etag : NULL;
+    if (len < SRV_GZIP_MIN_BYTES)
+        return send_buf(c, rq, 200, "application/json", body, len, mm, tag, xcache);
+    if (!srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING)))
+        return send_buf_ex(c, rq, 200, "application/json", body, len, mm, tag, xcache, NULL, 1);
+    char *gz = NULL;
+    size_t gz_len = 0;
+    if (!key[0] || !srv_cache_get_variant(key, "gzip", &gz, &gz_len)) {
+        gz = srv_gzip(body, len, &gz_len);
+        if (gz) {
+            srv_metrics_inc(SRV_CTR_GZIP_COMPRESSIONS);
+            if (key[0])
+                srv_cache_put_variant(key, "gzip", gz, gz_len);
+        }
+    }
+    if (!gz) /* out of memory: the plain form is as good an answer */
+        return send_buf_ex(c, rq, 200, "application/json", body, len, mm, tag, xcache, NULL, 1);
+    if (mm == MHD_RESPMEM_MUST_FREE)
+        free((void *)body);
+    char gz_etag[80];
+    srv_gzip_etag(etag, gz_etag, sizeof gz_etag);
+    return send_buf_ex(c, rq, 200, "application/json", gz, gz_len, MHD_RESPMEM_MUST_FREE,
+                       key[0] ? gz_etag : NULL, xcache, "gzip", 1);
+}
+
+/* A memoised GET answer (or 304), gzip-negotiated like send_answer; the
+ * gzip form is made once, by the first request that accepts it. */
+static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m, const char *xcache)
+{
+    int vary = m->len >= SRV_GZIP_MIN_BYTES;
+    int gz = vary && srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+    if (gz && !__atomic_load_n(&m->gz_ready, __ATOMIC_ACQUIRE)) {
+        pthread_mutex_lock(&m->mu);
+        if (!m->gz_ready) {
+            m->gz = srv_gzip(m->body, m->len, &m->gz_len);
+            if (m->gz) {
+                srv_metrics_inc(SRV_CTR_GZIP_COMPRESSIONS);
+                srv_gzip_etag(m->etag, m->gz_etag, sizeof m->gz_etag);
+                __atomic_store_n(&m->gz_ready, 1, __ATOMIC_RELEASE);
+            }
+        }
+        pthread_mutex_unlock(&m->mu);
+        gz = __atomic_load_n(&m->gz_ready, __ATOMIC_ACQUIRE);
+    }
+    const char *etag = gz ? m->gz_etag : m->etag;
+    if (etag_matches(c, etag))
+        return send_buf_ex(c, rq, 304, NULL, "", 0, MHD_RESPMEM_PERSISTENT, etag, xcache, NULL, vary);
+    return send_buf_ex(c, rq, 200, "application/json", gz ? m->gz : m->body, gz ? m->gz_len : m->len,
+                       MHD_RESPMEM_PERSISTENT, etag, xcache, gz ? "gzip" : NULL, vary);
+}
+
 /* The answer of a finished (or expired/cancelled) job, after the resume. */
 static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
 {
@@ -620,11 +707,8 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
         return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "job resumed in state %d", (int)st);
     if (!j->body)
         return send_problem(c, rq, &j->err, NULL, NULL);
-    char etag[68];
-    quote_etag(j->key, etag);
     /* The job keeps its body until the connection drops its reference. */
-    return send_buf(c, rq, 200, "application/json", j->body, j->body_len, MHD_RESPMEM_PERSISTENT,
-                    j->key[0] ? etag : NULL, "MISS");
+    return send_answer(c, rq, j->body, j->body_len, MHD_RESPMEM_PERSISTENT, j->key, "MISS");
 }
 
 static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api_endpoint_t *ep,
@@ -659,13 +743,11 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
             snprintf(m->etag, sizeof m->etag, "%s", etag);
             __atomic_store_n(&m->ready, 1, __ATOMIC_RELEASE);
             pthread_mutex_unlock(&m->mu);
-            return send_buf(c, rq, 200, "application/json", body, len, MHD_RESPMEM_PERSISTENT,
-                            etag, "MISS");
+            return serve_memo(c, rq, m, "MISS");
         }
         pthread_mutex_unlock(&m->mu);
     }
-    return send_buf(c, rq, 200, "application/json", body, len, MHD_RESPMEM_MUST_FREE,
-                    key[0] ? etag : NULL, "MISS");
+    return send_answer(c, rq, body, len, MHD_RESPMEM_MUST_FREE, key, "MISS");
 }
 
 static int json_content_type(const char *ct);
@@ -837,11 +919,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (is_get && !ep->compute) {
         size_t idx = endpoint_index(ep);
         if (idx < n_endpoints && __atomic_load_n(&memos[idx].ready, __ATOMIC_ACQUIRE)) {
-            memo_t *m = &memos[idx];
-            if (etag_matches(c, m->etag))
-                return send_not_modified(c, rq, m->etag, "HIT");
-            return send_buf(c, rq, 200, "application/json", m->body, m->len, MHD_RESPMEM_PERSISTENT,
-                            m->etag, "HIT");
+            return serve_memo(c, rq, &memos[idx], "HIT");
         }
     }
 
@@ -852,12 +930,8 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (ep->compute && !is_get && srv_request_memo_get(ep, rq->body, rq->len, key)) {
         char *cached = NULL;
         size_t clen = 0;
-        if (srv_cache_get(key, &cached, &clen)) {
-            char etag[68];
-            quote_etag(key, etag);
-            return send_buf(c, rq, 200, "application/json", cached, clen, MHD_RESPMEM_MUST_FREE, etag,
-                            "HIT");
-        }
+        if (srv_cache_get(key, &cached, &clen))
+            return send_answer(c, rq, cached, clen, MHD_RESPMEM_MUST_FREE, key, "HIT");
         looked_up = 1; /* a miss, counted once: computed below */
     }
 
@@ -902,7 +976,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (key[0] && !looked_up && srv_cache_get(key, &cached, &clen)) {
         if (ep->free_req)
             ep->free_req(req);
-        return send_buf(c, rq, 200, "application/json", cached, clen, MHD_RESPMEM_MUST_FREE, etag, "HIT");
+        return send_answer(c, rq, cached, clen, MHD_RESPMEM_MUST_FREE, key, "HIT");
     }
     rq->cache = "MISS";
     double deadline = srv_mono_time() + cfg.deadline_ms / 1000.0;
@@ -1513,6 +1587,7 @@ void srv_http_stop(void)
     srv_watch_stop();
     for (size_t i = 0; memos && i < n_endpoints; i++) {
         free(memos[i].body);
+        free(memos[i].gz);
         pthread_mutex_destroy(&memos[i].mu);
     }
     free(memos);

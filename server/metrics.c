@@ -42,6 +42,7 @@ static const char *const counter_names[SRV_CTR_N][2] = {
     { "gaitd_tasks_waited_total", "interactive computations queued because every worker was busy" },
     { "gaitd_job_items_computed_total", "items of asynchronous jobs (/v1/jobs) computed by a worker" },
     { "gaitd_job_items_cached_total", "items of asynchronous jobs (/v1/jobs) answered from the cache" },
+    { "gaitd_gzip_compressions_total", "answers compressed for Content-Encoding: gzip (a cached answer's gzip form is made once and stored)" },
 };
 static const char *const gauge_names[SRV_GAUGE_N][2] = {
     { "gaitd_queue_depth", "jobs waiting in the queue" },

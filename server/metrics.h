@@ -32,6 +32,7 @@ typedef enum {
     SRV_CTR_TASKS_WAITED,        /* interactive computations that found every worker busy */
     SRV_CTR_JOB_ITEMS_COMPUTED,  /* items of asynchronous jobs run by a worker */
     SRV_CTR_JOB_ITEMS_CACHED,    /* items of asynchronous jobs answered from the cache */
+    SRV_CTR_GZIP_COMPRESSIONS,   /* answers compressed for Content-Encoding: gzip (once each when cached) */
     SRV_CTR_N
 } srv_counter_t;
 

@@ -3,7 +3,8 @@
 # machine's ceiling, a minimal libmicrohttpd server (tests/bench/ceiling)
 # with the same threading (epoll thread pool, same thread count) that sends
 # the same body with the same headers (Content-Type, ETag, X-Cache,
-# X-Request-Id) and, for a POST, reads the same request body first.
+# X-Request-Id, Vary: whatever gaitd's answer carries) and, for a POST,
+# reads the same request body first.
 # Logging is off in both.  Three rows, each against its own ceiling:
 #   models      GET /v1/models (memoised)                    goal >= 0.9
 #   hit_memory  POST /v1/displacement cache hit, --cache :memory:   goal >= 0.7
@@ -98,9 +99,23 @@ row() {
     fetch -o /dev/null || { echo "http_ceiling: $method $path failed"; return 1; }
     fetch -D "$tmp/headers" -o "$tmp/body" || { echo "http_ceiling: $method $path failed"; return 1; }
     grep -qi '^X-Cache: HIT' "$tmp/headers" || { echo "http_ceiling: $method $path was not a hit"; return 1; }
-    etag=$(sed -n 's/^[Ee][Tt][Aa][Gg]: *\([^\r]*\).*/\1/p' "$tmp/headers")
-    "$ceiling" 0 $threads "$tmp/body" "ETag: $etag" "X-Cache: HIT" \
-        "X-Request-Id: 0123456789abcdef0123456789abcdef" >"$tmp/ceiling.out" &
+    # gaitd's own headers (ETag, X-Cache, Vary ...) but those libmicrohttpd
+    # or the ceiling writes itself; a request id of the same length.
+    set --
+    while IFS= read -r line; do
+        line=$(printf '%s' "$line" | tr -d '\r')
+        case "$line" in
+            *:*) ;;
+            *) continue ;;
+        esac
+        hname=$(printf "%s" "${line%%:*}" | tr "A-Z" "a-z")
+        case "$hname" in
+            date|content-length|content-type|connection) continue ;;
+            x-request-id) line="X-Request-Id: 0123456789abcdef0123456789abcdef" ;;
+        esac
+        set -- "$@" "$line"
+    done < "$tmp/headers"
+    "$ceiling" 0 $threads "$tmp/body" "$@" >"$tmp/ceiling.out" &
     cpid=$!
     cport=$(wait_port "$tmp/ceiling.out") || { echo "http_ceiling: ceiling did not start"; return 1; }
     ratios=""; cs=""; gs=""; ccpu=""; gcpu=""
