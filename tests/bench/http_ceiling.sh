@@ -47,7 +47,7 @@ EOF
 wait_port() { # file -> prints the port once the server logged it
     i=0
     while [ $i -lt 500 ]; do
-        p=$(sed -n 's/.*port=\([0-9][0-9]*\).*/\1/p' "$1" | head -n 1)
+        p=$(sed -n 's/.*port=\([0-9][0-9]*\).*/\1/p' "$1" 2>/dev/null | head -n 1)
         [ -n "$p" ] && { echo "$p"; return 0; }
         sleep 0.02; i=$((i + 1))
     done
@@ -83,7 +83,10 @@ median() { # numbers... -> the median
 # headers, then the alternating rounds.
 row() {
     name=$1; goal=$2; cache=$3; method=$4; path=$5
-    rm -f "$tmp/cache.sqlite" "$tmp/cache.sqlite-wal" "$tmp/cache.sqlite-shm"
+    rm -f "$tmp/cache.sqlite" "$tmp/cache.sqlite-wal" "$tmp/cache.sqlite-shm" "$tmp/gaitd.log" \
+        "$tmp/ceiling.out"
+    # (the files go first: a background job opens its redirection later, and
+    # wait_port must not read the previous row's port)
     "$bin" --host 127.0.0.1 --port 0 --http-threads $threads --cache "$cache" --log-requests 0 \
         2>"$tmp/gaitd.log" &
     gpid=$!
