@@ -24,6 +24,7 @@
 #include "frame.h"
 #include "gait_json.h"
 #include "encode.h"
+#include "json_text.h"
 #include "validate.h"
 
 #define DISPLACEMENT_VERSION "displacement-6"
@@ -241,7 +242,11 @@ done:
     return out;
 }
 
-static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+/* The answer.  With samples_at (the run_text path) "samples" is that
+ * placeholder and the samples are handed to the caller in *samples_out, to
+ * be written by write_samples; without it they go into json_t. */
+static json_t *run_answer(const void *req, const api_ctx_t *ctx, json_t *samples_at,
+                          gd_disp_sample_t **samples_out, api_error_t *err)
 {
     const disp_req_t *r = req;
     api_frame_t fr;
@@ -340,7 +345,12 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
                 goto fail;
         }
     }
-    if (r->samples > 0) {
+    if (r->samples > 0 && samples_at) {
+        if (!api_put(out, "samples", json_incref(samples_at), err))
+            goto fail;
+        *samples_out = samples;
+        samples = NULL;
+    } else if (r->samples > 0) {
         json_t *a = json_array();
         if (!api_put(out, "samples", a, err))
             goto fail;
@@ -375,4 +385,81 @@ done:
     return out;
 }
 
-API_COMPUTE_ENDPOINT(displacement, "/v1/displacement", DISPLACEMENT_VERSION);
+static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+{
+    return run_answer(req, ctx, NULL, NULL, err);
+}
+
+/* [{"s", "phi1", "phi2", "x", "y", "theta"}, ...] straight into the text, as
+ * the json_t path writes it (up to GD_DISP_MAX_SAMPLES objects). */
+typedef struct {
+    const gd_disp_sample_t *samples;
+    size_t n;
+    api_error_t *err;
+} samples_text_t;
+
+static int write_samples(api_text_t *t, const void *data)
+{
+    const samples_text_t *st = data;
+    static const char *const keys[6] = {"{\"s\":", ",\"phi1\":", ",\"phi2\":", ",\"x\":",
+                                        ",\"y\":", ",\"theta\":"};
+    static const size_t key_len[6] = {5, 8, 8, 5, 5, 9};
+    if (api_text_reserve(t, st->n * (6 * (API_DOUBLE_TEXT_MAX + 10) + 2) + 2) != 0)
+        return 0;
+    char *o = t->data + t->len;
+    *o++ = '[';
+    for (size_t i = 0; i < st->n; i++) {
+        const gd_disp_sample_t *sm = &st->samples[i];
+        const double v[6] = {sm->s, sm->phi[0], sm->phi[1], sm->g[0], sm->g[1], sm->g[2]};
+        if (i)
+            *o++ = ',';
+        for (int k = 0; k < 6; k++) {
+            if (!isfinite(v[k])) {
+                t->len = (size_t)(o - t->data);
+                api_error_set(st->err, API_PROBLEM_INTERNAL, NULL, "non-finite sample");
+                return 0;
+            }
+            memcpy(o, keys[k], key_len[k]);
+            o += key_len[k];
+            o += api_format_double(v[k], o);
+        }
+        *o++ = '}';
+    }
+    *o++ = ']';
+    *o = '\0';
+    t->len = (size_t)(o - t->data);
+    return 1;
+}
+
+/* The same answer as run(), byte for byte, with the samples written
+ * straight into one text buffer. */
+static char *run_text(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err)
+{
+    const disp_req_t *r = req;
+    json_t *samples_at = json_object();
+    if (!samples_at) {
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
+        return NULL;
+    }
+    gd_disp_sample_t *samples = NULL;
+    json_t *ans = run_answer(req, ctx, samples_at, &samples, err);
+    char *text = NULL;
+    if (ans) {
+        api_text_t t;
+        api_text_init(&t);
+        samples_text_t sp_data = {samples, samples ? (size_t)r->samples : 0, err};
+        api_text_splice_t sp = {samples_at, write_samples, &sp_data};
+        if (api_text_json_splice(&t, ans, &sp, 1))
+            text = api_text_finish(&t, len);
+        else
+            api_text_free(&t);
+        if (!text && err->status == 0)
+            api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
+    }
+    json_decref(ans);
+    json_decref(samples_at);
+    free(samples);
+    return text;
+}
+
+API_COMPUTE_ENDPOINT(displacement, "/v1/displacement", DISPLACEMENT_VERSION, .run_text = run_text);

@@ -17,11 +17,15 @@
 
 #include <cmocka.h>
 
+#include "api.h"
 #include "daemon.h"
 #include "displacement.h"
 #include "gait_json.h"
+#include "json_text.h"
 
 static td_daemon_t daemon_;
+/* the endpoint itself, for the in-process checks (api/registry.c lists it) */
+extern const api_endpoint_t api_displacement_endpoint;
 static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
                                    .params = {1, 2}};
 
@@ -460,6 +464,54 @@ static void test_bad_sweep_inputs(void **state)
 #undef AMPS
 }
 
+/* The server answers from run_text (samples written straight into the
+ * text); it must be run()'s answer byte for byte as api_json_dump writes it,
+ * with and without samples, with costs, and in the com_mean frame. */
+static void test_text_path_equals_json_path(void **state)
+{
+    (void)state;
+    const api_endpoint_t *ep = &api_displacement_endpoint;
+    assert_non_null(ep->run_text);
+    const char *bodies[] = {
+        "{" PURCELL ", \"gait\": {\"type\": \"circle\", \"amplitude\": 0.8}, \"samples\": 257}",
+        "{" PURCELL ", \"frame\": \"com_mean\", \"methods\": [\"exact\"], \"samples\": 9,"
+        " \"gait\": {\"type\": \"polyline\", \"points\": [[0, 0], [1, 0.2], [0.4, 1.1]],"
+        " \"interpolation\": \"spline\"}}",
+        "{" PURCELL ", \"methods\": [\"exact\", \"bvi\"], \"costs\": true, \"samples\": 5,"
+        " \"gait\": {\"type\": \"square\", \"half_width\": 0.7}}",
+        "{" PURCELL ", \"gait\": {\"type\": \"ellipse\", \"radii\": [1, 0.5]}}"};
+    for (size_t b = 0; b < sizeof bodies / sizeof bodies[0]; b++) {
+        json_error_t je;
+        json_t *body = json_loads(bodies[b], 0, &je);
+        assert_non_null(body);
+        json_t *canon = NULL;
+        api_error_t e;
+        api_error_init(&e);
+        void *req = ep->parse(body, &canon, &e);
+        if (!req)
+            fail_msg("body %zu: %s %s", b, e.field, e.detail);
+        api_ctx_t ctx = {0};
+        json_t *a = ep->run(req, &ctx, &e);
+        if (!a)
+            fail_msg("body %zu: %s", b, e.detail);
+        size_t dlen = 0, tlen = 0;
+        char *dump = api_json_dump(a, &dlen);
+        char *text = ep->run_text(req, &ctx, &tlen, &e);
+        assert_non_null(dump);
+        assert_non_null(text);
+        assert_int_equal(tlen, strlen(text));
+        if (dlen != tlen || memcmp(dump, text, dlen) != 0)
+            fail_msg("body %zu: run_text (%zu bytes) differs from run()'s dump (%zu bytes)", b,
+                     tlen, dlen);
+        free(text);
+        free(dump);
+        json_decref(a);
+        json_decref(canon);
+        json_decref(body);
+        ep->free_req(req);
+    }
+}
+
 static void test_deadline_gives_504(void **state)
 {
     (void)state;
@@ -488,6 +540,7 @@ int main(void)
         cmocka_unit_test(test_circle_default_phase_same_on_both_endpoints),
         cmocka_unit_test(test_bad_sweep_inputs),
         cmocka_unit_test(test_gait_json_round_trip),
+        cmocka_unit_test(test_text_path_equals_json_path),
         cmocka_unit_test(test_deadline_gives_504),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
