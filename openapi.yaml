@@ -1478,6 +1478,7 @@ components:
                 to: {type: number, description: "!= from; either direction"}
             max_step: {type: number, description: "Largest step along a branch in (unknown, parameter), and the rescan spacing; (to - from) / 2000 .. |to - from|, default |to - from| / 20"}
             local_check: {type: boolean, default: false, description: "Build each point's gait and run the local optimality check of /v1/optimal-gait (x is then the exact re-integration)"}
+            zero_level: {type: boolean, default: true, description: "Report where a saddle of H_x (minimum-perturbation coordinates, the default frame options) crosses 0: the zero-level set's topology changes there.  Not for the bound (H_x does not depend on it)"}
             max_points: {type: integer, minimum: 1, maximum: 20000, default: 20000}
     ContinuationPoint:
       type: object
@@ -1505,7 +1506,7 @@ components:
       required: [type, kind, branch, parameter, bracket, cause, message]
       properties:
         type: {type: string, enum: [event]}
-        kind: {type: string, enum: [fold, end, arc_sequence, new_branch]}
+        kind: {type: string, enum: [fold, end, arc_sequence, new_branch, zero_level]}
         branch: {type: integer}
         parameter: {type: number}
         bracket: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
@@ -1514,6 +1515,8 @@ components:
         before: {type: string}
         after: {type: string}
         message: {type: string}
+        location: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "zero_level: the saddle (phi1, phi2)"}
+        saddles: {type: integer, description: "zero_level: saddles crossing 0 at this value (mirror images)"}
     ContinuationAnswer:
       type: object
       required: [parameter, max_step, branches, events, points, version]

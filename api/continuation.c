@@ -35,7 +35,7 @@ typedef struct {
 } cont_req_t;
 
 static const char *const members[] = {"request", "parameter", "max_step", "local_check",
-                                      "max_points", NULL};
+                                      "zero_level", "max_points", NULL};
 static const char *const param_members[] = {"name", "from", "to", NULL};
 static const char *const param_names[] = {"bound", "drag_ratio", "aspect_ratio", "eta", NULL};
 
@@ -161,7 +161,9 @@ void *api_continuation_parse(const json_t *body, api_error_t *err)
                         &r->c.max_step, err))
         goto fail;
     long maxp = GD_CONT_MAX_POINTS;
+    r->c.zero_level = 1;
     if (!api_get_bool(body, "local_check", base, 0, &r->c.local_check, err) ||
+        !api_get_bool(body, "zero_level", base, 0, &r->c.zero_level, err) ||
         !api_get_int(body, "max_points", base, 0, 1, GD_CONT_MAX_POINTS, &maxp, err))
         goto fail;
     r->c.max_points = (size_t)maxp;
@@ -169,10 +171,13 @@ void *api_continuation_parse(const json_t *body, api_error_t *err)
     gd_error_t e;
     gd_error_init(&e);
     gd_cont_apply(r->c.param, from, &r->c.model, &r->c.pmp, &e);
-    r->echo = json_pack("{s:{s:s, s:f, s:f}, s:f, s:b, s:I}", "parameter", "name",
+    /* the bound does not change H_x: no zero-level tracking then */
+    if (r->c.param == GD_CONT_BOUND)
+        r->c.zero_level = 0;
+    r->echo = json_pack("{s:{s:s, s:f, s:f}, s:f, s:b, s:b, s:I}", "parameter", "name",
                         gd_cont_param_name(r->c.param), "from", from, "to", to, "max_step",
-                        r->c.max_step, "local_check", r->c.local_check, "max_points",
-                        (json_int_t)maxp);
+                        r->c.max_step, "local_check", r->c.local_check, "zero_level",
+                        r->c.zero_level, "max_points", (json_int_t)maxp);
     if (!r->echo) {
         api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         goto fail;
@@ -223,11 +228,18 @@ static json_t *point_json(const gd_cont_point_t *p)
 
 static json_t *event_json(const gd_cont_event_t *e)
 {
-    return json_pack("{s:s, s:s, s:i, s:o, s:o, s:o, s:s, s:s, s:s, s:s}", "type", "event", "kind",
-                     gd_cont_event_name(e->kind), "branch", e->branch, "parameter",
-                     api_real_or_null(e->parameter), "bracket", api_pair_or_null(e->bracket),
-                     "unknown", api_real_or_null(e->unknown), "cause", e->cause, "before",
-                     e->before, "after", e->after, "message", e->message);
+    json_t *o = json_pack("{s:s, s:s, s:i, s:o, s:o, s:o, s:s, s:s, s:s, s:s}", "type", "event",
+                          "kind", gd_cont_event_name(e->kind), "branch", e->branch, "parameter",
+                          api_real_or_null(e->parameter), "bracket", api_pair_or_null(e->bracket),
+                          "unknown", api_real_or_null(e->unknown), "cause", e->cause, "before",
+                          e->before, "after", e->after, "message", e->message);
+    if (o && e->kind == GD_CONT_EV_ZERO_LEVEL &&
+        (!api_set(o, "location", api_pair_or_null(e->where)) ||
+         !api_set(o, "saddles", json_integer(e->images)))) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
 }
 
 static void send_line(const cont_req_t *r, const char *type, json_t *o)
@@ -305,7 +317,9 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
                              "chord Newton corrector from the predictor, adaptive step <= "
                              "max_step, forward-difference Jacobian at every point; rescans of "
                              "the shooting residual at every max_step of the parameter; folds, "
-                             "ends and arc-sequence changes bisected to 1e-7 in the parameter")) &&
+                             "ends and arc-sequence changes bisected to 1e-7 in the parameter; "
+                             "zero_level: saddles of H_x in minimum-perturbation coordinates at "
+                             "every rescan value, a sign change bisected to 1e-7")) &&
          api_set(out, "version", json_string(CONTINUATION_VERSION));
     if (!ok) {
         if (!out) {

@@ -9,6 +9,7 @@
 
 #include "continuation.h"
 #include "internal/roots.h"
+#include "internal/zero_level_saddles.h"
 
 /* Causes of a failed evaluation beyond the quarter's outcomes. */
 #define CAUSE_CORNER (GD_PMP_NOUTCOMES + 1)    /* a diagonal start reached the bound's corner */
@@ -38,7 +39,8 @@ const char *gd_cont_param_name(gd_cont_param_t p)
 
 const char *gd_cont_event_name(gd_cont_event_kind_t k)
 {
-    static const char *const n[GD_CONT_NEVENTS] = {"fold", "end", "arc_sequence", "new_branch"};
+    static const char *const n[GD_CONT_NEVENTS] = {"fold", "end", "arc_sequence", "new_branch",
+                                                   "zero_level"};
     return k >= 0 && k < GD_CONT_NEVENTS ? n[k] : "unknown";
 }
 
@@ -404,9 +406,9 @@ static gd_status_t emit_point(cont_t *c, fam_t f, const state_t *y, double step,
     return GD_OK;
 }
 
-static void emit_event(cont_t *c, gd_cont_event_kind_t kind, double p, double lo, double hi,
-                       double u, const char *cause, const char *before, const char *after,
-                       const char *message)
+static void emit_event_at(cont_t *c, gd_cont_event_kind_t kind, double p, double lo, double hi,
+                          double u, const char *cause, const char *before, const char *after,
+                          const char *message, const double where[2], int images)
 {
     gd_cont_result_t *res = c->res;
     if (res->nevents >= GD_CONT_MAX_EVENTS)
@@ -419,12 +421,22 @@ static void emit_event(cont_t *c, gd_cont_event_kind_t kind, double p, double lo
     ev->bracket[0] = fmin(lo, hi);
     ev->bracket[1] = fmax(lo, hi);
     ev->unknown = u;
+    ev->where[0] = where ? where[0] : NAN;
+    ev->where[1] = where ? where[1] : NAN;
+    ev->images = images;
     snprintf(ev->cause, sizeof ev->cause, "%s", cause ? cause : "");
     snprintf(ev->before, sizeof ev->before, "%s", before ? before : "");
     snprintf(ev->after, sizeof ev->after, "%s", after ? after : "");
     snprintf(ev->message, sizeof ev->message, "%s", message ? message : "");
     if (c->req->on_event)
         c->req->on_event(c->req->user, ev);
+}
+
+static void emit_event(cont_t *c, gd_cont_event_kind_t kind, double p, double lo, double hi,
+                       double u, const char *cause, const char *before, const char *after,
+                       const char *message)
+{
+    emit_event_at(c, kind, p, lo, hi, u, cause, before, after, message, NULL, 0);
 }
 
 /* ---- grid values: exact solves where a branch crosses them ---- */
@@ -988,6 +1000,105 @@ static gd_status_t follow_seed(cont_t *c, int k, const seed_t *sd, gd_error_t *e
     return st;
 }
 
+/* ---- zero-level topology: saddles of H_x crossing 0 ---- */
+
+#define SADDLE_MATCH 0.3        /* rad: a saddle at the next rescan value is the same one */
+#define SADDLE_VALUE_FLOOR 1e-12 /* |H| below this has no sign (a degenerate model: H = 0) */
+
+typedef struct {
+    double p, lo, hi;
+    double where[2];
+    int images;
+} zl_cross_t;
+
+/* The model at parameter p. */
+static gd_status_t model_at(const cont_t *c, double p, gd_model_t *m, gd_error_t *err)
+{
+    gd_pmp_req_t pr = c->req->pmp;
+    *m = c->req->model;
+    return gd_cont_apply(c->req->param, p, m, &pr, err);
+}
+
+/* The saddles at grid value k against those at k - 1 (in *prev, replaced
+ * by the new ones): every sign change bisected to GD_CONT_EVENT_TOL and
+ * reported, mirror images at one value as one event. */
+static gd_status_t zero_level_step(cont_t *c, int k, gd_zl_saddles_t *prev, gd_error_t *err)
+{
+    gd_model_t m;
+    gd_status_t st = model_at(c, c->grid[k], &m, err);
+    if (st != GD_OK)
+        return st;
+    gd_zl_saddles_t cur;
+    if ((st = gd_zl_saddles(&m, &c->quiet, &cur, err)) != GD_OK)
+        return st;
+    zl_cross_t xs[GD_ZL_MAX_SADDLES];
+    int nx = 0;
+    for (int i = 0; k > 0 && i < prev->n && st == GD_OK; i++) {
+        const gd_zl_saddle_t *a = &prev->s[i];
+        int best = -1;
+        double bd = SADDLE_MATCH;
+        for (int q = 0; q < cur.n; q++) {
+            double d = hypot(cur.s[q].phi[0] - a->phi[0], cur.s[q].phi[1] - a->phi[1]);
+            if (d < bd) {
+                bd = d;
+                best = q;
+            }
+        }
+        if (best < 0 || !(fabs(a->h) > SADDLE_VALUE_FLOOR) ||
+            !(fabs(cur.s[best].h) > SADDLE_VALUE_FLOOR) || (a->h > 0) == (cur.s[best].h > 0))
+            continue;
+        double lo = c->grid[k - 1], hi = c->grid[k];
+        gd_zl_saddle_t slo = *a, shi = cur.s[best];
+        while (fabs(hi - lo) > GD_CONT_EVENT_TOL) {
+            double mid = 0.5 * (lo + hi);
+            double w = (mid - c->grid[k - 1]) / (c->grid[k] - c->grid[k - 1]);
+            double p0[2] = {a->phi[0] + w * (cur.s[best].phi[0] - a->phi[0]),
+                            a->phi[1] + w * (cur.s[best].phi[1] - a->phi[1])};
+            gd_zl_saddle_t s;
+            int found;
+            if ((st = model_at(c, mid, &m, err)) != GD_OK ||
+                (st = gd_zl_saddle_near(&m, p0, &c->quiet, &s, &found, err)) != GD_OK)
+                break;
+            if (!found)
+                break; /* the saddle is lost between: report the bracket reached */
+            if ((s.h > 0) == (a->h > 0)) {
+                lo = mid;
+                slo = s;
+            } else {
+                hi = mid;
+                shi = s;
+            }
+        }
+        if (st != GD_OK)
+            break;
+        double at = 0.5 * (lo + hi);
+        int merged = 0;
+        for (int q = 0; q < nx && !merged; q++)
+            if (fabs(xs[q].p - at) < 10 * GD_CONT_EVENT_TOL) {
+                xs[q].images++;
+                merged = 1;
+            }
+        if (!merged && nx < GD_ZL_MAX_SADDLES)
+            xs[nx++] = (zl_cross_t){at, lo, hi, {0.5 * (slo.phi[0] + shi.phi[0]),
+                                                 0.5 * (slo.phi[1] + shi.phi[1])}, 1};
+    }
+    for (int q = 0; q < nx && st == GD_OK; q++) {
+        char msg[256];
+        snprintf(msg, sizeof msg,
+                 "a saddle of H_x at (%.6f, %.6f) (and %d mirror images) crosses 0 at %s = "
+                 "%.10g: the zero-level set of H_x changes topology there",
+                 xs[q].where[0], xs[q].where[1], xs[q].images - 1,
+                 gd_cont_param_name(c->req->param), xs[q].p);
+        int save = c->branch;
+        c->branch = -1;
+        emit_event_at(c, GD_CONT_EV_ZERO_LEVEL, xs[q].p, xs[q].lo, xs[q].hi, NAN, "", "H_x > 0"
+                      , "H_x < 0", msg, xs[q].where, xs[q].images);
+        c->branch = save;
+    }
+    *prev = cur;
+    return st;
+}
+
 /* A seed at an accepted point of a branch of its family and goal: a
  * branch that ended on the grid value without crossing it. */
 static int near_point(const cont_t *c, fam_t f, double u, double p)
@@ -1034,7 +1145,13 @@ gd_status_t gd_continuation(const gd_cont_req_t *req, const gd_budget_t *budget,
     for (int k = 0; k < c.ngrid; k++)
         c.grid[k] = k + 1 == c.ngrid ? req->to : req->from + c.dirp * req->max_step * k;
     gd_status_t st = gd_pmp_integrator_new(&c.it, err);
+    int zero_level = req->zero_level && req->param != GD_CONT_BOUND && !req->synthetic;
+    gd_zl_saddles_t *saddles = zero_level ? calloc(1, sizeof *saddles) : NULL;
+    if (st == GD_OK && zero_level && !saddles)
+        st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
     for (int k = 0; k < c.ngrid && st == GD_OK; k++) {
+        if (zero_level && (st = zero_level_step(&c, k, saddles, err)) != GD_OK)
+            break;
         gd_budget_progress(budget, (double)k / c.ngrid, "rescan");
         seeds_t seeds;
         st = rescan(&c, k, &seeds, err);
@@ -1053,6 +1170,7 @@ gd_status_t gd_continuation(const gd_cont_req_t *req, const gd_budget_t *budget,
             st = follow_seed(&c, k, &seeds.s[i], err);
         }
     }
+    free(saddles);
     gd_pmp_quarter_free(&c.q);
     gd_pmp_integrator_free(c.it);
     free(c.grid);

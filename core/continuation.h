@@ -32,7 +32,15 @@
  *        multiplier would turn negative: the bound stops binding, ...); the
  *        quarter's outcome is the cause;
  *      arc_sequence: the sequence of singular and on-bound arcs (and a
- *        corner at the end) changes.
+ *        corner at the end) changes;
+ *      zero_level (with zero_level, when the parameter changes the model):
+ *        a saddle of H_x in minimum-perturbation coordinates (the frame of
+ *        /v1/height-functions' defaults) changes sign, which is where the
+ *        zero-level set of H_x changes topology (two of its branches meet
+ *        at a junction there); the saddles are found at every rescan value
+ *        (core/zero_level_saddles.c), matched to the previous value's by
+ *        distance, and a sign change is bisected in the parameter with the
+ *        saddle re-found by Newton's method at every trial.
  *  - New branches: the residual is rescanned (the coarse scan of
  *    gd_pmp_solve: req.samples diagonal starts and, bounded, as many corner
  *    excesses, per goal) at every parameter value from + k max_step; a sign
@@ -79,6 +87,7 @@ typedef enum {
     GD_CONT_EV_END,
     GD_CONT_EV_ARC_SEQUENCE,
     GD_CONT_EV_NEW_BRANCH,   /* found by a rescan (where, not located) */
+    GD_CONT_EV_ZERO_LEVEL,   /* a saddle of H_x crosses 0: the zero-level set's topology changes */
     GD_CONT_NEVENTS
 } gd_cont_event_kind_t;
 
@@ -110,7 +119,9 @@ typedef struct {
     int branch;
     double parameter;          /* the located value */
     double bracket[2];         /* the parameter bracket it was located in */
-    double unknown;            /* at the last good point */
+    double unknown;            /* at the last good point (NAN for zero_level) */
+    double where[2];           /* zero_level: the saddle (phi1, phi2); NAN otherwise */
+    int images;                /* zero_level: saddles crossing at once (mirror images) */
     char cause[48];            /* end: the quarter's outcome; arc_sequence: "" */
     char before[GD_CONT_SIG_LEN], after[GD_CONT_SIG_LEN];
     char message[256];
@@ -133,6 +144,7 @@ typedef struct {
     double from, to;
     double max_step;
     int local_check;
+    int zero_level;            /* track the saddles of H_x (parameters of the model only) */
     size_t max_points;         /* 0: GD_CONT_MAX_POINTS */
     /* called (on the computing thread) for every accepted point and every
      * event, in order; may be NULL */

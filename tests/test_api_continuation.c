@@ -8,7 +8,8 @@
  * independent POST /v1/optimal-gait at their parameter value (bound = the
  * point's parameter, sent with 17 digits so it is the same double) to 1e-9
  * in phi1(0), or in the corner family's lambda3(0) excess; the problems of
- * bad input naming their field; and a DELETE cancelling a running
+ * bad input naming their field; a zero-level topology event over Purcell's
+ * drag ratio; and a DELETE cancelling a running
  * continuation like any job (its item ends cancelled, the workers free). */
 #include <math.h>
 #include <setjmp.h>
@@ -305,6 +306,39 @@ static void test_cancel(void **state)
     json_decref(j);
 }
 
+
+static void test_drag_ratio_zero_level(void **state)
+{
+    (void)state;
+    char id[64];
+    /* Purcell's drag ratio from 6 to 10: the forward gait all the way, and
+     * the four mirror-image saddles of H_x crossing 0 once (located by the
+     * core test against H_x either side) */
+    json_t *res = run_continuation(
+        "{\"continuation\": {\"request\": {\"model\": {\"preset\": \"purcell\"}}, "
+        "\"parameter\": {\"name\": \"drag_ratio\", \"from\": 6, \"to\": 10}, "
+        "\"max_step\": 0.5}}",
+        id);
+    json_t *ans = json_object_get(json_array_get(json_object_get(res, "items"), 0), "answer");
+    assert_true(json_is_true(json_object_get(ans, "zero_level")));
+    json_t *events = json_object_get(ans, "events");
+    int found = 0;
+    for (size_t i = 0; i < json_array_size(events); i++) {
+        json_t *e = json_array_get(events, i);
+        if (strcmp(json_string_value(json_object_get(e, "kind")), "zero_level") != 0)
+            continue;
+        found++;
+        json_t *br = json_object_get(e, "bracket");
+        assert_true(json_number_value(json_array_get(br, 1)) -
+                        json_number_value(json_array_get(br, 0)) < 1e-6);
+        assert_int_equal(json_array_size(json_object_get(e, "location")), 2);
+        assert_int_equal(json_integer_value(json_object_get(e, "saddles")), 4);
+        assert_int_equal(json_integer_value(json_object_get(e, "branch")), -1);
+    }
+    assert_int_equal(found, 1);
+    json_decref(res);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -312,6 +346,7 @@ int main(void)
         cmocka_unit_test(test_cancel),
         cmocka_unit_test(test_bound_continuation),
         cmocka_unit_test(test_reversed_diagonal_branch),
+        cmocka_unit_test(test_drag_ratio_zero_level),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -13,7 +13,9 @@
  * on each branch kind the range holds: the diagonal forward gait, the
  * corner-start reversed gait and the diagonal-start reversed gait; the
  * located events are checked by direct solves 2e-6 either side, which must
- * show the arc sequences before and after. */
+ * show the arc sequences before and after.  The zero-level events (a
+ * saddle of H_x crossing 0, Purcell's drag ratio) are checked by H_x at the
+ * reported saddle on both sides. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -26,6 +28,8 @@
 #include <cmocka.h>
 
 #include "continuation.h"
+#include "height.h"
+#include "minpert.h"
 
 /* ---- synthetic residuals ---- */
 
@@ -318,6 +322,70 @@ static void test_purcell_events_reproducible(void **state)
     gd_cont_result_free(&b);
 }
 
+
+/* ---- the zero-level topology of H_x: Purcell's drag ratio ---- */
+
+/* H_x in the minimum-perturbation frame of the model at drag ratio d (the
+ * default region and grid of the API), at one point. */
+static double hx_at(double d, const double phi[2])
+{
+    gd_model_t m = purcell();
+    m.params[1] = d;
+    double w = m.desc->default_half_width;
+    const double region[2][2] = {{-w, w}, {-w, w}};
+    gd_minpert_field_t *f = NULL;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_minpert_solve(&m, region, 41, NULL, &f, &e), GD_OK);
+    gd_frame_t fr = gd_minpert_frame(f);
+    gd_height_fn_t fn = {.model = &m, .frame = &fr, .component = GD_HX};
+    double h;
+    assert_int_equal(gd_height_point(&fn, phi, 0, &h, NULL, NULL, &e), GD_OK);
+    gd_minpert_free(f);
+    return h;
+}
+
+static void drag_ratio_run(double max_step, gd_cont_result_t *res)
+{
+    gd_cont_req_t r;
+    memset(&r, 0, sizeof r);
+    r.model = purcell();
+    gd_pmp_req_default(&r.pmp);
+    r.param = GD_CONT_DRAG_RATIO;
+    r.from = 6;
+    r.to = 10;
+    r.max_step = max_step;
+    r.zero_level = 1;
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_continuation(&r, NULL, res, &e), GD_OK);
+}
+
+/* The four mirror-image saddles of H_x (near (-0.78, -1.95)) change sign
+ * between drag ratios 6 and 10: the located value is the same under
+ * another rescan grid, and H_x at the reported saddle has opposite signs
+ * 1e-5 either side (H_x there moves by ~1.5e-3 per unit of drag ratio; the
+ * saddle's location error, ~1e-7, changes H_x by ~1e-14). */
+static void test_purcell_zero_level_topology(void **state)
+{
+    (void)state;
+    gd_cont_result_t a, b;
+    drag_ratio_run(0.5, &a);
+    drag_ratio_run(0.3, &b);
+    assert_int_equal(count_events(&a, GD_CONT_EV_ZERO_LEVEL), 1);
+    assert_int_equal(count_events(&b, GD_CONT_EV_ZERO_LEVEL), 1);
+    const gd_cont_event_t *x = find_event(&a, GD_CONT_EV_ZERO_LEVEL),
+                          *y = find_event(&b, GD_CONT_EV_ZERO_LEVEL);
+    assert_int_equal(x->images, 4);
+    assert_true(x->bracket[1] - x->bracket[0] < 1e-6);
+    assert_true(fabs(x->parameter - y->parameter) < 1e-6);
+    assert_true(fabs(x->where[0] - y->where[0]) < 1e-5 && fabs(x->where[1] - y->where[1]) < 1e-5);
+    double below = hx_at(x->parameter - 1e-5, x->where), above = hx_at(x->parameter + 1e-5, x->where);
+    assert_true(below * above < 0);
+    gd_cont_result_free(&a);
+    gd_cont_result_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -326,6 +394,7 @@ int main(void)
         cmocka_unit_test(test_cancelled),
         cmocka_unit_test(test_purcell_points_equal_direct_solves),
         cmocka_unit_test(test_purcell_events_reproducible),
+        cmocka_unit_test(test_purcell_zero_level_topology),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
