@@ -1203,7 +1203,7 @@ components:
         method: {type: string, enum: [pmp, direct, both]}
         model: {$ref: "#/components/schemas/ModelEcho"}
         bound: {type: number, nullable: true}
-        bound_active: {type: boolean, description: "the unbounded optimum leaves |phi_j| <= bound: the direct method is rerun with the bound at its nodes, and pmp is null"}
+        bound_active: {type: boolean, description: "the unbounded optimum leaves |phi_j| <= bound: the direct method is rerun with the bound at its nodes and the PMP carried to the bound by continuation"}
         displacement_frame: {type: string, enum: [middle]}
         efficiency: {type: number}
         x: {type: number}
@@ -1237,6 +1237,7 @@ components:
         pmp:
           type: object
           nullable: true
+          description: "with an active bound: the bounded extremal (costate_jump, joint, bound_value, arc [entry, exit], arc_times, unbounded_max, continuation_steps); null when the bound cuts the diagonal crossing (pmp_note)"
           properties:
             efficiency: {type: number, description: "rho"}
             x: {type: number}

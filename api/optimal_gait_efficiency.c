@@ -312,13 +312,19 @@ static int displacement_optimum(const gd_model_t *model, const gd_budget_t *budg
 
 typedef struct {
     gd_direct_result_t direct;
-    int have_pmp;
+    int have_pmp;               /* unbounded PMP in pmp */
     gd_pmpe_result_t pmp;
+    int have_bounded;           /* bounded PMP in bounded */
+    gd_pmpe_bounded_t bounded;
     const char *pmp_note;
+    char note[GD_ERROR_TEXT_LEN + 64];
 } eff_solution_t;
 
+#define BOUNDED_STEPS 4   /* continuation steps in the bound */
+
 /* The direct optimum (unbounded first: a bound it satisfies changes
- * nothing) and, when asked and without an active bound, the PMP. */
+ * nothing) and, when asked, the PMP: unbounded, or carried from the
+ * unbounded extremal to the bound by continuation. */
 static int solve_efficiency(const eff_req_t *r, const gd_budget_t *budget, eff_solution_t *s,
                             int *bound_active, api_error_t *err)
 {
@@ -330,30 +336,64 @@ static int solve_efficiency(const eff_req_t *r, const gd_budget_t *budget, eff_s
     if (gd_direct_optimise(&r->model, &dq, budget, &s->direct, &ce) != GD_OK)
         return core_fail(err, &ce);
     *bound_active = r->bound > 0 && s->direct.max_abs_phi > r->bound;
-    if (*bound_active) {
-        dq.bound = r->bound;
-        dq.start = s->direct.coeffs;
-        dq.nstart = 1;
-        dq.start_radius = 0.9 * r->bound;
-        double radius = fmin(s->direct.coeffs[0], 0.9 * r->bound);
-        dq.start = &radius;
-        if (gd_direct_optimise(&r->model, &dq, budget, &s->direct, &ce) != GD_OK)
+    if (r->method != METHOD_DIRECT) {
+        double phi[2], d[2];
+        gd_direct_shape(&s->direct.rep, s->direct.coeffs, 0, phi, d);
+        gd_pmpe_unknowns_t seed;
+        if (gd_pmpe_seed(&r->model, phi[0], d, s->direct.eval.y_quarter, s->direct.efficiency,
+                         s->direct.sign, &seed, &ce) != GD_OK ||
+            gd_pmpe_solve(&r->model, &seed, s->direct.sign, budget, &s->pmp, &ce) != GD_OK)
             return core_fail(err, &ce);
-        s->pmp_note = "the bound cuts the optimum: the bounded efficiency PMP is not served; "
-                      "the direct method's Fourier gaits converge only algebraically there";
-        return 1;
+        s->have_pmp = 1;
     }
-    if (r->method == METHOD_DIRECT)
+    if (!*bound_active)
         return 1;
-    double phi[2], d[2];
-    gd_direct_shape(&s->direct.rep, s->direct.coeffs, 0, phi, d);
-    gd_pmpe_unknowns_t seed;
-    if (gd_pmpe_seed(&r->model, phi[0], d, s->direct.eval.y_quarter, s->direct.efficiency,
-                     s->direct.sign, &seed, &ce) != GD_OK ||
-        gd_pmpe_solve(&r->model, &seed, s->direct.sign, budget, &s->pmp, &ce) != GD_OK)
+    double sign = s->direct.sign;
+    dq.bound = r->bound;
+    double radius = fmin(s->direct.coeffs[0], 0.9 * r->bound);
+    dq.start = &radius;
+    dq.nstart = 1;
+    if (gd_direct_optimise(&r->model, &dq, budget, &s->direct, &ce) != GD_OK)
         return core_fail(err, &ce);
-    s->have_pmp = 1;
+    if (!s->have_pmp)
+        return 1;
+    s->have_pmp = 0;
+    gd_status_t st = gd_pmpe_solve_bounded(&r->model, &s->pmp, sign, r->bound, BOUNDED_STEPS,
+                                           budget, &s->bounded, &ce);
+    if (st == GD_OK) {
+        s->have_bounded = 1;
+    } else if (st == GD_EINVAL || st == GD_ENOCONV || st == GD_ESINGULAR) {
+        snprintf(s->note, sizeof s->note, "bounded efficiency PMP not available: %s", ce.text);
+        s->pmp_note = s->note;
+    } else {
+        return core_fail(err, &ce);
+    }
     return 1;
+}
+
+static json_t *bounded_json(const gd_pmpe_bounded_t *p)
+{
+    return json_pack(
+        "{s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:i, s:o, s:o, s:{s:o, s:o, s:o, s:o}, s:o, s:o, "
+        "s:{s:o, s:o, s:o, s:o, s:o}, s:o, s:i, s:i, s:I}",
+        "efficiency", api_real_or_null(p->efficiency), "x", api_real_or_null(p->x), "length",
+        api_real_or_null(p->length), "phi1_0", api_real_or_null(p->solution.a), "lambda1_0",
+        api_real_or_null(p->solution.l), "lambda3_0", api_real_or_null(p->solution.m),
+        "costate_jump", api_real_or_null(p->jump), "joint", p->joint, "bound_value",
+        api_real_or_null(p->side * fabs(p->entry[p->joint - 1])), "arc",
+        json_pack("[o, o]", api_pair_or_null(p->entry), api_pair_or_null(p->exit)), "arc_times",
+        "entry", api_real_or_null(p->t_entry), "exit", api_real_or_null(p->t_exit), "quarter",
+        api_real_or_null(p->length / 4), "unbounded_max", api_real_or_null(p->touch),
+        "max_residual", api_real_or_null(p->max_residual), "residual_entry",
+        api_real_or_null(p->residual[4]), "residuals", "hamiltonian_0",
+        api_real_or_null(p->residual[0]), "lambda3_tf", api_real_or_null(p->residual[1]),
+        "lambda1_minus_lambda2_tf", api_real_or_null(p->residual[2]), "x_over_t_minus_rho",
+        api_real_or_null(p->residual[3]), "phi_j_at_tangency_minus_b",
+        api_real_or_null(p->residual[4]), "method",
+        json_string("continuation in the bound from the unbounded extremal, Newton on "
+                    "phi1(0), lambda1(0), lambda3(0), rho and the entry jump"),
+        "continuation_steps", p->steps, "newton_iterations", p->iterations, "integrations",
+        (json_int_t)p->integrations);
 }
 
 static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_error_t *err)
@@ -396,10 +436,15 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
     if (!displacement_optimum(&r->model, &span, &disp, &dx, &dl, err))
         goto done;
     const gd_direct_result_t *d = &s->direct;
-    double eff = s->have_pmp ? s->pmp.efficiency : d->efficiency;
-    double phi1_0 = s->have_pmp ? s->pmp.solution.a : d->phi1_0;
-    double x = s->have_pmp ? s->pmp.x : d->sign * d->eval.x;
-    double len = s->have_pmp ? s->pmp.length : d->eval.length;
+    int have = s->have_pmp || s->have_bounded;
+    double p_eff = s->have_bounded ? s->bounded.efficiency : s->pmp.efficiency;
+    double p_a = s->have_bounded ? s->bounded.solution.a : s->pmp.solution.a;
+    double p_x = s->have_bounded ? s->bounded.x : s->pmp.x;
+    double p_len = s->have_bounded ? s->bounded.length : s->pmp.length;
+    double eff = have ? p_eff : d->efficiency;
+    double phi1_0 = have ? p_a : d->phi1_0;
+    double x = have ? p_x : d->sign * d->eval.x;
+    double len = have ? p_len : d->eval.length;
     out = json_object();
     int ok = out != NULL;
     ok = ok && api_set(out, "objective", json_string("efficiency")) &&
@@ -420,30 +465,39 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
                                          api_real_or_null(lp.costs.efficiency), "method",
                                          "exact re-integration of the reported polyline gait "
                                          "(spline), as /v1/displacement computes it"));
-    if (ok && (r->method != METHOD_PMP || !s->have_pmp))
+    if (ok && (r->method != METHOD_PMP || !have))
         ok = api_set(out, "direct", direct_json(d));
     else if (ok)
         ok = api_set(out, "direct", json_null());
-    if (ok && r->method == METHOD_PMP && s->have_pmp)
+    if (ok && r->method == METHOD_PMP && have)
         ok = api_set(out, "seed", json_pack("{s:o, s:o, s:i, s:s}", "efficiency",
                                             api_real_or_null(d->efficiency), "phi1_0",
                                             api_real_or_null(d->phi1_0), "harmonics", d->harmonics,
                                             "method", "direct optimum"));
     if (ok)
-        ok = api_set(out, "pmp", s->have_pmp ? pmp_json(&s->pmp) : json_null());
+        ok = api_set(out, "pmp", s->have_bounded ? bounded_json(&s->bounded)
+                                 : s->have_pmp  ? pmp_json(&s->pmp)
+                                                : json_null());
     if (ok && s->pmp_note)
         ok = api_set(out, "pmp_note", json_string(s->pmp_note));
-    if (ok && r->method == METHOD_BOTH && s->have_pmp) {
-        double de = fabs(s->pmp.efficiency - d->efficiency) / d->efficiency;
-        double dp = fabs(s->pmp.solution.a - d->phi1_0);
+    if (ok && r->method == METHOD_BOTH && have) {
+        double de = fabs(p_eff - d->efficiency) / d->efficiency;
+        double dp = fabs(p_a - d->phi1_0);
         ok = api_set(out, "agreement",
-                     json_pack("{s:o, s:o, s:o, s:{s:f, s:f}, s:b}", "efficiency_relative",
-                               api_real_or_null(de), "phi1_0", api_real_or_null(dp), "x_relative",
-                               api_real_or_null(fabs(s->pmp.x - d->sign * d->eval.x) /
+                     json_pack("{s:o, s:o, s:o, s:{s:f, s:f}, s:b, s:i, s:s}",
+                               "efficiency_relative", api_real_or_null(de), "phi1_0",
+                               api_real_or_null(dp), "x_relative",
+                               api_real_or_null(fabs(p_x - d->sign * d->eval.x) /
                                                 fabs(d->eval.x)),
                                "tolerance", "efficiency_relative", AGREE_EFFICIENCY_REL, "phi1_0",
                                AGREE_PHI1_0, "passed",
-                               de <= AGREE_EFFICIENCY_REL && dp <= AGREE_PHI1_0));
+                               de <= AGREE_EFFICIENCY_REL && dp <= AGREE_PHI1_0, "harmonics",
+                               d->harmonics, "note",
+                               s->have_bounded
+                                   ? "the bound cuts the optimum: Fourier gaits cannot run along "
+                                     "phi_j = b and converge only algebraically, so the "
+                                     "tolerance (met without a bound) is not expected here"
+                                   : "unbounded: PMP certificate and direct optimum"));
     } else if (ok) {
         ok = api_set(out, "agreement", json_null());
     }

@@ -87,6 +87,32 @@ gd_status_t gd_pmpe_solve_length(const gd_model_t *model, const gd_pmpe_unknowns
                                  double goal, double length, const gd_budget_t *budget,
                                  gd_pmpe_result_t *res, gd_error_t *err);
 
+/* ---- with a joint bound that cuts the optimum (pmp_efficiency_bounded.c) ---- */
+
+typedef struct {
+    gd_pmpe_unknowns_t solution;
+    double jump;                /* k = mu(t1+), the costate jump at the bound's entry */
+    int joint;                  /* 1 or 2: the joint held at the bound */
+    double side;                /* +1: phi_j = b, -1: phi_j = -b */
+    double touch;               /* the unbounded quarter's largest |phi_j| (continuation start) */
+    double efficiency, x, length;
+    double residual[5];         /* H(0), lambda3(T), lambda1 - lambda2 (T), x/T - rho, s phi_j(t1) - b */
+    double max_residual;
+    double entry[2], exit[2];   /* where the bound arc starts and ends */
+    double t_entry, t_exit;
+    int steps, iterations;
+    long integrations;
+} gd_pmpe_bounded_t;
+
+/* From the unbounded extremal `unbounded` (gd_pmpe_solve), continuation in
+ * the bound from its largest |phi_j| down to `bound` in `steps` Newton
+ * solves on (a, l, m, rho, k).  GD_EINVAL when the bound does not cut the
+ * quarter or cuts its diagonal crossing (the corner start, not handled). */
+gd_status_t gd_pmpe_solve_bounded(const gd_model_t *model, const gd_pmpe_result_t *unbounded,
+                                  double goal, double bound, int steps,
+                                  const gd_budget_t *budget, gd_pmpe_bounded_t *res,
+                                  gd_error_t *err);
+
 /* The quarter's points at n + 1 equal steps of t from (a, a) to the
  * anti-diagonal (points[n + 1][2]). */
 gd_status_t gd_pmpe_quarter_points(const gd_model_t *model, const gd_pmpe_result_t *res,

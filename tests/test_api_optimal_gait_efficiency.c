@@ -96,7 +96,10 @@ static void test_both_methods_agree(void **state)
 
 /* A bound that cuts the optimum (Purcell's reaches |phi1| = 1.437): the
  * direct method keeps every node within it, loses efficiency, still beats
- * the best circle within the bound, and serves no PMP. */
+ * the best circle within the bound; the bounded PMP runs along phi1 = b and
+ * agrees to what the algebraically converging Fourier gaits reach
+ * (measured 2.1e-6); b = 1.0 cuts the diagonal crossing (a = 1.044), where
+ * no PMP is served and pmp_note says why. */
 static void test_bound_that_cuts(void **state)
 {
     (void)state;
@@ -105,11 +108,14 @@ static void test_bound_that_cuts(void **state)
                            "\"efficiency\", \"bound\": 1.2, \"points\": 64}", NULL);
     assert_non_null(j);
     assert_true(json_is_true(json_object_get(j, "bound_active")));
-    assert_true(json_is_null(json_object_get(j, "pmp")));
-    assert_true(json_is_null(json_object_get(j, "agreement")));
+    assert_int_equal(num(j, "pmp/joint"), 1);
+    assert_true(num(j, "pmp/max_residual") <= 1e-10);
+    assert_true(num(j, "agreement/efficiency_relative") <= 1e-5);
+    assert_true(num(j, "efficiency") == num(j, "pmp/efficiency"));
     assert_true(num(j, "direct/max_abs_phi") <= 1.2 + 1e-9);
     double eff = num(j, "efficiency");
     assert_true(eff < 0.0641980130);               /* the unbounded optimum */
+    assert_true(eff >= num(j, "direct/efficiency"));  /* the Fourier gaits are a subset */
     assert_true(eff > num(j, "comparison/best_circle/efficiency"));
     assert_true(num(j, "comparison/best_circle/amplitude") <= 1.2 * sqrt(2) + 1e-9);
     const json_t *pts = json_object_get(j, "points");
@@ -123,6 +129,14 @@ static void test_bound_that_cuts(void **state)
     for (size_t i = 1; i < json_array_size(ref); i++)
         assert_true(num(json_array_get(ref, i), "objective") >=
                     num(json_array_get(ref, i - 1), "objective"));
+    json_decref(j);
+    j = td_post_ok(&daemon_, "/v1/optimal-gait",
+                   "{\"model\": {\"preset\": \"purcell\"}, \"objective\": "
+                   "\"efficiency\", \"bound\": 1.0, \"points\": 64}", NULL);
+    assert_non_null(j);
+    assert_true(json_is_null(json_object_get(j, "pmp")));
+    assert_non_null(strstr(json_string_value(json_object_get(j, "pmp_note")), "corner"));
+    assert_true(num(j, "direct/max_abs_phi") <= 1.0 + 1e-9);
     json_decref(j);
 }
 

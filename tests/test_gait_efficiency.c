@@ -18,6 +18,9 @@
  *   displacement optimum of the family, symmetric and asymmetric
  *   zero-rotation perturbations lower it, and the general family's optimum
  *   under theta(2 pi) = 0 does not beat it;
+ * - with a bound that cuts the optimum, the bounded PMP (continuation in
+ *   the bound) and the bounded direct optimum agree as far as the latter's
+ *   algebraic convergence allows;
  * - the front is monotone and its ends are the two objectives' optima. */
 #include <math.h>
 #include <setjmp.h>
@@ -240,6 +243,65 @@ static void test_no_asymmetric_gait_beats_the_symmetric_optimum(void **state)
     }
 }
 
+/* A bound that cuts the optimum (each model's quarter reaches |phi1| =
+ * 1.438, 1.125, 1.199 unbounded): the bounded PMP by continuation in the
+ * bound converges (residual 1e-10), its one bound arc lies on phi1 = b,
+ * and the direct optimum with the bound at its nodes, converging only
+ * algebraically, agrees to what 24 harmonics reach (measured: 2.1e-6,
+ * 1.2e-7, 1.5e-6 relative efficiency; phi1(0) 3.9e-4, 2.9e-4, 9e-7). */
+static void test_bounded_pmp_and_direct(void **state)
+{
+    (void)state;
+    gd_error_t e;
+    gd_error_init(&e);
+    const double bounds[3] = {1.2, 0.9, 1.1};
+    for (int mi = 0; mi < 3; mi++) {
+        gd_direct_req_t q;
+        gd_direct_req_default(&q);
+        gd_direct_result_t d, db;
+        assert_int_equal(gd_direct_optimise(models[mi], &q, NULL, &d, &e), GD_OK);
+        double phi[2], t[2];
+        gd_direct_shape(&d.rep, d.coeffs, 0, phi, t);
+        gd_pmpe_unknowns_t seed;
+        gd_pmpe_result_t p;
+        assert_int_equal(gd_pmpe_seed(models[mi], phi[0], t, d.eval.y_quarter, d.efficiency,
+                                      d.sign, &seed, &e),
+                         GD_OK);
+        assert_int_equal(gd_pmpe_solve(models[mi], &seed, d.sign, NULL, &p, &e), GD_OK);
+        gd_pmpe_bounded_t b;
+        assert_int_equal(gd_pmpe_solve_bounded(models[mi], &p, d.sign, bounds[mi], 4, NULL, &b, &e),
+                         GD_OK);
+        assert_true(b.max_residual <= 1e-10);
+        assert_int_equal(b.joint, 1);
+        assert_true(fabs(b.entry[0] - bounds[mi]) < 1e-9 && fabs(b.exit[0] - bounds[mi]) < 1e-9);
+        assert_true(b.jump > 0);
+        assert_true(b.efficiency < p.efficiency);
+        q.bound = bounds[mi];
+        double radius = 0.9 * bounds[mi];
+        q.start = &radius;
+        q.nstart = 1;
+        assert_int_equal(gd_direct_optimise(models[mi], &q, NULL, &db, &e), GD_OK);
+        assert_true(fabs(b.efficiency - db.efficiency) <= 1e-5 * db.efficiency);
+        assert_true(fabs(b.solution.a - db.phi1_0) <= 1e-3);
+    }
+    /* a bound that does not cut, and one that cuts the diagonal crossing */
+    gd_direct_req_t q;
+    gd_direct_req_default(&q);
+    gd_direct_result_t d;
+    assert_int_equal(gd_direct_optimise(&purcell, &q, NULL, &d, &e), GD_OK);
+    double phi[2], t[2];
+    gd_direct_shape(&d.rep, d.coeffs, 0, phi, t);
+    gd_pmpe_unknowns_t seed;
+    gd_pmpe_result_t p;
+    assert_int_equal(gd_pmpe_seed(&purcell, phi[0], t, d.eval.y_quarter, d.efficiency, d.sign,
+                                  &seed, &e),
+                     GD_OK);
+    assert_int_equal(gd_pmpe_solve(&purcell, &seed, d.sign, NULL, &p, &e), GD_OK);
+    gd_pmpe_bounded_t b;
+    assert_int_equal(gd_pmpe_solve_bounded(&purcell, &p, d.sign, 1.5, 4, NULL, &b, &e), GD_EINVAL);
+    assert_int_equal(gd_pmpe_solve_bounded(&purcell, &p, d.sign, 1.0, 4, NULL, &b, &e), GD_EINVAL);
+}
+
 static void test_front_is_monotone_and_ends_match(void **state)
 {
     (void)state;
@@ -280,6 +342,7 @@ int main(void)
         cmocka_unit_test(test_costate_equations_match_hamiltonian_differences),
         cmocka_unit_test(test_pmp_and_direct_agree),
         cmocka_unit_test(test_no_asymmetric_gait_beats_the_symmetric_optimum),
+        cmocka_unit_test(test_bounded_pmp_and_direct),
         cmocka_unit_test(test_front_is_monotone_and_ends_match),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
