@@ -1354,8 +1354,8 @@ components:
             max_dx: {type: number}
             tolerance: {type: number}
             perturbations: {type: array, items: {type: object, required: [mode, eps, dx], properties: {mode: {type: integer}, eps: {type: number}, dx: {type: number}}}}
-            representation: {type: string, enum: [polyline, resampled_spline, half_loop, fourier], description: "how the checked loops are integrated: fourier (smooth gaits: the Fourier series of the gait's vertices, dx within 1e-10 of the polyline check), resampled_spline (256 vertices, dx within 2e-10), half_loop (linear gaits: the half closed by the diagonal chord, which moves by exactly x/2), or the polyline itself"}
-            points: {type: integer, description: "vertices of the checked loops"}
+            representation: {type: string, enum: [polyline, resampled_spline, half_loop, fourier, arcs], description: "how the checked loops are integrated: arcs (gaits the bumps do not clip: the extremal's own arcs bumped, the quarter integrated, the loop's x = 4 x1 by the symmetry; dx within 4e-10 of the polyline check), fourier (smooth gaits: the Fourier series of the gait's vertices, dx within 1e-10 of the polyline check), resampled_spline (256 vertices, dx within 2e-10), half_loop (linear gaits: the half closed by the diagonal chord, which moves by exactly x/2), or the polyline itself"}
+            points: {type: integer, description: "vertices of the checked loops (0 for arcs)"}
             harmonics: {type: integer, description: "fourier: harmonics per coordinate (0 otherwise)"}
             x_unperturbed: {type: number, description: "exact x of the unperturbed loop in this representation (whole-loop value); each dx is against it"}
             method: {type: string}
@@ -2181,4 +2181,4 @@ components:
         points: 16
         compare_zero_level: false
         quarters_integrated: 24
-        version: optimal-gait-5
+        version: optimal-gait-6

@@ -28,7 +28,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define OPTIMAL_GAIT_VERSION "optimal-gait-5"
+#define OPTIMAL_GAIT_VERSION "optimal-gait-6"
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 #define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
 #define SEARCH_SHARE 0.9      /* of the solve's progress before the best circle and square */
@@ -311,9 +311,9 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
     if (!p)
         return NULL;
     static const char *const reps[] = {"auto", "polyline", "resampled_spline", "half_loop",
-                                       "fourier"};
+                                       "fourier", "arcs"};
     const char *rep = lc->representation >= GD_PMP_CHECK_AUTO &&
-                              lc->representation <= GD_PMP_CHECK_FOURIER
+                              lc->representation <= GD_PMP_CHECK_ARCS
                           ? reps[lc->representation]
                           : "polyline";
     return json_pack("{s:b, s:b, s:o, s:o, s:o, s:s, s:I, s:i, s:o, s:s}", "checked", lc->done,
@@ -323,7 +323,9 @@ static json_t *local_json(const gd_pmp_local_check_t *lc)
                      api_real_or_null(lc->x_base), "method",
                      "symmetric radial bumps phi (1 + eps cos(2 mode (psi - pi/4))), clipped to "
                      "the bound, exact re-integration against the unperturbed loop in the same "
-                     "representation (fourier: the series of the gait's vertices, smooth gaits; "
+                     "representation (arcs: the extremal's own arcs bumped, the quarter "
+                     "integrated and the loop's x = 4 x1 by the symmetry, gaits the bumps do not "
+                     "clip; fourier: the series of the gait's vertices, smooth gaits; "
                      "resampled_spline: " STRINGIFY(GD_PMP_CHECK_POINTS) " vertices; half_loop: "
                      "linear gaits, the half closed by "
                      "the diagonal chord, which moves by exactly x/2); passed when no dx exceeds "

@@ -56,7 +56,10 @@ typedef enum {
     GD_PMP_CHECK_POLYLINE,      /* the reported polyline itself */
     GD_PMP_CHECK_RESAMPLED,     /* spline polyline of check_points vertices */
     GD_PMP_CHECK_HALF_LOOP,     /* linear: the half loop closed by the diagonal chord */
-    GD_PMP_CHECK_FOURIER        /* smooth: Fourier series of the vertices */
+    GD_PMP_CHECK_FOURIER,       /* smooth: Fourier series of the vertices (as a request:
+                                 * that, else the resampled or half loop) */
+    GD_PMP_CHECK_ARCS           /* the quarter's own arcs, bumped (no clipping); the loop
+                                 * moves by 4 x1 (as a request: that, else as AUTO) */
 } gd_pmp_check_rep_t;
 
 /* ---- the singular-arc algebra at one state (exposed for tests) ---- */
@@ -186,8 +189,9 @@ typedef struct {
     gd_disp_tol_t disp_tol;     /* exact re-integration */
     int local_check;            /* perturbation check */
     int check_points;           /* vertices of a resampled spline loop in the check (0: default) */
-    gd_pmp_check_rep_t check_mode; /* AUTO; POLYLINE forces the reported polyline; any
-                                    * other: no Fourier series */
+    gd_pmp_check_rep_t check_mode; /* AUTO; POLYLINE forces the reported polyline;
+                                    * ARCS / FOURIER prefer that one; RESAMPLED /
+                                    * HALF_LOOP: neither arcs nor Fourier series */
     int best_gaits;             /* best circle / square of the same direction */
 } gd_pmp_req_t;
 

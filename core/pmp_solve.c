@@ -288,6 +288,8 @@ typedef struct {
     const cheb_arc_t *cheb;     /* its Chebyshev series, NULL: the Hermite curve */
     double m[2][2];             /* the symmetry image */
     int reversed;               /* backwards: quarter time t_lo + t_hi - t */
+    int bump_mode;              /* the local check's radial bump (bump_eps 0: none) */
+    double bump_eps;
 } loop_arc_t;
 static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2]);
 
@@ -328,6 +330,19 @@ static void loop_arc_eval(const void *data, double t, double phi[2], double dphi
         cheb_eval(a->cheb, tq, p, dp);
     else
         arc_hermite(a->s, a->lo, a->hi, tq, p, dp);
+    double r2 = p[0] * p[0] + p[1] * p[1];
+    if (a->bump_eps != 0 && r2 > 0) {
+        /* p f(psi), f = 1 + eps cos(2 mode (psi - pi/4)): it commutes with
+         * the symmetry images (psi -> -pi/2 - psi, psi + pi, pi/2 - psi), so
+         * bumping the quarter bumps the loop */
+        double psi = atan2(p[1], p[0]), w = 2 * a->bump_mode * (psi - M_PI / 4);
+        double f = 1 + a->bump_eps * cos(w), fpsi = -2 * a->bump_mode * a->bump_eps * sin(w);
+        double psidot = (p[0] * dp[1] - p[1] * dp[0]) / r2;
+        for (int k = 0; k < 2; k++) {
+            dp[k] = dp[k] * f + p[k] * fpsi * psidot;
+            p[k] *= f;
+        }
+    }
     for (int k = 0; k < 2; k++) {
         phi[k] = a->m[k][0] * p[0] + a->m[k][1] * p[1];
         dphi[k] = sg * (a->m[k][0] * dp[0] + a->m[k][1] * dp[1]);
@@ -337,31 +352,34 @@ static void loop_arc_eval(const void *data, double t, double phi[2], double dphi
 /* Chebyshev series of one quarter arc: phi(t) = sum c_k T_k(x), x the
  * arc's time mapped to [-1, 1]; dc the series of dphi/dx. */
 #define CHEB_MAX 256
-static double clenshaw(const double *c, int n, double x)
-{
-    double b1 = 0, b2 = 0;
-    for (int k = n - 1; k >= 1; k--) {
-        double b0 = 2 * x * b1 - b2 + c[k];
-        b2 = b1;
-        b1 = b0;
-    }
-    return x * b1 - b2 + c[0];
-}
-
 struct cheb_arc {
     double t0, t1;
-    int n;                      /* coefficients per coordinate */
+    int n;                      /* coefficients per series */
     double c[2][CHEB_MAX + 1], dc[2][CHEB_MAX + 1];
+    /* the same interleaved, [k] = {c[0][k], c[1][k], dc[0][k], dc[1][k]}:
+     * one Clenshaw recurrence runs the four series side by side */
+    double v[CHEB_MAX + 1][4];
 };
 
 static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2])
 {
     double x = (2 * t - ca->t0 - ca->t1) / (ca->t1 - ca->t0);
     x = fmin(1, fmax(-1, x));
-    for (int d = 0; d < 2; d++) {
-        p[d] = clenshaw(ca->c[d], ca->n, x);
-        dp[d] = clenshaw(ca->dc[d], ca->n, x) * 2 / (ca->t1 - ca->t0);
-    }
+    double b1[4] = {0, 0, 0, 0}, b2[4] = {0, 0, 0, 0}, x2 = 2 * x;
+    for (int k = ca->n - 1; k >= 1; k--)
+        for (int j = 0; j < 4; j++) {
+            double b0 = x2 * b1[j] - b2[j] + ca->v[k][j];
+            b2[j] = b1[j];
+            b1[j] = b0;
+        }
+    double r[4];
+    for (int j = 0; j < 4; j++)
+        r[j] = x * b1[j] - b2[j] + ca->v[0][j];
+    double scale = 2 / (ca->t1 - ca->t0);
+    p[0] = r[0];
+    p[1] = r[1];
+    dp[0] = r[2] * scale;
+    dp[1] = r[3] * scale;
 }
 
 /* Interpolate the arc's Hermite curve at n + 1 Chebyshev points (x_j =
@@ -401,6 +419,12 @@ static void cheb_fit(const gd_pmp_sample_t *smp, size_t lo, size_t hi, int n, ch
         for (int k = n - 1; k >= 1; k--)
             ca->dc[d][k - 1] = (k + 1 <= n ? ca->dc[d][k + 1] : 0) + 2 * k * ca->c[d][k];
         ca->dc[d][0] *= 0.5;
+    }
+    for (int k = 0; k <= n; k++) {
+        ca->v[k][0] = ca->c[0][k];
+        ca->v[k][1] = ca->c[1][k];
+        ca->v[k][2] = ca->dc[0][k];
+        ca->v[k][3] = ca->dc[1][k];
     }
     double tl = 0;
     for (int d = 0; d < 2; d++)
@@ -453,18 +477,54 @@ static gd_status_t arc_ranges(const gd_pmp_quarter_t *q, size_t *lo, size_t *hi,
     return GD_OK;
 }
 
-/* Exact displacement of the loop in direction dir, integrated along the
- * quarter's arcs and their images (see above). */
-static gd_status_t exact_of_arcs(const gd_model_t *model, const gd_pmp_quarter_t *q,
-                                 gd_direction_t dir, const gd_disp_tol_t *tol,
-                                 const gd_budget_t *budget, double g[3], gd_error_t *err)
+/* The quarter's arcs, ready to integrate: sample ranges and series. */
+typedef struct {
+    size_t na, lo[GD_PMP_MAX_ARCS], hi[GD_PMP_MAX_ARCS];
+    int use_cheb[GD_PMP_MAX_ARCS];
+    int all_cheb;               /* every arc with length has its series */
+    cheb_arc_t *cheb;
+} arc_set_t;
+
+static void arc_set_free(arc_set_t *set)
 {
-    size_t na = q->narcs, lo[GD_PMP_MAX_ARCS], hi[GD_PMP_MAX_ARCS];
-    if (na == 0 || na > GD_PMP_MAX_ARCS || q->nsamples < 2)
+    free(set->cheb);
+    set->cheb = NULL;
+}
+
+static gd_status_t arc_set_build(const gd_pmp_quarter_t *q, arc_set_t *set, gd_error_t *err)
+{
+    memset(set, 0, sizeof *set);
+    set->na = q->narcs;
+    if (set->na == 0 || set->na > GD_PMP_MAX_ARCS || q->nsamples < 2)
         return gd_error_set(err, GD_ENOCONV, NULL, "the quarter has no dense record");
-    gd_status_t st = arc_ranges(q, lo, hi, err);
+    gd_status_t st = arc_ranges(q, set->lo, set->hi, err);
     if (st != GD_OK)
         return st;
+    set->cheb = malloc(set->na * sizeof *set->cheb);
+    if (!set->cheb)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    set->all_cheb = 1;
+    for (size_t k = 0; k < set->na; k++) {
+        int has_length = q->samples[set->hi[k]].t > q->samples[set->lo[k]].t;
+        set->use_cheb[k] = has_length && cheb_arc(q->samples, set->lo[k], set->hi[k],
+                                                  &set->cheb[k]);
+        if (has_length && !set->use_cheb[k])
+            set->all_cheb = 0;
+    }
+    return GD_OK;
+}
+
+/* Exact displacement along the quarter's arcs (see above), each point bumped
+ * by (bump_mode, bump_eps) (eps 0: none): whole = 1 the loop in direction
+ * dir (the quarter's arcs and their images); whole = 0 the quarter alone,
+ * and the loop's (4 x1, 0, 0) from the assembly, negated for the
+ * counter-clockwise loop (the same curve backwards). */
+static gd_status_t arcs_displacement(const gd_model_t *model, const gd_pmp_quarter_t *q,
+                                     const arc_set_t *set, gd_direction_t dir, int whole,
+                                     int bump_mode, double bump_eps, const gd_disp_tol_t *tol,
+                                     const gd_budget_t *budget, double g[3], gd_error_t *err)
+{
+    size_t na = set->na;
     static const double maps[4][2][2] = {
         {{1, 0}, {0, 1}}, {{0, -1}, {-1, 0}}, {{-1, 0}, {0, -1}}, {{0, 1}, {1, 0}}};
     loop_arc_t *la = malloc(4 * na * sizeof *la);
@@ -474,51 +534,64 @@ static gd_status_t exact_of_arcs(const gd_model_t *model, const gd_pmp_quarter_t
         free(da);
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
     }
-    cheb_arc_t *cheb = malloc(na * sizeof *cheb);
-    if (!cheb) {
-        free(la);
-        free(da);
-        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-    }
-    int use_cheb[GD_PMP_MAX_ARCS];
-    for (size_t k = 0; k < na; k++)
-        use_cheb[k] = q->samples[hi[k]].t > q->samples[lo[k]].t &&
-                      cheb_arc(q->samples, lo[k], hi[k], &cheb[k]);
     size_t n = 0;
-    for (int piece = 0; piece < 4; piece++) {
+    for (int piece = 0; piece < (whole ? 4 : 1); piece++) {
         int backwards = piece % 2; /* Q2 and Q4 run the quarter backwards */
         for (size_t j = 0; j < na; j++) {
             size_t k = backwards ? na - 1 - j : j;
-            if (!(q->samples[hi[k]].t > q->samples[lo[k]].t))
+            if (!(q->samples[set->hi[k]].t > q->samples[set->lo[k]].t))
                 continue;
             loop_arc_t *a = &la[n];
             a->s = q->samples;
-            a->lo = lo[k];
-            a->hi = hi[k];
-            a->cheb = use_cheb[k] ? &cheb[k] : NULL;
+            a->lo = set->lo[k];
+            a->hi = set->hi[k];
+            a->cheb = set->use_cheb[k] ? &set->cheb[k] : NULL;
             memcpy(a->m, maps[piece], sizeof a->m);
             a->reversed = backwards;
-            da[n] = (gd_disp_arc_t){q->samples[lo[k]].t, q->samples[hi[k]].t, loop_arc_eval, a};
+            a->bump_mode = bump_mode;
+            a->bump_eps = bump_eps;
             n++;
         }
     }
-    if (dir == GD_DIR_CCW) {
+    if (n == 0) {
+        free(la);
+        free(da);
+        return gd_error_set(err, GD_ENOCONV, NULL, "the quarter's arcs have no length");
+    }
+    if (whole && dir == GD_DIR_CCW) {
         /* the same loop backwards: arcs in reverse order, each reversed */
         for (size_t i = 0, j = n - 1; i < j; i++, j--) {
             loop_arc_t t = la[i];
             la[i] = la[j];
             la[j] = t;
         }
-        for (size_t i = 0; i < n; i++) {
+        for (size_t i = 0; i < n; i++)
             la[i].reversed = !la[i].reversed;
-            da[i] = (gd_disp_arc_t){q->samples[la[i].lo].t, q->samples[la[i].hi].t,
-                                    loop_arc_eval, &la[i]};
-        }
     }
-    st = gd_displacement_exact_arcs(model, NULL, da, n, tol, budget, g, NULL, err);
-    free(cheb);
+    for (size_t i = 0; i < n; i++)
+        da[i] = (gd_disp_arc_t){q->samples[la[i].lo].t, q->samples[la[i].hi].t, loop_arc_eval,
+                                &la[i]};
+    gd_status_t st = gd_displacement_exact_arcs(model, NULL, da, n, tol, budget, g, NULL, err);
+    if (st == GD_OK && !whole) {
+        g[0] *= dir == GD_DIR_CW ? 4 : -4;
+        g[1] = g[2] = 0;
+    }
     free(la);
     free(da);
+    return st;
+}
+
+/* Exact displacement of the loop in direction dir along the quarter's arcs
+ * and their images. */
+static gd_status_t exact_of_arcs(const gd_model_t *model, const gd_pmp_quarter_t *q,
+                                 gd_direction_t dir, const gd_disp_tol_t *tol,
+                                 const gd_budget_t *budget, double g[3], gd_error_t *err)
+{
+    arc_set_t set;
+    gd_status_t st = arc_set_build(q, &set, err);
+    if (st == GD_OK)
+        st = arcs_displacement(model, q, &set, dir, 1, 0, 0, tol, budget, g, err);
+    arc_set_free(&set);
     return st;
 }
 
@@ -529,6 +602,13 @@ static gd_status_t exact_of_arcs(const gd_model_t *model, const gd_pmp_quarter_t
  * integrator, so by default the loops are represented more cheaply, each
  * way shown to reproduce the check on the reported polyline
  * (tests/test_pmp.c):
+ *  - when no bump is clipped, by the extremal's own arcs (the Chebyshev
+ *    series above), each point bumped: the bump commutes with the symmetry
+ *    images, so a bumped loop is the assembly of its bumped quarter and
+ *    moves by (4 x1, 0, 0); only the quarter is integrated (dx within
+ *    3.4e-10 of the 512-vertex check).  Used when every arc has its series
+ *    and the quarter's 4 x1 reproduces the reported x to 1e-9 (1 + |x|);
+ *    otherwise
  *  - a smooth loop (spline, no clipping) by the Fourier series fitted to its
  *    vertices, which are uniform in path length (one smooth segment; dx
  *    within 1e-10 of the 512-vertex check).  Used only when the spectrum
@@ -562,6 +642,9 @@ typedef struct {
     int harmonics;             /* > 0: the Fourier series of the vertices */
     size_t n;
     double *ct, *st;           /* cos, sin (2 pi j / n) */
+    const gd_pmp_quarter_t *q; /* arcs: the quarter, its arcs, the loop's direction */
+    arc_set_t *arcs;
+    gd_direction_t dir;
 } check_t;
 
 /* Coefficient m of the vertices' discrete Fourier series. */
@@ -665,6 +748,40 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
     return GD_OK;
 }
 
+/* Try the quarter's own arcs (see the comment above): every arc has its
+ * series, no bump is clipped, and the quarter's 4 x1 along them reproduces
+ * the reported x; 1 if used (c->arcs then owns the set). */
+static gd_status_t try_arcs(check_t *c, const gd_pmp_solution_t *sol, double bound, double eps,
+                            double *x_base, int *used, gd_error_t *err)
+{
+    *used = 0;
+    double rmax = 0;
+    for (size_t i = 0; i < sol->npoints; i++)
+        rmax = fmax(rmax, fmax(fabs(sol->points[i][0]), fabs(sol->points[i][1])));
+    if (bound > 0 && !(rmax * (1 + eps) < bound))
+        return GD_OK; /* clipping would put kinks inside the arcs */
+    arc_set_t *set = malloc(sizeof *set);
+    if (!set)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    gd_status_t st = arc_set_build(&sol->quarter, set, err);
+    double g[3];
+    if (st == GD_OK && set->all_cheb)
+        st = arcs_displacement(c->model, &sol->quarter, set, sol->direction, 0, 0, 0, c->tol,
+                               &c->budget, g, err);
+    if (st == GD_OK && set->all_cheb &&
+        fabs(g[0] - sol->displacement[0]) < FOURIER_MATCH * (1 + fabs(sol->displacement[0]))) {
+        c->q = &sol->quarter;
+        c->arcs = set;
+        c->dir = sol->direction;
+        *x_base = g[0];
+        *used = 1;
+        return GD_OK;
+    }
+    arc_set_free(set);
+    free(set);
+    return st;
+}
+
 static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                                gd_pmp_solution_t *sol, const gd_budget_t *budget,
                                gd_error_t *err)
@@ -674,15 +791,21 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     int cp = req->check_points > 0 ? req->check_points : GD_PMP_CHECK_POINTS;
     double (*base)[2] = sol->points;
     check_t c = {model, &req->disp_tol, gd_budget_quiet(budget), sol->interpolation, 1, 0,
-                 sol->npoints, NULL, NULL};
+                 sol->npoints, NULL, NULL, NULL, NULL, sol->direction};
     gd_status_t st = GD_OK;
-    int fourier = 0;
+    int fourier = 0, arcs = 0;
     lc->x_base = sol->displacement[0];
     lc->representation = GD_PMP_CHECK_POLYLINE;
     lc->harmonics = 0;
-    if (req->check_mode == GD_PMP_CHECK_AUTO)
+    if (req->check_mode == GD_PMP_CHECK_AUTO || req->check_mode == GD_PMP_CHECK_ARCS)
+        st = try_arcs(&c, sol, req->bound, eps, &lc->x_base, &arcs, err);
+    if (st == GD_OK && !arcs &&
+        (req->check_mode == GD_PMP_CHECK_AUTO || req->check_mode == GD_PMP_CHECK_FOURIER))
         st = try_fourier(&c, sol, req->bound, eps, &lc->x_base, &fourier, err);
-    if (st == GD_OK && fourier) {
+    if (st == GD_OK && arcs) {
+        lc->representation = GD_PMP_CHECK_ARCS;
+        c.n = 0;
+    } else if (st == GD_OK && fourier) {
         lc->representation = GD_PMP_CHECK_FOURIER;
         lc->harmonics = c.harmonics;
     } else if (st == GD_OK && req->check_mode != GD_PMP_CHECK_POLYLINE &&
@@ -699,11 +822,11 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     }
     /* the base x in the bumps' own representation (the reported
      * displacement follows the arcs themselves, not the polyline) */
-    if (st == GD_OK && !fourier)
+    if (st == GD_OK && !fourier && !arcs)
         st = check_x(&c, (const double (*)[2])base, c.n, &lc->x_base, err);
     lc->npoints = c.n;
-    double (*pp)[2] = st == GD_OK ? malloc(c.n * sizeof *pp) : NULL;
-    if (st == GD_OK && !pp)
+    double (*pp)[2] = st == GD_OK && !arcs ? malloc(c.n * sizeof *pp) : NULL;
+    if (st == GD_OK && !arcs && !pp)
         st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
     lc->tolerance = CHECK_NOISE * (1 + fabs(sol->displacement[0]));
     lc->max_dx = -INFINITY;
@@ -712,9 +835,15 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     for (int mode = 0; mode < GD_PMP_NPERTURB / 2 && st == GD_OK; mode++) {
         for (int sg = -1; sg <= 1 && st == GD_OK; sg += 2) {
             gd_budget_progress(budget, (double)n / GD_PMP_NPERTURB, "check");
-            double e = sg * eps;
+            double e = sg * eps, x = NAN;
+            if (arcs) {
+                double g[3];
+                st = arcs_displacement(model, c.q, c.arcs, c.dir, 0, mode, e, c.tol, &c.budget,
+                                       g, err);
+                x = g[0];
+            }
             size_t w = 0;
-            for (size_t i = 0; i < c.n; i++) {
+            for (size_t i = 0; !arcs && i < c.n; i++) {
                 double psi = atan2(base[i][1], base[i][0]);
                 double f = 1 + e * cos(2 * mode * (psi - M_PI / 4));
                 for (int k = 0; k < 2; k++) {
@@ -730,8 +859,9 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
                     pp[w][1] != pp[w - 1][1])
                     w++;
             }
-            double x;
-            if ((st = check_x(&c, (const double (*)[2])pp, w, &x, err)) != GD_OK)
+            if (!arcs)
+                st = check_x(&c, (const double (*)[2])pp, w, &x, err);
+            if (st != GD_OK)
                 break;
             double dx = x - lc->x_base;
             lc->p[n].mode = mode;
@@ -747,6 +877,10 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     free(pp);
     free(c.ct);
     free(c.st);
+    if (c.arcs) {
+        arc_set_free(c.arcs);
+        free(c.arcs);
+    }
     if (base != sol->points)
         free(base);
     if (st != GD_OK)

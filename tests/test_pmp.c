@@ -733,18 +733,21 @@ static void test_tolerance_convergence(void **state)
  * spline check, measured): Fourier series of the 512 vertices with 32 / 48 /
  * 64 harmonics 3e-11 / 6e-11 / 7e-11 (perfect fluid eta = 1/3, 1/2 at 64:
  * 4e-11, 2e-11); spline resampled to 64 / 128 / 256 / 1024 vertices 6e-9 /
- * 3.7e-9 / 2e-10 / < 1e-12.  The check's tolerance is 5.2e-9, the smallest
- * |dx| 6.3e-5.  Asserted: the default (Fourier) and the resampled check
- * agree with the polyline check to 1e-9 in every dx, and all pass. */
+ * 3.7e-9 / 2e-10 / < 1e-12; the extremal's own arcs (the default: the
+ * bumped quarter, x = 4 x1) 3.4e-10.  The check's tolerance is 5.2e-9, the
+ * smallest |dx| 6.3e-5.  Asserted: the default (arcs), the Fourier and the
+ * resampled check agree with the polyline check to 1e-9 in every dx, and
+ * all pass. */
 static void test_local_check_representations(void **state)
 {
     (void)state;
     gd_model_t m = purcell();
-    gd_pmp_local_check_t lc[3];
+    enum { NMODES = 4 };
+    gd_pmp_local_check_t lc[NMODES];
     size_t npts = 0;
-    gd_pmp_check_rep_t modes[3] = {GD_PMP_CHECK_POLYLINE, GD_PMP_CHECK_AUTO,
-                                   GD_PMP_CHECK_RESAMPLED};
-    for (int k = 0; k < 3; k++) {
+    gd_pmp_check_rep_t modes[NMODES] = {GD_PMP_CHECK_POLYLINE, GD_PMP_CHECK_AUTO,
+                                        GD_PMP_CHECK_FOURIER, GD_PMP_CHECK_RESAMPLED};
+    for (int k = 0; k < NMODES; k++) {
         gd_pmp_req_t r;
         gd_pmp_req_default(&r);
         r.phi1_0[0] = 1.3;
@@ -763,13 +766,14 @@ static void test_local_check_representations(void **state)
     }
     assert_int_equal(lc[0].representation, GD_PMP_CHECK_POLYLINE);
     assert_true(lc[0].npoints == npts);
-    assert_int_equal(lc[1].representation, GD_PMP_CHECK_FOURIER);
-    assert_int_equal(lc[1].harmonics, GD_PMP_CHECK_HARMONICS);
-    assert_int_equal(lc[2].representation, GD_PMP_CHECK_RESAMPLED);
-    assert_true(lc[2].npoints < npts);
-    for (int k = 0; k < 3; k++)
+    assert_int_equal(lc[1].representation, GD_PMP_CHECK_ARCS);
+    assert_int_equal(lc[2].representation, GD_PMP_CHECK_FOURIER);
+    assert_int_equal(lc[2].harmonics, GD_PMP_CHECK_HARMONICS);
+    assert_int_equal(lc[3].representation, GD_PMP_CHECK_RESAMPLED);
+    assert_true(lc[3].npoints < npts);
+    for (int k = 0; k < NMODES; k++)
         assert_true(lc[k].done && lc[k].passed);
-    for (int k = 1; k < 3; k++)
+    for (int k = 1; k < NMODES; k++)
         for (int i = 0; i < GD_PMP_NPERTURB; i++) {
             assert_int_equal(lc[k].p[i].mode, lc[0].p[i].mode);
             assert_true(fabs(lc[k].p[i].dx - lc[0].p[i].dx) < 1e-9);
