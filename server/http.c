@@ -1434,6 +1434,23 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
 }
 
 /* A connection's start and end: its slot in the watcher's table. */
+/* Once shutdown has begun a new connection is closed as soon as it is
+ * accepted.  This replaces MHD_quiesce_daemon plus closing the socket it
+ * returns: with MHD_USE_EPOLL and a thread pool, libmicrohttpd 0.9.75's
+ * worker threads may still take the listen socket out of their epoll sets
+ * after quiesce has returned, and a removal that fails (the socket already
+ * closed, or already removed by the other side of the race) is fatal to the
+ * library: "Failed to remove listen FD from epoll set", abort.  Here the
+ * listen socket is closed only by MHD_stop_daemon, after its workers have
+ * stopped. */
+static enum MHD_Result accept_policy(void *cls, const struct sockaddr *addr, socklen_t addrlen)
+{
+    (void)cls;
+    (void)addr;
+    (void)addrlen;
+    return __atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE) ? MHD_NO : MHD_YES;
+}
+
 static void notify_connection(void *cls, struct MHD_Connection *c, void **socket_context,
                               enum MHD_ConnectionNotificationCode code)
 {
@@ -1531,7 +1548,7 @@ int srv_http_start(const srv_config_t *c)
                      MHD_USE_ITC | MHD_USE_ERROR_LOG | MHD_USE_TURBO;
     if (ai->ai_family == AF_INET6)
         flags |= MHD_USE_IPv6;
-    mhd = MHD_start_daemon(flags, (uint16_t)cfg.port, NULL, NULL, traced_handler, NULL,
+    mhd = MHD_start_daemon(flags, (uint16_t)cfg.port, accept_policy, NULL, traced_handler, NULL,
                            MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
                            MHD_OPTION_SOCK_ADDR, ai->ai_addr,
                            MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg.http_threads,
@@ -1558,12 +1575,8 @@ int srv_http_port(void)
 
 void srv_http_quiesce(void)
 {
+    /* From here accept_policy turns every new connection away. */
     __atomic_store_n(&shutting_down, 1, __ATOMIC_RELEASE);
-    if (!mhd)
-        return;
-    MHD_socket s = MHD_quiesce_daemon(mhd);
-    if (s != MHD_INVALID_SOCKET)
-        close(s);
 }
 
 int srv_http_wait_idle(double timeout_s)

@@ -15,7 +15,7 @@ int srv_http_start(const srv_config_t *cfg);
  * under RFC 9110's weak comparison; inm must not be NULL. */
 int srv_inm_list_matches(const char *inm, const char *etag);
 int srv_http_port(void);
-/* Stop accepting new connections (MHD_quiesce_daemon); existing ones go on. */
+/* Turn new connections away (each is closed once accepted); existing ones go on. */
 void srv_http_quiesce(void);
 /* Wait until no connection is suspended and no request is being answered,
  * up to timeout_s; returns 1 when idle. */
