@@ -43,6 +43,12 @@ typedef struct {
 
 int api_frame_resolve(const api_frame_req_t *req, const gd_model_t *model, const api_ctx_t *ctx,
                       api_frame_t *out, api_error_t *err);
+
+/* Process-wide counts since start, for /metrics: minimum-perturbation fields
+ * solved, and requests that waited for another request's solve of the same
+ * field instead of solving it themselves. */
+unsigned long api_frame_fields_solved(void);
+unsigned long api_frame_fields_shared(void);
 void api_frame_release(api_frame_t *f);
 
 #endif

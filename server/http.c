@@ -75,6 +75,7 @@ typedef struct {
     int in_string, escaped;   /* the counter's state between chunks */
     srv_conn_t *conn;         /* the connection's watch slot (NULL when untracked) */
     srv_job_t *job;           /* the connection's reference */
+    srv_waiter_t waiter;      /* this connection as one of the job's waiters */
     int suspended;            /* counted in n_suspended, not yet resumed and answered */
     const char *problem;      /* the problem type's slug of a 4xx/5xx answer, or NULL */
     char request_id[REQUEST_ID_MAX + 1]; /* X-Request-Id: the client's if valid, else generated */
@@ -595,18 +596,19 @@ static srv_conn_t *conn_watch(struct MHD_Connection *c)
  * does not notice a client that hangs up while its connection is suspended;
  * it stops before the resume, after which libmicrohttpd may close the
  * socket (and the descriptor be reused). */
-static void on_before_enqueue(srv_job_t *job)
+static void on_waiter_suspend(srv_waiter_t *w)
 {
     __atomic_fetch_add(&n_suspended, 1, __ATOMIC_ACQ_REL);
     srv_metrics_add_gauge(SRV_GAUGE_SUSPENDED, 1);
-    srv_watch_suspend(conn_watch(job->conn), job);
-    MHD_suspend_connection(job->conn);
+    srv_watch_suspend(conn_watch(w->conn), w);
+    MHD_suspend_connection(w->conn);
 }
 
-static void on_finish(srv_job_t *job)
+static void on_waiter_resume(srv_waiter_t *w)
 {
-    srv_watch_resume(conn_watch(job->conn));
-    MHD_resume_connection(job->conn);
+    struct MHD_Connection *c = w->conn;
+    srv_watch_resume(conn_watch(c));
+    MHD_resume_connection(c); /* the request (and w) may be gone from here on */
 }
 
 /* Uncount a connection on_before_enqueue counted: once, when its answer is
@@ -687,6 +689,10 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
 {
     leave_suspended(rq);
     srv_job_t *j = rq->job;
+    /* Resumed because this client went away (an identical request's
+     * computation goes on for the others): close without an answer. */
+    if (srv_waiter_is_gone(&rq->waiter))
+        return MHD_NO;
     srv_job_state_t st = srv_job_state(j);
     rq->cache = "MISS";
     if (st == SRV_JOB_EXPIRED) {
@@ -979,15 +985,27 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
         return send_answer(c, rq, cached, clen, MHD_RESPMEM_MUST_FREE, key, "HIT");
     }
     rq->cache = "MISS";
+    /* Single flight (server/pool.h): an identical request already queued or
+     * running takes this connection as one more waiter instead; the key is
+     * made with the cache off too. */
     double deadline = srv_mono_time() + cfg.deadline_ms / 1000.0;
-    srv_job_t *job = srv_job_new(ep, req, key, deadline, on_finish, c);
+    rq->waiter.conn = c;
+    rq->waiter.suspend = on_waiter_suspend;
+    rq->waiter.resume = on_waiter_resume;
+    srv_job_t *job = srv_job_new(ep, req, key, deadline, NULL, &rq->waiter);
     if (!job) {
         if (ep->free_req)
             ep->free_req(req);
         return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL, "out of memory");
     }
     snprintf(job->log_ctx, sizeof job->log_ctx, "%s", rq->log_ctx);
-    if (srv_pool_submit(job, on_before_enqueue) != 0) {
+    srv_job_t *joined = NULL;
+    srv_submit_t sub = srv_pool_submit(job, &joined);
+    if (sub == SRV_SUBMIT_JOINED) {
+        srv_job_unref(job);
+        job = joined;
+    }
+    if (sub == SRV_SUBMIT_REFUSED) {
         srv_job_unref(job);
         if (__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
             return problem(c, rq, API_PROBLEM_SHUTTING_DOWN, "Retry-After", "5",

@@ -2,6 +2,8 @@
  * hot path is a few relaxed atomic adds, no lock. */
 #include "metrics.h"
 
+#include "frame.h"
+
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -43,6 +45,8 @@ static const char *const counter_names[SRV_CTR_N][2] = {
     { "gaitd_job_items_computed_total", "items of asynchronous jobs (/v1/jobs) computed by a worker" },
     { "gaitd_job_items_cached_total", "items of asynchronous jobs (/v1/jobs) answered from the cache" },
     { "gaitd_gzip_compressions_total", "answers compressed for Content-Encoding: gzip (a cached answer's gzip form is made once and stored)" },
+    { "gaitd_computations_total", "computations a worker started (interactive requests and items of asynchronous jobs)" },
+    { "gaitd_requests_coalesced_total", "requests answered by an identical request's computation already queued or running (single flight) instead of their own" },
 };
 static const char *const gauge_names[SRV_GAUGE_N][2] = {
     { "gaitd_queue_depth", "jobs waiting in the queue" },
@@ -194,6 +198,11 @@ char *srv_metrics_render(size_t *len)
         sb_printf(&b, "# HELP %s %s.\n# TYPE %s counter\n%s %lu\n", counter_names[c][0],
                   counter_names[c][1], counter_names[c][0], counter_names[c][0],
                   srv_metrics_counter((srv_counter_t)c));
+    sb_printf(&b, "# HELP gaitd_minpert_fields_solved_total Minimum-perturbation fields solved (not found in the blob store).\n"
+                  "# TYPE gaitd_minpert_fields_solved_total counter\ngaitd_minpert_fields_solved_total %lu\n"
+                  "# HELP gaitd_minpert_fields_shared_total Requests that waited for another request's solve of the same minimum-perturbation field instead of solving it.\n"
+                  "# TYPE gaitd_minpert_fields_shared_total counter\ngaitd_minpert_fields_shared_total %lu\n",
+              api_frame_fields_solved(), api_frame_fields_shared());
     for (int g = 0; g < SRV_GAUGE_N; g++)
         sb_printf(&b, "# HELP %s %s.\n# TYPE %s gauge\n%s %ld\n", gauge_names[g][0],
                   gauge_names[g][1], gauge_names[g][0], gauge_names[g][0],

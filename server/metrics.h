@@ -33,6 +33,8 @@ typedef enum {
     SRV_CTR_JOB_ITEMS_COMPUTED,  /* items of asynchronous jobs run by a worker */
     SRV_CTR_JOB_ITEMS_CACHED,    /* items of asynchronous jobs answered from the cache */
     SRV_CTR_GZIP_COMPRESSIONS,   /* answers compressed for Content-Encoding: gzip (once each when cached) */
+    SRV_CTR_COMPUTATIONS,        /* jobs a worker started computing (interactive and items) */
+    SRV_CTR_REQUESTS_COALESCED,  /* requests that waited for an identical one's computation */
     SRV_CTR_N
 } srv_counter_t;
 

@@ -1,5 +1,5 @@
-/* pool: bounded job queue, worker threads, deadline timer, cancellation
- * (see pool.h). */
+/* pool: bounded job queue, worker threads, deadline timer, cancellation,
+ * single flight of identical requests (see pool.h). */
 #include "pool.h"
 
 #include <errno.h>
@@ -29,6 +29,70 @@ static int n_threads;
 static pthread_t timer_thread;
 static int timer_started;
 static srv_pool_hooks_t hooks;
+
+/* Single flight: the interactive jobs with a key that are queued or
+ * running, by key (chained through fnext).  A job enters when its submit
+ * reserves a queue slot and leaves when it is settled, both under mu, so a
+ * job found here is live and a waiter added to it gets its answer. */
+#define FLIGHT_BUCKETS 256
+static srv_job_t *flight[FLIGHT_BUCKETS];
+
+static unsigned flight_bucket(const char *key)
+{
+    unsigned h = 2166136261u;
+    for (const unsigned char *p = (const unsigned char *)key; *p; p++)
+        h = (h ^ *p) * 16777619u;
+    return h % FLIGHT_BUCKETS;
+}
+
+/* Under mu. */
+static srv_job_t *flight_find(const char *key)
+{
+    for (srv_job_t *j = flight[flight_bucket(key)]; j; j = j->fnext)
+        if (strcmp(j->key, key) == 0)
+            return j;
+    return NULL;
+}
+
+/* Under mu. */
+static void flight_add(srv_job_t *j)
+{
+    unsigned b = flight_bucket(j->key);
+    j->fnext = flight[b];
+    flight[b] = j;
+    j->shared = 1;
+}
+
+/* Under mu. */
+static void flight_remove(srv_job_t *j)
+{
+    for (srv_job_t **pp = &flight[flight_bucket(j->key)]; *pp; pp = &(*pp)->fnext)
+        if (*pp == j) {
+            *pp = j->fnext;
+            break;
+        }
+    j->fnext = NULL;
+    j->shared = 0;
+}
+
+/* A waiter's suspend and its resume may race (the job can settle on a
+ * worker while the HTTP thread is still suspending the connection); the
+ * handshake makes whichever side comes second call resume, so it always
+ * follows the suspend and happens once. */
+enum { W_SUSPENDING = 0, W_SUSPENDED, W_WOKEN };
+
+static void waiter_wake(srv_waiter_t *w)
+{
+    if (atomic_exchange(&w->handshake, W_WOKEN) == W_SUSPENDED)
+        w->resume(w);
+}
+
+static void waiter_suspend(srv_waiter_t *w)
+{
+    w->suspend(w);
+    if (atomic_exchange(&w->handshake, W_SUSPENDED) == W_WOKEN)
+        w->resume(w);
+}
 
 static void cond_init_mono(pthread_cond_t *cv)
 {
@@ -78,13 +142,20 @@ const char *srv_phase_words(const char *phase)
 }
 
 srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, double deadline,
-                       void (*finish)(srv_job_t *), void *conn)
+                       void (*finish)(srv_job_t *), srv_waiter_t *waiter)
 {
     srv_job_t *j = calloc(1, sizeof *j);
     if (!j)
         return NULL;
     j->refs = 1;
-    j->waiters = conn ? 1 : 0;
+    if (waiter) {
+        waiter->job = j;
+        waiter->next = NULL;
+        waiter->gone = 0;
+        atomic_init(&waiter->handshake, W_SUSPENDING);
+        j->waiter_list = waiter;
+        j->waiters = 1;
+    }
     j->state = SRV_JOB_QUEUED;
     j->ep = ep;
     j->req = req;
@@ -98,7 +169,6 @@ srv_job_t *srv_job_new(const api_endpoint_t *ep, void *req, const char *key, dou
     j->budget.progress = record_phase;
     j->budget.progress_user = j;
     j->finish = finish;
-    j->conn = conn;
     api_error_init(&j->err);
     return j;
 }
@@ -143,6 +213,7 @@ static void inflight_remove(srv_job_t *j)
     if (j->inext)
         j->inext->iprev = j->iprev;
     j->iprev = j->inext = NULL;
+    j->enqueued = 0;
     n_inflight--;
     pthread_cond_broadcast(&idle_cv);
 }
@@ -155,12 +226,17 @@ static void inflight_add(srv_job_t *j)
     if (inflight)
         inflight->iprev = j;
     inflight = j;
+    j->enqueued = 1;
     n_inflight++;
 }
 
-/* Under mu: move a live job to a final state; returns 1 when this call won.
- * Any final state but DONE means nobody will read what the worker is
- * computing: the flag tells core to stop at its next budget check. */
+/* Under mu: move a live job to a final state; returns 1 when this call won,
+ * and then the caller must call deliver(j) once, without the lock.  Any
+ * final state but DONE means nobody will read what the worker is
+ * computing: the flag tells core to stop at its next budget check.  The job
+ * leaves the single-flight table (a later identical request computes
+ * afresh, or finds the cached answer) and its waiters are taken for
+ * deliver. */
 static int settle(srv_job_t *j, srv_job_state_t final)
 {
     if (j->state != SRV_JOB_QUEUED && j->state != SRV_JOB_RUNNING)
@@ -170,8 +246,31 @@ static int settle(srv_job_t *j, srv_job_state_t final)
     j->state = final;
     if (final != SRV_JOB_DONE)
         atomic_store_explicit(&j->cancel, 1, memory_order_relaxed);
-    inflight_remove(j);
+    if (j->shared)
+        flight_remove(j);
+    j->settled_waiters = j->waiter_list;
+    j->waiter_list = NULL;
+    /* A job settled between its submit's reservation and its enqueue (its
+     * only waiter went away) was never listed. */
+    if (j->enqueued)
+        inflight_remove(j);
     return 1;
+}
+
+/* The settling call's work outside the lock: the owner's finish, then
+ * every waiter resumed to read the same state and answer. */
+static void deliver(srv_job_t *j)
+{
+    if (j->finish)
+        j->finish(j);
+    srv_waiter_t *w = j->settled_waiters;
+    j->settled_waiters = NULL;
+    while (w) {
+        srv_waiter_t *nx = w->next;
+        w->next = NULL;
+        waiter_wake(w); /* w may be freed from here on */
+        w = nx;
+    }
 }
 
 static void run_job(srv_job_t *j)
@@ -227,7 +326,7 @@ static void run_job(srv_job_t *j)
          * DELETEd while it ran). */
         if (body && j->key[0] && hooks.cache_put && !atomic_load(&j->cancel))
             hooks.cache_put(j->key, body, j->body_len);
-        j->finish(j);
+        deliver(j);
     } else {
         /* Only a result that arrives after its 504 is "late"; a cancelled
          * or abandoned job's was counted as a cancellation. */
@@ -269,6 +368,7 @@ static void *worker_main(void *arg)
         if (live) {
             j->state = SRV_JOB_RUNNING;
             srv_metrics_add_gauge(SRV_GAUGE_JOBS_RUNNING, 1);
+            srv_metrics_inc(SRV_CTR_COMPUTATIONS);
             n_busy++;
         }
         pthread_mutex_unlock(&mu);
@@ -307,21 +407,30 @@ static void queue_remove(srv_job_t *j)
     }
 }
 
-int srv_job_add_waiter(srv_job_t *job)
+int srv_waiter_is_gone(srv_waiter_t *w)
 {
     pthread_mutex_lock(&mu);
-    int live = job->state == SRV_JOB_QUEUED || job->state == SRV_JOB_RUNNING;
-    if (live)
-        job->waiters++;
+    int gone = w->gone;
     pthread_mutex_unlock(&mu);
-    return live;
+    return gone;
 }
 
-void srv_pool_waiter_gone(srv_job_t *job)
+void srv_pool_waiter_gone(srv_job_t *job, srv_waiter_t *w)
 {
     pthread_mutex_lock(&mu);
+    srv_waiter_t **pp = &job->waiter_list;
+    while (*pp && *pp != w)
+        pp = &(*pp)->next;
+    if (!*pp) {
+        /* Already resumed (the job was settled): nothing to take back. */
+        pthread_mutex_unlock(&mu);
+        return;
+    }
+    *pp = w->next;
+    w->next = NULL;
+    w->gone = 1;
     int won = 0;
-    if (job->waiters > 0 && --job->waiters == 0) {
+    if (--job->waiters == 0) {
         if (job->state == SRV_JOB_QUEUED)
             queue_remove(job);
         won = settle(job, SRV_JOB_ABANDONED);
@@ -329,10 +438,11 @@ void srv_pool_waiter_gone(srv_job_t *job)
     if (won)
         job->refs++;
     pthread_mutex_unlock(&mu);
+    waiter_wake(w);
     if (!won)
         return;
     srv_metrics_cancel(SRV_CANCEL_CLIENT_GONE);
-    job->finish(job);
+    deliver(job);
     srv_job_unref(job);
 }
 
@@ -368,7 +478,7 @@ static void *timer_main(void *arg)
                 j->iprev = NULL;
                 srv_metrics_inc(SRV_CTR_JOBS_EXPIRED);
                 srv_metrics_cancel(SRV_CANCEL_DEADLINE);
-                j->finish(j);
+                deliver(j);
                 srv_job_unref(j);
             }
             pthread_mutex_lock(&mu);
@@ -407,35 +517,62 @@ int srv_pool_start(int workers, int queue_cap, const srv_pool_hooks_t *h)
     return n_threads == workers && timer_started ? 0 : -1;
 }
 
-int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
+srv_submit_t srv_pool_submit(srv_job_t *job, srv_job_t **joined)
 {
+    srv_waiter_t *w = job->waiter_list;
+    *joined = NULL;
     pthread_mutex_lock(&mu);
+    if (accepting && w && job->key[0]) {
+        srv_job_t *f = flight_find(job->key);
+        if (f) {
+            /* The same computation is in flight: wait for its answer. */
+            job->waiter_list = NULL;
+            job->waiters = 0;
+            w->job = f;
+            w->next = f->waiter_list;
+            f->waiter_list = w;
+            f->waiters++;
+            f->refs++;
+            pthread_mutex_unlock(&mu);
+            srv_metrics_inc(SRV_CTR_REQUESTS_COALESCED);
+            waiter_suspend(w);
+            *joined = f;
+            return SRV_SUBMIT_JOINED;
+        }
+    }
     if (!accepting || q_len + q_reserved >= q_cap) {
         pthread_mutex_unlock(&mu);
         srv_metrics_inc(SRV_CTR_JOBS_REJECTED);
-        return -1;
+        return SRV_SUBMIT_REFUSED;
     }
     /* Reserve the slot, then suspend without holding the pool lock (the
-     * suspend takes libmicrohttpd's own locks). */
+     * suspend takes libmicrohttpd's own locks).  Identical requests from
+     * now on join this job. */
     q_reserved++;
+    if (w && job->key[0])
+        flight_add(job);
     pthread_mutex_unlock(&mu);
-    if (before_enqueue)
-        before_enqueue(job);
+    if (w)
+        waiter_suspend(w);
     pthread_mutex_lock(&mu);
     q_reserved--;
-    job->refs++;
+    if (job->state != SRV_JOB_QUEUED) {
+        /* Its waiters all went away meanwhile: settled (and resumed)
+         * already, nothing to run. */
+        pthread_mutex_unlock(&mu);
+        return SRV_SUBMIT_QUEUED;
+    }
     if (!accepting) {
-        /* Shutdown began in between: the connection is suspended, so it
-         * must be answered (503) rather than refused. */
-        job->state = SRV_JOB_CANCELLED;
-        atomic_store_explicit(&job->cancel, 1, memory_order_relaxed);
+        /* Shutdown began in between: the connections are suspended, so
+         * they must be answered (503) rather than refused. */
+        settle(job, SRV_JOB_CANCELLED);
         pthread_mutex_unlock(&mu);
         srv_metrics_inc(SRV_CTR_JOBS_CANCELLED);
         srv_metrics_cancel(SRV_CANCEL_SHUTDOWN);
-        job->finish(job);
-        srv_job_unref(job);
-        return 0;
+        deliver(job);
+        return SRV_SUBMIT_QUEUED;
     }
+    job->refs++;
     /* Every worker busy: this interactive job waits in the queue (counted,
      * so a test can tell it never waited behind background items). */
     if (n_busy >= n_threads)
@@ -453,7 +590,7 @@ int srv_pool_submit(srv_job_t *job, void (*before_enqueue)(srv_job_t *))
     pthread_cond_signal(&work_cv);
     pthread_cond_signal(&timer_cv);
     pthread_mutex_unlock(&mu);
-    return 0;
+    return SRV_SUBMIT_QUEUED;
 }
 
 int srv_pool_submit_background(srv_job_t *job)
@@ -530,7 +667,7 @@ void srv_pool_stop(double grace_s)
         j->iprev = NULL;
         srv_metrics_inc(SRV_CTR_JOBS_CANCELLED);
         srv_metrics_cancel(SRV_CANCEL_SHUTDOWN);
-        j->finish(j);
+        deliver(j);
         srv_job_unref(j);
     }
     for (int i = 0; i < n_threads; i++)

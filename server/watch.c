@@ -28,7 +28,7 @@ struct srv_conn {
     conn_phase_t phase;
     double since;            /* C_HEADERS: start of the header clock; C_BODY: end of the headers */
     size_t body_bytes;       /* atomic: body bytes received so far */
-    srv_job_t *job;          /* suspended waiting for it (one waiter), or NULL */
+    srv_waiter_t *waiter;    /* suspended as this waiter of a job, or NULL */
     int gone;                /* the job was told this waiter went away */
     srv_conn_t *next_free;
 };
@@ -95,7 +95,7 @@ srv_conn_t *srv_watch_open(int fd)
         c->phase = C_HEADERS;
         c->since = srv_mono_time();
         __atomic_store_n(&c->body_bytes, 0, __ATOMIC_RELAXED);
-        c->job = NULL;
+        c->waiter = NULL;
         c->gone = 0;
         size_t i = (size_t)(c - slots) + 1;
         if (i > high_water)
@@ -112,7 +112,7 @@ void srv_watch_close(srv_conn_t *c)
     pthread_mutex_lock(&wmu);
     c->phase = C_FREE;
     c->fd = -1;
-    c->job = NULL;
+    c->waiter = NULL;
     c->next_free = free_list;
     free_list = c;
     pthread_mutex_unlock(&wmu);
@@ -151,12 +151,12 @@ void srv_watch_request_done(srv_conn_t *c)
     set_phase(c, C_HEADERS);
 }
 
-void srv_watch_suspend(srv_conn_t *c, srv_job_t *job)
+void srv_watch_suspend(srv_conn_t *c, srv_waiter_t *w)
 {
     if (!c)
         return;
     pthread_mutex_lock(&wmu);
-    c->job = job;
+    c->waiter = w;
     c->gone = 0;
     pthread_mutex_unlock(&wmu);
 }
@@ -166,7 +166,7 @@ void srv_watch_resume(srv_conn_t *c)
     if (!c)
         return;
     pthread_mutex_lock(&wmu);
-    c->job = NULL;
+    c->waiter = NULL;
     pthread_mutex_unlock(&wmu);
 }
 
@@ -203,13 +203,15 @@ static void *watch_main(void *arg)
     size_t *idx = calloc(n_slots ? n_slots : 1, sizeof *idx);
     unsigned *gen = calloc(n_slots ? n_slots : 1, sizeof *gen);
     srv_job_t **gone = calloc(n_slots ? n_slots : 1, sizeof *gone);
-    if (!pfd || !idx || !gen || !gone) {
+    srv_waiter_t **gone_w = calloc(n_slots ? n_slots : 1, sizeof *gone_w);
+    if (!pfd || !idx || !gen || !gone || !gone_w) {
         srv_log("error", "msg=\"connection watcher: out of memory; disconnects and request "
                          "deadlines are not watched\"");
         free(pfd);
         free(idx);
         free(gen);
         free(gone);
+        free(gone_w);
         return NULL;
     }
     double last_trim = 0;
@@ -217,7 +219,7 @@ static void *watch_main(void *arg)
     while (!stopping) {
         size_t n = 0;
         for (size_t i = 0; i < high_water; i++)
-            if (slots[i].job && !slots[i].gone) {
+            if (slots[i].waiter && !slots[i].gone) {
                 pfd[n].fd = slots[i].fd;
                 pfd[n].events = POLLRDHUP;
                 pfd[n].revents = 0;
@@ -237,12 +239,14 @@ static void *watch_main(void *arg)
                 continue;
             srv_conn_t *c = &slots[idx[k]];
             /* Same connection, still suspended on a job: the descriptor
-             * polled was this connection's. */
-            if (c->gen != gen[k] || !c->job || c->gone)
+             * polled was this connection's, and its waiter is alive (the
+             * resume clears it under this lock first). */
+            if (c->gen != gen[k] || !c->waiter || c->gone)
                 continue;
             c->gone = 1;
-            srv_job_ref(c->job);
-            gone[n_gone++] = c->job;
+            srv_job_ref(c->waiter->job);
+            gone[n_gone] = c->waiter->job;
+            gone_w[n_gone++] = c->waiter;
         }
         double now = srv_mono_time();
         sweep(now);
@@ -250,7 +254,7 @@ static void *watch_main(void *arg)
         /* Outside the table lock: the pool calls job->finish, which resumes
          * the connection (and takes this lock in srv_watch_resume). */
         for (size_t k = 0; k < n_gone; k++) {
-            srv_pool_waiter_gone(gone[k]);
+            srv_pool_waiter_gone(gone[k], gone_w[k]);
             srv_job_unref(gone[k]);
         }
         if (__atomic_load_n(&trim_pending, __ATOMIC_RELAXED) && now - last_trim >= TRIM_INTERVAL_S) {
@@ -265,5 +269,6 @@ static void *watch_main(void *arg)
     free(idx);
     free(gen);
     free(gone);
+    free(gone_w);
     return NULL;
 }

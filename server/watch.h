@@ -5,7 +5,8 @@
  *   libmicrohttpd does not notice that the client closed it.  The watcher
  *   polls the descriptors of suspended connections for POLLRDHUP/POLLHUP
  *   and tells the pool the job lost a waiter (srv_pool_waiter_gone), which
- *   cancels it when that was the last one.  A client that only half-closes
+ *   resumes that connection and cancels the job when that was its last
+ *   waiter (identical requests share one job).  A client that only half-closes
  *   (shutdown(SHUT_WR)) after its request looks the same and is treated as
  *   gone.
  * - Slow clients: libmicrohttpd has only an inactivity timeout, which every
@@ -49,9 +50,9 @@ void srv_watch_body_bytes(srv_conn_t *c, size_t n);
 void srv_watch_request_read(srv_conn_t *c);
 /* The answer was sent: the next request's header clock starts now. */
 void srv_watch_request_done(srv_conn_t *c);
-/* The connection is suspended waiting for job (one waiter): watch its
- * socket.  srv_watch_resume must be called before it is resumed. */
-void srv_watch_suspend(srv_conn_t *c, srv_job_t *job);
+/* The connection is suspended as waiter w of w->job: watch its socket.
+ * srv_watch_resume must be called before it is resumed. */
+void srv_watch_suspend(srv_conn_t *c, srv_waiter_t *w);
 void srv_watch_resume(srv_conn_t *c);
 /* Ask for a malloc_trim soon (after a large request). */
 void srv_watch_trim_soon(void);
