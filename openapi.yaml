@@ -63,7 +63,10 @@ paths:
         gaitd_jobs_expired_total, gaitd_jobs_cancelled_total,
         gaitd_jobs_late_results_dropped_total, gaitd_blob_hits_total, gaitd_blob_misses_total,
         gaitd_cancellations_total{cause}, gaitd_connections_closed_total{reason},
-        gaitd_requests_refused_total{reason}.
+        gaitd_requests_refused_total{reason}, gaitd_computations_total,
+        gaitd_requests_coalesced_total (requests that waited for an identical
+        request's computation already queued or running instead of their own),
+        gaitd_minpert_fields_solved_total, gaitd_minpert_fields_shared_total.
       parameters:
         - {$ref: "#/components/parameters/XRequestId"}
       responses:
