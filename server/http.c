@@ -611,7 +611,7 @@ static void on_waiter_resume(srv_waiter_t *w)
     MHD_resume_connection(c); /* the request (and w) may be gone from here on */
 }
 
-/* Uncount a connection on_before_enqueue counted: once, when its answer is
+/* Uncount a connection on_waiter_suspend counted: once, when its answer is
  * made after the resume, or when it closes without one (a client that hung
  * up while its job was in the pool is closed on the resume, and the handler
  * is not called again). */

@@ -144,8 +144,8 @@ srv_submit_t srv_pool_submit(srv_job_t *job, srv_job_t **joined);
 /* Enqueue an item of an asynchronous job (server/jobs.c) on the background
  * queue: a worker takes it only when no interactive job is queued, so an
  * interactive request never waits behind items as long as the caller keeps
- * fewer items in flight than there are workers.  No connection, no
- * before_enqueue; the queue bound does not apply (the caller bounds its
+ * fewer items in flight than there are workers.  No waiter, never joined
+ * by a request; the queue bound does not apply (the caller bounds its
  * items).  Returns 0 (job->finish will be called exactly once) or -1 when
  * the pool is stopping. */
 int srv_pool_submit_background(srv_job_t *job);

@@ -251,8 +251,8 @@ static void *watch_main(void *arg)
         double now = srv_mono_time();
         sweep(now);
         pthread_mutex_unlock(&wmu);
-        /* Outside the table lock: the pool calls job->finish, which resumes
-         * the connection (and takes this lock in srv_watch_resume). */
+        /* Outside the table lock: the pool resumes the waiter's connection
+         * (which takes this lock in srv_watch_resume). */
         for (size_t k = 0; k < n_gone; k++) {
             srv_pool_waiter_gone(gone[k], gone_w[k]);
             srv_job_unref(gone[k]);
