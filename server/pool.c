@@ -520,9 +520,10 @@ int srv_pool_start(int workers, int queue_cap, const srv_pool_hooks_t *h)
 srv_submit_t srv_pool_submit(srv_job_t *job, srv_job_t **joined)
 {
     srv_waiter_t *w = job->waiter_list;
-    *joined = NULL;
+    if (joined)
+        *joined = NULL;
     pthread_mutex_lock(&mu);
-    if (accepting && w && job->key[0]) {
+    if (accepting && w && job->key[0] && joined) {
         srv_job_t *f = flight_find(job->key);
         if (f) {
             /* The same computation is in flight: wait for its answer. */

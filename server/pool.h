@@ -138,8 +138,9 @@ typedef enum { SRV_SUBMIT_REFUSED = -1, SRV_SUBMIT_QUEUED = 0, SRV_SUBMIT_JOINED
  * job in flight with a reference for the caller, and `job` stays unused
  * (the caller unrefs it).  Either way the waiter's suspend runs once,
  * without the pool lock, before the waiter can be resumed and before a
- * worker can see a new job.  SRV_SUBMIT_REFUSED when the queue is full or
- * the pool is stopping (suspend was not called). */
+ * worker can see a new job.  joined NULL: never join, always queue.
+ * SRV_SUBMIT_REFUSED when the queue is full or the pool is stopping
+ * (suspend was not called). */
 srv_submit_t srv_pool_submit(srv_job_t *job, srv_job_t **joined);
 /* Enqueue an item of an asynchronous job (server/jobs.c) on the background
  * queue: a worker takes it only when no interactive job is queued, so an
