@@ -508,7 +508,7 @@ static enum MHD_Result inm_line(void *cls, enum MHD_ValueKind kind, const char *
 
 /* Any If-None-Match line matches: a list may be split over several field
  * lines (RFC 9110 5.3), and MHD_lookup_connection_value returns the first. */
-static int etag_matches(struct MHD_Connection *c, const char *etag)
+int srv_inm_matches(struct MHD_Connection *c, const char *etag)
 {
     inm_t m = { etag, 0 };
     MHD_get_connection_values(c, MHD_HEADER_KIND, inm_line, &m);
@@ -678,7 +678,7 @@ static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m
         gz = __atomic_load_n(&m->gz_ready, __ATOMIC_ACQUIRE);
     }
     const char *etag = gz ? m->gz_etag : m->etag;
-    if (etag_matches(c, etag))
+    if (srv_inm_matches(c, etag))
         return send_buf_ex(c, rq, 304, NULL, "", 0, MHD_RESPMEM_PERSISTENT, etag, xcache, NULL, vary);
     return send_buf_ex(c, rq, 200, "application/json", gz ? m->gz : m->body, gz ? m->gz_len : m->len,
                        MHD_RESPMEM_PERSISTENT, etag, xcache, gz ? "gzip" : NULL, vary);
@@ -972,7 +972,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     char etag[68];
     quote_etag(key, etag);
     int conditional = (is_get || strcmp(rq->method, "HEAD") == 0) && key[0];
-    if (conditional && etag_matches(c, etag)) {
+    if (conditional && srv_inm_matches(c, etag)) {
         if (ep->free_req)
             ep->free_req(req);
         return send_not_modified(c, rq, etag, "HIT");

@@ -14,6 +14,10 @@ int srv_http_start(const srv_config_t *cfg);
 /* Whether one If-None-Match field value (a list, or "*") matches `etag`
  * under RFC 9110's weak comparison; inm must not be NULL. */
 int srv_inm_list_matches(const char *inm, const char *etag);
+/* Whether any If-None-Match field line of the request matches `etag` (a
+ * list may be split over several lines, RFC 9110 5.3). */
+struct MHD_Connection;
+int srv_inm_matches(struct MHD_Connection *c, const char *etag);
 int srv_http_port(void);
 /* Turn new connections away (each is closed once accepted); existing ones go on. */
 void srv_http_quiesce(void);

@@ -6,6 +6,7 @@
 #define _GNU_SOURCE
 #include "static.h"
 #include "http.h"
+#include "api.h"
 #include "json_text.h"
 
 #include <jansson.h>
@@ -105,24 +106,31 @@ int srv_static_accepts_gzip(const char *ae)
     return 0;
 }
 
-static struct MHD_Response *problem_response(const char *path, int status, const char *slug,
-                                             const char *title, const char *detail)
+/* s with every byte outside ASCII replaced by '?' (a path that is not valid
+ * UTF-8, e.g. "%ff", would not make a JSON string). */
+static void ascii_copy(char *out, size_t n, const char *s)
 {
-    char type[96];
-    snprintf(type, sizeof type, "urn:gaitd:problem:%s", slug);
-    json_t *j = json_object();
-    /* NULL when the path is not valid UTF-8 */
-    json_t *inst = json_string(path), *det = json_string(detail);
-    if (j) {
-        json_object_set_new(j, "type", json_string(type));
-        json_object_set_new(j, "title", json_string(title));
-        json_object_set_new(j, "status", json_integer(status));
-        json_object_set_new(j, "detail", det ? det : json_string("no such resource"));
-        json_object_set_new(j, "instance", inst ? inst : json_string("?"));
-    } else {
-        json_decref(inst);
-        json_decref(det);
-    }
+    size_t i = 0;
+    for (; s[i] && i + 1 < n; i++)
+        out[i] = (unsigned char)s[i] < 0x80 ? s[i] : '?';
+    out[i] = '\0';
+}
+
+/* The problem+json answer (RFC 9457) for a path under the dashboard's or the
+ * docs' prefix: the same object as every other problem of the service
+ * (api_problem_json), with the request path as its instance. */
+static struct MHD_Response *problem_response(const char *path, api_problem_t type,
+                                             const char *detail)
+{
+    char safe_path[320], safe_detail[sizeof ((api_error_t *)0)->detail];
+    ascii_copy(safe_path, sizeof safe_path, path);
+    ascii_copy(safe_detail, sizeof safe_detail, detail);
+    api_error_t err;
+    api_error_init(&err);
+    api_error_set(&err, type, NULL, "%s", safe_detail);
+    json_t *j = api_problem_json(&err, api_problem_status(type));
+    if (j)
+        json_object_set_new(j, "instance", json_string(safe_path));
     char *body = j ? api_json_dump(j, NULL) : NULL;
     json_decref(j);
     if (!body)
@@ -157,14 +165,14 @@ int srv_static_answer(struct MHD_Connection *c, const char *method, const char *
     if (!location && !a) {
         char detail[400];
         snprintf(detail, sizeof detail, "no resource at %.300s", path);
-        *resp = problem_response(path, 404, "not_found", "Not Found", detail);
+        *resp = problem_response(path, API_PROBLEM_NOT_FOUND, detail);
         return 404;
     }
     if (!get) {
         char detail[400];
         snprintf(detail, sizeof detail, "%.300s does not accept %.16s (allowed: GET, HEAD, OPTIONS)",
                  path, method);
-        *resp = problem_response(path, 405, "method_not_allowed", "Method Not Allowed", detail);
+        *resp = problem_response(path, API_PROBLEM_METHOD_NOT_ALLOWED, detail);
         if (*resp)
             MHD_add_response_header(*resp, MHD_HTTP_HEADER_ALLOW, "GET, HEAD, OPTIONS");
         return 405;
@@ -187,9 +195,8 @@ int srv_static_answer(struct MHD_Connection *c, const char *method, const char *
                                     ? "public, max-age=31536000, immutable"
                                     : "no-cache";
     int status = 200;
-    /* If-None-Match may be split over several lines; browsers send one. */
-    const char *inm = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH);
-    if (inm && srv_inm_list_matches(inm, etag)) {
+    /* If-None-Match may be split over several field lines: any may match. */
+    if (srv_inm_matches(c, etag)) {
         *resp = MHD_create_response_from_buffer(0, "", MHD_RESPMEM_PERSISTENT);
         status = 304;
     } else {

@@ -3,7 +3,9 @@
  * served byte for byte at its URL from the binary, with its content type, a strong ETag (304 on If-None-Match), Cache-Control and Vary; the
  * gzip copy when the client accepts gzip, which decompresses (by gzip -dc)
  * to the same bytes; redirects for /, /dashboard and /docs; 404 and 405 as
- * problem+json; no API key needed for the page itself. */
+ * problem+json, the same object (api_problem_json) as every other problem of
+ * the service; If-None-Match read over all its field lines; no API key
+ * needed for the page itself. */
 #define _GNU_SOURCE
 #include <ftw.h>
 #include <setjmp.h>
@@ -17,6 +19,7 @@
 
 #include <cmocka.h>
 
+#include "api.h"
 #include "daemon.h"
 #include "static.h"
 
@@ -316,6 +319,98 @@ static void test_errors_and_key(void **state)
     td_response_free(&r);
 }
 
+/* The problem object api_problem_json makes for (type, detail), with the
+ * instance, as text: what every problem answer of the service looks like. */
+static json_t *expected_problem(api_problem_t type, const char *instance, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static json_t *expected_problem(api_problem_t type, const char *instance, const char *fmt, ...)
+{
+    char detail[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(detail, sizeof detail, fmt, ap);
+    va_end(ap);
+    api_error_t e;
+    api_error_init(&e);
+    api_error_set(&e, type, NULL, "%s", detail);
+    json_t *j = api_problem_json(&e, api_problem_status(type));
+    assert_non_null(j);
+    json_object_set_new(j, "instance", json_string(instance));
+    return j;
+}
+
+static void assert_body_is(const td_response_t *r, json_t *want)
+{
+    json_t *got = td_json(r);
+    char *g = got ? json_dumps(got, JSON_COMPACT) : NULL, *w = json_dumps(want, JSON_COMPACT);
+    if (!got || !json_equal(got, want))
+        fprintf(stderr, "problem body %s, want %s\n", g ? g : r->body, w);
+    assert_non_null(got);
+    assert_true(json_equal(got, want));
+    /* byte for byte: the members in api_problem_json's order */
+    assert_int_equal(r->body_len, strlen(w));
+    assert_memory_equal(r->body, w, r->body_len);
+    free(g);
+    free(w);
+    json_decref(got);
+    json_decref(want);
+}
+
+/* 404 and 405 under /dashboard/ and /docs/ are api_problem_json's object
+ * (type, title, status, detail) with the path as instance; a path that is
+ * not UTF-8 keeps its ASCII and shows '?' for the rest. */
+static void test_problems_are_the_services(void **state)
+{
+    (void)state;
+    td_response_t r;
+    get_with(&daemon_, "GET", "/dashboard/no-such-file.js", NULL, &r);
+    json_decref(td_assert_problem(&r, 404, NULL));
+    assert_body_is(&r, expected_problem(API_PROBLEM_NOT_FOUND, "/dashboard/no-such-file.js",
+                                        "no resource at /dashboard/no-such-file.js"));
+    td_response_free(&r);
+
+    get_with(&daemon_, "DELETE", "/docs/", NULL, &r);
+    json_decref(td_assert_problem(&r, 405, NULL));
+    assert_body_is(&r, expected_problem(API_PROBLEM_METHOD_NOT_ALLOWED, "/docs/",
+                                        "/docs/ does not accept DELETE (allowed: GET, HEAD, OPTIONS)"));
+    td_response_free(&r);
+
+    /* %ff decodes to a byte that is not UTF-8: still a JSON body. */
+    get_with(&daemon_, "GET", "/dashboard/%ff.js", NULL, &r);
+    json_decref(td_assert_problem(&r, 404, NULL));
+    assert_body_is(&r, expected_problem(API_PROBLEM_NOT_FOUND, "/dashboard/?.js",
+                                        "no resource at /dashboard/?.js"));
+    td_response_free(&r);
+}
+
+/* If-None-Match may be split over several field lines (RFC 9110 5.3): the
+ * ETag on the second line still gives a 304; no line matching gives 200. */
+static void test_if_none_match_lines(void **state)
+{
+    (void)state;
+    td_response_t r;
+    get_with(&daemon_, "GET", "/dashboard/app.js", "Accept-Encoding: identity", &r);
+    assert_int_equal(r.status, 200);
+    char etag[80], line[128];
+    snprintf(etag, sizeof etag, "%s", td_header(&r, "ETag"));
+    td_response_free(&r);
+
+    snprintf(line, sizeof line, "If-None-Match: %s", etag);
+    const char *two[] = {"Accept-Encoding: identity", "If-None-Match: \"other\", W/\"more\"", line, NULL};
+    assert_int_equal(td_request(&daemon_, "GET", "/dashboard/app.js", two, NULL, &r), 0);
+    assert_int_equal(r.status, 304);
+    assert_int_equal(r.body_len, 0);
+    assert_header(&r, "ETag", etag);
+    td_response_free(&r);
+
+    const char *none[] = {"Accept-Encoding: identity", "If-None-Match: \"other\"",
+                          "If-None-Match: \"more\"", NULL};
+    assert_int_equal(td_request(&daemon_, "GET", "/dashboard/app.js", none, NULL, &r), 0);
+    assert_int_equal(r.status, 200);
+    assert_true(r.body_len > 0);
+    td_response_free(&r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -323,6 +418,8 @@ int main(void)
         cmocka_unit_test(test_every_file_served),
         cmocka_unit_test(test_index_and_gzip_choice),
         cmocka_unit_test(test_errors_and_key),
+        cmocka_unit_test(test_problems_are_the_services),
+        cmocka_unit_test(test_if_none_match_lines),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
