@@ -132,6 +132,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "406": {$ref: "#/components/responses/NotAcceptable"}
   /v1/connection:
     post:
       operationId: computeConnection
@@ -169,7 +170,15 @@ paths:
         - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
-          description: A (and its derivatives) for every shape, in order.
+          description: |
+            A (and its derivatives) for every shape, in order.  With Accept: text/csv
+            (preferred over application/json by q-value) the answer is CSV (RFC 4180,
+            text/csv; charset=utf-8; header=present, CRLF line ends), one row per shape:
+            phi1, phi2, A_<r>_<k> (row r = x, y, theta; column k = 1, 2 for phi1, phi2),
+            then with derivatives dA_dphi1_<r>_<k> and dA_dphi2_<r>_<k>, then with metric
+            G_<i><j>, and with both dG_dphi1_<i><j> and dG_dphi2_<i><j>; every number in
+            its shortest round-trip form.  The CSV has its own ETag; both forms carry
+            Vary: Accept.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
@@ -181,9 +190,13 @@ paths:
               schema: {$ref: "#/components/schemas/ConnectionResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/ConnectionAnswer"}
+            text/csv:
+              schema: {type: string, description: "The table of the answer (Accept: text/csv; see the description)."}
+              example: "phi1,phi2,A_x_1,A_x_2,A_y_1,A_y_2,A_theta_1,A_theta_2\r\n0.0,0.0,0.0,0.0,-0.16666666666666666,-0.16666666666666666,0.2592592592592593,-0.2592592592592593\r\n"
         "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "406": {$ref: "#/components/responses/NotAcceptable"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
@@ -258,6 +271,7 @@ paths:
         "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "406": {$ref: "#/components/responses/NotAcceptable"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
@@ -289,7 +303,13 @@ paths:
         - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
-          description: Per-amplitude results for each method, extrema and zero crossings.
+          description: |
+            Per-amplitude results for each method, extrema and zero crossings.  With
+            Accept: text/csv (preferred over application/json by q-value) the answer is
+            CSV (RFC 4180, text/csv; charset=utf-8; header=present, CRLF line ends), one
+            row per amplitude: amplitude, then <method>_x, <method>_y, <method>_theta for
+            each method answered (exact, bvi, cbvi); every number in its shortest
+            round-trip form.  The CSV has its own ETag; both forms carry Vary: Accept.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
@@ -301,9 +321,13 @@ paths:
               schema: {$ref: "#/components/schemas/SweepResponse"}
               examples:
                 purcell: {$ref: "#/components/examples/SweepAnswer"}
+            text/csv:
+              schema: {type: string, description: "The table of the answer (Accept: text/csv; see the description)."}
+              example: "amplitude,exact_x,exact_y,exact_theta\r\n0.5,-0.045899908699915094,0.0,0.0\r\n1.0,-0.15384247295197784,0.0,0.0\r\n"
         "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "406": {$ref: "#/components/responses/NotAcceptable"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
@@ -342,7 +366,13 @@ paths:
         - {$ref: "#/components/parameters/AcceptEncoding"}
       responses:
         "200":
-          description: The height functions.
+          description: |
+            The height functions.  With Accept: text/csv (preferred over
+            application/json by q-value) the answer is CSV (RFC 4180, text/csv;
+            charset=utf-8; header=present, CRLF line ends), one row per grid node (phi2
+            rows in order, phi1 within each): phi1, phi2, then H_<c> for each component
+            answered, in the request's order; every number in its shortest round-trip
+            form.  The CSV has its own ETag; both forms carry Vary: Accept.
           headers:
             ETag: {$ref: "#/components/headers/ETag"}
             X-Cache: {$ref: "#/components/headers/X-Cache"}
@@ -354,9 +384,13 @@ paths:
               schema: {$ref: "#/components/schemas/HeightFunctionsAnswer"}
               examples:
                 purcell: {$ref: "#/components/examples/HeightFunctionsAnswer"}
+            text/csv:
+              schema: {type: string, description: "The table of the answer (Accept: text/csv; see the description)."}
+              example: "phi1,phi2,H_x\r\n-2.5,-2.5,-0.045047724493171466\r\n2.5,-2.5,-0.05146042367996456\r\n-2.5,2.5,-0.05146042367996456\r\n2.5,2.5,-0.045047724493171466\r\n"
         "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "406": {$ref: "#/components/responses/NotAcceptable"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
@@ -448,6 +482,7 @@ paths:
         "202": {$ref: "#/components/responses/JobAccepted"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "406": {$ref: "#/components/responses/NotAcceptable"}
         "413": {$ref: "#/components/responses/PayloadTooLarge"}
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/UnprocessableEntity"}
@@ -638,7 +673,7 @@ components:
         Every error answer (RFC 9457, Content-Type application/problem+json).
         "type" is "urn:gaitd:problem:<slug>" with a stable snake_case slug; each slug has
         one status and the title of that status: malformed_json (400), unauthorized (401),
-        not_found (404), method_not_allowed (405), payload_too_large and grid_too_large
+        not_found (404), method_not_allowed (405), not_acceptable (406), payload_too_large and grid_too_large
         (413), unsupported_media_type (415); invalid_request, invalid_field, missing_field,
         unknown_member, unknown_preset, out_of_range, too_large, too_many_shapes,
         outside_frame_region, invalid_argument, did_not_converge, singular and
@@ -1645,6 +1680,19 @@ components:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
           example: {"type": "urn:gaitd:problem:method_not_allowed", "title": "Method Not Allowed", "status": 405, "detail": "/v1/connection does not accept GET (allowed: POST, OPTIONS)", "instance": "/v1/connection"}
+    NotAcceptable:
+      description: |
+        The request's Accept allows none of the operation's media types: every /v1
+        operation answers application/json, /v1/sweep, /v1/height-functions and
+        /v1/connection also text/csv.  Accept is read with its q-values (RFC 9110
+        12.5.1: the most specific matching range gives a type its weight, q=0 refuses
+        it); without Accept, with */* or a tie the answer is JSON.
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/X-Request-Id"}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+          example: {"type": "urn:gaitd:problem:not_acceptable", "title": "Not Acceptable", "status": 406, "detail": "/v1/displacement answers only application/json, which the request's Accept does not allow", "instance": "/v1/displacement"}
     PayloadTooLarge:
       description: |
         The body is larger than --max-body, or holds more than --max-json-values

@@ -23,6 +23,7 @@ static const problem_row_t problems[API_PROBLEM_COUNT] = {
     [API_PROBLEM_UNAUTHORIZED] = {"unauthorized", "Unauthorized", 401},
     [API_PROBLEM_NOT_FOUND] = {"not_found", "Not Found", 404},
     [API_PROBLEM_METHOD_NOT_ALLOWED] = {"method_not_allowed", "Method Not Allowed", 405},
+    [API_PROBLEM_NOT_ACCEPTABLE] = {"not_acceptable", "Not Acceptable", 406},
     [API_PROBLEM_PAYLOAD_TOO_LARGE] = {"payload_too_large", "Payload Too Large", 413},
     [API_PROBLEM_GRID_TOO_LARGE] = {"grid_too_large", "Payload Too Large", 413},
     [API_PROBLEM_UNSUPPORTED_MEDIA_TYPE] = {"unsupported_media_type", "Unsupported Media Type", 415},

@@ -17,6 +17,7 @@ typedef enum {
     API_PROBLEM_UNAUTHORIZED,         /* 401 */
     API_PROBLEM_NOT_FOUND,            /* 404 */
     API_PROBLEM_METHOD_NOT_ALLOWED,   /* 405 */
+    API_PROBLEM_NOT_ACCEPTABLE,       /* 406: Accept allows none of the endpoint's media types */
     API_PROBLEM_PAYLOAD_TOO_LARGE,    /* 413: the body */
     API_PROBLEM_GRID_TOO_LARGE,       /* 413: the answer a grid would give */
     API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, /* 415 */

@@ -27,11 +27,13 @@
 #include "api.h"
 #include "cache.h"
 #include "cache_key.h"
+#include "csv.h"
 #include "gzip.h"
 #include "json_text.h"
 #include "jobs.h"
 #include "log.h"
 #include "metrics.h"
+#include "negotiate.h"
 #include "pool.h"
 #include "request_memo.h"
 #include "static.h"
@@ -82,6 +84,7 @@ typedef struct {
     char client[64];          /* peer address and port */
     char log_ctx[224];        /* "request_id=... client=..." for srv_log_context */
     int jobs;                 /* a /v1/jobs route (server/jobs.c) */
+    srv_repr_t repr;          /* the answer's representation (Accept; server/negotiate.c) */
 } req_t;
 _Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
                    sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
@@ -344,11 +347,13 @@ static int cors_varies(void)
 static void add_cors(struct MHD_Connection *c, struct MHD_Response *resp)
 {
     if (cors_varies()) {
-        /* One Vary field: an answer that varies by encoding too lists both. */
+        /* One Vary field: an answer that varies by encoding or Accept too lists all. */
         const char *v = MHD_get_response_header(resp, MHD_HTTP_HEADER_VARY);
-        if (v && strcmp(v, MHD_HTTP_HEADER_ACCEPT_ENCODING) == 0) {
-            MHD_del_response_header(resp, MHD_HTTP_HEADER_VARY, MHD_HTTP_HEADER_ACCEPT_ENCODING);
-            MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Accept-Encoding, Origin");
+        if (v) {
+            char all[96];
+            snprintf(all, sizeof all, "%s, Origin", v);
+            MHD_del_response_header(resp, MHD_HTTP_HEADER_VARY, v);
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, all);
         } else {
             MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
         }
@@ -366,6 +371,10 @@ static void add_common(struct MHD_Connection *c, struct MHD_Response *resp)
     if (__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE))
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONNECTION, "close");
 }
+
+static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_t type,
+                               const char *h1, const char *v1, const char *fmt, ...)
+    __attribute__((format(printf, 6, 7)));
 
 /* Send a body (copied by MHD unless persistent) with a content type;
  * encoding names its Content-Encoding (NULL: identity), vary_encoding adds
@@ -385,8 +394,14 @@ static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int stat
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
     if (encoding)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_ENCODING, encoding);
-    if (vary_encoding)
-        MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, MHD_HTTP_HEADER_ACCEPT_ENCODING);
+    /* One Vary field: the table endpoints' answers depend on Accept (JSON
+     * or CSV, server/negotiate.h), large answers on Accept-Encoding. */
+    int vary_accept = rq->ep && srv_negotiate_has_csv(rq->ep->path);
+    if (vary_accept || vary_encoding)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY,
+                                vary_accept && vary_encoding ? "Accept, Accept-Encoding"
+                                : vary_accept                ? "Accept"
+                                                             : MHD_HTTP_HEADER_ACCEPT_ENCODING);
     if (etag)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
     if (xcache) {
@@ -633,28 +648,55 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
 {
     char etag[68];
     quote_etag(key, etag);
+    const char *ctype = "application/json", *gz_variant = "gzip";
+    if (rq->repr == SRV_REPR_CSV) {
+        /* A table endpoint's answer as CSV (server/csv.h): written from the
+         * JSON once, stored beside it ("csv"), with an ETag of its own. */
+        char *csv = NULL;
+        size_t csv_len = 0;
+        if (!key[0] || !srv_cache_get_variant(key, "csv", &csv, &csv_len)) {
+            if (srv_csv_answer(rq->ep->path, rq->body, rq->len, body, len, &csv, &csv_len) != 0) {
+                if (mm == MHD_RESPMEM_MUST_FREE)
+                    free((void *)body);
+                return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL,
+                               "the answer could not be written as CSV");
+            }
+            if (key[0])
+                srv_cache_put_variant(key, "csv", csv, csv_len);
+        }
+        if (mm == MHD_RESPMEM_MUST_FREE)
+            free((void *)body);
+        body = csv;
+        len = csv_len;
+        mm = MHD_RESPMEM_MUST_FREE;
+        ctype = SRV_CSV_CONTENT_TYPE;
+        gz_variant = "csv-gzip";
+        char json_etag[68];
+        memcpy(json_etag, etag, sizeof etag);
+        srv_csv_etag(json_etag, etag);
+    }
     const char *tag = key[0] ? etag : NULL;
     if (len < SRV_GZIP_MIN_BYTES)
-        return send_buf(c, rq, 200, "application/json", body, len, mm, tag, xcache);
+        return send_buf(c, rq, 200, ctype, body, len, mm, tag, xcache);
     if (!srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING)))
-        return send_buf_ex(c, rq, 200, "application/json", body, len, mm, tag, xcache, NULL, 1);
+        return send_buf_ex(c, rq, 200, ctype, body, len, mm, tag, xcache, NULL, 1);
     char *gz = NULL;
     size_t gz_len = 0;
-    if (!key[0] || !srv_cache_get_variant(key, "gzip", &gz, &gz_len)) {
+    if (!key[0] || !srv_cache_get_variant(key, gz_variant, &gz, &gz_len)) {
         gz = srv_gzip(body, len, &gz_len);
         if (gz) {
             srv_metrics_inc(SRV_CTR_GZIP_COMPRESSIONS);
             if (key[0])
-                srv_cache_put_variant(key, "gzip", gz, gz_len);
+                srv_cache_put_variant(key, gz_variant, gz, gz_len);
         }
     }
     if (!gz) /* out of memory: the plain form is as good an answer */
-        return send_buf_ex(c, rq, 200, "application/json", body, len, mm, tag, xcache, NULL, 1);
+        return send_buf_ex(c, rq, 200, ctype, body, len, mm, tag, xcache, NULL, 1);
     if (mm == MHD_RESPMEM_MUST_FREE)
         free((void *)body);
     char gz_etag[80];
     srv_gzip_etag(etag, gz_etag, sizeof gz_etag);
-    return send_buf_ex(c, rq, 200, "application/json", gz, gz_len, MHD_RESPMEM_MUST_FREE,
+    return send_buf_ex(c, rq, 200, ctype, gz, gz_len, MHD_RESPMEM_MUST_FREE,
                        key[0] ? gz_etag : NULL, xcache, "gzip", 1);
 }
 
@@ -920,6 +962,11 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     int is_get = strcmp(ep->method, "GET") == 0;
     if (ep->compute && !is_get && prefers_respond_async(c))
         return serve_async_request(c, rq);
+    rq->repr = srv_negotiate(c, ep->path);
+    if (rq->repr == SRV_REPR_NONE)
+        return problem(c, rq, API_PROBLEM_NOT_ACCEPTABLE, NULL, NULL,
+                       "%s answers only %s, which the request's Accept does not allow", ep->path,
+                       srv_negotiate_offered(ep->path));
 
     /* Hot path: an inline GET answer already computed. */
     if (is_get && !ep->compute) {

@@ -1,7 +1,7 @@
 /* test_openapi_conformance: openapi.yaml describes what the daemon answers.
  *
  * A representative set of valid requests to every documented operation and
- * the documented error cases (400, 401, 404, 405, 413, 415, 422, 304) is sent
+ * the documented error cases (400, 401, 404, 405, 406, 413, 415, 422, 304) is sent
  * to the real daemon (tests/support/daemon.h, --cache :memory:); each exchange
  * (method, path, status, content type, the headers ETag, X-Cache, Retry-After,
  * WWW-Authenticate and Allow, body, the request and its header names) is
@@ -453,6 +453,40 @@ static void test_optimal_gait(void **state)
          "{\"model\":{\"preset\":\"purcell\"},\"bound\":-1}", 422);
 }
 
+/* The CSV form of the table endpoints (Accept: text/csv) and the 406 of an
+ * Accept that allows none of an operation's media types. */
+static void test_representations(void **state)
+{
+    (void)state;
+    const char *csv[] = {"Accept: text/csv", NULL};
+    const char *csv_first[] = {"Accept: text/csv, application/json;q=0.5", NULL};
+    exchange_on(&daemon_, "sweep-csv", "POST", "/v1/sweep", csv, "application/json",
+                "{\"model\":{\"preset\":\"purcell\"},\"family\":\"circle\","
+                "\"amplitudes\":{\"from\":0.5,\"to\":1,\"count\":3},\"methods\":[\"exact\",\"bvi\"]}",
+                200, REQ_VALID);
+    exchange_on(&daemon_, "height-functions-csv", "POST", "/v1/height-functions", csv_first,
+                "application/json",
+                "{\"model\":{\"preset\":\"purcell\"},\"components\":[\"x\",\"theta\"],"
+                "\"grid\":{\"phi1\":{\"count\":3},\"phi2\":{\"count\":2}}}", 200, REQ_VALID);
+    exchange_on(&daemon_, "connection-csv", "POST", "/v1/connection", csv, "application/json",
+                "{\"model\":{\"preset\":\"purcell\"},\"derivatives\":true,\"metric\":true,"
+                "\"shapes\":[[0,0],[0.5,-0.3]]}", 200, REQ_VALID);
+    exchange_on(&daemon_, "displacement-406", "POST", "/v1/displacement", csv, "application/json",
+                "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1}}",
+                406, 0);
+    exchange_on(&daemon_, "optimal-gait-406", "POST", "/v1/optimal-gait", csv, "application/json",
+                "{\"model\":{\"preset\":\"purcell\"}}", 406, 0);
+    exchange_on(&daemon_, "models-406", "GET", "/v1/models", csv, NULL, NULL, 406, 0);
+    const char *none[] = {"Accept: image/png", NULL};
+    exchange_on(&daemon_, "sweep-406", "POST", "/v1/sweep", none, "application/json",
+                "{\"model\":{\"preset\":\"purcell\"},\"family\":\"circle\","
+                "\"amplitudes\":{\"from\":0.5,\"to\":1,\"count\":3}}", 406, 0);
+    const char *json_only[] = {"Accept: application/json", NULL};
+    exchange_on(&daemon_, "connection-json-accept", "POST", "/v1/connection", json_only,
+                "application/json", "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0,0]]}",
+                200, REQ_VALID);
+}
+
 static void test_not_found(void **state)
 {
     (void)state;
@@ -806,6 +840,7 @@ int main(void)
         cmocka_unit_test(test_sweep),
         cmocka_unit_test(test_height_functions),
         cmocka_unit_test(test_optimal_gait),
+        cmocka_unit_test(test_representations),
         cmocka_unit_test(test_not_found),
         cmocka_unit_test(test_jobs),
         cmocka_unit_test(test_validate),
