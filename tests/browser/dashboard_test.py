@@ -225,6 +225,11 @@ def test_plain(drv, base, shots):
 
     # 2. Optimal gait (no bound) and a polyline drawn by clicking.
     tab(drv, "gaits", "gait-map")
+    # Opening the view computes the displacement of the form's gait, whose
+    # table then pushes the optimal-gait form down: a click aimed at its
+    # button before that can land on the table.  Click once it is drawn.
+    wait(drv, lambda d: attr(d, "gait-form", "data-state") in ("ready", "error")
+         and attr(d, "disp-table", "data-request"), "the displacement of the form's gait")
     run_and_wait(drv, "og-run", "og-form", "gait-plot")
     shown = [float(e.get_attribute("data-value")) for e in drv.find_elements(By.CSS_SELECTOR, "#og-table td.og-x")]
     st, og = api(base, "POST", "/v1/optimal-gait", {"model": {"preset": "purcell"}})
