@@ -1,6 +1,6 @@
 /* csv: the CSV form (RFC 4180, header row, CRLF line ends) of the answers
- * that are tables, made from the JSON answer text (computed or cached), so
- * that both forms always hold the same numbers:
+ * that are tables, made from the JSON answer text (computed or cached; the
+ * server stores the CSV beside it), so both forms hold the same numbers:
  *   /v1/sweep             one row per amplitude: amplitude, then for each
  *                         method answered (exact, bvi, cbvi) <method>_x,
  *                         <method>_y, <method>_theta;

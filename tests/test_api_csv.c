@@ -8,7 +8,8 @@
  * JSON answer (the shapes of /v1/connection with the request), and its text
  * must be the shortest round-trip form (api_format_double).  The CSV has its
  * own ETag, both forms carry Vary: Accept, and asking for one form never
- * changes the other's answer or ETag (the cache holds the JSON).  Accept is
+ * changes the other's answer or ETag; a large CSV is gzip-compressed for a
+ * client that accepts it.  Accept is
  * negotiated with q-values as RFC 9110 12.5.1 says (most specific range
  * first; a tie or no Accept is JSON); an Accept that allows none of an
  * endpoint's forms is a 406 problem+json, on every /v1 endpoint. */
@@ -23,6 +24,7 @@
 #include <strings.h>
 
 #include <cmocka.h>
+#include <zlib.h>
 
 #include "daemon.h"
 #include "json_text.h"
@@ -377,6 +379,52 @@ static void test_connection_csv(void **state)
     json_decref(shapes);
 }
 
+/* A CSV of 2048 bytes or more is sent gzip-compressed to a client that
+ * accepts gzip (server/gzip.h), with an ETag of its own, Vary naming both
+ * Accept and Accept-Encoding; it inflates to the identity CSV.  Both forms
+ * are stored beside the JSON answer: the repeat is a hit with the same bytes. */
+static void test_csv_gzip(void **state)
+{
+    (void)state;
+    const char *req = "{\"model\":{\"preset\":\"purcell\"},"
+                      "\"grid\":{\"phi1\":{\"count\":12},\"phi2\":{\"count\":10}}}";
+    td_response_t plain, gz, gz2;
+    post_with("/v1/height-functions", req, "Accept: text/csv", "Accept-Encoding: identity", &plain);
+    assert_int_equal(plain.status, 200);
+    assert_true(plain.body_len >= 2048);
+    assert_null(td_header(&plain, "Content-Encoding"));
+    post_with("/v1/height-functions", req, "Accept: text/csv", "Accept-Encoding: gzip", &gz);
+    assert_int_equal(gz.status, 200);
+    assert_string_equal(td_header(&gz, "Content-Type"), CSV_CT);
+    assert_string_equal(td_header(&gz, "Content-Encoding"), "gzip");
+    assert_non_null(strstr(td_header(&gz, "Vary"), "Accept-Encoding"));
+    assert_non_null(strstr(td_header(&gz, "Vary"), "Accept,"));
+    assert_string_not_equal(td_header(&gz, "ETag"), td_header(&plain, "ETag"));
+    char *out = malloc(plain.body_len + 16);
+    assert_non_null(out);
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    assert_int_equal(inflateInit2(&z, 16 + MAX_WBITS), Z_OK);
+    z.next_in = (unsigned char *)gz.body;
+    z.avail_in = (unsigned)gz.body_len;
+    z.next_out = (unsigned char *)out;
+    z.avail_out = (unsigned)plain.body_len + 16;
+    assert_int_equal(inflate(&z, Z_FINISH), Z_STREAM_END);
+    size_t n = plain.body_len + 16 - z.avail_out;
+    inflateEnd(&z);
+    assert_int_equal(n, plain.body_len);
+    assert_memory_equal(out, plain.body, n);
+    free(out);
+    post_with("/v1/height-functions", req, "Accept: text/csv", "Accept-Encoding: gzip", &gz2);
+    assert_string_equal(td_header(&gz2, "X-Cache"), "HIT");
+    assert_string_equal(td_header(&gz2, "ETag"), td_header(&gz, "ETag"));
+    assert_int_equal(gz2.body_len, gz.body_len);
+    assert_memory_equal(gz2.body, gz.body, gz.body_len);
+    td_response_free(&plain);
+    td_response_free(&gz);
+    td_response_free(&gz2);
+}
+
 /* The Content-Type one Accept (or two Accept lines) gets from /v1/sweep;
  * NULL when the answer is a 406. */
 static const char *sweep_type(const char *a1, const char *a2, char *buf, size_t n)
@@ -511,6 +559,7 @@ int main(void)
         cmocka_unit_test(test_sweep_csv),
         cmocka_unit_test(test_height_functions_csv),
         cmocka_unit_test(test_connection_csv),
+        cmocka_unit_test(test_csv_gzip),
         cmocka_unit_test(test_negotiation),
         cmocka_unit_test(test_other_endpoints_406),
     };
