@@ -669,8 +669,8 @@ static int in_range(const cont_t *c, double p)
 static int on_grid_value(const cont_t *c, double p)
 {
     for (int k = 0; k < c->ngrid; k++)
-        if (c->grid[k] == p)
-            return 1;
+        if (fabs(c->grid[k] - p) <= 1e-12 * (1 + fabs(p)))
+            return 1; /* from + k max_step and a step's sum may differ in the last bit */
     return 0;
 }
 
