@@ -9,8 +9,11 @@
  *    other 7 only wait for the first's computation; what is left is
  *    sending 8 answers), and against 8 different requests of the same
  *    cost at once (8 computations on the 2 workers), for scale.
- * The request is a 101 x 101 grid of all three height functions of
- * Purcell's swimmer in the middle frame (cache off: each round computes).
+ * The request is Purcell's swimmer's efficiency-optimal gait (some 100 to
+ * 300 ms on a loaded 2-core machine, a 47 kB answer: long enough that the
+ * 8 clients arrive while it is computed, small enough that sending 8
+ * answers costs little; cache off: each round computes).  The 8 different
+ * requests change the drag ratio in its third decimal.
  * Env: BENCH_FLIGHT_ROUNDS (5). */
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,8 +25,8 @@
 #define CLIENTS 8
 
 static const char *const request =
-    "{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"count\":101},\"phi2\":{\"count\":101}},"
-    "\"zero_level\":false}";
+    "{\"model\":{\"preset\":\"purcell\"},\"objective\":\"efficiency\"}";
+static const char *const path = "/v1/optimal-gait";
 
 static double now(void)
 {
@@ -51,12 +54,11 @@ static void client(int i, void *arg)
     td_response_t resp;
     char body[256];
     if (r->distinct)
-        /* The same grid size and cost, a different range: its own key. */
+        /* About the same cost, a different drag ratio: its own key. */
         snprintf(body, sizeof body,
-                 "{\"model\":{\"preset\":\"purcell\"},\"grid\":{\"phi1\":{\"from\":-2.%d%d,"
-                 "\"count\":101},\"phi2\":{\"count\":101}},\"zero_level\":false}", 4 + (r->round % 2),
-                 i + 1);
-    td_post_json(r->d, "/v1/height-functions", r->distinct ? body : request, &resp);
+                 "{\"model\":{\"preset\":\"purcell\",\"drag_ratio\":2.0%d},"
+                 "\"objective\":\"efficiency\"}", i + 1);
+    td_post_json(r->d, path, r->distinct ? body : request, &resp);
     r->status[i] = resp.status;
     td_response_free(&resp);
 }
@@ -78,7 +80,7 @@ int main(void)
     for (int k = 0; k < rounds; k++) {
         double t0 = now();
         td_response_t resp;
-        td_post_json(&d, "/v1/height-functions", request, &resp);
+        td_post_json(&d, path, request, &resp);
         single[k] = now() - t0;
         if (resp.status != 200)
             failed++;
