@@ -22,16 +22,19 @@ trap cleanup EXIT INT TERM
 wait_port() { # file -> prints the port once the server logged it
     i=0
     while [ $i -lt 500 ]; do
-        p=$(sed -n 's/.*port=\([0-9][0-9]*\).*/\1/p' "$1" | head -n 1)
+        p=$(sed -n 's/.*port=\([0-9][0-9]*\).*/\1/p' "$1" 2>/dev/null | head -n 1)
         [ -n "$p" ] && { echo "$p"; return 0; }
         sleep 0.02; i=$((i + 1))
     done
     return 1
 }
-start() {
-    "$bin" --host 127.0.0.1 --port 0 --cache off --log-requests 0 2>"$tmp/gaitd.log" &
+starts=0
+start() { # a fresh log per daemon: never read the previous one's port
+    starts=$((starts + 1))
+    log="$tmp/gaitd.$starts.log"
+    "$bin" --host 127.0.0.1 --port 0 --cache off --log-requests 0 2>"$log" &
     gpid=$!
-    port=$(wait_port "$tmp/gaitd.log") || { echo "http_optimal_gait: gaitd did not start"; cat "$tmp/gaitd.log"; exit 1; }
+    port=$(wait_port "$log") || { echo "http_optimal_gait: gaitd did not start"; cat "$log"; exit 1; }
 }
 post() { # -> seconds, or nothing on failure
     curl -sf -o /dev/null -w '%{time_total}\n' -H 'Content-Type: application/json' \
@@ -51,7 +54,7 @@ stop
 
 : >"$tmp/cold"
 i=0
-while [ $i -lt "$reps" ]; do start; post >>"$tmp/cold"; stop; i=$((i + 1)); done
+while [ $i -lt "$reps" ]; do start; post >>"$tmp/cold" || echo "http_optimal_gait: a cold POST failed"; stop; i=$((i + 1)); done
 
 set -- $(median_ms "$tmp/stored")
 echo "optimal-gait purcell default, cold over HTTP, best gaits stored: median $1 ms (min $2, $reps runs)  goal <= 30 ms"
