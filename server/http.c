@@ -85,6 +85,7 @@ typedef struct {
     char log_ctx[224];        /* "request_id=... client=..." for srv_log_context */
     int jobs;                 /* a /v1/jobs route (server/jobs.c) */
     srv_repr_t repr;          /* the answer's representation (Accept; server/negotiate.c) */
+    int has_body;             /* the framing announced a body */
 } req_t;
 _Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
                    sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
@@ -601,10 +602,39 @@ static void quote_etag(const char *key, char out[68])
     out[n + 2] = '\0';
 }
 
-static srv_conn_t *conn_watch(struct MHD_Connection *c)
+/* A connection's own state: its watch slot, and the response object of the
+ * memoised answer it was last sent.  Headers belong to a response, and each
+ * answer carries its own X-Request-Id; but a connection answers one request
+ * at a time, and by the time libmicrohttpd hands it the next request it has
+ * written the previous answer's header block, so the connection can send
+ * the same response object again with only that header replaced.  This
+ * spares the hot path of a memoised GET the creation of a response and of
+ * its five headers (and their mallocs and checks). */
+typedef struct {
+    srv_conn_t *watch;
+    struct MHD_Response *memo_resp; /* our reference, or NULL */
+    const char *memo_body;          /* the buffer (plain or gzip form) it sends */
+    char memo_id[REQUEST_ID_MAX + 1]; /* its X-Request-Id */
+} conn_ctx_t;
+
+static conn_ctx_t *conn_ctx(struct MHD_Connection *c)
 {
     const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
-    return i ? (srv_conn_t *)i->socket_context : NULL;
+    return i ? (conn_ctx_t *)i->socket_context : NULL;
+}
+
+static srv_conn_t *conn_watch(struct MHD_Connection *c)
+{
+    conn_ctx_t *x = conn_ctx(c);
+    return x ? x->watch : NULL;
+}
+
+static void conn_drop_memo(conn_ctx_t *x)
+{
+    if (x->memo_resp)
+        MHD_destroy_response(x->memo_resp);
+    x->memo_resp = NULL;
+    x->memo_body = NULL;
 }
 
 /* The watcher polls a suspended connection's socket, since libmicrohttpd
@@ -700,6 +730,44 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
                        key[0] ? gz_etag : NULL, xcache, "gzip", 1);
 }
 
+/* The memoised answer's 200 on connection context x: the response object
+ * x keeps for this body with its X-Request-Id replaced, else a new one that
+ * x keeps.  The headers are those send_buf_ex writes for it. */
+static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x,
+                                        const memo_t *m, int gz, const char *etag, int vary)
+{
+    const char *body = gz ? m->gz : m->body;
+    const char *xcache = strcmp(srv_cache_mode(), "off") == 0 ? "BYPASS" : "HIT";
+    if (x->memo_resp && x->memo_body != body)
+        conn_drop_memo(x);
+    struct MHD_Response *resp = x->memo_resp;
+    if (resp) {
+        if (MHD_del_response_header(resp, "X-Request-Id", x->memo_id) != MHD_YES) {
+            conn_drop_memo(x);
+            resp = NULL;
+        }
+    }
+    if (!resp) {
+        resp = MHD_create_response_from_buffer(gz ? m->gz_len : m->len, (void *)body,
+                                               MHD_RESPMEM_PERSISTENT);
+        if (!resp)
+            return MHD_NO;
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
+        if (gz)
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_ENCODING, "gzip");
+        if (vary)
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, MHD_HTTP_HEADER_ACCEPT_ENCODING);
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
+        MHD_add_response_header(resp, "X-Cache", xcache);
+        x->memo_resp = resp;
+        x->memo_body = body;
+    }
+    memcpy(x->memo_id, rq->request_id, strlen(rq->request_id) + 1);
+    rq->cache = xcache;
+    /* queue() adds the X-Request-Id */
+    return queue(c, rq, 200, resp);
+}
+
 /* A memoised GET answer (or 304), gzip-negotiated like send_answer; the
  * gzip form is made once, by the first request that accepts it. */
 static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m, const char *xcache)
@@ -722,6 +790,16 @@ static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m
     const char *etag = gz ? m->gz_etag : m->etag;
     if (srv_inm_matches(c, etag))
         return send_buf_ex(c, rq, 304, NULL, "", 0, MHD_RESPMEM_PERSISTENT, etag, xcache, NULL, vary);
+    /* A hit with no per-request header but the id (no CORS, not shutting
+     * down, no Accept negotiation) reuses the connection's response object
+     * (see conn_ctx_t). */
+    conn_ctx_t *x = strcmp(xcache, "HIT") == 0 && !cors_varies() && !cors_origin(c) &&
+                            !(rq->ep && srv_negotiate_has_csv(rq->ep->path)) &&
+                            !__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE)
+                        ? conn_ctx(c)
+                        : NULL;
+    if (x)
+        return send_memo_reused(c, rq, x, m, gz, etag, vary);
     return send_buf_ex(c, rq, 200, "application/json", gz ? m->gz : m->body, gz ? m->gz_len : m->len,
                        MHD_RESPMEM_PERSISTENT, etag, xcache, gz ? "gzip" : NULL, vary);
 }
@@ -1353,6 +1431,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         int has_body = 0;
         char why[128];
         int bad = framing_problem(c, version, &has_body, why, sizeof why);
+        rq->has_body = has_body;
         /* The request line and headers are in: the header deadline is met. */
         srv_watch_headers_done(rq->conn, has_body && !bad);
         if (bad) {
@@ -1376,7 +1455,8 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
                 rq->too_large = 1;
             return MHD_YES;
         }
-        srv_watch_request_read(rq->conn);
+        if (rq->has_body) /* else srv_watch_headers_done has set the phase */
+            srv_watch_request_read(rq->conn);
         if (rq->too_large)
             return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                            "the body is larger than the limit of %ld bytes", cfg.max_body);
@@ -1468,8 +1548,8 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     if (!rq)
         return;
     *con_cls = NULL;
-    double dt = srv_mono_time() - rq->t0;
     if (cfg.log_requests) {
+        double dt = srv_mono_time() - rq->t0;
         long us = (long)(dt * 1e6 + 0.5);
         /* A 4xx/5xx made without send_problem (the embedded files' 404
          * and 405) still names its type. */
@@ -1522,9 +1602,17 @@ static void notify_connection(void *cls, struct MHD_Connection *c, void **socket
     (void)cls;
     if (code == MHD_CONNECTION_NOTIFY_STARTED) {
         const union MHD_ConnectionInfo *i = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
-        *socket_context = i ? srv_watch_open((int)i->connect_fd) : NULL;
+        conn_ctx_t *x = calloc(1, sizeof *x);
+        if (x)
+            x->watch = i ? srv_watch_open((int)i->connect_fd) : NULL;
+        *socket_context = x;
     } else if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
-        srv_watch_close(*socket_context);
+        conn_ctx_t *x = *socket_context;
+        if (x) {
+            srv_watch_close(x->watch);
+            conn_drop_memo(x);
+            free(x);
+        }
         *socket_context = NULL;
     }
 }

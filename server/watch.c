@@ -126,7 +126,8 @@ static void set_phase(srv_conn_t *c, conn_phase_t p)
     /* A connection the sweeper shut down stays CLOSING until it is closed. */
     if (c->phase != C_CLOSING && c->phase != C_FREE) {
         c->phase = p;
-        c->since = srv_mono_time();
+        if (p != C_READ) /* no clock runs while a request is served */
+            c->since = srv_mono_time();
     }
     pthread_mutex_unlock(&wmu);
 }

@@ -16,6 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <unistd.h>
 
 #include "daemon.h"
@@ -260,6 +261,115 @@ static void test_cors_exposes_request_id(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* One answer read off a keep-alive socket: the header block (into head,
+ * NUL-terminated) and a body of Content-Length bytes (malloc'd into *body).
+ * Returns the body length, or -1. */
+static long read_answer(int fd, char *head, size_t cap, char **body)
+{
+    size_t n = 0;
+    char *end = NULL;
+    while (!end) {
+        if (n + 1 >= cap)
+            return -1;
+        ssize_t k = read(fd, head + n, 1); /* byte by byte: nothing of the body is read early */
+        if (k <= 0)
+            return -1;
+        n += (size_t)k;
+        head[n] = '\0';
+        end = strstr(head, "\r\n\r\n");
+    }
+    const char *cl = strcasestr(head, "\r\nContent-Length:");
+    if (!cl)
+        return -1;
+    long len = strtol(cl + 17, NULL, 10);
+    *body = malloc((size_t)len + 1);
+    for (long got = 0; got < len;) {
+        ssize_t k = read(fd, *body + got, (size_t)(len - got));
+        if (k <= 0) {
+            free(*body);
+            return -1;
+        }
+        got += k;
+    }
+    (*body)[len] = '\0';
+    return len;
+}
+
+/* The value of header `name` in a raw header block (static copy), or NULL. */
+static const char *raw_header(const char *head, const char *name)
+{
+    static char v[256];
+    char needle[64];
+    snprintf(needle, sizeof needle, "\r\n%s: ", name);
+    const char *p = strcasestr(head, needle);
+    if (!p)
+        return NULL;
+    p += strlen(needle);
+    size_t k = strcspn(p, "\r");
+    snprintf(v, sizeof v, "%.*s", (int)k, p);
+    return v;
+}
+
+/* A connection sends the memoised answer's response object again with only
+ * its X-Request-Id replaced: on one keep-alive connection every answer still
+ * carries its own id (the client's, or a new one), and the body, ETag,
+ * Content-Encoding and X-Cache of a fresh connection's answer, whatever the
+ * order of plain, gzip and client-id requests. */
+static void test_ids_on_one_connection(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--workers 1"), 0);
+    td_response_t plain, gz;
+    assert_int_equal(td_get(&d, "/v1/models", &plain), 0); /* computes the memo */
+    assert_int_equal(td_get(&d, "/v1/models", &plain), 0);
+    assert_string_equal(td_header(&plain, "X-Cache"), "HIT");
+    static const char *const acc[] = { "Accept-Encoding: gzip", NULL };
+    assert_int_equal(td_request(&d, "GET", "/v1/models", acc, NULL, &gz), 0);
+    assert_string_equal(td_header(&gz, "Content-Encoding"), "gzip");
+    int fd = td_connect_from(&d, NULL);
+    assert_true(fd >= 0);
+    /* plain, plain, plain with a client id, plain, gzip, gzip, plain */
+    static const char *const extra[] = { "", "", "X-Request-Id: client-id-1\r\n", "",
+                                         "Accept-Encoding: gzip\r\n", "Accept-Encoding: gzip\r\n",
+                                         "" };
+    enum { N = sizeof extra / sizeof extra[0] };
+    char ids[N][140];
+    for (int i = 0; i < N; i++) {
+        char req[256];
+        int len = snprintf(req, sizeof req, "GET /v1/models HTTP/1.1\r\nHost: x\r\n%s\r\n", extra[i]);
+        assert_int_equal(write(fd, req, (size_t)len), len);
+        char head[4096];
+        char *body = NULL;
+        long n = read_answer(fd, head, sizeof head, &body);
+        assert_true(n >= 0);
+        int is_gz = strstr(extra[i], "gzip") != NULL;
+        const td_response_t *want = is_gz ? &gz : &plain;
+        assert_int_equal((size_t)n, want->body_len);
+        assert_memory_equal(body, want->body, want->body_len);
+        free(body);
+        assert_string_equal(raw_header(head, "ETag"), td_header(want, "ETag"));
+        assert_string_equal(raw_header(head, "X-Cache"), "HIT");
+        assert_string_equal(raw_header(head, "Vary"), "Accept-Encoding");
+        assert_int_equal(raw_header(head, "Content-Encoding") != NULL, is_gz);
+        const char *id = raw_header(head, "X-Request-Id");
+        assert_non_null(id);
+        /* exactly one X-Request-Id line */
+        assert_null(strcasestr(strcasestr(head, "\r\nX-Request-Id:") + 2, "\r\nX-Request-Id:"));
+        snprintf(ids[i], sizeof ids[i], "%s", id);
+        if (i == 2)
+            assert_string_equal(ids[i], "client-id-1");
+        else
+            assert_true(is_generated_id(ids[i]));
+        for (int j = 0; j < i; j++)
+            assert_string_not_equal(ids[i], ids[j]);
+    }
+    close(fd);
+    td_response_free(&plain);
+    td_response_free(&gz);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -268,6 +378,7 @@ int main(void)
         cmocka_unit_test(test_5xx_logged_as_warning),
         cmocka_unit_test(test_cache_bypass),
         cmocka_unit_test(test_cors_exposes_request_id),
+        cmocka_unit_test(test_ids_on_one_connection),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
