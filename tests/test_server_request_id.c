@@ -322,6 +322,7 @@ static void test_ids_on_one_connection(void **state)
     assert_int_equal(td_daemon_start(&d, "--workers 1"), 0);
     td_response_t plain, gz;
     assert_int_equal(td_get(&d, "/v1/models", &plain), 0); /* computes the memo */
+    td_response_free(&plain);
     assert_int_equal(td_get(&d, "/v1/models", &plain), 0);
     assert_string_equal(td_header(&plain, "X-Cache"), "HIT");
     static const char *const acc[] = { "Accept-Encoding: gzip", NULL };
