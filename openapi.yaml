@@ -1275,13 +1275,16 @@ components:
         pmp:
           type: object
           nullable: true
-          description: "with an active bound: the bounded extremal (costate_jump, joint, bound_value, arc [entry, exit], arc_times, unbounded_max, continuation_steps); null when the bound cuts the diagonal crossing (pmp_note)"
+          description: "with an active bound: the bounded extremal, start \"diagonal\" (costate_jump, joint, bound_value, arc [entry, exit], arc_times, unbounded_max, continuation_steps) or \"corner\" (phi1_0 = b, lambda2_0, bound_multiplier_0, joint, bound_value, arc, arc_times, unbounded_phi1_0), served only when no feasible direct gait is more efficient; null when neither family gives it (pmp_note)"
           properties:
             efficiency: {type: number, description: "rho"}
             x: {type: number}
             length: {type: number}
             phi1_0: {type: number}
-            lambda1_0: {type: number, description: "lambda1(0) = -lambda2(0)"}
+            start: {type: string, enum: [diagonal, corner], description: "with an active bound: where the quarter starts, (a, a) inside the bound or the corner (b, b)"}
+            lambda1_0: {type: number, description: "lambda1(0) = -lambda2(0) (the corner start: independent)"}
+            lambda2_0: {type: number, description: "corner start only"}
+            bound_multiplier_0: {type: number, description: "corner start only: the bound's multiplier at the start (>= 0)"}
             lambda3_0: {type: number}
             quarter_end: {type: array, items: {type: number}}
             residuals: {type: object, properties: {hamiltonian_0: {type: number}, lambda3_tf: {type: number}, lambda1_minus_lambda2_tf: {type: number}, x_over_t_minus_rho: {type: number}}}

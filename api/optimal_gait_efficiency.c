@@ -321,6 +321,7 @@ typedef struct {
 } eff_solution_t;
 
 #define BOUNDED_STEPS 4   /* continuation steps in the bound */
+#define CORNER_SLACK 1e-6 /* relative: a corner extremal further below a feasible gait is no optimum */
 
 /* The direct optimum (unbounded first: a bound it satisfies changes
  * nothing) and, when asked, the PMP: unbounded, or carried from the
@@ -358,8 +359,34 @@ static int solve_efficiency(const eff_req_t *r, const gd_budget_t *budget, eff_s
     if (!s->have_pmp)
         return 1;
     s->have_pmp = 0;
+    /* the diagonal-start family by continuation in the bound (its start
+     * moves inward as b falls); if it fails or its start reaches the bound,
+     * the corner family seeded by the bounded direct optimum, served only
+     * if no feasible Fourier gait beats it (else it is not the optimum) */
     gd_status_t st = gd_pmpe_solve_bounded(&r->model, &s->pmp, sign, r->bound, BOUNDED_STEPS,
                                            budget, &s->bounded, &ce);
+    if ((st == GD_EINVAL || st == GD_ENOCONV || st == GD_ESINGULAR) &&
+        fabs(s->pmp.solution.a) >= r->bound) {
+        char first[GD_ERROR_TEXT_LEN];
+        snprintf(first, sizeof first, "%s", ce.text);
+        gd_error_init(&ce);
+        st = gd_pmpe_solve_corner(&r->model, &s->pmp, sign, r->bound, s->direct.efficiency,
+                                  s->direct.eval.y_quarter, budget, &s->bounded, &ce);
+        if (st == GD_OK && !(s->bounded.efficiency >= s->direct.efficiency * (1 - CORNER_SLACK))) {
+            snprintf(s->note, sizeof s->note,
+                     "bounded efficiency PMP not available: %.200s; the corner-start extremal "
+                     "(efficiency %.9g) is below the bounded direct optimum (%.9g), so it is "
+                     "not the optimum",
+                     first, s->bounded.efficiency, s->direct.efficiency);
+            s->pmp_note = s->note;
+            return 1;
+        }
+        if (st != GD_OK && st != GD_ECANCELLED && st != GD_ELIMIT) {
+            char both[GD_ERROR_TEXT_LEN + 64];
+            snprintf(both, sizeof both, "%.180s; corner family: %.180s", first, ce.text);
+            snprintf(ce.text, sizeof ce.text, "%.383s", both);
+        }
+    }
     if (st == GD_OK) {
         s->have_bounded = 1;
     } else if (st == GD_EINVAL || st == GD_ENOCONV || st == GD_ESINGULAR) {
@@ -374,9 +401,9 @@ static int solve_efficiency(const eff_req_t *r, const gd_budget_t *budget, eff_s
 static json_t *bounded_json(const gd_pmpe_bounded_t *p)
 {
     return json_pack(
-        "{s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:i, s:o, s:o, s:{s:o, s:o, s:o, s:o}, s:o, s:o, "
-        "s:{s:o, s:o, s:o, s:o, s:o}, s:o, s:i, s:i, s:I}",
-        "efficiency", api_real_or_null(p->efficiency), "x", api_real_or_null(p->x), "length",
+        "{s:s, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:i, s:o, s:o, s:{s:o, s:o, s:o, s:o}, s:o, "
+        "s:o, s:{s:o, s:o, s:o, s:o, s:o}, s:o, s:i, s:i, s:I}",
+        "start", "diagonal", "efficiency", api_real_or_null(p->efficiency), "x", api_real_or_null(p->x), "length",
         api_real_or_null(p->length), "phi1_0", api_real_or_null(p->solution.a), "lambda1_0",
         api_real_or_null(p->solution.l), "lambda3_0", api_real_or_null(p->solution.m),
         "costate_jump", api_real_or_null(p->jump), "joint", p->joint, "bound_value",
@@ -394,6 +421,30 @@ static json_t *bounded_json(const gd_pmpe_bounded_t *p)
                     "phi1(0), lambda1(0), lambda3(0), rho and the entry jump"),
         "continuation_steps", p->steps, "newton_iterations", p->iterations, "integrations",
         (json_int_t)p->integrations);
+}
+
+static json_t *corner_json(const gd_pmpe_bounded_t *p)
+{
+    return json_pack(
+        "{s:s, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:i, s:o, s:o, s:{s:o, s:o}, s:o, s:o, "
+        "s:o, s:{s:o, s:o, s:o, s:o}, s:s, s:i, s:I}",
+        "start", "corner", "efficiency", api_real_or_null(p->efficiency), "x",
+        api_real_or_null(p->x), "length", api_real_or_null(p->length), "phi1_0",
+        api_real_or_null(p->solution.a), "lambda1_0", api_real_or_null(p->solution.l),
+        "lambda2_0", api_real_or_null(p->lambda2_0), "lambda3_0",
+        api_real_or_null(p->solution.m), "bound_multiplier_0", api_real_or_null(p->mu_0),
+        "joint", p->joint, "bound_value", api_real_or_null(p->side * fabs(p->solution.a)),
+        "arc", json_pack("[o, o]", api_pair_or_null(p->entry), api_pair_or_null(p->exit)),
+        "arc_times", "entry", api_real_or_null(p->t_entry), "exit", api_real_or_null(p->t_exit),
+        "quarter", api_real_or_null(p->length / 4), "unbounded_phi1_0",
+        api_real_or_null(p->touch), "max_residual", api_real_or_null(p->max_residual),
+        "residuals", "hamiltonian_0", api_real_or_null(p->residual[0]), "lambda3_tf",
+        api_real_or_null(p->residual[1]), "lambda1_minus_lambda2_tf",
+        api_real_or_null(p->residual[2]), "x_over_t_minus_rho", api_real_or_null(p->residual[3]),
+        "method",
+        "corner start at (b, b) on the bound arc, Newton on lambda1(0), lambda2(0), lambda3(0) "
+        "and rho seeded by the bounded direct optimum",
+        "newton_iterations", p->iterations, "integrations", (json_int_t)p->integrations);
 }
 
 static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_error_t *err)
@@ -475,7 +526,8 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
                                             api_real_or_null(d->phi1_0), "harmonics", d->harmonics,
                                             "method", "direct optimum"));
     if (ok)
-        ok = api_set(out, "pmp", s->have_bounded ? bounded_json(&s->bounded)
+        ok = api_set(out, "pmp", s->have_bounded ? (s->bounded.corner ? corner_json(&s->bounded)
+                                                                      : bounded_json(&s->bounded))
                                  : s->have_pmp  ? pmp_json(&s->pmp)
                                                 : json_null());
     if (ok && s->pmp_note)

@@ -102,16 +102,39 @@ typedef struct {
     double t_entry, t_exit;
     int steps, iterations;
     long integrations;
+    int corner;                 /* 1: the corner family (start at (s b, s b), jump unused) */
+    double lambda2_0;           /* lambda2(0) (= -lambda1(0) unless corner) */
+    double mu_0;                /* corner: the bound's multiplier at the start */
 } gd_pmpe_bounded_t;
 
 /* From the unbounded extremal `unbounded` (gd_pmpe_solve), continuation in
  * the bound from its largest |phi_j| down to `bound` in `steps` Newton
- * solves on (a, l, m, rho, k).  GD_EINVAL when the bound does not cut the
- * quarter or cuts its diagonal crossing (the corner start, not handled). */
+ * solves on (a, l, m, rho, k) (a failed step is retried at half length).
+ * GD_EINVAL when the bound does not cut the quarter or the start reaches
+ * the bound (then the corner family, gd_pmpe_solve_corner, applies). */
 gd_status_t gd_pmpe_solve_bounded(const gd_model_t *model, const gd_pmpe_result_t *unbounded,
                                   double goal, double bound, int steps,
                                   const gd_budget_t *budget, gd_pmpe_bounded_t *res,
                                   gd_error_t *err);
+
+/* The corner family: the quarter starts at (s b, s b) on the bound arc of
+ * the joint the unbounded extremal pushes outward at its start; Newton on
+ * (lambda1(0), lambda2(0), lambda3(0), rho) seeded by the bounded direct
+ * optimum's efficiency `rho` and quarter y-displacement `y_quarter`.
+ * GD_EINVAL when the bound does not cut the unbounded diagonal crossing
+ * (its a < bound). */
+gd_status_t gd_pmpe_solve_corner(const gd_model_t *model, const gd_pmpe_result_t *unbounded,
+                                 double goal, double bound, double rho, double y_quarter,
+                                 const gd_budget_t *budget, gd_pmpe_bounded_t *res,
+                                 gd_error_t *err);
+
+/* One corner-family quarter from the unknowns x = (lambda1(0), lambda2(0),
+ * lambda3(0), rho) on joint `joint` (1, 2) and side `side` (the residuals
+ * for finite-difference checks; reached = 0 when the quarter does not leave
+ * the bound and end on the anti-diagonal). */
+gd_status_t gd_pmpe_corner_residuals(const gd_model_t *model, const double x[4], double goal,
+                                     int joint, double side, double bound, double residual[4],
+                                     int *reached, gd_error_t *err);
 
 /* The quarter's points at n + 1 equal steps of t from (a, a) to the
  * anti-diagonal (points[n + 1][2]). */

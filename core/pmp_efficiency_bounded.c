@@ -1,6 +1,7 @@
 /* pmp_efficiency_bounded: the efficiency PMP of pmp_efficiency.c with a
- * joint bound |phi_j| <= b that cuts the unbounded optimum, the quarter
- * still starting inside the bound (a < b).
+ * joint bound |phi_j| <= b that cuts the unbounded optimum: the quarter
+ * starting inside the bound (a < b), or at the corner (b, b) of the bounds
+ * when the bound cuts the diagonal crossing (the corner family, below).
  *
  * Derivation (notation of pmp_efficiency.c; S = b - s phi_j >= 0, s the
  * side, a first-order state constraint since dS/dt = -s u_j):
@@ -24,7 +25,29 @@
  *   anti-diagonal.  Unknowns a, l, m, rho, k; residuals H(0), lambda3(T),
  *   lambda1(T) - lambda2(T), x/T - rho and s phi_j(t1) - b.  A start from
  *   the unbounded extremal (k = 0, b at its maximum of |phi_j|) is carried
- *   to the requested b by continuation in b. */
+ *   to the requested b by continuation in b; the start moves inward as b
+ *   falls, so a bound below the unbounded diagonal crossing is still this
+ *   family as long as the bounded extremal's start stays inside (for the
+ *   presets down to b = 0.3 it does: a is about 0.7 b).
+ *
+ * The corner family: when the bound cuts the diagonal crossing (the
+ * unbounded a >= b) the gait crosses the diagonal at the corner
+ * c = (s b, s b) and, there, turns from the bound phi_i = s b of the
+ * mirrored quarter onto phi_j = s b.  The start is fixed, so there is no
+ * transversality at t = 0: lambda1(0) and lambda2(0) are both free.  The
+ * quarter opens with the bound arc (u_j = 0, u_i = sign(w_i) / sqrt(G_ii),
+ * which must point inward, sign(w_i) = -s), leaves it where mu =
+ * s (w_j - rho (G u)_j) reaches zero (mu(0) >= 0 is the multiplier's
+ * starting value, now carried by lambda_j(0) instead of a jump k), and
+ * runs free to the anti-diagonal.  Unknowns lambda1(0), lambda2(0),
+ * lambda3(0), rho; the same four residuals H(0) = |w_i| / sqrt(G_ii) - rho
+ * (the on-bound Hamiltonian, 0 since T is free), lambda3(T),
+ * lambda1(T) - lambda2(T) and x/T - rho.  The seed is the bounded direct
+ * optimum: rho its efficiency, lambda3(0) = -sigma y(quarter) and
+ * stationarity on the bound w = rho G u + s mu e_j, i.e.
+ * lambda_phi(0) = rho G u + s mu e_j - sigma g - lambda3 pq with u the
+ * on-bound unit velocity, with the multiplier's mu(0) > 0 taken as the best
+ * of a few values on a log scale. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -42,6 +65,8 @@ enum { MODE_BEFORE = 0, MODE_BOUND, MODE_AFTER };
 #define BMAX_STEPS 200000L
 #define BFD_STEP 1e-7
 #define BREGION 6.5
+#define BHALVINGS 8     /* continuation step halvings */
+#define CORNER_SEEDS 41 /* mu(0) from rho 1e-3 to rho 1e1, ten a decade */
 
 typedef struct {
     const gd_model_t *model;
@@ -198,30 +223,44 @@ typedef struct {
     int reached;
     double t_f, z_f[GD_PMPE_NZ];
     double entry[2], exit[2], t_entry, t_exit;
+    double mu0;          /* corner: the bound's multiplier at the start */
 } bquarter_t;
 
-/* x = (a, l, m, rho, k) */
+/* x = (a, l, m, rho, k); corner: x = (lambda1(0), lambda2(0), m, rho), the
+ * start (s b, s b) on the bound arc */
 static gd_status_t bquarter(const gd_model_t *model, const double x[NU], double goal, int jj,
-                            double side, double bound, const gd_budget_t *budget, bquarter_t *q,
-                            gd_error_t *err)
+                            double side, double bound, int corner, const gd_budget_t *budget,
+                            bquarter_t *q, gd_error_t *err)
 {
     memset(q, 0, sizeof *q);
     bctx_t c = {.model = model, .rho = x[3], .goal = goal, .bound = bound, .side = side,
-                .k = x[4], .jj = jj, .mode = MODE_BEFORE};
+                .k = corner ? 0 : x[4], .jj = jj, .mode = corner ? MODE_BOUND : MODE_BEFORE};
     gd_error_init(&c.err);
     double z[GD_PMPE_NZ] = {x[0], x[0], 0, x[1], -x[1], x[2], 0, 0};
+    if (corner) {
+        z[Z_PHI1] = z[Z_PHI2] = side * bound;
+        z[Z_L2] = x[1];
+        z[Z_L1] = x[0];
+    }
     bterms_t t0;
-    gd_status_t st = terms(&c, z, 0, &t0, err);
+    gd_status_t st = terms(&c, z, corner, &t0, err);
     if (st != GD_OK)
         return st;
     q->r[0] = t0.hamiltonian;
+    q->mu0 = corner ? t0.mu : 0;
+    if (corner && !(t0.u[1 - jj] * side < 0 && t0.mu >= 0))
+        return GD_OK; /* the bound arc would leave the box, or mu(0) < 0: not reached */
+    if (corner) {
+        q->entry[0] = z[0];
+        q->entry[1] = z[1];
+    }
     gd_ode_t *o = NULL;
     if ((st = gd_ode_new(&o, GD_PMPE_NZ, brhs, &c, err)) != GD_OK)
         return st;
     st = restart(o, &c, 0, z, err);
     gd_ode_set_step_limit(o, BMAX_STEPS);
     double t = 0;
-    int entered = 0;
+    int entered = corner;
     while (st == GD_OK) {
         if ((st = gd_budget_check(budget, "bounded efficiency PMP", err)) != GD_OK)
             break;
@@ -276,35 +315,35 @@ static gd_status_t bquarter(const gd_model_t *model, const double x[NU], double 
     return GD_OK;
 }
 
-static int solve_n(double J[NU][NU], const double r[NU], double d[NU])
+static int solve_n(int n, double J[NU][NU], const double r[NU], double d[NU])
 {
     double M[NU][NU + 1];
-    for (int i = 0; i < NU; i++) {
-        for (int j = 0; j < NU; j++)
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++)
             M[i][j] = J[i][j];
-        M[i][NU] = -r[i];
+        M[i][n] = -r[i];
     }
-    for (int c = 0; c < NU; c++) {
+    for (int c = 0; c < n; c++) {
         int p = c;
-        for (int i = c + 1; i < NU; i++)
+        for (int i = c + 1; i < n; i++)
             if (fabs(M[i][c]) > fabs(M[p][c]))
                 p = i;
         if (!(fabs(M[p][c]) > 0))
             return 0;
-        for (int j = 0; j <= NU; j++) {
+        for (int j = 0; j <= n; j++) {
             double tmp = M[c][j];
             M[c][j] = M[p][j];
             M[p][j] = tmp;
         }
-        for (int i = c + 1; i < NU; i++) {
+        for (int i = c + 1; i < n; i++) {
             double f = M[i][c] / M[c][c];
-            for (int j = c; j <= NU; j++)
+            for (int j = c; j <= n; j++)
                 M[i][j] -= f * M[c][j];
         }
     }
-    for (int i = NU - 1; i >= 0; i--) {
-        double s = M[i][NU];
-        for (int j = i + 1; j < NU; j++)
+    for (int i = n - 1; i >= 0; i--) {
+        double s = M[i][n];
+        for (int j = i + 1; j < n; j++)
             s -= M[i][j] * d[j];
         d[i] = s / M[i][i];
         if (!isfinite(d[i]))
@@ -321,12 +360,13 @@ static double max_abs(const double r[NU])
     return m;
 }
 
-/* Newton on x (in place) at bound b. */
+/* Newton on x (in place) at bound b (corner: the first four unknowns). */
 static gd_status_t newton(const gd_model_t *model, double x[NU], double goal, int jj, double side,
-                          double bound, const gd_budget_t *budget, bquarter_t *cur, int *iters,
-                          long *integrations, gd_error_t *err)
+                          double bound, int corner, const gd_budget_t *budget, bquarter_t *cur,
+                          int *iters, long *integrations, gd_error_t *err)
 {
-    gd_status_t st = bquarter(model, x, goal, jj, side, bound, budget, cur, err);
+    const int n = corner ? NU - 1 : NU;
+    gd_status_t st = bquarter(model, x, goal, jj, side, bound, corner, budget, cur, err);
     (*integrations)++;
     if (st != GD_OK)
         return st;
@@ -339,24 +379,24 @@ static gd_status_t newton(const gd_model_t *model, double x[NU], double goal, in
         if (max_abs(cur->r) <= GD_PMPE_RESIDUAL_TOL)
             return GD_OK;
         double J[NU][NU];
-        for (int j = 0; j < NU; j++) {
+        for (int j = 0; j < n; j++) {
             double xp[NU];
             memcpy(xp, x, sizeof xp);
             double h = BFD_STEP * fmax(1.0, fabs(xp[j]));
             xp[j] += h;
             bquarter_t qq;
-            st = bquarter(model, xp, goal, jj, side, bound, budget, &qq, err);
+            st = bquarter(model, xp, goal, jj, side, bound, corner, budget, &qq, err);
             (*integrations)++;
             if (st != GD_OK)
                 return st;
             if (!qq.reached)
                 return gd_error_set(err, GD_ENOCONV, "bound",
                                     "a Newton probe lost the bound arc");
-            for (int i = 0; i < NU; i++)
+            for (int i = 0; i < n; i++)
                 J[i][j] = (qq.r[i] - cur->r[i]) / h;
         }
-        double d[NU];
-        if (!solve_n(J, cur->r, d))
+        double d[NU] = {0};
+        if (!solve_n(n, J, cur->r, d))
             return gd_error_set(err, GD_ESINGULAR, "bound", "singular shooting Jacobian");
         double lam = 1;
         int accepted = 0;
@@ -364,12 +404,12 @@ static gd_status_t newton(const gd_model_t *model, double x[NU], double goal, in
             double xn[NU];
             for (int j = 0; j < NU; j++)
                 xn[j] = x[j] + lam * d[j];
-            if (xn[4] < 0)
+            if (!corner && xn[4] < 0)
                 continue;
             bquarter_t qq;
             gd_error_t e2;
             gd_error_init(&e2);
-            st = bquarter(model, xn, goal, jj, side, bound, budget, &qq, &e2);
+            st = bquarter(model, xn, goal, jj, side, bound, corner, budget, &qq, &e2);
             (*integrations)++;
             if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
                 *err = e2;
@@ -421,55 +461,85 @@ gd_status_t gd_pmpe_solve_bounded(const gd_model_t *model, const gd_pmpe_result_
     if (!(bound < top))
         return gd_error_set(err, GD_EINVAL, "bound", "the bound %g does not cut the optimum (%g)",
                             bound, top);
-    if (!(unbounded->solution.a < bound))
-        return gd_error_set(err, GD_EINVAL, "bound",
-                            "the bound cuts the diagonal crossing (the corner start is not "
-                            "handled)");
     if (steps < 1)
         steps = 1;
     double x[NU] = {unbounded->solution.a, unbounded->solution.l, unbounded->solution.m,
                     unbounded->solution.rho, 0};
     bquarter_t cur;
     gd_budget_t quiet = gd_budget_quiet(budget);
-    for (int s = 1; s <= steps; s++) {
-        double b = top + (bound - top) * s / steps;
-        int iters = 0;
-        if (s == 1) {
-            /* k = 0 is the degenerate zero-length arc: start from the best of a
-             * few jumps on a log scale */
-            double best = INFINITY, kbest = 0;
-            for (int i = 0; i < 9; i++) {
-                double xt[NU];
-                memcpy(xt, x, sizeof xt);
-                xt[4] = 1e-5 * pow(10, 0.5 * i);
-                bquarter_t qq;
-                gd_error_t e2;
-                gd_error_init(&e2);
-                st = bquarter(model, xt, goal, jj, side, b, &quiet, &qq, &e2);
-                res->integrations++;
-                if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
-                    *err = e2;
-                    return st;
-                }
-                if (st == GD_OK && qq.reached && max_abs(qq.r) < best) {
-                    best = max_abs(qq.r);
-                    kbest = xt[4];
-                }
+    /* the first step: k = 0 is the degenerate zero-length arc, so start
+     * from the best of a few jumps on a log scale */
+    double b = top + (bound - top) / steps;
+    {
+        double best = INFINITY, kbest = 0;
+        for (int i = 0; i < 9; i++) {
+            double xt[NU];
+            memcpy(xt, x, sizeof xt);
+            xt[4] = 1e-5 * pow(10, 0.5 * i);
+            bquarter_t qq;
+            gd_error_t e2;
+            gd_error_init(&e2);
+            st = bquarter(model, xt, goal, jj, side, b, 0, &quiet, &qq, &e2);
+            res->integrations++;
+            if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
+                *err = e2;
+                return st;
             }
-            if (!(kbest > 0))
-                return gd_error_set(err, GD_ENOCONV, "bound",
-                                    "no bound arc reaches the anti-diagonal from the unbounded "
-                                    "extremal");
-            x[4] = kbest;
+            if (st == GD_OK && qq.reached && max_abs(qq.r) < best) {
+                best = max_abs(qq.r);
+                kbest = xt[4];
+            }
         }
-        st = newton(model, x, goal, jj, side, b, &quiet, &cur, &iters, &res->integrations, err);
-        if (st != GD_OK)
+        if (!(kbest > 0))
+            return gd_error_set(err, GD_ENOCONV, "bound",
+                                "no bound arc reaches the anti-diagonal from the unbounded "
+                                "extremal");
+        x[4] = kbest;
+    }
+    /* continuation in b: `steps` equal steps, a failed one retried at half
+     * its length from the last converged extremal (BHALVINGS times at most);
+     * the start moves inward with b (Purcell's a = 1.044 unbounded, 0.736 at
+     * b = 1), and a start reaching the bound hands over to the corner family */
+    double done_b = top, db = (bound - top) / steps;
+    int halvings = 0;
+    while (1) {
+        double xs[NU];
+        memcpy(xs, x, sizeof xs);
+        int iters = 0;
+        gd_error_t e2;
+        gd_error_init(&e2);
+        st = newton(model, x, goal, jj, side, b, 0, &quiet, &cur, &iters, &res->integrations, &e2);
+        if (st == GD_OK && !(fabs(x[0]) < b)) {
+            *err = e2;
+            return gd_error_set(err, GD_EINVAL, "bound",
+                                "the diagonal start reaches the bound (%g at b = %g): the corner "
+                                "family", x[0], b);
+        }
+        if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
+            *err = e2;
             return st;
+        }
+        if (st != GD_OK) {
+            if (++halvings > BHALVINGS) {
+                *err = e2;
+                return st;
+            }
+            memcpy(x, xs, sizeof xs);
+            db *= 0.5;
+            b = fmax(done_b + db, bound);
+            continue;
+        }
         res->iterations += iters;
-        gd_budget_progress(budget, (double)s / steps, "bounded pmp");
+        res->steps++;
+        done_b = b;
+        gd_budget_progress(budget, (top - done_b) / (top - bound), "bounded pmp");
+        if (done_b == bound)
+            break;
+        b = fmax(done_b + db, bound);
     }
     res->solution.a = x[0];
     res->solution.l = x[1];
+    res->lambda2_0 = -x[1];
     res->solution.m = x[2];
     res->solution.rho = x[3];
     res->jump = x[4];
@@ -487,6 +557,110 @@ gd_status_t gd_pmpe_solve_bounded(const gd_model_t *model, const gd_pmpe_result_
     res->exit[1] = cur.exit[1];
     res->t_entry = cur.t_entry;
     res->t_exit = cur.t_exit;
-    res->steps = steps;
+    return GD_OK;
+}
+
+gd_status_t gd_pmpe_corner_residuals(const gd_model_t *model, const double x[4], double goal,
+                                     int joint, double side, double bound, double residual[4],
+                                     int *reached, gd_error_t *err)
+{
+    double xx[NU] = {x[0], x[1], x[2], x[3], 0};
+    bquarter_t q;
+    gd_status_t st = bquarter(model, xx, goal, joint - 1, side, bound, 1, NULL, &q, err);
+    if (st != GD_OK)
+        return st;
+    memcpy(residual, q.r, 4 * sizeof *residual);
+    *reached = q.reached;
+    return GD_OK;
+}
+
+gd_status_t gd_pmpe_solve_corner(const gd_model_t *model, const gd_pmpe_result_t *unbounded,
+                                 double goal, double bound, double rho, double y_quarter,
+                                 const gd_budget_t *budget, gd_pmpe_bounded_t *res,
+                                 gd_error_t *err)
+{
+    memset(res, 0, sizeof *res);
+    double a = unbounded->solution.a;
+    if (!(bound > 0) || !(fabs(a) >= bound))
+        return gd_error_set(err, GD_EINVAL, "bound",
+                            "the bound %g does not cut the diagonal crossing (%g)", bound, a);
+    double side = a > 0 ? 1 : -1;
+    /* the joint the unbounded extremal pushes outward at its start */
+    double z0[GD_PMPE_NZ] = {a, a, 0, unbounded->solution.l, -unbounded->solution.l,
+                             unbounded->solution.m, 0, 0};
+    gd_pmpe_local_t loc;
+    gd_status_t st = gd_pmpe_local(model, z0, unbounded->solution.rho, goal, &loc, err);
+    if (st != GD_OK)
+        return st;
+    int jj = loc.u[0] * side > loc.u[1] * side ? 0 : 1, ii = 1 - jj;
+    /* the seed: stationarity on the bound at the corner */
+    double c = side * bound;
+    double zc[GD_PMPE_NZ] = {c, c, 0, 0, 0, 0, 0, 0};
+    gd_conn_t cn;
+    gd_metric_t mt;
+    if ((st = gd_connection_eval(model, NULL, zc, 1, &cn, err)) != GD_OK ||
+        (st = gd_metric_eval(model, NULL, zc, 1, &mt, err)) != GD_OK)
+        return st;
+    const double (*G)[2] = mt.G[0];
+    const double (*a0)[2] = cn.A[GD_D0];
+    double u[2];
+    u[jj] = 0;
+    u[ii] = -side / sqrt(G[ii][ii]);
+    double m = -goal * y_quarter, lam[2];
+    for (int i = 0; i < 2; i++)
+        lam[i] = rho * (G[i][0] * u[0] + G[i][1] * u[1]) - goal * a0[0][i] - m * a0[2][i];
+    gd_budget_t quiet = gd_budget_quiet(budget);
+    double best = INFINITY, x[NU] = {0};
+    for (int i = 0; i < CORNER_SEEDS; i++) {
+        double mu = rho * 1e-3 * pow(10, 0.1 * i);
+        double xt[NU] = {lam[0], lam[1], m, rho, 0};
+        xt[jj] += side * mu;
+        bquarter_t qq;
+        gd_error_t e2;
+        gd_error_init(&e2);
+        st = bquarter(model, xt, goal, jj, side, bound, 1, &quiet, &qq, &e2);
+        res->integrations++;
+        if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
+            *err = e2;
+            return st;
+        }
+        if (st == GD_OK && qq.reached && max_abs(qq.r) < best) {
+            best = max_abs(qq.r);
+            memcpy(x, xt, sizeof x);
+        }
+    }
+    if (!isfinite(best))
+        return gd_error_set(err, GD_ENOCONV, "bound",
+                            "no corner-start bound arc reaches the anti-diagonal from the "
+                            "direct optimum's seed");
+    bquarter_t cur;
+    int iters = 0;
+    st = newton(model, x, goal, jj, side, bound, 1, &quiet, &cur, &iters, &res->integrations, err);
+    if (st != GD_OK)
+        return st;
+    gd_budget_progress(budget, 1.0, "bounded pmp");
+    res->corner = 1;
+    res->solution.a = c;
+    res->solution.l = x[0];
+    res->lambda2_0 = x[1];
+    res->solution.m = x[2];
+    res->solution.rho = x[3];
+    res->mu_0 = cur.mu0;
+    res->joint = jj + 1;
+    res->side = side;
+    res->touch = fabs(a);
+    res->efficiency = x[3];
+    res->x = 4 * goal * cur.z_f[Z_X];
+    res->length = 4 * cur.t_f;
+    memcpy(res->residual, cur.r, sizeof res->residual);
+    res->max_residual = max_abs(cur.r);
+    res->entry[0] = cur.entry[0];
+    res->entry[1] = cur.entry[1];
+    res->exit[0] = cur.exit[0];
+    res->exit[1] = cur.exit[1];
+    res->t_entry = 0;
+    res->t_exit = cur.t_exit;
+    res->iterations = iters;
+    res->steps = 0;
     return GD_OK;
 }

@@ -98,8 +98,12 @@ static void test_both_methods_agree(void **state)
  * direct method keeps every node within it, loses efficiency, still beats
  * the best circle within the bound; the bounded PMP runs along phi1 = b and
  * agrees to what the algebraically converging Fourier gaits reach
- * (measured 2.1e-6); b = 1.0 cuts the diagonal crossing (a = 1.044), where
- * no PMP is served and pmp_note says why. */
+ * (measured 2.1e-6).  b = 1.0 cuts the unbounded diagonal crossing
+ * (a = 1.044), but the bounded optimum crosses inside the bound: the
+ * diagonal-start PMP is served (a = 0.7363; the corner-start extremal,
+ * 12% less efficient than the direct gait, is not the optimum) and agrees
+ * with the direct method as at b = 1.2 (measured 3.0e-5 relative
+ * efficiency, 1.6e-4 in phi1(0) at 24 harmonics), with method pmp too. */
 static void test_bound_that_cuts(void **state)
 {
     (void)state;
@@ -134,9 +138,27 @@ static void test_bound_that_cuts(void **state)
                    "{\"model\": {\"preset\": \"purcell\"}, \"objective\": "
                    "\"efficiency\", \"bound\": 1.0, \"points\": 64}", NULL);
     assert_non_null(j);
-    assert_true(json_is_null(json_object_get(j, "pmp")));
-    assert_non_null(strstr(json_string_value(json_object_get(j, "pmp_note")), "corner"));
+    assert_null(json_object_get(j, "pmp_note"));
+    assert_string_equal(json_string_value(json_object_get(json_object_get(j, "pmp"), "start")),
+                        "diagonal");
+    assert_true(num(j, "pmp/max_residual") <= 1e-10);
+    assert_true(num(j, "pmp/phi1_0") < 1.0);
+    assert_true(fabs(num(j, "pmp/bound_value") - 1.0) <= 1e-9);
+    assert_true(num(j, "agreement/efficiency_relative") <= 1e-4);
+    assert_true(num(j, "agreement/phi1_0") <= 1e-3);
+    assert_int_equal(num(j, "agreement/harmonics"), 24);
+    assert_true(num(j, "efficiency") == num(j, "pmp/efficiency"));
+    assert_true(num(j, "efficiency") >= num(j, "direct/efficiency"));
     assert_true(num(j, "direct/max_abs_phi") <= 1.0 + 1e-9);
+    double eff_both = num(j, "efficiency");
+    json_decref(j);
+    j = td_post_ok(&daemon_, "/v1/optimal-gait",
+                   "{\"model\": {\"preset\": \"purcell\"}, \"objective\": "
+                   "\"efficiency\", \"bound\": 1.0, \"points\": 64, \"method\": \"pmp\"}", NULL);
+    assert_non_null(j);
+    assert_true(json_is_null(json_object_get(j, "direct")));
+    assert_true(num(j, "efficiency") == eff_both);
+    assert_true(num(j, "seed/efficiency") < eff_both);
     json_decref(j);
 }
 

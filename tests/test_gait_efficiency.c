@@ -27,6 +27,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -36,6 +37,7 @@
 #include "displacement.h"
 #include "gait.h"
 #include "gait_direct.h"
+#include "metric.h"
 #include "model.h"
 #include "pareto.h"
 #include "pmp_efficiency.h"
@@ -284,7 +286,7 @@ static void test_bounded_pmp_and_direct(void **state)
         assert_true(fabs(b.efficiency - db.efficiency) <= 1e-5 * db.efficiency);
         assert_true(fabs(b.solution.a - db.phi1_0) <= 1e-3);
     }
-    /* a bound that does not cut, and one that cuts the diagonal crossing */
+    /* a bound that does not cut */
     gd_direct_req_t q;
     gd_direct_req_default(&q);
     gd_direct_result_t d;
@@ -299,7 +301,129 @@ static void test_bounded_pmp_and_direct(void **state)
     assert_int_equal(gd_pmpe_solve(&purcell, &seed, d.sign, NULL, &p, &e), GD_OK);
     gd_pmpe_bounded_t b;
     assert_int_equal(gd_pmpe_solve_bounded(&purcell, &p, d.sign, 1.5, 4, NULL, &b, &e), GD_EINVAL);
-    assert_int_equal(gd_pmpe_solve_bounded(&purcell, &p, d.sign, 1.0, 4, NULL, &b, &e), GD_EINVAL);
+}
+
+/* A bound below the unbounded diagonal crossing: Purcell's b = 1.0 cuts
+ * phi1(0) = 1.044, yet the bounded optimum crosses the diagonal inside the
+ * bound, its start moving inward with b.  The diagonal-start bounded PMP
+ * (continuation from the unbounded extremal) converges at a = 0.7363, and
+ * the bounded direct optimum agrees as far as 24 harmonics reach
+ * (measured: 3.0e-5 relative efficiency, 1.6e-4 in phi1(0), the b = 1.2
+ * figures' order).  The corner family (start at (b, b) on the bound arc
+ * phi1 = b, leaving it where the multiplier reaches zero) also has an
+ * extremal there: Newton from the bounded direct optimum converges
+ * (residual 7e-14) with its start exactly the corner, mu(0) > 0 and the
+ * exit on phi1 = b; but its efficiency (0.05134) is 12% below the direct
+ * optimum's feasible gait (0.05829), so it is not the optimum and the
+ * served PMP is the diagonal one.  The corner residuals by central
+ * differences (step 1e-6): the H(0) row matches the on-bound Hamiltonian
+ * H(0) = |w_2| / sqrt(G_22) - rho in closed form (dH/drho = -1,
+ * dH/dlambda1(0) = 0 since u_1 = 0 on the arc, |dH/dlambda2(0)| =
+ * 1 / sqrt(G_22)), and the Jacobian is non-singular (Newton converges in 4
+ * iterations; its determinant is 5.86). */
+static void test_bound_below_the_diagonal_crossing(void **state)
+{
+    (void)state;
+
+    gd_error_t e;
+    gd_error_init(&e);
+    gd_direct_req_t q;
+    gd_direct_req_default(&q);
+    gd_direct_result_t d, db;
+    assert_int_equal(gd_direct_optimise(&purcell, &q, NULL, &d, &e), GD_OK);
+    double phi[2], t[2];
+    gd_direct_shape(&d.rep, d.coeffs, 0, phi, t);
+    gd_pmpe_unknowns_t seed;
+    gd_pmpe_result_t p;
+    assert_int_equal(gd_pmpe_seed(&purcell, phi[0], t, d.eval.y_quarter, d.efficiency, d.sign,
+                                  &seed, &e),
+                     GD_OK);
+    assert_int_equal(gd_pmpe_solve(&purcell, &seed, d.sign, NULL, &p, &e), GD_OK);
+    const double b = 1.0;
+    assert_true(p.solution.a > b);
+    q.bound = b;
+    double radius = fmin(d.coeffs[0], 0.9 * b);
+    q.start = &radius;
+    q.nstart = 1;
+    assert_int_equal(gd_direct_optimise(&purcell, &q, NULL, &db, &e), GD_OK);
+    gd_pmpe_bounded_t c;
+    gd_pmpe_bounded_t dg;
+    assert_int_equal(gd_pmpe_solve_bounded(&purcell, &p, d.sign, b, 4, NULL, &dg, &e), GD_OK);
+    assert_true(dg.max_residual <= 1e-10);
+    assert_true(!dg.corner && dg.solution.a < b && dg.solution.a < db.phi1_0 + 1e-3);
+    assert_true(fabs(dg.entry[0] - b) < 1e-9 && fabs(dg.exit[0] - b) < 1e-9);
+    assert_true(fabs(dg.efficiency - db.efficiency) <= 1e-4 * db.efficiency);
+    assert_true(fabs(dg.solution.a - db.phi1_0) <= 1e-3);
+    gd_status_t st = gd_pmpe_solve_corner(&purcell, &p, d.sign, b, db.efficiency,
+                                          db.eval.y_quarter, NULL, &c, &e);
+    assert_int_equal(st, GD_OK);
+    assert_true(c.corner);
+    assert_true(c.max_residual <= 1e-10);
+    assert_true(c.solution.a == b && c.entry[0] == b && c.entry[1] == b);
+    assert_int_equal(c.joint, 1);
+    assert_true(fabs(c.exit[0] - b) < 1e-9 && c.exit[1] < b);
+    assert_true(c.t_exit > 0 && c.t_exit < c.length / 4);
+    assert_true(c.mu_0 > 0);
+    assert_true(c.efficiency < dg.efficiency && c.efficiency < db.efficiency);
+    /* the residuals by finite differences */
+    double x0[4] = {c.solution.l, c.lambda2_0, c.solution.m, c.solution.rho}, r0[4];
+    int reached = 0;
+    assert_int_equal(gd_pmpe_corner_residuals(&purcell, x0, d.sign, 1, c.side, b, r0, &reached, &e),
+                     GD_OK);
+    assert_true(reached);
+    for (int i = 0; i < 4; i++)
+        assert_true(fabs(r0[i]) <= 1e-10);
+    double J[4][4];
+    for (int j = 0; j < 4; j++) {
+        double xp[4], xm[4], rp[4], rm[4];
+        memcpy(xp, x0, sizeof xp);
+        memcpy(xm, x0, sizeof xm);
+        const double h = 1e-6;
+        xp[j] += h;
+        xm[j] -= h;
+        assert_int_equal(gd_pmpe_corner_residuals(&purcell, xp, d.sign, 1, c.side, b, rp,
+                                                  &reached, &e), GD_OK);
+        assert_true(reached);
+        assert_int_equal(gd_pmpe_corner_residuals(&purcell, xm, d.sign, 1, c.side, b, rm,
+                                                  &reached, &e), GD_OK);
+        assert_true(reached);
+        for (int i = 0; i < 4; i++)
+            J[i][j] = (rp[i] - rm[i]) / (2 * h);
+    }
+    assert_true(fabs(J[0][3] + 1) <= 1e-6);
+    assert_true(fabs(J[0][0]) <= 1e-6);
+    gd_metric_t mt;
+    const double corner[2] = {b, b};
+    assert_int_equal(gd_metric_eval(&purcell, NULL, corner, 1, &mt, &e), GD_OK);
+    assert_true(fabs(fabs(J[0][1]) - 1 / sqrt(mt.G[0][1][1])) <= 1e-6);
+    /* the Jacobian is non-singular (Newton's quadratic convergence) */
+    double det = 0;
+    {
+        double M[4][4];
+        memcpy(M, J, sizeof M);
+        det = 1;
+        for (int k = 0; k < 4; k++) {
+            int piv = k;
+            for (int i = k + 1; i < 4; i++)
+                if (fabs(M[i][k]) > fabs(M[piv][k]))
+                    piv = i;
+            if (piv != k)
+                for (int j = 0; j < 4; j++) {
+                    double tmp = M[k][j];
+                    M[k][j] = M[piv][j];
+                    M[piv][j] = tmp;
+                }
+            det *= M[k][k];
+            for (int i = k + 1; i < 4; i++)
+                for (int j = k + 1; j < 4; j++)
+                    M[i][j] -= M[i][k] / M[k][k] * M[k][j];
+        }
+    }
+    assert_true(fabs(det) > 1); /* measured 5.86 */
+    /* not the corner family: a bound above the diagonal crossing */
+    assert_int_equal(gd_pmpe_solve_corner(&purcell, &p, d.sign, 1.2, db.efficiency,
+                                          db.eval.y_quarter, NULL, &c, &e),
+                     GD_EINVAL);
 }
 
 static void test_front_is_monotone_and_ends_match(void **state)
@@ -343,6 +467,7 @@ int main(void)
         cmocka_unit_test(test_pmp_and_direct_agree),
         cmocka_unit_test(test_no_asymmetric_gait_beats_the_symmetric_optimum),
         cmocka_unit_test(test_bounded_pmp_and_direct),
+        cmocka_unit_test(test_bound_below_the_diagonal_crossing),
         cmocka_unit_test(test_front_is_monotone_and_ends_match),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
