@@ -64,7 +64,11 @@ static void test_expired_job_names_its_phase(void **state)
     (void)state;
     srv_pool_hooks_t hooks = {NULL, NULL, NULL, NULL};
     assert_int_equal(srv_pool_start(1, 4, &hooks), 0);
-    srv_job_t *job = srv_job_new(&slow, malloc(1), "", srv_mono_time() + 0.05, finish, NULL);
+    /* The deadline must leave the worker time to start the job: a job still
+     * queued at its deadline expires without running and records no phase
+     * (with 0.05 s that happened on a loaded machine).  2 s is far beyond
+     * any start delay seen; the test then waits those 2 s. */
+    srv_job_t *job = srv_job_new(&slow, malloc(1), "", srv_mono_time() + 2.0, finish, NULL);
     assert_non_null(job);
     assert_null(srv_job_phase(job));
     assert_int_equal(srv_pool_submit(job, NULL), 0);
