@@ -13,7 +13,7 @@
  *   Hamiltonian H(z, u) at fixed u (lambda_k dot = -dH/dphi_k,
  *   lambda3 dot = -dH/dtheta, phi dot = dH/dlambda_phi);
  * - PMP and direct agree to 1e-6 in efficiency and 1e-5 in phi1(0)
- *   (the issue's contract; measured: 6e-11 and 1.2e-8 for Purcell);
+ *   (the agreement the README documents; measured: 6e-11 and 1.2e-8 for Purcell);
  * - the optimum beats the best circle (the K = 1 family) and the
  *   displacement optimum of the family, symmetric and asymmetric
  *   zero-rotation perturbations lower it, and the general family's optimum
