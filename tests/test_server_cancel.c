@@ -50,22 +50,6 @@ static const char *const warm_gait =
 static const char *const small_connection =
     "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0.25,-0.5]]}";
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* Polls /metrics until series == value (up to timeout_s); returns the last value. */
-static double wait_metric(const td_daemon_t *d, const char *series, double value, double timeout_s)
-{
-    double until = now_s() + timeout_s, v = -1;
-    while ((v = td_metric(d, series)) != value && now_s() < until)
-        usleep(10000);
-    return v;
-}
-
 /* Opens a connection and sends a whole POST of body to path, without
  * reading the answer; returns the socket. */
 static int post_raw(const td_daemon_t *d, const char *path, const char *body)
@@ -96,9 +80,9 @@ static void *bg_post_main(void *p)
 
 static double time_post_ok(const td_daemon_t *d, const char *path, const char *body)
 {
-    double t0 = now_s();
+    double t0 = td_now();
     json_decref(td_post_ok(d, path, body, NULL));
-    return now_s() - t0;
+    return td_now() - t0;
 }
 
 static void test_queued_job_dropped(void **state)
@@ -112,12 +96,12 @@ static void test_queued_job_dropped(void **state)
     bg_post_t first = { &d, "/v1/optimal-gait", long_gait, { 0 } };
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, bg_post_main, &first), 0);
-    assert_true(wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
     /* A second job waits behind it; its client hangs up. */
     int fd = post_raw(&d, "/v1/connection", small_connection);
-    assert_true(wait_metric(&d, "gaitd_queue_depth", 1, 30) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_queue_depth", 1, 30) == 1);
     close(fd);
-    assert_true(wait_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}", 1, 30) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}", 1, 30) == 1);
     /* It left the queue while the first job still runs: it will never run. */
     assert_true(td_metric(&d, "gaitd_queue_depth") == 0);
     assert_true(td_metric(&d, "gaitd_jobs_running") == 1);
@@ -127,7 +111,7 @@ static void test_queued_job_dropped(void **state)
     td_response_free(&first.r);
     assert_true(td_metric(&d, "gaitd_requests_total{endpoint=\"connection\",status=\"200\"}") < 0);
     assert_true(td_metric(&d, "gaitd_jobs_late_results_dropped_total") == 0);
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
@@ -142,11 +126,11 @@ static void test_running_job_stops(void **state)
     double full = time_post_ok(&d, "/v1/optimal-gait", long_gait);
 
     int fd = post_raw(&d, "/v1/optimal-gait", long_gait);
-    assert_true(wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
-    double t0 = now_s();
+    assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
+    double t0 = td_now();
     close(fd);
     double next = time_post_ok(&d, "/v1/connection", small_connection);
-    double waited = now_s() - t0;
+    double waited = td_now() - t0;
     fprintf(stderr, "  full computation %.3f s; next request answered %.3f s after the hang-up "
                     "(its own time %.3f s)\n", full, waited, next);
     assert_true(waited < 0.5 * full);
@@ -155,7 +139,7 @@ static void test_running_job_stops(void **state)
      * and the timed run), nor counted as a late result. */
     assert_true(td_metric(&d, "gaitd_requests_total{endpoint=\"optimal_gait\",status=\"200\"}") == 2);
     assert_true(td_metric(&d, "gaitd_jobs_late_results_dropped_total") == 0);
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
 
     /* Shutdown with no grace period stops a running computation too. */
     td_daemon_t s;
@@ -164,11 +148,11 @@ static void test_running_job_stops(void **state)
     bg_post_t bg = { &s, "/v1/optimal-gait", long_gait, { 0 } };
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, bg_post_main, &bg), 0);
-    assert_true(wait_metric(&s, "gaitd_jobs_running", 1, 30) == 1);
-    t0 = now_s();
+    assert_true(td_wait_metric(&s, "gaitd_jobs_running", 1, 30) == 1);
+    t0 = td_now();
     assert_int_equal(td_daemon_kill(&s, SIGTERM), 0);
     assert_int_equal(td_daemon_wait(&s, 120.0), 0);
-    double exit_s = now_s() - t0;
+    double exit_s = td_now() - t0;
     pthread_join(t, NULL);
     fprintf(stderr, "  SIGTERM to exit with a computation running: %.3f s\n", exit_s);
     json_decref(td_assert_problem(&bg.r, 503, NULL));

@@ -66,21 +66,6 @@ static const char *const failing_request =
 static const char *const small_connection =
     "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0.25,-0.5]]}";
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double wait_metric(const td_daemon_t *d, const char *series, double value, double timeout_s)
-{
-    double until = now_s() + timeout_s, v = -1;
-    while ((v = td_metric(d, series)) != value && now_s() < until)
-        usleep(10000);
-    return v;
-}
-
 /* A whole POST of body to path on a new connection, answer not read. */
 static int post_raw(const td_daemon_t *d, const char *path, const char *body)
 {
@@ -101,7 +86,7 @@ static int occupy_worker(const td_daemon_t *d)
 {
     json_decref(td_post_ok(d, "/v1/optimal-gait", warm_gait, NULL));
     int fd = post_raw(d, "/v1/optimal-gait", long_gait);
-    assert_true(wait_metric(d, "gaitd_jobs_running", 1, 60) == 1);
+    assert_true(td_wait_metric(d, "gaitd_jobs_running", 1, 60) == 1);
     return fd;
 }
 
@@ -190,8 +175,8 @@ static void test_identical_requests_computed_once(void **state)
     clients_t c;
     clients_start(&c, &d, "/v1/connection", shared_request, 8);
     /* All 8 wait: one job in the queue, the other 7 joined it. */
-    assert_true(wait_metric(&d, "gaitd_requests_coalesced_total", 7, 60) == 7);
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 9, 60) == 9);
+    assert_true(td_wait_metric(&d, "gaitd_requests_coalesced_total", 7, 60) == 7);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 9, 60) == 9);
     assert_true(td_metric(&d, "gaitd_queue_depth") == 1);
     close(blocker);
     clients_join(&c);
@@ -213,15 +198,15 @@ static void test_identical_requests_computed_once(void **state)
     td_response_free(&lone);
     assert_true(td_metric(&d, "gaitd_computations_total") == computed0 + 2);
     clients_free(&c);
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
 static double time_post_ok(const td_daemon_t *d, const char *path, const char *body)
 {
-    double t0 = now_s();
+    double t0 = td_now();
     json_decref(td_post_ok(d, path, body, NULL));
-    return now_s() - t0;
+    return td_now() - t0;
 }
 
 static void test_failure_reaches_every_waiter(void **state)
@@ -238,7 +223,7 @@ static void test_failure_reaches_every_waiter(void **state)
     double computed0 = td_metric(&d, "gaitd_computations_total");
     clients_t c;
     clients_start(&c, &d, "/v1/connection", failing_request, 3);
-    assert_true(wait_metric(&d, "gaitd_requests_coalesced_total", 2, 60) == 2);
+    assert_true(td_wait_metric(&d, "gaitd_requests_coalesced_total", 2, 60) == 2);
     close(blocker);
     clients_join(&c);
     assert_same_answers(&c, 422);
@@ -266,7 +251,7 @@ static void test_failure_reaches_every_waiter(void **state)
     int busy = occupy_worker(&e);
     double expired0 = td_metric(&e, "gaitd_jobs_expired_total");
     clients_start(&c, &e, "/v1/optimal-gait", long_gait_2, 3);
-    assert_true(wait_metric(&e, "gaitd_requests_coalesced_total", 2, 60) == 2);
+    assert_true(td_wait_metric(&e, "gaitd_requests_coalesced_total", 2, 60) == 2);
     clients_join(&c);
     close(busy);
     assert_same_answers(&c, 504);
@@ -291,14 +276,14 @@ static void test_waiters_going_away(void **state)
     /* The client whose request made the job hangs up; the two that joined
      * it still get the answer of the one computation. */
     int first = post_raw(&d, "/v1/optimal-gait", long_gait);
-    assert_true(wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
     clients_t c;
     clients_start(&c, &d, "/v1/optimal-gait", long_gait, 2);
-    assert_true(wait_metric(&d, "gaitd_requests_coalesced_total", 2, 60) == 2);
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 3, 60) == 3);
+    assert_true(td_wait_metric(&d, "gaitd_requests_coalesced_total", 2, 60) == 2);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 3, 60) == 3);
     close(first);
     /* Its connection is let go at once (the others stay suspended). */
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 2, 60) == 2);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 2, 60) == 2);
     assert_true(td_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}") == 0);
     assert_true(td_metric(&d, "gaitd_jobs_running") == 1);
     clients_join(&c);
@@ -310,16 +295,16 @@ static void test_waiters_going_away(void **state)
     /* All three hang up: the computation is cancelled and the worker free. */
     int fds[3];
     fds[0] = post_raw(&d, "/v1/optimal-gait", long_gait);
-    assert_true(wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
     fds[1] = post_raw(&d, "/v1/optimal-gait", long_gait);
     fds[2] = post_raw(&d, "/v1/optimal-gait", long_gait);
-    assert_true(wait_metric(&d, "gaitd_requests_coalesced_total", 4, 60) == 4);
-    double t0 = now_s();
+    assert_true(td_wait_metric(&d, "gaitd_requests_coalesced_total", 4, 60) == 4);
+    double t0 = td_now();
     for (int i = 0; i < 3; i++)
         close(fds[i]);
-    assert_true(wait_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}", 1, 60) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}", 1, 60) == 1);
     double next = time_post_ok(&d, "/v1/connection", small_connection);
-    double waited = now_s() - t0;
+    double waited = td_now() - t0;
     fprintf(stderr, "  full computation %.3f s; next request answered %.3f s after the last "
                     "waiter hung up (its own time %.3f s)\n", full, waited, next);
     assert_true(waited < 0.5 * full);
@@ -327,7 +312,7 @@ static void test_waiters_going_away(void **state)
     /* The answered searches: the timed one and the two shared. */
     assert_true(td_metric(&d, "gaitd_requests_total{endpoint=\"optimal_gait\",status=\"200\"}") == 4);
     assert_true(td_metric(&d, "gaitd_jobs_late_results_dropped_total") == 0);
-    assert_true(wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
@@ -380,11 +365,11 @@ static void test_minpert_field_solved_once(void **state)
     td_daemon_t e;
     assert_int_equal(td_daemon_start(&e, "--cache off --workers 2 --deadline-ms 600000"), 0);
     int fd = post_raw(&e, "/v1/connection", field_a);
-    assert_true(wait_metric(&e, "gaitd_jobs_running", 1, 60) == 1);
+    assert_true(td_wait_metric(&e, "gaitd_jobs_running", 1, 60) == 1);
     one_post_t w = { &e, field_b, { 0 } };
     pthread_t tw;
     assert_int_equal(pthread_create(&tw, NULL, one_post_main, &w), 0);
-    assert_true(wait_metric(&e, "gaitd_minpert_fields_shared_total", 1, 60) == 1);
+    assert_true(td_wait_metric(&e, "gaitd_minpert_fields_shared_total", 1, 60) == 1);
     close(fd);
     pthread_join(tw, NULL);
     assert_int_equal(w.r.status, 200);

@@ -40,13 +40,6 @@
 #include "api.h"
 #include "daemon.h"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* 1 when the daemon closed fd (EOF or reset is readable), without blocking. */
 static int peer_closed(int fd)
 {
@@ -100,10 +93,10 @@ static void test_slow_loris(void **state)
         /* One byte of the request line, as a slow-loris does. */
         (void)send(fds[i], partial, 1, MSG_NOSIGNAL);
     }
-    double t0 = now_s();
+    double t0 = td_now();
     td_response_t r;
     int rc = td_raw_request(&d, "127.0.0.2", "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n", 35, 5.0, &r);
-    double served = now_s() - t0;
+    double served = td_now() - t0;
     fprintf(stderr, "  %d slow connections from 127.0.0.1; a client from 127.0.0.2 was served in "
                     "%.3f s (status %ld)\n", N_LORIS, served, r.status);
     assert_int_equal(rc, 0);
@@ -123,16 +116,16 @@ static void test_slow_loris(void **state)
 
     /* The ones it kept keep trickling bytes, and still meet the header
      * deadline: 2 s after they connected, not after their last byte. */
-    double t1 = now_s();
+    double t1 = td_now();
     int still = held;
-    for (int round = 0; still > 0 && now_s() - t1 < 15.0; round++) {
+    for (int round = 0; still > 0 && td_now() - t1 < 15.0; round++) {
         for (int i = 0; i < N_LORIS; i++)
             if (fds[i] >= 0 && !peer_closed(fds[i]))
                 (void)send(fds[i], partial + 1 + (round % 20), 1, MSG_NOSIGNAL);
         usleep(200000);
         still = count_open(fds, N_LORIS);
     }
-    fprintf(stderr, "  the kept slow connections were all closed %.3f s later\n", now_s() - t1);
+    fprintf(stderr, "  the kept slow connections were all closed %.3f s later\n", td_now() - t1);
     assert_int_equal(still, 0);
     assert_true(td_metric(&d, "gaitd_connections_closed_total{reason=\"header_deadline\"}") >= held);
     for (int i = 0; i < N_LORIS; i++)
@@ -146,12 +139,12 @@ static void test_slow_loris(void **state)
     static const char head[] = "POST /v1/connection HTTP/1.1\r\nHost: x\r\n"
                                "Content-Type: application/json\r\nContent-Length: 1000\r\n\r\n";
     assert_int_equal(send(fd, head, sizeof head - 1, MSG_NOSIGNAL), (ssize_t)(sizeof head - 1));
-    double t2 = now_s();
-    while (!peer_closed(fd) && now_s() - t2 < 15.0) {
+    double t2 = td_now();
+    while (!peer_closed(fd) && td_now() - t2 < 15.0) {
         (void)send(fd, " ", 1, MSG_NOSIGNAL);
         usleep(200000);
     }
-    double body_closed = now_s() - t2;
+    double body_closed = td_now() - t2;
     fprintf(stderr, "  a 5 B/s body was closed after %.3f s\n", body_closed);
     assert_true(peer_closed(fd));
     close(fd);
@@ -188,7 +181,7 @@ static void sender(int i, void *arg)
      * figure then measures the daemon, not the scheduler.  They still send
      * as fast as the daemon reads, and it must read every byte. */
     (void)setpriority(PRIO_PROCESS, (id_t)syscall(SYS_gettid), 10);
-    while (now_s() < s->until) {
+    while (td_now() < s->until) {
         td_response_t r;
         td_request_ex(s->d, "POST", "/v1/connection", hdrs, s->body, s->len, 30.0, &r);
         s->sent[i]++;
@@ -285,7 +278,7 @@ static void test_big_bodies(void **state)
     s.d = &d;
     s.body = body;
     s.len = len;
-    s.until = now_s() + SEND_SECONDS;
+    s.until = td_now() + SEND_SECONDS;
     bg_t bg = { &s };
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, senders_main, &bg), 0);
@@ -293,7 +286,7 @@ static void test_big_bodies(void **state)
     static double lat[MAX_SAMPLES];
     int n = 0, healthz_ok = 0;
     long rss_max = rss0;
-    while (now_s() < s.until && n < MAX_SAMPLES) {
+    while (td_now() < s.until && n < MAX_SAMPLES) {
         td_response_t r;
         td_get(&d, "/healthz", &r);
         lat[n++] = r.seconds;

@@ -29,21 +29,6 @@
 
 #include "daemon.h"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double wait_metric(const td_daemon_t *d, const char *series, double value, double timeout_s)
-{
-    double until = now_s() + timeout_s, v = -1;
-    while ((v = td_metric(d, series)) != value && now_s() < until)
-        usleep(10000);
-    return v;
-}
-
 /* Seconds of PMP shooting (the most samples, the tightest tolerances). */
 static const char *const long_gait =
     "{\"model\":{\"preset\":\"perfect_fluid_eta_1_2\"},\"bound\":1.5,"
@@ -71,7 +56,7 @@ static void test_new_connections_turned_away_while_draining(void **state)
     bg_post_t bg = { &d, { 0 } };
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, bg_post_main, &bg), 0);
-    assert_true(wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
+    assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
     assert_int_equal(td_daemon_kill(&d, SIGTERM), 0);
     /* The signal is taken by the daemon's main thread; give it time. */
     usleep(300000);

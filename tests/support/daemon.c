@@ -579,6 +579,21 @@ json_t *td_post_ok(const td_daemon_t *d, const char *path, const char *json_text
     return j;
 }
 
+double td_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+double td_wait_metric(const td_daemon_t *d, const char *series, double value, double timeout_s)
+{
+    double until = td_now() + timeout_s, v = -1;
+    while ((v = td_metric(d, series)) != value && td_now() < until)
+        usleep(10000);
+    return v;
+}
+
 double td_metric(const td_daemon_t *d, const char *series)
 {
     td_response_t r;

@@ -110,6 +110,11 @@ json_t *td_post_ok(const td_daemon_t *d, const char *path, const char *json_text
  * "gaitd_requests_total{endpoint=\"models\",status=\"200\"}" (exact text
  * before the value); -1 when the series is absent or /metrics fails. */
 double td_metric(const td_daemon_t *d, const char *series);
+/* Polls td_metric every 10 ms until series equals value or timeout_s has
+ * passed; returns the last value read (-1 when the series is absent). */
+double td_wait_metric(const td_daemon_t *d, const char *series, double value, double timeout_s);
+/* CLOCK_MONOTONIC in seconds. */
+double td_now(void);
 
 /* ---- raw sockets (for what libcurl will not send) ---- */
 
