@@ -1,7 +1,8 @@
 /* test_server_phase: a job that passes its deadline knows what it was
  * computing.  A stand-in endpoint reports the progress phase core's cBVI
  * reports ("cbvi") and then runs until its budget stops it; the pool's
- * timer settles it EXPIRED, and the phase it recorded (what the 504's
+ * timer settles it EXPIRED (or the worker settles it with the same 504),
+ * and the phase it recorded (what the 504's
  * detail names, server/http.c) is "cbvi", in words "cBVI area integral".
  * The words of the three displacement methods and of an unknown phase are
  * checked too. */
@@ -76,7 +77,17 @@ static void test_expired_job_names_its_phase(void **state)
     while (!finished)
         pthread_cond_wait(&cv, &mu);
     pthread_mutex_unlock(&mu);
-    assert_int_equal(srv_job_state(job), SRV_JOB_EXPIRED);
+    /* Two threads see the deadline pass: the pool's timer settles the job
+     * EXPIRED, or the worker, whose budget check stopped the run, settles it
+     * DONE with the same 504 (server/pool.c's `expired`).  Either may win;
+     * both answers must be the 504, and the phase is recorded in both. */
+    srv_job_state_t st = srv_job_state(job);
+    assert_true(st == SRV_JOB_EXPIRED || st == SRV_JOB_DONE);
+    if (st == SRV_JOB_DONE) {
+        assert_null(job->body);
+        assert_int_equal(job->err.type, API_PROBLEM_DEADLINE_EXCEEDED);
+        assert_int_equal(job->err.status, 504);
+    }
     assert_non_null(srv_job_phase(job));
     assert_string_equal(srv_job_phase(job), "cbvi");
     assert_string_equal(srv_phase_words(srv_job_phase(job)), "cBVI area integral");
