@@ -1015,6 +1015,21 @@ static void sb_add(sbuf_t *b, const char *s, size_t n)
 
 static void sb_str(sbuf_t *b, const char *s) { sb_add(b, s, strlen(s)); }
 
+/* The reply of a finished CSV table: the buffer handed over, or a 500 when
+ * a write ran out of memory. */
+static void reply_csv(srv_jobs_reply_t *out, const char *instance, sbuf_t *b)
+{
+    if (b->oom) {
+        free(b->p);
+        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory while writing the CSV");
+        return;
+    }
+    out->status = 200;
+    out->content_type = "text/csv; charset=utf-8; header=present";
+    out->body = b->p;
+    out->len = b->len;
+}
+
 /* One CSV field (RFC 4180): quoted when it holds a comma, quote or line break. */
 static void csv_field(sbuf_t *b, const char *s)
 {
@@ -1092,15 +1107,7 @@ static void continuation_csv(job_t *j, srv_jobs_reply_t *out, const char *instan
         json_decref(p);
     }
     json_decref(ans);
-    if (b.oom) {
-        free(b.p);
-        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory while writing the CSV");
-        return;
-    }
-    out->status = 200;
-    out->content_type = "text/csv; charset=utf-8; header=present";
-    out->body = b.p;
-    out->len = b.len;
+    reply_csv(out, instance, &b);
 }
 
 /* Under mu. */
@@ -1160,15 +1167,7 @@ static void results_csv(job_t *j, const char *fields, srv_jobs_reply_t *out, con
         sb_str(&b, "\r\n");
     }
     json_decref(fl);
-    if (b.oom) {
-        free(b.p);
-        problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory while writing the CSV");
-        return;
-    }
-    out->status = 200;
-    out->content_type = "text/csv; charset=utf-8; header=present";
-    out->body = b.p;
-    out->len = b.len;
+    reply_csv(out, instance, &b);
 }
 
 /* Under mu. */
