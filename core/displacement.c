@@ -108,29 +108,25 @@ typedef struct {
     int with_da;
     const gd_budget_t *budget;
     long conn_evals;
-    gd_error_t *err;
-    gd_status_t status;          /* first failure seen inside the RHS */
+    gd_ode_guard_t guard;        /* the first failure seen inside the RHS */
 } rhs_data_t;
 
 static int reconstruction_rhs(double s, const double *y, double *yd, void *user)
 {
     rhs_data_t *d = user;
     /* Once the connection failed (e.g. the gait left a grid frame's region)
-     * every later call fails too: stop at once rather than let CVODE retry
-     * ever smaller steps against the edge (~10^5 evaluations). */
-    if (d->status != GD_OK)
-        return -1;
-    if ((d->status = gd_budget_check(d->budget, "exact integration", d->err)) != GD_OK)
+     * every later call fails too: the guard stops at once rather than let
+     * CVODE retry ever smaller steps against the edge (~10^5 evaluations). */
+    if (gd_ode_guard_enter(&d->guard, d->budget, "exact integration") != 0)
         return -1;
     double ph[3][2];
     gd_gait_eval(d->gait, d->seg, s, 1, ph);
     gd_conn_t c;
-    gd_status_t st = gd_connection_eval(d->model, d->frame, ph[0], d->with_da ? 1 : 0, &c, d->err);
+    gd_status_t st = gd_connection_eval(d->model, d->frame, ph[0], d->with_da ? 1 : 0, &c,
+                                        d->guard.err);
     d->conn_evals++;
-    if (st != GD_OK) {
-        d->status = st;
-        return -1;
-    }
+    if (st != GD_OK)
+        return gd_ode_guard_fail(&d->guard, st);
     double xi[3];
     for (int r = 0; r < 3; r++)
         xi[r] = c.A[GD_D0][r][0] * ph[1][0] + c.A[GD_D0][r][1] * ph[1][1];
@@ -153,14 +149,7 @@ static int reconstruction_rhs(double s, const double *y, double *yd, void *user)
         yd[4] = ct * qth * xi[0] + st_ * xa[0] - st_ * qth * xi[1] + ct * xa[1];
         yd[5] = xa[2];
     }
-    for (int i = 0; i < (d->with_da ? 6 : 3); i++)
-        if (!isfinite(yd[i])) {
-            d->status = gd_error_set(d->err, GD_ESINGULAR, NULL,
-                                     "body velocity is not finite at phi = (%.6g, %.6g)",
-                                     ph[0][0], ph[0][1]);
-            return -1;
-        }
-    return 0;
+    return gd_ode_guard_finite(&d->guard, yd, d->with_da ? 6 : 3, "body velocity", ph[0]);
 }
 
 /* CVODE's safety factor in the fixed-point convergence test (default 0.1).
@@ -173,13 +162,6 @@ static int reconstruction_rhs(double s, const double *y, double *yd, void *user)
  * more) and the fixed-point iteration limit (2 ... 5: no change) are
  * left as they are. */
 #define NONLIN_CONV_COEF 0.3
-
-/* A failure of the integrator: the right-hand side's own (the connection,
- * the budget) when it had one, else the integrator's. */
-static gd_status_t ode_failure(const rhs_data_t *d, gd_status_t st)
-{
-    return d->status != GD_OK ? d->status : st;
-}
 
 /* The poses at the sample times ts[*next ..] that fall in the segment
  * [s0, s1] (`last`: the final one, which owns s1 too), read from the dense
@@ -204,7 +186,7 @@ static gd_status_t sample_segment(gd_ode_t *ode, const rhs_data_t *d, double s0,
             return st;
         if (tcur < tn) {
             if ((st = gd_ode_step(ode, s1, &t, NULL, err)) != GD_OK)
-                return ode_failure(d, st);
+                return gd_ode_guard_resolve(&d->guard, st);
             continue;
         }
         if ((st = gd_ode_dense(ode, tn, y, err)) != GD_OK)
@@ -228,7 +210,8 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
     gd_disp_tol_t tol;
     gd_disp_tol_effective(tol_in, &tol);
     int n = with_da ? 6 : 3;
-    rhs_data_t d = {model, frame, gait, 0, with_da, budget, 0, err, GD_OK};
+    rhs_data_t d = {model, frame, gait, 0, with_da, budget, 0, {0}};
+    gd_ode_guard_init(&d.guard, err);
     size_t next = 0;
 
     /* Every restart adds its own local error, so a gait of many segments
@@ -273,10 +256,10 @@ static gd_status_t integrate(const gd_model_t *model, const gd_frame_t *frame,
             (st = gd_ode_set_stop_time(ode, s1, err)) != GD_OK ||
             (st = sample_segment(ode, &d, s0, s1, last, ts, nts, &next, ys, err)) != GD_OK)
             goto done;
-        if ((st = gd_ode_advance(ode, s1, &t, NULL, err)) != GD_OK) {
-            st = ode_failure(&d, st);
+        /* a failure of the right-hand side (the connection, the budget) is
+         * reported as itself, not as the integrator's */
+        if ((st = gd_ode_guard_resolve(&d.guard, gd_ode_advance(ode, s1, &t, NULL, err))) != GD_OK)
             goto done;
-        }
     }
     gd_budget_progress(budget, 1.0, "exact");
     for (; next < nts; next++)

@@ -2,6 +2,7 @@
  * (see ode.h).  Everything that differs between SUNDIALS 6 and 7 -- the
  * context's communicator argument and the error handler, per integrator in
  * 6 and per context in 7 -- is in the guarded block below. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -354,4 +355,43 @@ int gd_ode_last_flag(const gd_ode_t *o)
 const char *gd_ode_last_message(const gd_ode_t *o)
 {
     return o->message;
+}
+
+/* ---- the callbacks' failure recorder ---- */
+
+void gd_ode_guard_init(gd_ode_guard_t *g, gd_error_t *err)
+{
+    g->err = err;
+    g->status = GD_OK;
+}
+
+int gd_ode_guard_fail(gd_ode_guard_t *g, gd_status_t st)
+{
+    if (g->status == GD_OK)
+        g->status = st;
+    return -1;
+}
+
+int gd_ode_guard_enter(gd_ode_guard_t *g, const gd_budget_t *budget, const char *what)
+{
+    if (g->status != GD_OK)
+        return -1;
+    gd_status_t st = gd_budget_check(budget, what, g->err);
+    return st == GD_OK ? 0 : gd_ode_guard_fail(g, st);
+}
+
+int gd_ode_guard_finite(gd_ode_guard_t *g, const double *v, int n, const char *what,
+                        const double phi[2])
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return gd_ode_guard_fail(g, gd_error_set(g->err, GD_ESINGULAR, NULL,
+                                                     "%s is not finite at phi = (%.6g, %.6g)",
+                                                     what, phi[0], phi[1]));
+    return 0;
+}
+
+gd_status_t gd_ode_guard_resolve(const gd_ode_guard_t *g, gd_status_t st)
+{
+    return st != GD_OK && g->status != GD_OK ? g->status : st;
 }

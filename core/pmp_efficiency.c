@@ -155,8 +155,7 @@ gd_status_t gd_pmpe_hamiltonian_at(const gd_model_t *model, const double z[GD_PM
 typedef struct {
     const gd_model_t *model;
     double rho, goal;
-    int failed;
-    gd_error_t err;
+    gd_ode_guard_t guard;   /* the first failure of the extremal's terms */
 } rhs_ctx_t;
 
 static int rhs(double t, const double *z, double *zdot, void *user)
@@ -164,14 +163,9 @@ static int rhs(double t, const double *z, double *zdot, void *user)
     (void)t;
     rhs_ctx_t *c = user;
     gd_pmpe_local_t l;
-    gd_error_t e;
-    gd_error_init(&e);
-    if (gd_pmpe_local(c->model, z, c->rho, c->goal, &l, &e) != GD_OK) {
-        if (!c->failed)
-            c->err = e;
-        c->failed = 1;
-        return -1;
-    }
+    gd_status_t st = gd_pmpe_local(c->model, z, c->rho, c->goal, &l, c->guard.err);
+    if (st != GD_OK)
+        return gd_ode_guard_fail(&c->guard, st);
     memcpy(zdot, l.zdot, sizeof l.zdot);
     return 0;
 }
@@ -206,7 +200,7 @@ static gd_status_t integrate(const gd_model_t *model, const gd_pmpe_unknowns_t *
 {
     memset(out, 0, sizeof *out);
     rhs_ctx_t c = {.model = model, .rho = q->rho, .goal = goal};
-    gd_error_init(&c.err);
+    gd_ode_guard_init(&c.guard, err);
     double z0[GD_PMPE_NZ];
     start_state(q, z0);
     gd_pmpe_local_t l0;
@@ -263,10 +257,7 @@ static gd_status_t integrate(const gd_model_t *model, const gd_pmpe_unknowns_t *
         if (ev == GD_ODE_STOP_TIME || t >= target)
             break;
     }
-    if (c.failed && st != GD_OK) {
-        *err = c.err;
-        st = c.err.status != GD_OK ? c.err.status : st;
-    }
+    st = gd_ode_guard_resolve(&c.guard, st);
     const double *z = gd_ode_state(o);
     memcpy(out->z_f, z, sizeof out->z_f);
     out->t_f = t;

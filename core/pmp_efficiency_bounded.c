@@ -73,8 +73,7 @@ typedef struct {
     double rho, goal, bound, side, k;
     int jj;                /* index of the bounded joint (0, 1) */
     int mode;
-    int failed;
-    gd_error_t err;
+    gd_ode_guard_t guard;  /* the first failure of the terms in brhs, broots */
 } bctx_t;
 
 typedef struct {
@@ -157,14 +156,9 @@ static int brhs(double t, const double *z, double *zdot, void *user)
     (void)t;
     bctx_t *c = user;
     bterms_t o;
-    gd_error_t e;
-    gd_error_init(&e);
-    if (terms(c, z, c->mode == MODE_BOUND, &o, &e) != GD_OK) {
-        if (!c->failed)
-            c->err = e;
-        c->failed = 1;
-        return -1;
-    }
+    gd_status_t st = terms(c, z, c->mode == MODE_BOUND, &o, c->guard.err);
+    if (st != GD_OK)
+        return gd_ode_guard_fail(&c->guard, st);
     memcpy(zdot, o.zdot, sizeof o.zdot);
     return 0;
 }
@@ -177,14 +171,9 @@ static int broots(double t, const double *z, double *g, void *user)
     (void)t;
     bctx_t *c = user;
     bterms_t o;
-    gd_error_t e;
-    gd_error_init(&e);
-    if (terms(c, z, c->mode == MODE_BOUND, &o, &e) != GD_OK) {
-        if (!c->failed)
-            c->err = e;
-        c->failed = 1;
-        return -1;
-    }
+    gd_status_t st = terms(c, z, c->mode == MODE_BOUND, &o, c->guard.err);
+    if (st != GD_OK)
+        return gd_ode_guard_fail(&c->guard, st);
     g[0] = z[Z_PHI1] + z[Z_PHI2];
     if (c->mode == MODE_BOUND) {
         int other = 1 - c->jj;
@@ -235,7 +224,7 @@ static gd_status_t bquarter(const gd_model_t *model, const double x[NU], double 
     memset(q, 0, sizeof *q);
     bctx_t c = {.model = model, .rho = x[3], .goal = goal, .bound = bound, .side = side,
                 .k = corner ? 0 : x[4], .jj = jj, .mode = corner ? MODE_BOUND : MODE_BEFORE};
-    gd_error_init(&c.err);
+    gd_ode_guard_init(&c.guard, err);
     double z[GD_PMPE_NZ] = {x[0], x[0], 0, x[1], -x[1], x[2], 0, 0};
     if (corner) {
         z[Z_PHI1] = z[Z_PHI2] = side * bound;
@@ -298,10 +287,7 @@ static gd_status_t bquarter(const gd_model_t *model, const double x[NU], double 
             q->reached = 1;
         break;
     }
-    if (c.failed && st != GD_OK) {
-        *err = c.err;
-        st = c.err.status != GD_OK ? c.err.status : st;
-    }
+    st = gd_ode_guard_resolve(&c.guard, st);
     memcpy(q->z_f, gd_ode_state(o), sizeof q->z_f);
     q->t_f = t;
     gd_ode_free(o);

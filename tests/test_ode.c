@@ -2,10 +2,13 @@
  * solutions -- y' = -y (y = e^-t) and the harmonic oscillator
  * y1' = y2, y2' = -y1 from (1, 0) (y1 = cos t, zeros at pi/2 + k pi) --
  * and its rules: one step limit across restarts, root functions with
- * directions, dense output, counters summed over restarts, and a failing
- * right-hand side reported as a status with CVODE's own message. */
+ * directions, dense output, counters summed over restarts, a failing
+ * right-hand side reported as a status with CVODE's own message, and the
+ * callbacks' failure recorder (gd_ode_guard_t) handing the right-hand
+ * side's own status and message past CVODE. */
 #include <math.h>
 #include <setjmp.h>
+#include <stdatomic.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -47,6 +50,29 @@ static int failing(double t, const double *y, double *yd, void *user)
     (void)yd;
     (void)user;
     return -1;
+}
+
+/* y' = -y through a guard: the budget is checked at every call, and from
+ * t = nan_after on the value is NaN (as a connection outside its domain
+ * would give), at phi = (t, 2t). */
+typedef struct {
+    gd_ode_guard_t guard;
+    const gd_budget_t *budget;
+    double nan_after;
+    long calls, calls_after_failure;
+} guarded_t;
+
+static int guarded_decay(double t, const double *y, double *yd, void *user)
+{
+    guarded_t *g = user;
+    g->calls++;
+    if (g->guard.status != GD_OK)
+        g->calls_after_failure++;
+    if (gd_ode_guard_enter(&g->guard, g->budget, "guarded decay") != 0)
+        return -1;
+    yd[0] = t >= g->nan_after ? NAN : -y[0];
+    const double phi[2] = {t, 2 * t};
+    return gd_ode_guard_finite(&g->guard, yd, 1, "decay rate", phi);
 }
 
 /* Solver for f from y0 at t = 0 with (rtol, atol) = (1e-10, 1e-12). */
@@ -179,6 +205,67 @@ static void test_failing_rhs_is_a_status(void **state)
     gd_ode_free(o);
 }
 
+/* The right-hand side's own failure is the answer, not CVODE's "the
+ * right-hand side failed": its status, its message naming phi. */
+static void test_guard_reports_the_rhs_failure(void **state)
+{
+    (void)state;
+    gd_error_t e;
+    gd_error_init(&e);
+    guarded_t g = {.nan_after = 0.5};
+    gd_ode_guard_init(&g.guard, &e);
+    gd_ode_t *o = NULL;
+    const double y0 = 1;
+    assert_int_equal(gd_ode_new(&o, 1, guarded_decay, &g, &e), GD_OK);
+    assert_int_equal(gd_ode_start(o, 0.0, &y0, &e), GD_OK);
+    assert_int_equal(gd_ode_set_tolerances(o, 1e-10, 1e-12, &e), GD_OK);
+    double t = 0;
+    gd_status_t st = gd_ode_advance(o, 1.0, &t, NULL, &e);
+    assert_int_equal(st, GD_ENOCONV); /* the integrator's own view */
+    assert_int_equal(gd_ode_guard_resolve(&g.guard, st), GD_ESINGULAR);
+    assert_int_equal(e.status, GD_ESINGULAR);
+    assert_non_null(strstr(e.text, "decay rate is not finite at phi = ("));
+    /* the first failure's message stays (CVODE's came later) */
+    assert_null(strstr(e.text, "CVODE"));
+    /* a success is a success, whatever was recorded */
+    assert_int_equal(gd_ode_guard_resolve(&g.guard, GD_OK), GD_OK);
+    /* the first status wins */
+    assert_int_equal(gd_ode_guard_fail(&g.guard, GD_ENOMEM), -1);
+    assert_int_equal(g.guard.status, GD_ESINGULAR);
+    gd_ode_free(o);
+}
+
+/* A spent budget inside the right-hand side: the cancellation, named. */
+static void test_guard_checks_the_budget(void **state)
+{
+    (void)state;
+    atomic_int cancel = 1;
+    gd_budget_t b = gd_budget_deadline(0);
+    b.cancel = &cancel;
+    gd_error_t e;
+    gd_error_init(&e);
+    guarded_t g = {.budget = &b, .nan_after = INFINITY};
+    gd_ode_guard_init(&g.guard, &e);
+    gd_ode_t *o = NULL;
+    const double y0 = 1;
+    assert_int_equal(gd_ode_new(&o, 1, guarded_decay, &g, &e), GD_OK);
+    assert_int_equal(gd_ode_start(o, 0.0, &y0, &e), GD_OK);
+    assert_int_equal(gd_ode_set_tolerances(o, 1e-10, 1e-12, &e), GD_OK);
+    double t = 0;
+    gd_status_t st = gd_ode_advance(o, 1.0, &t, NULL, &e);
+    assert_int_equal(gd_ode_guard_resolve(&g.guard, st), GD_ECANCELLED);
+    assert_string_equal(e.text, "guarded decay: cancelled");
+    /* CVODE stops at the first -1: the guard is consulted once per call */
+    assert_int_equal(g.calls, 1);
+    assert_int_equal(g.calls_after_failure, 0);
+    /* once failed, a later call stops at once without looking further */
+    cancel = 0;
+    double yd = 0;
+    assert_int_equal(guarded_decay(0.0, &y0, &yd, &g), -1);
+    assert_true(yd == 0);
+    gd_ode_free(o);
+}
+
 static void test_bad_arguments(void **state)
 {
     (void)state;
@@ -207,6 +294,8 @@ int main(void)
         cmocka_unit_test(test_roots_with_direction),
         cmocka_unit_test(test_stop_time),
         cmocka_unit_test(test_failing_rhs_is_a_status),
+        cmocka_unit_test(test_guard_reports_the_rhs_failure),
+        cmocka_unit_test(test_guard_checks_the_budget),
         cmocka_unit_test(test_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

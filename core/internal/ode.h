@@ -14,10 +14,17 @@
  * GD_ELIMIT ("step limit").  gd_ode_advance hands CVODE exactly the steps
  * left, gd_ode_step refuses to start a step when none is left.
  *
+ * A callback cannot return a gd_error_t through CVODE, only "failed" (-1):
+ * a gd_ode_guard_t (below) carries the callback's own status and message
+ * past CVODE, so the caller reports the root cause ("the connection is
+ * outside the grid", "deadline exceeded"), not CVODE's consequence of it
+ * ("the right-hand side failed").
+ *
  * Not thread-safe: one gd_ode_t per computation. */
 #ifndef GD_ODE_H
 #define GD_ODE_H
 
+#include "budget.h"
 #include "gd_error.h"
 
 /* Right-hand side y' = f(t, y) and root functions g(t, y) (nroot values),
@@ -89,5 +96,34 @@ long gd_ode_num_rhs_evals(const gd_ode_t *o);
  * reported ("" when none), for diagnoses that quote the integrator. */
 int gd_ode_last_flag(const gd_ode_t *o);
 const char *gd_ode_last_message(const gd_ode_t *o);
+
+/* The failure recorder of the callbacks (right-hand side, root functions)
+ * of one integration, kept in their user data.  The first failure wins:
+ * its message goes to err (the caller's, first failure wins there too;
+ * may be NULL) and its status is kept, and every recording helper returns
+ * -1, CVODE's "unrecoverable", for the callback to return.  After
+ * gd_ode_step / gd_ode_advance, gd_ode_guard_resolve prefers the recorded
+ * status over the integrator's. */
+typedef struct {
+    gd_error_t *err;      /* where the first failure's message goes */
+    gd_status_t status;   /* the first failure's status; GD_OK while none */
+} gd_ode_guard_t;
+
+void gd_ode_guard_init(gd_ode_guard_t *g, gd_error_t *err);
+/* Record st (!= GD_OK), whose message the failing call already put in
+ * g->err; returns -1. */
+int gd_ode_guard_fail(gd_ode_guard_t *g, gd_status_t st);
+/* At a callback's start: -1 when a failure is recorded already (every
+ * later call would fail the same way: stop at once rather than let CVODE
+ * retry ever smaller steps) or the budget is spent (recorded, the message
+ * naming `what`); else 0. */
+int gd_ode_guard_enter(gd_ode_guard_t *g, const gd_budget_t *budget, const char *what);
+/* 0 when v[0 .. n) are all finite; else records GD_ESINGULAR "<what> is
+ * not finite at phi = (phi1, phi2)" and returns -1. */
+int gd_ode_guard_finite(gd_ode_guard_t *g, const double *v, int n, const char *what,
+                        const double phi[2]);
+/* The status of a call that ran the callbacks: st itself when it succeeded
+ * or no callback failed, else the callback's recorded status. */
+gd_status_t gd_ode_guard_resolve(const gd_ode_guard_t *g, gd_status_t st);
 
 #endif
