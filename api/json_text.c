@@ -32,6 +32,54 @@ static size_t put_exponent(char *o, int e)
     return n;
 }
 
+/* The eight decimal digits of v < 10^8 (leading zeros included) as eight
+ * ASCII bytes, the first digit in the lowest byte (the first in memory on a
+ * little-endian machine): v = 10^4 hi + lo split once, then every lane
+ * divided by 100 and by 10 at once with multiply-shift steps exact below
+ * 10^4 and 10^2 (SWAR).  Unlike a loop of q /= 100 there is no chain of
+ * eight dependent 64-bit multiplications, and the digits are stored as
+ * one word instead of read back from a byte buffer of two-byte stores (a
+ * load spanning several stores stalls store-to-load forwarding). */
+static inline uint64_t digits8(uint32_t v)
+{
+    uint64_t hi = v / 10000, lo = v % 10000;
+    uint64_t merged = hi | (lo << 32);
+    uint64_t top = ((merged * 10486u) >> 20) & ((0x7Full << 32) | 0x7Full);
+    uint64_t bot = merged - 100u * top;
+    uint64_t hundreds = (bot << 16) + top;
+    uint64_t tens = ((hundreds * 103u) >> 10) & ((0xFull << 48) | (0xFull << 32) | (0xFull << 16) | 0xFull);
+    tens += (hundreds - 10u * tens) << 8;
+    return tens + 0x3030303030303030ull;
+}
+
+static inline void store8(char *o, uint64_t w)
+{
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    w = __builtin_bswap64(w); /* the first digit at the lowest address */
+#endif
+    memcpy(o, &w, 8);
+}
+
+/* The nd = decimalLength17(m) digits of m at o..o+nd-1; bytes up to o+7 may
+ * be written beyond them (callers write what follows afterwards). */
+static inline __attribute__((always_inline)) void put_digits(char *o, uint64_t m, int nd)
+{
+    if (nd <= 8) {
+        store8(o, digits8((uint32_t)m) >> (8 * (8 - nd)));
+        return;
+    }
+    uint64_t hi = m / 100000000u;
+    uint32_t lo = (uint32_t)(m - 100000000u * hi);
+    if (nd == 17) {
+        uint32_t h1 = (uint32_t)(hi / 100000000u);
+        o[0] = (char)('0' + h1);
+        store8(o + 1, digits8((uint32_t)(hi - 100000000u * h1)));
+    } else {
+        store8(o, digits8((uint32_t)hi) >> (8 * (16 - nd)));
+    }
+    store8(o + nd - 8, digits8(lo));
+}
+
 size_t api_format_double(double x, char *out)
 {
     if (!isfinite(x)) {
@@ -63,30 +111,22 @@ size_t api_format_double(double x, char *out)
     } else {
         v = d2d(ieee_mantissa, ieee_exponent);
     }
-    int nd = (int)decimalLength17(v.mantissa);
-    char dig[18];
-    uint64_t q = v.mantissa;
-    int i = nd;
-    for (; q >= 100; q /= 100) {
-        /* two digits at a time, from Ryu's table of "00".."99" */
-        i -= 2;
-        memcpy(dig + i, DIGIT_TABLE + 2 * (q % 100), 2);
-    }
-    if (q >= 10) {
-        i -= 2;
-        memcpy(dig + i, DIGIT_TABLE + 2 * q, 2);
-    } else {
-        dig[--i] = (char)('0' + q);
-    }
-    const char *rest = dig + 1; /* the digits after the first */
-    size_t nrest = (size_t)(nd - 1);
-    int exp10 = v.exponent + nd - 1;
+    /* The digits go straight to their place in out (at most sign, "0.000"
+     * and 17 digits, so put_digits' spare bytes stay inside the
+     * API_DOUBLE_TEXT_MAX + 1 the caller provides); where a '.' follows
+     * the first exp10 + 1 digits they are written one byte to the right
+     * and those digits moved back over the gap. */
+    const int nd = (int)decimalLength17(v.mantissa);
+    const int exp10 = v.exponent + nd - 1;
     if (exp10 < FIXED_EXP_MIN || exp10 > FIXED_EXP_MAX) {
-        *o++ = dig[0];
-        if (nrest) {
-            *o++ = '.';
-            memcpy(o, rest, nrest);
-            o += nrest;
+        /* D.DDDeX, or DeX for one digit */
+        put_digits(o + 1, v.mantissa, nd);
+        o[0] = o[1];
+        if (nd > 1) {
+            o[1] = '.';
+            o += nd + 1;
+        } else {
+            o += 1;
         }
         *o++ = 'e';
         o += put_exponent(o, exp10);
@@ -94,23 +134,20 @@ size_t api_format_double(double x, char *out)
         /* 0.000DDD: at most three zeros after the point */
         memcpy(o, "0.000", 5);
         o += 1 - exp10;
-        *o++ = dig[0];
-        memcpy(o, rest, nrest);
-        o += nrest;
-    } else if ((size_t)exp10 < nrest) {
+        put_digits(o, v.mantissa, nd);
+        o += nd;
+    } else if (exp10 < nd - 1) {
         /* D DDD . DDD */
-        *o++ = dig[0];
-        memcpy(o, rest, (size_t)exp10);
-        o += exp10;
-        *o++ = '.';
-        memcpy(o, rest + exp10, nrest - (size_t)exp10);
-        o += nrest - (size_t)exp10;
+        put_digits(o + 1, v.mantissa, nd);
+        for (int i = 0; i <= exp10; i++)
+            o[i] = o[i + 1];
+        o[exp10 + 1] = '.';
+        o += nd + 1;
     } else {
         /* all digits before the point, zeros to fill, ".0" */
-        *o++ = dig[0];
-        memcpy(o, rest, nrest);
-        o += nrest;
-        for (size_t z = nrest; z < (size_t)exp10; z++)
+        put_digits(o, v.mantissa, nd);
+        o += nd;
+        for (int z = nd - 1; z < exp10; z++)
             *o++ = '0';
         *o++ = '.';
         *o++ = '0';

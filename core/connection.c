@@ -31,17 +31,19 @@ static double moment_scale(const gd_model_t *m)
     return ldexp(1.0, -ilogb(lmax));
 }
 
-static int factor_scaled(const double m[3][3], double s, gd_lu3_t *lu)
+static inline int factor_scaled(const double m[3][3], double s, gd_lu3_t *lu)
 {
     double ms[3][3];
+    #pragma GCC unroll 3
     for (int i = 0; i < 3; i++)
+        #pragma GCC unroll 3
         for (int j = 0; j < 3; j++)
             ms[i][j] = m[i][j] * (i == 2 ? s : 1) * (j == 2 ? s : 1);
     return gd_lu3_factor(ms, lu);
 }
 
 /* M x = b through the factors of S M S: x = S (S M S)^-1 S b. */
-static void solve_scaled(const gd_lu3_t *lu, double s, const double b[3], double x[3])
+static inline void solve_scaled(const gd_lu3_t *lu, double s, const double b[3], double x[3])
 {
     double bs[3] = {b[0], b[1], b[2] * s};
     gd_lu3_solve(lu, bs, x);
@@ -49,7 +51,7 @@ static void solve_scaled(const gd_lu3_t *lu, double s, const double b[3], double
 }
 
 /* Two solves of solve_scaled at once (gd_lu3_solve2). */
-static void solve_scaled2(const gd_lu3_t *lu, double s, const double b0[3], const double b1[3],
+static inline void solve_scaled2(const gd_lu3_t *lu, double s, const double b0[3], const double b1[3],
                           double x0[3], double x1[3])
 {
     double c0[3] = {b0[0], b0[1], b0[2] * s}, c1[3] = {b1[0], b1[1], b1[2] * s};
@@ -125,6 +127,7 @@ void gd_connection_outer_jet(const gd_model_t *m, const double k[3][3], int link
     double lr = m->links[0], lm = m->links[1], lf = m->links[2];
     double c = cos(angle), s = sin(angle);
     out->order = order;
+    out->scale = moment_scale(m);
     if (link == GD_LINK_REAR) {
         const double adr[3][3] = {{c, -s, lm / 2 * s}, {s, c, -(lr / 2 + lm / 2 * c)}, {0, 0, 1}};
         const double dadr[3][3] = {{-s, -c, lm / 2 * c}, {c, -s, lm / 2 * s}, {0, 0, 0}};
@@ -140,13 +143,10 @@ void gd_connection_outer_jet(const gd_model_t *m, const double k[3][3], int link
     }
 }
 
-/* curl_only (order 1): only the partials DA needs at order 0, dA2/dphi1
- * and dA1/dphi2; each (partial, column) is its own solve, so skipping the
- * other two changes no bit of these. */
 static gd_status_t middle_from_outer(const gd_model_t *m, const double k[3][3],
                                      const gd_outer_jet_t *rear, const gd_outer_jet_t *front,
-                                     const double phi[2], int order, int curl_only,
-                                     double a[GD_NDERIV][3][2], gd_error_t *err)
+                                     const double phi[2], int order, double a[GD_NDERIV][3][2],
+                                     gd_error_t *err)
 {
     static const int binom[4][4] = {{1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}};
     const double (*mr)[3][3] = rear->m, (*mf)[3][3] = front->m;
@@ -156,7 +156,7 @@ static gd_status_t middle_from_outer(const gd_model_t *m, const double k[3][3],
         for (int j = 0; j < 3; j++)
             m0[i][j] = mr[0][i][j] + mf[0][i][j] + (i == j ? k[1][i] : 0);
     gd_lu3_t lu;
-    double sc = moment_scale(m);
+    double sc = rear->scale;
     if (!factor_scaled(m0, sc, &lu))
         return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
                             phi[0], phi[1]);
@@ -169,8 +169,6 @@ static gd_status_t middle_from_outer(const gd_model_t *m, const double k[3][3],
         for (int p = n * (n + 1) / 2; p < (n + 1) * (n + 2) / 2; p++) {
             int a1 = gd_jet_pow1[p], a2 = gd_jet_pow2[p];
             for (int c = 0; c < 2; c++) {
-                if (curl_only && p > 0 && c != a1)
-                    continue;
                 for (int i = 0; i < 3; i++) {
                     /* d^a of column c of B: b_r depends on phi1 only, b_f on phi2 only */
                     double v = 0;
@@ -213,15 +211,66 @@ gd_status_t gd_connection_middle_from_outer(const gd_model_t *m, const double k[
                                             int order, double a[GD_NDERIV][3][2],
                                             gd_error_t *err)
 {
-    return middle_from_outer(m, k, rear, front, phi, order, 0, a, err);
+    return middle_from_outer(m, k, rear, front, phi, order, a, err);
 }
 
+/* middle_from_outer at order 1 for the two partials DA needs at order 0,
+ * written out: degree 0 solves the two columns of -B for A, degree 1 the
+ * right-hand sides -(M_r' A_2) and -(M_f' A_1) for dA2/dphi1 and dA1/dphi2,
+ * with the loops' operations in their order (their binomials are 1 and
+ * multiply exactly; the sums start from 0 as there, which keeps the sign
+ * of a zero), so the bits are those of middle_from_outer.  Each (partial,
+ * column) is its own solve, so skipping the other two changes none of
+ * these.  A height grid runs this at every node, where the general loops'
+ * index arithmetic cost more than the solves. */
 gd_status_t gd_connection_middle_curl(const gd_model_t *m, const double k[3][3],
                                       const gd_outer_jet_t *rear, const gd_outer_jet_t *front,
                                       const double phi[2], double a[GD_NDERIV][3][2],
                                       gd_error_t *err)
 {
-    return middle_from_outer(m, k, rear, front, phi, 1, 1, a, err);
+    const double (*mr0)[3] = rear->m[0], (*mf0)[3] = front->m[0];
+    double m0[3][3];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++)
+        #pragma GCC unroll 3
+        for (int j = 0; j < 3; j++)
+            m0[i][j] = mr0[i][j] + mf0[i][j] + (i == j ? k[1][i] : 0);
+    gd_lu3_t lu;
+    const double sc = rear->scale;
+    if (!factor_scaled(m0, sc, &lu))
+        return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
+                            phi[0], phi[1]);
+    double r0[3], r1[3], x0[3], x1[3];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        r0[i] = -rear->b[0][i];
+        r1[i] = -front->b[0][i];
+    }
+    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        a[GD_D0][i][0] = x0[i];
+        a[GD_D0][i][1] = x1[i];
+    }
+    const double (*mr1)[3] = rear->m[1], (*mf1)[3] = front->m[1];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        double v = 0, w = 0;
+        #pragma GCC unroll 3
+        for (int j = 0; j < 3; j++) {
+            v += mr1[i][j] * x1[j];
+            w += mf1[i][j] * x0[j];
+        }
+        r0[i] = -v;
+        r1[i] = -w;
+    }
+    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        a[GD_D1][i][1] = x0[i];
+        a[GD_D2][i][0] = x1[i];
+    }
+    return GD_OK;
 }
 
 /* The outer links' parts at phi1 and phi2, then the solve: the same

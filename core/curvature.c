@@ -133,6 +133,7 @@ static gd_status_t curvature_value(const gd_model_t *model, const gd_frame_t *fr
     double br[3] = {A[1][0] * A[2][1] + -1.0 * (A[2][0] * A[1][1]),
                     A[2][0] * A[0][1] + -1.0 * (A[0][0] * A[2][1]), 0};
     double da[3], H[3];
+    #pragma GCC unroll 3
     for (int r = 0; r < 3; r++) {
         /* row-wise curl: dA2/dphi1 - dA1/dphi2 */
         double curl = conn->A[1][r][1] + -1.0 * conn->A[2][r][0];
@@ -155,6 +156,7 @@ static gd_status_t curvature_value(const gd_model_t *model, const gd_frame_t *fr
         H[2] = da[2];
     }
     memset(out, 0, sizeof *out);
+    #pragma GCC unroll 3
     for (int r = 0; r < 3; r++) {
         out->H[r] = H[r];
         if (!isfinite(out->H[r]))

@@ -75,15 +75,18 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
     double k[3][3];
     gd_model_tensors(model, k);
     gd_outer_jet_t *rear = malloc(nx * sizeof *rear), *front = malloc(ny * sizeof *front);
-    if (!rear || !front) {
+    double *phi1 = malloc(nx * sizeof *phi1);
+    if (!rear || !front || !phi1) {
         free(rear);
         free(front);
+        free(phi1);
         gd_height_grid_free(out);
         return gd_error_set(err, GD_ENOMEM, "grid", "out of memory for a %zu x %zu grid", nx, ny);
     }
-    for (size_t i = 0; i < nx; i++)
-        gd_connection_outer_jet(model, k, GD_LINK_REAR, gd_axis_node(&axis[0], (int)i), 1,
-                                &rear[i]);
+    for (size_t i = 0; i < nx; i++) {
+        phi1[i] = gd_axis_node(&axis[0], (int)i);
+        gd_connection_outer_jet(model, k, GD_LINK_REAR, phi1[i], 1, &rear[i]);
+    }
     for (size_t j = 0; j < ny; j++)
         gd_connection_outer_jet(model, k, GD_LINK_FRONT, gd_axis_node(&axis[1], (int)j), 1,
                                 &front[j]);
@@ -93,7 +96,7 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
         gd_budget_progress(budget, (double)j / (double)ny, "grid");
         double phi[2] = {0, gd_axis_node(&axis[1], (int)j)};
         for (size_t i = 0; i < nx; i++) {
-            phi[0] = gd_axis_node(&axis[0], (int)i);
+            phi[0] = phi1[i];
             gd_conn_t conn;
             conn.order = 1;
             gd_curv_t cv;
@@ -117,6 +120,7 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
     }
     free(rear);
     free(front);
+    free(phi1);
     if (st != GD_OK)
         gd_height_grid_free(out);
     else

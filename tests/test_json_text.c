@@ -144,6 +144,72 @@ static void test_edge_cases(void **state)
     assert_string_equal(out, "null");
 }
 
+/* The header's layout rule written out on strings: D the shortest digits,
+ * e the decimal exponent of the first. */
+static void expected_layout(const char *D, int e, int negative, char *out)
+{
+    int nd = (int)strlen(D);
+    char *o = out;
+    if (negative)
+        *o++ = '-';
+    if (e < -4 || e > 16)
+        o += sprintf(o, "%c%s%s" "e%d", D[0], nd > 1 ? "." : "", D + 1, e);
+    else if (e < 0)
+        o += sprintf(o, "0.%.*s%s", -e - 1, "0000", D);
+    else if (e < nd - 1)
+        o += sprintf(o, "%.*s.%s", e + 1, D, D + e + 1);
+    else
+        o += sprintf(o, "%s%.*s.0", D, e - nd + 1, "0000000000000000");
+}
+
+/* Every digit count 1..17 at every decimal exponent -7..19, both signs:
+ * the text is the layout rule applied to the digits, and nothing is
+ * written past API_DOUBLE_TEXT_MAX + 1 bytes.  Up to 15 digits any decimal
+ * is the shortest form of the double nearest it; 16 and 17 digits come
+ * from doubles whose shortest form has that many ("%.*e" gives them). */
+static void test_layout_every_digit_count(void **state)
+{
+    (void)state;
+    const char *pattern = "98765432123456789";
+    for (int nd = 1; nd <= 17; nd++)
+        for (int e = -7; e <= 19; e++)
+            for (int neg = 0; neg < 2; neg++) {
+                char D[32], text[64], want[64];
+                double x;
+                if (nd <= 15) {
+                    snprintf(D, sizeof D, "%.*s", nd, pattern);
+                    snprintf(text, sizeof text, "%s%c.%se%d", neg ? "-" : "", D[0], D + 1, e);
+                    x = strtod(text, NULL);
+                } else {
+                    /* a double just above 1.2e(e) (where the spacing of doubles is
+                     * finest within the decade) whose shortest form has nd digits */
+                    x = 1.23456789 * pow(10.0, e);
+                    if (neg)
+                        x = -x;
+                    for (int k = 0; printf_shortest_precision(x) != nd; k++) {
+                        assert_true(k < 1000);
+                        x = nextafter(x, INFINITY);
+                    }
+                    snprintf(text, sizeof text, "%.*e", nd - 1, fabs(x));
+                    int ex = atoi(strchr(text, 'e') + 1);
+                    if (ex != e)
+                        continue;
+                    D[0] = text[0];
+                    memcpy(D + 1, text + 2, (size_t)nd - 1);
+                    D[nd] = '\0';
+                }
+                expected_layout(D, e, neg, want);
+                char out[API_DOUBLE_TEXT_MAX + 1 + 16];
+                memset(out, '#', sizeof out);
+                size_t n = api_format_double(x, out);
+                for (size_t k = API_DOUBLE_TEXT_MAX + 1; k < sizeof out; k++)
+                    assert_int_equal(out[k], '#');
+                if (strcmp(out, want) != 0)
+                    fail_msg("%d digits, exponent %d: \"%s\", want \"%s\"", nd, e, out, want);
+                assert_int_equal(n, strlen(want));
+            }
+}
+
 static void test_random_round_trip(void **state)
 {
     (void)state;
@@ -214,6 +280,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_edge_cases),
+        cmocka_unit_test(test_layout_every_digit_count),
         cmocka_unit_test(test_random_round_trip),
         cmocka_unit_test(test_layout_matches_jansson),
         cmocka_unit_test(test_document_matches_jansson),

@@ -16,6 +16,7 @@ typedef struct {
     int order;
     double m[GD_MAX_ORDER + 1][3][3];   /* d^n/dangle^n of the link's part of M_bb */
     double b[GD_MAX_ORDER + 1][3];      /* d^n/dangle^n of its column of M_bs */
+    double scale;                       /* the model's moment scale of M_bb's LU (connection.c) */
 } gd_outer_jet_t;
 
 /* link GD_LINK_REAR (angle phi1) or GD_LINK_FRONT (angle phi2); k are the
