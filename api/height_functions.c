@@ -458,8 +458,11 @@ static char *run_text(const void *p, const api_ctx_t *ctx, size_t *len, api_erro
         size_t nx = (size_t)grid.axis[0].count, ny = (size_t)grid.axis[1].count, nc = 0;
         for (int c = 0; c < 3; c++)
             nc += grid.H[c] != NULL;
-        /* the grid's text, about 20 bytes a number, plus the rest */
-        api_text_reserve(&t, nc * nx * ny * 20 + 4096);
+        /* room for the grid's and the axes' text at their longest (about 21
+         * bytes a number are used; pages never written are never touched),
+         * so the rows' reserves never move the 2.5 MB already written */
+        api_text_reserve(&t, (nc * nx * ny + nx + ny) * (API_DOUBLE_TEXT_MAX + 1) +
+                                 4 * nc * ny + 4096);
         height_text_t h = {&grid, ctx ? ctx->budget : NULL, err};
         api_text_splice_t sp = {height_at, write_height, &h};
         int ok = api_text_json_splice(&t, ans, &sp, 1);

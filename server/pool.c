@@ -280,13 +280,13 @@ static void run_job(srv_job_t *j)
     api_error_t err;
     api_error_init(&err);
     char *body = NULL;
+    size_t body_len = 0; /* known from the encoder: a 2.5 MB answer is not strlen'd again */
     if (j->ep->run_text) {
-        size_t text_len = 0;
-        body = j->ep->run_text(j->req, &ctx, &text_len, &err);
+        body = j->ep->run_text(j->req, &ctx, &body_len, &err);
     } else {
         json_t *answer = j->ep->run(j->req, &ctx, &err);
         if (answer) {
-            body = api_json_dump(answer, NULL);
+            body = api_json_dump(answer, &body_len);
             json_decref(answer);
             if (!body)
                 api_error_set(&err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
@@ -313,7 +313,7 @@ static void run_job(srv_job_t *j)
     srv_job_state_t st = j->state;
     if (won) {
         j->body = body;
-        j->body_len = body ? strlen(body) : 0;
+        j->body_len = body ? body_len : 0;
         j->err = err;
     }
     pthread_mutex_unlock(&mu);
