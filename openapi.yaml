@@ -2235,4 +2235,4 @@ components:
         points: 16
         compare_zero_level: false
         quarters_integrated: 24
-        version: optimal-gait-6
+        version: optimal-gait-7

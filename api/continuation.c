@@ -21,7 +21,7 @@
 #include "optimal_gait.h"
 #include "validate.h"
 
-#define CONTINUATION_VERSION "continuation-1"
+#define CONTINUATION_VERSION "continuation-2"
 #define DEFAULT_MAX_STEP_DIVISIONS 20  /* max_step default: the range / this */
 
 extern const api_endpoint_t api_optimal_gait_endpoint;

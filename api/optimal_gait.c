@@ -28,7 +28,7 @@
 #include "encode.h"
 #include "validate.h"
 
-#define OPTIMAL_GAIT_VERSION "optimal-gait-6"
+#define OPTIMAL_GAIT_VERSION "optimal-gait-7"
 #define ZERO_LEVEL_GRID 161   /* nodes per axis of the H_x grid for the comparison */
 #define SOLVE_SHARE 0.9       /* of the progress when the zero-level comparison follows */
 #define SEARCH_SHARE 0.9      /* of the solve's progress before the best circle and square */

@@ -66,9 +66,10 @@
 
 #include "curvature.h"
 #include "internal/cbvi_fourier.h"
+#include "internal/fft.h"
 #include "internal/quadrature.h"
 
-typedef double complex cplx;
+typedef gd_cplx cplx;
 
 #define NMIN 32
 #define NMAX GD_CBVI_FOURIER_MAX_N
@@ -77,34 +78,6 @@ typedef double complex cplx;
 int gd_cbvi_fourier_applies(const gd_frame_t *frame)
 {
     return !frame || frame->kind == GD_FRAME_MIDDLE || frame->kind == GD_FRAME_COM_MEAN;
-}
-
-/* ------------------------------------------------------------- FFT */
-
-/* In-place radix-2 FFT of length n (a power of 2), forward sign
- * e^{-2 pi i j k / n}; tw[j] = e^{-2 pi i j / n}, j < n/2. */
-static void fft(cplx *a, int n, const cplx *tw)
-{
-    for (int i = 1, j = 0; i < n; i++) {
-        int bit = n >> 1;
-        for (; j & bit; bit >>= 1)
-            j ^= bit;
-        j ^= bit;
-        if (i < j) {
-            cplx t = a[i];
-            a[i] = a[j];
-            a[j] = t;
-        }
-    }
-    for (int len = 2; len <= n; len <<= 1) {
-        int step = n / len;
-        for (int i = 0; i < n; i += len)
-            for (int k = 0; k < len / 2; k++) {
-                cplx u = a[i + k], v = a[i + k + len / 2] * tw[k * step];
-                a[i + k] = u + v;
-                a[i + k + len / 2] = u - v;
-            }
-    }
 }
 
 /* 2-D transform of the n x n samples f[j * n + i] into coefficients
@@ -119,15 +92,14 @@ static gd_status_t dft2(const cplx *f, int n, cplx *c, gd_error_t *err)
         free(w);
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the cBVI Fourier grid");
     }
-    for (int j = 0; j < n / 2; j++)
-        tw[j] = cos(TWO_PI * j / n) - I * sin(TWO_PI * j / n);
+    gd_fft_twiddles(tw, n);
     memcpy(w, f, (size_t)n * (size_t)n * sizeof *w);
     for (int j = 0; j < n; j++)
-        fft(w + (size_t)j * (size_t)n, n, tw);
+        gd_fft(w + (size_t)j * (size_t)n, n, tw, 1);
     for (int i = 0; i < n; i++) {
         for (int j = 0; j < n; j++)
             row[j] = w[(size_t)j * (size_t)n + (size_t)i];
-        fft(row, n, tw);
+        gd_fft(row, n, tw, 1);
         for (int j = 0; j < n; j++)
             w[(size_t)j * (size_t)n + (size_t)i] = row[j];
     }

@@ -81,18 +81,23 @@ gd_status_t gd_displacement_exact_full(const gd_model_t *model, const gd_frame_t
 
 /* A smooth arc of a loop in its own parameter t in [t0, t1] (t0 < t1; any
  * parametrisation, the reconstruction is rate independent): eval writes
- * phi(t) and dphi/dt. */
+ * phi(t) and dphi/dt.  smooth != 0: phi is analytic on [t0, t1] (a
+ * polynomial, a Chebyshev series), so the arc can be integrated by
+ * spectral quadrature; 0: only piecewise smooth (CVODE). */
 typedef void (*gd_disp_curve_fn)(const void *data, double t, double phi[2], double dphi[2]);
 typedef struct {
     double t0, t1;
     gd_disp_curve_fn eval;
     const void *data;
+    int smooth;
 } gd_disp_arc_t;
 
 /* Exact g at the end of the arcs taken in order (each starting where the
  * last ended; a closed loop when the last ends at the first's start), from
- * the identity, integrated arc by arc with CVODE restarted only at the
- * junctions (core/displacement_arcs.c); tolerances, budget and stats as
+ * the identity, arc by arc: a smooth arc by nested Clenshaw-Curtis
+ * quadrature to the tolerances, any other (or a smooth one that does not
+ * settle) by CVODE restarted only at the junctions
+ * (core/displacement_arcs.c); tolerances, budget and stats as
  * gd_displacement_exact. */
 gd_status_t gd_displacement_exact_arcs(const gd_model_t *model, const gd_frame_t *frame,
                                        const gd_disp_arc_t *arcs, size_t narcs,

@@ -34,7 +34,12 @@
 #define GD_PMP_RTOL_FLOOR       1e-13
 #define GD_PMP_ATOL_FLOOR       1e-15
 #define GD_PMP_TOL_MAX          1e-4
-#define GD_PMP_SCAN_RTOL        1e-7    /* the scan's CVODE rtol (signs only) */
+/* The scan's CVODE rtol (signs only).  Against rtol 1e-11 on the scans of
+ * Purcell's swimmer (24 and 97 starts on [0.1, 3.5]; b = 3.2, both goals)
+ * its residuals differ by at most 0.8 rtol (1 + |lambda3(0)|), far inside
+ * the refinement's 1e3 margin (SCAN_SIGN_SURE), with every outcome the
+ * same; at 1e-5 two bounded starts change outcome. */
+#define GD_PMP_SCAN_RTOL        1e-6
 #define GD_PMP_PHI_TOL_DEFAULT  1e-10   /* Brent on phi1(0), rad */
 #define GD_PMP_PHI_TOL_FLOOR    1e-13
 #define GD_PMP_DEFAULT_PHI1_0_LO 0.1    /* default search range of phi1(0), rad */

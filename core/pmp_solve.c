@@ -570,7 +570,7 @@ static gd_status_t arcs_displacement(const gd_model_t *model, const gd_pmp_quart
     }
     for (size_t i = 0; i < n; i++)
         da[i] = (gd_disp_arc_t){q->samples[la[i].lo].t, q->samples[la[i].hi].t, loop_arc_eval,
-                                &la[i]};
+                                &la[i], la[i].cheb != NULL};
     gd_status_t st = gd_displacement_exact_arcs(model, NULL, da, n, tol, budget, g, NULL, err);
     if (st == GD_OK && !whole) {
         g[0] *= dir == GD_DIR_CW ? 4 : -4;

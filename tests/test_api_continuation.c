@@ -182,7 +182,7 @@ static void test_bound_continuation(void **state)
     json_t *points = json_object_get(ans, "points"), *events = json_object_get(ans, "events");
     assert_true(json_array_size(points) > 4);
     assert_int_equal(json_array_size(json_object_get(ans, "branches")), 2);
-    assert_string_equal(json_string_value(json_object_get(ans, "version")), "continuation-1");
+    assert_string_equal(json_string_value(json_object_get(ans, "version")), "continuation-2");
     assert_int_equal(compare_with_direct(points, 2), 2);
 
     /* NDJSON: every point and event, in the answer's order */
