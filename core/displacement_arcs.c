@@ -46,7 +46,7 @@ typedef struct {
     const gd_budget_t *budget;
     long conn_evals;
     gd_error_t *err;
-    gd_status_t status;          /* first failure seen while evaluating */
+    gd_ode_guard_t guard;        /* CVODE's callbacks: the first failure */
 } arcs_rhs_t;
 
 /* xi = A(phi(t)) phi'(t) at t of the current arc. */
@@ -72,13 +72,12 @@ static gd_status_t body_velocity(arcs_rhs_t *d, double t, double xi[3])
 static int arcs_rhs(double t, const double *y, double *yd, void *user)
 {
     arcs_rhs_t *d = user;
-    if (d->status != GD_OK)
-        return -1;
-    if ((d->status = gd_budget_check(d->budget, "integration", d->err)) != GD_OK)
+    if (gd_ode_guard_enter(&d->guard, d->budget, "integration"))
         return -1;
     double xi[3];
-    if ((d->status = body_velocity(d, t, xi)) != GD_OK)
-        return -1;
+    gd_status_t st = body_velocity(d, t, xi);
+    if (st != GD_OK)
+        return gd_ode_guard_fail(&d->guard, st);
     double ct = cos(y[2]), sn = sin(y[2]);
     yd[0] = ct * xi[0] - sn * xi[1];
     yd[1] = sn * xi[0] + ct * xi[1];
@@ -269,7 +268,7 @@ static gd_status_t arc_cvode(arcs_rhs_t *d, gd_ode_t **ode, const gd_disp_tol_t 
     if ((st = gd_ode_set_stop_time(*ode, arc->t1, err)) != GD_OK)
         return st;
     if ((st = gd_ode_advance(*ode, arc->t1, &t, NULL, err)) != GD_OK)
-        return d->status != GD_OK ? d->status : st;
+        return gd_ode_guard_resolve(&d->guard, st);
     memcpy(y, gd_ode_state(*ode), 3 * sizeof y[0]);
     return GD_OK;
 }
@@ -292,7 +291,9 @@ gd_status_t gd_displacement_exact_arcs(const gd_model_t *model, const gd_frame_t
     double scale = narcs > 1 ? sqrt((double)narcs) : 1.0;
     double rtol = fmax(tol.rtol / scale, GD_DISP_RTOL_FLOOR);
     double atol = fmax(tol.atol / scale, GD_DISP_ATOL_FLOOR);
-    arcs_rhs_t d = {model, frame, &arcs[0], budget, 0, err, GD_OK};
+    arcs_rhs_t d = {.model = model, .frame = frame, .arc = &arcs[0], .budget = budget,
+                    .err = err};
+    gd_ode_guard_init(&d.guard, err);
     gd_ode_t *ode = NULL;
     cheb_work_t *w = NULL;
     double y[3] = {0, 0, 0};
