@@ -31,8 +31,12 @@ static double moment_scale(const gd_model_t *m)
     return ldexp(1.0, -ilogb(lmax));
 }
 
+/* With S = 1 (the longest link in [1, 2)) the products by S are exact and
+ * skipped: the same bits, fewer operations at every node of a grid. */
 static inline int factor_scaled(const double m[3][3], double s, gd_lu3_t *lu)
 {
+    if (s == 1.0)
+        return gd_lu3_factor(m, lu);
     double ms[3][3];
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++)
@@ -51,9 +55,13 @@ static inline void solve_scaled(const gd_lu3_t *lu, double s, const double b[3],
 }
 
 /* Two solves of solve_scaled at once (gd_lu3_solve2). */
-static inline void solve_scaled2(const gd_lu3_t *lu, double s, const double b0[3], const double b1[3],
-                          double x0[3], double x1[3])
+static inline void solve_scaled2(const gd_lu3_t *lu, double s, const double b0[3],
+                                 const double b1[3], double x0[3], double x1[3])
 {
+    if (s == 1.0) {
+        gd_lu3_solve2(lu, b0, b1, x0, x1);
+        return;
+    }
     double c0[3] = {b0[0], b0[1], b0[2] * s}, c1[3] = {b1[0], b1[1], b1[2] * s};
     gd_lu3_solve2(lu, c0, c1, x0, x1);
     x0[2] *= s;

@@ -121,24 +121,15 @@ static void pj_bracket(const pj_t a[3], const pj_t b[3], pj_t out[3])
     memset(&out[2], 0, sizeof out[2]);
 }
 
-/* Order 0 on plain doubles: the value parts of the jet arithmetic below,
- * operation for operation (pj_add's a + sb b, pj_mul's a b, the bracket's
- * zero theta row), so the bits are those of the jet path; a grid of values
- * (core/height.c) spends most of its time here. */
+/* Order 0 on plain doubles: the value parts of the jet arithmetic below
+ * (gd_curvature_da_value, then the frame change's), operation for
+ * operation, so the bits are those of the jet path. */
 static gd_status_t curvature_value(const gd_model_t *model, const gd_frame_t *frame,
                                    const double phi[2], double bracket_sign, int covariant,
                                    const gd_conn_t *conn, gd_curv_t *out, gd_error_t *err)
 {
-    const double (*A)[2] = conn->A[0];
-    double br[3] = {A[1][0] * A[2][1] + -1.0 * (A[2][0] * A[1][1]),
-                    A[2][0] * A[0][1] + -1.0 * (A[0][0] * A[2][1]), 0};
     double da[3], H[3];
-    #pragma GCC unroll 3
-    for (int r = 0; r < 3; r++) {
-        /* row-wise curl: dA2/dphi1 - dA1/dphi2 */
-        double curl = conn->A[1][r][1] + -1.0 * conn->A[2][r][0];
-        da[r] = curl + bracket_sign * br[r];
-    }
+    gd_curvature_da_value(conn->A, bracket_sign, da);
     if (!covariant) {
         memcpy(H, da, sizeof H);
     } else {

@@ -90,6 +90,8 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
     for (size_t j = 0; j < ny; j++)
         gd_connection_outer_jet(model, k, GD_LINK_FRONT, gd_axis_node(&axis[1], (int)j), 1,
                                 &front[j]);
+    /* DA in the middle frame needs no frame change (gd_curvature_from_middle) */
+    const int middle = !frame || frame->kind == GD_FRAME_MIDDLE;
     for (size_t j = 0; j < ny && st == GD_OK; j++) {
         if ((st = gd_budget_check(budget, "computing height functions", err)) != GD_OK)
             break;
@@ -99,23 +101,28 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
             phi[0] = phi1[i];
             gd_conn_t conn;
             conn.order = 1;
-            gd_curv_t cv;
             st = gd_connection_middle_curl(model, k, &rear[i], &front[j], phi, conn.A, err);
-            if (st == GD_OK)
+            if (st != GD_OK)
+                break;
+            double H[3];
+            if (middle) {
+                /* gd_curvature_from_middle at order 0 without the frame
+                 * change: its arithmetic, inline, and its finiteness check */
+                gd_curvature_da_value(conn.A, 1.0, H);
+                for (int c = 0; c < 3 && st == GD_OK; c++)
+                    if (!isfinite(H[c]))
+                        st = gd_error_set(err, GD_ESINGULAR, NULL,
+                                          "curvature is not finite at (%.6g, %.6g)", phi[0], phi[1]);
+            } else {
+                gd_curv_t cv;
                 st = gd_curvature_from_middle(model, frame, phi, 0, &conn, &cv, err);
+                memcpy(H, cv.H, sizeof H);
+            }
             if (st != GD_OK)
                 break;
             for (int c = 0; c < 3; c++)
-                if (out->H[c]) {
-                    if (!isfinite(cv.H[c])) {
-                        st = gd_error_set(err, GD_ESINGULAR, NULL, "height function not finite at "
-                                          "(%.6g, %.6g)", phi[0], phi[1]);
-                        break;
-                    }
-                    out->H[c][j * nx + i] = cv.H[c];
-                }
-            if (st != GD_OK)
-                break;
+                if (out->H[c])
+                    out->H[c][j * nx + i] = H[c];
         }
     }
     free(rear);

@@ -6,6 +6,27 @@
 
 #include "curvature.h"
 
+/* DA at order 0 from the middle-frame A (index GD_D0) and the curl's two
+ * partials, dA2/dphi1 (GD_D1, column 1) and dA1/dphi2 (GD_D2, column 0),
+ * the bracket weighted by bracket_sign: the value parts of curvature.c's
+ * jet arithmetic, operation for operation (pj_add's a + sb b, pj_mul's
+ * a b, the bracket's zero theta row).  curvature.c computes DA at order 0
+ * with this, and so does a grid that evaluates the connection itself
+ * (core/height.c), so both give the same bits. */
+static inline void gd_curvature_da_value(const double a[GD_NDERIV][3][2], double bracket_sign,
+                                         double da[3])
+{
+    const double (*A)[2] = a[GD_D0];
+    double br[3] = {A[1][0] * A[2][1] + -1.0 * (A[2][0] * A[1][1]),
+                    A[2][0] * A[0][1] + -1.0 * (A[0][0] * A[2][1]), 0};
+    #pragma GCC unroll 3
+    for (int r = 0; r < 3; r++) {
+        /* row-wise curl: dA2/dphi1 - dA1/dphi2 */
+        double curl = a[GD_D1][r][1] + -1.0 * a[GD_D2][r][0];
+        da[r] = curl + bracket_sign * br[r];
+    }
+}
+
 /* gd_curvature_eval(model, frame, phi, order, ...) given middle = the
  * middle-frame connection at phi to order + 1: the same operations, so the
  * same bits. */

@@ -18,7 +18,9 @@ typedef struct {
     int perm[3];
 } gd_lu3_t;
 
-static inline int gd_lu3_factor(const double m[3][3], gd_lu3_t *lu)
+/* always inlined: the compiler kept the unrolled factorisation out of line,
+ * and a grid node then paid for the call and the factors through memory */
+static inline __attribute__((always_inline)) int gd_lu3_factor(const double m[3][3], gd_lu3_t *lu)
 {
     double scale = 0;
     #pragma GCC unroll 3
