@@ -6,8 +6,10 @@
  * Then POST /v1/height-functions 201 x 201, three components, middle frame,
  * no zero level (a 2.5 MB answer): in process, thread CPU time of the grid
  * and of the whole answer text; over HTTP against the real daemon, the
- * median wall time cold (--cache off) and as a cache hit, next to the
- * goals (20 ms and 5 ms). */
+ * median wall time cold (--cache off; with the daemon's CPU time per cold
+ * request, summed over its threads) and as a cache hit, next to the goals
+ * (20 ms and 5 ms). */
+#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -144,15 +146,44 @@ static double http_median(td_daemon_t *d, int n, size_t *bytes, int *ok)
     return median(t, n < 16 ? n : 16);
 }
 
+/* CPU seconds the daemon's threads have run (the first field of each
+ * thread's /proc schedstat, in ns): its cost per request, which other load
+ * on the machine inflates far less than wall time. */
+static double daemon_cpu(const td_daemon_t *d)
+{
+    char dir[64];
+    snprintf(dir, sizeof dir, "/proc/%d/task", (int)d->pid);
+    DIR *dp = opendir(dir);
+    double ns = 0;
+    struct dirent *e;
+    while (dp && (e = readdir(dp)) != NULL) {
+        if (e->d_name[0] == '.')
+            continue;
+        char path[sizeof dir + sizeof e->d_name + 16];
+        snprintf(path, sizeof path, "%s/%s/schedstat", dir, e->d_name);
+        FILE *f = fopen(path, "r");
+        unsigned long long run = 0;
+        if (f && fscanf(f, "%llu", &run) == 1)
+            ns += (double)run;
+        if (f)
+            fclose(f);
+    }
+    if (dp)
+        closedir(dp);
+    return 1e-9 * ns;
+}
+
 static void bench_big_http(void)
 {
     td_daemon_t d;
     size_t bytes = 0;
     int ok = 0;
     if (td_daemon_start(&d, "--workers 2 --cache off --log-requests 0") == 0) {
+        double c0 = daemon_cpu(&d);
         double cold = http_median(&d, 9, &bytes, &ok);
-        printf("height_functions_201x201x3_middle http cold_ms %.1f goal_ms 20 bytes %zu ok %d/9\n",
-               1e3 * cold, bytes, ok);
+        double cpu = (daemon_cpu(&d) - c0) / 9;
+        printf("height_functions_201x201x3_middle http cold_ms %.1f goal_ms 20 daemon_cpu_ms %.1f "
+               "bytes %zu ok %d/9\n", 1e3 * cold, 1e3 * cpu, bytes, ok);
         td_daemon_stop(&d);
     }
     if (td_daemon_start(&d, "--workers 2 --cache :memory: --log-requests 0") == 0) {
