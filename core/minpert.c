@@ -224,6 +224,18 @@ static void spline_eval(const double *C, int n, const int cell[2], const double 
     }
 }
 
+/* The derivative scales of a field whose region and n are set: once per
+ * field, not per evaluation (they were 32 calls of pow a point, a third of
+ * a minimum-perturbation cBVI's time). */
+static void field_set_scales(gd_minpert_field_t *f)
+{
+    double h1 = (f->region[0][1] - f->region[0][0]) / (f->n - 1);
+    double h2 = (f->region[1][1] - f->region[1][0]) / (f->n - 1);
+    for (int p = 0; p < 4; p++)
+        for (int q = 0; q < 4; q++)
+            f->deriv_scale[p][q] = 1 / (pow(h1, p) * pow(h2, q));
+}
+
 gd_status_t gd_minpert_beta(const void *data, const double phi[2], int order, gd_beta_t *out,
                             gd_error_t *err)
 {
@@ -237,19 +249,14 @@ gd_status_t gd_minpert_beta(const void *data, const double phi[2], int order, gd
     gd_status_t st = locate(f, phi, cell, s, err);
     if (st != GD_OK)
         return st;
-    double Bx[4][4], By[4][4], scale[4][4];
+    double Bx[4][4], By[4][4];
     bspline_weights(s[0], Bx);
     bspline_weights(s[1], By);
-    double h1 = (f->region[0][1] - f->region[0][0]) / (f->n - 1);
-    double h2 = (f->region[1][1] - f->region[1][0]) / (f->n - 1);
-    for (int p = 0; p < 4; p++)
-        for (int q = 0; q < 4; q++)
-            scale[p][q] = 1 / (pow(h1, p) * pow(h2, q));
     memset(out, 0, sizeof *out);
     out->order = order;
     for (int c = 0; c < 3; c++) {
         double v[GD_NDERIV];
-        spline_eval(f->coef[c], f->n, cell, Bx, By, scale, order, v);
+        spline_eval(f->coef[c], f->n, cell, Bx, By, f->deriv_scale, order, v);
         for (int d = 0; d < GD_NDERIV_OF_ORDER(order); d++)
             out->b[d][c] = v[d];
     }
@@ -472,6 +479,7 @@ gd_status_t gd_minpert_solve(const gd_model_t *model, const double (*region)[2],
         st = solve_rotation(&m, b, budget, &f->cg_iterations[0], &f->cg_residual[0], err);
     if (st == GD_OK) {
         memcpy(f->region, region, sizeof f->region);
+        field_set_scales(f);
         /* pin the rotation's free constant: b = 0 at the origin, or at the
          * region's centre when the origin is outside */
         int has_origin = region[0][0] <= 0 && 0 <= region[0][1] && region[1][0] <= 0 &&
@@ -582,6 +590,7 @@ gd_status_t gd_minpert_from_blob(const void *blob, size_t len, gd_minpert_field_
     if (!f)
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory reading a frame blob");
     memcpy(f->region, h.region, sizeof f->region);
+    field_set_scales(f);
     for (int i = 0; i < 2; i++) {
         f->cg_iterations[i] = h.cg_iterations[i];
         f->cg_residual[i] = h.cg_residual[i];

@@ -39,6 +39,9 @@ typedef struct {
     double *node[3];
     /* cubic B-spline coefficients, [component][(b) * (n + 2) + a] */
     double *coef[3];
+    /* d^(p+q)/dphi1^p dphi2^q of a spline in cell units, times deriv_scale[p][q]
+     * = 1 / (h1^p h2^q): the derivative in phi (set with region and n) */
+    double deriv_scale[4][4];
     /* diagnostics of the solve */
     int cg_iterations[2];  /* rotation, translation */
     double cg_residual[2]; /* final relative residuals */
