@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "budget.h"
+#include "csv.h"
 #include "gd_error.h"
 #include "problem.h"
 
@@ -103,6 +104,14 @@ typedef struct api_endpoint {
      * numbers cost several times their computation to build as json_t and
      * dump; when this is set the server calls it instead of run(). */
     char *(*run_text)(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err);
+    /* Optional: the answer as a CSV table (api/csv.h), for endpoints whose
+     * answers are tables; the server offers text/csv (Accept) exactly when
+     * it is set.  Writes the header row and one row per record of `answer`
+     * (the JSON answer as run() or run_text() gave it, read back) into out;
+     * `request` is the request body as sent (NULL if it did not parse), for
+     * a column the answer does not hold.  0 on success; -1 when the answer
+     * does not have the table's shape. */
+    int (*csv)(const json_t *request, const json_t *answer, api_csv_t *out);
 } api_endpoint_t;
 
 /* The descriptor of a POST endpoint computed in the worker pool, in an

@@ -14,7 +14,8 @@
  *
  * Up to API_CONNECTION_MAX_SHAPES shapes (a documented limit).  The shapes
  * enter the cache key as the hex bit patterns of their doubles: exact, and
- * much cheaper on the HTTP thread than 200,000 formatted reals. */
+ * much cheaper on the HTTP thread than 200,000 formatted reals.
+ * As CSV (Accept: text/csv; see csv_table): one row per shape. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -426,4 +427,66 @@ char *api_connection_run_text(const void *vreq, const api_ctx_t *ctx, size_t *le
     return text;
 }
 
-API_COMPUTE_ENDPOINT(connection, "/v1/connection", CONNECTION_VERSION, .run_text = api_connection_run_text);
+/* The answer as CSV: one row per shape, in request order: phi1, phi2, then
+ * A_<r>_<k> (row r of x, y, theta; column k = 1, 2 for phi1, phi2), then
+ * with derivatives dA_dphi1_<r>_<k> and dA_dphi2_<r>_<k>, then with metric
+ * G_<i><j> and dG_dphi1_<i><j>, dG_dphi2_<i><j>.  The shapes are not in the
+ * answer: they are read from the request. */
+typedef struct {
+    const char *member;    /* answer member: one 3x2 (A) or 2x2 (G) matrix per shape, and column prefix */
+    int rows;              /* 3: x, y, theta rows named; 2: G's indices 1, 2 */
+} matrix_col_t;
+
+static int csv_table(const json_t *request, const json_t *ans, api_csv_t *csv)
+{
+    static const char *const xyz[] = {"x", "y", "theta"};
+    static const matrix_col_t cols[] = {
+        {"A", 3}, {"dA_dphi1", 3}, {"dA_dphi2", 3}, {"G", 2}, {"dG_dphi1", 2}, {"dG_dphi2", 2},
+    };
+    enum { NCOLS = sizeof cols / sizeof cols[0] };
+    const json_t *m[NCOLS];
+    const json_t *shapes = json_object_get(request, "shapes");
+    size_t n = json_array_size(shapes);
+    if (!json_is_array(shapes) || !json_is_array(json_object_get(ans, "A")))
+        return -1;
+    api_csv_text(csv, "phi1");
+    api_csv_text(csv, "phi2");
+    for (size_t k = 0; k < NCOLS; k++) {
+        m[k] = json_object_get(ans, cols[k].member);
+        if (!m[k])
+            continue;
+        if (json_array_size(m[k]) != n)
+            return -1;
+        for (int r = 0; r < cols[k].rows; r++)
+            for (int c = 0; c < 2; c++) {
+                char name[48];
+                if (cols[k].rows == 3)
+                    snprintf(name, sizeof name, "%s_%s_%d", cols[k].member, xyz[r], c + 1);
+                else
+                    snprintf(name, sizeof name, "%s_%d%d", cols[k].member, r + 1, c + 1);
+                api_csv_text(csv, name);
+            }
+    }
+    api_csv_end_row(csv);
+    for (size_t i = 0; i < n; i++) {
+        const json_t *s = json_array_get(shapes, i);
+        if (api_csv_number(csv, json_array_get(s, 0)) != 0 ||
+            api_csv_number(csv, json_array_get(s, 1)) != 0)
+            return -1;
+        for (size_t k = 0; k < NCOLS; k++) {
+            if (!m[k])
+                continue;
+            const json_t *mat = json_array_get(m[k], i);
+            for (int r = 0; r < cols[k].rows; r++)
+                for (int c = 0; c < 2; c++)
+                    if (api_csv_number(csv, json_array_get(json_array_get(mat, (size_t)r),
+                                                           (size_t)c)) != 0)
+                        return -1;
+        }
+        api_csv_end_row(csv);
+    }
+    return 0;
+}
+
+API_COMPUTE_ENDPOINT(connection, "/v1/connection", CONNECTION_VERSION,
+                     .run_text = api_connection_run_text, .csv = csv_table);

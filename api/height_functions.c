@@ -479,4 +479,7 @@ static char *run_text(const void *p, const api_ctx_t *ctx, size_t *len, api_erro
     return text;
 }
 
-API_COMPUTE_ENDPOINT(height_functions, "/v1/height-functions", VERSION, .run_text = run_text);
+/* The answer as CSV: api/csv_height_functions.c. */
+int api_height_functions_csv(const json_t *request, const json_t *ans, api_csv_t *csv);
+API_COMPUTE_ENDPOINT(height_functions, "/v1/height-functions", VERSION, .run_text = run_text,
+                     .csv = api_height_functions_csv);

@@ -7,8 +7,10 @@
  *  "amplitudes": {"from", "to", "count"}, "methods": ["exact"], "tolerance"}
  * -> {"amplitude": [...], "exact": {"x": [...], "y": [...], "theta": [...]},
  *     "bvi"/"cbvi" likewise when asked, "extrema": [{"amplitude", "x", "kind"}],
- *     "zero_crossings": [...], plus the request echo and "version"} */
+ *     "zero_crossings": [...], plus the request echo and "version"}
+ * As CSV (Accept: text/csv; see csv_table): one row per amplitude. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -232,4 +234,43 @@ done:
     return out;
 }
 
-API_COMPUTE_ENDPOINT(sweep, "/v1/sweep", SWEEP_VERSION);
+/* The answer as CSV: one row per amplitude, the columns amplitude, then for
+ * each method answered (exact, bvi, cbvi) <method>_x, <method>_y,
+ * <method>_theta. */
+static int csv_table(const json_t *request, const json_t *ans, api_csv_t *csv)
+{
+    static const char *const methods[] = {"exact", "bvi", "cbvi"};
+    static const char *const xyz[] = {"x", "y", "theta"};
+    const json_t *amp = json_object_get(ans, "amplitude");
+    if (!json_is_array(amp))
+        return -1;
+    size_t n = json_array_size(amp);
+    const json_t *series[3][3];
+    int have[3];
+    api_csv_text(csv, "amplitude");
+    for (int m = 0; m < 3; m++) {
+        const json_t *o = json_object_get(ans, methods[m]);
+        have[m] = json_is_object(o);
+        for (int c = 0; have[m] && c < 3; c++) {
+            series[m][c] = json_object_get(o, xyz[c]);
+            if (json_array_size(series[m][c]) != n)
+                return -1;
+            char name[32];
+            snprintf(name, sizeof name, "%s_%s", methods[m], xyz[c]);
+            api_csv_text(csv, name);
+        }
+    }
+    api_csv_end_row(csv);
+    for (size_t i = 0; i < n; i++) {
+        if (api_csv_number(csv, json_array_get(amp, i)) != 0)
+            return -1;
+        for (int m = 0; m < 3; m++)
+            for (int c = 0; have[m] && c < 3; c++)
+                if (api_csv_number(csv, json_array_get(series[m][c], i)) != 0)
+                    return -1;
+        api_csv_end_row(csv);
+    }
+    return 0;
+}
+
+API_COMPUTE_ENDPOINT(sweep, "/v1/sweep", SWEEP_VERSION, .csv = csv_table);

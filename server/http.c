@@ -27,7 +27,6 @@
 #include "api.h"
 #include "cache.h"
 #include "cache_key.h"
-#include "csv.h"
 #include "gzip.h"
 #include "json_text.h"
 #include "jobs.h"
@@ -397,7 +396,7 @@ static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int stat
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_ENCODING, encoding);
     /* One Vary field: the table endpoints' answers depend on Accept (JSON
      * or CSV, server/negotiate.h), large answers on Accept-Encoding. */
-    int vary_accept = rq->ep && srv_negotiate_has_csv(rq->ep->path);
+    int vary_accept = srv_negotiate_has_csv(rq->ep);
     if (vary_accept || vary_encoding)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY,
                                 vary_accept && vary_encoding ? "Accept, Accept-Encoding"
@@ -680,12 +679,12 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     quote_etag(key, etag);
     const char *ctype = "application/json", *gz_variant = "gzip";
     if (rq->repr == SRV_REPR_CSV) {
-        /* A table endpoint's answer as CSV (server/csv.h): written from the
-         * JSON once, stored beside it ("csv"), with an ETag of its own. */
+        /* A table endpoint's answer as CSV (its csv hook, api/csv.h): written
+         * from the JSON once, stored beside it ("csv"), with an ETag of its own. */
         char *csv = NULL;
         size_t csv_len = 0;
         if (!key[0] || !srv_cache_get_variant(key, "csv", &csv, &csv_len)) {
-            if (srv_csv_answer(rq->ep->path, rq->body, rq->len, body, len, &csv, &csv_len) != 0) {
+            if (api_csv_answer(rq->ep, rq->body, rq->len, body, len, &csv, &csv_len) != 0) {
                 if (mm == MHD_RESPMEM_MUST_FREE)
                     free((void *)body);
                 return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL,
@@ -699,11 +698,11 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
         body = csv;
         len = csv_len;
         mm = MHD_RESPMEM_MUST_FREE;
-        ctype = SRV_CSV_CONTENT_TYPE;
+        ctype = API_CSV_CONTENT_TYPE;
         gz_variant = "csv-gzip";
         char json_etag[68];
         memcpy(json_etag, etag, sizeof etag);
-        srv_csv_etag(json_etag, etag);
+        srv_negotiate_csv_etag(json_etag, etag);
     }
     const char *tag = key[0] ? etag : NULL;
     if (len < SRV_GZIP_MIN_BYTES)
@@ -794,7 +793,7 @@ static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m
      * down, no Accept negotiation) reuses the connection's response object
      * (see conn_ctx_t). */
     conn_ctx_t *x = strcmp(xcache, "HIT") == 0 && !cors_varies() && !cors_origin(c) &&
-                            !(rq->ep && srv_negotiate_has_csv(rq->ep->path)) &&
+                            !srv_negotiate_has_csv(rq->ep) &&
                             !__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE)
                         ? conn_ctx(c)
                         : NULL;
@@ -1040,11 +1039,11 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     int is_get = strcmp(ep->method, "GET") == 0;
     if (ep->compute && !is_get && prefers_respond_async(c))
         return serve_async_request(c, rq);
-    rq->repr = srv_negotiate(c, ep->path);
+    rq->repr = srv_negotiate(c, ep);
     if (rq->repr == SRV_REPR_NONE)
         return problem(c, rq, API_PROBLEM_NOT_ACCEPTABLE, NULL, NULL,
                        "%s answers only %s, which the request's Accept does not allow", ep->path,
-                       srv_negotiate_offered(ep->path));
+                       srv_negotiate_offered(ep));
 
     /* Hot path: an inline GET answer already computed. */
     if (is_get && !ep->compute) {

@@ -27,6 +27,7 @@
 #include "cache.h"
 #include "cache_key.h"
 #include "continuation_api.h"
+#include "csv.h"
 #include "json_text.h"
 #include "log.h"
 #include "metrics.h"
@@ -984,90 +985,22 @@ void srv_jobs_stream_free(srv_jobs_stream_t *s)
     free(s);
 }
 
-/* ---- CSV ---- */
+/* ---- CSV (api/csv.h) ---- */
 
-typedef struct {
-    char *p;
-    size_t len, cap;
-    int oom;
-} sbuf_t;
-
-static void sb_add(sbuf_t *b, const char *s, size_t n)
-{
-    if (b->oom)
-        return;
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap < b->len + n + 1)
-            cap *= 2;
-        char *np = realloc(b->p, cap);
-        if (!np) {
-            b->oom = 1;
-            return;
-        }
-        b->p = np;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->len, s, n);
-    b->len += n;
-    b->p[b->len] = '\0';
-}
-
-static void sb_str(sbuf_t *b, const char *s) { sb_add(b, s, strlen(s)); }
-
-/* The reply of a finished CSV table: the buffer handed over, or a 500 when
+/* The reply of a finished CSV table: the text handed over, or a 500 when
  * a write ran out of memory. */
-static void reply_csv(srv_jobs_reply_t *out, const char *instance, sbuf_t *b)
+static void reply_csv(srv_jobs_reply_t *out, const char *instance, api_text_t *t)
 {
-    if (b->oom) {
-        free(b->p);
+    size_t len = 0;
+    char *body = api_text_finish(t, &len);
+    if (!body) {
         problem(out, instance, API_PROBLEM_INTERNAL, NULL, "out of memory while writing the CSV");
         return;
     }
     out->status = 200;
-    out->content_type = "text/csv; charset=utf-8; header=present";
-    out->body = b->p;
-    out->len = b->len;
-}
-
-/* One CSV field (RFC 4180): quoted when it holds a comma, quote or line break. */
-static void csv_field(sbuf_t *b, const char *s)
-{
-    if (!strpbrk(s, ",\"\r\n")) {
-        sb_str(b, s);
-        return;
-    }
-    sb_add(b, "\"", 1);
-    for (const char *p = s; *p; p++) {
-        if (*p == '"')
-            sb_add(b, "\"", 1);
-        sb_add(b, p, 1);
-    }
-    sb_add(b, "\"", 1);
-}
-
-static void csv_value(sbuf_t *b, const json_t *v)
-{
-    char num[40];
-    if (!v || json_is_null(v))
-        return;
-    if (json_is_integer(v)) {
-        snprintf(num, sizeof num, "%lld", (long long)json_integer_value(v));
-        sb_str(b, num);
-    } else if (json_is_real(v)) {
-        /* shortest round-trip form: the cell parses back to the same double */
-        api_format_double(json_real_value(v), num);
-        sb_str(b, num);
-    } else if (json_is_string(v)) {
-        csv_field(b, json_string_value(v));
-    } else if (json_is_boolean(v)) {
-        sb_str(b, json_is_true(v) ? "true" : "false");
-    } else {
-        char *t = api_json_dump(v, NULL);
-        if (t)
-            csv_field(b, t);
-        free(t);
-    }
+    out->content_type = API_CSV_CONTENT_TYPE;
+    out->body = body;
+    out->len = len;
 }
 
 /* Under mu: a continuation's points as CSV rows (the lines while it runs,
@@ -1077,12 +1010,13 @@ static void continuation_csv(job_t *j, srv_jobs_reply_t *out, const char *instan
     static const char *const cols[] = { "branch", "family", "goal", "parameter", "phi1_0",
                                         "lambda3_0", "corner_lambda3_excess", "x", "direction",
                                         "arcs", "on_grid", NULL };
-    sbuf_t b = { 0 };
-    for (size_t k = 0; cols[k]; k++) {
-        sb_str(&b, k ? "," : "");
-        sb_str(&b, cols[k]);
-    }
-    sb_str(&b, "\r\n");
+    api_text_t b;
+    api_text_init(&b);
+    api_csv_t csv;
+    api_csv_start(&csv, &b);
+    for (size_t k = 0; cols[k]; k++)
+        api_csv_text(&csv, cols[k]);
+    api_csv_end_row(&csv);
     json_t *ans = NULL, *pts = NULL;
     size_t n = j->n_lines;
     if (n == 0 && j->n_items > 0 && j->items[0].answer) {
@@ -1099,11 +1033,9 @@ static void continuation_csv(job_t *j, srv_jobs_reply_t *out, const char *instan
         }
         if (!p)
             continue;
-        for (size_t k = 0; cols[k]; k++) {
-            sb_str(&b, k ? "," : "");
-            csv_value(&b, json_object_get(p, cols[k]));
-        }
-        sb_str(&b, "\r\n");
+        for (size_t k = 0; cols[k]; k++)
+            api_csv_json(&csv, json_object_get(p, cols[k]));
+        api_csv_end_row(&csv);
         json_decref(p);
     }
     json_decref(ans);
@@ -1139,32 +1071,28 @@ static void results_csv(job_t *j, const char *fields, srv_jobs_reply_t *out, con
             p = e + 1;
         }
     }
-    sbuf_t b = { 0 };
+    api_text_t b;
+    api_text_init(&b);
+    api_csv_t csv;
+    api_csv_start(&csv, &b);
     size_t nptr = json_array_size(j->pointers), nf = json_array_size(fl);
-    for (size_t k = 0; k < nptr; k++) {
-        csv_field(&b, json_string_value(json_array_get(j->pointers, k)));
-        sb_str(&b, ",");
-    }
-    for (size_t k = 0; k < nf; k++) {
-        csv_field(&b, json_string_value(json_array_get(fl, k)));
-        sb_str(&b, ",");
-    }
-    sb_str(&b, "status\r\n");
+    for (size_t k = 0; k < nptr; k++)
+        api_csv_text(&csv, json_string_value(json_array_get(j->pointers, k)));
+    for (size_t k = 0; k < nf; k++)
+        api_csv_text(&csv, json_string_value(json_array_get(fl, k)));
+    api_csv_text(&csv, "status");
+    api_csv_end_row(&csv);
     for (size_t i = 0; i < j->n_items; i++) {
         item_t *it = &j->items[i];
-        for (size_t k = 0; k < nptr; k++) {
-            csv_value(&b, json_array_get(it->values, k));
-            sb_str(&b, ",");
-        }
+        for (size_t k = 0; k < nptr; k++)
+            api_csv_json(&csv, json_array_get(it->values, k));
         json_t *ans = it->answer ? json_loads(it->answer, 0, NULL) : NULL;
-        for (size_t k = 0; k < nf; k++) {
-            if (ans)
-                csv_value(&b, pointer_get(ans, json_string_value(json_array_get(fl, k))));
-            sb_str(&b, ",");
-        }
+        for (size_t k = 0; k < nf; k++)
+            api_csv_json(&csv, ans ? pointer_get(ans, json_string_value(json_array_get(fl, k)))
+                                   : NULL);
         json_decref(ans);
-        sb_str(&b, item_state_name[it->state]);
-        sb_str(&b, "\r\n");
+        api_csv_text(&csv, item_state_name[it->state]);
+        api_csv_end_row(&csv);
     }
     json_decref(fl);
     reply_csv(out, instance, &b);
@@ -1173,43 +1101,40 @@ static void results_csv(job_t *j, const char *fields, srv_jobs_reply_t *out, con
 /* Under mu. */
 static void results_json(job_t *j, srv_jobs_reply_t *out)
 {
-    sbuf_t b = { 0 };
+    api_text_t b;
+    api_text_init(&b);
     json_t *head = json_object();
     json_object_set_new(head, "id", json_string(j->id));
     json_object_set_new(head, "status", json_string(job_status_name[j->status]));
     json_object_set_new(head, "endpoint", json_string(j->endpoint));
     json_object_set_new(head, "varied", json_incref(j->pointers));
-    char *h = api_json_dump(head, NULL);
+    api_text_json(&b, head);
     json_decref(head);
-    if (!h) {
-        out->status = 500;
-        return;
-    }
-    h[strlen(h) - 1] = '\0';     /* drop the closing brace */
-    sb_str(&b, h);
-    free(h);
-    sb_str(&b, ",\"items\":[");
+    if (b.len > 0)
+        b.len--;                 /* drop the closing brace */
+    api_text_puts(&b, ",\"items\":[");
     for (size_t i = 0; i < j->n_items; i++) {
         char *line = item_text(j, &j->items[i]);
         if (!line) {
-            b.oom = 1;
+            b.failed = 1;
             break;
         }
         if (i)
-            sb_str(&b, ",");
-        sb_str(&b, line);
+            api_text_puts(&b, ",");
+        api_text_puts(&b, line);
         free(line);
     }
-    sb_str(&b, "]}");
-    if (b.oom) {
-        free(b.p);
+    api_text_puts(&b, "]}");
+    size_t len = 0;
+    char *text = api_text_finish(&b, &len);
+    if (!text) {
         out->status = 500;
         return;
     }
     out->status = 200;
     out->content_type = "application/json";
-    out->body = b.p;
-    out->len = b.len;
+    out->body = text;
+    out->len = len;
 }
 
 /* ---- studies ---- */

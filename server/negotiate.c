@@ -12,8 +12,12 @@
 #include "negotiate.h"
 
 #include <microhttpd.h>
+#include <stdio.h>
 #include <string.h>
 #include <strings.h>
+
+#include "api.h"
+#include "sha256.h"
 
 /* For one representation: the specificity and weight of the most specific
  * range seen so far that matches it (specificity 0: none matched). */
@@ -192,10 +196,9 @@ srv_repr_t srv_negotiate_accept(const char *accept, int csv_offered)
     return choose(&a);
 }
 
-int srv_negotiate_has_csv(const char *path)
+int srv_negotiate_has_csv(const api_endpoint_t *ep)
 {
-    return strcmp(path, "/v1/sweep") == 0 || strcmp(path, "/v1/height-functions") == 0 ||
-           strcmp(path, "/v1/connection") == 0;
+    return ep && ep->csv;
 }
 
 static enum MHD_Result accept_line(void *cls, enum MHD_ValueKind kind, const char *key,
@@ -207,15 +210,31 @@ static enum MHD_Result accept_line(void *cls, enum MHD_ValueKind kind, const cha
     return MHD_YES;
 }
 
-srv_repr_t srv_negotiate(struct MHD_Connection *c, const char *path)
+srv_repr_t srv_negotiate(struct MHD_Connection *c, const api_endpoint_t *ep)
 {
     accept_t a;
-    offers_init(&a, srv_negotiate_has_csv(path));
+    offers_init(&a, srv_negotiate_has_csv(ep));
     MHD_get_connection_values(c, MHD_HEADER_KIND, accept_line, &a);
     return choose(&a);
 }
 
-const char *srv_negotiate_offered(const char *path)
+const char *srv_negotiate_offered(const api_endpoint_t *ep)
 {
-    return srv_negotiate_has_csv(path) ? "application/json or text/csv" : "application/json";
+    return srv_negotiate_has_csv(ep) ? "application/json or text/csv" : "application/json";
+}
+
+void srv_negotiate_csv_etag(const char *json_etag, char out[68])
+{
+    srv_sha256_t s;
+    srv_sha256_init(&s);
+    static const char repr[] = "text/csv; header=present\n";
+    srv_sha256_update(&s, repr, sizeof repr - 1);
+    srv_sha256_update(&s, json_etag, strlen(json_etag));
+    unsigned char d[32];
+    srv_sha256_final(&s, d);
+    out[0] = '"';
+    for (int i = 0; i < 32; i++)
+        snprintf(out + 1 + 2 * i, 3, "%02x", d[i]);
+    out[65] = '"';
+    out[66] = '\0';
 }

@@ -1,7 +1,8 @@
 /* negotiate: which representation of a /v1 answer a request asks for.
  *
- * Every /v1 endpoint answers JSON; /v1/sweep, /v1/height-functions and
- * /v1/connection can also answer their table as CSV (server/csv.h).  The
+ * Every /v1 endpoint answers JSON; an endpoint with a CSV hook
+ * (api_endpoint_t.csv: /v1/sweep, /v1/height-functions, /v1/connection) can
+ * also answer its table as CSV (api/csv.h).  The
  * choice follows the request's Accept field (RFC 9110 12.5.1): each
  * representation gets the quality of the most specific media range that
  * matches it (type/subtype over a subtype wildcard over the full
@@ -25,16 +26,22 @@ typedef enum {
  * (type/subtype) counts as no Accept. */
 srv_repr_t srv_negotiate_accept(const char *accept, int csv_offered);
 
-/* Whether the endpoint at `path` has a CSV form (its answers then vary
+struct api_endpoint;
+/* Whether endpoint ep (NULL: none) has a CSV form (its answers then vary
  * with Accept). */
-int srv_negotiate_has_csv(const char *path);
+int srv_negotiate_has_csv(const struct api_endpoint *ep);
 
 struct MHD_Connection;
 /* The same over every Accept field line of the request (a list may be split
- * over several lines), for the endpoint at `path`. */
-srv_repr_t srv_negotiate(struct MHD_Connection *c, const char *path);
+ * over several lines), for endpoint ep. */
+srv_repr_t srv_negotiate(struct MHD_Connection *c, const struct api_endpoint *ep);
 
-/* The detail of the 406 answer for `path` (what it can answer). */
-const char *srv_negotiate_offered(const char *path);
+/* The detail of the 406 answer for ep (what it can answer). */
+const char *srv_negotiate_offered(const struct api_endpoint *ep);
+
+/* The ETag of the CSV form of an answer whose JSON ETag is `json_etag`
+ * (quoted): another strong validator ("<64 hex>", SHA-256 of the
+ * representation's name and the JSON ETag), as the two bodies differ. */
+void srv_negotiate_csv_etag(const char *json_etag, char out[68]);
 
 #endif

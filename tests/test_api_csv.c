@@ -1,5 +1,5 @@
-/* test_api_csv: tabular answers as CSV over HTTP (server/negotiate.c,
- * server/csv.c) against the real daemon.
+/* test_api_csv: tabular answers as CSV over HTTP (server/negotiate.c, the
+ * endpoints' csv hooks and api/csv.c) against the real daemon.
  *
  * With Accept: text/csv, /v1/sweep, /v1/height-functions and /v1/connection
  * answer text/csv; charset=utf-8; header=present (RFC 4180: a header row,
