@@ -230,11 +230,13 @@ gd_status_t gd_connection_middle_from_outer(const gd_model_t *m, const double k[
  * of a zero), so the bits are those of middle_from_outer.  Each (partial,
  * column) is its own solve, so skipping the other two changes none of
  * these.  A height grid runs this at every node, where the general loops'
- * index arithmetic cost more than the solves. */
-gd_status_t gd_connection_middle_curl(const gd_model_t *m, const double k[3][3],
-                                      const gd_outer_jet_t *rear, const gd_outer_jet_t *front,
-                                      const double phi[2], double a[GD_NDERIV][3][2],
-                                      gd_error_t *err)
+ * index arithmetic cost more than the solves.  In three phases, so that
+ * gd_connection_middle_curl2 can run each for two shapes before the next
+ * (their chains of dependent divisions then overlap): the LU of M_bb, ... */
+static inline __attribute__((always_inline)) int curl_factor(const double k[3][3],
+                                                             const gd_outer_jet_t *rear,
+                                                             const gd_outer_jet_t *front,
+                                                             gd_lu3_t *lu)
 {
     const double (*mr0)[3] = rear->m[0], (*mf0)[3] = front->m[0];
     double m0[3][3];
@@ -243,24 +245,40 @@ gd_status_t gd_connection_middle_curl(const gd_model_t *m, const double k[3][3],
         #pragma GCC unroll 3
         for (int j = 0; j < 3; j++)
             m0[i][j] = mr0[i][j] + mf0[i][j] + (i == j ? k[1][i] : 0);
-    gd_lu3_t lu;
-    const double sc = rear->scale;
-    if (!factor_scaled(m0, sc, &lu))
-        return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
-                            phi[0], phi[1]);
-    double r0[3], r1[3], x0[3], x1[3];
+    return factor_scaled(m0, rear->scale, lu);
+}
+
+/* ... A from the degree-0 solves (x0, x1: its two columns) ... */
+static inline __attribute__((always_inline)) void curl_value(const gd_lu3_t *lu,
+                                                             const gd_outer_jet_t *rear,
+                                                             const gd_outer_jet_t *front,
+                                                             double x0[3], double x1[3],
+                                                             double a[GD_NDERIV][3][2])
+{
+    double r0[3], r1[3];
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++) {
         r0[i] = -rear->b[0][i];
         r1[i] = -front->b[0][i];
     }
-    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    solve_scaled2(lu, rear->scale, r0, r1, x0, x1);
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++) {
         a[GD_D0][i][0] = x0[i];
         a[GD_D0][i][1] = x1[i];
     }
+}
+
+/* ... and the two partials from A's columns. */
+static inline __attribute__((always_inline)) void curl_partials(const gd_lu3_t *lu,
+                                                                const gd_outer_jet_t *rear,
+                                                                const gd_outer_jet_t *front,
+                                                                const double x0[3],
+                                                                const double x1[3],
+                                                                double a[GD_NDERIV][3][2])
+{
     const double (*mr1)[3] = rear->m[1], (*mf1)[3] = front->m[1];
+    double r0[3], r1[3], y0[3], y1[3];
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++) {
         double v = 0, w = 0;
@@ -272,13 +290,48 @@ gd_status_t gd_connection_middle_curl(const gd_model_t *m, const double k[3][3],
         r0[i] = -v;
         r1[i] = -w;
     }
-    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    solve_scaled2(lu, rear->scale, r0, r1, y0, y1);
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++) {
-        a[GD_D1][i][1] = x0[i];
-        a[GD_D2][i][0] = x1[i];
+        a[GD_D1][i][1] = y0[i];
+        a[GD_D2][i][0] = y1[i];
     }
+}
+
+gd_status_t gd_connection_middle_curl(const gd_model_t *m, const double k[3][3],
+                                      const gd_outer_jet_t *rear, const gd_outer_jet_t *front,
+                                      const double phi[2], double a[GD_NDERIV][3][2],
+                                      gd_error_t *err)
+{
+    gd_lu3_t lu;
+    if (!curl_factor(k, rear, front, &lu))
+        return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
+                            phi[0], phi[1]);
+    double x0[3], x1[3];
+    curl_value(&lu, rear, front, x0, x1, a);
+    curl_partials(&lu, rear, front, x0, x1, a);
     return GD_OK;
+}
+
+unsigned gd_connection_middle_curl2(const double k[3][3], const gd_outer_jet_t *const rear[2],
+                                    const gd_outer_jet_t *front, double a[2][GD_NDERIV][3][2])
+{
+    gd_lu3_t lu[2];
+    unsigned singular = 0;
+    #pragma GCC unroll 2
+    for (int s = 0; s < 2; s++)
+        if (!curl_factor(k, rear[s], front, &lu[s]))
+            singular |= 1u << s;
+    if (singular)
+        return singular;
+    double x0[2][3], x1[2][3];
+    #pragma GCC unroll 2
+    for (int s = 0; s < 2; s++)
+        curl_value(&lu[s], rear[s], front, x0[s], x1[s], a[s]);
+    #pragma GCC unroll 2
+    for (int s = 0; s < 2; s++)
+        curl_partials(&lu[s], rear[s], front, x0[s], x1[s], a[s]);
+    return 0;
 }
 
 /* The outer links' parts at phi1 and phi2, then the solve: the same

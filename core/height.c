@@ -40,6 +40,39 @@ void gd_height_grid_free(gd_height_grid_t *g)
     }
 }
 
+/* gd_curvature_from_middle's finiteness check of DA at phi */
+static gd_status_t da_finite(const double H[3], const double phi[2], gd_error_t *err)
+{
+    for (int c = 0; c < 3; c++)
+        if (!isfinite(H[c]))
+            return gd_error_set(err, GD_ESINGULAR, NULL, "curvature is not finite at (%.6g, %.6g)",
+                                phi[0], phi[1]);
+    return GD_OK;
+}
+
+/* DA at one node from the outer links' parts at its phi1 and phi2: the
+ * connection's curl solve, then DA (in the middle frame gd_curvature_from_middle's
+ * arithmetic inline, in any other through it and its frame change). */
+static gd_status_t height_node(const gd_model_t *model, const gd_frame_t *frame, int middle,
+                               const double k[3][3], const gd_outer_jet_t *rear,
+                               const gd_outer_jet_t *front, const double phi[2], double H[3],
+                               gd_error_t *err)
+{
+    gd_conn_t conn;
+    conn.order = 1;
+    gd_status_t st = gd_connection_middle_curl(model, k, rear, front, phi, conn.A, err);
+    if (st != GD_OK)
+        return st;
+    if (middle) {
+        gd_curvature_da_value(conn.A, 1.0, H);
+        return da_finite(H, phi, err);
+    }
+    gd_curv_t cv;
+    st = gd_curvature_from_middle(model, frame, phi, 0, &conn, &cv, err);
+    memcpy(H, cv.H, 3 * sizeof *H);
+    return st;
+}
+
 gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
                            const gd_axis_t axis[2], unsigned components,
                            const gd_budget_t *budget, gd_height_grid_t *out, gd_error_t *err)
@@ -90,39 +123,39 @@ gd_status_t gd_height_grid(const gd_model_t *model, const gd_frame_t *frame,
     for (size_t j = 0; j < ny; j++)
         gd_connection_outer_jet(model, k, GD_LINK_FRONT, gd_axis_node(&axis[1], (int)j), 1,
                                 &front[j]);
-    /* DA in the middle frame needs no frame change (gd_curvature_from_middle) */
+    /* DA in the middle frame needs no frame change (gd_curvature_from_middle);
+     * its nodes go in pairs (gd_connection_middle_curl2), the last of an
+     * odd row and any pair with a singular node one by one */
     const int middle = !frame || frame->kind == GD_FRAME_MIDDLE;
     for (size_t j = 0; j < ny && st == GD_OK; j++) {
         if ((st = gd_budget_check(budget, "computing height functions", err)) != GD_OK)
             break;
         gd_budget_progress(budget, (double)j / (double)ny, "grid");
-        double phi[2] = {0, gd_axis_node(&axis[1], (int)j)};
-        for (size_t i = 0; i < nx; i++) {
-            phi[0] = phi1[i];
-            gd_conn_t conn;
-            conn.order = 1;
-            st = gd_connection_middle_curl(model, k, &rear[i], &front[j], phi, conn.A, err);
-            if (st != GD_OK)
-                break;
-            double H[3];
-            if (middle) {
-                /* gd_curvature_from_middle at order 0 without the frame
-                 * change: its arithmetic, inline, and its finiteness check */
-                gd_curvature_da_value(conn.A, 1.0, H);
-                for (int c = 0; c < 3 && st == GD_OK; c++)
-                    if (!isfinite(H[c]))
-                        st = gd_error_set(err, GD_ESINGULAR, NULL,
-                                          "curvature is not finite at (%.6g, %.6g)", phi[0], phi[1]);
-            } else {
-                gd_curv_t cv;
-                st = gd_curvature_from_middle(model, frame, phi, 0, &conn, &cv, err);
-                memcpy(H, cv.H, sizeof H);
+        const double phi2 = gd_axis_node(&axis[1], (int)j);
+        for (size_t i = 0; i < nx && st == GD_OK;) {
+            double H[2][3];
+            size_t n = 1;
+            if (middle && i + 1 < nx) {
+                const gd_outer_jet_t *const pair[2] = {&rear[i], &rear[i + 1]};
+                double a[2][GD_NDERIV][3][2];
+                if (gd_connection_middle_curl2(k, pair, &front[j], a) == 0) {
+                    gd_curvature_da_value(a[0], 1.0, H[0]);
+                    gd_curvature_da_value(a[1], 1.0, H[1]);
+                    n = 2;
+                }
             }
-            if (st != GD_OK)
-                break;
-            for (int c = 0; c < 3; c++)
-                if (out->H[c])
-                    out->H[c][j * nx + i] = H[c];
+            for (size_t s = 0; s < n && st == GD_OK; s++) {
+                const double phi[2] = {phi1[i + s], phi2};
+                if (n == 1)
+                    st = height_node(model, frame, middle, k, &rear[i], &front[j], phi, H[0], err);
+                else
+                    st = da_finite(H[s], phi, err);
+                if (st == GD_OK)
+                    for (int c = 0; c < 3; c++)
+                        if (out->H[c])
+                            out->H[c][j * nx + i + s] = H[s][c];
+            }
+            i += n;
         }
     }
     free(rear);

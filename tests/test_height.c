@@ -55,14 +55,19 @@ static void fd_curvature(const gd_model_t *m, const gd_frame_t *fr, const double
  * each shape.  Both are the same operations on the same doubles, so every
  * grid value must equal the point evaluation bit for bit (and the order-0
  * value path must equal the value of the order-1 jet path), for both models,
- * unequal outer links (no symmetry to lean on), the middle and com_mean
- * frames and a skewed, unsymmetric grid. */
+ * unequal outer links (no symmetry to lean on), links over 2 (a moment
+ * scale other than 1), the middle and com_mean frames and a skewed,
+ * unsymmetric grid of odd width (the middle frame's nodes go in pairs, the
+ * last of a row alone). */
 static void test_grid_equals_point_evaluation(void **state)
 {
     (void)state;
     const gd_model_t skew = {.desc = &gd_model_purcell, .links = {0.7, 1.3, 1.1},
                              .params = {1, 2.5}};
-    const gd_model_t *models[] = {&purcell, &fluid3, &skew};
+    /* links of 2 and more: the LU's moment scale is 1/2, not 1 */
+    const gd_model_t longer = {.desc = &gd_model_purcell, .links = {2.5, 3.25, 2.1},
+                               .params = {1, 2}};
+    const gd_model_t *models[] = {&purcell, &fluid3, &skew, &longer};
     const gd_frame_t frames[] = {{.kind = GD_FRAME_MIDDLE}, {.kind = GD_FRAME_COM_MEAN}};
     gd_axis_t ax[2] = {{-2.9, 2.3, 23}, {-1.7, 3.1, 19}};
     gd_error_t err;
@@ -92,7 +97,7 @@ static void test_grid_equals_point_evaluation(void **state)
                 }
             gd_height_grid_free(&g);
         }
-    assert_int_equal(compared, 3L * 2 * 23 * 19 * 3);
+    assert_int_equal(compared, 4L * 2 * 23 * 19 * 3);
 }
 
 /* Grid values (exact derivatives) vs central differences: the difference

@@ -42,4 +42,14 @@ gd_status_t gd_connection_middle_curl(const gd_model_t *model, const double k[3]
                                       const double phi[2], double a[GD_NDERIV][3][2],
                                       gd_error_t *err);
 
+/* gd_connection_middle_curl at two shapes sharing phi2 (rear[0], rear[1] at
+ * two phi1; one front), the same operations for each, run phase by phase
+ * for both (the LUs, then the solves for A, then the partials) so that the
+ * two shapes' chains of dependent divisions overlap: a grid row's nodes in
+ * pairs cost less than one by one.  Returns 0, or a bit mask of the shapes
+ * whose body matrix was singular (bit s for rear[s]; then nothing is
+ * written and gd_connection_middle_curl on each shape gives its error). */
+unsigned gd_connection_middle_curl2(const double k[3][3], const gd_outer_jet_t *const rear[2],
+                                    const gd_outer_jet_t *front, double a[2][GD_NDERIV][3][2]);
+
 #endif
