@@ -213,7 +213,7 @@ static json_t *series_json(const gd_fourier_series_t *fs)
     return o;
 }
 
-json_t *api_gait_to_json(const gd_gait_t *g)
+static json_t *gait_to_json(const gd_gait_t *g, json_t *points_at)
 {
     json_t *o = json_object();
     if (!o)
@@ -244,10 +244,14 @@ json_t *api_gait_to_json(const gd_gait_t *g)
         break;
     }
     case GD_GAIT_POLYLINE: {
-        json_t *pts = json_array();
-        ok = ok && pts && json_object_set_new(o, "points", pts) == 0;
-        for (size_t i = 0; ok && i < g->npoints; i++)
-            ok = json_array_append_new(pts, api_real_array(g->points[i], 2)) == 0;
+        if (points_at) {
+            ok = ok && json_object_set(o, "points", points_at) == 0;
+        } else {
+            json_t *pts = json_array();
+            ok = ok && pts && json_object_set_new(o, "points", pts) == 0;
+            for (size_t i = 0; ok && i < g->npoints; i++)
+                ok = json_array_append_new(pts, api_real_array(g->points[i], 2)) == 0;
+        }
         ok = ok && json_object_set_new(o, "interpolation",
                                        json_string(interpolations[g->interpolation])) == 0;
         break;
@@ -258,4 +262,14 @@ json_t *api_gait_to_json(const gd_gait_t *g)
         return NULL;
     }
     return o;
+}
+
+json_t *api_gait_to_json(const gd_gait_t *g)
+{
+    return gait_to_json(g, NULL);
+}
+
+json_t *api_gait_to_json_points_at(const gd_gait_t *g, json_t *points_at)
+{
+    return gait_to_json(g, points_at);
 }

@@ -31,5 +31,9 @@ int api_gait_parse_value(const json_t *gait, const char *path, gd_gait_t *out,
                          json_t **canonical, api_error_t *err);
 /* The gait as the same JSON (NULL on a non-finite value). */
 json_t *api_gait_to_json(const gd_gait_t *gait);
+/* The same, but a polyline's "points" member is points_at (a placeholder
+ * the caller's text encoder replaces with gait->points, api/json_text.h:
+ * api_text_json_splice and api_text_pairs); other kinds as above. */
+json_t *api_gait_to_json_points_at(const gd_gait_t *gait, json_t *points_at);
 
 #endif

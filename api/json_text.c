@@ -216,6 +216,31 @@ void api_text_int(api_text_t *t, long long v)
     t->len += (size_t)sprintf(t->data + t->len, "%lld", v);
 }
 
+int api_text_pairs(api_text_t *t, const double (*p)[2], size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(p[i][0]) || !isfinite(p[i][1]))
+            return 0;
+    /* "[a,b]," a pair, and the brackets around the list */
+    if (api_text_reserve(t, n * (2 * API_DOUBLE_TEXT_MAX + 4) + 2) != 0)
+        return 1; /* `failed` is set: the finish reports it */
+    char *o = t->data + t->len;
+    *o++ = '[';
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            *o++ = ',';
+        *o++ = '[';
+        o += api_format_double(p[i][0], o);
+        *o++ = ',';
+        o += api_format_double(p[i][1], o);
+        *o++ = ']';
+    }
+    *o++ = ']';
+    *o = '\0';
+    t->len = (size_t)(o - t->data);
+    return 1;
+}
+
 void api_text_string(api_text_t *t, const char *s, size_t n)
 {
     api_text_append(t, "\"", 1);

@@ -44,6 +44,10 @@ void api_text_int(api_text_t *t, long long v);
 void api_text_string(api_text_t *t, const char *s, size_t n);
 /* Appends json compactly, members in their stored order. */
 void api_text_json(api_text_t *t, const json_t *json);
+/* [[a, b], ...] of n pairs, as jansson would write an array of two-real
+ * arrays; 0, and nothing written, when a value is not finite (a point list
+ * has no null form: the answer is a 500 instead). */
+int api_text_pairs(api_text_t *t, const double (*p)[2], size_t n);
 /* A value written by a function instead of from json_t: large arrays
  * (grids, samples, point lists) go straight into the text, never through
  * json_t.  `at` is a placeholder value in the document, matched by

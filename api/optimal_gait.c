@@ -22,6 +22,7 @@
 #include "frame.h"
 #include "gait_json.h"
 #include "height.h"
+#include "json_text.h"
 #include "optimal_gait_efficiency.h"
 #include "pmp.h"
 #include "optimal_gait.h"
@@ -235,32 +236,6 @@ static json_t *arcs_json(const gd_pmp_quarter_t *q, double bound)
         }
     }
     return a;
-}
-
-static json_t *points_json(const double (*p)[2], size_t n)
-{
-    json_t *a = json_array();
-    for (size_t i = 0; a && i < n; i++)
-        if (!isfinite(p[i][0]) || !isfinite(p[i][1]) ||
-            json_array_append_new(a, json_pack("[f,f]", p[i][0], p[i][1])) != 0) {
-            json_decref(a);
-            return NULL;
-        }
-    return a;
-}
-
-static json_t *gait_json(const gd_pmp_solution_t *s)
-{
-    gd_gait_t g;
-    gd_error_t e;
-    gd_error_init(&e);
-    memset(&g, 0, sizeof g);
-    if (gd_gait_polyline(&g, (const double (*)[2])s->points, s->npoints, s->interpolation, &e) !=
-        GD_OK)
-        return NULL;
-    json_t *j = api_gait_to_json(&g);
-    gd_gait_free(&g);
-    return j;
 }
 
 static json_t *best_json(const gd_best_gait_t *b, int have, double x)
@@ -547,11 +522,116 @@ static json_t *zero_set_summary(const zl_t *zl, const api_frame_req_t *fr)
                      ZERO_LEVEL_GRID, "curves", c, "junctions", j);
 }
 
-static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+/* ---- the answer's text ----
+ *
+ * The point lists (each solution's "points" and its gait's: a thousand
+ * numbers each at the default 512 points) and the scan are written straight
+ * into the answer's text (api/json_text.h); the rest is built as json_t
+ * with a placeholder in each of their places. */
+
+typedef struct {
+    const double (*p)[2];
+    size_t n;
+} pairs_text_t;
+
+typedef struct {
+    const gd_pmp_result_t *res;
+    int ngoals;
+} scan_text_t;
+
+#define MAX_SPLICES (2 * GD_PMP_MAX_SOLUTIONS + 1)
+
+typedef struct {
+    api_text_splice_t sp[MAX_SPLICES];
+    size_t nsp;
+    pairs_text_t pairs[2 * GD_PMP_MAX_SOLUTIONS];
+    size_t npairs;
+    gd_gait_t gaits[GD_PMP_MAX_SOLUTIONS]; /* the solutions' polyline gaits */
+    size_t ngaits;
+    scan_text_t scan;
+} og_text_t;
+
+/* A new placeholder (a fresh object: unique by identity) that `write`
+ * replaces in the text; NULL when out of memory or out of room. */
+static json_t *placeholder(og_text_t *tx, int (*write)(api_text_t *, const void *),
+                           const void *data)
 {
-    if (*(const int *)req == API_OG_KIND_EFFICIENCY)
-        return api_og_efficiency_run(req, ctx, OPTIMAL_GAIT_VERSION, err);
-    const og_req_t *r = req;
+    json_t *at = tx->nsp < MAX_SPLICES ? json_object() : NULL;
+    if (at)
+        tx->sp[tx->nsp++] = (api_text_splice_t){at, write, data};
+    return at;
+}
+
+static int write_pairs(api_text_t *t, const void *data)
+{
+    const pairs_text_t *pp = data;
+    return api_text_pairs(t, pp->p, pp->n);
+}
+
+/* [[phi1, phi2], ...]; a non-finite vertex is a 500, not a 200 with null */
+static json_t *pairs_at(og_text_t *tx, const double (*p)[2], size_t n)
+{
+    if (tx->npairs >= sizeof tx->pairs / sizeof tx->pairs[0])
+        return NULL;
+    pairs_text_t *pp = &tx->pairs[tx->npairs++];
+    pp->p = p;
+    pp->n = n;
+    return placeholder(tx, write_pairs, pp);
+}
+
+/* The solution's gait object, as /v1/displacement takes it. */
+static json_t *gait_json(const gd_pmp_solution_t *s, og_text_t *tx)
+{
+    if (tx->ngaits >= GD_PMP_MAX_SOLUTIONS)
+        return NULL;
+    gd_gait_t *g = &tx->gaits[tx->ngaits];
+    gd_error_t e;
+    gd_error_init(&e);
+    memset(g, 0, sizeof *g);
+    if (gd_gait_polyline(g, (const double (*)[2])s->points, s->npoints, s->interpolation, &e) !=
+        GD_OK)
+        return NULL;
+    tx->ngaits++;
+    json_t *at = pairs_at(tx, (const double (*)[2])g->points, g->npoints);
+    json_t *j = at ? api_gait_to_json_points_at(g, at) : NULL;
+    json_decref(at);
+    return j;
+}
+
+/* [{"phi1_0", "lambda3_0", "residual", "outcome", "direction"}, ...]: every
+ * start of the scan for each goal, a real null where it does not exist,
+ * the direction null without a bound (one goal) */
+static int write_scan(api_text_t *t, const void *data)
+{
+    const scan_text_t *sc = data;
+    const gd_pmp_result_t *res = sc->res;
+    api_text_append(t, "[", 1);
+    for (int g = 0; g < sc->ngoals; g++)
+        for (int i = 0; i < res->nscan; i++) {
+            int k = g * res->nscan + i;
+            const char *outcome = gd_pmp_outcome_name(res->scan_outcome[k]);
+            if (g || i)
+                api_text_append(t, ",", 1);
+            api_text_puts(t, "{\"phi1_0\":");
+            api_text_double(t, res->scan_phi[i]);
+            api_text_puts(t, ",\"lambda3_0\":");
+            api_text_double(t, res->scan_lambda3_0[i]);
+            api_text_puts(t, ",\"residual\":");
+            api_text_double(t, res->scan_residual[k]);
+            api_text_puts(t, ",\"outcome\":");
+            api_text_string(t, outcome, strlen(outcome));
+            api_text_puts(t, ",\"direction\":");
+            api_text_puts(t, sc->ngoals == 1 ? "null" : g == 0 ? "\"cw\"" : "\"ccw\"");
+            api_text_append(t, "}", 1);
+        }
+    api_text_append(t, "]", 1);
+    return 1;
+}
+
+/* The answer as text: the solve, then (when asked) the zero-level
+ * comparison, then the encoding. */
+static char *answer_text(const og_req_t *r, const api_ctx_t *ctx, size_t *len, api_error_t *err)
+{
     /* the solve, then (when asked) the zero-level comparison */
     const gd_budget_t *budget = ctx ? ctx->budget : NULL;
     gd_budget_t solve_span = gd_budget_span(budget, 0.0, r->compare ? SOLVE_SHARE : 1.0);
@@ -562,6 +642,7 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
         return NULL;
     }
+    char *text = NULL;
     gd_error_t ce;
     gd_error_init(&ce);
     /* the shooting, then the best circle and square (kept, see above) */
@@ -580,6 +661,11 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     zl_t zl;
     memset(&zl, 0, sizeof zl);
     json_t *out = NULL;
+    og_text_t *tx = calloc(1, sizeof *tx);
+    if (!tx) {
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
+        goto done;
+    }
     if (r->pmp.best_gaits && res->nsolutions > 0 &&
         !attach_best_gaits(r, ctx, res, &best_span, err))
         goto done;
@@ -588,9 +674,9 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
             !zero_level(r, &fr, res, &compare_span, &zl, err))
             goto done;
     }
-    json_t *sols = json_array(), *fails = json_array(), *scan = json_array();
+    json_t *sols = json_array(), *fails = json_array();
     out = json_object();
-    int ok = sols && fails && scan && out;
+    int ok = sols && fails && out;
     for (size_t i = 0; ok && i < res->nsolutions; i++) {
         const gd_pmp_solution_t *s = &res->solutions[i];
         const gd_pmp_best_t *b = s->best_index >= 0 ? &res->best[s->best_index] : NULL;
@@ -608,8 +694,8 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
                                          "y", api_real_or_null(s->quarter.z_f[7]), "theta",
                                          api_real_or_null(s->quarter.z_f[2]))) &&
              api_set(o, "arcs", arcs_json(&s->quarter, r->pmp.bound)) &&
-             api_set(o, "points", points_json((const double (*)[2])s->points, s->npoints)) &&
-             api_set(o, "gait", gait_json(s)) && api_set(o, "path_length", api_real_or_null(s->path_length)) &&
+             api_set(o, "points", pairs_at(tx, (const double (*)[2])s->points, s->npoints)) &&
+             api_set(o, "gait", gait_json(s, tx)) && api_set(o, "path_length", api_real_or_null(s->path_length)) &&
              api_set(o, "best_circle", b ? best_json(&b->circle, b->have_circle, s->displacement[0])
                                      : json_null()) &&
              api_set(o, "best_square", b ? best_json(&b->square, b->have_square, s->displacement[0])
@@ -645,17 +731,10 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
         if (!ok)
             json_decref(o);
     }
-    int ngoals = r->pmp.bound > 0 ? 2 : 1;
-    for (int g = 0; ok && g < ngoals; g++)
-        for (int i = 0; ok && i < res->nscan; i++) {
-            int oc = res->scan_outcome[g * res->nscan + i];
-            json_t *o = json_pack("{s:o, s:o, s:o, s:s, s:o}", "phi1_0", api_real_or_null(res->scan_phi[i]),
-                                  "lambda3_0", api_real_or_null(res->scan_lambda3_0[i]),
-                                  "residual", api_real_or_null(res->scan_residual[g * res->nscan + i]),
-                                  "outcome", gd_pmp_outcome_name(oc), "direction",
-                                  ngoals == 1 ? json_null() : json_string(g == 0 ? "cw" : "ccw"));
-            ok = o && json_array_append_new(scan, o) == 0;
-        }
+    tx->scan.res = res;
+    tx->scan.ngoals = r->pmp.bound > 0 ? 2 : 1;
+    json_t *scan = ok ? placeholder(tx, write_scan, &tx->scan) : NULL;
+    ok = ok && scan;
     if (ok) {
         ok = api_set(out, "solutions", sols) && api_set(out, "failures", fails) && api_set(out, "scan", scan);
         sols = fails = scan = NULL;
@@ -673,24 +752,70 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
          api_set(out, "version", json_string(OPTIMAL_GAIT_VERSION));
     if (ok && r->compare)
         ok = api_set(out, "zero_level", zero_set_summary(&zl, &r->frame));
+    if (ok) {
+        api_text_t t;
+        api_text_init(&t);
+        /* the point lists are most of it: some 40 bytes a point */
+        size_t npts = 0;
+        for (size_t i = 0; i < res->nsolutions; i++)
+            npts += 2 * res->solutions[i].npoints;
+        api_text_reserve(&t, 40 * npts + 16384);
+        if (api_text_json_splice(&t, out, tx->sp, tx->nsp))
+            text = api_text_finish(&t, len);
+        else
+            api_text_free(&t);
+        ok = text != NULL;
+    }
     if (!ok) {
         json_decref(sols);
         json_decref(fails);
         json_decref(scan);
-        json_decref(out);
-        out = NULL;
         api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
     }
 done:
+    json_decref(out);
+    if (tx)
+        for (size_t i = 0; i < tx->ngaits; i++)
+            gd_gait_free(&tx->gaits[i]);
+    free(tx);
     if (zl.have)
         gd_zero_set_free(&zl.z);
     api_frame_release(&fr);
     gd_pmp_result_free(res);
     free(res);
+    return text;
+}
+
+static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+{
+    if (*(const int *)req == API_OG_KIND_EFFICIENCY)
+        return api_og_efficiency_run(req, ctx, OPTIMAL_GAIT_VERSION, err);
+    /* One encoder: the text the server sends (run_text), read back. */
+    size_t len = 0;
+    char *text = answer_text(req, ctx, &len, err);
+    if (!text)
+        return NULL;
+    json_error_t je;
+    json_t *out = json_loadb(text, len, 0, &je);
+    free(text);
+    if (!out)
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
     return out;
 }
 
-API_COMPUTE_ENDPOINT(optimal_gait, "/v1/optimal-gait", OPTIMAL_GAIT_VERSION);
+static char *run_text(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err)
+{
+    if (*(const int *)req != API_OG_KIND_EFFICIENCY)
+        return answer_text(req, ctx, len, err);
+    json_t *out = api_og_efficiency_run(req, ctx, OPTIMAL_GAIT_VERSION, err);
+    char *text = out ? api_json_dump(out, len) : NULL;
+    json_decref(out);
+    if (out && !text)
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
+    return text;
+}
+
+API_COMPUTE_ENDPOINT(optimal_gait, "/v1/optimal-gait", OPTIMAL_GAIT_VERSION, .run_text = run_text);
 
 void api_optimal_gait_problem(const void *req, gd_model_t *model, json_t **model_json,
                               gd_pmp_req_t *pmp)

@@ -276,6 +276,52 @@ static void test_document_matches_jansson(void **state)
     json_decref(doc);
 }
 
+/* api_text_pairs writes what api_json_dump writes for the same list built
+ * as json_t arrays of two reals (random doubles of every magnitude, signs
+ * and zeros), and refuses a list with a non-finite value. */
+static void test_pairs_match_json_dump(void **state)
+{
+    (void)state;
+    enum { N = 300 };
+    double p[N][2];
+    json_t *arr = json_array();
+    assert_non_null(arr);
+    for (int i = 0; i < N; i++) {
+        for (int k = 0; k < 2; k++) {
+            p[i][k] = i == 7 ? (k ? -0.0 : 0.0) : random_finite_double();
+        }
+        assert_int_equal(json_array_append_new(arr, json_pack("[f,f]", p[i][0], p[i][1])), 0);
+    }
+    size_t len;
+    char *want = api_json_dump(arr, &len);
+    assert_non_null(want);
+    api_text_t t;
+    api_text_init(&t);
+    api_text_puts(&t, "x");
+    assert_int_equal(api_text_pairs(&t, (const double (*)[2])p, N), 1);
+    char *got = api_text_finish(&t, &len);
+    assert_non_null(got);
+    assert_int_equal(len, strlen(got));
+    assert_string_equal(got + 1, want);
+    free(got);
+    free(want);
+    json_decref(arr);
+    /* the empty list, and a NaN or an infinity anywhere */
+    api_text_init(&t);
+    assert_int_equal(api_text_pairs(&t, (const double (*)[2])p, 0), 1);
+    got = api_text_finish(&t, &len);
+    assert_string_equal(got, "[]");
+    free(got);
+    double bad[2][2] = {{1, 2}, {3, NAN}};
+    api_text_init(&t);
+    assert_int_equal(api_text_pairs(&t, (const double (*)[2])bad, 2), 0);
+    bad[1][1] = 4;
+    bad[0][0] = -INFINITY;
+    assert_int_equal(api_text_pairs(&t, (const double (*)[2])bad, 2), 0);
+    assert_int_equal(t.len, 0);
+    api_text_free(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -284,6 +330,7 @@ int main(void)
         cmocka_unit_test(test_random_round_trip),
         cmocka_unit_test(test_layout_matches_jansson),
         cmocka_unit_test(test_document_matches_jansson),
+        cmocka_unit_test(test_pairs_match_json_dump),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
