@@ -69,6 +69,26 @@ static void free_req(void *p)
     free(r);
 }
 
+int api_og_model_bound_parse(const json_t *body, const char *needs, gd_model_t *model,
+                             json_t **model_json, double *bound, api_error_t *err)
+{
+    if (!api_model_parse(body, "model", model, model_json, err))
+        return 0;
+    double l0 = model->links[0], l2 = model->links[2];
+    if (fabs(l0 - l2) > 1e-12 * (l0 + l2))
+        return api_error_set(err, API_PROBLEM_INVALID_FIELD, "/model/links",
+                             "%s equal outer links (links[0] = links[2]); got %g and %g",
+                             needs, l0, l2);
+    const json_t *b = json_object_get(body, "bound");
+    return !b || json_is_null(b) ||
+           api_get_number(body, "bound", "", 0, 1e-3, GD_PMP_MAX_ANGLE, bound, err);
+}
+
+json_t *api_og_bound_json(double bound)
+{
+    return bound > 0 ? json_real(bound) : json_null();
+}
+
 static int parse_tolerance(const json_t *body, gd_pmp_req_t *q, api_error_t *err)
 {
     const json_t *o = json_object_get(body, "tolerance");
@@ -123,19 +143,10 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
     if (!r)
         return NULL;
     gd_pmp_req_default(&r->pmp);
-    if (!api_model_parse(body, "model", &r->model, &r->model_json, err))
+    if (!api_og_model_bound_parse(body, "the symmetric quarter-gait construction needs", &r->model,
+                                  &r->model_json, &r->pmp.bound, err))
         goto fail;
-    double l0 = r->model.links[0], l2 = r->model.links[2];
-    if (fabs(l0 - l2) > 1e-12 * (l0 + l2)) {
-        api_error_set(err, API_PROBLEM_INVALID_FIELD, "/model/links",
-                      "the symmetric quarter-gait construction needs equal outer links "
-                      "(links[0] = links[2]); got %g and %g", l0, l2);
-        goto fail;
-    }
-    const json_t *b = json_object_get(body, "bound");
-    if (b && !json_is_null(b)) {
-        if (!api_get_number(body, "bound", "", 0, 1e-3, GD_PMP_MAX_ANGLE, &r->pmp.bound, err))
-            goto fail;
+    if (r->pmp.bound > 0) {
         /* the default range stays inside the bound, even for the smallest
          * bounds allowed (a 0.01 margin alone would empty it below 0.01) */
         r->pmp.phi1_0[1] = fmin(r->pmp.phi1_0[1], r->pmp.bound - fmin(0.01, 0.1 * r->pmp.bound));
@@ -184,9 +195,8 @@ static void *parse(const json_t *body, json_t **canonical, api_error_t *err)
         !api_frame_parse(body, &r->model, API_FRAME_MINIMUM_PERTURBATION, &r->frame, c, err))
         goto fail;
     r->pmp.points = (int)points;
-    json_t *bj = r->pmp.bound > 0 ? json_real(r->pmp.bound) : json_null();
     if (json_object_set(c, "model", r->model_json) != 0 ||
-        json_object_set_new(c, "bound", bj) != 0 ||
+        json_object_set_new(c, "bound", api_og_bound_json(r->pmp.bound)) != 0 ||
         json_object_set_new(c, "search",
                             json_pack("{s:[f,f], s:i}", "phi1_0", r->pmp.phi1_0[0],
                                       r->pmp.phi1_0[1], "samples", r->pmp.samples)) != 0 ||
@@ -739,10 +749,10 @@ static char *answer_text(const og_req_t *r, const api_ctx_t *ctx, size_t *len, a
         ok = api_set(out, "solutions", sols) && api_set(out, "failures", fails) && api_set(out, "scan", scan);
         sols = fails = scan = NULL;
     }
-    json_t *bj = r->pmp.bound > 0 ? json_real(r->pmp.bound) : json_null();
     ok = ok && api_set(out, "model", json_incref(r->model_json)) &&
          api_set(out, "frame", json_string(api_frame_name(r->frame.name))) &&
-         api_set(out, "displacement_frame", json_string("middle")) && api_set(out, "bound", bj) &&
+         api_set(out, "displacement_frame", json_string("middle")) &&
+         api_set(out, "bound", api_og_bound_json(r->pmp.bound)) &&
          api_set(out, "search", json_pack("{s:[f,f], s:i}", "phi1_0", r->pmp.phi1_0[0],
                                       r->pmp.phi1_0[1], "samples", r->pmp.samples)) &&
          api_set(out, "tolerance", tolerance_json(&r->pmp)) &&

@@ -19,6 +19,7 @@
 #include "gait.h"
 #include "gait_direct.h"
 #include "gait_json.h"
+#include "optimal_gait.h"
 #include "pareto.h"
 #include "pmp.h"
 #include "pmp_efficiency.h"
@@ -81,23 +82,13 @@ void *api_og_efficiency_parse(const json_t *body, const char *objective, json_t 
     r->points = GD_PMP_DEFAULT_POINTS;
     r->count = PARETO_COUNT_DEFAULT;
     long points = r->points, count = r->count;
-    if (!api_model_parse(body, "model", &r->model, &r->model_json, err))
-        goto fail;
-    double l0 = r->model.links[0], l2 = r->model.links[2];
-    if (fabs(l0 - l2) > 1e-12 * (l0 + l2)) {
-        api_error_set(err, API_PROBLEM_INVALID_FIELD, "/model/links",
-                      "the symmetric gaits need equal outer links (links[0] = links[2]); got "
-                      "%g and %g", l0, l2);
-        goto fail;
-    }
     if (!r->pareto && json_object_get(body, "count")) {
         api_error_set(err, API_PROBLEM_INVALID_FIELD, "/count",
                       "/count applies to the pareto objective only");
         goto fail;
     }
-    const json_t *b = json_object_get(body, "bound");
-    if (b && !json_is_null(b) &&
-        !api_get_number(body, "bound", "", 0, 1e-3, GD_PMP_MAX_ANGLE, &r->bound, err))
+    if (!api_og_model_bound_parse(body, "the symmetric gaits need", &r->model, &r->model_json,
+                                  &r->bound, err))
         goto fail;
     if (!api_get_enum(body, "method", "", 0, methods, &r->method, err) ||
         !api_get_int(body, "points", "", 0, GD_PMP_MIN_POINTS, GD_PMP_MAX_POINTS, &points, err) ||
@@ -108,7 +99,7 @@ void *api_og_efficiency_parse(const json_t *body, const char *objective, json_t 
     if (json_object_set(c, "model", r->model_json) != 0 ||
         json_object_set_new(c, "objective", json_string(objective)) != 0 ||
         json_object_set_new(c, "method", json_string(methods[r->method])) != 0 ||
-        json_object_set_new(c, "bound", r->bound > 0 ? json_real(r->bound) : json_null()) != 0 ||
+        json_object_set_new(c, "bound", api_og_bound_json(r->bound)) != 0 ||
         json_object_set_new(c, "points", json_integer(r->points)) != 0 ||
         (r->pareto && json_object_set_new(c, "count", json_integer(r->count)) != 0)) {
         api_error_set(err, API_PROBLEM_INTERNAL, NULL, "out of memory");
@@ -501,7 +492,7 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
     ok = ok && api_set(out, "objective", json_string("efficiency")) &&
          api_set(out, "method", json_string(methods[r->method])) &&
          api_set(out, "model", json_incref(r->model_json)) &&
-         api_set(out, "bound", r->bound > 0 ? json_real(r->bound) : json_null()) &&
+         api_set(out, "bound", api_og_bound_json(r->bound)) &&
          api_set(out, "bound_active", json_boolean(bound_active)) &&
          api_set(out, "displacement_frame", json_string("middle")) &&
          api_set(out, "efficiency", api_real_or_null(eff)) && api_set(out, "x", api_real_or_null(x)) &&
@@ -631,7 +622,7 @@ static json_t *run_pareto(const eff_req_t *r, const api_ctx_t *ctx, api_error_t 
     int ok = out && pts && checks && api_set(out, "objective", json_string("pareto")) &&
              api_set(out, "method", json_string(methods[r->method])) &&
              api_set(out, "model", json_incref(r->model_json)) &&
-             api_set(out, "bound", r->bound > 0 ? json_real(r->bound) : json_null()) &&
+             api_set(out, "bound", api_og_bound_json(r->bound)) &&
              api_set(out, "count", json_integer(r->count)) &&
              api_set(out, "front", pts) && api_set(out, "pmp_checks", checks) &&
              api_set(out, "monotone", json_boolean(res->monotone)) &&

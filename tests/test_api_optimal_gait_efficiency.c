@@ -215,6 +215,52 @@ static void test_members_of_another_objective(void **state)
                "\"bound\": -1}", "/bound");
 }
 
+/* The three objectives read "model" and "bound" with one reader: the same
+ * 422s, naming the same members; the unequal-links detail says what needs
+ * equal outer links in each. */
+static void test_model_and_bound_read_alike(void **state)
+{
+    (void)state;
+    static const char *const objectives[] = {"displacement", "efficiency", "pareto"};
+    static const char *const needs[] = {"the symmetric quarter-gait construction needs",
+                                        "the symmetric gaits need", "the symmetric gaits need"};
+    for (int o = 0; o < 3; o++) {
+        char body[256];
+        td_response_t r;
+        snprintf(body, sizeof body,
+                 "{\"model\": {\"type\": \"purcell\", \"links\": [1, 1, 0.5]}, "
+                 "\"objective\": \"%s\"}", objectives[o]);
+        assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait", body, &r), 0);
+        json_t *p = td_assert_problem(&r, 422, "/model/links");
+        const char *detail = json_string_value(json_object_get(p, "detail"));
+        assert_non_null(detail);
+        char want[160];
+        snprintf(want, sizeof want, "%s equal outer links (links[0] = links[2]); got 1 and 0.5",
+                 needs[o]);
+        assert_string_equal(detail, want);
+        json_decref(p);
+        td_response_free(&r);
+        static const char *const bounds[] = {"-1", "0", "\"big\"", "100"};
+        for (int b = 0; b < 4; b++) {
+            snprintf(body, sizeof body,
+                     "{\"model\": {\"preset\": \"purcell\"}, \"objective\": \"%s\", "
+                     "\"bound\": %s}", objectives[o], bounds[b]);
+            expect_422(body, "/bound");
+        }
+        snprintf(body, sizeof body, "{\"model\": {\"preset\": \"nope\"}, \"objective\": \"%s\"}",
+                 objectives[o]);
+        assert_int_equal(td_post_json(&daemon_, "/v1/optimal-gait", body, &r), 0);
+        assert_int_equal(r.status, 422);
+        json_t *j = json_loads(r.body, 0, NULL);
+        assert_non_null(j);
+        const char *field = json_string_value(json_object_get(j, "field"));
+        assert_non_null(field);
+        assert_true(strncmp(field, "/model", 6) == 0);
+        json_decref(j);
+        td_response_free(&r);
+    }
+}
+
 static void test_displacement_default_unchanged(void **state)
 {
     (void)state;
@@ -242,6 +288,7 @@ int main(void)
         cmocka_unit_test(test_bound_that_cuts),
         cmocka_unit_test(test_pareto_front),
         cmocka_unit_test(test_members_of_another_objective),
+        cmocka_unit_test(test_model_and_bound_read_alike),
         cmocka_unit_test(test_displacement_default_unchanged),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
