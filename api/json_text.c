@@ -241,6 +241,12 @@ int api_text_pairs(api_text_t *t, const double (*p)[2], size_t n)
     return 1;
 }
 
+int api_text_write_pairs(api_text_t *t, const void *pairs)
+{
+    const api_text_pairs_t *pp = pairs;
+    return api_text_pairs(t, pp->p, pp->n);
+}
+
 void api_text_string(api_text_t *t, const char *s, size_t n)
 {
     api_text_append(t, "\"", 1);

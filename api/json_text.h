@@ -62,6 +62,13 @@ typedef struct {
  * one of them returned 0. */
 int api_text_json_splice(api_text_t *t, const json_t *json, const api_text_splice_t *splices,
                          size_t n);
+/* A point list written in a splice's place: {at, api_text_write_pairs,
+ * &pairs} with pairs an api_text_pairs_t (0 on a non-finite value). */
+typedef struct {
+    const double (*p)[2];
+    size_t n;
+} api_text_pairs_t;
+int api_text_write_pairs(api_text_t *t, const void *pairs);
 /* Hands over the NUL-terminated text (caller frees) and its length; NULL
  * (and the buffer freed) when an allocation failed. */
 char *api_text_finish(api_text_t *t, size_t *len);

@@ -540,11 +540,6 @@ static json_t *zero_set_summary(const zl_t *zl, const api_frame_req_t *fr)
  * with a placeholder in each of their places. */
 
 typedef struct {
-    const double (*p)[2];
-    size_t n;
-} pairs_text_t;
-
-typedef struct {
     const gd_pmp_result_t *res;
     int ngoals;
 } scan_text_t;
@@ -554,7 +549,7 @@ typedef struct {
 typedef struct {
     api_text_splice_t sp[MAX_SPLICES];
     size_t nsp;
-    pairs_text_t pairs[2 * GD_PMP_MAX_SOLUTIONS];
+    api_text_pairs_t pairs[2 * GD_PMP_MAX_SOLUTIONS];
     size_t npairs;
     gd_gait_t gaits[GD_PMP_MAX_SOLUTIONS]; /* the solutions' polyline gaits */
     size_t ngaits;
@@ -572,21 +567,15 @@ static json_t *placeholder(og_text_t *tx, int (*write)(api_text_t *, const void 
     return at;
 }
 
-static int write_pairs(api_text_t *t, const void *data)
-{
-    const pairs_text_t *pp = data;
-    return api_text_pairs(t, pp->p, pp->n);
-}
-
 /* [[phi1, phi2], ...]; a non-finite vertex is a 500, not a 200 with null */
 static json_t *pairs_at(og_text_t *tx, const double (*p)[2], size_t n)
 {
     if (tx->npairs >= sizeof tx->pairs / sizeof tx->pairs[0])
         return NULL;
-    pairs_text_t *pp = &tx->pairs[tx->npairs++];
+    api_text_pairs_t *pp = &tx->pairs[tx->npairs++];
     pp->p = p;
     pp->n = n;
-    return placeholder(tx, write_pairs, pp);
+    return placeholder(tx, api_text_write_pairs, pp);
 }
 
 /* The solution's gait object, as /v1/displacement takes it. */
@@ -796,13 +785,18 @@ done:
     return text;
 }
 
-static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+static char *run_text(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err)
 {
     if (*(const int *)req == API_OG_KIND_EFFICIENCY)
-        return api_og_efficiency_run(req, ctx, OPTIMAL_GAIT_VERSION, err);
-    /* One encoder: the text the server sends (run_text), read back. */
+        return api_og_efficiency_run_text(req, ctx, OPTIMAL_GAIT_VERSION, len, err);
+    return answer_text(req, ctx, len, err);
+}
+
+/* One encoder: the text the server sends (run_text), read back. */
+static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
+{
     size_t len = 0;
-    char *text = answer_text(req, ctx, &len, err);
+    char *text = run_text(req, ctx, &len, err);
     if (!text)
         return NULL;
     json_error_t je;
@@ -811,18 +805,6 @@ static json_t *run(const void *req, const api_ctx_t *ctx, api_error_t *err)
     if (!out)
         api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
     return out;
-}
-
-static char *run_text(const void *req, const api_ctx_t *ctx, size_t *len, api_error_t *err)
-{
-    if (*(const int *)req != API_OG_KIND_EFFICIENCY)
-        return answer_text(req, ctx, len, err);
-    json_t *out = api_og_efficiency_run(req, ctx, OPTIMAL_GAIT_VERSION, err);
-    char *text = out ? api_json_dump(out, len) : NULL;
-    json_decref(out);
-    if (out && !text)
-        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
-    return text;
 }
 
 API_COMPUTE_ENDPOINT(optimal_gait, "/v1/optimal-gait", OPTIMAL_GAIT_VERSION, .run_text = run_text);

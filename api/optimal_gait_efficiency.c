@@ -19,6 +19,7 @@
 #include "gait.h"
 #include "gait_direct.h"
 #include "gait_json.h"
+#include "json_text.h"
 #include "optimal_gait.h"
 #include "pareto.h"
 #include "pmp.h"
@@ -122,18 +123,6 @@ static const api_arg_member_t args[] = {{"links", "/model/links"}, {"type", "/mo
 static int core_fail(api_error_t *err, const gd_error_t *ce)
 {
     return api_error_from_core_at(err, ce, args, "/model");
-}
-
-static json_t *points_json(const double (*p)[2], size_t n)
-{
-    json_t *a = json_array();
-    for (size_t i = 0; a && i < n; i++)
-        if (!isfinite(p[i][0]) || !isfinite(p[i][1]) ||
-            json_array_append_new(a, json_pack("[f,f]", p[i][0], p[i][1])) != 0) {
-            json_decref(a);
-            return NULL;
-        }
-    return a;
 }
 
 /* The reported loop (direction with x > 0), its gait object and the exact
@@ -438,7 +427,25 @@ static json_t *corner_json(const gd_pmpe_bounded_t *p)
         "newton_iterations", p->iterations, "integrations", (json_int_t)p->integrations);
 }
 
-static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_error_t *err)
+/* The reported loop's point lists, written straight into the answer's text
+ * (api/json_text.h): the "points" member and the gait's. */
+typedef struct {
+    api_text_splice_t sp[2];
+    api_text_pairs_t pairs[2];
+} eff_text_t;
+
+static json_t *pairs_at(eff_text_t *tx, int k, const double (*p)[2], size_t n)
+{
+    json_t *at = json_object();
+    tx->pairs[k] = (api_text_pairs_t){p, n};
+    tx->sp[k] = (api_text_splice_t){at, api_text_write_pairs, &tx->pairs[k]};
+    return at;
+}
+
+/* The answer without "version"; *lp (the caller frees it) and tx are what
+ * its placeholders are written from. */
+static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, loop_t *lpp,
+                              eff_text_t *tx, api_error_t *err)
 {
     const gd_budget_t *budget = ctx ? ctx->budget : NULL;
     eff_solution_t *s = malloc(sizeof *s);
@@ -447,16 +454,15 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
         return NULL;
     }
     int bound_active = 0;
-    json_t *out = NULL, *disp = NULL;
-    loop_t lp;
-    memset(&lp, 0, sizeof lp);
+    json_t *out = NULL, *disp = NULL, *gait_points = NULL;
+    loop_t *lp = lpp;
     gd_error_t ce;
     gd_error_init(&ce);
     gd_budget_t span = gd_budget_span(budget, 0.0, 0.4);
     if (!solve_efficiency(r, &span, s, &bound_active, err))
         goto done;
     span = gd_budget_span(budget, 0.4, 0.5);
-    if (!make_loop(&r->model, &s->direct, r->points, &span, &lp, err))
+    if (!make_loop(&r->model, &s->direct, r->points, &span, lp, err))
         goto done;
     /* comparisons */
     gd_direct_req_t cq;
@@ -499,12 +505,14 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
          api_set(out, "length", api_real_or_null(len)) &&
          api_set(out, "phi1_0", api_real_or_null(phi1_0)) &&
          api_set(out, "direction", json_string(d->sign > 0 ? "cw" : "ccw")) &&
-         api_set(out, "points", points_json((const double (*)[2])lp.points, lp.n)) &&
-         api_set(out, "gait", api_gait_to_json(&lp.gait)) &&
+         api_set(out, "points", pairs_at(tx, 0, (const double (*)[2])lp->points, lp->n)) &&
+         (gait_points = pairs_at(tx, 1, (const double (*)[2])lp->gait.points,
+                                 lp->gait.npoints)) != NULL &&
+         api_set(out, "gait", api_gait_to_json_points_at(&lp->gait, gait_points)) &&
          api_set(out, "exact", json_pack("{s:o, s:o, s:o, s:s}", "x",
-                                         api_real_or_null(lp.costs.net_x), "length",
-                                         api_real_or_null(lp.costs.metric_length), "efficiency",
-                                         api_real_or_null(lp.costs.efficiency), "method",
+                                         api_real_or_null(lp->costs.net_x), "length",
+                                         api_real_or_null(lp->costs.metric_length), "efficiency",
+                                         api_real_or_null(lp->costs.efficiency), "method",
                                          "exact re-integration of the reported polyline gait "
                                          "(spline), as /v1/displacement computes it"));
     if (ok && (r->method != METHOD_PMP || !have))
@@ -559,24 +567,38 @@ static json_t *run_efficiency(const eff_req_t *r, const api_ctx_t *ctx, api_erro
     }
 done:
     json_decref(disp);
-    free_loop(&lp);
+    json_decref(gait_points);
     free(s);
     return out;
 }
 
 static json_t *run_pareto(const eff_req_t *r, const api_ctx_t *ctx, api_error_t *err);
 
-json_t *api_og_efficiency_run(const void *req, const api_ctx_t *ctx, const char *version,
-                              api_error_t *err)
+char *api_og_efficiency_run_text(const void *req, const api_ctx_t *ctx, const char *version,
+                                 size_t *len, api_error_t *err)
 {
     const eff_req_t *r = req;
-    json_t *out = r->pareto ? run_pareto(r, ctx, err) : run_efficiency(r, ctx, err);
-    if (out && !api_set(out, "version", json_string(version))) {
-        json_decref(out);
-        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
-        return NULL;
+    loop_t lp;
+    memset(&lp, 0, sizeof lp);
+    eff_text_t tx;
+    memset(&tx, 0, sizeof tx);
+    json_t *out = r->pareto ? run_pareto(r, ctx, err) : run_efficiency(r, ctx, &lp, &tx, err);
+    char *text = NULL;
+    if (out && api_set(out, "version", json_string(version))) {
+        api_text_t t;
+        api_text_init(&t);
+        /* pareto's answer has no placeholders: tx stays empty */
+        size_t nsp = r->pareto ? 0 : 2;
+        if (api_text_json_splice(&t, out, tx.sp, nsp))
+            text = api_text_finish(&t, len);
+        else
+            api_text_free(&t);
     }
-    return out;
+    if (out && !text)
+        api_error_set(err, API_PROBLEM_INTERNAL, NULL, "could not encode the answer");
+    json_decref(out);
+    free_loop(&lp);
+    return text;
 }
 
 /* ---- pareto ---- */

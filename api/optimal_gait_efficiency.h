@@ -17,8 +17,10 @@ extern const char *const api_og_efficiency_only_members[];
 
 void *api_og_efficiency_parse(const json_t *body, const char *objective, json_t **canonical,
                               api_error_t *err);
-json_t *api_og_efficiency_run(const void *req, const api_ctx_t *ctx, const char *version,
-                              api_error_t *err);
+/* The answer as JSON text (malloc'd, *len set), its "version" member
+ * `version`; NULL with err filled. */
+char *api_og_efficiency_run_text(const void *req, const api_ctx_t *ctx, const char *version,
+                                 size_t *len, api_error_t *err);
 void api_og_efficiency_free(void *req);
 
 #endif
