@@ -5,6 +5,8 @@
 #    best circle and square (kept in its blob store) are found and the
 #    request costs the shooting, the re-integration, the local check and
 #    the encoding;
+#  - the same with "Accept-Encoding: gzip": the ~50 KB answer is also
+#    deflated (level 1) for every request, the cache being off;
 #  - "fully cold": a fresh daemon per request (empty blob store): all that
 #    plus the best circle and square.
 # Each figure is printed next to the goal (30 ms, best gaits stored).
@@ -36,8 +38,8 @@ start() { # a fresh log per daemon: never read the previous one's port
     gpid=$!
     port=$(wait_port "$log") || { echo "http_optimal_gait: gaitd did not start"; cat "$log"; exit 1; }
 }
-post() { # -> seconds, or nothing on failure
-    curl -sf -o /dev/null -w '%{time_total}\n' -H 'Content-Type: application/json' \
+post() { # [curl options] -> seconds, or nothing on failure
+    curl -sf -o /dev/null -w '%{time_total}\n' -H 'Content-Type: application/json' "$@" \
         -d "$body" "http://127.0.0.1:$port/v1/optimal-gait"
 }
 median_ms() { # file of seconds -> "median min"
@@ -50,6 +52,9 @@ start
 post >/dev/null || { echo "http_optimal_gait: POST /v1/optimal-gait failed"; exit 1; }
 i=0
 while [ $i -lt "$reps" ]; do post >>"$tmp/stored"; i=$((i + 1)); done
+: >"$tmp/gzip"
+i=0
+while [ $i -lt "$reps" ]; do post -H 'Accept-Encoding: gzip' >>"$tmp/gzip"; i=$((i + 1)); done
 stop
 
 : >"$tmp/cold"
@@ -58,5 +63,7 @@ while [ $i -lt "$reps" ]; do start; post >>"$tmp/cold" || echo "http_optimal_gai
 
 set -- $(median_ms "$tmp/stored")
 echo "optimal-gait purcell default, cold over HTTP, best gaits stored: median $1 ms (min $2, $reps runs)  goal <= 30 ms"
+set -- $(median_ms "$tmp/gzip")
+echo "optimal-gait purcell default, best gaits stored, Accept-Encoding: gzip: median $1 ms (min $2, $reps runs)  goal <= 30 ms"
 set -- $(median_ms "$tmp/cold")
 echo "optimal-gait purcell default, fully cold over HTTP (fresh daemon): median $1 ms (min $2, $reps runs)  (goal 30 ms is for best gaits stored)"
