@@ -1759,8 +1759,8 @@ components:
         the plain one with -gz before the closing quote.
       schema: {type: string, pattern: '^"[0-9a-f]{64}(-gz)?"$', example: '"1b838b47cdaeb512025636055a2303b63fa642a5c06b76744bfff004aec2a76d"'}
     X-Cache:
-      description: HIT when the answer came from the cache (memory or SQLite), MISS when it was computed for this request, BYPASS when the daemon runs with --cache off (computed, nothing looked up or stored).
-      schema: {type: string, enum: [HIT, MISS, BYPASS]}
+      description: HIT when the answer came from the cache (memory or SQLite), MISS when it was computed for this request, BYPASS when the daemon runs with --cache off (computed, nothing looked up or stored), COALESCED when the request arrived while an identical request was queued or being computed and got that computation's answer (single flight, cache on or off; the request whose computation it was says MISS or BYPASS).
+      schema: {type: string, enum: [HIT, MISS, BYPASS, COALESCED]}
     X-Request-Id:
       description: |
         The request's id, also in every log line of the request (request_id=...):

@@ -64,7 +64,7 @@ typedef struct {
     char method[12];
     char path[256];
     int status;
-    const char *cache;        /* "HIT", "MISS" or "-" */
+    const char *cache;        /* "HIT", "MISS", "COALESCED", "BYPASS" or "-" */
     size_t route;
     phase_t phase;
     const api_endpoint_t *ep;
@@ -85,6 +85,7 @@ typedef struct {
     int jobs;                 /* a /v1/jobs route (server/jobs.c) */
     srv_repr_t repr;          /* the answer's representation (Accept; server/negotiate.c) */
     int has_body;             /* the framing announced a body */
+    int coalesced;            /* joined an identical request's job (single flight) */
 } req_t;
 _Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
                    sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
@@ -405,8 +406,9 @@ static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int stat
     if (etag)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
     if (xcache) {
-        /* --cache off: nothing is looked up or stored */
-        if (strcmp(srv_cache_mode(), "off") == 0)
+        /* --cache off: nothing is looked up or stored (an answer shared
+         * with an identical request's computation still says so) */
+        if (strcmp(srv_cache_mode(), "off") == 0 && strcmp(xcache, "COALESCED") != 0)
             xcache = "BYPASS";
         MHD_add_response_header(resp, "X-Cache", xcache);
         rq->cache = xcache;
@@ -813,7 +815,10 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
     if (srv_waiter_is_gone(&rq->waiter))
         return MHD_NO;
     srv_job_state_t st = srv_job_state(j);
-    rq->cache = "MISS";
+    /* MISS for the request whose job computed the answer, COALESCED for
+     * those that joined it (single flight). */
+    const char *xcache = rq->coalesced ? "COALESCED" : "MISS";
+    rq->cache = xcache;
     if (st == SRV_JOB_EXPIRED) {
         const char *running = srv_phase_words(srv_job_phase(j));
         if (running)
@@ -833,7 +838,7 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
     if (!j->body)
         return send_problem(c, rq, &j->err, NULL, NULL);
     /* The job keeps its body until the connection drops its reference. */
-    return send_answer(c, rq, j->body, j->body_len, MHD_RESPMEM_PERSISTENT, j->key, "MISS");
+    return send_answer(c, rq, j->body, j->body_len, MHD_RESPMEM_PERSISTENT, j->key, xcache);
 }
 
 static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api_endpoint_t *ep,
@@ -1128,6 +1133,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (sub == SRV_SUBMIT_JOINED) {
         srv_job_unref(job);
         job = joined;
+        rq->coalesced = 1;
     }
     if (sub == SRV_SUBMIT_REFUSED) {
         srv_job_unref(job);

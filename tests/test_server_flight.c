@@ -4,7 +4,9 @@
  * - 8 identical uncached requests at once make one computation
  *   (gaitd_computations_total before and after), and all 8 get the same
  *   bytes and ETag as a lone client; the other 7 are counted in
- *   gaitd_requests_coalesced_total.
+ *   gaitd_requests_coalesced_total and say X-Cache: COALESCED, the one
+ *   whose job computed it MISS (BYPASS with --cache off); the same request
+ *   afterwards is a HIT.
  * - A failure (a 422 found while computing, a 504 deadline) reaches every
  *   waiter, and is not cached: the same request afterwards computes again.
  * - One waiter hanging up does not cancel the computation the others wait
@@ -142,6 +144,17 @@ static void clients_free(clients_t *c)
         td_response_free(&c->r[i]);
 }
 
+/* How many of the answers say X-Cache: value. */
+static int count_xcache(const clients_t *c, const char *value)
+{
+    int n = 0;
+    for (int i = 0; i < c->n; i++) {
+        const char *x = td_header(&c->r[i], "X-Cache");
+        n += x && strcmp(x, value) == 0;
+    }
+    return n;
+}
+
 /* Every answer has `status` and the same body (and ETag) as r[0]. */
 static void assert_same_answers(const clients_t *c, long status)
 {
@@ -182,7 +195,10 @@ static void test_identical_requests_computed_once(void **state)
     clients_join(&c);
     assert_same_answers(&c, 200);
     assert_non_null(td_header(&c.r[0], "ETag"));
-    assert_string_equal(td_header(&c.r[0], "X-Cache"), "BYPASS");
+    /* The one whose job computed it (nothing looked up or stored) and the
+     * 7 that joined it. */
+    assert_int_equal(count_xcache(&c, "BYPASS"), 1);
+    assert_int_equal(count_xcache(&c, "COALESCED"), 7);
     /* One computation for the 8 (the long search was cancelled, not run
      * again). */
     assert_true(td_metric(&d, "gaitd_computations_total") == computed0 + 1);
@@ -198,6 +214,38 @@ static void test_identical_requests_computed_once(void **state)
     td_response_free(&lone);
     assert_true(td_metric(&d, "gaitd_computations_total") == computed0 + 2);
     clients_free(&c);
+    assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
+/* With the cache on: one MISS (the request whose job computed the answer),
+ * the others COALESCED, all with the same bytes and ETag; then the answer
+ * is stored, and the same request is a HIT. */
+static void test_coalesced_answers_say_so(void **state)
+{
+    (void)state;
+    assert_true(have("POST", "/v1/optimal-gait"));
+    assert_true(have("POST", "/v1/connection"));
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--workers 1 --deadline-ms 600000"), 0);
+    int blocker = occupy_worker(&d);
+    clients_t c;
+    clients_start(&c, &d, "/v1/connection", shared_request, 3);
+    assert_true(td_wait_metric(&d, "gaitd_requests_coalesced_total", 2, 60) == 2);
+    close(blocker);
+    clients_join(&c);
+    assert_same_answers(&c, 200);
+    assert_int_equal(count_xcache(&c, "MISS"), 1);
+    assert_int_equal(count_xcache(&c, "COALESCED"), 2);
+    td_response_t again;
+    json_decref(td_post_ok(&d, "/v1/connection", shared_request, &again));
+    assert_string_equal(td_header(&again, "X-Cache"), "HIT");
+    assert_string_equal(td_header(&again, "ETag"), td_header(&c.r[0], "ETag"));
+    assert_int_equal(again.body_len, c.r[0].body_len);
+    assert_memory_equal(again.body, c.r[0].body, again.body_len);
+    td_response_free(&again);
+    clients_free(&c);
+    assert_true(td_metric(&d, "gaitd_requests_coalesced_total") == 2);
     assert_true(td_wait_metric(&d, "gaitd_connections_suspended", 0, 30) == 0);
     assert_int_equal(td_daemon_stop(&d), 0);
 }
@@ -387,6 +435,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_identical_requests_computed_once),
+        cmocka_unit_test(test_coalesced_answers_say_so),
         cmocka_unit_test(test_failure_reaches_every_waiter),
         cmocka_unit_test(test_waiters_going_away),
         cmocka_unit_test(test_minpert_field_solved_once),
