@@ -148,6 +148,7 @@ static pthread_mutex_t touch_mu = PTHREAD_MUTEX_INITIALIZER;
 static char (*touch_keys)[65];
 static unsigned char *touch_kind;
 static size_t n_touch;
+static unsigned touch_flushes;         /* atomic: batches taken (flush_touches) and queues made */
 static pthread_t maint_thread;
 static int maint_started, maint_stop;
 static pthread_mutex_t maint_mu = PTHREAD_MUTEX_INITIALIZER;
@@ -647,17 +648,29 @@ static void touch(const char *key, int kind)
 {
     if (mode == MODE_OFF || broken())
         return;
-    pthread_mutex_lock(&touch_mu);
-    if (n_touch > 0 && touch_kind[n_touch - 1] == (unsigned char)kind &&
-        memcmp(touch_keys[n_touch - 1], key, 64) == 0) {
-        pthread_mutex_unlock(&touch_mu);
+    /* The key this thread queued last is still queued when no batch was
+     * taken since: a popular answer's hits skip the shared lock. */
+    static __thread char last_key[64];
+    static __thread int last_kind = -1;
+    static __thread unsigned last_flushes;
+    unsigned flushes = __atomic_load_n(&touch_flushes, __ATOMIC_ACQUIRE);
+    if (last_kind == kind && last_flushes == flushes && memcmp(last_key, key, 64) == 0)
         return;
-    }
-    if (n_touch < TOUCH_CAP) {
+    pthread_mutex_lock(&touch_mu);
+    /* read again under the lock: a batch taken now holds what was queued */
+    int queued = n_touch > 0 && touch_kind[n_touch - 1] == (unsigned char)kind &&
+                 memcmp(touch_keys[n_touch - 1], key, 64) == 0;
+    if (!queued && n_touch < TOUCH_CAP) {
         memcpy(touch_keys[n_touch], key, 64);
         touch_keys[n_touch][64] = '\0';
         touch_kind[n_touch] = (unsigned char)kind;
         n_touch++;
+        queued = 1;
+    }
+    if (queued) {
+        memcpy(last_key, key, 64);
+        last_kind = kind;
+        last_flushes = __atomic_load_n(&touch_flushes, __ATOMIC_ACQUIRE);
     }
     pthread_mutex_unlock(&touch_mu);
 }
@@ -689,6 +702,7 @@ static void flush_touches(void)
     memcpy(keys, touch_keys, n * sizeof keys[0]);
     memcpy(kinds, touch_kind, n);
     n_touch = 0;
+    __atomic_add_fetch(&touch_flushes, 1, __ATOMIC_RELEASE);
     pthread_mutex_unlock(&touch_mu);
     if (!n)
         return;
@@ -857,6 +871,8 @@ void srv_cache_open(const srv_config_t *cfg)
     blob_mem = srv_memlru_new((size_t)(cfg->blob_mem_mb * 1048576.0));
     touch_keys = calloc(TOUCH_CAP, sizeof *touch_keys);
     touch_kind = calloc(TOUCH_CAP, 1);
+    /* a new queue: what threads remember having queued is not in it */
+    __atomic_add_fetch(&touch_flushes, 1, __ATOMIC_RELEASE);
     sql_broken = 0;
     retry_delay = RETRY_MIN_S;
     if (strcmp(cfg->cache, "off") == 0 || !touch_keys || !touch_kind) {
@@ -1093,24 +1109,33 @@ static void sql_put_counted(int kind, const char *key, const void *data, size_t 
         srv_metrics_inc(SRV_CTR_CACHE_STORES);
 }
 
-int srv_cache_get(const char *key, char **body, size_t *len)
+int srv_cache_get_stamped(const char *key, uint64_t known, char **body, size_t *len, uint64_t *stamp)
 {
     void *d = NULL;
-    if (srv_memlru_get(front, key, &d, len)) {
-        *body = d;
+    int got = srv_memlru_get_stamped(front, key, known, &d, len, stamp);
+    if (got) {
+        if (got == 1)
+            *body = d;
         srv_metrics_inc(SRV_CTR_CACHE_HITS);
         srv_metrics_inc(SRV_CTR_FRONT_HITS);
         touch(key, 0);
-        return 1;
+        return got;
     }
+    *stamp = 0;
     if (sql_get(0, key, &d, len)) {
         *body = d;
-        srv_memlru_put(front, key, d, *len);
+        *stamp = srv_memlru_put(front, key, d, *len);
         srv_metrics_inc(SRV_CTR_CACHE_HITS);
         return 1;
     }
     srv_metrics_inc(SRV_CTR_CACHE_MISSES);
     return 0;
+}
+
+int srv_cache_get(const char *key, char **body, size_t *len)
+{
+    uint64_t stamp;
+    return srv_cache_get_stamped(key, 0, body, len, &stamp);
 }
 
 void srv_cache_put(const char *key, const char *body, size_t len)

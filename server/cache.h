@@ -13,6 +13,7 @@
 #define SRV_CACHE_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "config.h"
 
@@ -23,6 +24,11 @@ void srv_cache_close(void);
 
 /* 1 and a malloc'd NUL-terminated copy on a hit; 0 on a miss. */
 int srv_cache_get(const char *key, char **body, size_t *len);
+/* The same, and *stamp: the memory front's stamp of the answer
+ * (server/memlru.h), 0 when it is not in the front.  A caller that kept a
+ * copy of the answer under stamp `known` gets 2 and no copy when the front
+ * still holds that very answer: a hit, counted and touched like any. */
+int srv_cache_get_stamped(const char *key, uint64_t known, char **body, size_t *len, uint64_t *stamp);
 void srv_cache_put(const char *key, const char *body, size_t len);
 /* Another representation of the answer under key (variant "gzip": its
  * compressed form), stored beside it and evicted like any answer; not

@@ -603,6 +603,11 @@ static void quote_etag(const char *key, char out[68])
     out[n + 2] = '\0';
 }
 
+/* Request bodies up to this size are remembered per connection (conn_ctx_t),
+ * cached answers up to HIT_KEEP_MAX kept in the connection's response. */
+#define CONN_BODY_MEMO_MAX 512
+#define HIT_KEEP_MAX 16384
+
 /* A connection's own state: its watch slot, and the response object of the
  * memoised answer it was last sent.  Headers belong to a response, and each
  * answer carries its own X-Request-Id; but a connection answers one request
@@ -616,6 +621,21 @@ typedef struct {
     struct MHD_Response *memo_resp; /* our reference, or NULL */
     const char *memo_body;          /* the buffer (plain or gzip form) it sends */
     char memo_id[REQUEST_ID_MAX + 1]; /* its X-Request-Id */
+    /* The same for the last cache hit of a compute endpoint: the response
+     * over a copy of the cached answer under hit_key, kept while the
+     * memory front holds that very answer (its stamp, server/memlru.h). */
+    struct MHD_Response *hit_resp;
+    char hit_key[65];
+    uint64_t hit_stamp;
+    size_t hit_len;
+    char hit_id[REQUEST_ID_MAX + 1];
+    /* The last request body whose key the request memo gave
+     * (server/request_memo.h): a client repeating its request finds the
+     * key here without the memo's shared lock. */
+    const api_endpoint_t *body_ep;
+    size_t body_len;
+    char body_key[65];
+    char body[CONN_BODY_MEMO_MAX];
 } conn_ctx_t;
 
 static conn_ctx_t *conn_ctx(struct MHD_Connection *c)
@@ -636,6 +656,36 @@ static void conn_drop_memo(conn_ctx_t *x)
         MHD_destroy_response(x->memo_resp);
     x->memo_resp = NULL;
     x->memo_body = NULL;
+}
+
+static void conn_drop_hit(conn_ctx_t *x)
+{
+    if (x->hit_resp)
+        MHD_destroy_response(x->hit_resp);
+    x->hit_resp = NULL;
+    x->hit_key[0] = '\0';
+    x->hit_stamp = 0;
+}
+
+/* The cache key of a request body: the connection's last one when this is
+ * the same body to the same endpoint, else the request memo's (then
+ * remembered on the connection).  1 and key when known. */
+static int body_key(conn_ctx_t *x, const api_endpoint_t *ep, const char *body, size_t len,
+                    char key[65])
+{
+    if (x && x->body_ep == ep && x->body_len == len && len && memcmp(x->body, body, len) == 0) {
+        memcpy(key, x->body_key, 65);
+        return 1;
+    }
+    if (!srv_request_memo_get(ep, body, len, key))
+        return 0;
+    if (x && len <= CONN_BODY_MEMO_MAX) {
+        x->body_ep = ep;
+        x->body_len = len;
+        memcpy(x->body, body, len);
+        memcpy(x->body_key, key, 65);
+    }
+    return 1;
 }
 
 /* The watcher polls a suspended connection's socket, since libmicrohttpd
@@ -729,6 +779,84 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     srv_gzip_etag(etag, gz_etag, sizeof gz_etag);
     return send_buf_ex(c, rq, 200, ctype, gz, gz_len, MHD_RESPMEM_MUST_FREE,
                        key[0] ? gz_etag : NULL, xcache, "gzip", 1);
+}
+
+/* The kept response of connection context x, with this request's id. */
+static enum MHD_Result queue_kept_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x)
+{
+    struct MHD_Response *resp = x->hit_resp;
+    if (x->hit_id[0] && MHD_del_response_header(resp, "X-Request-Id", x->hit_id) != MHD_YES) {
+        conn_drop_hit(x);
+        return MHD_NO;
+    }
+    memcpy(x->hit_id, rq->request_id, strlen(rq->request_id) + 1);
+    rq->cache = "HIT";
+    /* queue() adds the X-Request-Id */
+    return queue(c, rq, 200, resp);
+}
+
+/* A cache lookup of a compute endpoint's answer under key, answered when it
+ * hits: 1 and *r, or 0 on a miss (counted; nothing sent).  A hit in the
+ * plain JSON form with no per-request header but the id (no CORS, not
+ * shutting down, not gzip) is sent with a response object the connection
+ * keeps (see conn_ctx_t), which the next hit of the same answer on that
+ * connection sends again while the memory front still holds that answer;
+ * the headers are those send_answer writes. */
+static int serve_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x, const char *key,
+                     enum MHD_Result *r)
+{
+    if (x && (rq->repr != SRV_REPR_JSON || cors_varies() || cors_origin(c) ||
+              __atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE)))
+        x = NULL;
+    int gz_ok = -1; /* srv_gzip_accepted, looked up when needed */
+    uint64_t known = 0;
+    if (x && x->hit_resp && strcmp(x->hit_key, key) == 0) {
+        if (x->hit_len >= SRV_GZIP_MIN_BYTES)
+            gz_ok = srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+        if (gz_ok != 1)
+            known = x->hit_stamp;
+    }
+    char *body = NULL;
+    size_t len = 0;
+    uint64_t stamp = 0;
+    int got = srv_cache_get_stamped(key, known, &body, &len, &stamp);
+    if (!got)
+        return 0;
+    if (got == 2) {
+        *r = queue_kept_hit(c, rq, x);
+        return 1;
+    }
+    if (x && len >= SRV_GZIP_MIN_BYTES && gz_ok < 0)
+        gz_ok = srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+    if (!x || !stamp || len > HIT_KEEP_MAX || (len >= SRV_GZIP_MIN_BYTES && gz_ok == 1)) {
+        *r = send_answer(c, rq, body, len, MHD_RESPMEM_MUST_FREE, key, "HIT");
+        return 1;
+    }
+    conn_drop_hit(x);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(len, body, MHD_RESPMEM_MUST_FREE);
+    if (!resp) {
+        free(body);
+        *r = MHD_NO;
+        return 1;
+    }
+    int vary_accept = srv_negotiate_has_csv(rq->ep), vary_encoding = len >= SRV_GZIP_MIN_BYTES;
+    char etag[68];
+    quote_etag(key, etag);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
+    if (vary_accept || vary_encoding)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY,
+                                vary_accept && vary_encoding ? "Accept, Accept-Encoding"
+                                : vary_accept                ? "Accept"
+                                                             : MHD_HTTP_HEADER_ACCEPT_ENCODING);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
+    MHD_add_response_header(resp, "X-Cache", "HIT");
+    x->hit_resp = resp;
+    memcpy(x->hit_key, key, 65);
+    x->hit_stamp = stamp;
+    x->hit_len = len;
+    x->hit_id[0] = '\0';
+    *r = queue_kept_hit(c, rq, x);
+    return 1;
 }
 
 /* The memoised answer's 200 on connection context x: the response object
@@ -1062,12 +1190,14 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
      * (server/request_memo.h), so a hit skips parse and validation. */
     char key[65];
     int looked_up = 0;
-    if (ep->compute && !is_get && srv_request_memo_get(ep, rq->body, rq->len, key)) {
-        char *cached = NULL;
-        size_t clen = 0;
-        if (srv_cache_get(key, &cached, &clen))
-            return send_answer(c, rq, cached, clen, MHD_RESPMEM_MUST_FREE, key, "HIT");
-        looked_up = 1; /* a miss, counted once: computed below */
+    if (ep->compute && !is_get) {
+        conn_ctx_t *x = conn_ctx(c);
+        if (body_key(x, ep, rq->body, rq->len, key)) {
+            enum MHD_Result r;
+            if (serve_hit(c, rq, x, key, &r))
+                return r;
+            looked_up = 1; /* a miss, counted once: computed below */
+        }
     }
 
     json_t *body = NULL;
@@ -1616,6 +1746,7 @@ static void notify_connection(void *cls, struct MHD_Connection *c, void **socket
         if (x) {
             srv_watch_close(x->watch);
             conn_drop_memo(x);
+            conn_drop_hit(x);
             free(x);
         }
         *socket_context = NULL;

@@ -10,6 +10,7 @@ typedef struct entry {
     struct entry *hnext;          /* hash chain */
     struct entry *prev, *next;    /* recency: head = most recent */
     uint64_t hash;
+    uint64_t stamp;               /* unique per stored value (srv_memlru_get_stamped) */
     size_t len;
     char *key;
     unsigned char *data;
@@ -31,6 +32,9 @@ static uint64_t fnv1a(const char *s)
     }
     return h;
 }
+
+/* The last stamp given out (atomic), shared by every map. */
+static uint64_t last_stamp;
 
 static size_t cost(const entry_t *e) { return e->len + strlen(e->key) + 1 + sizeof *e; }
 
@@ -130,7 +134,8 @@ static void grow(srv_memlru_t *m)
     m->n_buckets = nb;
 }
 
-int srv_memlru_get(srv_memlru_t *m, const char *key, void **data, size_t *len)
+int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, void **data,
+                           size_t *len, uint64_t *stamp)
 {
     if (!m || m->cap == 0)
         return 0;
@@ -141,41 +146,56 @@ int srv_memlru_get(srv_memlru_t *m, const char *key, void **data, size_t *len)
         pthread_mutex_unlock(&m->mu);
         return 0;
     }
-    unsigned char *copy = malloc(e->len + 1);
-    if (!copy) {
-        pthread_mutex_unlock(&m->mu);
-        return 0;
+    int got = 2;
+    if (known == 0 || e->stamp != known) {
+        unsigned char *copy = malloc(e->len + 1);
+        if (!copy) {
+            pthread_mutex_unlock(&m->mu);
+            return 0;
+        }
+        memcpy(copy, e->data, e->len);
+        copy[e->len] = '\0';
+        *data = copy;
+        got = 1;
     }
-    memcpy(copy, e->data, e->len);
-    copy[e->len] = '\0';
     *len = e->len;
-    unlink_lru(m, e);
-    push_front(m, e);
+    *stamp = e->stamp;
+    if (m->head != e) {
+        unlink_lru(m, e);
+        push_front(m, e);
+    }
     pthread_mutex_unlock(&m->mu);
-    *data = copy;
-    return 1;
+    return got;
 }
 
-void srv_memlru_put(srv_memlru_t *m, const char *key, const void *data, size_t len)
+int srv_memlru_get(srv_memlru_t *m, const char *key, void **data, size_t *len)
+{
+    uint64_t stamp;
+    return srv_memlru_get_stamped(m, key, 0, data, len, &stamp);
+}
+
+uint64_t srv_memlru_put(srv_memlru_t *m, const char *key, const void *data, size_t len)
 {
     if (!m || m->cap == 0)
-        return;
+        return 0;
     entry_t *e = calloc(1, sizeof *e);
     if (!e)
-        return;
+        return 0;
     e->key = strdup(key);
     e->data = malloc(len ? len : 1);
     if (!e->key || !e->data) {
         free_entry(e);
-        return;
+        return 0;
     }
     memcpy(e->data, data, len);
     e->len = len;
     e->hash = fnv1a(key);
     if (cost(e) > m->cap) {
         free_entry(e);
-        return;
+        return 0;
     }
+    e->stamp = __atomic_add_fetch(&last_stamp, 1, __ATOMIC_RELAXED);
+    uint64_t stamp = e->stamp;
     pthread_mutex_lock(&m->mu);
     entry_t *old = *find_slot(m, key, e->hash);
     if (old)
@@ -191,6 +211,7 @@ void srv_memlru_put(srv_memlru_t *m, const char *key, const void *data, size_t l
     if (m->count > m->n_buckets)
         grow(m);
     pthread_mutex_unlock(&m->mu);
+    return stamp;
 }
 
 size_t srv_memlru_bytes(srv_memlru_t *m)

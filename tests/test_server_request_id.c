@@ -371,6 +371,88 @@ static void test_ids_on_one_connection(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* The same for cache hits of a compute endpoint: a connection keeps the
+ * response of its last hit and sends it again with only its X-Request-Id
+ * replaced while the memory front holds that very answer.  On one
+ * keep-alive connection: a miss, hits (plain, with a client id, with
+ * Accept-Encoding: gzip, which a 969-byte answer does not use), a miss of
+ * another body in between, then the answer evicted from the front by a
+ * third one (a front of room for one answer) and found in SQLite: every
+ * answer has its own id and the bytes and headers of a fresh connection's,
+ * and the counters say where each hit came from (gaitd_cache_front_hits_total
+ * does not count the one from SQLite). */
+static void test_hit_ids_on_one_connection(void **state)
+{
+    (void)state;
+    static const char body_a[] = "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":1}}";
+    static const char body_b[] = "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":0.5}}";
+    static const char body_c[] = "{\"model\":{\"preset\":\"purcell\"},\"gait\":{\"type\":\"circle\",\"amplitude\":0.25}}";
+    td_daemon_t d;
+    /* 0.0015 MiB: one answer of about 1 kB with its key and bookkeeping */
+    assert_int_equal(td_daemon_start(&d, "--workers 1 --cache :memory: --front-mem-mb 0.0015"), 0);
+    td_response_t want;
+    assert_int_equal(td_request(&d, "POST", "/v1/displacement", json_ct, body_a, &want), 0);
+    assert_int_equal(want.status, 200);
+    assert_string_equal(td_header(&want, "X-Cache"), "MISS");
+    int fd = td_connect_from(&d, NULL);
+    assert_true(fd >= 0);
+    /* which body, extra header lines, the X-Cache expected */
+    static const struct { const char *body, *extra, *xcache; int front; } steps[] = {
+        { body_a, "", "HIT", 1 },
+        { body_a, "", "HIT", 1 },
+        { body_a, "X-Request-Id: client-id-2\r\n", "HIT", 1 },
+        { body_a, "Accept-Encoding: gzip\r\n", "HIT", 1 },
+        { body_b, "", "MISS", 0 },          /* evicts a from the front */
+        { body_a, "", "HIT", 0 },           /* from SQLite, back in the front (evicts b) */
+        { body_a, "", "HIT", 1 },
+        { body_c, "", "MISS", 0 },          /* evicts a */
+        { body_a, "", "HIT", 0 },
+        { body_a, "", "HIT", 1 },
+    };
+    enum { N = sizeof steps / sizeof steps[0] };
+    char ids[N][140];
+    for (int i = 0; i < N; i++) {
+        double hits0 = td_metric(&d, "gaitd_cache_hits_total");
+        double front0 = td_metric(&d, "gaitd_cache_front_hits_total");
+        char req[512];
+        int len = snprintf(req, sizeof req,
+                           "POST /v1/displacement HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                           "Content-Length: %zu\r\n%s\r\n%s", strlen(steps[i].body), steps[i].extra,
+                           steps[i].body);
+        assert_int_equal(write(fd, req, (size_t)len), len);
+        char head[4096];
+        char *body = NULL;
+        long n = read_answer(fd, head, sizeof head, &body);
+        assert_true(n >= 0);
+        assert_non_null(strstr(head, " 200 "));
+        assert_string_equal(raw_header(head, "X-Cache"), steps[i].xcache);
+        if (steps[i].body == body_a) {
+            assert_int_equal((size_t)n, want.body_len);
+            assert_memory_equal(body, want.body, want.body_len);
+            assert_string_equal(raw_header(head, "ETag"), td_header(&want, "ETag"));
+            assert_string_equal(raw_header(head, "Content-Type"), "application/json");
+            assert_null(raw_header(head, "Content-Encoding"));
+            assert_null(raw_header(head, "Vary"));
+            assert_true(td_metric(&d, "gaitd_cache_hits_total") == hits0 + 1);
+            assert_true(td_metric(&d, "gaitd_cache_front_hits_total") == front0 + steps[i].front);
+        }
+        free(body);
+        const char *id = raw_header(head, "X-Request-Id");
+        assert_non_null(id);
+        assert_null(strcasestr(strcasestr(head, "\r\nX-Request-Id:") + 2, "\r\nX-Request-Id:"));
+        snprintf(ids[i], sizeof ids[i], "%s", id);
+        if (i == 2)
+            assert_string_equal(ids[i], "client-id-2");
+        else
+            assert_true(is_generated_id(ids[i]));
+        for (int j = 0; j < i; j++)
+            assert_string_not_equal(ids[i], ids[j]);
+    }
+    close(fd);
+    td_response_free(&want);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -380,6 +462,7 @@ int main(void)
         cmocka_unit_test(test_cache_bypass),
         cmocka_unit_test(test_cors_exposes_request_id),
         cmocka_unit_test(test_ids_on_one_connection),
+        cmocka_unit_test(test_hit_ids_on_one_connection),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
