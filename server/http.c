@@ -86,6 +86,14 @@ typedef struct {
     srv_repr_t repr;          /* the answer's representation (Accept; server/negotiate.c) */
     int has_body;             /* the framing announced a body */
     int coalesced;            /* joined an identical request's job (single flight) */
+    /* From the one walk over the header fields (framing_line): whether an
+     * Accept / Prefer field is there, and the first X-Request-Id,
+     * Content-Type and the Content-Length (each NULL / 0 when absent). */
+    int has_accept, has_prefer;
+    const char *h_request_id, *h_content_type;
+    int has_length;
+    unsigned long long length;
+    int body_is_conn;         /* body is the connection's buffer (conn_ctx_t), not malloc'd */
 } req_t;
 _Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
                    sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
@@ -253,8 +261,10 @@ static int authorized(struct MHD_Connection *c)
 /* The Access-Control-Allow-Origin value for this request, or NULL. */
 static const char *cors_origin(struct MHD_Connection *c)
 {
+    if (!cfg.cors_origins[0])
+        return NULL;
     const char *origin = hdr(c, "Origin");
-    if (!origin || !cfg.cors_origins[0])
+    if (!origin)
         return NULL;
     if (strcmp(cfg.cors_origins, "*") == 0)
         return "*";
@@ -324,16 +334,44 @@ static size_t endpoint_index(const api_endpoint_t *ep)
 
 /* Queue `resp` with the per-request headers (CORS, Connection: close while
  * shutting down); `resp` stays owned by the caller. */
-static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
-                             struct MHD_Response *resp)
+static enum MHD_Result queue_ex(struct MHD_Connection *c, req_t *rq, int status,
+                                struct MHD_Response *resp, int add_id)
 {
     rq->status = status;
     rq->phase = PH_ANSWERED;
-    MHD_add_response_header(resp, "X-Request-Id", rq->request_id);
+    if (add_id)
+        MHD_add_response_header(resp, "X-Request-Id", rq->request_id);
     /* Counted before the answer can reach the client, so a client that
      * reads /metrics right after its answer sees it counted. */
     srv_metrics_request(rq->route, status, srv_mono_time() - rq->t0);
     return MHD_queue_response(c, (unsigned)status, resp);
+}
+
+static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
+                             struct MHD_Response *resp)
+{
+    return queue_ex(c, rq, status, resp, 1);
+}
+
+/* A kept response (conn_ctx_t) about to be sent again: its X-Request-Id
+ * `old` ("" when it has none yet) becomes `id`.  An id of the same length
+ * (the daemon's own are all 32 hex digits) is written over the old one in
+ * place: the value libmicrohttpd returns is its own copy of the header's
+ * bytes, which it writes into the header block each time the response is
+ * sent, and the connection sent the previous answer's header block before
+ * it read this request.  Otherwise the field is deleted (queue adds the new
+ * one).  1: in place; 0: to be added; -1: the response is not usable. */
+static int kept_request_id(struct MHD_Response *resp, const char *old, const char *id)
+{
+    if (!old[0])
+        return 0;
+    const char *cur = MHD_get_response_header(resp, "X-Request-Id");
+    size_t n = strlen(id);
+    if (cur && strcmp(cur, old) == 0 && strlen(cur) == n) {
+        memcpy((char *)cur, id, n);
+        return 1;
+    }
+    return MHD_del_response_header(resp, "X-Request-Id", old) == MHD_YES ? 0 : -1;
 }
 
 /* With a list of origins every answer depends on Origin, also one to a
@@ -607,6 +645,9 @@ static void quote_etag(const char *key, char out[68])
  * cached answers up to HIT_KEEP_MAX kept in the connection's response. */
 #define CONN_BODY_MEMO_MAX 512
 #define HIT_KEEP_MAX 16384
+/* The connection's request body buffer (conn_ctx_t.rbuf); a larger body
+ * gets its own. */
+#define CONN_BODY_BUF 4096
 
 /* A connection's own state: its watch slot, and the response object of the
  * memoised answer it was last sent.  Headers belong to a response, and each
@@ -636,6 +677,11 @@ typedef struct {
     size_t body_len;
     char body_key[65];
     char body[CONN_BODY_MEMO_MAX];
+    char client[64];                /* the peer (client_address), "" until known */
+    /* A request body buffer the connection's requests use in turn (one
+     * request at a time), so that a small POST allocates nothing. */
+    char *rbuf;
+    size_t rcap;
 } conn_ctx_t;
 
 static conn_ctx_t *conn_ctx(struct MHD_Connection *c)
@@ -785,14 +831,14 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
 static enum MHD_Result queue_kept_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x)
 {
     struct MHD_Response *resp = x->hit_resp;
-    if (x->hit_id[0] && MHD_del_response_header(resp, "X-Request-Id", x->hit_id) != MHD_YES) {
+    int in_place = kept_request_id(resp, x->hit_id, rq->request_id);
+    if (in_place < 0) {
         conn_drop_hit(x);
         return MHD_NO;
     }
     memcpy(x->hit_id, rq->request_id, strlen(rq->request_id) + 1);
     rq->cache = "HIT";
-    /* queue() adds the X-Request-Id */
-    return queue(c, rq, 200, resp);
+    return queue_ex(c, rq, 200, resp, !in_place);
 }
 
 /* A cache lookup of a compute endpoint's answer under key, answered when it
@@ -870,10 +916,13 @@ static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, con
     if (x->memo_resp && x->memo_body != body)
         conn_drop_memo(x);
     struct MHD_Response *resp = x->memo_resp;
+    int in_place = 0;
     if (resp) {
-        if (MHD_del_response_header(resp, "X-Request-Id", x->memo_id) != MHD_YES) {
+        in_place = kept_request_id(resp, x->memo_id, rq->request_id);
+        if (in_place < 0) {
             conn_drop_memo(x);
             resp = NULL;
+            in_place = 0;
         }
     }
     if (!resp) {
@@ -893,8 +942,7 @@ static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, con
     }
     memcpy(x->memo_id, rq->request_id, strlen(rq->request_id) + 1);
     rq->cache = xcache;
-    /* queue() adds the X-Request-Id */
-    return queue(c, rq, 200, resp);
+    return queue_ex(c, rq, 200, resp, !in_place);
 }
 
 /* A memoised GET answer (or 304), gzip-negotiated like send_answer; the
@@ -1170,9 +1218,10 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
 {
     const api_endpoint_t *ep = rq->ep;
     int is_get = strcmp(ep->method, "GET") == 0;
-    if (ep->compute && !is_get && prefers_respond_async(c))
+    if (ep->compute && !is_get && rq->has_prefer && prefers_respond_async(c))
         return serve_async_request(c, rq);
-    rq->repr = srv_negotiate(c, ep);
+    /* no Accept: JSON (server/negotiate.h) */
+    rq->repr = rq->has_accept ? srv_negotiate(c, ep) : SRV_REPR_JSON;
     if (rq->repr == SRV_REPR_NONE)
         return problem(c, rq, API_PROBLEM_NOT_ACCEPTABLE, NULL, NULL,
                        "%s answers only %s, which the request's Accept does not allow", ep->path,
@@ -1313,6 +1362,11 @@ typedef struct {
     int length_bad;           /* not a plain decimal, or two that differ */
     unsigned long long length;
     const char *encoding;
+    /* Seen on the same walk, so that a request without them is spared
+     * the walks of Accept negotiation and of Prefer, and the lookups of the
+     * others. */
+    int has_accept, has_prefer;
+    const char *request_id, *content_type;
 } framing_t;
 
 static int trimmed_equal_ci(const char *v, const char *word)
@@ -1332,7 +1386,28 @@ static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const ch
         return MHD_YES;
     if (!value)
         value = "";
-    if (strcasecmp(key, MHD_HTTP_HEADER_CONTENT_LENGTH) == 0) {
+    /* The first letter sorts out the fields of no interest at once. */
+    switch (key[0] | 0x20) {
+    case 'a':
+        f->has_accept |= strcasecmp(key, MHD_HTTP_HEADER_ACCEPT) == 0;
+        return MHD_YES;
+    case 'p':
+        f->has_prefer |= strcasecmp(key, "Prefer") == 0;
+        return MHD_YES;
+    case 'x':
+        if (!f->request_id && strcasecmp(key, "X-Request-Id") == 0)
+            f->request_id = value;
+        return MHD_YES;
+    case 'c':
+    case 't':
+    case 'h':
+        break;
+    default:
+        return MHD_YES;
+    }
+    if (!f->content_type && strcasecmp(key, MHD_HTTP_HEADER_CONTENT_TYPE) == 0) {
+        f->content_type = value;
+    } else if (strcasecmp(key, MHD_HTTP_HEADER_CONTENT_LENGTH) == 0) {
         const char *p = value;
         while (*p == ' ' || *p == '\t')
             p++;
@@ -1358,15 +1433,21 @@ static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const ch
     return MHD_YES;
 }
 
-/* 0 when the framing is unambiguous (*has_body says whether a body
+/* 0 when the framing is unambiguous (rq->has_body says whether a body
  * follows), else the refusal's reason with its text in why. */
-static int framing_problem(struct MHD_Connection *c, const char *version, int *has_body,
+static int framing_problem(struct MHD_Connection *c, const char *version, req_t *rq,
                            char *why, size_t len)
 {
     framing_t f;
     memset(&f, 0, sizeof f);
     MHD_get_connection_values(c, MHD_HEADER_KIND, framing_line, &f);
-    *has_body = f.n_encoding > 0 || (f.n_length > 0 && f.length > 0);
+    rq->has_body = f.n_encoding > 0 || (f.n_length > 0 && f.length > 0);
+    rq->has_accept = f.has_accept;
+    rq->has_prefer = f.has_prefer;
+    rq->h_request_id = f.request_id;
+    rq->h_content_type = f.content_type;
+    rq->has_length = f.n_length > 0;
+    rq->length = f.length;
     if (f.n_length > 0 && f.n_encoding > 0) {
         snprintf(why, len, "the request has both Content-Length and Transfer-Encoding");
         return 1 + SRV_REFUSE_BAD_FRAMING;
@@ -1498,20 +1579,15 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
     }
     rq->ep = ep;
 
-    const char *cl = hdr(c, MHD_HTTP_HEADER_CONTENT_LENGTH);
-    if (cl) {
-        char *end = NULL;
-        unsigned long long n = strtoull(cl, &end, 10);
-        if (end != cl && n > (unsigned long long)cfg.max_body)
-            return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
-                           "the body has %llu bytes; the limit is %ld", n, cfg.max_body);
-    }
+    /* (the framing checked that the Content-Length fields agree) */
+    if (rq->has_length && rq->length > (unsigned long long)cfg.max_body)
+        return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
+                       "the body has %llu bytes; the limit is %ld", rq->length, cfg.max_body);
     if (strcmp(ep->method, "POST") == 0) {
-        if (!json_content_type(hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)))
+        if (!json_content_type(rq->h_content_type))
             return problem(c, rq, API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, "Accept-Post", "application/json",
                            "the body must be application/json (got %s)",
-                           hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE) ? hdr(c, MHD_HTTP_HEADER_CONTENT_TYPE)
-                                                                : "no Content-Type");
+                           rq->h_content_type ? rq->h_content_type : "no Content-Type");
         rq->phase = PH_BODY;
         return MHD_YES;
     }
@@ -1519,9 +1595,9 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
 }
 
 /* The request's id and client, for its headers and every log line. */
-static void start_trace(struct MHD_Connection *c, req_t *rq)
+static void start_trace(struct MHD_Connection *c, conn_ctx_t *x, req_t *rq)
 {
-    const char *id = hdr(c, "X-Request-Id");
+    const char *id = rq->h_request_id;
     if (id && valid_request_id(id)) {
         size_t n = value_len(id);
         memcpy(rq->request_id, id, n);
@@ -1529,7 +1605,13 @@ static void start_trace(struct MHD_Connection *c, req_t *rq)
     } else {
         new_request_id(rq->request_id);
     }
-    client_address(c, rq->client, sizeof rq->client);
+    /* The peer of a connection does not change: formatted once. */
+    if (x && !x->client[0])
+        client_address(c, x->client, sizeof x->client);
+    if (x)
+        memcpy(rq->client, x->client, sizeof rq->client);
+    else
+        client_address(c, rq->client, sizeof rq->client);
     /* "request_id=%s client=%s": both fit (see the _Static_assert after req_t) */
     char *p = rq->log_ctx;
     size_t il = strlen(rq->request_id), cl = strlen(rq->client);
@@ -1561,14 +1643,13 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         for (char *p = rq->path; *p; p++)
             if (*p == '"' || (unsigned char)*p < 0x20 || *p == 0x7f)
                 *p = '?';
-        start_trace(c, rq);
-        rq->conn = conn_watch(c);
-        int has_body = 0;
+        conn_ctx_t *x = conn_ctx(c);
+        rq->conn = x ? x->watch : NULL;
         char why[128];
-        int bad = framing_problem(c, version, &has_body, why, sizeof why);
-        rq->has_body = has_body;
+        int bad = framing_problem(c, version, rq, why, sizeof why);
+        start_trace(c, x, rq);
         /* The request line and headers are in: the header deadline is met. */
-        srv_watch_headers_done(rq->conn, has_body && !bad);
+        srv_watch_headers_done(rq->conn, rq->has_body && !bad);
         if (bad) {
             srv_metrics_refused((srv_refuse_reason_t)(bad - 1));
             rq->route = srv_metrics_route_extra(SRV_ROUTE_OTHER);
@@ -1612,20 +1693,35 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             if (rq->too_large || rq->too_many_values) {
                 /* The rest is read and dropped, then refused (libmicrohttpd
                  * 0.9.75 cannot answer before the body is read). */
-                free(rq->body);
+                if (!rq->body_is_conn)
+                    free(rq->body);
                 rq->body = NULL;
+                rq->body_is_conn = 0;
                 rq->len = rq->cap = 0;
                 return MHD_YES;
+            }
+            if (!rq->body) {
+                conn_ctx_t *x = conn_ctx(c);
+                if (x && !x->rbuf && (x->rbuf = malloc(CONN_BODY_BUF)) != NULL)
+                    x->rcap = CONN_BODY_BUF;
+                if (x && x->rbuf) {
+                    rq->body = x->rbuf;
+                    rq->cap = x->rcap;
+                    rq->body_is_conn = 1;
+                }
             }
             if (rq->len + n + 1 > rq->cap) {
                 size_t cap = rq->cap ? rq->cap : 4096;
                 while (cap < rq->len + n + 1)
                     cap *= 2;
-                char *nb = realloc(rq->body, cap);
+                char *nb = rq->body_is_conn ? malloc(cap) : realloc(rq->body, cap);
                 if (!nb)
                     return MHD_NO;
+                if (rq->body_is_conn)
+                    memcpy(nb, rq->body, rq->len);
                 rq->body = nb;
                 rq->cap = cap;
+                rq->body_is_conn = 0;
             }
             memcpy(rq->body + rq->len, upload_data, n);
             rq->len += n;
@@ -1706,7 +1802,8 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
         srv_watch_trim_soon();
     if (rq->job)
         srv_job_unref(rq->job);
-    free(rq->body);
+    if (!rq->body_is_conn)
+        free(rq->body);
     free(rq);
     /* Answered (or given up): the next request's header clock starts. */
     srv_watch_request_done(conn_watch(c));
@@ -1747,6 +1844,7 @@ static void notify_connection(void *cls, struct MHD_Connection *c, void **socket
             srv_watch_close(x->watch);
             conn_drop_memo(x);
             conn_drop_hit(x);
+            free(x->rbuf);
             free(x);
         }
         *socket_context = NULL;

@@ -23,14 +23,21 @@ struct srv_memlru {
     entry_t *head, *tail;
 };
 
-static uint64_t fnv1a(const char *s)
+/* 8 bytes a step (keys are 64 hex digits, or a request's text): a
+ * multiply-xorshift mix, ample for picking a bucket. */
+static uint64_t key_hash(const char *s)
 {
-    uint64_t h = 1469598103934665603ULL;
-    for (; *s; s++) {
-        h ^= (unsigned char)*s;
-        h *= 1099511628211ULL;
+    size_t n = strlen(s);
+    uint64_t h = 0x9e3779b97f4a7c15ULL ^ n, w;
+    for (; n >= 8; s += 8, n -= 8) {
+        memcpy(&w, s, 8);
+        h = (h ^ w) * 0xff51afd7ed558ccdULL;
+        h ^= h >> 32;
     }
-    return h;
+    w = 0;
+    memcpy(&w, s, n);
+    h = (h ^ w) * 0xc4ceb9fe1a85ec53ULL;
+    return h ^ (h >> 29);
 }
 
 /* The last stamp given out (atomic), shared by every map. */
@@ -139,7 +146,7 @@ int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, voi
 {
     if (!m || m->cap == 0)
         return 0;
-    uint64_t h = fnv1a(key);
+    uint64_t h = key_hash(key);
     pthread_mutex_lock(&m->mu);
     entry_t *e = *find_slot(m, key, h);
     if (!e) {
@@ -189,7 +196,7 @@ uint64_t srv_memlru_put(srv_memlru_t *m, const char *key, const void *data, size
     }
     memcpy(e->data, data, len);
     e->len = len;
-    e->hash = fnv1a(key);
+    e->hash = key_hash(key);
     if (cost(e) > m->cap) {
         free_entry(e);
         return 0;

@@ -18,10 +18,34 @@ static const double buckets[] = { 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.0
 #define N_BUCKETS (sizeof buckets / sizeof buckets[0])
 
 static size_t n_api;
-static unsigned long req_count[MAX_ROUTES][N_STATUS];
-static unsigned long hist[MAX_ROUTES][N_BUCKETS + 1];
-static unsigned long hist_sum_us[MAX_ROUTES];
-static unsigned long counters[SRV_CTR_N];
+/* The counters of the request path in shards: each thread adds to its own
+ * (threads take shards in turn), so that HTTP threads counting at once do
+ * not pass the same cache lines back and forth; a reading sums them. */
+#define N_SHARDS 4
+typedef struct {
+    unsigned long req_count[MAX_ROUTES][N_STATUS];
+    unsigned long hist[MAX_ROUTES][N_BUCKETS + 1];
+    unsigned long hist_sum_us[MAX_ROUTES];
+    unsigned long counters[SRV_CTR_N];
+} __attribute__((aligned(64))) shard_t;
+static shard_t shards[N_SHARDS];
+static unsigned n_threads_seen;        /* atomic */
+
+static shard_t *my_shard(void)
+{
+    static __thread shard_t *mine;
+    if (!mine)
+        mine = &shards[__atomic_fetch_add(&n_threads_seen, 1, __ATOMIC_RELAXED) % N_SHARDS];
+    return mine;
+}
+
+#define SUM_SHARDS(field)                                                                          \
+    ({                                                                                             \
+        unsigned long sum_ = 0;                                                                    \
+        for (int k_ = 0; k_ < N_SHARDS; k_++)                                                      \
+            sum_ += __atomic_load_n(&shards[k_].field, __ATOMIC_RELAXED);                          \
+        sum_;                                                                                      \
+    })
 static long gauges[SRV_GAUGE_N];
 
 static const char *const counter_names[SRV_CTR_N][2] = {
@@ -108,19 +132,20 @@ void srv_metrics_request(size_t route, int status, double seconds)
     for (size_t i = 0; i + 1 < N_STATUS; i++)
         if (status_codes[i] == status)
             s = i;
-    __atomic_fetch_add(&req_count[route][s], 1, __ATOMIC_RELAXED);
+    shard_t *sh = my_shard();
+    __atomic_fetch_add(&sh->req_count[route][s], 1, __ATOMIC_RELAXED);
     size_t b = 0;
     while (b < N_BUCKETS && seconds > buckets[b])
         b++;
-    __atomic_fetch_add(&hist[route][b], 1, __ATOMIC_RELAXED);
-    __atomic_fetch_add(&hist_sum_us[route], (unsigned long)(seconds * 1e6 + 0.5), __ATOMIC_RELAXED);
+    __atomic_fetch_add(&sh->hist[route][b], 1, __ATOMIC_RELAXED);
+    __atomic_fetch_add(&sh->hist_sum_us[route], (unsigned long)(seconds * 1e6 + 0.5), __ATOMIC_RELAXED);
 }
 
-void srv_metrics_inc(srv_counter_t c) { __atomic_fetch_add(&counters[c], 1, __ATOMIC_RELAXED); }
+void srv_metrics_inc(srv_counter_t c) { __atomic_fetch_add(&my_shard()->counters[c], 1, __ATOMIC_RELAXED); }
 void srv_metrics_add_gauge(srv_gauge_t g, long d) { __atomic_fetch_add(&gauges[g], d, __ATOMIC_RELAXED); }
 void srv_metrics_set_gauge(srv_gauge_t g, long v) { __atomic_store_n(&gauges[g], v, __ATOMIC_RELAXED); }
 long srv_metrics_gauge(srv_gauge_t g) { return __atomic_load_n(&gauges[g], __ATOMIC_RELAXED); }
-unsigned long srv_metrics_counter(srv_counter_t c) { return __atomic_load_n(&counters[c], __ATOMIC_RELAXED); }
+unsigned long srv_metrics_counter(srv_counter_t c) { return SUM_SHARDS(counters[c]); }
 
 typedef struct {
     char *p;
@@ -164,7 +189,7 @@ char *srv_metrics_render(size_t *len)
                   "# TYPE gaitd_requests_total counter\n");
     for (size_t r = 0; r < nr; r++)
         for (size_t s = 0; s < N_STATUS; s++) {
-            unsigned long v = __atomic_load_n(&req_count[r][s], __ATOMIC_RELAXED);
+            unsigned long v = SUM_SHARDS(req_count[r][s]);
             if (!v)
                 continue;
             if (status_codes[s])
@@ -179,19 +204,19 @@ char *srv_metrics_render(size_t *len)
     for (size_t r = 0; r < nr; r++) {
         unsigned long cum = 0;
         for (size_t k = 0; k <= N_BUCKETS; k++)
-            cum += __atomic_load_n(&hist[r][k], __ATOMIC_RELAXED);
+            cum += SUM_SHARDS(hist[r][k]);
         if (!cum)
             continue;
         unsigned long run = 0;
         for (size_t k = 0; k < N_BUCKETS; k++) {
-            run += __atomic_load_n(&hist[r][k], __ATOMIC_RELAXED);
+            run += SUM_SHARDS(hist[r][k]);
             sb_printf(&b, "gaitd_request_duration_seconds_bucket{endpoint=\"%s\",le=\"%g\"} %lu\n",
                       route_name(r), buckets[k], run);
         }
         sb_printf(&b, "gaitd_request_duration_seconds_bucket{endpoint=\"%s\",le=\"+Inf\"} %lu\n",
                   route_name(r), cum);
         sb_printf(&b, "gaitd_request_duration_seconds_sum{endpoint=\"%s\"} %.6f\n", route_name(r),
-                  __atomic_load_n(&hist_sum_us[r], __ATOMIC_RELAXED) * 1e-6);
+                  SUM_SHARDS(hist_sum_us[r]) * 1e-6);
         sb_printf(&b, "gaitd_request_duration_seconds_count{endpoint=\"%s\"} %lu\n", route_name(r), cum);
     }
     for (int c = 0; c < SRV_CTR_N; c++)

@@ -25,7 +25,12 @@ typedef enum { C_FREE = 0, C_HEADERS, C_BODY, C_READ, C_CLOSING } conn_phase_t;
 struct srv_conn {
     unsigned gen;            /* bumped on every open: tells a reused slot apart */
     int fd;
-    conn_phase_t phase;
+    /* Atomic, set by the connection's HTTP thread without the table lock
+     * (three times a request); the sweeper moves a phase to C_CLOSING only
+     * by compare-and-swap from the phase it judged, and since is stored
+     * before the phase it belongs to (release), so the sweeper (acquire)
+     * never judges a phase by an older clock. */
+    int phase;               /* conn_phase_t */
     double since;            /* C_HEADERS: start of the header clock; C_BODY: end of the headers */
     size_t body_bytes;       /* atomic: body bytes received so far */
     srv_waiter_t *waiter;    /* suspended as this waiter of a job, or NULL */
@@ -92,8 +97,9 @@ srv_conn_t *srv_watch_open(int fd)
         c->next_free = NULL;
         c->gen++;
         c->fd = fd;
-        c->phase = C_HEADERS;
-        c->since = srv_mono_time();
+        double now = srv_mono_time();
+        __atomic_store(&c->since, &now, __ATOMIC_RELAXED);
+        __atomic_store_n(&c->phase, C_HEADERS, __ATOMIC_RELEASE);
         __atomic_store_n(&c->body_bytes, 0, __ATOMIC_RELAXED);
         c->waiter = NULL;
         c->gone = 0;
@@ -110,7 +116,7 @@ void srv_watch_close(srv_conn_t *c)
     if (!c)
         return;
     pthread_mutex_lock(&wmu);
-    c->phase = C_FREE;
+    __atomic_store_n(&c->phase, C_FREE, __ATOMIC_RELEASE);
     c->fd = -1;
     c->waiter = NULL;
     c->next_free = free_list;
@@ -122,14 +128,15 @@ static void set_phase(srv_conn_t *c, conn_phase_t p)
 {
     if (!c)
         return;
-    pthread_mutex_lock(&wmu);
-    /* A connection the sweeper shut down stays CLOSING until it is closed. */
-    if (c->phase != C_CLOSING && c->phase != C_FREE) {
-        c->phase = p;
-        if (p != C_READ) /* no clock runs while a request is served */
-            c->since = srv_mono_time();
+    if (p != C_READ) { /* no clock runs while a request is served */
+        double now = srv_mono_time();
+        __atomic_store(&c->since, &now, __ATOMIC_RELAXED);
     }
-    pthread_mutex_unlock(&wmu);
+    /* A connection the sweeper shut down stays CLOSING until it is closed. */
+    int cur = __atomic_load_n(&c->phase, __ATOMIC_ACQUIRE);
+    while (cur != C_CLOSING && cur != C_FREE &&
+           !__atomic_compare_exchange_n(&c->phase, &cur, (int)p, 1, __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE))
+        ;
 }
 
 void srv_watch_headers_done(srv_conn_t *c, int has_body)
@@ -181,18 +188,25 @@ static void sweep(double now)
     for (size_t i = 0; i < high_water; i++) {
         srv_conn_t *c = &slots[i];
         int why = -1;
-        if (c->phase == C_HEADERS && now - c->since > header_timeout) {
+        int phase = __atomic_load_n(&c->phase, __ATOMIC_ACQUIRE);
+        if (phase != C_HEADERS && phase != C_BODY)
+            continue;
+        double since;
+        __atomic_load(&c->since, &since, __ATOMIC_RELAXED);
+        if (phase == C_HEADERS && now - since > header_timeout) {
             why = SRV_CLOSE_HEADER_DEADLINE;
-        } else if (c->phase == C_BODY) {
-            double elapsed = now - c->since;
+        } else if (phase == C_BODY) {
+            double elapsed = now - since;
             size_t got = __atomic_load_n(&c->body_bytes, __ATOMIC_RELAXED);
             if (elapsed > header_timeout && (double)got < min_rate * elapsed)
                 why = SRV_CLOSE_BODY_RATE;
         }
-        if (why < 0)
+        /* Only from the phase judged: a connection that moved on since
+         * (its headers or body arrived) is left alone. */
+        if (why < 0 ||
+            !__atomic_compare_exchange_n(&c->phase, &phase, C_CLOSING, 0, __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE))
             continue;
         shutdown(c->fd, SHUT_RDWR);
-        c->phase = C_CLOSING;
         srv_metrics_conn_closed((srv_close_reason_t)why);
     }
 }
