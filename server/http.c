@@ -89,8 +89,8 @@ typedef struct {
     /* From the one walk over the header fields (framing_line): whether an
      * Accept / Prefer field is there, and the first X-Request-Id,
      * Content-Type and the Content-Length (each NULL / 0 when absent). */
-    int has_accept, has_prefer;
-    const char *h_request_id, *h_content_type;
+    int has_accept, has_prefer, has_inm;
+    const char *h_request_id, *h_content_type, *h_accept_encoding;
     int has_length;
     unsigned long long length;
     int body_is_conn;         /* body is the connection's buffer (conn_ctx_t), not malloc'd */
@@ -361,17 +361,24 @@ static enum MHD_Result queue(struct MHD_Connection *c, req_t *rq, int status,
  * sent, and the connection sent the previous answer's header block before
  * it read this request.  Otherwise the field is deleted (queue adds the new
  * one).  1: in place; 0: to be added; -1: the response is not usable. */
-static int kept_request_id(struct MHD_Response *resp, const char *old, const char *id)
+static int kept_request_id(struct MHD_Response *resp, char **val, const char *old, const char *id)
 {
     if (!old[0])
         return 0;
-    const char *cur = MHD_get_response_header(resp, "X-Request-Id");
     size_t n = strlen(id);
-    if (cur && strcmp(cur, old) == 0 && strlen(cur) == n) {
-        memcpy((char *)cur, id, n);
+    if (*val && strlen(*val) == n) {
+        memcpy(*val, id, n);
         return 1;
     }
+    *val = NULL;
     return MHD_del_response_header(resp, "X-Request-Id", old) == MHD_YES ? 0 : -1;
+}
+
+/* After queue_ex added the id to a kept response: where its value lives
+ * (*val, for kept_request_id). */
+static void note_request_id(struct MHD_Response *resp, char **val)
+{
+    *val = (char *)MHD_get_response_header(resp, "X-Request-Id");
 }
 
 /* With a list of origins every answer depends on Origin, also one to a
@@ -662,6 +669,7 @@ typedef struct {
     struct MHD_Response *memo_resp; /* our reference, or NULL */
     const char *memo_body;          /* the buffer (plain or gzip form) it sends */
     char memo_id[REQUEST_ID_MAX + 1]; /* its X-Request-Id */
+    char *memo_id_val;              /* libmicrohttpd's copy of that value in memo_resp, or NULL */
     /* The same for the last cache hit of a compute endpoint: the response
      * over a copy of the cached answer under hit_key, kept while the
      * memory front holds that very answer (its stamp, server/memlru.h). */
@@ -670,6 +678,7 @@ typedef struct {
     uint64_t hit_stamp;
     size_t hit_len;
     char hit_id[REQUEST_ID_MAX + 1];
+    char *hit_id_val;
     /* The last request body whose key the request memo gave
      * (server/request_memo.h): a client repeating its request finds the
      * key here without the memo's shared lock. */
@@ -702,6 +711,7 @@ static void conn_drop_memo(conn_ctx_t *x)
         MHD_destroy_response(x->memo_resp);
     x->memo_resp = NULL;
     x->memo_body = NULL;
+    x->memo_id_val = NULL;
 }
 
 static void conn_drop_hit(conn_ctx_t *x)
@@ -711,6 +721,7 @@ static void conn_drop_hit(conn_ctx_t *x)
     x->hit_resp = NULL;
     x->hit_key[0] = '\0';
     x->hit_stamp = 0;
+    x->hit_id_val = NULL;
 }
 
 /* The cache key of a request body: the connection's last one when this is
@@ -805,7 +816,7 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     const char *tag = key[0] ? etag : NULL;
     if (len < SRV_GZIP_MIN_BYTES)
         return send_buf(c, rq, 200, ctype, body, len, mm, tag, xcache);
-    if (!srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING)))
+    if (!srv_gzip_accepted(rq->h_accept_encoding))
         return send_buf_ex(c, rq, 200, ctype, body, len, mm, tag, xcache, NULL, 1);
     char *gz = NULL;
     size_t gz_len = 0;
@@ -831,14 +842,17 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
 static enum MHD_Result queue_kept_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x)
 {
     struct MHD_Response *resp = x->hit_resp;
-    int in_place = kept_request_id(resp, x->hit_id, rq->request_id);
+    int in_place = kept_request_id(resp, &x->hit_id_val, x->hit_id, rq->request_id);
     if (in_place < 0) {
         conn_drop_hit(x);
         return MHD_NO;
     }
     memcpy(x->hit_id, rq->request_id, strlen(rq->request_id) + 1);
     rq->cache = "HIT";
-    return queue_ex(c, rq, 200, resp, !in_place);
+    enum MHD_Result r = queue_ex(c, rq, 200, resp, !in_place);
+    if (!in_place)
+        note_request_id(resp, &x->hit_id_val);
+    return r;
 }
 
 /* A cache lookup of a compute endpoint's answer under key, answered when it
@@ -858,7 +872,7 @@ static int serve_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x, const c
     uint64_t known = 0;
     if (x && x->hit_resp && strcmp(x->hit_key, key) == 0) {
         if (x->hit_len >= SRV_GZIP_MIN_BYTES)
-            gz_ok = srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+            gz_ok = srv_gzip_accepted(rq->h_accept_encoding);
         if (gz_ok != 1)
             known = x->hit_stamp;
     }
@@ -873,7 +887,7 @@ static int serve_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x, const c
         return 1;
     }
     if (x && len >= SRV_GZIP_MIN_BYTES && gz_ok < 0)
-        gz_ok = srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+        gz_ok = srv_gzip_accepted(rq->h_accept_encoding);
     if (!x || !stamp || len > HIT_KEEP_MAX || (len >= SRV_GZIP_MIN_BYTES && gz_ok == 1)) {
         *r = send_answer(c, rq, body, len, MHD_RESPMEM_MUST_FREE, key, "HIT");
         return 1;
@@ -918,7 +932,7 @@ static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, con
     struct MHD_Response *resp = x->memo_resp;
     int in_place = 0;
     if (resp) {
-        in_place = kept_request_id(resp, x->memo_id, rq->request_id);
+        in_place = kept_request_id(resp, &x->memo_id_val, x->memo_id, rq->request_id);
         if (in_place < 0) {
             conn_drop_memo(x);
             resp = NULL;
@@ -942,7 +956,10 @@ static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, con
     }
     memcpy(x->memo_id, rq->request_id, strlen(rq->request_id) + 1);
     rq->cache = xcache;
-    return queue_ex(c, rq, 200, resp, !in_place);
+    enum MHD_Result r = queue_ex(c, rq, 200, resp, !in_place);
+    if (!in_place)
+        note_request_id(resp, &x->memo_id_val);
+    return r;
 }
 
 /* A memoised GET answer (or 304), gzip-negotiated like send_answer; the
@@ -950,7 +967,7 @@ static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, con
 static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m, const char *xcache)
 {
     int vary = m->len >= SRV_GZIP_MIN_BYTES;
-    int gz = vary && srv_gzip_accepted(hdr(c, MHD_HTTP_HEADER_ACCEPT_ENCODING));
+    int gz = vary && srv_gzip_accepted(rq->h_accept_encoding);
     if (gz && !__atomic_load_n(&m->gz_ready, __ATOMIC_ACQUIRE)) {
         pthread_mutex_lock(&m->mu);
         if (!m->gz_ready) {
@@ -965,7 +982,7 @@ static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m
         gz = __atomic_load_n(&m->gz_ready, __ATOMIC_ACQUIRE);
     }
     const char *etag = gz ? m->gz_etag : m->etag;
-    if (srv_inm_matches(c, etag))
+    if (rq->has_inm && srv_inm_matches(c, etag))
         return send_buf_ex(c, rq, 304, NULL, "", 0, MHD_RESPMEM_PERSISTENT, etag, xcache, NULL, vary);
     /* A hit with no per-request header but the id (no CORS, not shutting
      * down, no Accept negotiation) reuses the connection's response object
@@ -1280,7 +1297,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     char etag[68];
     quote_etag(key, etag);
     int conditional = (is_get || strcmp(rq->method, "HEAD") == 0) && key[0];
-    if (conditional && srv_inm_matches(c, etag)) {
+    if (conditional && rq->has_inm && srv_inm_matches(c, etag)) {
         if (ep->free_req)
             ep->free_req(req);
         return send_not_modified(c, rq, etag, "HIT");
@@ -1365,8 +1382,8 @@ typedef struct {
     /* Seen on the same walk, so that a request without them is spared
      * the walks of Accept negotiation and of Prefer, and the lookups of the
      * others. */
-    int has_accept, has_prefer;
-    const char *request_id, *content_type;
+    int has_accept, has_prefer, has_inm;
+    const char *request_id, *content_type, *accept_encoding;
 } framing_t;
 
 static int trimmed_equal_ci(const char *v, const char *word)
@@ -1389,7 +1406,13 @@ static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const ch
     /* The first letter sorts out the fields of no interest at once. */
     switch (key[0] | 0x20) {
     case 'a':
-        f->has_accept |= strcasecmp(key, MHD_HTTP_HEADER_ACCEPT) == 0;
+        if (strcasecmp(key, MHD_HTTP_HEADER_ACCEPT) == 0)
+            f->has_accept = 1;
+        else if (!f->accept_encoding && strcasecmp(key, MHD_HTTP_HEADER_ACCEPT_ENCODING) == 0)
+            f->accept_encoding = value;
+        return MHD_YES;
+    case 'i':
+        f->has_inm |= strcasecmp(key, MHD_HTTP_HEADER_IF_NONE_MATCH) == 0;
         return MHD_YES;
     case 'p':
         f->has_prefer |= strcasecmp(key, "Prefer") == 0;
@@ -1446,6 +1469,8 @@ static int framing_problem(struct MHD_Connection *c, const char *version, req_t 
     rq->has_prefer = f.has_prefer;
     rq->h_request_id = f.request_id;
     rq->h_content_type = f.content_type;
+    rq->h_accept_encoding = f.accept_encoding;
+    rq->has_inm = f.has_inm;
     rq->has_length = f.n_length > 0;
     rq->length = f.length;
     if (f.n_length > 0 && f.n_encoding > 0) {
