@@ -94,6 +94,7 @@ typedef struct {
     int has_length;
     unsigned long long length;
     int body_is_conn;         /* body is the connection's buffer (conn_ctx_t), not malloc'd */
+    int is_conn;              /* this is the connection's own req_t (conn_ctx_t.req), not malloc'd */
 } req_t;
 _Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
                    sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
@@ -691,6 +692,9 @@ typedef struct {
      * request at a time), so that a small POST allocates nothing. */
     char *rbuf;
     size_t rcap;
+    /* The same for the request state itself. */
+    req_t req;
+    int req_busy;
 } conn_ctx_t;
 
 static conn_ctx_t *conn_ctx(struct MHD_Connection *c)
@@ -1654,9 +1658,15 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     (void)cls;
     req_t *rq = *con_cls;
     if (!rq) {
-        rq = calloc(1, sizeof *rq);
-        if (!rq)
+        conn_ctx_t *x = conn_ctx(c);
+        if (x && !x->req_busy) {
+            rq = &x->req;
+            memset(rq, 0, sizeof *rq);
+            rq->is_conn = 1;
+            x->req_busy = 1;
+        } else if (!(rq = calloc(1, sizeof *rq))) {
             return MHD_NO;
+        }
         *con_cls = rq;
         __atomic_fetch_add(&n_active, 1, __ATOMIC_ACQ_REL);
         rq->t0 = srv_mono_time();
@@ -1668,7 +1678,6 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         for (char *p = rq->path; *p; p++)
             if (*p == '"' || (unsigned char)*p < 0x20 || *p == 0x7f)
                 *p = '?';
-        conn_ctx_t *x = conn_ctx(c);
         rq->conn = x ? x->watch : NULL;
         char why[128];
         int bad = framing_problem(c, version, rq, why, sizeof why);
@@ -1829,7 +1838,10 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
         srv_job_unref(rq->job);
     if (!rq->body_is_conn)
         free(rq->body);
-    free(rq);
+    if (rq->is_conn)
+        conn_ctx(c)->req_busy = 0;
+    else
+        free(rq);
     /* Answered (or given up): the next request's header clock starts. */
     srv_watch_request_done(conn_watch(c));
     __atomic_fetch_sub(&n_active, 1, __ATOMIC_ACQ_REL);
