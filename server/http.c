@@ -95,6 +95,7 @@ typedef struct {
     unsigned long long length;
     int body_is_conn;         /* body is the connection's buffer (conn_ctx_t), not malloc'd */
     int is_conn;              /* this is the connection's own req_t (conn_ctx_t.req), not malloc'd */
+    int counted;              /* count_values has seen the body so far */
 } req_t;
 _Static_assert(sizeof "request_id=" - 1 + REQUEST_ID_MAX + sizeof " client=" - 1 +
                    sizeof ((req_t *)0)->client <= sizeof ((req_t *)0)->log_ctx,
@@ -1719,9 +1720,18 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             srv_watch_body_bytes(rq->conn, n);
             if (rq->too_large || rq->too_many_values)
                 return MHD_YES;
-            count_values(rq, upload_data, n);
-            if (rq->n_values > (size_t)cfg.max_json_values)
-                rq->too_many_values = 1;
+            /* Each value counted is a byte ('[', '{' or ','): a body no
+             * longer than the limit cannot exceed it, and is counted only
+             * once it is longer, from its first byte (all of it is still
+             * in rq->body then). */
+            if (rq->len + n > (size_t)cfg.max_json_values) {
+                if (!rq->counted)
+                    count_values(rq, rq->body, rq->len);
+                rq->counted = 1;
+                count_values(rq, upload_data, n);
+                if (rq->n_values > (size_t)cfg.max_json_values)
+                    rq->too_many_values = 1;
+            }
             if (rq->len + n > (size_t)cfg.max_body)
                 rq->too_large = 1;
             if (rq->too_large || rq->too_many_values) {

@@ -16,6 +16,11 @@
  *   problem+json (an unknown Transfer-Encoding does not hang), and a NUL in
  *   a header value is cut there by libmicrohttpd, which lets no key through
  *   that was not sent whole.
+ * - The value limit at its edge: with --max-json-values 16 a body with
+ *   16 counted values ('[', '{' and ',' outside strings: the count the limit
+ *   is documented by) is let through to the endpoint, one with 17 is
+ *   refused 413, also when its first part arrives alone (under the limit)
+ *   and the second crosses it; commas inside strings do not count.
  * Times printed are for the record; the assertions are the contracts (served
  * at all within a few seconds, p99 < 50 ms, RSS bound). */
 #define _GNU_SOURCE
@@ -385,10 +390,84 @@ static void test_strict_http(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* "[1,1,...,1]" with k elements: k counted values. */
+static char *ones(int k)
+{
+    char *b = malloc((size_t)(2 * k + 2));
+    assert_non_null(b);
+    char *p = b;
+    *p++ = '[';
+    for (int i = 0; i < k; i++) {
+        if (i)
+            *p++ = ',';
+        *p++ = '1';
+    }
+    *p++ = ']';
+    *p = '\0';
+    return b;
+}
+
+/* POST body to /v1/displacement in two writes (split at `split` bytes, a
+ * pause between them) on one connection; the answer's status. */
+static long post_in_two(const td_daemon_t *d, const char *body, size_t split)
+{
+    int fd = td_connect_from(d, NULL);
+    assert_true(fd >= 0);
+    char head[256];
+    size_t len = strlen(body);
+    int hl = snprintf(head, sizeof head,
+                      "POST /v1/displacement HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                      "Content-Length: %zu\r\nConnection: close\r\n\r\n", len);
+    assert_int_equal(write(fd, head, (size_t)hl), hl);
+    assert_int_equal(write(fd, body, split), (ssize_t)split);
+    usleep(100000);
+    assert_int_equal(write(fd, body + split, len - split), (ssize_t)(len - split));
+    char buf[4096];
+    size_t n = 0;
+    ssize_t k;
+    while (n + 1 < sizeof buf && (k = read(fd, buf + n, sizeof buf - 1 - n)) > 0)
+        n += (size_t)k;
+    buf[n] = '\0';
+    close(fd);
+    long status = 0;
+    assert_int_equal(sscanf(buf, "HTTP/1.1 %ld", &status), 1);
+    return status;
+}
+
+static void test_value_limit_edge(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--max-json-values 16"), 0);
+    td_response_t r;
+    char *at = ones(16), *over = ones(17);
+    /* 16: counted, not refused (the endpoint refuses an array instead) */
+    assert_int_equal(td_post_json(&d, "/v1/displacement", at, &r), 0);
+    assert_true(r.status != 413);
+    json_decref(td_assert_problem(&r, r.status, NULL));
+    td_response_free(&r);
+    assert_int_equal(td_post_json(&d, "/v1/displacement", over, &r), 0);
+    json_decref(td_assert_problem(&r, 413, NULL));
+    td_response_free(&r);
+    /* 13 of its bytes first (7 values, under the limit), then the rest */
+    assert_int_equal(post_in_two(&d, over, 13), 413);
+    assert_true(post_in_two(&d, at, 13) != 413);
+    /* commas inside a string are not values: 1 counted */
+    const char *in_string = "{\"model\":\",,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,\"}";
+    assert_int_equal(td_post_json(&d, "/v1/displacement", in_string, &r), 0);
+    assert_true(r.status != 413);
+    td_response_free(&r);
+    assert_true(td_metric(&d, "gaitd_requests_refused_total{reason=\"too_many_values\"}") == 2);
+    free(at);
+    free(over);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_strict_http),
+        cmocka_unit_test(test_value_limit_edge),
         cmocka_unit_test(test_slow_loris),
         cmocka_unit_test(test_big_bodies),
     };
