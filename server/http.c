@@ -120,7 +120,30 @@ static srv_config_t cfg;
 static struct MHD_Daemon *mhd;
 static int shutting_down;          /* atomic */
 static long n_suspended;           /* atomic */
-static long n_active;              /* atomic: requests between first call and completion */
+/* Requests between first call and completion, counted per thread (each
+ * adds and takes off its own, on lines of their own) and summed by
+ * srv_http_wait_idle: no line both HTTP threads write twice a request. */
+#define ACTIVE_SHARDS 16
+static struct {
+    long n;                            /* atomic */
+} __attribute__((aligned(64))) n_active[ACTIVE_SHARDS];
+static unsigned active_threads;        /* atomic */
+
+static long *my_active(void)
+{
+    static __thread long *mine;
+    if (!mine)
+        mine = &n_active[__atomic_fetch_add(&active_threads, 1, __ATOMIC_RELAXED) % ACTIVE_SHARDS].n;
+    return mine;
+}
+
+static long active_total(void)
+{
+    long sum = 0;
+    for (int i = 0; i < ACTIVE_SHARDS; i++)
+        sum += __atomic_load_n(&n_active[i].n, __ATOMIC_ACQUIRE);
+    return sum;
+}
 static memo_t *memos;
 static size_t n_endpoints;
 
@@ -1669,7 +1692,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             return MHD_NO;
         }
         *con_cls = rq;
-        __atomic_fetch_add(&n_active, 1, __ATOMIC_ACQ_REL);
+        __atomic_fetch_add(my_active(), 1, __ATOMIC_ACQ_REL);
         rq->t0 = srv_mono_time();
         rq->cache = "-";
         size_t ml = strnlen(method, sizeof rq->method - 1), ul = strnlen(url, sizeof rq->path - 1);
@@ -1854,7 +1877,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
         free(rq);
     /* Answered (or given up): the next request's header clock starts. */
     srv_watch_request_done(conn_watch(c));
-    __atomic_fetch_sub(&n_active, 1, __ATOMIC_ACQ_REL);
+    __atomic_fetch_sub(my_active(), 1, __ATOMIC_ACQ_REL);
 }
 
 /* A connection's start and end: its slot in the watcher's table. */
@@ -2017,7 +2040,7 @@ int srv_http_wait_idle(double timeout_s)
 {
     double until = srv_mono_time() + timeout_s;
     while (__atomic_load_n(&n_suspended, __ATOMIC_ACQUIRE) > 0 ||
-           __atomic_load_n(&n_active, __ATOMIC_ACQUIRE) > 0) {
+           active_total() > 0) {
         if (srv_mono_time() > until)
             return 0;
         usleep(5000);

@@ -21,6 +21,10 @@ struct srv_memlru {
     entry_t **buckets;
     size_t n_buckets, count, bytes, cap;
     entry_t *head, *tail;
+    /* The stamp of the head entry (0: empty), set under mu, read without
+     * it: a caller holding the most recently used value finds it there
+     * without the lock, and its hit changes no order. */
+    uint64_t head_stamp;
 };
 
 /* 8 bytes a step (keys are 64 hex digits, or a request's text): a
@@ -81,12 +85,18 @@ void srv_memlru_free(srv_memlru_t *m)
     free(m);
 }
 
+static void set_head(srv_memlru_t *m, entry_t *e)
+{
+    m->head = e;
+    __atomic_store_n(&m->head_stamp, e ? e->stamp : 0, __ATOMIC_RELEASE);
+}
+
 static void unlink_lru(srv_memlru_t *m, entry_t *e)
 {
     if (e->prev)
         e->prev->next = e->next;
     else
-        m->head = e->next;
+        set_head(m, e->next);
     if (e->next)
         e->next->prev = e->prev;
     else
@@ -100,7 +110,7 @@ static void push_front(srv_memlru_t *m, entry_t *e)
     e->next = m->head;
     if (m->head)
         m->head->prev = e;
-    m->head = e;
+    set_head(m, e);
     if (!m->tail)
         m->tail = e;
 }
@@ -146,6 +156,10 @@ int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, voi
 {
     if (!m || m->cap == 0)
         return 0;
+    if (known && __atomic_load_n(&m->head_stamp, __ATOMIC_ACQUIRE) == known) {
+        *stamp = known;
+        return 2;
+    }
     uint64_t h = key_hash(key);
     pthread_mutex_lock(&m->mu);
     entry_t *e = *find_slot(m, key, h);

@@ -18,7 +18,8 @@ int srv_memlru_get(srv_memlru_t *m, const char *key, void **data, size_t *len);
  * stored in this process has (any map), so that a caller holding a copy
  * can tell whether the map still holds that very value.  When the entry's
  * stamp is `known` (not 0) it returns 2 and copies nothing (the caller's
- * copy is the value); a hit moves the entry to the front either way. */
+ * copy is the value; *len is not set); a hit moves the entry to the front
+ * either way.  A hit of the most recently used value takes no lock. */
 int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, void **data,
                            size_t *len, uint64_t *stamp);
 /* Inserts or replaces; evicts least recently used entries to stay under the

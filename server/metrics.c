@@ -21,7 +21,7 @@ static size_t n_api;
 /* The counters of the request path in shards: each thread adds to its own
  * (threads take shards in turn), so that HTTP threads counting at once do
  * not pass the same cache lines back and forth; a reading sums them. */
-#define N_SHARDS 4
+#define N_SHARDS 16
 typedef struct {
     unsigned long req_count[MAX_ROUTES][N_STATUS];
     unsigned long hist[MAX_ROUTES][N_BUCKETS + 1];

@@ -36,7 +36,9 @@ struct srv_conn {
     srv_waiter_t *waiter;    /* suspended as this waiter of a job, or NULL */
     int gone;                /* the job was told this waiter went away */
     srv_conn_t *next_free;
-};
+} __attribute__((aligned(64))); /* one cache line a slot: two HTTP threads
+                                   setting their connections' phases do not
+                                   write the same line */
 
 static pthread_mutex_t wmu = PTHREAD_MUTEX_INITIALIZER;
 static srv_conn_t *slots;

@@ -121,6 +121,56 @@ static void test_memlru(void **state)
     srv_memlru_free(z);
 }
 
+/* Stamps (srv_memlru_get_stamped): a caller holding the value under its
+ * stamp gets 2 and no copy while the map holds that very value (at the head
+ * without the lock, elsewhere with it, moving it to the head either way);
+ * a replaced value has a new stamp (a copy again), an evicted one is a miss. */
+static void test_memlru_stamps(void **state)
+{
+    (void)state;
+    srv_memlru_t *probe = srv_memlru_new(1 << 20);
+    srv_memlru_put(probe, "k0", "0123456789", 10);
+    size_t one = srv_memlru_bytes(probe);
+    srv_memlru_free(probe);
+    srv_memlru_t *m = srv_memlru_new(2 * one + one / 2); /* room for two */
+    uint64_t sa = srv_memlru_put(m, "a", "aaaaaaaaaa", 10), s, sb;
+    assert_true(sa != 0);
+    void *v = NULL;
+    size_t n = 0;
+    assert_int_equal(srv_memlru_get_stamped(m, "a", 0, &v, &n, &s), 1); /* no stamp known: a copy */
+    assert_true(s == sa);
+    assert_int_equal(n, 10);
+    free(v);
+    v = NULL;
+    assert_int_equal(srv_memlru_get_stamped(m, "a", sa, &v, &n, &s), 2); /* a is the head */
+    assert_null(v);
+    sb = srv_memlru_put(m, "b", "bbbbbbbbbb", 10);
+    assert_true(sb != 0 && sb != sa);
+    assert_int_equal(srv_memlru_get_stamped(m, "a", sa, &v, &n, &s), 2); /* not the head: moved there */
+    assert_null(v);
+    assert_int_equal(srv_memlru_get_stamped(m, "a", sb, &v, &n, &s), 1); /* another value's stamp */
+    assert_true(s == sa);
+    free(v);
+    /* c evicts the least recent, b (a was moved to the head) */
+    assert_true(srv_memlru_put(m, "c", "cccccccccc", 10) != 0);
+    assert_int_equal(srv_memlru_get_stamped(m, "b", sb, &v, &n, &s), 0);
+    assert_int_equal(srv_memlru_get_stamped(m, "a", sa, &v, &n, &s), 2);
+    /* a replaced: a new stamp, and the old one gets a copy of the new value */
+    uint64_t sa2 = srv_memlru_put(m, "a", "AAAA", 4);
+    assert_true(sa2 != 0 && sa2 != sa);
+    v = NULL;
+    assert_int_equal(srv_memlru_get_stamped(m, "a", sa, &v, &n, &s), 1);
+    assert_true(s == sa2);
+    assert_int_equal(n, 4);
+    assert_memory_equal(v, "AAAA", 4);
+    free(v);
+    /* a value over the cap is not stored: stamp 0 */
+    char *huge = calloc(1, 4 * one);
+    assert_true(srv_memlru_put(m, "huge", huge, 4 * one) == 0);
+    free(huge);
+    srv_memlru_free(m);
+}
+
 static void test_api_error(void **state)
 {
     (void)state;
@@ -324,6 +374,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sha256_vectors),
         cmocka_unit_test(test_memlru),
+        cmocka_unit_test(test_memlru_stamps),
         cmocka_unit_test(test_api_error),
         cmocka_unit_test(test_problem_table),
         cmocka_unit_test(test_core_member),
