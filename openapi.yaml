@@ -220,9 +220,11 @@ paths:
         cBVI of loops wider than 2.5 rad in the middle and com_mean frames is summed
         from the Fourier series of DA on the torus of joint angles (closed forms for
         circles, ellipses, squares and linear polylines): its cost does not grow with
-        the amplitude.  Where only the direct area quadrature applies (the
-        minimum-perturbation frame, a smooth gait too long for the series' boundary
-        sum), a loop wider than 2 pi is a 422 limit_exceeded naming cBVI.  A 504's
+        the amplitude.  In the minimum-perturbation frame it is integrated cell by
+        cell of the field's grid (a few ms for loops within the field's region).
+        Where only the direct area quadrature applies (a smooth gait too long for the
+        series' boundary sum, or a minimum-perturbation grid coarser than 0.5 rad), a
+        loop wider than 2 pi is a 422 limit_exceeded naming cBVI.  A 504's
         detail names the method that was running.
         Computed in the worker pool and cached.
 
@@ -1048,7 +1050,7 @@ components:
         gait: {$ref: "#/components/schemas/Gait"}
         methods: {$ref: "#/components/schemas/DisplacementMethods"}
         tolerance: {$ref: "#/components/schemas/DisplacementToleranceUsed"}
-        version: {type: string, example: displacement-6}
+        version: {type: string, example: displacement-7}
     DisplacementToleranceUsed:
       type: object
       required: [rtol, atol, max_steps, rtol_floor, atol_floor]
@@ -1956,7 +1958,7 @@ components:
           phase: 0.7853981633974483
         methods: [exact, bvi, cbvi]
         tolerance: {rtol: 1.0e-11, atol: 1.0e-12, max_steps: 500000, rtol_floor: 1.0e-13, atol_floor: 1.0e-15}
-        version: displacement-6
+        version: displacement-7
         exact: {x: -0.15384247295197784, y: 0.0, theta: 0.0}
         stats: {steps: 84, rhs_evals: 106, quarter_symmetry: true}
         bvi: {x: -0.4007940712533533, y: 4.85722573273506e-17, theta: 1.6653345369377348e-16}

@@ -27,7 +27,7 @@
 #include "json_text.h"
 #include "validate.h"
 
-#define DISPLACEMENT_VERSION "displacement-6"
+#define DISPLACEMENT_VERSION "displacement-7"
 
 static const char *const members[] = {"model", "frame", "frame_options", "gait", "methods",
                                       "tolerance", "samples", "costs", "period", NULL};

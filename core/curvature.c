@@ -138,13 +138,7 @@ static gd_status_t curvature_value(const gd_model_t *model, const gd_frame_t *fr
         gd_status_t st = gd_frame_beta(model, frame, phi, 0, &beta, err);
         if (st != GD_OK)
             return st;
-        double px = beta.b[GD_D0][0], py = beta.b[GD_D0][1], th = beta.b[GD_D0][2];
-        double c = cos(th), s = sin(th);
-        double wx = da[0] + -1.0 * (da[2] * py);
-        double wy = da[1] + 1.0 * (da[2] * px);
-        H[0] = c * wx + 1.0 * (s * wy);
-        H[1] = c * wy + -1.0 * (s * wx);
-        H[2] = da[2];
+        gd_curvature_ad_value(da, beta.b[GD_D0], H);
     }
     memset(out, 0, sizeof *out);
     #pragma GCC unroll 3

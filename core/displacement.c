@@ -29,6 +29,7 @@
 
 #include "curvature.h"
 #include "displacement.h"
+#include "internal/cbvi_cells.h"
 #include "internal/cbvi_fourier.h"
 #include "internal/ode.h"
 #include "internal/quadrature.h"
@@ -1085,7 +1086,11 @@ static gd_status_t probe_gait(const gd_model_t *model, const gd_frame_t *frame,
  * cheaper and the answers of smaller loops stay what they were) and the
  * frames the series cannot represent (minimum_perturbation), up to
  * GD_CBVI_DIRECT_MAX_EXTENT, beyond which it is refused at once rather
- * than left to run into the deadline. */
+ * than left to run into the deadline.  In the minimum-perturbation frame on
+ * grids of at most ROWS_MAX_GRID_STEP the cell method (core/cbvi_cells.c,
+ * 2 to 16 ms for loops within the default field's region, a tenth of this
+ * quadrature's time) answers instead whenever the loop stays inside the
+ * region; a loop leaving it comes here, which names the point outside. */
 #define GD_CBVI_DIRECT_CHEAP_EXTENT 2.5
 #define GD_CBVI_DIRECT_MAX_EXTENT (2 * M_PI)
 
@@ -1168,6 +1173,13 @@ gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_fram
                             "whose cost grows with the square of the loop's size: a loop %.3g "
                             "rad wide would take minutes (at most %.3g rad)",
                             name, extent, GD_CBVI_DIRECT_MAX_EXTENT);
+    }
+    if (bracket_sign == 1.0 && gd_cbvi_cells_applies(frame, ROWS_MAX_GRID_STEP)) {
+        int applied = 0;
+        gd_status_t st = gd_cbvi_cells_area_integral(model, frame, gait, tol, budget, integral,
+                                                     &applied, err);
+        if (st != GD_OK || applied)
+            return st;
     }
     return gd_displacement_area_integral_green(model, frame, gait, bracket_sign, tol, budget,
                                                integral, err);

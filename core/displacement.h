@@ -129,9 +129,11 @@ gd_status_t gd_displacement_bvi(const gd_model_t *model, const gd_frame_t *frame
  * (bracket_sign +1: DA; 0: dA, which Stokes equates to the BVI), error
  * below about atol + rtol |result|.  Loops wider than 2.5 rad in the middle
  * and com_mean frames take the Fourier series of DA (core/cbvi_fourier.c,
- * cost independent of the loop's size); the rest, the direct Green
- * quadrature below, up to 2 pi rad wide: wider ones are GD_ELIMIT at once,
- * naming the method (see displacement.c). */
+ * cost independent of the loop's size); in the minimum-perturbation frame
+ * (grid step <= 0.5 rad, the loop inside the field's region) the cell
+ * method of core/cbvi_cells.c; the rest, the direct Green quadrature below,
+ * up to 2 pi rad wide: wider ones are GD_ELIMIT at once, naming the method
+ * (see displacement.c). */
 gd_status_t gd_displacement_area_integral(const gd_model_t *model, const gd_frame_t *frame,
                                           const gd_gait_t *gait, double bracket_sign,
                                           const gd_disp_tol_t *tol, const gd_budget_t *budget,

@@ -68,7 +68,7 @@ static double getnum(const json_t *o, const char *a, const char *b)
 
 static void check_common(const json_t *j, const char *frame)
 {
-    assert_string_equal(json_string_value(json_object_get(j, "version")), "displacement-6");
+    assert_string_equal(json_string_value(json_object_get(j, "version")), "displacement-7");
     assert_string_equal(json_string_value(json_object_get(j, "frame")), frame);
     assert_true(json_is_object(json_object_get(j, "model")));
     assert_true(json_is_object(json_object_get(j, "gait")));

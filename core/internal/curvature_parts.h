@@ -4,6 +4,8 @@
 #ifndef GD_INTERNAL_CURVATURE_PARTS_H
 #define GD_INTERNAL_CURVATURE_PARTS_H
 
+#include <math.h>
+
 #include "curvature.h"
 
 /* DA at order 0 from the middle-frame A (index GD_D0) and the curl's two
@@ -25,6 +27,21 @@ static inline void gd_curvature_da_value(const double a[GD_NDERIV][3][2], double
         double curl = a[GD_D1][r][1] + -1.0 * a[GD_D2][r][0];
         da[r] = curl + bracket_sign * br[r];
     }
+}
+
+/* DA' = Ad(beta^-1) DA at order 0 from the middle frame's DA and beta's
+ * value (x, y, theta): R(theta)^T (DA_xy - DA_th (beta_y, -beta_x)), DA_th
+ * (the gauge covariance of the curvature, see curvature.c), the value
+ * parts of curvature.c's jet arithmetic operation for operation. */
+static inline void gd_curvature_ad_value(const double da[3], const double beta0[3], double H[3])
+{
+    double px = beta0[0], py = beta0[1], th = beta0[2];
+    double c = cos(th), s = sin(th);
+    double wx = da[0] + -1.0 * (da[2] * py);
+    double wy = da[1] + 1.0 * (da[2] * px);
+    H[0] = c * wx + 1.0 * (s * wy);
+    H[1] = c * wy + -1.0 * (s * wx);
+    H[2] = da[2];
 }
 
 /* gd_curvature_eval(model, frame, phi, order, ...) given middle = the
