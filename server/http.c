@@ -719,6 +719,12 @@ typedef struct {
     /* The same for the request state itself. */
     req_t req;
     int req_busy;
+    /* The endpoint the connection's last request was routed to, by its
+     * method and path (a client repeating itself is routed once). */
+    const api_endpoint_t *route_ep;
+    size_t route;
+    char route_method[12];
+    char route_path[256];
 } conn_ctx_t;
 
 static conn_ctx_t *conn_ctx(struct MHD_Connection *c)
@@ -1555,12 +1561,43 @@ static void count_values(req_t *rq, const char *p, size_t n)
     rq->escaped = escaped;
 }
 
+/* The first call of a request routed to endpoint ep (authorised already
+ * unless check_auth): the body's type and announced size; GET requests are
+ * answered right away. */
+static enum MHD_Result endpoint_call(struct MHD_Connection *c, req_t *rq, const api_endpoint_t *ep,
+                                     int check_auth)
+{
+    if (check_auth && is_v1(rq->path) && !authorized(c))
+        return problem(c, rq, API_PROBLEM_UNAUTHORIZED, "WWW-Authenticate", "Bearer realm=\"gaitd\"",
+                       "this server needs an API key: send Authorization: Bearer <key> or X-API-Key: <key>");
+    rq->ep = ep;
+
+    /* (the framing checked that the Content-Length fields agree) */
+    if (rq->has_length && rq->length > (unsigned long long)cfg.max_body)
+        return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
+                       "the body has %llu bytes; the limit is %ld", rq->length, cfg.max_body);
+    if (strcmp(ep->method, "POST") == 0) {
+        if (!json_content_type(rq->h_content_type))
+            return problem(c, rq, API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, "Accept-Post", "application/json",
+                           "the body must be application/json (got %s)",
+                           rq->h_content_type ? rq->h_content_type : "no Content-Type");
+        rq->phase = PH_BODY;
+        return MHD_YES;
+    }
+    return serve_endpoint(c, rq);
+}
+
 /* First call: headers are in.  Route, authorise, check the body's type and
  * announced size; GET requests are answered right away. */
 static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
 {
     const char *path = rq->path;
     const char *method = rq->method;
+    conn_ctx_t *x = conn_ctx(c);
+    if (x && x->route_ep && strcmp(x->route_path, path) == 0 && strcmp(x->route_method, method) == 0) {
+        rq->route = x->route;
+        return endpoint_call(c, rq, x->route_ep, 1);
+    }
     if (srv_jobs_route(path))
         return jobs_first_call(c, rq);
     infra_t infra = infra_route(path);
@@ -1571,9 +1608,15 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
         ep = api_find(lookup, path, &known);
     else
         known = 1;
-    if (ep)
+    if (ep) {
         rq->route = srv_metrics_route_api(ep);
-    else if (infra != INFRA_NONE)
+        if (x) {
+            x->route_ep = ep;
+            x->route = rq->route;
+            snprintf(x->route_method, sizeof x->route_method, "%s", method);
+            snprintf(x->route_path, sizeof x->route_path, "%s", path);
+        }
+    } else if (infra != INFRA_NONE)
         rq->route = srv_metrics_route_extra(infra == INFRA_HEALTHZ ? SRV_ROUTE_HEALTHZ
                                             : infra == INFRA_METRICS ? SRV_ROUTE_METRICS
                                                                      : SRV_ROUTE_OPENAPI);
@@ -1630,21 +1673,7 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
         return problem(c, rq, API_PROBLEM_METHOD_NOT_ALLOWED, "Allow", allow,
                        "%s does not accept %s (allowed: %s)", path, method, allow);
     }
-    rq->ep = ep;
-
-    /* (the framing checked that the Content-Length fields agree) */
-    if (rq->has_length && rq->length > (unsigned long long)cfg.max_body)
-        return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
-                       "the body has %llu bytes; the limit is %ld", rq->length, cfg.max_body);
-    if (strcmp(ep->method, "POST") == 0) {
-        if (!json_content_type(rq->h_content_type))
-            return problem(c, rq, API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, "Accept-Post", "application/json",
-                           "the body must be application/json (got %s)",
-                           rq->h_content_type ? rq->h_content_type : "no Content-Type");
-        rq->phase = PH_BODY;
-        return MHD_YES;
-    }
-    return serve_endpoint(c, rq);
+    return endpoint_call(c, rq, ep, 0);
 }
 
 /* The request's id and client, for its headers and every log line. */

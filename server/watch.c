@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "log.h"
@@ -51,6 +52,16 @@ static pthread_t thread;
 static int started;
 
 static void *watch_main(void *arg);
+
+/* The clock of the deadlines here: CLOCK_MONOTONIC_COARSE (the kernel's
+ * last tick, a few milliseconds behind; reading it costs a fraction of a
+ * precise read, twice a request), for deadlines of seconds. */
+static double coarse_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC_COARSE, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
 
 int srv_watch_start(size_t n, double header_timeout_s, double min_body_rate)
 {
@@ -99,7 +110,7 @@ srv_conn_t *srv_watch_open(int fd)
         c->next_free = NULL;
         c->gen++;
         c->fd = fd;
-        double now = srv_mono_time();
+        double now = coarse_now();
         __atomic_store(&c->since, &now, __ATOMIC_RELAXED);
         __atomic_store_n(&c->phase, C_HEADERS, __ATOMIC_RELEASE);
         __atomic_store_n(&c->body_bytes, 0, __ATOMIC_RELAXED);
@@ -131,7 +142,7 @@ static void set_phase(srv_conn_t *c, conn_phase_t p)
     if (!c)
         return;
     if (p != C_READ) { /* no clock runs while a request is served */
-        double now = srv_mono_time();
+        double now = coarse_now();
         __atomic_store(&c->since, &now, __ATOMIC_RELAXED);
     }
     /* A connection the sweeper shut down stays CLOSING until it is closed. */
@@ -265,7 +276,7 @@ static void *watch_main(void *arg)
             gone[n_gone] = c->waiter->job;
             gone_w[n_gone++] = c->waiter;
         }
-        double now = srv_mono_time();
+        double now = coarse_now();
         sweep(now);
         pthread_mutex_unlock(&wmu);
         /* Outside the table lock: the pool resumes the waiter's connection

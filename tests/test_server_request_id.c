@@ -453,6 +453,36 @@ static void test_hit_ids_on_one_connection(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* A connection routes a repeated method and path once, but authorises
+ * every request: with --api-key, on one keep-alive connection, requests
+ * with the key are answered and one without it in between gets 401. */
+static void test_key_checked_on_one_connection(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    assert_int_equal(td_daemon_start(&d, "--api-key s3cret"), 0);
+    int fd = td_connect_from(&d, NULL);
+    assert_true(fd >= 0);
+    static const char *const keys[] = { "X-API-Key: s3cret\r\n", "X-API-Key: s3cret\r\n", "",
+                                        "X-API-Key: wrong\r\n", "X-API-Key: s3cret\r\n" };
+    static const int want[] = { 200, 200, 401, 401, 200 };
+    for (int i = 0; i < 5; i++) {
+        char req[256];
+        int len = snprintf(req, sizeof req, "GET /v1/models HTTP/1.1\r\nHost: x\r\n%s\r\n", keys[i]);
+        assert_int_equal(write(fd, req, (size_t)len), len);
+        char head[4096];
+        char *body = NULL;
+        long n = read_answer(fd, head, sizeof head, &body);
+        assert_true(n >= 0);
+        int status = 0;
+        assert_int_equal(sscanf(head, "HTTP/1.1 %d", &status), 1);
+        assert_int_equal(status, want[i]);
+        free(body);
+    }
+    close(fd);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -463,6 +493,7 @@ int main(void)
         cmocka_unit_test(test_cors_exposes_request_id),
         cmocka_unit_test(test_ids_on_one_connection),
         cmocka_unit_test(test_hit_ids_on_one_connection),
+        cmocka_unit_test(test_key_checked_on_one_connection),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
