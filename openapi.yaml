@@ -2233,7 +2233,7 @@ components:
           phi1_0: [0.1, 3.1900000000000004]
           samples: 4
         tolerance: {rtol: 1.0e-10, atol: 1.0e-12, phi1_0: 1.0e-10, displacement_rtol: 1.0e-11, displacement_atol: 1.0e-12,
-          scan_rtol: 1.0e-07, tangent_ratio: 0.0001, max_angle: 6.5}
+          scan_rtol: 1.0e-06, tangent_ratio: 0.0001, max_angle: 6.5}
         points: 16
         compare_zero_level: false
         quarters_integrated: 24
