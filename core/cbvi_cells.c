@@ -515,21 +515,19 @@ gd_status_t gd_cbvi_cells_area_integral(const gd_model_t *model, const gd_frame_
         st = gd_error_set(err, GD_ENOMEM, NULL, "out of memory for the cells of the loop");
         goto done;
     }
-    /* the outer-link parts at every node of each axis */
-    for (long i = 0; i < ni; i++)
-        for (int a = 0; a < GL_NODES + CHEB_NODES; a++) {
-            double u = a < GL_NODES ? glx[a] : o.cheb_u[a - GL_NODES];
-            double x = g.lo[0] + ((double)(lo[0] + i) + 0.5 * (1 + u)) * g.h[0];
-            gd_connection_outer_jet(model, g.k, GD_LINK_REAR, x, 1,
-                                    &rear[(size_t)i * (GL_NODES + CHEB_NODES) + a]);
-        }
-    for (long j = 0; j < nj; j++)
-        for (int a = 0; a < GL_NODES + CHEB_NODES; a++) {
-            double u = a < GL_NODES ? glx[a] : o.cheb_u[a - GL_NODES];
-            double y = g.lo[1] + ((double)(lo[1] + j) + 0.5 * (1 + u)) * g.h[1];
-            gd_connection_outer_jet(model, g.k, GD_LINK_FRONT, y, 1,
-                                    &front[(size_t)j * (GL_NODES + CHEB_NODES) + a]);
-        }
+    /* the outer-link parts at every node of each axis: the rear link's
+     * along phi1, the front link's along phi2 */
+    for (int d = 0; d < 2; d++) {
+        long nd = d == 0 ? ni : nj;
+        gd_outer_jet_t *jets = d == 0 ? rear : front;
+        for (long i = 0; i < nd; i++)
+            for (int a = 0; a < GL_NODES + CHEB_NODES; a++) {
+                double u = a < GL_NODES ? glx[a] : o.cheb_u[a - GL_NODES];
+                double v = g.lo[d] + ((double)(lo[d] + i) + 0.5 * (1 + u)) * g.h[d];
+                gd_connection_outer_jet(model, g.k, d == 0 ? GD_LINK_REAR : GD_LINK_FRONT, v, 1,
+                                        &jets[(size_t)i * (GL_NODES + CHEB_NODES) + a]);
+            }
+    }
     /* Chebyshev coefficient matrix cos(j theta_a) */
     double ccos[CHEB_NODES][CHEB_NODES];
     for (int j = 0; j < CHEB_NODES; j++)

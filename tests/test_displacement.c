@@ -24,6 +24,8 @@
 
 #include <cmocka.h>
 
+#include "pose.h"
+
 #include "displacement.h"
 #include "internal/roots.h"
 
@@ -35,20 +37,6 @@ static const gd_model_t fluid = {.desc = &gd_model_perfect_fluid, .links = {1.0 
                                  .params = {0.2, 1, 1}};
 static const gd_frame_t com = {.kind = GD_FRAME_COM_MEAN, .name = "com_mean"};
 static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
-
-static double gnorm(const double g[3])
-{
-    return fabs(g[0]) + fabs(g[1]) + fabs(g[2]);
-}
-
-static void assert_pose_near(const double a[3], const double b[3], double tol)
-{
-    for (int i = 0; i < 3; i++)
-        if (!(fabs(a[i] - b[i]) <= tol)) {
-            print_error("component %d: %.17g vs %.17g (tol %.3g)\n", i, a[i], b[i], tol);
-            fail();
-        }
-}
 
 static void exact(const gd_model_t *m, const gd_frame_t *f, const gd_gait_t *g,
                   const gd_disp_tol_t *tol, double out[3])
@@ -122,8 +110,8 @@ static void check_against_rk4(const gd_model_t *m, const gd_gait_t *g, int n)
         rk_err = fmax(rk_err, fabs(a[i] - b[i]) / 15);
     assert_true(rk_err < 1e-11);              /* the reference is good enough */
     exact(m, NULL, g, NULL, cv);              /* default tolerances */
-    assert_pose_near(cv, b, 1e-9 * (1 + gnorm(b)));
-    assert_true(gnorm(b) > 1e-3);             /* and it is not trivially zero */
+    td_assert_pose_near(cv, b, 1e-9 * (1 + td_pose_norm(b)));
+    assert_true(td_pose_norm(b) > 1e-3);             /* and it is not trivially zero */
 }
 
 static void test_against_rk4(void **state)
@@ -164,7 +152,7 @@ static void test_tolerance_convergence(void **state)
                 double d[3], t[3];
                 exact(m, NULL, &g, NULL, d);
                 exact(m, NULL, &g, &tight, t);
-                assert_pose_near(d, t, 1e-9 * (1 + gnorm(t)));
+                td_assert_pose_near(d, t, 1e-9 * (1 + td_pose_norm(t)));
             }
             gd_gait_free(&g);
         }
@@ -217,7 +205,7 @@ static void test_many_segments(void **state)
         double d[3], t[3];
         exact(&purcell, NULL, &g, NULL, d);
         exact(&purcell, NULL, &g, &tight, t);
-        assert_pose_near(d, t, 1e-9 * (1 + gnorm(t)));
+        td_assert_pose_near(d, t, 1e-9 * (1 + td_pose_norm(t)));
         gd_gait_free(&g);
     }
 }
@@ -244,8 +232,8 @@ static void test_reparametrisation_invariance(void **state)
         double x[3], y[3];
         exact(m, NULL, &circ, &tight, x);
         exact(m, NULL, &slow, &tight, y);
-        assert_pose_near(x, y, 1e-10);
-        assert_true(gnorm(x) > 1e-3);
+        td_assert_pose_near(x, y, 1e-10);
+        assert_true(td_pose_norm(x) > 1e-3);
     }
     gd_gait_free(&circ);
     gd_gait_free(&slow);
@@ -266,7 +254,7 @@ static void test_reversal_is_inverse(void **state)
         exact(m, NULL, &f, NULL, gf);
         exact(m, NULL, &r, NULL, gr);
         gd_disp_se2_inverse(gf, inv);
-        assert_pose_near(gr, inv, 1e-9 * (1 + gnorm(gf)));
+        td_assert_pose_near(gr, inv, 1e-9 * (1 + td_pose_norm(gf)));
         assert_true(fabs(gf[1]) > 1e-4);     /* off-centre: a real SE(2) inverse */
         gd_gait_free(&f);
         gd_gait_free(&r);
@@ -280,7 +268,7 @@ static void test_reversal_is_inverse(void **state)
     exact(&purcell, NULL, &f, NULL, gf);
     exact(&purcell, NULL, &r, NULL, gr);
     gd_disp_se2_inverse(gf, inv);
-    assert_pose_near(gr, inv, 1e-9 * (1 + gnorm(gf)));
+    td_assert_pose_near(gr, inv, 1e-9 * (1 + td_pose_norm(gf)));
     gd_gait_free(&f);
     gd_gait_free(&r);
 }
@@ -296,17 +284,17 @@ static void test_degenerate_back_and_forth(void **state)
     assert_int_equal(gd_gait_polyline(&g, pts, 3, GD_INTERP_LINEAR, &e), GD_OK);
     double x[3], b[3], cb[3];
     exact(&purcell, NULL, &g, NULL, x);
-    assert_true(gnorm(x) < 1e-10);
+    assert_true(td_pose_norm(x) < 1e-10);
     assert_int_equal(gd_displacement_bvi(&purcell, NULL, &g, NULL, NULL, b, &e), GD_OK);
-    assert_true(gnorm(b) < 1e-12);
+    assert_true(td_pose_norm(b) < 1e-12);
     assert_int_equal(gd_displacement_cbvi(&purcell, NULL, &g, NULL, NULL, NULL, cb, &e), GD_OK);
-    assert_true(gnorm(cb) < 1e-12);
+    assert_true(td_pose_norm(cb) < 1e-12);
     gd_gait_free(&g);
     /* a smooth version: phi = (0.5, 0.3) sin(2 pi s) + offset */
     gd_fourier_series_t f1 = {.a0 = 0.2, .n = 1, .sin_k = {0.5}}, f2 = {.a0 = -0.1, .n = 1, .sin_k = {0.3}};
     assert_int_equal(gd_gait_fourier(&g, &f1, &f2, &e), GD_OK);
     exact(&fluid, &com, &g, NULL, x);
-    assert_true(gnorm(x) < 1e-10);
+    assert_true(td_pose_norm(x) < 1e-10);
     gd_gait_free(&g);
 }
 
@@ -323,7 +311,7 @@ static void check_conjugation(const gd_model_t *m, const gd_gait_t *g)
     gd_disp_se2_inverse(beta.b[GD_D0], binv);
     gd_disp_se2_compose(binv, gm, tmp);
     gd_disp_se2_compose(tmp, beta.b[GD_D0], conj);
-    assert_pose_near(gc, conj, 1e-9 * (1 + gnorm(gm)));
+    td_assert_pose_near(gc, conj, 1e-9 * (1 + td_pose_norm(gm)));
     /* the frames genuinely disagree here */
     assert_true(fabs(gc[0] - gm[0]) + fabs(gc[1] - gm[1]) > 1e-5);
 }
@@ -363,7 +351,7 @@ static void test_square_is_its_polyline(void **state)
     double a[3], b[3];
     exact(&purcell, NULL, &sq, NULL, a);
     exact(&purcell, NULL, &pl, NULL, b);
-    assert_pose_near(a, b, 1e-11);
+    td_assert_pose_near(a, b, 1e-11);
     gd_gait_free(&sq);
     gd_gait_free(&pl);
 }
@@ -402,23 +390,23 @@ static void test_samples(void **state)
     /* sampling does not change the answer (same step sequence) */
     assert_true(x[0] == y[0] && x[1] == y[1] && x[2] == y[2]);
     assert_true(st.steps > 0 && st.rhs_evals >= st.steps);
-    assert_true(gnorm(smp[0].g) == 0 && smp[0].s == 0);
-    assert_pose_near(smp[8].g, x, 1e-12);
+    assert_true(td_pose_norm(smp[0].g) == 0 && smp[0].s == 0);
+    td_assert_pose_near(smp[8].g, x, 1e-12);
     /* the interpolated samples agree with RK4 run to the same s
      * (0.25: the end of the first side, a restart point; 0.375: mid side);
      * RK4 with 1000 steps per side has error ~1e-13 here */
     double ref[3];
     rk4_to(&purcell, &g, 1000, 0.25, ref);
-    assert_pose_near(smp[2].g, ref, 1e-9);
+    td_assert_pose_near(smp[2].g, ref, 1e-9);
     rk4_to(&purcell, &g, 1000, 0.375, ref);
-    assert_pose_near(smp[3].g, ref, 1e-9);
+    td_assert_pose_near(smp[3].g, ref, 1e-9);
     for (int i = 0; i < 9; i++) {
         double d[3][2];
         assert_true(fabs(smp[i].s - i / 8.0) < 1e-15);
         gd_gait_eval(&g, (size_t)-1, smp[i].s, 0, d);
         assert_true(fabs(d[0][0] - smp[i].phi[0]) < 1e-14 && fabs(d[0][1] - smp[i].phi[1]) < 1e-14);
     }
-    assert_true(gnorm(smp[4].g) > 1e-4);      /* mid-cycle pose is a real motion */
+    assert_true(td_pose_norm(smp[4].g) > 1e-4);      /* mid-cycle pose is a real motion */
     gd_gait_free(&g);
 }
 
@@ -525,10 +513,10 @@ static void test_amplitude_derivative(void **state)
         exact(&purcell, &com, &g, &tight, x0);
         exact(&purcell, &com, &gp, &tight, xp);
         exact(&purcell, &com, &gm, &tight, xm);
-        assert_pose_near(x, x0, 1e-11);
+        td_assert_pose_near(x, x0, 1e-11);
         for (int i = 0; i < 3; i++)
             assert_true(fabs((xp[i] - xm[i]) / (2 * h) - dx[i]) < 1e-7 * (1 + fabs(dx[i])));
-        assert_true(gnorm(dx) > 1e-2);
+        assert_true(td_pose_norm(dx) > 1e-2);
         gd_gait_free(&g);
         gd_gait_free(&gp);
         gd_gait_free(&gm);
@@ -664,8 +652,8 @@ static void test_quarter_against_full(void **state)
                     assert_int_equal(gd_displacement_exact(ms[mi], NULL, &g, NULL, NULL, q, &sq, NULL, 0, &e), GD_OK);
                     exact(ms[mi], NULL, &g, &tight, qt);
                     assert_int_equal(gd_displacement_exact_full(ms[mi], NULL, &g, &tight, NULL, ft, &sf, &e), GD_OK);
-                    assert_pose_near(q, ft, 1e-9 * (1 + gnorm(ft)));
-                    assert_pose_near(qt, ft, 3e-11 * (1 + gnorm(ft)));
+                    td_assert_pose_near(q, ft, 1e-9 * (1 + td_pose_norm(ft)));
+                    td_assert_pose_near(qt, ft, 3e-11 * (1 + td_pose_norm(ft)));
                     assert_true(q[1] == 0 && q[2] == 0);
                     assert_true(fabs(ft[0]) > 1e-4);   /* a real motion */
                     gd_gait_free(&g);
@@ -695,9 +683,9 @@ static void test_quarter_samples_and_derivative(void **state)
         double ref[3];
         assert_true(fabs(smp[i].s - i / 12.0) < 1e-15);
         rk4_to(&purcell, &g, 4000, smp[i].s, ref);
-        assert_pose_near(smp[i].g, ref, 1e-9 * (1 + gnorm(ref)));
+        td_assert_pose_near(smp[i].g, ref, 1e-9 * (1 + td_pose_norm(ref)));
     }
-    assert_true(gnorm(smp[5].g) > 1e-2 && gnorm(smp[9].g) > 1e-2);
+    assert_true(td_pose_norm(smp[5].g) > 1e-2 && td_pose_norm(smp[9].g) > 1e-2);
     double r2[3], r4[3];
     rk4_to(&purcell, &g, 2000, 1.0, r2);
     rk4_to(&purcell, &g, 4000, 1.0, r4);

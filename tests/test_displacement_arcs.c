@@ -33,6 +33,8 @@
 
 #include <cmocka.h>
 
+#include "pose.h"
+
 #include "displacement.h"
 
 static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1},
@@ -40,20 +42,6 @@ static const gd_model_t purcell = {.desc = &gd_model_purcell, .links = {1, 1, 1}
 static const gd_model_t fluid = {.desc = &gd_model_perfect_fluid, .links = {1.0 / 3, 1, 1.0 / 3},
                                  .params = {0.2, 1, 1}};
 static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
-
-static double gnorm(const double g[3])
-{
-    return fabs(g[0]) + fabs(g[1]) + fabs(g[2]);
-}
-
-static void assert_pose_near(const double a[3], const double b[3], double tol)
-{
-    for (int i = 0; i < 3; i++)
-        if (!(fabs(a[i] - b[i]) <= tol)) {
-            print_error("component %d: %.17g vs %.17g (tol %.3g)\n", i, a[i], b[i], tol);
-            fail();
-        }
-}
 
 /* A gait's one smooth segment as an arc, its parameter s warped by
  * s(t) = t + warp sin(2 pi t) / (2 pi) (speed 1 + warp cos(2 pi t)). */
@@ -110,19 +98,19 @@ static void circle_case(const gd_model_t *m, double amplitude, const double cent
     assert_int_equal(gd_gait_circle(&g, amplitude, center, 0.3, GD_DIR_CW, &e), GD_OK);
     double ref[3], got[3];
     reference(m, &g, ref);
-    double tol = 1e-10 * (1 + gnorm(ref));
+    double tol = 1e-10 * (1 + td_pose_norm(ref));
 
     /* one analytic arc, then the same at a varying speed */
     gait_arc_t plain = {&g, 0}, warped = {&g, 0.3};
     gd_disp_arc_t one = {0, 1, gait_arc_eval, &plain, 1};
     gd_disp_stats_t stats;
     arcs(m, &one, 1, got, &stats);
-    assert_pose_near(got, ref, tol);
+    td_assert_pose_near(got, ref, tol);
     assert_int_equal(stats.steps, 0);
     assert_true(stats.connection_evals > 0 && stats.connection_evals <= 2 * 513);
     one.data = &warped;
     arcs(m, &one, 1, got, &stats);
-    assert_pose_near(got, ref, tol);
+    td_assert_pose_near(got, ref, tol);
     assert_int_equal(stats.steps, 0);
 
     /* three arcs cut at irregular places */
@@ -130,14 +118,14 @@ static void circle_case(const gd_model_t *m, double amplitude, const double cent
                               {0.217, 0.61, gait_arc_eval, &plain, 1},
                               {0.61, 1, gait_arc_eval, &plain, 1}};
     arcs(m, three, 3, got, &stats);
-    assert_pose_near(got, ref, tol);
+    td_assert_pose_near(got, ref, tol);
     assert_int_equal(stats.steps, 0);
 
     /* the same arcs declared piecewise smooth: CVODE */
     for (int k = 0; k < 3; k++)
         three[k].smooth = 0;
     arcs(m, three, 3, got, &stats);
-    assert_pose_near(got, ref, tol);
+    td_assert_pose_near(got, ref, tol);
     assert_true(stats.steps > 0);
     gd_gait_free(&g);
 }
@@ -204,7 +192,7 @@ static void test_wound_circle_is_halved(void **state)
     arcs(&purcell, &wound, 1, got, &stats);
     assert_int_equal(stats.steps, 0);
     assert_true(stats.connection_evals > 513); /* more than one level-512 pass */
-    assert_pose_near(got, want, 1e-10 * (1 + gnorm(want)));
+    td_assert_pose_near(got, want, 1e-10 * (1 + td_pose_norm(want)));
     gd_gait_free(&g);
 }
 
@@ -275,7 +263,7 @@ static void test_square_sides_and_a_hidden_kink(void **state)
     assert_int_equal(gd_gait_square(&g, h, c, GD_DIR_CW, &e), GD_OK);
     double ref[3], got[3];
     reference(&purcell, &g, ref);
-    double tol = 1e-10 * (1 + gnorm(ref));
+    double tol = 1e-10 * (1 + td_pose_norm(ref));
     gd_gait_free(&g);
 
     /* four straight sides, each analytic: quadrature only */
@@ -288,7 +276,7 @@ static void test_square_sides_and_a_hidden_kink(void **state)
     /* the square starts at its corner (c + h, c + h) going clockwise */
     gd_disp_stats_t stats;
     arcs(&purcell, four, 4, got, &stats);
-    assert_pose_near(got, ref, tol);
+    td_assert_pose_near(got, ref, tol);
     assert_int_equal(stats.steps, 0);
 
     /* sides 0 + 1 as one arc declared smooth, its corner at 1 / pi: the
@@ -302,7 +290,7 @@ static void test_square_sides_and_a_hidden_kink(void **state)
                               {0, 1, side_arc_eval, &s[2], 1},
                               {0, 1, side_arc_eval, &s[3], 1}};
     arcs_tol(&purcell, three, 3, &tight, got, &stats);
-    assert_pose_near(got, ref, 1e-9 * (1 + gnorm(ref)));
+    td_assert_pose_near(got, ref, 1e-9 * (1 + td_pose_norm(ref)));
     assert_true(stats.steps > 0);
 }
 
