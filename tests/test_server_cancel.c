@@ -50,21 +50,6 @@ static const char *const warm_gait =
 static const char *const small_connection =
     "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0.25,-0.5]]}";
 
-/* Opens a connection and sends a whole POST of body to path, without
- * reading the answer; returns the socket. */
-static int post_raw(const td_daemon_t *d, const char *path, const char *body)
-{
-    int fd = td_connect_from(d, NULL);
-    assert_true(fd >= 0);
-    char head[256];
-    int hl = snprintf(head, sizeof head,
-                      "POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-                      "Content-Length: %zu\r\n\r\n", path, strlen(body));
-    assert_int_equal(write(fd, head, (size_t)hl), hl);
-    assert_int_equal(write(fd, body, strlen(body)), (ssize_t)strlen(body));
-    return fd;
-}
-
 typedef struct {
     const td_daemon_t *d;
     const char *path, *body;
@@ -98,7 +83,7 @@ static void test_queued_job_dropped(void **state)
     assert_int_equal(pthread_create(&t, NULL, bg_post_main, &first), 0);
     assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
     /* A second job waits behind it; its client hangs up. */
-    int fd = post_raw(&d, "/v1/connection", small_connection);
+    int fd = td_post_unread(&d, "/v1/connection", small_connection);
     assert_true(td_wait_metric(&d, "gaitd_queue_depth", 1, 30) == 1);
     close(fd);
     assert_true(td_wait_metric(&d, "gaitd_cancellations_total{cause=\"client_gone\"}", 1, 30) == 1);
@@ -125,7 +110,7 @@ static void test_running_job_stops(void **state)
     json_decref(td_post_ok(&d, "/v1/optimal-gait", warm_gait, NULL));
     double full = time_post_ok(&d, "/v1/optimal-gait", long_gait);
 
-    int fd = post_raw(&d, "/v1/optimal-gait", long_gait);
+    int fd = td_post_unread(&d, "/v1/optimal-gait", long_gait);
     assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 30) == 1);
     double t0 = td_now();
     close(fd);

@@ -68,26 +68,12 @@ static const char *const failing_request =
 static const char *const small_connection =
     "{\"model\":{\"preset\":\"purcell\"},\"shapes\":[[0.25,-0.5]]}";
 
-/* A whole POST of body to path on a new connection, answer not read. */
-static int post_raw(const td_daemon_t *d, const char *path, const char *body)
-{
-    int fd = td_connect_from(d, NULL);
-    assert_true(fd >= 0);
-    char head[256];
-    int hl = snprintf(head, sizeof head,
-                      "POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-                      "Content-Length: %zu\r\n\r\n", path, strlen(body));
-    assert_int_equal(write(fd, head, (size_t)hl), hl);
-    assert_int_equal(write(fd, body, strlen(body)), (ssize_t)strlen(body));
-    return fd;
-}
-
 /* Busies the only worker with the long search; returns its socket (close
  * it to cancel the search). */
 static int occupy_worker(const td_daemon_t *d)
 {
     json_decref(td_post_ok(d, "/v1/optimal-gait", warm_gait, NULL));
-    int fd = post_raw(d, "/v1/optimal-gait", long_gait);
+    int fd = td_post_unread(d, "/v1/optimal-gait", long_gait);
     assert_true(td_wait_metric(d, "gaitd_jobs_running", 1, 60) == 1);
     return fd;
 }
@@ -323,7 +309,7 @@ static void test_waiters_going_away(void **state)
 
     /* The client whose request made the job hangs up; the two that joined
      * it still get the answer of the one computation. */
-    int first = post_raw(&d, "/v1/optimal-gait", long_gait);
+    int first = td_post_unread(&d, "/v1/optimal-gait", long_gait);
     assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
     clients_t c;
     clients_start(&c, &d, "/v1/optimal-gait", long_gait, 2);
@@ -342,10 +328,10 @@ static void test_waiters_going_away(void **state)
 
     /* All three hang up: the computation is cancelled and the worker free. */
     int fds[3];
-    fds[0] = post_raw(&d, "/v1/optimal-gait", long_gait);
+    fds[0] = td_post_unread(&d, "/v1/optimal-gait", long_gait);
     assert_true(td_wait_metric(&d, "gaitd_jobs_running", 1, 60) == 1);
-    fds[1] = post_raw(&d, "/v1/optimal-gait", long_gait);
-    fds[2] = post_raw(&d, "/v1/optimal-gait", long_gait);
+    fds[1] = td_post_unread(&d, "/v1/optimal-gait", long_gait);
+    fds[2] = td_post_unread(&d, "/v1/optimal-gait", long_gait);
     assert_true(td_wait_metric(&d, "gaitd_requests_coalesced_total", 4, 60) == 4);
     double t0 = td_now();
     for (int i = 0; i < 3; i++)
@@ -412,7 +398,7 @@ static void test_minpert_field_solved_once(void **state)
      * solves it instead, once. */
     td_daemon_t e;
     assert_int_equal(td_daemon_start(&e, "--cache off --workers 2 --deadline-ms 600000"), 0);
-    int fd = post_raw(&e, "/v1/connection", field_a);
+    int fd = td_post_unread(&e, "/v1/connection", field_a);
     assert_true(td_wait_metric(&e, "gaitd_jobs_running", 1, 60) == 1);
     one_post_t w = { &e, field_b, { 0 } };
     pthread_t tw;

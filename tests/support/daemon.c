@@ -686,6 +686,20 @@ int td_connect_from(const td_daemon_t *d, const char *source_ip)
     return fd;
 }
 
+int td_post_unread(const td_daemon_t *d, const char *path, const char *body)
+{
+    int fd = td_connect_from(d, NULL);
+    assert_true(fd >= 0);
+    char head[256];
+    int hl = snprintf(head, sizeof head,
+                      "POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                      "Content-Length: %zu\r\n\r\n", path, strlen(body));
+    assert_int_equal(write(fd, head, (size_t)hl), hl);
+    assert_int_equal(write(fd, body, strlen(body)), (ssize_t)strlen(body));
+    return fd;
+}
+
+
 /* Parse "HTTP/1.1 400 Reason\r\nName: value\r\n...\r\n\r\n" at buf; returns
  * the header block's length, or 0 while it is incomplete. */
 static size_t parse_raw_head(const char *buf, size_t len, td_response_t *out)

@@ -122,6 +122,10 @@ double td_now(void);
  * any address of 127/8 works on Linux loopback; NULL for the default).
  * Returns the socket, or -1 (message on stderr). */
 int td_connect_from(const td_daemon_t *d, const char *source_ip);
+/* Sends a whole POST of the JSON body to path on a new connection and
+ * returns the socket without reading the answer (a request left in flight,
+ * for tests of cancellation and sharing); asserts that every byte went. */
+int td_post_unread(const td_daemon_t *d, const char *path, const char *body);
 /* Sends raw (len bytes, as is) on a new connection from source_ip and reads
  * one answer: status line, headers, and a body of Content-Length bytes (or
  * up to the daemon's close), for at most timeout_s.  Returns 0 when a
