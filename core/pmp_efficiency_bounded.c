@@ -346,6 +346,28 @@ static double max_abs(const double r[NU])
     return m;
 }
 
+/* One trial quarter of a seed search from xt: *r the largest entry of its
+ * residual, INFINITY when it failed or did not reach its end (a failing
+ * seed is only a bad seed).  Only a cancellation or a spent deadline ends
+ * the search (its message in err). */
+static gd_status_t seed_residual(const gd_model_t *model, const double xt[NU], double goal,
+                                 int jj, double side, double bound, int corner,
+                                 const gd_budget_t *quiet, const gd_budget_t *budget, double *r,
+                                 long *integrations, gd_error_t *err)
+{
+    bquarter_t qq;
+    gd_error_t e2;
+    gd_error_init(&e2);
+    gd_status_t st = bquarter(model, xt, goal, jj, side, bound, corner, quiet, &qq, &e2);
+    (*integrations)++;
+    if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
+        *err = e2;
+        return st;
+    }
+    *r = st == GD_OK && qq.reached ? max_abs(qq.r) : INFINITY;
+    return GD_OK;
+}
+
 /* Newton on x (in place) at bound b (corner: the first four unknowns). */
 static gd_status_t newton(const gd_model_t *model, double x[NU], double goal, int jj, double side,
                           double bound, int corner, const gd_budget_t *budget, bquarter_t *cur,
@@ -462,17 +484,12 @@ gd_status_t gd_pmpe_solve_bounded(const gd_model_t *model, const gd_pmpe_result_
             double xt[NU];
             memcpy(xt, x, sizeof xt);
             xt[4] = 1e-5 * pow(10, 0.5 * i);
-            bquarter_t qq;
-            gd_error_t e2;
-            gd_error_init(&e2);
-            st = bquarter(model, xt, goal, jj, side, b, 0, &quiet, &qq, &e2);
-            res->integrations++;
-            if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
-                *err = e2;
+            double r;
+            if ((st = seed_residual(model, xt, goal, jj, side, b, 0, &quiet, budget, &r,
+                                    &res->integrations, err)) != GD_OK)
                 return st;
-            }
-            if (st == GD_OK && qq.reached && max_abs(qq.r) < best) {
-                best = max_abs(qq.r);
+            if (r < best) {
+                best = r;
                 kbest = xt[4];
             }
         }
@@ -601,17 +618,12 @@ gd_status_t gd_pmpe_solve_corner(const gd_model_t *model, const gd_pmpe_result_t
         double mu = rho * 1e-3 * pow(10, 0.1 * i);
         double xt[NU] = {lam[0], lam[1], m, rho, 0};
         xt[jj] += side * mu;
-        bquarter_t qq;
-        gd_error_t e2;
-        gd_error_init(&e2);
-        st = bquarter(model, xt, goal, jj, side, bound, 1, &quiet, &qq, &e2);
-        res->integrations++;
-        if (st == GD_ECANCELLED || (st == GD_ELIMIT && gd_budget_exhausted(budget))) {
-            *err = e2;
+        double r;
+        if ((st = seed_residual(model, xt, goal, jj, side, bound, 1, &quiet, budget, &r,
+                                &res->integrations, err)) != GD_OK)
             return st;
-        }
-        if (st == GD_OK && qq.reached && max_abs(qq.r) < best) {
-            best = max_abs(qq.r);
+        if (r < best) {
+            best = r;
             memcpy(x, xt, sizeof x);
         }
     }
