@@ -44,10 +44,13 @@ static const gd_model_t fluid = {.desc = &gd_model_perfect_fluid, .links = {1.0 
 static const gd_disp_tol_t tight = {1e-13, 1e-15, 0};
 
 /* A gait's one smooth segment as an arc, its parameter s warped by
- * s(t) = t + warp sin(2 pi t) / (2 pi) (speed 1 + warp cos(2 pi t)). */
+ * s(t) = t + warp sin(2 pi t) / (2 pi) (speed 1 + warp cos(2 pi t)); with
+ * windings > 1, the closed gait run that many times over t in [0, 1]
+ * (s = windings t, taken modulo 1). */
 typedef struct {
     const gd_gait_t *gait;
     double warp;
+    int windings;
 } gait_arc_t;
 
 static void gait_arc_eval(const void *data, double t, double phi[2], double dphi[2])
@@ -55,6 +58,11 @@ static void gait_arc_eval(const void *data, double t, double phi[2], double dphi
     const gait_arc_t *a = data;
     double s = t + a->warp * sin(2 * M_PI * t) / (2 * M_PI);
     double ds = 1 + a->warp * cos(2 * M_PI * t);
+    if (a->windings > 1) {
+        s *= a->windings;
+        s -= floor(s);
+        ds *= a->windings;
+    }
     double d[3][2];
     gd_gait_eval(a->gait, (size_t)-1, fmin(1, fmax(0, s)), 1, d);
     for (int k = 0; k < 2; k++) {
@@ -101,7 +109,7 @@ static void circle_case(const gd_model_t *m, double amplitude, const double cent
     double tol = 1e-10 * (1 + td_pose_norm(ref));
 
     /* one analytic arc, then the same at a varying speed */
-    gait_arc_t plain = {&g, 0}, warped = {&g, 0.3};
+    gait_arc_t plain = {&g, 0, 1}, warped = {&g, 0.3, 1};
     gd_disp_arc_t one = {0, 1, gait_arc_eval, &plain, 1};
     gd_disp_stats_t stats;
     arcs(m, &one, 1, got, &stats);
@@ -144,24 +152,6 @@ static void test_circles_match_cvode(void **state)
  * of CHEB_LEVEL_MAX = 512 points (K = 100 is 628 rad of phase), so the arc
  * is halved until its pieces settle.  Each winding moves the body by the
  * same group element g1, so the whole is g1^K (composed in SE(2)). */
-typedef struct {
-    const gd_gait_t *gait;
-    int windings;
-} wound_arc_t;
-
-static void wound_arc_eval(const void *data, double t, double phi[2], double dphi[2])
-{
-    const wound_arc_t *a = data;
-    double s = t * a->windings;
-    s -= floor(s);
-    double d[3][2];
-    gd_gait_eval(a->gait, (size_t)-1, s, 1, d);
-    for (int k = 0; k < 2; k++) {
-        phi[k] = d[0][k];
-        dphi[k] = d[1][k] * a->windings;
-    }
-}
-
 static void compose(double g[3], const double h[3])
 {
     double c = cos(g[2]), s = sin(g[2]);
@@ -180,14 +170,14 @@ static void test_wound_circle_is_halved(void **state)
     gd_error_t e;
     gd_error_init(&e);
     assert_int_equal(gd_gait_circle(&g, 0.7, off, 0, GD_DIR_CW, &e), GD_OK);
-    gait_arc_t plain = {&g, 0};
+    gait_arc_t plain = {&g, 0, 1};
     gd_disp_arc_t one = {0, 1, gait_arc_eval, &plain, 1};
     double g1[3], want[3] = {0, 0, 0}, got[3];
     arcs(&purcell, &one, 1, g1, NULL);
     for (int k = 0; k < K; k++)
         compose(want, g1);
-    wound_arc_t w = {&g, K};
-    gd_disp_arc_t wound = {0, 1, wound_arc_eval, &w, 1};
+    gait_arc_t w = {&g, 0, K};
+    gd_disp_arc_t wound = {0, 1, gait_arc_eval, &w, 1};
     gd_disp_stats_t stats;
     arcs(&purcell, &wound, 1, got, &stats);
     assert_int_equal(stats.steps, 0);
@@ -203,7 +193,7 @@ static void test_centred_circle_is_symmetric(void **state)
     gd_error_t e;
     gd_error_init(&e);
     assert_int_equal(gd_gait_circle(&g, 1.2, NULL, M_PI / 4, GD_DIR_CW, &e), GD_OK);
-    gait_arc_t plain = {&g, 0};
+    gait_arc_t plain = {&g, 0, 1};
     gd_disp_arc_t one = {0, 1, gait_arc_eval, &plain, 1};
     double got[3], ref[3];
     arcs(&purcell, &one, 1, got, NULL);
@@ -301,7 +291,7 @@ static void test_bad_arcs_and_cancel(void **state)
     gd_error_t e;
     gd_error_init(&e);
     assert_int_equal(gd_gait_circle(&g, 1, NULL, 0, GD_DIR_CW, &e), GD_OK);
-    gait_arc_t plain = {&g, 0};
+    gait_arc_t plain = {&g, 0, 1};
     double out[3];
     gd_disp_arc_t backwards = {1, 0, gait_arc_eval, &plain, 1};
     assert_int_equal(gd_displacement_exact_arcs(&purcell, NULL, &backwards, 1, NULL, NULL, out,
