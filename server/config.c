@@ -62,6 +62,9 @@ static const opt_t opts[] = {
     { "header-timeout-ms", "GAITD_HEADER_TIMEOUT_MS", "10000", OPT_LONG, OFF(header_timeout_ms), 0,
       100, 3600000.0, "time from connecting (or from the previous answer) to the end of the request headers; "
       "later bytes do not extend it" },
+    { "send-timeout-ms", "GAITD_SEND_TIMEOUT_MS", "60000", OPT_LONG, OFF(send_timeout_ms), 0, 100,
+      86400000.0, "time an answer may wait on a client that reads none of it (its socket's unsent bytes "
+      "unchanged) before the connection is closed" },
     { "min-body-rate", "GAITD_MIN_BODY_RATE", "1024", OPT_DBL, OFF(min_body_rate), 0, 0, 1e12,
       "bytes per second a request body must average, judged from header-timeout-ms after its headers" },
     { "max-json-values", "GAITD_MAX_JSON_VALUES", "400000", OPT_LONG, OFF(max_json_values), 0, 16,

@@ -28,6 +28,7 @@ typedef struct {
     int per_ip_connections;  /* connections one client address may hold (0 = no limit) */
     int max_connections;     /* connections in all (lowered to fit the file limit) */
     long header_timeout_ms;  /* from connect (or the previous answer) to the end of the headers */
+    long send_timeout_ms;    /* an answer the client reads none of, this long: the connection is closed */
     double min_body_rate;    /* bytes/s a body must average once header_timeout_ms has passed */
     long max_json_values;    /* arrays, objects and list elements a body may hold */
     char jobs_db[1024];      /* asynchronous jobs: SQLite file, ":memory:", "" = default */

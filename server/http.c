@@ -154,6 +154,28 @@ static const char *const cors_expose_headers =
 
 /* ---- small helpers ---- */
 
+/* s equals the literal lit (str_is_ci: ignoring ASCII case).  Inline
+ * loops for the few fixed words a request is checked against: a cache hit
+ * takes a few microseconds, and each libc string routine it calls is one
+ * more stretch of code to bring into the instruction cache (libmicrohttpd
+ * zeroes 32 KiB of connection memory per request, which evicts the data
+ * caches anyway). */
+static inline int str_is(const char *s, const char *lit)
+{
+    while (*lit && *s == *lit)
+        s++, lit++;
+    return *s == *lit;
+}
+
+static inline char ascii_lower(char ch) { return ch >= 'A' && ch <= 'Z' ? (char)(ch + 32) : ch; }
+
+static inline int str_is_ci(const char *s, const char *lit)
+{
+    while (*lit && ascii_lower(*s) == ascii_lower(*lit))
+        s++, lit++;
+    return !*lit && !*s;
+}
+
 static const char *hdr(struct MHD_Connection *c, const char *name)
 {
     return MHD_lookup_connection_value(c, MHD_HEADER_KIND, name);
@@ -183,6 +205,23 @@ static int valid_request_id(const char *v)
     return 1;
 }
 
+/* 16 hex digits of r, eight at a time: each nibble spread into a byte of
+ * its own, then moved to '0'..'9' or 'a'..'f' (bytes 10..15 carry into
+ * bit 4 when 6 is added).  Which digit lands where does not matter: the
+ * ids need to be unique, not to spell r. */
+static void put_hex64(char *out, uint64_t r)
+{
+    for (int half = 0; half < 2; half++, r >>= 32) {
+        uint64_t x = r & 0xffffffffu;
+        x = (x | x << 16) & 0x0000ffff0000ffffull;
+        x = (x | x << 8) & 0x00ff00ff00ff00ffull;
+        x = (x | x << 4) & 0x0f0f0f0f0f0f0f0full;
+        uint64_t letters = ((x + 0x0606060606060606ull) >> 4) & 0x0101010101010101ull;
+        x += 0x3030303030303030ull + letters * ('a' - '0' - 10);
+        memcpy(out + 8 * half, &x, 8);
+    }
+}
+
 /* 128 random bits in hex.  Each thread keeps a xorshift128+ generator
  * seeded from getrandom(): ids need to be unique, not secret, and this
  * spares a system call per request. */
@@ -198,15 +237,12 @@ static void new_request_id(char out[33])
         s0 = seed[0] | 1;
         s1 = seed[1];
     }
-    static const char hex[] = "0123456789abcdef";
     for (int half = 0; half < 2; half++) {
         uint64_t x = s0, y = s1;
         s0 = y;
         x ^= x << 23;
         s1 = x ^ y ^ (x >> 17) ^ (y >> 26);
-        uint64_t r = s1 + y;
-        for (int i = 15; i >= 0; i--, r >>= 4)
-            out[16 * half + i] = hex[r & 15];
+        put_hex64(out + 16 * half, s1 + y);
     }
     out[32] = '\0';
 }
@@ -319,7 +355,7 @@ static const char *cors_origin(struct MHD_Connection *c)
 
 static int is_v1(const char *path)
 {
-    return strcmp(path, "/v1") == 0 || strncmp(path, "/v1/", 4) == 0;
+    return path[0] == '/' && path[1] == 'v' && path[2] == '1' && (path[3] == '\0' || path[3] == '/');
 }
 
 typedef enum { INFRA_NONE = -1, INFRA_HEALTHZ = 0, INFRA_METRICS, INFRA_OPENAPI } infra_t;
@@ -369,6 +405,7 @@ static enum MHD_Result queue_ex(struct MHD_Connection *c, req_t *rq, int status,
     /* Counted before the answer can reach the client, so a client that
      * reads /metrics right after its answer sees it counted. */
     srv_metrics_request(rq->route, status, srv_mono_time() - rq->t0);
+    srv_watch_answer_queued(rq->conn);
     return MHD_queue_response(c, (unsigned)status, resp);
 }
 
@@ -445,7 +482,7 @@ static void add_common(struct MHD_Connection *c, struct MHD_Response *resp)
 
 static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_t type,
                                const char *h1, const char *v1, const char *fmt, ...)
-    __attribute__((format(printf, 6, 7)));
+    __attribute__((format(printf, 6, 7), cold));
 
 /* Send a body (copied by MHD unless persistent) with a content type;
  * encoding names its Content-Encoding (NULL: identity), vary_encoding adds
@@ -497,7 +534,8 @@ static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status,
 }
 
 /* The problem+json answer for err (RFC 9457), with optional extra headers. */
-static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const api_error_t *err,
+__attribute__((cold)) static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq,
+                                                          const api_error_t *err,
                                     const char *h1, const char *v1)
 {
     int status = err->status ? err->status : 500;
@@ -536,7 +574,7 @@ static enum MHD_Result send_problem(struct MHD_Connection *c, req_t *rq, const a
 
 static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_t type,
                                const char *h1, const char *v1, const char *fmt, ...)
-    __attribute__((format(printf, 6, 7)));
+    __attribute__((format(printf, 6, 7), cold));
 static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_t type,
                                const char *h1, const char *v1, const char *fmt, ...)
 {
@@ -960,7 +998,7 @@ static enum MHD_Result send_memo_reused(struct MHD_Connection *c, req_t *rq, con
                                         const memo_t *m, int gz, const char *etag, int vary)
 {
     const char *body = gz ? m->gz : m->body;
-    const char *xcache = strcmp(srv_cache_mode(), "off") == 0 ? "BYPASS" : "HIT";
+    const char *xcache = str_is(srv_cache_mode(), "off") ? "BYPASS" : "HIT";
     if (x->memo_resp && x->memo_body != body)
         conn_drop_memo(x);
     struct MHD_Response *resp = x->memo_resp;
@@ -1021,7 +1059,7 @@ static enum MHD_Result serve_memo(struct MHD_Connection *c, req_t *rq, memo_t *m
     /* A hit with no per-request header but the id (no CORS, not shutting
      * down, no Accept negotiation) reuses the connection's response object
      * (see conn_ctx_t). */
-    conn_ctx_t *x = strcmp(xcache, "HIT") == 0 && !cors_varies() && !cors_origin(c) &&
+    conn_ctx_t *x = str_is(xcache, "HIT") && !cors_varies() && !cors_origin(c) &&
                             !srv_negotiate_has_csv(rq->ep) &&
                             !__atomic_load_n(&shutting_down, __ATOMIC_ACQUIRE)
                         ? conn_ctx(c)
@@ -1268,7 +1306,7 @@ static enum MHD_Result jobs_first_call(struct MHD_Connection *c, req_t *rq)
 static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
 {
     const api_endpoint_t *ep = rq->ep;
-    int is_get = strcmp(ep->method, "GET") == 0;
+    int is_get = str_is(ep->method, "GET");
     if (ep->compute && !is_get && rq->has_prefer && prefers_respond_async(c))
         return serve_async_request(c, rq);
     /* no Accept: JSON (server/negotiate.h) */
@@ -1330,7 +1368,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
 
     char etag[68];
     quote_etag(key, etag);
-    int conditional = (is_get || strcmp(rq->method, "HEAD") == 0) && key[0];
+    int conditional = (is_get || str_is(rq->method, "HEAD")) && key[0];
     if (conditional && rq->has_inm && srv_inm_matches(c, etag)) {
         if (ep->free_req)
             ep->free_req(req);
@@ -1440,19 +1478,19 @@ static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const ch
     /* The first letter sorts out the fields of no interest at once. */
     switch (key[0] | 0x20) {
     case 'a':
-        if (strcasecmp(key, MHD_HTTP_HEADER_ACCEPT) == 0)
+        if (str_is_ci(key, MHD_HTTP_HEADER_ACCEPT))
             f->has_accept = 1;
-        else if (!f->accept_encoding && strcasecmp(key, MHD_HTTP_HEADER_ACCEPT_ENCODING) == 0)
+        else if (!f->accept_encoding && str_is_ci(key, MHD_HTTP_HEADER_ACCEPT_ENCODING))
             f->accept_encoding = value;
         return MHD_YES;
     case 'i':
-        f->has_inm |= strcasecmp(key, MHD_HTTP_HEADER_IF_NONE_MATCH) == 0;
+        f->has_inm |= str_is_ci(key, MHD_HTTP_HEADER_IF_NONE_MATCH);
         return MHD_YES;
     case 'p':
-        f->has_prefer |= strcasecmp(key, "Prefer") == 0;
+        f->has_prefer |= str_is_ci(key, "Prefer");
         return MHD_YES;
     case 'x':
-        if (!f->request_id && strcasecmp(key, "X-Request-Id") == 0)
+        if (!f->request_id && str_is_ci(key, "X-Request-Id"))
             f->request_id = value;
         return MHD_YES;
     case 'c':
@@ -1462,9 +1500,9 @@ static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const ch
     default:
         return MHD_YES;
     }
-    if (!f->content_type && strcasecmp(key, MHD_HTTP_HEADER_CONTENT_TYPE) == 0) {
+    if (!f->content_type && str_is_ci(key, MHD_HTTP_HEADER_CONTENT_TYPE)) {
         f->content_type = value;
-    } else if (strcasecmp(key, MHD_HTTP_HEADER_CONTENT_LENGTH) == 0) {
+    } else if (str_is_ci(key, MHD_HTTP_HEADER_CONTENT_LENGTH)) {
         const char *p = value;
         while (*p == ' ' || *p == '\t')
             p++;
@@ -1481,10 +1519,10 @@ static enum MHD_Result framing_line(void *cls, enum MHD_ValueKind kind, const ch
             f->length_bad = 1;
         f->length = v;
         f->n_length++;
-    } else if (strcasecmp(key, MHD_HTTP_HEADER_TRANSFER_ENCODING) == 0) {
+    } else if (str_is_ci(key, MHD_HTTP_HEADER_TRANSFER_ENCODING)) {
         f->encoding = value;
         f->n_encoding++;
-    } else if (strcasecmp(key, MHD_HTTP_HEADER_HOST) == 0) {
+    } else if (str_is_ci(key, MHD_HTTP_HEADER_HOST)) {
         f->n_host++;
     }
     return MHD_YES;
@@ -1576,7 +1614,7 @@ static enum MHD_Result endpoint_call(struct MHD_Connection *c, req_t *rq, const 
     if (rq->has_length && rq->length > (unsigned long long)cfg.max_body)
         return problem(c, rq, API_PROBLEM_PAYLOAD_TOO_LARGE, NULL, NULL,
                        "the body has %llu bytes; the limit is %ld", rq->length, cfg.max_body);
-    if (strcmp(ep->method, "POST") == 0) {
+    if (str_is(ep->method, "POST")) {
         if (!json_content_type(rq->h_content_type))
             return problem(c, rq, API_PROBLEM_UNSUPPORTED_MEDIA_TYPE, "Accept-Post", "application/json",
                            "the body must be application/json (got %s)",
@@ -1594,7 +1632,7 @@ static enum MHD_Result first_call(struct MHD_Connection *c, req_t *rq)
     const char *path = rq->path;
     const char *method = rq->method;
     conn_ctx_t *x = conn_ctx(c);
-    if (x && x->route_ep && strcmp(x->route_path, path) == 0 && strcmp(x->route_method, method) == 0) {
+    if (x && x->route_ep && str_is(path, x->route_path) && str_is(method, x->route_method)) {
         rq->route = x->route;
         return endpoint_call(c, rq, x->route_ep, 1);
     }
@@ -1742,7 +1780,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             rq->route = srv_metrics_route_extra(SRV_ROUTE_OTHER);
             return problem(c, rq, API_PROBLEM_BAD_REQUEST, NULL, NULL, "%s", why);
         }
-        if (strcmp(method, "POST") == 0)
+        if (str_is(method, "POST"))
             return first_call(c, rq);
         rq->phase = PH_DEFER;
         return MHD_YES;
@@ -1936,6 +1974,11 @@ static void notify_connection(void *cls, struct MHD_Connection *c, void **socket
         conn_ctx_t *x = calloc(1, sizeof *x);
         if (x)
             x->watch = i ? srv_watch_open((int)i->connect_fd) : NULL;
+        /* A connection the watcher does not track (out of memory) gets
+         * libmicrohttpd's inactivity timeout instead of its deadlines. */
+        if (!x || !x->watch)
+            MHD_set_connection_option(c, MHD_CONNECTION_OPTION_TIMEOUT,
+                                      (unsigned)((cfg.send_timeout_ms + 999) / 1000));
         *socket_context = x;
     } else if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
         conn_ctx_t *x = *socket_context;
@@ -2025,7 +2068,8 @@ int srv_http_start(const srv_config_t *c)
         return -1;
     }
     unsigned max_conns = connection_limit(&cfg);
-    if (srv_watch_start(max_conns + 16, cfg.header_timeout_ms / 1000.0, cfg.min_body_rate) != 0) {
+    if (srv_watch_start(max_conns + 16, cfg.header_timeout_ms / 1000.0, cfg.min_body_rate,
+                        cfg.send_timeout_ms / 1000.0) != 0) {
         srv_log("error", "msg=\"cannot start the connection watcher\"");
         freeaddrinfo(ai);
         return -1;
@@ -2040,7 +2084,7 @@ int srv_http_start(const srv_config_t *c)
                            MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg.http_threads,
                            MHD_OPTION_NOTIFY_COMPLETED, completed, NULL,
                            MHD_OPTION_NOTIFY_CONNECTION, notify_connection, NULL,
-                           MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
+                           MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)0, /* see watch.h */
                            MHD_OPTION_CONNECTION_LIMIT, max_conns,
                            MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)cfg.per_ip_connections,
                            MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned)1024,

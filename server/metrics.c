@@ -83,7 +83,8 @@ static const char *const gauge_names[SRV_GAUGE_N][2] = {
 static unsigned long cancellations[SRV_CANCEL_N];
 static const char *const cancel_causes[SRV_CANCEL_N] = { "client_gone", "shutdown", "deadline" };
 static unsigned long conns_closed[SRV_CLOSE_N];
-static const char *const close_reasons[SRV_CLOSE_N] = { "header_deadline", "body_rate" };
+static const char *const close_reasons[SRV_CLOSE_N] = { "header_deadline", "body_rate",
+                                                          "send_stalled" };
 static unsigned long refused[SRV_REFUSE_N];
 static const char *const refuse_reasons[SRV_REFUSE_N] = { "bad_framing", "no_host",
                                                           "too_many_values" };

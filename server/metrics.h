@@ -61,7 +61,7 @@ unsigned long srv_metrics_cancellations(srv_cancel_cause_t cause);
 /* Connections and requests the server refused for their shape, by reason:
  * gaitd_connections_closed_total{reason="..."} (the sweeper's deadlines) and
  * gaitd_requests_refused_total{reason="..."} (strict HTTP, document size). */
-typedef enum { SRV_CLOSE_HEADER_DEADLINE = 0, SRV_CLOSE_BODY_RATE, SRV_CLOSE_N } srv_close_reason_t;
+typedef enum { SRV_CLOSE_HEADER_DEADLINE = 0, SRV_CLOSE_BODY_RATE, SRV_CLOSE_SEND_STALLED, SRV_CLOSE_N } srv_close_reason_t;
 void srv_metrics_conn_closed(srv_close_reason_t reason);
 typedef enum { SRV_REFUSE_BAD_FRAMING = 0, SRV_REFUSE_NO_HOST, SRV_REFUSE_TOO_MANY_VALUES,
                SRV_REFUSE_N } srv_refuse_reason_t;

@@ -8,7 +8,9 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <linux/sockios.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -21,7 +23,10 @@
 /* malloc_trim walks every arena: at most this often. */
 #define TRIM_INTERVAL_S 0.2
 
-typedef enum { C_FREE = 0, C_HEADERS, C_BODY, C_READ, C_CLOSING } conn_phase_t;
+/* C_READ: the request was read and no answer is queued yet (computing
+ * inline or suspended on a job); C_SEND: an answer is queued and not yet
+ * done. */
+typedef enum { C_FREE = 0, C_HEADERS, C_BODY, C_READ, C_SEND, C_CLOSING } conn_phase_t;
 
 struct srv_conn {
     unsigned gen;            /* bumped on every open: tells a reused slot apart */
@@ -36,6 +41,12 @@ struct srv_conn {
     size_t body_bytes;       /* atomic: body bytes received so far */
     srv_waiter_t *waiter;    /* suspended as this waiter of a job, or NULL */
     int gone;                /* the job was told this waiter went away */
+    /* The watcher's own view of a C_SEND (no other thread uses these):
+     * which answer (by its since), the socket's unsent-or-unacknowledged
+     * byte count last seen, and when that count last moved. */
+    double send_seen;
+    int send_outq;
+    double send_progress;
     srv_conn_t *next_free;
 } __attribute__((aligned(64))); /* one cache line a slot: two HTTP threads
                                    setting their connections' phases do not
@@ -45,7 +56,7 @@ static pthread_mutex_t wmu = PTHREAD_MUTEX_INITIALIZER;
 static srv_conn_t *slots;
 static size_t n_slots, high_water;   /* slots[0..high_water) have been used */
 static srv_conn_t *free_list;
-static double header_timeout, min_rate;
+static double header_timeout, min_rate, send_timeout;
 static int stopping;                 /* under wmu */
 static int trim_pending;             /* atomic */
 static pthread_t thread;
@@ -63,7 +74,7 @@ static double coarse_now(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-int srv_watch_start(size_t n, double header_timeout_s, double min_body_rate)
+int srv_watch_start(size_t n, double header_timeout_s, double min_body_rate, double send_timeout_s)
 {
     slots = calloc(n ? n : 1, sizeof *slots);
     if (!slots)
@@ -77,6 +88,7 @@ int srv_watch_start(size_t n, double header_timeout_s, double min_body_rate)
     }
     header_timeout = header_timeout_s;
     min_rate = min_body_rate;
+    send_timeout = send_timeout_s;
     stopping = 0;
     if (pthread_create(&thread, NULL, watch_main, NULL) != 0) {
         free(slots);
@@ -116,6 +128,7 @@ srv_conn_t *srv_watch_open(int fd)
         __atomic_store_n(&c->body_bytes, 0, __ATOMIC_RELAXED);
         c->waiter = NULL;
         c->gone = 0;
+        c->send_seen = -1;
         size_t i = (size_t)(c - slots) + 1;
         if (i > high_water)
             high_water = i;
@@ -141,7 +154,7 @@ static void set_phase(srv_conn_t *c, conn_phase_t p)
 {
     if (!c)
         return;
-    if (p != C_READ) { /* no clock runs while a request is served */
+    if (p != C_READ) { /* no clock runs while a request is computed */
         double now = coarse_now();
         __atomic_store(&c->since, &now, __ATOMIC_RELAXED);
     }
@@ -164,6 +177,8 @@ void srv_watch_body_bytes(srv_conn_t *c, size_t n)
 }
 
 void srv_watch_request_read(srv_conn_t *c) { set_phase(c, C_READ); }
+
+void srv_watch_answer_queued(srv_conn_t *c) { set_phase(c, C_SEND); }
 
 void srv_watch_request_done(srv_conn_t *c)
 {
@@ -193,16 +208,37 @@ void srv_watch_resume(srv_conn_t *c)
 
 void srv_watch_trim_soon(void) { __atomic_store_n(&trim_pending, 1, __ATOMIC_RELAXED); }
 
-/* Under wmu: shut down the sockets of connections past their request
- * deadline.  The slot is in use, so libmicrohttpd has not closed (let alone
- * reused) the descriptor yet. */
+/* Whether a queued answer has made no progress for send_timeout: the bytes
+ * its socket holds unsent or unacknowledged (SIOCOUTQ) stayed the same, and
+ * not zero, that long, so the client is not reading it (libmicrohttpd waits
+ * for the socket to take more, with no deadline of its own).  Nothing
+ * pending is not a stall: libmicrohttpd is producing (a job's stream
+ * waiting for its next line) or about to finish. */
+static int send_stalled(srv_conn_t *c, double since, double now)
+{
+    if (c->send_seen != since) { /* a new answer */
+        c->send_seen = since;
+        c->send_outq = -1;
+    }
+    int q = -1;
+    if (ioctl(c->fd, SIOCOUTQ, &q) != 0 || q <= 0 || q != c->send_outq) {
+        c->send_outq = q;
+        c->send_progress = now;
+        return 0;
+    }
+    return now - c->send_progress > send_timeout;
+}
+
+/* Under wmu: shut down the sockets of connections past their request or
+ * answer deadline.  The slot is in use, so libmicrohttpd has not closed (let
+ * alone reused) the descriptor yet. */
 static void sweep(double now)
 {
     for (size_t i = 0; i < high_water; i++) {
         srv_conn_t *c = &slots[i];
         int why = -1;
         int phase = __atomic_load_n(&c->phase, __ATOMIC_ACQUIRE);
-        if (phase != C_HEADERS && phase != C_BODY)
+        if (phase != C_HEADERS && phase != C_BODY && phase != C_SEND)
             continue;
         double since;
         __atomic_load(&c->since, &since, __ATOMIC_RELAXED);
@@ -213,9 +249,11 @@ static void sweep(double now)
             size_t got = __atomic_load_n(&c->body_bytes, __ATOMIC_RELAXED);
             if (elapsed > header_timeout && (double)got < min_rate * elapsed)
                 why = SRV_CLOSE_BODY_RATE;
+        } else if (phase == C_SEND && send_stalled(c, since, now)) {
+            why = SRV_CLOSE_SEND_STALLED;
         }
         /* Only from the phase judged: a connection that moved on since
-         * (its headers or body arrived) is left alone. */
+         * (its headers or body arrived, its answer was done) is left alone. */
         if (why < 0 ||
             !__atomic_compare_exchange_n(&c->phase, &phase, C_CLOSING, 0, __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE))
             continue;

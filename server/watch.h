@@ -16,8 +16,15 @@
  *   `min_body_rate` bytes per second on average (judged from
  *   `header_timeout` seconds after the headers on).  A connection past
  *   either deadline is shutdown(2), which makes libmicrohttpd close it.  A
- *   connection whose request was read (computing, suspended, or sending its
- *   answer) is never touched.
+ *   connection whose request was read and is computing or suspended is
+ *   never touched.
+ * - Stalled answers: once an answer is queued, a client that reads none of
+ *   it for `send_timeout` seconds (the bytes its socket holds unsent or
+ *   unacknowledged, SIOCOUTQ, unchanged and not zero, checked once a tick)
+ *   has its connection shut down too.  This is the only inactivity timeout:
+ *   libmicrohttpd's own (MHD_OPTION_CONNECTION_TIMEOUT) is off, since the
+ *   deadlines above cover every other state, and it would cost each request
+ *   three clock reads and three lock round trips on the HTTP threads.
  * - Memory: after a large request the allocator's free memory is given back
  *   to the system (malloc_trim) here, off the HTTP threads.
  *
@@ -35,7 +42,8 @@
 typedef struct srv_conn srv_conn_t;
 
 /* slots: connections tracked (more are served but not watched). */
-int srv_watch_start(size_t slots, double header_timeout_s, double min_body_rate);
+int srv_watch_start(size_t slots, double header_timeout_s, double min_body_rate,
+                    double send_timeout_s);
 void srv_watch_stop(void);
 
 /* A connection was accepted (fd is its socket); NULL when the table is full. */
@@ -48,6 +56,9 @@ void srv_watch_body_bytes(srv_conn_t *c, size_t n);
 /* The whole request was read: the connection is not swept until its answer
  * is done. */
 void srv_watch_request_read(srv_conn_t *c);
+/* An answer is queued: from now on it must make progress (see Slow
+ * clients) until srv_watch_request_done. */
+void srv_watch_answer_queued(srv_conn_t *c);
 /* The answer was sent: the next request's header clock starts now. */
 void srv_watch_request_done(srv_conn_t *c);
 /* The connection is suspended as waiter w of w->job: watch its socket.

@@ -21,6 +21,9 @@
  *   is documented by) is let through to the endpoint, one with 17 is
  *   refused 413, also when its first part arrives alone (under the limit)
  *   and the second crosses it; commas inside strings do not count.
+ * - Answers nobody reads: a client that sends a request and never reads the
+ *   answer is closed once the answer has made no progress for
+ *   --send-timeout-ms; one that reads slowly but steadily gets all of it.
  * Times printed are for the record; the assertions are the contracts (served
  * at all within a few seconds, p99 < 50 ms, RSS bound). */
 #define _GNU_SOURCE
@@ -138,7 +141,7 @@ static void test_slow_loris(void **state)
 
     /* A slow body: headers in time, then 1 byte every 200 ms (5 B/s, under
      * --min-body-rate's default 1024 B/s): closed once the header timeout
-     * has passed after the headers, long before MHD's 60 s idle timeout. */
+     * has passed after the headers. */
     int fd = td_connect_from(&d, "127.0.0.1");
     assert_true(fd >= 0);
     static const char head[] = "POST /v1/connection HTTP/1.1\r\nHost: x\r\n"
@@ -463,6 +466,112 @@ static void test_value_limit_edge(void **state)
     assert_int_equal(td_daemon_stop(&d), 0);
 }
 
+/* ---- answers nobody reads ---- */
+
+/* The height functions of an n x n grid, three components, no zero level:
+ * some 65 bytes of JSON a grid point (10.4 MB at n = 401, more than the
+ * daemon's socket buffer and the client's receive buffer hold together, so
+ * that libmicrohttpd is left waiting to write). */
+static char *height_request(int n)
+{
+    char *b = malloc(400);
+    assert_non_null(b);
+    snprintf(b, 400,
+             "{\"model\":{\"preset\":\"purcell\"},\"frame\":\"middle\",\"grid\":{"
+             "\"phi1\":{\"from\":-2.5,\"to\":2.5,\"count\":%d},"
+             "\"phi2\":{\"from\":-2.5,\"to\":2.5,\"count\":%d}},"
+             "\"components\":[\"x\",\"y\",\"theta\"],\"zero_level\":false}", n, n);
+    return b;
+}
+
+/* Reads what fd holds until EOF or error (the daemon closed it) or until
+ * `until`; returns the bytes read, *eof set when the end came. */
+static size_t drain(int fd, double until, int *eof)
+{
+    static char buf[1 << 16];
+    size_t got = 0;
+    *eof = 0;
+    while (td_now() < until) {
+        struct pollfd p = { fd, POLLIN, 0 };
+        if (poll(&p, 1, 100) <= 0)
+            continue;
+        ssize_t n = recv(fd, buf, sizeof buf, 0);
+        if (n <= 0) {
+            *eof = 1;
+            break;
+        }
+        got += (size_t)n;
+    }
+    return got;
+}
+
+static void test_stalled_reader(void **state)
+{
+    (void)state;
+    td_daemon_t d;
+    /* A header deadline far away: only the answer's deadline can close the
+     * connection within the test. */
+    assert_int_equal(td_daemon_start(&d, "--send-timeout-ms 1000 --header-timeout-ms 600000 "
+                                         "--cache off --log-requests 0"), 0);
+    char *big = height_request(401);
+
+    /* A client that sends its request and never reads: closed once its
+     * answer has made no progress for 1 s. */
+    double t0 = td_now();
+    int fd = td_post_unread(&d, "/v1/height-functions", big);
+    double closed = td_wait_metric(&d, "gaitd_connections_closed_total{reason=\"send_stalled\"}", 1,
+                                   30.0);
+    double t_closed = td_now() - t0;
+    fprintf(stderr, "  an answer nobody read was cut off %.3f s after its request\n", t_closed);
+    assert_true(closed == 1);
+    assert_true(t_closed >= 1.0);
+    int eof = 0;
+    size_t got = drain(fd, td_now() + 10.0, &eof);
+    fprintf(stderr, "  the client then found %zu bytes and the end of the connection\n", got);
+    assert_true(eof);
+    close(fd);
+
+    /* A client that reads slowly but steadily (1 MiB every 0.4 s) gets its
+     * whole answer: each read lets the daemon send more, and that counts
+     * as progress. */
+    fd = td_post_unread(&d, "/v1/height-functions", big);
+    static char buf[1 << 20];
+    size_t total = 0, want = 0;
+    int done = 0;
+    double until = td_now() + 60.0;
+    while (!done && td_now() < until) {
+        usleep(400000);
+        size_t chunk = 0;
+        while (chunk < sizeof buf) {
+            ssize_t n = recv(fd, buf, sizeof buf - chunk, MSG_DONTWAIT);
+            if (n == 0) {
+                done = 1;
+                break;
+            }
+            if (n < 0)
+                break;
+            if (!want) { /* the head: "Content-Length: N" tells the whole size */
+                const char *cl = memmem(buf, (size_t)n, "Content-Length: ", 16);
+                const char *end = memmem(buf, (size_t)n, "\r\n\r\n", 4);
+                assert_non_null(cl);
+                assert_non_null(end);
+                want = (size_t)strtoull(cl + 16, NULL, 10) + (size_t)(end + 4 - buf);
+            }
+            chunk += (size_t)n;
+            total += (size_t)n;
+        }
+        if (want && total >= want)
+            done = 1;
+    }
+    fprintf(stderr, "  a slow reader got %zu of %zu bytes\n", total, want);
+    assert_true(want > 4u << 20);
+    assert_true(total == want);
+    assert_true(td_metric(&d, "gaitd_connections_closed_total{reason=\"send_stalled\"}") == 1);
+    close(fd);
+    free(big);
+    assert_int_equal(td_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -470,6 +579,7 @@ int main(void)
         cmocka_unit_test(test_value_limit_edge),
         cmocka_unit_test(test_slow_loris),
         cmocka_unit_test(test_big_bodies),
+        cmocka_unit_test(test_stalled_reader),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
