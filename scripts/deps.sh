@@ -65,6 +65,7 @@ profile_bench() {
     # tests/bench/http_ceiling.sh
     want curl                 'command -v curl'
     want wrk                  'command -v wrk'
+    want valgrind             'command -v callgrind_control'
 }
 
 case "$profile" in

@@ -9,20 +9,26 @@
 #   models      GET /v1/models (memoised)                    goal >= 0.9
 #   hit_memory  POST /v1/displacement cache hit, --cache :memory:   goal >= 0.7
 #   hit_file    POST /v1/displacement cache hit, --cache FILE       goal >= 0.7
-# Each row alternates the two servers for BENCH_ROUNDS rounds (wrk -c64 -t2
-# for BENCH_SECONDS each) and prints the median of the rounds' ratios (each
-# round's ceiling and gaitd runs are back to back, so load from other
-# processes hits both alike) with both servers' median requests per second
+# Each row runs BENCH_ROUNDS rounds.  A round is BENCH_SLICES slices, each
+# a wrk run (-c64 -t2, BENCH_SECONDS) against the ceiling and then one
+# against gaitd; the round's ratio is gaitd's best slice over the
+# ceiling's best (requests per second).  Interference from other processes
+# only ever slows a run down, so a server's fastest slice is its least
+# disturbed one: on this shared 2-core machine, whose speed moves by 20% or
+# more within seconds, rounds of one run each gave ratios from 0.69 to 1.24
+# for the same two servers.  The row prints the median of the rounds'
+# ratios, both servers' median requests per second (of the rounds' best)
 # and median CPU time per request (the server process's user + system time
-# over the run, which other processes on the machine inflate far less than
-# wall time).  Prints numbers only; asserts nothing.
-# Env: GAITD_BIN, GAITD_BUILD (set by tests/bench/run.sh), BENCH_SECONDS (2),
-# BENCH_ROUNDS (5).
+# over a slice, which other processes inflate less than wall time).
+# Prints numbers only; asserts nothing.
+# Env: GAITD_BIN, GAITD_BUILD (set by tests/bench/run.sh), BENCH_SECONDS
+# (1, whole seconds: wrk's unit), BENCH_SLICES (3), BENCH_ROUNDS (5).
 set -u
 bin="${GAITD_BIN:-bin/gaitd}"
 build="${GAITD_BUILD:-build}"
 ceiling="$build/ceiling/ceiling"
-secs="${BENCH_SECONDS:-2}"
+secs="${BENCH_SECONDS:-1}"
+slices="${BENCH_SLICES:-3}"
 rounds="${BENCH_ROUNDS:-5}"
 threads=2
 tmp="$(mktemp -d /tmp/gaitd-bench-XXXXXX)"
@@ -124,10 +130,19 @@ row() {
     ratios=""; cs=""; gs=""; ccpu=""; gcpu=""
     r=0
     while [ $r -lt "$rounds" ]; do
-        set -- $(run_wrk "http://127.0.0.1:$cport$path" "$lua" "$cpid")
-        c=$1; ccpu="$ccpu $2"
-        set -- $(run_wrk "$url" "$lua" "$gpid")
-        g=$1; gcpu="$gcpu $2"
+        # Slices alternate the two servers; each server's best slice
+        # stands for it: interference from other processes only ever
+        # slows a run down, so the fastest of a few is the least disturbed.
+        c=0; g=0; cc=""; gc=""; k=0
+        while [ $k -lt "$slices" ]; do
+            set -- $(run_wrk "http://127.0.0.1:$cport$path" "$lua" "$cpid")
+            c=$(awk "BEGIN{print ($1 > $c) ? $1 : $c}"); cc="$cc $2"
+            set -- $(run_wrk "$url" "$lua" "$gpid")
+            g=$(awk "BEGIN{print ($1 > $g) ? $1 : $g}"); gc="$gc $2"
+            k=$((k + 1))
+        done
+        # shellcheck disable=SC2086
+        ccpu="$ccpu $(median $cc)"; gcpu="$gcpu $(median $gc)"
         cs="$cs $c"; gs="$gs $g"
         ratios="$ratios $(awk "BEGIN{printf \"%.3f\", $g / ($c > 0 ? $c : 1)}")"
         r=$((r + 1))
@@ -144,7 +159,60 @@ row() {
     printf 'ratio_%s %s goal >= %s (rounds:%s)\n' "$name" "$(median $ratios)" "$goal" "$ratios"
 }
 
-echo "http_ceiling: wrk -c64 -t2 -d${secs}s per run, $threads HTTP threads, logging off"
+# instructions NAME URL_PATH CMD...: the server CMD under callgrind, warmed
+# up, then instructions executed per request over wrk -c8 -t1 for 3 s
+# (callgrind counts every thread of the process; wrk is not in it).  Unlike
+# the wall-time rounds this does not depend on what else the machine runs.
+instructions() {
+    iname=$1; ipath=$2; shift 2
+    rm -f "$tmp/cg.out" "$tmp/cg.log"
+    valgrind --tool=callgrind --instr-atstart=no --callgrind-out-file="$tmp/cg.out" "$@" \
+        >"$tmp/cg.log" 2>&1 &
+    vpid=$!
+    iport=$(wait_port "$tmp/cg.log") || { echo "http_ceiling: $iname under callgrind did not start"; kill $vpid; return 1; }
+    iurl="http://127.0.0.1:$iport$ipath"
+    curl -sf "$iurl" -o /dev/null; curl -sf "$iurl" -o /dev/null
+    wrk -c8 -t1 -d1s "$iurl" >/dev/null 2>&1
+    callgrind_control -i on "$vpid" >/dev/null 2>&1
+    wrk -c8 -t1 -d3s "$iurl" >"$tmp/wrk.out" 2>&1
+    callgrind_control -i off "$vpid" >/dev/null 2>&1
+    kill "$vpid"; wait "$vpid" 2>/dev/null
+    n=$(awk '/requests in/ {print $1}' "$tmp/wrk.out")
+    ir=$(callgrind_annotate "$tmp/cg.out" 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",", "", $1); print $1}')
+    awk "BEGIN{printf \"%.0f\", ${ir:-0} / (${n:-0} > 0 ? ${n:-0} : 1)}"
+}
+
+# The models row once more as instructions a request (GET only: the same
+# body and headers as above).
+instructions_row() {
+    command -v valgrind >/dev/null 2>&1 || { echo "http_ceiling: valgrind not installed (make deps)"; return 1; }
+    "$bin" --host 127.0.0.1 --port 0 --http-threads $threads --cache :memory: --log-requests 0 \
+        2>"$tmp/gaitd.log" &
+    gpid=$!
+    gport=$(wait_port "$tmp/gaitd.log") || { echo "http_ceiling: gaitd did not start"; return 1; }
+    curl -sf -D "$tmp/headers" -o "$tmp/body" "http://127.0.0.1:$gport/v1/models" || return 1
+    stop_servers
+    set --
+    while IFS= read -r line; do
+        line=$(printf '%s' "$line" | tr -d '\r')
+        case "$line" in *:*) ;; *) continue ;; esac
+        hname=$(printf "%s" "${line%%:*}" | tr "A-Z" "a-z")
+        case "$hname" in
+            date|content-length|content-type|connection) continue ;;
+            x-request-id) line="X-Request-Id: 0123456789abcdef0123456789abcdef" ;;
+            x-cache) line="X-Cache: HIT" ;;
+        esac
+        set -- "$@" "$line"
+    done < "$tmp/headers"
+    ci=$(instructions ceiling /v1/models "$ceiling" 0 $threads "$tmp/body" "$@") || return 1
+    gi=$(instructions gaitd /v1/models "$bin" --host 127.0.0.1 --port 0 --http-threads $threads \
+        --cache :memory: --log-requests 0) || return 1
+    printf 'models_instructions_per_request ceiling %s gaitd %s ratio %s (callgrind; libmicrohttpd zeroing each connection'"'"'s 32 KiB memory pool is some 49,000 of them in both)\n' \
+        "$ci" "$gi" "$(awk "BEGIN{printf \"%.3f\", $ci / ($gi > 0 ? $gi : 1)}")"
+}
+
+echo "http_ceiling: rounds of $slices slices, each wrk -c64 -t2 -d${secs}s against the ceiling then gaitd; $threads HTTP threads, logging off"
 row models 0.9 :memory: GET /v1/models
 row hit_memory 0.7 :memory: POST /v1/displacement
 row hit_file 0.7 "$tmp/cache.sqlite" POST /v1/displacement
+instructions_row
