@@ -334,6 +334,175 @@ unsigned gd_connection_middle_curl2(const double k[3][3], const gd_outer_jet_t *
     return 0;
 }
 
+/* ---- the PMP's order-2 terms (core/pmp.c), bit for bit ----
+ *
+ * The singular-arc equations need A, its first partials and the partials
+ * of the curl at every right-hand side of the shooting: most of a solve's
+ * time.  outer_derivs and middle_from_outer at order 2, written out for
+ * that: the same operations in the same order (the binomials 1 and 2
+ * multiply exactly), without the terms that are zero by structure (row 2
+ * of every Ad(h^-1) derivative except the value's (0, 0, 1), so a product
+ * with it is +-0, and adding +-0 to a sum that started at +0 changes no
+ * bit: such a sum is never -0), without b'' and without the two
+ * second-order solves the curl's partials do not use.  Each (partial,
+ * column) is its own solve, so skipping those changes none of the others.
+ * tests/test_connection.c compares the two paths bit for bit. */
+static inline __attribute__((always_inline)) void outer_derivs2(
+    const double ad[3][3], const double dad[3][3], const double adc[3][3], const double k[3],
+    const double bvec[3], double m[3][3][3], double b[2][3])
+{
+    double d[3][3][3];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++)
+        #pragma GCC unroll 3
+        for (int j = 0; j < 3; j++) {
+            d[0][i][j] = ad[i][j];
+            d[1][i][j] = dad[i][j];
+            d[2][i][j] = adc[i][j] - ad[i][j];
+        }
+    /* m[n] = sum_q C(n, q) d[q]^T K d[n - q], rows r = 0, 1 of d (and the
+     * value's k[2] at (2, 2)) */
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++)
+        #pragma GCC unroll 3
+        for (int j = 0; j < 3; j++) {
+            double v = 0;
+            v += k[0] * d[0][0][i] * d[0][0][j];
+            v += k[1] * d[0][1][i] * d[0][1][j];
+            if (i == 2 && j == 2)
+                v += k[2] * d[0][2][i] * d[0][2][j];
+            m[0][i][j] = v;
+            v = 0;
+            v += k[0] * d[0][0][i] * d[1][0][j];
+            v += k[1] * d[0][1][i] * d[1][1][j];
+            v += k[0] * d[1][0][i] * d[0][0][j];
+            v += k[1] * d[1][1][i] * d[0][1][j];
+            m[1][i][j] = v;
+            v = 0;
+            v += k[0] * d[0][0][i] * d[2][0][j];
+            v += k[1] * d[0][1][i] * d[2][1][j];
+            v += 2 * k[0] * d[1][0][i] * d[1][0][j];
+            v += 2 * k[1] * d[1][1][i] * d[1][1][j];
+            v += k[0] * d[2][0][i] * d[0][0][j];
+            v += k[1] * d[2][1][i] * d[0][1][j];
+            m[2][i][j] = v;
+        }
+    #pragma GCC unroll 2
+    for (int n = 0; n < 2; n++)
+        #pragma GCC unroll 3
+        for (int i = 0; i < 3; i++) {
+            b[n][i] = 0;
+            #pragma GCC unroll 3
+            for (int r = 0; r < 3; r++)
+                b[n][i] += d[n][r][i] * k[r] * bvec[r];
+        }
+}
+
+/* gd_connection_outer_jet at order 2 through outer_derivs2 (b[2] unset). */
+static inline __attribute__((always_inline)) void outer_jet2(const gd_model_t *m,
+                                                             const double k[3][3], int link,
+                                                             double angle, double mo[3][3][3],
+                                                             double bo[2][3])
+{
+    double lr = m->links[0], lm = m->links[1], lf = m->links[2];
+    double c = cos(angle), s = sin(angle);
+    if (link == GD_LINK_REAR) {
+        const double adr[3][3] = {{c, -s, lm / 2 * s}, {s, c, -(lr / 2 + lm / 2 * c)}, {0, 0, 1}};
+        const double dadr[3][3] = {{-s, -c, lm / 2 * c}, {c, -s, lm / 2 * s}, {0, 0, 0}};
+        const double cr[3][3] = {{0, 0, 0}, {0, 0, -lr / 2}, {0, 0, 1}};
+        const double br[3] = {0, lr / 2, -1};
+        outer_derivs2(adr, dadr, cr, k[0], br, mo, bo);
+    } else {
+        const double adf[3][3] = {{c, s, lm / 2 * s}, {-s, c, lf / 2 + lm / 2 * c}, {0, 0, 1}};
+        const double dadf[3][3] = {{-s, c, lm / 2 * c}, {-c, -s, -lm / 2 * s}, {0, 0, 0}};
+        const double cf[3][3] = {{0, 0, 0}, {0, 0, lf / 2}, {0, 0, 1}};
+        const double bf[3] = {0, lf / 2, 1};
+        outer_derivs2(adf, dadf, cf, k[2], bf, mo, bo);
+    }
+}
+
+/* -(sum_j f m[i][j] x[j][c] + ...) terms of middle_from_outer's
+ * right-hand sides: v += f m[i][j] x[j][c] for j = 0, 1, 2. */
+static inline __attribute__((always_inline)) double mul_add3(double v, double f,
+                                                             const double m[3],
+                                                             const double x[3][2], int c)
+{
+    v += f * m[0] * x[0][c];
+    v += f * m[1] * x[1][c];
+    v += f * m[2] * x[2][c];
+    return v;
+}
+
+gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
+                                     const double phi[2], double a[GD_NDERIV][3][2],
+                                     gd_error_t *err)
+{
+    double mr[3][3][3], mf[3][3][3], vr[2][3], vf[2][3];
+    outer_jet2(m, k, GD_LINK_REAR, phi[0], mr, vr);
+    outer_jet2(m, k, GD_LINK_FRONT, phi[1], mf, vf);
+    double m0[3][3];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++)
+        #pragma GCC unroll 3
+        for (int j = 0; j < 3; j++)
+            m0[i][j] = mr[0][i][j] + mf[0][i][j] + (i == j ? k[1][i] : 0);
+    gd_lu3_t lu;
+    double sc = moment_scale(m);
+    if (!factor_scaled(m0, sc, &lu))
+        return gd_error_set(err, GD_ESINGULAR, NULL, "singular body matrix at phi = (%g, %g)",
+                            phi[0], phi[1]);
+    double r0[3], r1[3], r2[3], r3[3], x0[3], x1[3], x2[3], x3[3];
+    /* degree 0: A */
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        r0[i] = -vr[0][i];
+        r1[i] = -vf[0][i];
+    }
+    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        a[GD_D0][i][0] = x0[i];
+        a[GD_D0][i][1] = x1[i];
+    }
+    /* degree 1: d1 A (columns 0, 1), d2 A (columns 0, 1) */
+    const double (*a0)[2] = a[GD_D0];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        r0[i] = -mul_add3(vr[1][i], 1, mr[1][i], a0, 0);
+        r1[i] = -mul_add3(0, 1, mr[1][i], a0, 1);
+        r2[i] = -mul_add3(0, 1, mf[1][i], a0, 0);
+        r3[i] = -mul_add3(vf[1][i], 1, mf[1][i], a0, 1);
+    }
+    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    solve_scaled2(&lu, sc, r2, r3, x2, x3);
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        a[GD_D1][i][0] = x0[i];
+        a[GD_D1][i][1] = x1[i];
+        a[GD_D2][i][0] = x2[i];
+        a[GD_D2][i][1] = x3[i];
+    }
+    /* degree 2: d11 A column 1, d12 A (columns 0, 1), d22 A column 0 */
+    const double (*a1)[2] = a[GD_D1], (*a2)[2] = a[GD_D2];
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        r0[i] = -mul_add3(mul_add3(0, 2, mr[1][i], a1, 1), 1, mr[2][i], a0, 1);
+        r1[i] = -mul_add3(mul_add3(0, 1, mr[1][i], a2, 0), 1, mf[1][i], a1, 0);
+        r2[i] = -mul_add3(mul_add3(0, 1, mr[1][i], a2, 1), 1, mf[1][i], a1, 1);
+        r3[i] = -mul_add3(mul_add3(0, 2, mf[1][i], a2, 0), 1, mf[2][i], a0, 0);
+    }
+    solve_scaled2(&lu, sc, r0, r1, x0, x1);
+    solve_scaled2(&lu, sc, r2, r3, x2, x3);
+    #pragma GCC unroll 3
+    for (int i = 0; i < 3; i++) {
+        a[GD_D11][i][1] = x0[i];
+        a[GD_D12][i][0] = x1[i];
+        a[GD_D12][i][1] = x2[i];
+        a[GD_D22][i][0] = x3[i];
+    }
+    return GD_OK;
+}
+
 /* The outer links' parts at phi1 and phi2, then the solve: the same
  * operations, in the same order, as a grid that tabulates the parts once per
  * node of each axis (core/height.c), so both give the same bits. */

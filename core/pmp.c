@@ -74,6 +74,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "internal/conn_outer.h"
+#include "internal/frame_jets.h"
 #include "internal/ode.h"
 #include "pmp.h"
 
@@ -92,12 +94,19 @@ const char *gd_pmp_outcome_name(gd_pmp_outcome_t o)
     return (o >= 0 && o < GD_PMP_NOUTCOMES) ? names[o] : "unknown";
 }
 
-gd_status_t gd_pmp_local(const gd_model_t *model, const double phi[2], double theta,
-                         double lambda3, gd_pmp_local_t *out, gd_error_t *err)
+/* gd_pmp_local for a valid model with tensors k: the integrator's
+ * right-hand side validates the model once per quarter, not per call.
+ * The connection's order-2 terms come from gd_connection_middle_pmp, the
+ * bits of gd_connection_eval's middle frame for the entries read here. */
+static gd_status_t local_terms(const gd_model_t *model, const double k[3][3],
+                               const double phi[2], double theta, double lambda3,
+                               gd_pmp_local_t *out, gd_error_t *err)
 {
-    gd_conn_t c;
-    gd_status_t st = gd_connection_eval(model, NULL, phi, 2, &c, err);
+    gd_status_t st = gd_eval_point_check(2, phi, err);
     if (st != GD_OK)
+        return st;
+    gd_conn_t c;
+    if ((st = gd_connection_middle_pmp(model, k, phi, c.A, err)) != GD_OK)
         return st;
     double (*a0)[2] = c.A[GD_D0];
     double dcurv[2][3];
@@ -145,6 +154,17 @@ gd_status_t gd_pmp_local(const gd_model_t *model, const double phi[2], double th
     return GD_OK;
 }
 
+gd_status_t gd_pmp_local(const gd_model_t *model, const double phi[2], double theta,
+                         double lambda3, gd_pmp_local_t *out, gd_error_t *err)
+{
+    gd_status_t st = gd_model_validate(model, err);
+    if (st != GD_OK)
+        return st;
+    double k[3][3];
+    gd_model_tensors(model, k);
+    return local_terms(model, k, phi, theta, lambda3, out, err);
+}
+
 /* ---- integrator ---- */
 
 enum { MODE_SINGULAR = 0, MODE_BOUND = 1 };
@@ -187,6 +207,7 @@ struct gd_pmp_integrator {
     gd_ode_t *ode;
     /* the current arc, read by rhs() and roots() */
     const gd_model_t *model;
+    double k[3][3];        /* its tensors (gd_model_tensors) */
     int mode;
     double sigma;          /* singular: direction */
     int joint;             /* bound: 1 or 2 */
@@ -213,7 +234,7 @@ static gd_status_t local_cached(gd_pmp_integrator_t *it, const double *z, gd_pmp
         return GD_OK;
     }
     it->evals++;
-    gd_status_t st = gd_pmp_local(it->model, z, z[Z_TH], z[Z_L3], l, err);
+    gd_status_t st = local_terms(it->model, it->k, z, z[Z_TH], z[Z_L3], l, err);
     if (st != GD_OK)
         return st;
     memcpy(it->cache_key, key, sizeof key);
@@ -580,6 +601,7 @@ static gd_status_t quarter_start(quarter_run_t *r, double a, double z[NZ], int *
     gd_status_t st = gd_pmp_local(r->model, z, 0, 0, &l, err);
     if (st != GD_OK)
         return st;
+    gd_model_tensors(r->model, it->k); /* the model is valid: gd_pmp_local checked it */
     double dth = l.curv[2];
     q->dtheta_0 = dth;
     double scale = fabs(l.curv[0]) + fabs(l.curv[1]) + fabs(dth);

@@ -6,7 +6,9 @@
  *   the physics (not through core/three_link or the model files);
  * - symmetries derived below for equal outer links;
  * - the straight-shape Purcell connection against a closed form derived by hand;
- * - bad parameters and shapes give errors naming the field. */
+ * - bad parameters and shapes give errors naming the field;
+ * - the PMP's order-2 path (gd_connection_middle_pmp) gives the bits of
+ *   gd_connection_eval for every entry it writes. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -18,6 +20,7 @@
 #include <cmocka.h>
 
 #include "connection.h"
+#include "internal/conn_outer.h"
 
 static gd_model_t purcell(double lr, double lm, double lf, double ratio, double ct)
 {
@@ -389,6 +392,47 @@ static void test_unit_independent_singularity_test(void **state)
     }
 }
 
+/* gd_connection_middle_pmp is gd_connection_eval's middle frame at order 2
+ * written out for the entries the PMP reads (the same operations, its
+ * structural zeros skipped), so it must give the same bits: on both models,
+ * unequal links, links outside [1, 2) (the LU's moment scale is then not 1),
+ * and shapes with exact zeros (sin 0 = 0: the signs of zero products) and
+ * large angles. */
+static void test_pmp_order2_bits(void **state)
+{
+    (void)state;
+    gd_model_t models[] = {purcell(1, 1, 1, 2, 1), purcell(0.7, 1.3, 0.9, 3, 2),
+                           purcell(5, 3, 5, 0.5, 1e3), fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1),
+                           fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6), fluid(0.5, 1, 2, 0.3, 2, 0.5)};
+    static const int written[][2] = {{GD_D0, 0},  {GD_D0, 1},  {GD_D1, 0},  {GD_D1, 1},
+                                     {GD_D2, 0},  {GD_D2, 1},  {GD_D11, 1}, {GD_D12, 0},
+                                     {GD_D12, 1}, {GD_D22, 0}};
+    const double angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
+    const size_t na = sizeof angles / sizeof angles[0];
+    size_t compared = 0;
+    for (size_t mi = 0; mi < sizeof models / sizeof models[0]; mi++) {
+        double k[3][3];
+        gd_model_tensors(&models[mi], k);
+        for (size_t i = 0; i < na; i++)
+            for (size_t j = 0; j < na; j++) {
+                const double phi[2] = {angles[i], angles[j]};
+                gd_conn_t c;
+                double a[GD_NDERIV][3][2];
+                gd_error_t e;
+                gd_error_init(&e);
+                assert_int_equal(gd_connection_eval(&models[mi], NULL, phi, 2, &c, &e), GD_OK);
+                assert_int_equal(gd_connection_middle_pmp(&models[mi], k, phi, a, &e), GD_OK);
+                for (size_t w = 0; w < sizeof written / sizeof written[0]; w++)
+                    for (int r = 0; r < 3; r++) {
+                        int d = written[w][0], col = written[w][1];
+                        assert_memory_equal(&a[d][r][col], &c.A[d][r][col], sizeof(double));
+                        compared++;
+                    }
+            }
+    }
+    assert_int_equal(compared, 6 * na * na * 10 * 3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -399,6 +443,7 @@ int main(void)
         cmocka_unit_test(test_bad_parameters),
         cmocka_unit_test(test_extreme_but_valid),
         cmocka_unit_test(test_unit_independent_singularity_test),
+        cmocka_unit_test(test_pmp_order2_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

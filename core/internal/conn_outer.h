@@ -52,4 +52,15 @@ gd_status_t gd_connection_middle_curl(const gd_model_t *model, const double k[3]
 unsigned gd_connection_middle_curl2(const double k[3][3], const gd_outer_jet_t *const rear[2],
                                     const gd_outer_jet_t *front, double a[2][GD_NDERIV][3][2]);
 
+/* What the PMP's singular-arc terms need of order 2 (core/pmp.c): A,
+ * both first partials, d11 A column 1, d12 A and d22 A column 0 (the
+ * partials of the curl), bit for bit as gd_connection_eval's middle frame
+ * at order 2; d11 A column 0, d22 A column 1 and the third order are not
+ * written.  Ten 3x3 solves instead of twelve, and the outer links' parts
+ * without their structural zeros.  The model must be valid
+ * (gd_model_validate), k its tensors (gd_model_tensors), phi finite. */
+gd_status_t gd_connection_middle_pmp(const gd_model_t *model, const double k[3][3],
+                                     const double phi[2], double a[GD_NDERIV][3][2],
+                                     gd_error_t *err);
+
 #endif
