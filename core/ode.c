@@ -97,6 +97,150 @@ static gd_status_t fail(gd_ode_t *o, int flag, const char *call, gd_error_t *err
                         o->message[0] ? ": " : "", o->message);
 }
 
+/* ---- the state vector's element operations, compiled here ----
+ *
+ * CVODE's own work per step is a few dozen operations on vectors of 3 to 8
+ * doubles (the Adams predictor alone adds q(q+1)/2 pairs of Nordsieck
+ * columns), and the distribution's SUNDIALS library is built without
+ * optimisation: its serial vector ran ~25 instructions an element, a third
+ * of a PMP shooting's time.  The state vector gets these implementations of
+ * the operations CVODE calls per step instead; CVODE clones every vector it
+ * uses from the state vector, with its operations.  Each one does the
+ * serial vector's arithmetic in the same order, case for case (the special
+ * cases of the linear sum round differently, so they are kept), hence the
+ * same bits: tests/test_ode.c compares them with the library's on every
+ * case. */
+static void vec_linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    sunrealtype *xd = NV_DATA_S(x), *yd = NV_DATA_S(y), *zd = NV_DATA_S(z);
+    if ((b == 1 && z == y) || (a == 1 && z == x)) {
+        /* y <- a x + y (or x <- b y + x) */
+        sunrealtype c = (b == 1 && z == y) ? a : b;
+        const sunrealtype *v = (b == 1 && z == y) ? xd : yd;
+        sunrealtype *w = (b == 1 && z == y) ? yd : xd;
+        if (c == 1)
+            for (sunindextype i = 0; i < n; i++)
+                w[i] += v[i];
+        else if (c == -1)
+            for (sunindextype i = 0; i < n; i++)
+                w[i] -= v[i];
+        else
+            for (sunindextype i = 0; i < n; i++)
+                w[i] += c * v[i];
+    } else if (a == 1 && b == 1) {
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = xd[i] + yd[i];
+    } else if ((a == 1 && b == -1) || (a == -1 && b == 1)) {
+        /* z = v2 - v1 */
+        const sunrealtype *v1 = (a == 1) ? yd : xd, *v2 = (a == 1) ? xd : yd;
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = v2[i] - v1[i];
+    } else if (a == 1 || b == 1) {
+        /* z = c v1 + v2 */
+        sunrealtype c = (a == 1) ? b : a;
+        const sunrealtype *v1 = (a == 1) ? yd : xd, *v2 = (a == 1) ? xd : yd;
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = (c * v1[i]) + v2[i];
+    } else if (a == -1 || b == -1) {
+        /* z = c v1 - v2 */
+        sunrealtype c = (a == -1) ? b : a;
+        const sunrealtype *v1 = (a == -1) ? yd : xd, *v2 = (a == -1) ? xd : yd;
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = (c * v1[i]) - v2[i];
+    } else if (a == b) {
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = a * (xd[i] + yd[i]);
+    } else if (a == -b) {
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = a * (xd[i] - yd[i]);
+    } else {
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = (a * xd[i]) + (b * yd[i]);
+    }
+}
+
+static void vec_const(sunrealtype c, N_Vector z)
+{
+    sunindextype n = NV_LENGTH_S(z);
+    sunrealtype *zd = NV_DATA_S(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = c;
+}
+
+static void vec_scale(sunrealtype c, N_Vector x, N_Vector z)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    sunrealtype *xd = NV_DATA_S(x), *zd = NV_DATA_S(z);
+    if (z == x)
+        for (sunindextype i = 0; i < n; i++)
+            xd[i] *= c;
+    else if (c == 1)
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = xd[i];
+    else if (c == -1)
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = -xd[i];
+    else
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = c * xd[i];
+}
+
+static void vec_abs(N_Vector x, N_Vector z)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    sunrealtype *xd = NV_DATA_S(x), *zd = NV_DATA_S(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = fabs(xd[i]);
+}
+
+static void vec_inv(N_Vector x, N_Vector z)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    sunrealtype *xd = NV_DATA_S(x), *zd = NV_DATA_S(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = 1 / xd[i];
+}
+
+static void vec_add_const(N_Vector x, sunrealtype b, N_Vector z)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    sunrealtype *xd = NV_DATA_S(x), *zd = NV_DATA_S(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = xd[i] + b;
+}
+
+/* sum of (x_i w_i)^2 in index order (a reduction: not reassociated) */
+static sunrealtype vec_wsqr_sum(N_Vector x, N_Vector w)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    sunrealtype *xd = NV_DATA_S(x), *wd = NV_DATA_S(w), sum = 0;
+    for (sunindextype i = 0; i < n; i++) {
+        sunrealtype p = xd[i] * wd[i];
+        sum += p * p;
+    }
+    return sum;
+}
+
+static sunrealtype vec_wrms_norm(N_Vector x, N_Vector w)
+{
+    sunrealtype m = vec_wsqr_sum(x, w) / NV_LENGTH_S(x);
+    return m <= 0 ? 0 : sqrt(m);
+}
+
+void gd_ode_vector_ops(void *vector)
+{
+    N_Vector v = vector;
+    v->ops->nvlinearsum = vec_linear_sum;
+    v->ops->nvconst = vec_const;
+    v->ops->nvscale = vec_scale;
+    v->ops->nvabs = vec_abs;
+    v->ops->nvinv = vec_inv;
+    v->ops->nvaddconst = vec_add_const;
+    v->ops->nvwrmsnorm = vec_wrms_norm;
+    v->ops->nvwsqrsumlocal = vec_wsqr_sum;
+}
+
 static int rhs_trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void *data)
 {
     gd_ode_t *o = data;
@@ -128,6 +272,8 @@ gd_status_t gd_ode_new(gd_ode_t **out, int n, gd_ode_rhs_fn rhs, void *user, gd_
         return gd_error_set(err, GD_ENOMEM, NULL, "cannot create a SUNDIALS context");
     }
     o->y = N_VNew_Serial(n, o->ctx);
+    if (o->y)
+        gd_ode_vector_ops(o->y); /* before anything clones it */
     o->mem = o->y ? CVodeCreate(CV_ADAMS, o->ctx) : NULL;
     o->nls = o->mem ? SUNNonlinSol_FixedPoint(o->y, 0, o->ctx) : NULL;
     if (!o->nls) {

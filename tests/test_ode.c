@@ -5,7 +5,9 @@
  * directions, dense output, counters summed over restarts, a failing
  * right-hand side reported as a status with CVODE's own message, and the
  * callbacks' failure recorder (gd_ode_guard_t) handing the right-hand
- * side's own status and message past CVODE. */
+ * side's own status and message past CVODE; and the wrapper's own vector
+ * operations (gd_ode_vector_ops) against the SUNDIALS serial vector's,
+ * bit for bit, on every special case of each. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdatomic.h>
@@ -15,6 +17,9 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_config.h>
+#include <sundials/sundials_context.h>
 
 #include "internal/ode.h"
 
@@ -286,6 +291,147 @@ static void test_bad_arguments(void **state)
     gd_ode_free(o);
 }
 
+/* ---- the vector operations: the wrapper's against the library's ---- */
+
+enum { VEC_SETS = 5 }; /* x, y, z, w and a spare, in each of the two sets */
+
+typedef struct {
+    N_Vector ref[VEC_SETS], own[VEC_SETS];
+    sunindextype n;
+} vec_pair_t;
+
+/* Deterministic data spanning signs, zeros (both signs), tiny and large
+ * magnitudes and ordinary values. */
+static double vec_value(unsigned *seed, int moderate)
+{
+    *seed = *seed * 1103515245u + 12345u;
+    unsigned r = (*seed >> 8) & 0xffff;
+    if (moderate)
+        return ((double)r - 32768) / 4097.0;
+    switch (r % 8) {
+    case 0: return 0.0;
+    case 1: return -0.0;
+    case 2: return ((double)r - 32768) * 1e-300;
+    case 3: return ((double)r - 32768) * 1e250;
+    default: return ((double)r - 32768) / 4097.0;
+    }
+}
+
+/* moderate: no zeros and no extreme magnitudes (norms that neither
+ * overflow nor vanish, so that their rounding is seen) */
+static void vec_fill_as(vec_pair_t *p, unsigned seed, int moderate)
+{
+    for (int v = 0; v < VEC_SETS; v++) {
+        sunrealtype *a = N_VGetArrayPointer(p->ref[v]), *b = N_VGetArrayPointer(p->own[v]);
+        for (sunindextype i = 0; i < p->n; i++)
+            a[i] = b[i] = vec_value(&seed, moderate);
+    }
+}
+
+static void vec_fill(vec_pair_t *p, unsigned seed)
+{
+    vec_fill_as(p, seed, 0);
+}
+
+static void vec_same(const vec_pair_t *p)
+{
+    for (int v = 0; v < VEC_SETS; v++)
+        assert_memory_equal(N_VGetArrayPointer(p->ref[v]), N_VGetArrayPointer(p->own[v]),
+                            (size_t)p->n * sizeof(sunrealtype));
+}
+
+static void assert_same_double(double a, double b)
+{
+    assert_memory_equal(&a, &b, sizeof a);
+}
+
+/* Every branch of the serial linear sum (a, b in {1, -1, equal, opposite,
+ * other, 0}; z distinct, z = x, z = y, x = y, x = y = z), the scale (z = x
+ * or not, c = +-1 or other), const, abs, inv, add-const and the weighted
+ * norms, at lengths 1, 3, 8 (the PMP state) and 13, against the library's
+ * functions on copies of the same data. */
+static void test_vector_ops_match_the_library(void **state)
+{
+    (void)state;
+    SUNContext ctx = NULL;
+#if SUNDIALS_VERSION_MAJOR >= 7
+    assert_int_equal(SUNContext_Create(SUN_COMM_NULL, &ctx), 0);
+#else
+    assert_int_equal(SUNContext_Create(NULL, &ctx), 0);
+#endif
+    static const double coef[] = {1, -1, 0, 2.5, -2.5, 0.1, -0.1, 3};
+    const int nc = (int)(sizeof coef / sizeof coef[0]);
+    static const sunindextype lengths[] = {1, 3, 8, 13};
+    long checks = 0;
+    for (size_t li = 0; li < sizeof lengths / sizeof lengths[0]; li++) {
+        vec_pair_t p = {.n = lengths[li]};
+        for (int v = 0; v < VEC_SETS; v++) {
+            p.ref[v] = N_VNew_Serial(p.n, ctx);
+            p.own[v] = N_VNew_Serial(p.n, ctx);
+            assert_non_null(p.ref[v]);
+            assert_non_null(p.own[v]);
+            gd_ode_vector_ops(p.own[v]);
+        }
+        unsigned seed = 7u + (unsigned)li;
+        for (int ia = 0; ia < nc; ia++)
+            for (int ib = 0; ib < nc; ib++)
+                for (int mode = 0; mode < 5; mode++) {
+                    /* x, y, z as indices into the sets */
+                    static const int alias[5][3] = {
+                        {0, 1, 2}, {0, 1, 0}, {0, 1, 1}, {0, 0, 2}, {0, 0, 0}};
+                    const int *m = alias[mode];
+                    vec_fill(&p, seed++);
+                    N_VLinearSum(coef[ia], p.ref[m[0]], coef[ib], p.ref[m[1]], p.ref[m[2]]);
+                    N_VLinearSum(coef[ia], p.own[m[0]], coef[ib], p.own[m[1]], p.own[m[2]]);
+                    vec_same(&p);
+                    checks++;
+                }
+        for (int ic = 0; ic < nc; ic++) {
+            for (int same = 0; same < 2; same++) {
+                vec_fill(&p, seed++);
+                N_VScale(coef[ic], p.ref[0], p.ref[same ? 0 : 1]);
+                N_VScale(coef[ic], p.own[0], p.own[same ? 0 : 1]);
+                vec_same(&p);
+                vec_fill(&p, seed++);
+                N_VAddConst(p.ref[0], coef[ic], p.ref[same ? 0 : 1]);
+                N_VAddConst(p.own[0], coef[ic], p.own[same ? 0 : 1]);
+                vec_same(&p);
+                checks += 2;
+            }
+            vec_fill(&p, seed++);
+            N_VConst(coef[ic], p.ref[2]);
+            N_VConst(coef[ic], p.own[2]);
+            vec_same(&p);
+            checks++;
+        }
+        for (int rep = 0; rep < 64; rep++) {
+            vec_fill_as(&p, seed++, rep % 2);
+            N_VAbs(p.ref[0], p.ref[1]);
+            N_VAbs(p.own[0], p.own[1]);
+            N_VInv(p.ref[2], p.ref[3]);
+            N_VInv(p.own[2], p.own[3]);
+            vec_same(&p);
+            /* weights as CVODE's: positive; and a zero vector's norm */
+            N_VAbs(p.ref[4], p.ref[4]);
+            N_VAbs(p.own[4], p.own[4]);
+            if (rep == 0) {
+                N_VConst(0, p.ref[0]);
+                N_VConst(0, p.own[0]);
+            }
+            assert_same_double(N_VWrmsNorm(p.ref[0], p.ref[4]), N_VWrmsNorm(p.own[0], p.own[4]));
+            assert_same_double(N_VWSqrSumLocal(p.ref[1], p.ref[4]),
+                               N_VWSqrSumLocal(p.own[1], p.own[4]));
+            checks += 4;
+        }
+        for (int v = 0; v < VEC_SETS; v++) {
+            N_VDestroy(p.ref[v]);
+            N_VDestroy(p.own[v]);
+        }
+    }
+    assert_int_equal(checks, 4 * (8 * 8 * 5 + 8 * 5 + 64 * 4));
+    SUNContext_Free(&ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -297,6 +443,7 @@ int main(void)
         cmocka_unit_test(test_guard_reports_the_rhs_failure),
         cmocka_unit_test(test_guard_checks_the_budget),
         cmocka_unit_test(test_bad_arguments),
+        cmocka_unit_test(test_vector_ops_match_the_library),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

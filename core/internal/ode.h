@@ -5,7 +5,7 @@
  * Both are smooth, non-stiff and small (3 to 8 unknowns): Adams-Moulton
  * with fixed-point iteration, no linear solver.  The wrapper owns the
  * SUNDIALS context, the state vector, the nonlinear solver and the error
- * capture, so no other file includes a SUNDIALS header; every SUNDIALS call
+ * capture, so no other core file includes a SUNDIALS header; every SUNDIALS call
  * is checked, and a failure comes back as a gd_error_t naming the call,
  * CVODE's flag and CVODE's own message.
  *
@@ -125,5 +125,12 @@ int gd_ode_guard_finite(gd_ode_guard_t *g, const double *v, int n, const char *w
 /* The status of a call that ran the callbacks: st itself when it succeeded
  * or no callback failed, else the callback's recorded status. */
 gd_status_t gd_ode_guard_resolve(const gd_ode_guard_t *g, gd_status_t st);
+
+/* Install the wrapper's element operations (core/ode.c: the serial
+ * vector's arithmetic, the same bits, compiled with the project) on a
+ * SUNDIALS serial N_Vector, passed as void * so that no header but ode.c's
+ * names SUNDIALS types.  For tests/test_ode.c, which compares them with
+ * the library's own. */
+void gd_ode_vector_ops(void *n_vector);
 
 #endif
