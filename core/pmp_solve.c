@@ -361,20 +361,33 @@ struct cheb_arc {
     double v[CHEB_MAX + 1][4];
 };
 
+/* Two lanes of doubles: the four series' recurrences run as two pairs
+ * (element-wise arithmetic, so each lane's bits are the scalar ones). */
+typedef double cheb_pair_t __attribute__((vector_size(16)));
+
 static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2])
 {
     double x = (2 * t - ca->t0 - ca->t1) / (ca->t1 - ca->t0);
     x = fmin(1, fmax(-1, x));
-    double b1[4] = {0, 0, 0, 0}, b2[4] = {0, 0, 0, 0}, x2 = 2 * x;
+    double x2 = 2 * x;
+    cheb_pair_t b1[2] = {{0, 0}, {0, 0}}, b2[2] = {{0, 0}, {0, 0}};
+    const cheb_pair_t x2v = {x2, x2}, xv = {x, x};
     for (int k = ca->n - 1; k >= 1; k--)
-        for (int j = 0; j < 4; j++) {
-            double b0 = x2 * b1[j] - b2[j] + ca->v[k][j];
-            b2[j] = b1[j];
-            b1[j] = b0;
+        for (int h = 0; h < 2; h++) {
+            cheb_pair_t vk;
+            memcpy(&vk, &ca->v[k][2 * h], sizeof vk);
+            cheb_pair_t b0 = x2v * b1[h] - b2[h] + vk;
+            b2[h] = b1[h];
+            b1[h] = b0;
         }
     double r[4];
-    for (int j = 0; j < 4; j++)
-        r[j] = x * b1[j] - b2[j] + ca->v[0][j];
+    for (int h = 0; h < 2; h++) {
+        cheb_pair_t v0;
+        memcpy(&v0, &ca->v[0][2 * h], sizeof v0);
+        cheb_pair_t rh = xv * b1[h] - b2[h] + v0;
+        r[2 * h] = rh[0];
+        r[2 * h + 1] = rh[1];
+    }
     double scale = 2 / (ca->t1 - ca->t0);
     p[0] = r[0];
     p[1] = r[1];
