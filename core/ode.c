@@ -110,53 +110,65 @@ static gd_status_t fail(gd_ode_t *o, int flag, const char *call, gd_error_t *err
  * cases of the linear sum round differently, so they are kept), hence the
  * same bits: tests/test_ode.c compares them with the library's on every
  * case. */
+/* Element-wise z = EXPR(X, Y), two elements at a time as a GCC vector
+ * pair (each lane's arithmetic is the scalar expression's) and the odd
+ * one alone.  z may be x or y: each pair is read before it is written. */
+typedef double vec_pair_t __attribute__((vector_size(16)));
+#define VEC_MAP(n, zd, xd, yd, EXPR)                                                      \
+    do {                                                                                  \
+        sunindextype i_ = 0;                                                              \
+        for (; i_ + 2 <= (n); i_ += 2) {                                                  \
+            vec_pair_t X, Y, Z;                                                           \
+            memcpy(&X, (xd) + i_, sizeof X);                                              \
+            memcpy(&Y, (yd) + i_, sizeof Y);                                              \
+            (void)Y;                                                                      \
+            Z = (EXPR);                                                                   \
+            memcpy((zd) + i_, &Z, sizeof Z);                                              \
+        }                                                                                 \
+        for (; i_ < (n); i_++) {                                                          \
+            sunrealtype X = (xd)[i_], Y = (yd)[i_];                                       \
+            (void)Y;                                                                      \
+            (zd)[i_] = (EXPR);                                                            \
+        }                                                                                 \
+    } while (0)
+
 static void vec_linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z)
 {
     sunindextype n = NV_LENGTH_S(x);
     sunrealtype *xd = NV_DATA_S(x), *yd = NV_DATA_S(y), *zd = NV_DATA_S(z);
     if ((b == 1 && z == y) || (a == 1 && z == x)) {
-        /* y <- a x + y (or x <- b y + x) */
+        /* y <- a x + y (or x <- b y + x): w <- w + c v */
         sunrealtype c = (b == 1 && z == y) ? a : b;
         const sunrealtype *v = (b == 1 && z == y) ? xd : yd;
         sunrealtype *w = (b == 1 && z == y) ? yd : xd;
         if (c == 1)
-            for (sunindextype i = 0; i < n; i++)
-                w[i] += v[i];
+            VEC_MAP(n, w, v, w, Y + X);
         else if (c == -1)
-            for (sunindextype i = 0; i < n; i++)
-                w[i] -= v[i];
+            VEC_MAP(n, w, v, w, Y - X);
         else
-            for (sunindextype i = 0; i < n; i++)
-                w[i] += c * v[i];
+            VEC_MAP(n, w, v, w, Y + c * X);
     } else if (a == 1 && b == 1) {
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = xd[i] + yd[i];
+        VEC_MAP(n, zd, xd, yd, X + Y);
     } else if ((a == 1 && b == -1) || (a == -1 && b == 1)) {
         /* z = v2 - v1 */
         const sunrealtype *v1 = (a == 1) ? yd : xd, *v2 = (a == 1) ? xd : yd;
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = v2[i] - v1[i];
+        VEC_MAP(n, zd, v1, v2, Y - X);
     } else if (a == 1 || b == 1) {
         /* z = c v1 + v2 */
         sunrealtype c = (a == 1) ? b : a;
         const sunrealtype *v1 = (a == 1) ? yd : xd, *v2 = (a == 1) ? xd : yd;
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = (c * v1[i]) + v2[i];
+        VEC_MAP(n, zd, v1, v2, (c * X) + Y);
     } else if (a == -1 || b == -1) {
         /* z = c v1 - v2 */
         sunrealtype c = (a == -1) ? b : a;
         const sunrealtype *v1 = (a == -1) ? yd : xd, *v2 = (a == -1) ? xd : yd;
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = (c * v1[i]) - v2[i];
+        VEC_MAP(n, zd, v1, v2, (c * X) - Y);
     } else if (a == b) {
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = a * (xd[i] + yd[i]);
+        VEC_MAP(n, zd, xd, yd, a * (X + Y));
     } else if (a == -b) {
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = a * (xd[i] - yd[i]);
+        VEC_MAP(n, zd, xd, yd, a * (X - Y));
     } else {
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = (a * xd[i]) + (b * yd[i]);
+        VEC_MAP(n, zd, xd, yd, (a * X) + (b * Y));
     }
 }
 
@@ -173,17 +185,13 @@ static void vec_scale(sunrealtype c, N_Vector x, N_Vector z)
     sunindextype n = NV_LENGTH_S(x);
     sunrealtype *xd = NV_DATA_S(x), *zd = NV_DATA_S(z);
     if (z == x)
-        for (sunindextype i = 0; i < n; i++)
-            xd[i] *= c;
+        VEC_MAP(n, xd, xd, xd, X * c);
     else if (c == 1)
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = xd[i];
+        VEC_MAP(n, zd, xd, xd, X);
     else if (c == -1)
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = -xd[i];
+        VEC_MAP(n, zd, xd, xd, -X);
     else
-        for (sunindextype i = 0; i < n; i++)
-            zd[i] = c * xd[i];
+        VEC_MAP(n, zd, xd, xd, c * X);
 }
 
 static void vec_abs(N_Vector x, N_Vector z)
