@@ -28,7 +28,15 @@ void gd_fft(gd_cplx *a, int n, const gd_cplx *tw, int tw_stride)
         int step = (n / len) * tw_stride;
         for (int i = 0; i < n; i += len)
             for (int k = 0; k < len / 2; k++) {
-                gd_cplx u = a[i + k], v = a[i + k + len / 2] * tw[k * step];
+                /* the product written out: C's complex multiply computes the
+                 * same (ac - bd) + (ad + bc) i and then tests both parts for
+                 * NaN (Annex G's recovery of infinities), a second copy of
+                 * the product on every butterfly; the values here are
+                 * finite, and a non-finite one makes the whole transform
+                 * non-finite either way */
+                gd_cplx x = a[i + k + len / 2], t = tw[k * step];
+                double xr = creal(x), xi = cimag(x), tr = creal(t), ti = cimag(t);
+                gd_cplx u = a[i + k], v = CMPLX(xr * tr - xi * ti, xr * ti + xi * tr);
                 a[i + k] = u + v;
                 a[i + k + len / 2] = u - v;
             }
