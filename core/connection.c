@@ -347,11 +347,17 @@ unsigned gd_connection_middle_curl2(const double k[3][3], const gd_outer_jet_t *
  * second-order solves the curl's partials do not use.  Each (partial,
  * column) is its own solve, so skipping those changes none of the others.
  * tests/test_connection.c compares the two paths bit for bit. */
+/* The two outer links run side by side as the two lanes of a GCC vector
+ * pair (rear, front): element-wise arithmetic, so each lane's bits are the
+ * scalar code's. */
+typedef double link_pair_t __attribute__((vector_size(16)));
+
 static inline __attribute__((always_inline)) void outer_derivs2(
-    const double ad[3][3], const double dad[3][3], const double adc[3][3], const double k[3],
-    const double bvec[3], double m[3][3][3], double b[2][3])
+    const link_pair_t ad[3][3], const link_pair_t dad[3][3], const link_pair_t adc[3][3],
+    const link_pair_t k[3], const link_pair_t bvec[3], link_pair_t m[3][3][3],
+    link_pair_t b[2][3])
 {
-    double d[3][3][3];
+    link_pair_t d[3][3][3];
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++)
         #pragma GCC unroll 3
@@ -366,19 +372,19 @@ static inline __attribute__((always_inline)) void outer_derivs2(
     for (int i = 0; i < 3; i++)
         #pragma GCC unroll 3
         for (int j = 0; j < 3; j++) {
-            double v = 0;
+            link_pair_t v = {0, 0};
             v += k[0] * d[0][0][i] * d[0][0][j];
             v += k[1] * d[0][1][i] * d[0][1][j];
             if (i == 2 && j == 2)
                 v += k[2] * d[0][2][i] * d[0][2][j];
             m[0][i][j] = v;
-            v = 0;
+            v = (link_pair_t){0, 0};
             v += k[0] * d[0][0][i] * d[1][0][j];
             v += k[1] * d[0][1][i] * d[1][1][j];
             v += k[0] * d[1][0][i] * d[0][0][j];
             v += k[1] * d[1][1][i] * d[0][1][j];
             m[1][i][j] = v;
-            v = 0;
+            v = (link_pair_t){0, 0};
             v += k[0] * d[0][0][i] * d[2][0][j];
             v += k[1] * d[0][1][i] * d[2][1][j];
             v += 2 * k[0] * d[1][0][i] * d[1][0][j];
@@ -391,34 +397,57 @@ static inline __attribute__((always_inline)) void outer_derivs2(
     for (int n = 0; n < 2; n++)
         #pragma GCC unroll 3
         for (int i = 0; i < 3; i++) {
-            b[n][i] = 0;
+            b[n][i] = (link_pair_t){0, 0};
             #pragma GCC unroll 3
             for (int r = 0; r < 3; r++)
                 b[n][i] += d[n][r][i] * k[r] * bvec[r];
         }
 }
 
-/* gd_connection_outer_jet at order 2 through outer_derivs2 (b[2] unset). */
-static inline __attribute__((always_inline)) void outer_jet2(const gd_model_t *m,
-                                                             const double k[3][3], int link,
-                                                             double angle, double mo[3][3][3],
-                                                             double bo[2][3])
+/* gd_connection_outer_jet at order 2 of both outer links (rear at phi1,
+ * front at phi2) through outer_derivs2 (b[2] not computed). */
+static inline __attribute__((always_inline)) void outer_jets2(const gd_model_t *m,
+                                                              const double k[3][3],
+                                                              const double phi[2],
+                                                              double mr[3][3][3],
+                                                              double mf[3][3][3],
+                                                              double vr[2][3], double vf[2][3])
 {
     double lr = m->links[0], lm = m->links[1], lf = m->links[2];
-    double c = cos(angle), s = sin(angle);
-    if (link == GD_LINK_REAR) {
-        const double adr[3][3] = {{c, -s, lm / 2 * s}, {s, c, -(lr / 2 + lm / 2 * c)}, {0, 0, 1}};
-        const double dadr[3][3] = {{-s, -c, lm / 2 * c}, {c, -s, lm / 2 * s}, {0, 0, 0}};
-        const double cr[3][3] = {{0, 0, 0}, {0, 0, -lr / 2}, {0, 0, 1}};
-        const double br[3] = {0, lr / 2, -1};
-        outer_derivs2(adr, dadr, cr, k[0], br, mo, bo);
-    } else {
-        const double adf[3][3] = {{c, s, lm / 2 * s}, {-s, c, lf / 2 + lm / 2 * c}, {0, 0, 1}};
-        const double dadf[3][3] = {{-s, c, lm / 2 * c}, {-c, -s, -lm / 2 * s}, {0, 0, 0}};
-        const double cf[3][3] = {{0, 0, 0}, {0, 0, lf / 2}, {0, 0, 1}};
-        const double bf[3] = {0, lf / 2, 1};
-        outer_derivs2(adf, dadf, cf, k[2], bf, mo, bo);
-    }
+    double c = cos(phi[0]), s = sin(phi[0]), cf = cos(phi[1]), sf = sin(phi[1]);
+#define LP(r, f) ((link_pair_t){(r), (f)})
+    const link_pair_t ad[3][3] = {
+        {LP(c, cf), LP(-s, sf), LP(lm / 2 * s, lm / 2 * sf)},
+        {LP(s, -sf), LP(c, cf), LP(-(lr / 2 + lm / 2 * c), lf / 2 + lm / 2 * cf)},
+        {LP(0, 0), LP(0, 0), LP(1, 1)}};
+    const link_pair_t dad[3][3] = {
+        {LP(-s, -sf), LP(-c, cf), LP(lm / 2 * c, lm / 2 * cf)},
+        {LP(c, -cf), LP(-s, -sf), LP(lm / 2 * s, -lm / 2 * sf)},
+        {LP(0, 0), LP(0, 0), LP(0, 0)}};
+    const link_pair_t adc[3][3] = {{LP(0, 0), LP(0, 0), LP(0, 0)},
+                                   {LP(0, 0), LP(0, 0), LP(-lr / 2, lf / 2)},
+                                   {LP(0, 0), LP(0, 0), LP(1, 1)}};
+    const link_pair_t bvec[3] = {LP(0, 0), LP(lr / 2, lf / 2), LP(-1, 1)};
+    const link_pair_t kp[3] = {LP(k[0][0], k[2][0]), LP(k[0][1], k[2][1]), LP(k[0][2], k[2][2])};
+#undef LP
+    link_pair_t mo[3][3][3], bo[2][3];
+    outer_derivs2(ad, dad, adc, kp, bvec, mo, bo);
+    #pragma GCC unroll 3
+    for (int n = 0; n < 3; n++)
+        #pragma GCC unroll 3
+        for (int i = 0; i < 3; i++)
+            #pragma GCC unroll 3
+            for (int j = 0; j < 3; j++) {
+                mr[n][i][j] = mo[n][i][j][0];
+                mf[n][i][j] = mo[n][i][j][1];
+            }
+    #pragma GCC unroll 2
+    for (int n = 0; n < 2; n++)
+        #pragma GCC unroll 3
+        for (int i = 0; i < 3; i++) {
+            vr[n][i] = bo[n][i][0];
+            vf[n][i] = bo[n][i][1];
+        }
 }
 
 /* -(sum_j f m[i][j] x[j][c] + ...) terms of middle_from_outer's
@@ -438,8 +467,7 @@ gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
                                      gd_error_t *err)
 {
     double mr[3][3][3], mf[3][3][3], vr[2][3], vf[2][3];
-    outer_jet2(m, k, GD_LINK_REAR, phi[0], mr, vr);
-    outer_jet2(m, k, GD_LINK_FRONT, phi[1], mf, vf);
+    outer_jets2(m, k, phi, mr, mf, vr, vf);
     double m0[3][3];
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++)
