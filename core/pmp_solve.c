@@ -21,6 +21,7 @@
  * always re-integrated along its own arcs by core/displacement_arcs
  * (displacement; see "the loop as the quarter's own smooth arcs" below). */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -291,7 +292,7 @@ typedef struct {
     int bump_mode;              /* the local check's radial bump (bump_eps 0: none) */
     double bump_eps;
 } loop_arc_t;
-static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2]);
+static void cheb_eval_memo(const cheb_arc_t *ca, double t, double p[2], double dp[2]);
 
 /* Cubic Hermite value and slope at t on samples lo..hi (t ascending). */
 static void arc_hermite(const gd_pmp_sample_t *smp, size_t lo, size_t hi, double t, double p[2],
@@ -327,7 +328,7 @@ static void loop_arc_eval(const void *data, double t, double phi[2], double dphi
     double tq = a->reversed ? a->s[a->lo].t + a->s[a->hi].t - t : t;
     double p[2], dp[2], sg = a->reversed ? -1 : 1;
     if (a->cheb)
-        cheb_eval(a->cheb, tq, p, dp);
+        cheb_eval_memo(a->cheb, tq, p, dp);
     else
         arc_hermite(a->s, a->lo, a->hi, tq, p, dp);
     double r2 = p[0] * p[0] + p[1] * p[1];
@@ -352,6 +353,18 @@ static void loop_arc_eval(const void *data, double t, double phi[2], double dphi
 /* Chebyshev series of one quarter arc: phi(t) = sum c_k T_k(x), x the
  * arc's time mapped to [-1, 1]; dc the series of dphi/dx. */
 #define CHEB_MAX 256
+/* The series' values at the times already asked for: the exact
+ * displacement and the local check's bumped loops sample the same
+ * Chebyshev-Lobatto nodes of the same arcs (the bump is applied to the
+ * value), so most evaluations repeat one; a repeat returns the stored
+ * value, the same bits.  Direct-mapped on the time's bits. */
+#define CHEB_MEMO_BITS 10
+typedef struct {
+    uint64_t key;               /* the time's bits; CHEB_MEMO_EMPTY: unused */
+    double p[2], dp[2];
+} cheb_memo_t;
+#define CHEB_MEMO_EMPTY UINT64_MAX /* a NaN's bits: never a time's */
+
 struct cheb_arc {
     double t0, t1;
     int n;                      /* coefficients per series */
@@ -359,6 +372,7 @@ struct cheb_arc {
     /* the same interleaved, [k] = {c[0][k], c[1][k], dc[0][k], dc[1][k]}:
      * one Clenshaw recurrence runs the four series side by side */
     double v[CHEB_MAX + 1][4];
+    cheb_memo_t *memo;          /* 1 << CHEB_MEMO_BITS entries, or NULL */
 };
 
 /* Two lanes of doubles: the four series' recurrences run as two pairs
@@ -393,6 +407,26 @@ static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2])
     p[1] = r[1];
     dp[0] = r[2] * scale;
     dp[1] = r[3] * scale;
+}
+
+/* cheb_eval through the arc's memo (see cheb_memo_t). */
+static void cheb_eval_memo(const cheb_arc_t *ca, double t, double p[2], double dp[2])
+{
+    if (!ca->memo) {
+        cheb_eval(ca, t, p, dp);
+        return;
+    }
+    uint64_t key;
+    memcpy(&key, &t, sizeof key);
+    cheb_memo_t *e = &ca->memo[(key * 0x9E3779B97F4A7C15ull) >> (64 - CHEB_MEMO_BITS)];
+    if (e->key != key) {
+        cheb_eval(ca, t, e->p, e->dp);
+        e->key = key;
+    }
+    p[0] = e->p[0];
+    p[1] = e->p[1];
+    dp[0] = e->dp[0];
+    dp[1] = e->dp[1];
 }
 
 /* Interpolate the arc's Hermite curve at n + 1 Chebyshev points (x_j =
@@ -496,12 +530,15 @@ typedef struct {
     int use_cheb[GD_PMP_MAX_ARCS];
     int all_cheb;               /* every arc with length has its series */
     cheb_arc_t *cheb;
+    cheb_memo_t *memo;          /* the series' memos, one block per arc */
 } arc_set_t;
 
 static void arc_set_free(arc_set_t *set)
 {
     free(set->cheb);
     set->cheb = NULL;
+    free(set->memo);
+    set->memo = NULL;
 }
 
 static gd_status_t arc_set_build(const gd_pmp_quarter_t *q, arc_set_t *set, gd_error_t *err)
@@ -516,11 +553,18 @@ static gd_status_t arc_set_build(const gd_pmp_quarter_t *q, arc_set_t *set, gd_e
     set->cheb = malloc(set->na * sizeof *set->cheb);
     if (!set->cheb)
         return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    size_t nmemo = set->na << CHEB_MEMO_BITS;
+    set->memo = malloc(nmemo * sizeof *set->memo);
+    if (!set->memo)
+        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
+    for (size_t i = 0; i < nmemo; i++)
+        set->memo[i].key = CHEB_MEMO_EMPTY;
     set->all_cheb = 1;
     for (size_t k = 0; k < set->na; k++) {
         int has_length = q->samples[set->hi[k]].t > q->samples[set->lo[k]].t;
         set->use_cheb[k] = has_length && cheb_arc(q->samples, set->lo[k], set->hi[k],
                                                   &set->cheb[k]);
+        set->cheb[k].memo = set->memo + (k << CHEB_MEMO_BITS);
         if (has_length && !set->use_cheb[k])
             set->all_cheb = 0;
     }
@@ -594,19 +638,7 @@ static gd_status_t arcs_displacement(const gd_model_t *model, const gd_pmp_quart
     return st;
 }
 
-/* Exact displacement of the loop in direction dir along the quarter's arcs
- * and their images. */
-static gd_status_t exact_of_arcs(const gd_model_t *model, const gd_pmp_quarter_t *q,
-                                 gd_direction_t dir, const gd_disp_tol_t *tol,
-                                 const gd_budget_t *budget, double g[3], gd_error_t *err)
-{
-    arc_set_t set;
-    gd_status_t st = arc_set_build(q, &set, err);
-    if (st == GD_OK)
-        st = arcs_displacement(model, q, &set, dir, 1, 0, 0, tol, budget, g, err);
-    arc_set_free(&set);
-    return st;
-}
+
 
 /* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
  * bound: they keep the loop's symmetry and its start on the diagonal.  Each
@@ -761,11 +793,13 @@ static gd_status_t try_fourier(check_t *c, const gd_pmp_solution_t *sol, double 
     return GD_OK;
 }
 
-/* Try the quarter's own arcs (see the comment above): every arc has its
- * series, no bump is clipped, and the quarter's 4 x1 along them reproduces
- * the reported x; 1 if used (c->arcs then owns the set). */
-static gd_status_t try_arcs(check_t *c, const gd_pmp_solution_t *sol, double bound, double eps,
-                            double *x_base, int *used, gd_error_t *err)
+/* Try the quarter's own arcs (see the comment above; set: the arcs the
+ * exact displacement followed, with their series and memos): every arc has
+ * its series, no bump is clipped, and the quarter's 4 x1 along them
+ * reproduces the reported x; 1 if used. */
+static gd_status_t try_arcs(check_t *c, const gd_pmp_solution_t *sol, arc_set_t *set,
+                            double bound, double eps, double *x_base, int *used,
+                            gd_error_t *err)
 {
     *used = 0;
     double rmax = 0;
@@ -773,12 +807,9 @@ static gd_status_t try_arcs(check_t *c, const gd_pmp_solution_t *sol, double bou
         rmax = fmax(rmax, fmax(fabs(sol->points[i][0]), fabs(sol->points[i][1])));
     if (bound > 0 && !(rmax * (1 + eps) < bound))
         return GD_OK; /* clipping would put kinks inside the arcs */
-    arc_set_t *set = malloc(sizeof *set);
-    if (!set)
-        return gd_error_set(err, GD_ENOMEM, NULL, "out of memory");
-    gd_status_t st = arc_set_build(&sol->quarter, set, err);
+    gd_status_t st = GD_OK;
     double g[3];
-    if (st == GD_OK && set->all_cheb)
+    if (set->all_cheb)
         st = arcs_displacement(c->model, &sol->quarter, set, sol->direction, 0, 0, 0, c->tol,
                                &c->budget, g, err);
     if (st == GD_OK && set->all_cheb &&
@@ -788,16 +819,13 @@ static gd_status_t try_arcs(check_t *c, const gd_pmp_solution_t *sol, double bou
         c->dir = sol->direction;
         *x_base = g[0];
         *used = 1;
-        return GD_OK;
     }
-    arc_set_free(set);
-    free(set);
     return st;
 }
 
 static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
-                               gd_pmp_solution_t *sol, const gd_budget_t *budget,
-                               gd_error_t *err)
+                               gd_pmp_solution_t *sol, arc_set_t *set,
+                               const gd_budget_t *budget, gd_error_t *err)
 {
     gd_pmp_local_check_t *lc = &sol->local;
     const double eps = CHECK_BUMP;
@@ -811,7 +839,7 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     lc->representation = GD_PMP_CHECK_POLYLINE;
     lc->harmonics = 0;
     if (req->check_mode == GD_PMP_CHECK_AUTO || req->check_mode == GD_PMP_CHECK_ARCS)
-        st = try_arcs(&c, sol, req->bound, eps, &lc->x_base, &arcs, err);
+        st = try_arcs(&c, sol, set, req->bound, eps, &lc->x_base, &arcs, err);
     if (st == GD_OK && !arcs &&
         (req->check_mode == GD_PMP_CHECK_AUTO || req->check_mode == GD_PMP_CHECK_FOURIER))
         st = try_fourier(&c, sol, req->bound, eps, &lc->x_base, &fourier, err);
@@ -890,10 +918,6 @@ static gd_status_t local_check(const gd_model_t *model, const gd_pmp_req_t *req,
     free(pp);
     free(c.ct);
     free(c.st);
-    if (c.arcs) {
-        arc_set_free(c.arcs);
-        free(c.arcs);
-    }
     if (base != sol->points)
         free(base);
     if (st != GD_OK)
@@ -934,13 +958,19 @@ static gd_status_t build_solution(const gd_model_t *model, const gd_pmp_req_t *r
     if ((st = loop_points(q, req->points, sol->direction, &sol->points, &sol->npoints, err)) !=
         GD_OK)
         return st;
-    st = exact_of_arcs(model, q, sol->direction, &req->disp_tol, &quiet, sol->displacement, err);
-    if (st != GD_OK)
-        return st;
+    /* the exact displacement of the loop along the quarter's arcs and
+     * their images; the local check follows the same arcs (one set: their
+     * series and memos are shared) */
+    arc_set_t set;
+    st = arc_set_build(q, &set, err);
+    if (st == GD_OK)
+        st = arcs_displacement(model, q, &set, sol->direction, 1, 0, 0, &req->disp_tol, &quiet,
+                               sol->displacement, err);
     gd_budget_t check = gd_budget_span(budget, REINTEGRATE_SHARE, 1.0);
-    if (req->local_check && (st = local_check(model, req, sol, &check, err)) != GD_OK)
-        return st;
-    return GD_OK;
+    if (st == GD_OK && req->local_check)
+        st = local_check(model, req, sol, &set, &check, err);
+    arc_set_free(&set);
+    return st;
 }
 
 
