@@ -354,7 +354,7 @@ typedef double link_pair_t __attribute__((vector_size(16)));
 
 static inline __attribute__((always_inline)) void outer_derivs2(
     const link_pair_t ad[3][3], const link_pair_t dad[3][3], const link_pair_t adc[3][3],
-    const link_pair_t k[3], const link_pair_t bvec[3], link_pair_t m[3][3][3],
+    const link_pair_t k[3], const link_pair_t bvec[3], int second, link_pair_t m[3][3][3],
     link_pair_t b[2][3])
 {
     link_pair_t d[3][3][3];
@@ -384,6 +384,8 @@ static inline __attribute__((always_inline)) void outer_derivs2(
             v += k[0] * d[1][0][i] * d[0][0][j];
             v += k[1] * d[1][1][i] * d[0][1][j];
             m[1][i][j] = v;
+            if (!second)
+                continue;
             v = (link_pair_t){0, 0};
             v += k[0] * d[0][0][i] * d[2][0][j];
             v += k[1] * d[0][1][i] * d[2][1][j];
@@ -404,11 +406,12 @@ static inline __attribute__((always_inline)) void outer_derivs2(
         }
 }
 
-/* gd_connection_outer_jet at order 2 of both outer links (rear at phi1,
- * front at phi2) through outer_derivs2 (b[2] not computed). */
+/* gd_connection_outer_jet at order 2 (second = 0: order 1) of both outer
+ * links (rear at phi1, front at phi2) through outer_derivs2 (b[2] not
+ * computed). */
 static inline __attribute__((always_inline)) void outer_jets2(const gd_model_t *m,
                                                               const double k[3][3],
-                                                              const double phi[2],
+                                                              const double phi[2], int second,
                                                               double mr[3][3][3],
                                                               double mf[3][3][3],
                                                               double vr[2][3], double vf[2][3])
@@ -431,9 +434,9 @@ static inline __attribute__((always_inline)) void outer_jets2(const gd_model_t *
     const link_pair_t kp[3] = {LP(k[0][0], k[2][0]), LP(k[0][1], k[2][1]), LP(k[0][2], k[2][2])};
 #undef LP
     link_pair_t mo[3][3][3], bo[2][3];
-    outer_derivs2(ad, dad, adc, kp, bvec, mo, bo);
+    outer_derivs2(ad, dad, adc, kp, bvec, second, mo, bo);
     #pragma GCC unroll 3
-    for (int n = 0; n < 3; n++)
+    for (int n = 0; n < 2 + second; n++)
         #pragma GCC unroll 3
         for (int i = 0; i < 3; i++)
             #pragma GCC unroll 3
@@ -462,12 +465,14 @@ static inline __attribute__((always_inline)) double mul_add3(double v, double f,
     return v;
 }
 
-gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
-                                     const double phi[2], double a[GD_NDERIV][3][2],
-                                     gd_error_t *err)
+/* The middle-frame A with its first partials (second = 0) or also the
+ * PMP's second partials (second = 1; see gd_connection_middle_pmp). */
+static inline __attribute__((always_inline)) gd_status_t middle_low_order(
+    const gd_model_t *m, const double k[3][3], const double phi[2], int second,
+    double a[GD_NDERIV][3][2], gd_error_t *err)
 {
     double mr[3][3][3], mf[3][3][3], vr[2][3], vf[2][3];
-    outer_jets2(m, k, phi, mr, mf, vr, vf);
+    outer_jets2(m, k, phi, second, mr, mf, vr, vf);
     double m0[3][3];
     #pragma GCC unroll 3
     for (int i = 0; i < 3; i++)
@@ -510,6 +515,8 @@ gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
         a[GD_D2][i][0] = x2[i];
         a[GD_D2][i][1] = x3[i];
     }
+    if (!second)
+        return GD_OK;
     /* degree 2: d11 A column 1, d12 A (columns 0, 1), d22 A column 0 */
     const double (*a1)[2] = a[GD_D1], (*a2)[2] = a[GD_D2];
     #pragma GCC unroll 3
@@ -529,6 +536,24 @@ gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
         a[GD_D22][i][0] = x3[i];
     }
     return GD_OK;
+}
+
+gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
+                                     const double phi[2], double a[GD_NDERIV][3][2],
+                                     gd_error_t *err)
+{
+    return middle_low_order(m, k, phi, 1, a, err);
+}
+
+/* gd_connection_eval's middle frame at order 1: the same bits as the
+ * outer jets and middle_from_outer at order 1 (the degree-0 and degree-1
+ * solves above are theirs), the outer links' parts without structural
+ * zeros and side by side. */
+static gd_status_t middle_first_order(const gd_model_t *m, const double k[3][3],
+                                      const double phi[2], double a[GD_NDERIV][3][2],
+                                      gd_error_t *err)
+{
+    return middle_low_order(m, k, phi, 0, a, err);
 }
 
 /* The outer links' parts at phi1 and phi2, then the solve: the same
@@ -574,7 +599,8 @@ gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,
     }
 
     double ad[GD_NDERIV][3][2];
-    st = middle_derivs(model, k, phi, order, ad, err);
+    st = order == 1 ? middle_first_order(model, k, phi, ad, err)
+                    : middle_derivs(model, k, phi, order, ad, err);
     if (st != GD_OK)
         return st;
     if (kind == GD_FRAME_MIDDLE) {

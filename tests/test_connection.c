@@ -8,7 +8,8 @@
  * - the straight-shape Purcell connection against a closed form derived by hand;
  * - bad parameters and shapes give errors naming the field;
  * - the PMP's order-2 path (gd_connection_middle_pmp) gives the bits of
- *   gd_connection_eval for every entry it writes. */
+ *   gd_connection_eval for every entry it writes, and gd_connection_eval at
+ *   order 1 (the same written-out path) those of the general solve. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -21,6 +22,7 @@
 
 #include "connection.h"
 #include "internal/conn_outer.h"
+#include "internal/three_link.h"
 
 static gd_model_t purcell(double lr, double lm, double lf, double ratio, double ct)
 {
@@ -433,6 +435,40 @@ static void test_pmp_order2_bits(void **state)
     assert_int_equal(compared, 6 * na * na * 10 * 3);
 }
 
+/* gd_connection_eval's middle frame at order 1 runs the same written-out
+ * path (its degree-0 and degree-1 solves): the same bits as the outer
+ * links' jets and the general solve at order 1 (core/height.c's path),
+ * on the models and shapes of the test above. */
+static void test_order1_bits(void **state)
+{
+    (void)state;
+    gd_model_t models[] = {purcell(1, 1, 1, 2, 1), purcell(0.7, 1.3, 0.9, 3, 2),
+                           purcell(5, 3, 5, 0.5, 1e3), fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1),
+                           fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6), fluid(0.5, 1, 2, 0.3, 2, 0.5)};
+    const double angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
+    const size_t na = sizeof angles / sizeof angles[0];
+    for (size_t mi = 0; mi < sizeof models / sizeof models[0]; mi++) {
+        double k[3][3];
+        gd_model_tensors(&models[mi], k);
+        for (size_t i = 0; i < na; i++)
+            for (size_t j = 0; j < na; j++) {
+                const double phi[2] = {angles[i], angles[j]};
+                gd_conn_t c;
+                gd_outer_jet_t rear, front;
+                double a[GD_NDERIV][3][2];
+                gd_error_t e;
+                gd_error_init(&e);
+                assert_int_equal(gd_connection_eval(&models[mi], NULL, phi, 1, &c, &e), GD_OK);
+                gd_connection_outer_jet(&models[mi], k, GD_LINK_REAR, phi[0], 1, &rear);
+                gd_connection_outer_jet(&models[mi], k, GD_LINK_FRONT, phi[1], 1, &front);
+                assert_int_equal(gd_connection_middle_from_outer(&models[mi], k, &rear, &front,
+                                                                 phi, 1, a, &e),
+                                 GD_OK);
+                assert_memory_equal(c.A, a, 3 * sizeof a[0]);
+            }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -444,6 +480,7 @@ int main(void)
         cmocka_unit_test(test_extreme_but_valid),
         cmocka_unit_test(test_unit_independent_singularity_test),
         cmocka_unit_test(test_pmp_order2_bits),
+        cmocka_unit_test(test_order1_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
