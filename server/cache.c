@@ -1132,6 +1132,25 @@ int srv_cache_get_stamped(const char *key, uint64_t known, char **body, size_t *
     return 0;
 }
 
+int srv_cache_get_shared(const char *key, uint64_t known, const char **body, size_t *len,
+                         uint64_t *stamp, srv_cache_view_t **view)
+{
+    *view = NULL;
+    int got = srv_memlru_get_view(front, key, known, body, len, stamp, view);
+    if (got) {
+        srv_metrics_inc(SRV_CTR_CACHE_HITS);
+        srv_metrics_inc(SRV_CTR_FRONT_HITS);
+        touch(key, 0);
+        return got;
+    }
+    char *copy = NULL;
+    got = srv_cache_get_stamped(key, 0, &copy, len, stamp);
+    *body = copy;
+    return got;
+}
+
+void srv_cache_view_release(srv_cache_view_t *v) { srv_memlru_view_release(v); }
+
 int srv_cache_get(const char *key, char **body, size_t *len)
 {
     uint64_t stamp;

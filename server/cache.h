@@ -29,6 +29,15 @@ int srv_cache_get(const char *key, char **body, size_t *len);
  * copy of the answer under stamp `known` gets 2 and no copy when the front
  * still holds that very answer: a hit, counted and touched like any. */
 int srv_cache_get_stamped(const char *key, uint64_t known, char **body, size_t *len, uint64_t *stamp);
+/* srv_cache_get_stamped without copying an answer the memory front holds:
+ * then *view is set and *body is the front's own bytes, valid until
+ * srv_cache_view_release(*view) (a large hit is sent straight from there);
+ * otherwise *view is NULL and a 1 gives a malloc'd copy (from SQLite). */
+typedef struct srv_memlru_view srv_cache_view_t;
+int srv_cache_get_shared(const char *key, uint64_t known, const char **body, size_t *len,
+                         uint64_t *stamp, srv_cache_view_t **view);
+/* Any thread; NULL is ignored. */
+void srv_cache_view_release(srv_cache_view_t *v);
 void srv_cache_put(const char *key, const char *body, size_t len);
 /* Another representation of the answer under key (variant "gzip": its
  * compressed form), stored beside it and evicted like any answer; not

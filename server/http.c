@@ -484,18 +484,42 @@ static enum MHD_Result problem(struct MHD_Connection *c, req_t *rq, api_problem_
                                const char *h1, const char *v1, const char *fmt, ...)
     __attribute__((format(printf, 6, 7), cold));
 
+/* Who lets go of an answer's bytes once libmicrohttpd is done with them:
+ * release(cls), or nobody (release NULL: memory that outlives the
+ * response).  A cache hit's body may be the memory front's own bytes (a
+ * view), a malloc'd copy, or a job's. */
+typedef struct {
+    MHD_ContentReaderFreeCallback release;
+    void *cls;
+} owner_t;
+
+static owner_t owner_of(enum MHD_ResponseMemoryMode mm, const void *body)
+{
+    return mm == MHD_RESPMEM_MUST_FREE ? (owner_t){ free, (void *)body } : (owner_t){ NULL, NULL };
+}
+
+static void release_view(void *view) { srv_cache_view_release(view); }
+
+static void let_go(owner_t own)
+{
+    if (own.release)
+        own.release(own.cls);
+}
+
 /* Send a body (copied by MHD unless persistent) with a content type;
  * encoding names its Content-Encoding (NULL: identity), vary_encoding adds
  * Vary: Accept-Encoding (an answer sent compressed to some clients). */
-static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
-                                   const char *body, size_t len, enum MHD_ResponseMemoryMode mm,
-                                   const char *etag, const char *xcache, const char *encoding,
-                                   int vary_encoding)
+static enum MHD_Result send_buf_owned(struct MHD_Connection *c, req_t *rq, int status,
+                                      const char *ctype, const char *body, size_t len, owner_t own,
+                                      const char *etag, const char *xcache, const char *encoding,
+                                      int vary_encoding)
 {
-    struct MHD_Response *resp = MHD_create_response_from_buffer(len, (void *)body, mm);
+    struct MHD_Response *resp =
+        own.release ? MHD_create_response_from_buffer_with_free_callback_cls(len, (void *)body,
+                                                                             own.release, own.cls)
+                    : MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_PERSISTENT);
     if (!resp) {
-        if (mm == MHD_RESPMEM_MUST_FREE)
-            free((void *)body);
+        let_go(own);
         return MHD_NO;
     }
     if (ctype)
@@ -524,6 +548,15 @@ static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int stat
     enum MHD_Result r = queue(c, rq, status, resp);
     MHD_destroy_response(resp);
     return r;
+}
+
+static enum MHD_Result send_buf_ex(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
+                                   const char *body, size_t len, enum MHD_ResponseMemoryMode mm,
+                                   const char *etag, const char *xcache, const char *encoding,
+                                   int vary_encoding)
+{
+    return send_buf_owned(c, rq, status, ctype, body, len, owner_of(mm, body), etag, xcache,
+                          encoding, vary_encoding);
 }
 
 static enum MHD_Result send_buf(struct MHD_Connection *c, req_t *rq, int status, const char *ctype,
@@ -854,7 +887,7 @@ static void leave_suspended(req_t *rq)
  * Accept-Encoding allows it -- the stored gzip form, else compressed now and
  * stored beside the plain answer -- with Vary: Accept-Encoding either way. */
 static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const char *body, size_t len,
-                                   enum MHD_ResponseMemoryMode mm, const char *key, const char *xcache)
+                                   owner_t own, const char *key, const char *xcache)
 {
     char etag[68];
     quote_etag(key, etag);
@@ -866,19 +899,17 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
         size_t csv_len = 0;
         if (!key[0] || !srv_cache_get_variant(key, "csv", &csv, &csv_len)) {
             if (api_csv_answer(rq->ep, rq->body, rq->len, body, len, &csv, &csv_len) != 0) {
-                if (mm == MHD_RESPMEM_MUST_FREE)
-                    free((void *)body);
+                let_go(own);
                 return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL,
                                "the answer could not be written as CSV");
             }
             if (key[0])
                 srv_cache_put_variant(key, "csv", csv, csv_len);
         }
-        if (mm == MHD_RESPMEM_MUST_FREE)
-            free((void *)body);
+        let_go(own);
         body = csv;
         len = csv_len;
-        mm = MHD_RESPMEM_MUST_FREE;
+        own = owner_of(MHD_RESPMEM_MUST_FREE, csv);
         ctype = API_CSV_CONTENT_TYPE;
         gz_variant = "csv-gzip";
         char json_etag[68];
@@ -887,9 +918,9 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     }
     const char *tag = key[0] ? etag : NULL;
     if (len < SRV_GZIP_MIN_BYTES)
-        return send_buf(c, rq, 200, ctype, body, len, mm, tag, xcache);
+        return send_buf_owned(c, rq, 200, ctype, body, len, own, tag, xcache, NULL, 0);
     if (!srv_gzip_accepted(rq->h_accept_encoding))
-        return send_buf_ex(c, rq, 200, ctype, body, len, mm, tag, xcache, NULL, 1);
+        return send_buf_owned(c, rq, 200, ctype, body, len, own, tag, xcache, NULL, 1);
     char *gz = NULL;
     size_t gz_len = 0;
     if (!key[0] || !srv_cache_get_variant(key, gz_variant, &gz, &gz_len)) {
@@ -901,9 +932,8 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
         }
     }
     if (!gz) /* out of memory: the plain form is as good an answer */
-        return send_buf_ex(c, rq, 200, ctype, body, len, mm, tag, xcache, NULL, 1);
-    if (mm == MHD_RESPMEM_MUST_FREE)
-        free((void *)body);
+        return send_buf_owned(c, rq, 200, ctype, body, len, own, tag, xcache, NULL, 1);
+    let_go(own);
     char gz_etag[80];
     srv_gzip_etag(etag, gz_etag, sizeof gz_etag);
     return send_buf_ex(c, rq, 200, ctype, gz, gz_len, MHD_RESPMEM_MUST_FREE,
@@ -948,26 +978,30 @@ static int serve_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x, const c
         if (gz_ok != 1)
             known = x->hit_stamp;
     }
-    char *body = NULL;
+    const char *body = NULL;
     size_t len = 0;
     uint64_t stamp = 0;
-    int got = srv_cache_get_stamped(key, known, &body, &len, &stamp);
+    srv_cache_view_t *view = NULL;
+    int got = srv_cache_get_shared(key, known, &body, &len, &stamp, &view);
     if (!got)
         return 0;
     if (got == 2) {
         *r = queue_kept_hit(c, rq, x);
         return 1;
     }
+    /* The front's own bytes when it has them: a large answer is not copied. */
+    owner_t own = view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, body);
     if (x && len >= SRV_GZIP_MIN_BYTES && gz_ok < 0)
         gz_ok = srv_gzip_accepted(rq->h_accept_encoding);
     if (!x || !stamp || len > HIT_KEEP_MAX || (len >= SRV_GZIP_MIN_BYTES && gz_ok == 1)) {
-        *r = send_answer(c, rq, body, len, MHD_RESPMEM_MUST_FREE, key, "HIT");
+        *r = send_answer(c, rq, body, len, own, key, "HIT");
         return 1;
     }
     conn_drop_hit(x);
-    struct MHD_Response *resp = MHD_create_response_from_buffer(len, body, MHD_RESPMEM_MUST_FREE);
+    struct MHD_Response *resp =
+        MHD_create_response_from_buffer_with_free_callback_cls(len, (void *)body, own.release, own.cls);
     if (!resp) {
-        free(body);
+        let_go(own);
         *r = MHD_NO;
         return 1;
     }
@@ -1103,7 +1137,8 @@ static enum MHD_Result answer_job(struct MHD_Connection *c, req_t *rq)
     if (!j->body)
         return send_problem(c, rq, &j->err, NULL, NULL);
     /* The job keeps its body until the connection drops its reference. */
-    return send_answer(c, rq, j->body, j->body_len, MHD_RESPMEM_PERSISTENT, j->key, xcache);
+    return send_answer(c, rq, j->body, j->body_len, owner_of(MHD_RESPMEM_PERSISTENT, NULL), j->key,
+                       xcache);
 }
 
 static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api_endpoint_t *ep,
@@ -1142,7 +1177,7 @@ static enum MHD_Result run_inline(struct MHD_Connection *c, req_t *rq, const api
         }
         pthread_mutex_unlock(&m->mu);
     }
-    return send_answer(c, rq, body, len, MHD_RESPMEM_MUST_FREE, key, "MISS");
+    return send_answer(c, rq, body, len, owner_of(MHD_RESPMEM_MUST_FREE, body), key, "MISS");
 }
 
 static int json_content_type(const char *ct);
@@ -1374,12 +1409,16 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
             ep->free_req(req);
         return send_not_modified(c, rq, etag, "HIT");
     }
-    char *cached = NULL;
+    const char *cached = NULL;
     size_t clen = 0;
-    if (key[0] && !looked_up && srv_cache_get(key, &cached, &clen)) {
+    uint64_t cstamp;
+    srv_cache_view_t *view = NULL;
+    if (key[0] && !looked_up && srv_cache_get_shared(key, 0, &cached, &clen, &cstamp, &view)) {
         if (ep->free_req)
             ep->free_req(req);
-        return send_answer(c, rq, cached, clen, MHD_RESPMEM_MUST_FREE, key, "HIT");
+        return send_answer(c, rq, cached, clen,
+                           view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, cached),
+                           key, "HIT");
     }
     rq->cache = "MISS";
     /* Single flight (server/pool.h): an identical request already queued or

@@ -1,10 +1,37 @@
-/* memlru: chained hash table plus a doubly linked recency list, one mutex. */
+/* memlru: chained hash table plus a doubly linked recency list, one mutex.
+ * Each value is a reference-counted block: the map holds one reference, a
+ * view (srv_memlru_get_view) one more, so that a value being sent keeps its
+ * bytes after the map has let it go. */
 #include "memlru.h"
 
 #include <pthread.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+
+struct srv_memlru_view {
+    unsigned refs;                /* atomic */
+    size_t len;
+    unsigned char data[];         /* len bytes and a NUL */
+};
+
+static srv_memlru_view_t *value_new(const void *data, size_t len)
+{
+    srv_memlru_view_t *v = malloc(sizeof *v + len + 1);
+    if (!v)
+        return NULL;
+    v->refs = 1;
+    v->len = len;
+    memcpy(v->data, data, len);
+    v->data[len] = '\0';
+    return v;
+}
+
+void srv_memlru_view_release(srv_memlru_view_t *v)
+{
+    if (v && __atomic_sub_fetch(&v->refs, 1, __ATOMIC_ACQ_REL) == 0)
+        free(v);
+}
 
 typedef struct entry {
     struct entry *hnext;          /* hash chain */
@@ -13,7 +40,7 @@ typedef struct entry {
     uint64_t stamp;               /* unique per stored value (srv_memlru_get_stamped) */
     size_t len;
     char *key;
-    unsigned char *data;
+    srv_memlru_view_t *value;
 } entry_t;
 
 struct srv_memlru {
@@ -68,7 +95,7 @@ srv_memlru_t *srv_memlru_new(size_t cap_bytes)
 static void free_entry(entry_t *e)
 {
     free(e->key);
-    free(e->data);
+    srv_memlru_view_release(e->value);
     free(e);
 }
 
@@ -151,6 +178,44 @@ static void grow(srv_memlru_t *m)
     m->n_buckets = nb;
 }
 
+/* The lookup of both gets: under mu, the entry moved to the front. */
+static entry_t *lookup_locked(srv_memlru_t *m, const char *key)
+{
+    entry_t *e = *find_slot(m, key, key_hash(key));
+    if (e && m->head != e) {
+        unlink_lru(m, e);
+        push_front(m, e);
+    }
+    return e;
+}
+
+int srv_memlru_get_view(srv_memlru_t *m, const char *key, uint64_t known, const char **data,
+                        size_t *len, uint64_t *stamp, srv_memlru_view_t **view)
+{
+    if (!m || m->cap == 0)
+        return 0;
+    if (known && __atomic_load_n(&m->head_stamp, __ATOMIC_ACQUIRE) == known) {
+        *stamp = known;
+        return 2;
+    }
+    pthread_mutex_lock(&m->mu);
+    entry_t *e = lookup_locked(m, key);
+    int got = 0;
+    if (e && known && e->stamp == known) {
+        got = 2;
+    } else if (e) {
+        __atomic_add_fetch(&e->value->refs, 1, __ATOMIC_RELAXED);
+        *view = e->value;
+        *data = (const char *)e->value->data;
+        *len = e->len;
+        got = 1;
+    }
+    if (e)
+        *stamp = e->stamp;
+    pthread_mutex_unlock(&m->mu);
+    return got;
+}
+
 int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, void **data,
                            size_t *len, uint64_t *stamp)
 {
@@ -160,9 +225,8 @@ int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, voi
         *stamp = known;
         return 2;
     }
-    uint64_t h = key_hash(key);
     pthread_mutex_lock(&m->mu);
-    entry_t *e = *find_slot(m, key, h);
+    entry_t *e = lookup_locked(m, key);
     if (!e) {
         pthread_mutex_unlock(&m->mu);
         return 0;
@@ -174,17 +238,12 @@ int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, voi
             pthread_mutex_unlock(&m->mu);
             return 0;
         }
-        memcpy(copy, e->data, e->len);
-        copy[e->len] = '\0';
+        memcpy(copy, e->value->data, e->len + 1);
         *data = copy;
         got = 1;
     }
     *len = e->len;
     *stamp = e->stamp;
-    if (m->head != e) {
-        unlink_lru(m, e);
-        push_front(m, e);
-    }
     pthread_mutex_unlock(&m->mu);
     return got;
 }
@@ -203,12 +262,11 @@ uint64_t srv_memlru_put(srv_memlru_t *m, const char *key, const void *data, size
     if (!e)
         return 0;
     e->key = strdup(key);
-    e->data = malloc(len ? len : 1);
-    if (!e->key || !e->data) {
+    e->value = value_new(data, len);
+    if (!e->key || !e->value) {
         free_entry(e);
         return 0;
     }
-    memcpy(e->data, data, len);
     e->len = len;
     e->hash = key_hash(key);
     if (cost(e) > m->cap) {

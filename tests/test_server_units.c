@@ -121,6 +121,47 @@ static void test_memlru(void **state)
     srv_memlru_free(z);
 }
 
+/* Views (srv_memlru_get_view): the stored bytes themselves, which stay
+ * valid after the map replaced the value, evicted it and was freed (ASan
+ * would report a read after free or a leak); the known stamp gives 2 and no
+ * view. */
+static void test_memlru_views(void **state)
+{
+    (void)state;
+    srv_memlru_t *m = srv_memlru_new(1 << 10);
+    uint64_t st1 = srv_memlru_put(m, "k", "first", 5);
+    const char *data = NULL;
+    size_t len = 0;
+    uint64_t stamp = 0;
+    srv_memlru_view_t *v1 = NULL, *v2 = NULL, *none = NULL;
+    assert_int_equal(srv_memlru_get_view(m, "k", 0, &data, &len, &stamp, &v1), 1);
+    assert_non_null(v1);
+    assert_int_equal(len, 5);
+    assert_string_equal(data, "first"); /* NUL-terminated past len */
+    assert_true(stamp == st1);
+    const char *first = data;
+    assert_int_equal(srv_memlru_get_view(m, "k", st1, &data, &len, &stamp, &none), 2);
+    assert_null(none);
+    uint64_t st2 = srv_memlru_put(m, "k", "second!", 7); /* replaces the value */
+    assert_true(st2 != st1);
+    assert_int_equal(srv_memlru_get_view(m, "k", st1, &data, &len, &stamp, &v2), 1);
+    assert_int_equal(len, 7);
+    assert_string_equal(data, "second!");
+    assert_true(stamp == st2);
+    /* Fill the map: "k" is evicted; then free the map itself. */
+    for (int i = 0; i < 100; i++) {
+        char k[16];
+        snprintf(k, sizeof k, "f%d", i);
+        srv_memlru_put(m, k, "0123456789012345678901234567890123456789", 40);
+    }
+    assert_int_equal(srv_memlru_get_view(m, "k", 0, &data, &len, &stamp, &none), 0);
+    srv_memlru_free(m);
+    assert_string_equal(first, "first");
+    srv_memlru_view_release(v1);
+    srv_memlru_view_release(v2);
+    srv_memlru_view_release(NULL);
+}
+
 /* Stamps (srv_memlru_get_stamped): a caller holding the value under its
  * stamp gets 2 and no copy while the map holds that very value (at the head
  * without the lock, elsewhere with it, moving it to the head either way);
@@ -375,6 +416,7 @@ int main(void)
         cmocka_unit_test(test_sha256_vectors),
         cmocka_unit_test(test_memlru),
         cmocka_unit_test(test_memlru_stamps),
+        cmocka_unit_test(test_memlru_views),
         cmocka_unit_test(test_api_error),
         cmocka_unit_test(test_problem_table),
         cmocka_unit_test(test_core_member),
