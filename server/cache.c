@@ -1174,15 +1174,17 @@ static void variant_key(const char *key, const char *variant, char out[65])
     srv_sha256_hex(text, n > 0 && (size_t)n < sizeof text ? (size_t)n : 0, out);
 }
 
-int srv_cache_get_variant(const char *key, const char *variant, char **body, size_t *len)
+int srv_cache_get_variant(const char *key, const char *variant, const char **body, size_t *len,
+                          srv_cache_view_t **view)
 {
+    *view = NULL;
     if (mode == MODE_OFF)
         return 0;
     char vk[65];
     variant_key(key, variant, vk);
     void *d = NULL;
-    if (srv_memlru_get(front, vk, &d, len)) {
-        *body = d;
+    uint64_t stamp;
+    if (srv_memlru_get_view(front, vk, 0, body, len, &stamp, view)) {
         touch(vk, 0);
         return 1;
     }

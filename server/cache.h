@@ -42,7 +42,10 @@ void srv_cache_put(const char *key, const char *body, size_t len);
 /* Another representation of the answer under key (variant "gzip": its
  * compressed form), stored beside it and evicted like any answer; not
  * counted as a hit, miss or store of its own. */
-int srv_cache_get_variant(const char *key, const char *variant, char **body, size_t *len);
+/* As srv_cache_get_shared: from the memory front *view is set and *body is
+ * the front's bytes; else *view is NULL and *body a malloc'd copy. */
+int srv_cache_get_variant(const char *key, const char *variant, const char **body, size_t *len,
+                          srv_cache_view_t **view);
 void srv_cache_put_variant(const char *key, const char *variant, const char *body, size_t len);
 
 /* "file", "memory" or "off" */

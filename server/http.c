@@ -895,21 +895,24 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     if (rq->repr == SRV_REPR_CSV) {
         /* A table endpoint's answer as CSV (its csv hook, api/csv.h): written
          * from the JSON once, stored beside it ("csv"), with an ETag of its own. */
-        char *csv = NULL;
+        const char *csv = NULL;
         size_t csv_len = 0;
-        if (!key[0] || !srv_cache_get_variant(key, "csv", &csv, &csv_len)) {
-            if (api_csv_answer(rq->ep, rq->body, rq->len, body, len, &csv, &csv_len) != 0) {
+        srv_cache_view_t *view = NULL;
+        if (!key[0] || !srv_cache_get_variant(key, "csv", &csv, &csv_len, &view)) {
+            char *made = NULL;
+            if (api_csv_answer(rq->ep, rq->body, rq->len, body, len, &made, &csv_len) != 0) {
                 let_go(own);
                 return problem(c, rq, API_PROBLEM_INTERNAL, NULL, NULL,
                                "the answer could not be written as CSV");
             }
+            csv = made;
             if (key[0])
                 srv_cache_put_variant(key, "csv", csv, csv_len);
         }
         let_go(own);
         body = csv;
         len = csv_len;
-        own = owner_of(MHD_RESPMEM_MUST_FREE, csv);
+        own = view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, csv);
         ctype = API_CSV_CONTENT_TYPE;
         gz_variant = "csv-gzip";
         char json_etag[68];
@@ -921,9 +924,10 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
         return send_buf_owned(c, rq, 200, ctype, body, len, own, tag, xcache, NULL, 0);
     if (!srv_gzip_accepted(rq->h_accept_encoding))
         return send_buf_owned(c, rq, 200, ctype, body, len, own, tag, xcache, NULL, 1);
-    char *gz = NULL;
+    const char *gz = NULL;
     size_t gz_len = 0;
-    if (!key[0] || !srv_cache_get_variant(key, gz_variant, &gz, &gz_len)) {
+    srv_cache_view_t *gz_view = NULL;
+    if (!key[0] || !srv_cache_get_variant(key, gz_variant, &gz, &gz_len, &gz_view)) {
         gz = srv_gzip(body, len, &gz_len);
         if (gz) {
             srv_metrics_inc(SRV_CTR_GZIP_COMPRESSIONS);
@@ -936,8 +940,9 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     let_go(own);
     char gz_etag[80];
     srv_gzip_etag(etag, gz_etag, sizeof gz_etag);
-    return send_buf_ex(c, rq, 200, ctype, gz, gz_len, MHD_RESPMEM_MUST_FREE,
-                       key[0] ? gz_etag : NULL, xcache, "gzip", 1);
+    return send_buf_owned(c, rq, 200, ctype, gz, gz_len,
+                          gz_view ? (owner_t){ release_view, gz_view } : owner_of(MHD_RESPMEM_MUST_FREE, gz),
+                          key[0] ? gz_etag : NULL, xcache, "gzip", 1);
 }
 
 /* The kept response of connection context x, with this request's id. */
