@@ -176,6 +176,15 @@ static int real_text(double v, char out[40])
         memcpy(out + len, "0.0", 3);
         return len + 3;
     }
+    /* An integer below 1e16 (most reals of a request: counts, unit
+     * lengths, amplitudes) has at most 16 digits, which "%.17g" prints
+     * exactly and without an exponent; jansson then adds ".0". */
+    double a = fabs(v);
+    if (a < 1e16 && a == (double)(uint64_t)a) {
+        len += u64_digits((uint64_t)a, out + len);
+        memcpy(out + len, ".0", 2);
+        return len + 2;
+    }
     uint64_t n;
     int k;
     if (!digits17(v, &n, &k))
