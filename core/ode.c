@@ -236,6 +236,22 @@ static sunrealtype vec_wrms_norm(N_Vector x, N_Vector w)
     return m <= 0 ? 0 : sqrt(m);
 }
 
+/* Z[i] = a[i] x + Y[i], i = 0 .. nvec - 1, in order: what the library does
+ * without a fused operation (the linear sum with b = 1 for each i), whose
+ * every branch (y + x, y - x, a x + y, x + y) is the value (a x) + y to
+ * the bit (1 x = x, (-1) x + y = y - x, signed zeros included); one call
+ * instead of nvec. */
+static int vec_scale_add_multi(int nvec, sunrealtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
+{
+    sunindextype n = NV_LENGTH_S(x);
+    const sunrealtype *xd = NV_DATA_S(x);
+    for (int i = 0; i < nvec; i++) {
+        sunrealtype c = a[i], *yd = NV_DATA_S(Y[i]), *zd = NV_DATA_S(Z[i]);
+        VEC_MAP(n, zd, xd, yd, (c * X) + Y);
+    }
+    return 0;
+}
+
 void gd_ode_vector_ops(void *vector)
 {
     N_Vector v = vector;
@@ -247,6 +263,7 @@ void gd_ode_vector_ops(void *vector)
     v->ops->nvaddconst = vec_add_const;
     v->ops->nvwrmsnorm = vec_wrms_norm;
     v->ops->nvwsqrsumlocal = vec_wsqr_sum;
+    v->ops->nvscaleaddmulti = vec_scale_add_multi;
 }
 
 static int rhs_trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void *data)

@@ -348,8 +348,8 @@ static void assert_same_double(double a, double b)
 /* Every branch of the serial linear sum (a, b in {1, -1, equal, opposite,
  * other, 0}; z distinct, z = x, z = y, x = y, x = y = z), the scale (z = x
  * or not, c = +-1 or other), const, abs, inv, add-const and the weighted
- * norms, at lengths 1, 3, 8 (the PMP state) and 13, against the library's
- * functions on copies of the same data. */
+ * norms and the scale-add-multi, at lengths 1, 3, 8 (the PMP state) and 13,
+ * against the library's functions on copies of the same data. */
 static void test_vector_ops_match_the_library(void **state)
 {
     (void)state;
@@ -423,12 +423,33 @@ static void test_vector_ops_match_the_library(void **state)
                                N_VWSqrSumLocal(p.own[1], p.own[4]));
             checks += 4;
         }
+        /* scale-add-multi (the library without a fused operation: one
+         * linear sum per vector): Z = Y, Z distinct, and Z[0] = x (later
+         * sums then read the updated x) */
+        for (int nvec = 1; nvec <= 3; nvec++)
+            for (int mode = 0; mode < 3; mode++)
+                for (int ia = 0; ia < nc; ia++) {
+                    sunrealtype cs[3] = {coef[ia], coef[(ia + 3) % nc], coef[(ia + 5) % nc]};
+                    N_Vector yr[3] = {p.ref[1], p.ref[2], p.ref[3]};
+                    N_Vector yo[3] = {p.own[1], p.own[2], p.own[3]};
+                    N_Vector zr[3] = {p.ref[4], p.ref[3], p.ref[2]};
+                    N_Vector zo[3] = {p.own[4], p.own[3], p.own[2]};
+                    if (mode == 2) {
+                        zr[0] = p.ref[0];
+                        zo[0] = p.own[0];
+                    }
+                    vec_fill(&p, seed++);
+                    N_VScaleAddMulti(nvec, cs, p.ref[0], yr, mode == 0 ? yr : zr);
+                    N_VScaleAddMulti(nvec, cs, p.own[0], yo, mode == 0 ? yo : zo);
+                    vec_same(&p);
+                    checks++;
+                }
         for (int v = 0; v < VEC_SETS; v++) {
             N_VDestroy(p.ref[v]);
             N_VDestroy(p.own[v]);
         }
     }
-    assert_int_equal(checks, 4 * (8 * 8 * 5 + 8 * 5 + 64 * 4));
+    assert_int_equal(checks, 4 * (8 * 8 * 5 + 8 * 5 + 64 * 4 + 3 * 3 * 8));
     SUNContext_Free(&ctx);
 }
 
