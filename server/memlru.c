@@ -219,33 +219,20 @@ int srv_memlru_get_view(srv_memlru_t *m, const char *key, uint64_t known, const 
 int srv_memlru_get_stamped(srv_memlru_t *m, const char *key, uint64_t known, void **data,
                            size_t *len, uint64_t *stamp)
 {
-    if (!m || m->cap == 0)
+    const char *shared = NULL;
+    srv_memlru_view_t *v = NULL;
+    int got = srv_memlru_get_view(m, key, known, &shared, len, stamp, &v);
+    if (got != 1)
+        return got;
+    /* The copy is made outside the lock: the view keeps the bytes. */
+    unsigned char *copy = malloc(*len + 1);
+    if (copy)
+        memcpy(copy, shared, *len + 1);
+    srv_memlru_view_release(v);
+    if (!copy)
         return 0;
-    if (known && __atomic_load_n(&m->head_stamp, __ATOMIC_ACQUIRE) == known) {
-        *stamp = known;
-        return 2;
-    }
-    pthread_mutex_lock(&m->mu);
-    entry_t *e = lookup_locked(m, key);
-    if (!e) {
-        pthread_mutex_unlock(&m->mu);
-        return 0;
-    }
-    int got = 2;
-    if (known == 0 || e->stamp != known) {
-        unsigned char *copy = malloc(e->len + 1);
-        if (!copy) {
-            pthread_mutex_unlock(&m->mu);
-            return 0;
-        }
-        memcpy(copy, e->value->data, e->len + 1);
-        *data = copy;
-        got = 1;
-    }
-    *len = e->len;
-    *stamp = e->stamp;
-    pthread_mutex_unlock(&m->mu);
-    return got;
+    *data = copy;
+    return 1;
 }
 
 int srv_memlru_get(srv_memlru_t *m, const char *key, void **data, size_t *len)
