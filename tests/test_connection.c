@@ -394,25 +394,38 @@ static void test_unit_independent_singularity_test(void **state)
     }
 }
 
+/* The models and shapes of the two bit-for-bit comparisons below: both
+ * models, unequal links, links outside [1, 2) (the LU's moment scale is then
+ * not 1), shapes with exact zeros (sin 0 = 0: the signs of zero products)
+ * and large angles. */
+#define BITS_MODELS 6
+static void bits_models(gd_model_t m[BITS_MODELS])
+{
+    m[0] = purcell(1, 1, 1, 2, 1);
+    m[1] = purcell(0.7, 1.3, 0.9, 3, 2);
+    m[2] = purcell(5, 3, 5, 0.5, 1e3);
+    m[3] = fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1);
+    m[4] = fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6);
+    m[5] = fluid(0.5, 1, 2, 0.3, 2, 0.5);
+}
+static const double bits_angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
+
 /* gd_connection_middle_pmp is gd_connection_eval's middle frame at order 2
  * written out for the entries the PMP reads (the same operations, its
- * structural zeros skipped), so it must give the same bits: on both models,
- * unequal links, links outside [1, 2) (the LU's moment scale is then not 1),
- * and shapes with exact zeros (sin 0 = 0: the signs of zero products) and
- * large angles. */
+ * structural zeros skipped), so it must give the same bits on
+ * bits_models x bits_angles. */
 static void test_pmp_order2_bits(void **state)
 {
     (void)state;
-    gd_model_t models[] = {purcell(1, 1, 1, 2, 1), purcell(0.7, 1.3, 0.9, 3, 2),
-                           purcell(5, 3, 5, 0.5, 1e3), fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1),
-                           fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6), fluid(0.5, 1, 2, 0.3, 2, 0.5)};
+    gd_model_t models[BITS_MODELS];
+    bits_models(models);
     static const int written[][2] = {{GD_D0, 0},  {GD_D0, 1},  {GD_D1, 0},  {GD_D1, 1},
                                      {GD_D2, 0},  {GD_D2, 1},  {GD_D11, 1}, {GD_D12, 0},
                                      {GD_D12, 1}, {GD_D22, 0}};
-    const double angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
-    const size_t na = sizeof angles / sizeof angles[0];
+    const double *angles = bits_angles;
+    const size_t na = sizeof bits_angles / sizeof bits_angles[0];
     size_t compared = 0;
-    for (size_t mi = 0; mi < sizeof models / sizeof models[0]; mi++) {
+    for (size_t mi = 0; mi < BITS_MODELS; mi++) {
         double k[3][3];
         gd_model_tensors(&models[mi], k);
         for (size_t i = 0; i < na; i++)
@@ -432,7 +445,7 @@ static void test_pmp_order2_bits(void **state)
                     }
             }
     }
-    assert_int_equal(compared, 6 * na * na * 10 * 3);
+    assert_int_equal(compared, BITS_MODELS * na * na * 10 * 3);
 }
 
 /* gd_connection_eval's middle frame at order 1 runs the same written-out
@@ -442,12 +455,11 @@ static void test_pmp_order2_bits(void **state)
 static void test_order1_bits(void **state)
 {
     (void)state;
-    gd_model_t models[] = {purcell(1, 1, 1, 2, 1), purcell(0.7, 1.3, 0.9, 3, 2),
-                           purcell(5, 3, 5, 0.5, 1e3), fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1),
-                           fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6), fluid(0.5, 1, 2, 0.3, 2, 0.5)};
-    const double angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
-    const size_t na = sizeof angles / sizeof angles[0];
-    for (size_t mi = 0; mi < sizeof models / sizeof models[0]; mi++) {
+    gd_model_t models[BITS_MODELS];
+    bits_models(models);
+    const double *angles = bits_angles;
+    const size_t na = sizeof bits_angles / sizeof bits_angles[0];
+    for (size_t mi = 0; mi < BITS_MODELS; mi++) {
         double k[3][3];
         gd_model_tensors(&models[mi], k);
         for (size_t i = 0; i < na; i++)
