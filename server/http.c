@@ -500,13 +500,19 @@ static owner_t owner_of(enum MHD_ResponseMemoryMode mm, const void *body)
 
 static void release_view(void *view) { srv_cache_view_release(view); }
 
+/* A cache lookup's bytes: the memory front's own (view) or a malloc'd copy. */
+static owner_t owner_of_lookup(srv_cache_view_t *view, const void *copy)
+{
+    return view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, copy);
+}
+
 static void let_go(owner_t own)
 {
     if (own.release)
         own.release(own.cls);
 }
 
-/* Send a body (copied by MHD unless persistent) with a content type;
+/* Send a body, never copied (own lets go of it after the send), with a content type;
  * encoding names its Content-Encoding (NULL: identity), vary_encoding adds
  * Vary: Accept-Encoding (an answer sent compressed to some clients). */
 static enum MHD_Result send_buf_owned(struct MHD_Connection *c, req_t *rq, int status,
@@ -912,7 +918,7 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
         let_go(own);
         body = csv;
         len = csv_len;
-        own = view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, csv);
+        own = owner_of_lookup(view, csv);
         ctype = API_CSV_CONTENT_TYPE;
         gz_variant = "csv-gzip";
         char json_etag[68];
@@ -940,8 +946,7 @@ static enum MHD_Result send_answer(struct MHD_Connection *c, req_t *rq, const ch
     let_go(own);
     char gz_etag[80];
     srv_gzip_etag(etag, gz_etag, sizeof gz_etag);
-    return send_buf_owned(c, rq, 200, ctype, gz, gz_len,
-                          gz_view ? (owner_t){ release_view, gz_view } : owner_of(MHD_RESPMEM_MUST_FREE, gz),
+    return send_buf_owned(c, rq, 200, ctype, gz, gz_len, owner_of_lookup(gz_view, gz),
                           key[0] ? gz_etag : NULL, xcache, "gzip", 1);
 }
 
@@ -995,7 +1000,7 @@ static int serve_hit(struct MHD_Connection *c, req_t *rq, conn_ctx_t *x, const c
         return 1;
     }
     /* The front's own bytes when it has them: a large answer is not copied. */
-    owner_t own = view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, body);
+    owner_t own = owner_of_lookup(view, body);
     if (x && len >= SRV_GZIP_MIN_BYTES && gz_ok < 0)
         gz_ok = srv_gzip_accepted(rq->h_accept_encoding);
     if (!x || !stamp || len > HIT_KEEP_MAX || (len >= SRV_GZIP_MIN_BYTES && gz_ok == 1)) {
@@ -1421,9 +1426,7 @@ static enum MHD_Result serve_endpoint(struct MHD_Connection *c, req_t *rq)
     if (key[0] && !looked_up && srv_cache_get_shared(key, 0, &cached, &clen, &cstamp, &view)) {
         if (ep->free_req)
             ep->free_req(req);
-        return send_answer(c, rq, cached, clen,
-                           view ? (owner_t){ release_view, view } : owner_of(MHD_RESPMEM_MUST_FREE, cached),
-                           key, "HIT");
+        return send_answer(c, rq, cached, clen, owner_of_lookup(view, cached), key, "HIT");
     }
     rq->cache = "MISS";
     /* Single flight (server/pool.h): an identical request already queued or
