@@ -36,7 +36,7 @@ void gd_fft(gd_cplx *a, int n, const gd_cplx *tw, int tw_stride)
                  * non-finite either way */
                 gd_cplx x = a[i + k + len / 2], t = tw[k * step];
                 double xr = creal(x), xi = cimag(x), tr = creal(t), ti = cimag(t);
-                gd_cplx u = a[i + k], v = CMPLX(xr * tr - xi * ti, xr * ti + xi * tr);
+                gd_cplx u = a[i + k], v = gd_cplx_make(xr * tr - xi * ti, xr * ti + xi * tr);
                 a[i + k] = u + v;
                 a[i + k + len / 2] = u - v;
             }

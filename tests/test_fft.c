@@ -63,7 +63,8 @@ static void test_fft_matches_the_direct_sum(void **state)
         gd_cplx x[256];
         double scale = 0;
         for (int j = 0; j < n; j++) {
-            x[j] = CMPLX(next_value(&seed), next_value(&seed));
+            double re = next_value(&seed), im = next_value(&seed);
+            x[j] = gd_cplx_make(re, im);
             a[j] = x[j];
             scale += cabs(x[j]);
         }
@@ -113,7 +114,7 @@ static void test_butterfly_product_is_cs_complex_multiply(void **state)
                 /* zeros of both signs too: the sign of a zero part is a bit */
                 double re = rep == 3 && j % 3 == 0 ? -0.0 : next_value(&seed);
                 double im = rep == 3 && j % 5 == 0 ? 0.0 : next_value(&seed) * 1e-3;
-                a[j] = b[j] = CMPLX(re, im);
+                a[j] = b[j] = gd_cplx_make(re, im);
             }
             gd_fft(a, n, tw, NMAX / n);
             reference_fft(b, n, tw, NMAX / n);

@@ -12,6 +12,18 @@
 
 typedef double complex gd_cplx;
 
+/* re + im i with both parts exactly as given (C11 lays a complex out as an
+ * array of its two parts).  Not re + im * I, which turns a real part of -0
+ * into +0; and CMPLX is defined by glibc for GCC only, not for clang. */
+static inline gd_cplx gd_cplx_make(double re, double im)
+{
+    union {
+        double part[2];
+        gd_cplx z;
+    } u = { { re, im } };
+    return u.z;
+}
+
 /* tw[j] = e^{-2 pi i j / n}, j < n / 2 (n a power of 2). */
 void gd_fft_twiddles(gd_cplx *tw, int n);
 
