@@ -1109,18 +1109,11 @@ static void sql_put_counted(int kind, const char *key, const void *data, size_t 
         srv_metrics_inc(SRV_CTR_CACHE_STORES);
 }
 
-int srv_cache_get_stamped(const char *key, uint64_t known, char **body, size_t *len, uint64_t *stamp)
+/* An answer the memory front does not hold: SQLite's copy, put into the
+ * front (*stamp: its stamp there, 0 when not stored), or a miss. */
+static int sql_hit(const char *key, char **body, size_t *len, uint64_t *stamp)
 {
     void *d = NULL;
-    int got = srv_memlru_get_stamped(front, key, known, &d, len, stamp);
-    if (got) {
-        if (got == 1)
-            *body = d;
-        srv_metrics_inc(SRV_CTR_CACHE_HITS);
-        srv_metrics_inc(SRV_CTR_FRONT_HITS);
-        touch(key, 0);
-        return got;
-    }
     *stamp = 0;
     if (sql_get(0, key, &d, len)) {
         *body = d;
@@ -1144,7 +1137,7 @@ int srv_cache_get_shared(const char *key, uint64_t known, const char **body, siz
         return got;
     }
     char *copy = NULL;
-    got = srv_cache_get_stamped(key, 0, &copy, len, stamp);
+    got = sql_hit(key, &copy, len, stamp);
     *body = copy;
     return got;
 }
@@ -1153,8 +1146,21 @@ void srv_cache_view_release(srv_cache_view_t *v) { srv_memlru_view_release(v); }
 
 int srv_cache_get(const char *key, char **body, size_t *len)
 {
+    const char *found = NULL;
     uint64_t stamp;
-    return srv_cache_get_stamped(key, 0, body, len, &stamp);
+    srv_cache_view_t *view = NULL;
+    if (!srv_cache_get_shared(key, 0, &found, len, &stamp, &view))
+        return 0;
+    if (!view) { /* SQLite's copy is the caller's */
+        *body = (char *)found;
+        return 1;
+    }
+    char *copy = malloc(*len + 1);
+    if (copy)
+        memcpy(copy, found, *len + 1);
+    srv_cache_view_release(view);
+    *body = copy;
+    return copy != NULL;
 }
 
 void srv_cache_put(const char *key, const char *body, size_t len)

@@ -24,15 +24,14 @@ void srv_cache_close(void);
 
 /* 1 and a malloc'd NUL-terminated copy on a hit; 0 on a miss. */
 int srv_cache_get(const char *key, char **body, size_t *len);
-/* The same, and *stamp: the memory front's stamp of the answer
- * (server/memlru.h), 0 when it is not in the front.  A caller that kept a
- * copy of the answer under stamp `known` gets 2 and no copy when the front
- * still holds that very answer: a hit, counted and touched like any. */
-int srv_cache_get_stamped(const char *key, uint64_t known, char **body, size_t *len, uint64_t *stamp);
-/* srv_cache_get_stamped without copying an answer the memory front holds:
- * then *view is set and *body is the front's own bytes, valid until
+/* A hit without copying an answer the memory front holds: then *view is
+ * set and *body is the front's own bytes, valid until
  * srv_cache_view_release(*view) (a large hit is sent straight from there);
- * otherwise *view is NULL and a 1 gives a malloc'd copy (from SQLite). */
+ * otherwise *view is NULL and a 1 gives a malloc'd copy (from SQLite).
+ * *stamp: the front's stamp of the answer (server/memlru.h), 0 when it is
+ * not in the front.  A caller that kept the answer under stamp `known`
+ * gets 2 and no bytes when the front still holds that very answer: a hit,
+ * counted and touched like any. */
 typedef struct srv_memlru_view srv_cache_view_t;
 int srv_cache_get_shared(const char *key, uint64_t known, const char **body, size_t *len,
                          uint64_t *stamp, srv_cache_view_t **view);
@@ -41,9 +40,9 @@ void srv_cache_view_release(srv_cache_view_t *v);
 void srv_cache_put(const char *key, const char *body, size_t len);
 /* Another representation of the answer under key (variant "gzip": its
  * compressed form), stored beside it and evicted like any answer; not
- * counted as a hit, miss or store of its own. */
-/* As srv_cache_get_shared: from the memory front *view is set and *body is
- * the front's bytes; else *view is NULL and *body a malloc'd copy. */
+ * counted as a hit, miss or store of its own.  A lookup returns it as
+ * srv_cache_get_shared does: from the memory front *view is set and *body
+ * is the front's bytes, else *view is NULL and *body a malloc'd copy. */
 int srv_cache_get_variant(const char *key, const char *variant, const char **body, size_t *len,
                           srv_cache_view_t **view);
 void srv_cache_put_variant(const char *key, const char *variant, const char *body, size_t len);
