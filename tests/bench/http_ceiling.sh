@@ -84,9 +84,29 @@ median() { # numbers... -> the median
     printf '%s\n' "$@" | sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'
 }
 
+# ceiling_args HEADERS: gaitd's own header lines of an answer (ETag,
+# X-Cache, Vary ...), one per line, but those libmicrohttpd or the ceiling
+# writes itself; a request id of the same length.
+ceiling_args() {
+    while IFS= read -r line; do
+        line=$(printf '%s' "$line" | tr -d '\r')
+        case "$line" in
+            *:*) ;;
+            *) continue ;;
+        esac
+        hname=$(printf "%s" "${line%%:*}" | tr "A-Z" "a-z")
+        case "$hname" in
+            date|content-length|content-type|connection) continue ;;
+            x-request-id) line="X-Request-Id: 0123456789abcdef0123456789abcdef" ;;
+        esac
+        printf '%s\n' "$line"
+    done < "$1"
+}
+
 # row NAME GOAL CACHE METHOD PATH: gaitd with --cache CACHE, the answer
 # fetched twice (the second a hit), the ceiling set up with its body and
-# headers, then the alternating rounds.
+# headers (kept as $tmp/NAME.body and $tmp/NAME.args), then the
+# alternating rounds.
 row() {
     name=$1; goal=$2; cache=$3; method=$4; path=$5
     rm -f "$tmp/cache.sqlite" "$tmp/cache.sqlite-wal" "$tmp/cache.sqlite-shm" "$tmp/gaitd.log" \
@@ -108,23 +128,11 @@ row() {
     fetch -o /dev/null || { echo "http_ceiling: $method $path failed"; return 1; }
     fetch -D "$tmp/headers" -o "$tmp/body" || { echo "http_ceiling: $method $path failed"; return 1; }
     grep -qi '^X-Cache: HIT' "$tmp/headers" || { echo "http_ceiling: $method $path was not a hit"; return 1; }
-    # gaitd's own headers (ETag, X-Cache, Vary ...) but those libmicrohttpd
-    # or the ceiling writes itself; a request id of the same length.
+    cp "$tmp/body" "$tmp/$name.body"
+    ceiling_args "$tmp/headers" >"$tmp/$name.args"
     set --
-    while IFS= read -r line; do
-        line=$(printf '%s' "$line" | tr -d '\r')
-        case "$line" in
-            *:*) ;;
-            *) continue ;;
-        esac
-        hname=$(printf "%s" "${line%%:*}" | tr "A-Z" "a-z")
-        case "$hname" in
-            date|content-length|content-type|connection) continue ;;
-            x-request-id) line="X-Request-Id: 0123456789abcdef0123456789abcdef" ;;
-        esac
-        set -- "$@" "$line"
-    done < "$tmp/headers"
-    "$ceiling" 0 $threads "$tmp/body" "$@" >"$tmp/ceiling.out" &
+    while IFS= read -r arg; do set -- "$@" "$arg"; done < "$tmp/$name.args"
+    "$ceiling" 0 $threads "$tmp/$name.body" "$@" >"$tmp/ceiling.out" &
     cpid=$!
     cport=$(wait_port "$tmp/ceiling.out") || { echo "http_ceiling: ceiling did not start"; return 1; }
     ratios=""; cs=""; gs=""; ccpu=""; gcpu=""
@@ -182,29 +190,14 @@ instructions() {
     awk "BEGIN{printf \"%.0f\", ${ir:-0} / (${n:-0} > 0 ? ${n:-0} : 1)}"
 }
 
-# The models row once more as instructions a request (GET only: the same
-# body and headers as above).
+# The models row once more as instructions a request, the ceiling with
+# the body and headers the models row gave it.
 instructions_row() {
     command -v valgrind >/dev/null 2>&1 || { echo "http_ceiling: valgrind not installed (make deps)"; return 1; }
-    "$bin" --host 127.0.0.1 --port 0 --http-threads $threads --cache :memory: --log-requests 0 \
-        2>"$tmp/gaitd.log" &
-    gpid=$!
-    gport=$(wait_port "$tmp/gaitd.log") || { echo "http_ceiling: gaitd did not start"; return 1; }
-    curl -sf -D "$tmp/headers" -o "$tmp/body" "http://127.0.0.1:$gport/v1/models" || return 1
-    stop_servers
+    [ -f "$tmp/models.args" ] || { echo "http_ceiling: the models row did not run"; return 1; }
     set --
-    while IFS= read -r line; do
-        line=$(printf '%s' "$line" | tr -d '\r')
-        case "$line" in *:*) ;; *) continue ;; esac
-        hname=$(printf "%s" "${line%%:*}" | tr "A-Z" "a-z")
-        case "$hname" in
-            date|content-length|content-type|connection) continue ;;
-            x-request-id) line="X-Request-Id: 0123456789abcdef0123456789abcdef" ;;
-            x-cache) line="X-Cache: HIT" ;;
-        esac
-        set -- "$@" "$line"
-    done < "$tmp/headers"
-    ci=$(instructions ceiling /v1/models "$ceiling" 0 $threads "$tmp/body" "$@") || return 1
+    while IFS= read -r arg; do set -- "$@" "$arg"; done < "$tmp/models.args"
+    ci=$(instructions ceiling /v1/models "$ceiling" 0 $threads "$tmp/models.body" "$@") || return 1
     gi=$(instructions gaitd /v1/models "$bin" --host 127.0.0.1 --port 0 --http-threads $threads \
         --cache :memory: --log-requests 0) || return 1
     printf 'models_instructions_per_request ceiling %s gaitd %s ratio %s (callgrind; libmicrohttpd zeroing each connection'"'"'s 32 KiB memory pool is some 49,000 of them in both)\n' \
