@@ -545,17 +545,6 @@ gd_status_t gd_connection_middle_pmp(const gd_model_t *m, const double k[3][3],
     return middle_low_order(m, k, phi, 1, a, err);
 }
 
-/* gd_connection_eval's middle frame at order 1: the same bits as the
- * outer jets and middle_from_outer at order 1 (the degree-0 and degree-1
- * solves above are theirs), the outer links' parts without structural
- * zeros and side by side. */
-static gd_status_t middle_first_order(const gd_model_t *m, const double k[3][3],
-                                      const double phi[2], double a[GD_NDERIV][3][2],
-                                      gd_error_t *err)
-{
-    return middle_low_order(m, k, phi, 0, a, err);
-}
-
 /* The outer links' parts at phi1 and phi2, then the solve: the same
  * operations, in the same order, as a grid that tabulates the parts once per
  * node of each axis (core/height.c), so both give the same bits. */
@@ -599,7 +588,9 @@ gd_status_t gd_connection_eval(const gd_model_t *model, const gd_frame_t *frame,
     }
 
     double ad[GD_NDERIV][3][2];
-    st = order == 1 ? middle_first_order(model, k, phi, ad, err)
+    /* order 1: middle_low_order's degree-0 and degree-1 solves are the
+     * outer jets' and middle_from_outer's, the same bits */
+    st = order == 1 ? middle_low_order(model, k, phi, 0, ad, err)
                     : middle_derivs(model, k, phi, order, ad, err);
     if (st != GD_OK)
         return st;

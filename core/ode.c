@@ -136,11 +136,12 @@ static void vec_linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y,
 {
     sunindextype n = NV_LENGTH_S(x);
     sunrealtype *xd = NV_DATA_S(x), *yd = NV_DATA_S(y), *zd = NV_DATA_S(z);
-    if ((b == 1 && z == y) || (a == 1 && z == x)) {
+    int into_y = b == 1 && z == y;
+    if (into_y || (a == 1 && z == x)) {
         /* y <- a x + y (or x <- b y + x): w <- w + c v */
-        sunrealtype c = (b == 1 && z == y) ? a : b;
-        const sunrealtype *v = (b == 1 && z == y) ? xd : yd;
-        sunrealtype *w = (b == 1 && z == y) ? yd : xd;
+        sunrealtype c = into_y ? a : b;
+        const sunrealtype *v = into_y ? xd : yd;
+        sunrealtype *w = into_y ? yd : xd;
         if (c == 1)
             VEC_MAP(n, w, v, w, Y + X);
         else if (c == -1)

@@ -372,7 +372,7 @@ struct cheb_arc {
     /* the same interleaved, [k] = {c[0][k], c[1][k], dc[0][k], dc[1][k]}:
      * one Clenshaw recurrence runs the four series side by side */
     double v[CHEB_MAX + 1][4];
-    cheb_memo_t *memo;          /* 1 << CHEB_MEMO_BITS entries, or NULL */
+    cheb_memo_t *memo;          /* 1 << CHEB_MEMO_BITS entries (arc_set_build) */
 };
 
 /* Two lanes of doubles: the four series' recurrences run as two pairs
@@ -412,10 +412,6 @@ static void cheb_eval(const cheb_arc_t *ca, double t, double p[2], double dp[2])
 /* cheb_eval through the arc's memo (see cheb_memo_t). */
 static void cheb_eval_memo(const cheb_arc_t *ca, double t, double p[2], double dp[2])
 {
-    if (!ca->memo) {
-        cheb_eval(ca, t, p, dp);
-        return;
-    }
     uint64_t key;
     memcpy(&key, &t, sizeof key);
     cheb_memo_t *e = &ca->memo[(key * 0x9E3779B97F4A7C15ull) >> (64 - CHEB_MEMO_BITS)];
@@ -637,8 +633,6 @@ static gd_status_t arcs_displacement(const gd_model_t *model, const gd_pmp_quart
     free(da);
     return st;
 }
-
-
 
 /* Symmetric radial bumps phi (1 + eps cos(2k(psi - pi/4))), clipped to the
  * bound: they keep the loop's symmetry and its start on the diagonal.  Each
