@@ -397,88 +397,93 @@ static void test_unit_independent_singularity_test(void **state)
 /* The models and shapes of the two bit-for-bit comparisons below: both
  * models, unequal links, links outside [1, 2) (the LU's moment scale is then
  * not 1), shapes with exact zeros (sin 0 = 0: the signs of zero products)
- * and large angles. */
-#define BITS_MODELS 6
-static void bits_models(gd_model_t m[BITS_MODELS])
-{
-    m[0] = purcell(1, 1, 1, 2, 1);
-    m[1] = purcell(0.7, 1.3, 0.9, 3, 2);
-    m[2] = purcell(5, 3, 5, 0.5, 1e3);
-    m[3] = fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1);
-    m[4] = fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6);
-    m[5] = fluid(0.5, 1, 2, 0.3, 2, 0.5);
-}
-static const double bits_angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
+ * and large angles.  for_each_bits_case calls check on every model (with
+ * its tensors) and every pair of the angles; it returns the cases run. */
+typedef void (*bits_check_fn)(const gd_model_t *m, const double k[3][3], const double phi[2],
+                              void *arg);
 
-/* gd_connection_middle_pmp is gd_connection_eval's middle frame at order 2
- * written out for the entries the PMP reads (the same operations, its
- * structural zeros skipped), so it must give the same bits on
- * bits_models x bits_angles. */
-static void test_pmp_order2_bits(void **state)
+static size_t for_each_bits_case(bits_check_fn check, void *arg)
 {
-    (void)state;
-    gd_model_t models[BITS_MODELS];
-    bits_models(models);
-    static const int written[][2] = {{GD_D0, 0},  {GD_D0, 1},  {GD_D1, 0},  {GD_D1, 1},
-                                     {GD_D2, 0},  {GD_D2, 1},  {GD_D11, 1}, {GD_D12, 0},
-                                     {GD_D12, 1}, {GD_D22, 0}};
-    const double *angles = bits_angles;
-    const size_t na = sizeof bits_angles / sizeof bits_angles[0];
-    size_t compared = 0;
-    for (size_t mi = 0; mi < BITS_MODELS; mi++) {
+    const gd_model_t models[] = {purcell(1, 1, 1, 2, 1), purcell(0.7, 1.3, 0.9, 3, 2),
+                                 purcell(5, 3, 5, 0.5, 1e3), fluid(1.0 / 3, 1, 1.0 / 3, 0.2, 1, 1),
+                                 fluid(1e6, 1e6, 1e6, 1e-3, 1e6, 1e-6), fluid(0.5, 1, 2, 0.3, 2, 0.5)};
+    const double angles[] = {0, -0.0, 1e-300, 0.25, -0.7, 1.5707963267948966, 2.9, -3.1, 3.5, 1e-9};
+    const size_t na = sizeof angles / sizeof angles[0];
+    size_t cases = 0;
+    for (size_t mi = 0; mi < sizeof models / sizeof models[0]; mi++) {
         double k[3][3];
         gd_model_tensors(&models[mi], k);
         for (size_t i = 0; i < na; i++)
             for (size_t j = 0; j < na; j++) {
                 const double phi[2] = {angles[i], angles[j]};
-                gd_conn_t c;
-                double a[GD_NDERIV][3][2];
-                gd_error_t e;
-                gd_error_init(&e);
-                assert_int_equal(gd_connection_eval(&models[mi], NULL, phi, 2, &c, &e), GD_OK);
-                assert_int_equal(gd_connection_middle_pmp(&models[mi], k, phi, a, &e), GD_OK);
-                for (size_t w = 0; w < sizeof written / sizeof written[0]; w++)
-                    for (int r = 0; r < 3; r++) {
-                        int d = written[w][0], col = written[w][1];
-                        assert_memory_equal(&a[d][r][col], &c.A[d][r][col], sizeof(double));
-                        compared++;
-                    }
+                check(&models[mi], k, phi, arg);
+                cases++;
             }
     }
-    assert_int_equal(compared, BITS_MODELS * na * na * 10 * 3);
+    return cases;
+}
+
+/* The entries gd_connection_middle_pmp writes: (derivative, column). */
+static const int pmp_written[][2] = {{GD_D0, 0},  {GD_D0, 1},  {GD_D1, 0},  {GD_D1, 1},
+                                     {GD_D2, 0},  {GD_D2, 1},  {GD_D11, 1}, {GD_D12, 0},
+                                     {GD_D12, 1}, {GD_D22, 0}};
+#define PMP_WRITTEN (sizeof pmp_written / sizeof pmp_written[0])
+
+static void check_pmp_order2(const gd_model_t *m, const double k[3][3], const double phi[2],
+                             void *arg)
+{
+    size_t *compared = arg;
+    gd_conn_t c;
+    double a[GD_NDERIV][3][2];
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_connection_eval(m, NULL, phi, 2, &c, &e), GD_OK);
+    assert_int_equal(gd_connection_middle_pmp(m, k, phi, a, &e), GD_OK);
+    for (size_t w = 0; w < PMP_WRITTEN; w++)
+        for (int r = 0; r < 3; r++) {
+            int d = pmp_written[w][0], col = pmp_written[w][1];
+            assert_memory_equal(&a[d][r][col], &c.A[d][r][col], sizeof(double));
+            (*compared)++;
+        }
+}
+
+/* gd_connection_middle_pmp is gd_connection_eval's middle frame at order 2
+ * written out for the entries the PMP reads (the same operations, its
+ * structural zeros skipped), so it must give the same bits on every case
+ * of for_each_bits_case. */
+static void test_pmp_order2_bits(void **state)
+{
+    (void)state;
+    size_t compared = 0;
+    size_t cases = for_each_bits_case(check_pmp_order2, &compared);
+    assert_int_equal(cases, 6 * 10 * 10);
+    assert_int_equal(compared, cases * PMP_WRITTEN * 3);
+}
+
+static void check_order1(const gd_model_t *m, const double k[3][3], const double phi[2],
+                         void *arg)
+{
+    (void)arg;
+    gd_conn_t c;
+    gd_outer_jet_t rear, front;
+    double a[GD_NDERIV][3][2];
+    gd_error_t e;
+    gd_error_init(&e);
+    assert_int_equal(gd_connection_eval(m, NULL, phi, 1, &c, &e), GD_OK);
+    gd_connection_outer_jet(m, k, GD_LINK_REAR, phi[0], 1, &rear);
+    gd_connection_outer_jet(m, k, GD_LINK_FRONT, phi[1], 1, &front);
+    assert_int_equal(gd_connection_middle_from_outer(m, k, &rear, &front, phi, 1, a, &e), GD_OK);
+    assert_memory_equal(c.A, a, 3 * sizeof a[0]);
 }
 
 /* gd_connection_eval's middle frame at order 1 runs the same written-out
  * path (its degree-0 and degree-1 solves): the same bits as the outer
  * links' jets and the general solve at order 1 (core/height.c's path),
- * on the models and shapes of the test above. */
+ * on the same cases. */
 static void test_order1_bits(void **state)
 {
     (void)state;
-    gd_model_t models[BITS_MODELS];
-    bits_models(models);
-    const double *angles = bits_angles;
-    const size_t na = sizeof bits_angles / sizeof bits_angles[0];
-    for (size_t mi = 0; mi < BITS_MODELS; mi++) {
-        double k[3][3];
-        gd_model_tensors(&models[mi], k);
-        for (size_t i = 0; i < na; i++)
-            for (size_t j = 0; j < na; j++) {
-                const double phi[2] = {angles[i], angles[j]};
-                gd_conn_t c;
-                gd_outer_jet_t rear, front;
-                double a[GD_NDERIV][3][2];
-                gd_error_t e;
-                gd_error_init(&e);
-                assert_int_equal(gd_connection_eval(&models[mi], NULL, phi, 1, &c, &e), GD_OK);
-                gd_connection_outer_jet(&models[mi], k, GD_LINK_REAR, phi[0], 1, &rear);
-                gd_connection_outer_jet(&models[mi], k, GD_LINK_FRONT, phi[1], 1, &front);
-                assert_int_equal(gd_connection_middle_from_outer(&models[mi], k, &rear, &front,
-                                                                 phi, 1, a, &e),
-                                 GD_OK);
-                assert_memory_equal(c.A, a, 3 * sizeof a[0]);
-            }
-    }
+    assert_int_equal(for_each_bits_case(check_order1, NULL), 6 * 10 * 10);
 }
 
 int main(void)
