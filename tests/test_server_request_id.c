@@ -310,6 +310,26 @@ static const char *raw_header(const char *head, const char *name)
     return v;
 }
 
+/* The id of answer i of a run of answers on one connection, from its
+ * header block `head`: there is exactly one X-Request-Id line, it is
+ * client_id for answer 2 (the request that sent one) and a generated id
+ * for the others, and no earlier answer of the run had it (ids[i] keeps
+ * it). */
+#define ID_MAX 140
+static void check_run_id(const char *head, char ids[][ID_MAX], int i, const char *client_id)
+{
+    const char *id = raw_header(head, "X-Request-Id");
+    assert_non_null(id);
+    assert_null(strcasestr(strcasestr(head, "\r\nX-Request-Id:") + 2, "\r\nX-Request-Id:"));
+    snprintf(ids[i], ID_MAX, "%s", id);
+    if (i == 2)
+        assert_string_equal(ids[i], client_id);
+    else
+        assert_true(is_generated_id(ids[i]));
+    for (int j = 0; j < i; j++)
+        assert_string_not_equal(ids[i], ids[j]);
+}
+
 /* A connection sends the memoised answer's response object again with only
  * its X-Request-Id replaced: on one keep-alive connection every answer still
  * carries its own id (the client's, or a new one), and the body, ETag,
@@ -335,7 +355,7 @@ static void test_ids_on_one_connection(void **state)
                                          "Accept-Encoding: gzip\r\n", "Accept-Encoding: gzip\r\n",
                                          "" };
     enum { N = sizeof extra / sizeof extra[0] };
-    char ids[N][140];
+    char ids[N][ID_MAX];
     for (int i = 0; i < N; i++) {
         char req[256];
         int len = snprintf(req, sizeof req, "GET /v1/models HTTP/1.1\r\nHost: x\r\n%s\r\n", extra[i]);
@@ -353,17 +373,7 @@ static void test_ids_on_one_connection(void **state)
         assert_string_equal(raw_header(head, "X-Cache"), "HIT");
         assert_string_equal(raw_header(head, "Vary"), "Accept-Encoding");
         assert_int_equal(raw_header(head, "Content-Encoding") != NULL, is_gz);
-        const char *id = raw_header(head, "X-Request-Id");
-        assert_non_null(id);
-        /* exactly one X-Request-Id line */
-        assert_null(strcasestr(strcasestr(head, "\r\nX-Request-Id:") + 2, "\r\nX-Request-Id:"));
-        snprintf(ids[i], sizeof ids[i], "%s", id);
-        if (i == 2)
-            assert_string_equal(ids[i], "client-id-1");
-        else
-            assert_true(is_generated_id(ids[i]));
-        for (int j = 0; j < i; j++)
-            assert_string_not_equal(ids[i], ids[j]);
+        check_run_id(head, ids, i, "client-id-1");
     }
     close(fd);
     td_response_free(&plain);
@@ -410,7 +420,7 @@ static void test_hit_ids_on_one_connection(void **state)
         { body_a, "", "HIT", 1 },
     };
     enum { N = sizeof steps / sizeof steps[0] };
-    char ids[N][140];
+    char ids[N][ID_MAX];
     for (int i = 0; i < N; i++) {
         double hits0 = td_metric(&d, "gaitd_cache_hits_total");
         double front0 = td_metric(&d, "gaitd_cache_front_hits_total");
@@ -437,16 +447,7 @@ static void test_hit_ids_on_one_connection(void **state)
             assert_true(td_metric(&d, "gaitd_cache_front_hits_total") == front0 + steps[i].front);
         }
         free(body);
-        const char *id = raw_header(head, "X-Request-Id");
-        assert_non_null(id);
-        assert_null(strcasestr(strcasestr(head, "\r\nX-Request-Id:") + 2, "\r\nX-Request-Id:"));
-        snprintf(ids[i], sizeof ids[i], "%s", id);
-        if (i == 2)
-            assert_string_equal(ids[i], "client-id-2");
-        else
-            assert_true(is_generated_id(ids[i]));
-        for (int j = 0; j < i; j++)
-            assert_string_not_equal(ids[i], ids[j]);
+        check_run_id(head, ids, i, "client-id-2");
     }
     close(fd);
     td_response_free(&want);
